@@ -1,0 +1,88 @@
+"""`ros2 run` for a ROS 2 install without ros2cli (the PyPI wheels).
+
+ros2cli is not published on PyPI, so a pip-installed Jazzy has no `ros2`
+command. This shim provides the one verb users need to start nodes, with the
+same lookup as ros2run: the package prefix from the ament index, then the
+executable in <prefix>/lib/<package>/. Wherever a real ros2cli is installed
+the shim hands over to it (and scripts/install_ros2_verb.py does not install
+the shim at all), so it never shadows the real command.
+"""
+import os
+import shutil
+import sys
+
+USAGE = "usage: ros2 run [--prefix PREFIX] <package_name> <executable_name> [argv ...]"
+
+
+def _real_ros2():
+    """A real ros2cli `ros2` on PATH other than this file, or None."""
+    me = os.path.realpath(__file__)
+    for d in os.environ.get("PATH", "").split(os.pathsep):
+        cand = os.path.join(d, "ros2")
+        if os.path.isfile(cand) and os.access(cand, os.X_OK) and os.path.realpath(cand) != me:
+            try:
+                with open(cand, "rb") as fh:
+                    if b"ros2_run_shim" in fh.read(4096):
+                        continue
+            except OSError:
+                continue
+            return cand
+    return None
+
+
+def _fail(msg, code=1):
+    print(msg, file=sys.stderr)
+    sys.exit(code)
+
+
+def main(argv):
+    try:
+        import ros2cli  # noqa: F401  (a real ros2cli importable here: use it)
+        from ros2cli.cli import main as ros2cli_main
+        sys.exit(ros2cli_main())
+    except ImportError:
+        pass
+    real = _real_ros2()
+    if real:
+        os.execv(real, [real] + argv)
+    if not argv or argv[0] in ("-h", "--help"):
+        print("ros2 (sanm-transport shim; ros2cli is not installed): only the 'run' verb is available\n" + USAGE)
+        return 0
+    if argv[0] != "run":
+        _fail(f"ros2: verb '{argv[0]}' needs ros2cli, which is not installed here; "
+              "this environment provides only 'ros2 run' (bag tools: see README)", 2)
+    args = argv[1:]
+    prefix = []
+    if args[:1] == ["--prefix"]:
+        if len(args) < 2:
+            _fail(USAGE, 2)
+        prefix = args[1].split()
+        args = args[2:]
+    if args[:1] in (["-h"], ["--help"]):
+        print(USAGE)
+        return 0
+    if len(args) < 2:
+        _fail(USAGE, 2)
+    package, executable, rest = args[0], args[1], args[2:]
+    from ament_index_python.packages import PackageNotFoundError, get_package_prefix
+    try:
+        pkg_prefix = get_package_prefix(package)
+    except PackageNotFoundError:
+        _fail(f"Package '{package}' not found")
+    exe = os.path.join(pkg_prefix, "lib", package, executable)
+    if not (os.path.isfile(exe) and os.access(exe, os.X_OK)):
+        libdir = os.path.join(pkg_prefix, "lib", package)
+        found = sorted(os.listdir(libdir)) if os.path.isdir(libdir) else []
+        hint = f" (executables of '{package}': {', '.join(found)})" if found else ""
+        _fail(f"No executable found: '{executable}' in package '{package}'{hint}")
+    cmd = prefix + [exe] + rest
+    if prefix:
+        path = shutil.which(prefix[0])
+        if not path:
+            _fail(f"ros2 run: prefix command '{prefix[0]}' not found")
+        os.execv(path, cmd)
+    os.execv(exe, cmd)
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,95 @@
+"""Loading scenario parameters.
+
+Scenario files are ROS 2 parameter files (``/**: ros__parameters: {...}``)
+so that every node can be started with ``--ros-args --params-file``. Nested
+dicts become dotted ROS parameter names (``plant.m0``). Several files may be
+layered; later files override earlier ones, exactly as repeated
+``--params-file`` arguments do in ROS 2.
+"""
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+import yaml
+
+from .errors import ConfigError
+
+
+def _deep_merge(base: dict, over: Mapping) -> dict:
+    for k, v in over.items():
+        if isinstance(v, Mapping) and isinstance(base.get(k), dict):
+            _deep_merge(base[k], v)
+        else:
+            base[k] = copy.deepcopy(v)
+    return base
+
+
+def load_params_file(path: str | Path) -> dict:
+    """Parameters of one ROS 2 params file, as a nested dict.
+
+    Merges the ``/**`` wildcard section with any node-specific sections (a
+    plain library user gets every parameter of the scenario)."""
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError(f"parameter file not found: {p}")
+    try:
+        doc = yaml.safe_load(p.read_text())
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{p}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    if not isinstance(doc, dict):
+        raise ConfigError(f"{p}: expected a ROS 2 parameter file (a mapping of node names)")
+    out: dict = {}
+    for node, body in doc.items():
+        if not isinstance(body, dict) or "ros__parameters" not in body:
+            raise ConfigError(f"{p}: section '{node}' has no 'ros__parameters'")
+        _deep_merge(out, body["ros__parameters"] or {})
+    return out
+
+
+def load_params(paths: Iterable[str | Path]) -> dict:
+    """Layer several params files (later ones override earlier ones)."""
+    out: dict = {}
+    for path in paths:
+        _deep_merge(out, load_params_file(path))
+    return out
+
+
+def nest(flat: Mapping[str, Any]) -> dict:
+    """``{'plant.m0': 1.0}`` -> ``{'plant': {'m0': 1.0}}`` (inverse of :func:`flatten`)."""
+    out: dict = {}
+    for key, val in flat.items():
+        cur = out
+        parts = key.split(".")
+        for part in parts[:-1]:
+            cur = cur.setdefault(part, {})
+        cur[parts[-1]] = val
+    return out
+
+
+def flatten(nested: Mapping[str, Any], prefix: str = "") -> dict:
+    """``{'plant': {'m0': 1.0}}`` -> ``{'plant.m0': 1.0}``."""
+    out: dict = {}
+    for k, v in nested.items():
+        name = f"{prefix}{k}"
+        if isinstance(v, Mapping):
+            out.update(flatten(v, name + "."))
+        else:
+            out[name] = v
+    return out
+
+
+def section(params: Mapping, name: str) -> dict:
+    """Sub-dict ``params[name]``; ConfigError naming it when absent."""
+    sub = params.get(name)
+    if not isinstance(sub, Mapping):
+        raise ConfigError(f"missing parameter section '{name}'")
+    return dict(sub)
+
+
+def require(params: Mapping, key: str, where: str) -> Any:
+    """``params[key]`` or a ConfigError naming ``where.key``."""
+    if key not in params:
+        raise ConfigError(f"missing parameter {where}.{key}")
+    return params[key]

@@ -1,0 +1,73 @@
+"""SO(3) and S² algebra shared by the plant and the controllers.
+
+Conventions (paper Notation 1 and 2): ``hat(a) @ b == np.cross(a, b)``,
+``vee(hat(a)) == a``. Rotation matrices map body-frame vectors to the
+inertial ENU frame. Quaternions are (x, y, z, w) as in geometry_msgs.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def hat(a: np.ndarray) -> np.ndarray:
+    """[a]_x, the skew-symmetric matrix of a 3-vector (Notation 1)."""
+    return np.array([[0.0, -a[2], a[1]],
+                     [a[2], 0.0, -a[0]],
+                     [-a[1], a[0], 0.0]])
+
+
+def vee(S: np.ndarray) -> np.ndarray:
+    """S^vee, inverse of :func:`hat` (Notation 2). Uses the antisymmetric part."""
+    return 0.5 * np.array([S[2, 1] - S[1, 2], S[0, 2] - S[2, 0], S[1, 0] - S[0, 1]])
+
+
+def expm_so3(w: np.ndarray) -> np.ndarray:
+    """Rodrigues' formula: exp([w]_x) for a rotation vector w [rad]."""
+    th = float(np.linalg.norm(w))
+    K = hat(w)
+    if th < 1e-8:
+        return np.eye(3) + K + 0.5 * K @ K
+    return np.eye(3) + np.sin(th) / th * K + (1.0 - np.cos(th)) / th**2 * K @ K
+
+
+def project_so3(R: np.ndarray) -> np.ndarray:
+    """Nearest rotation matrix (polar decomposition via SVD). Works on (...,3,3)."""
+    U, _, Vt = np.linalg.svd(R)
+    D = np.ones(U.shape[:-1])
+    D[..., -1] = np.sign(np.linalg.det(U @ Vt))
+    return (U * D[..., None, :]) @ Vt
+
+
+def rot_to_quat(R: np.ndarray) -> np.ndarray:
+    """Rotation matrix -> unit quaternion (x, y, z, w), w >= 0 (Shepperd's method)."""
+    t = np.trace(R)
+    if t > 0.0:
+        s = 2.0 * np.sqrt(t + 1.0)
+        q = [(R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s, 0.25 * s]
+    elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
+        s = 2.0 * np.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
+        q = [0.25 * s, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s, (R[2, 1] - R[1, 2]) / s]
+    elif R[1, 1] > R[2, 2]:
+        s = 2.0 * np.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2])
+        q = [(R[0, 1] + R[1, 0]) / s, 0.25 * s, (R[1, 2] + R[2, 1]) / s, (R[0, 2] - R[2, 0]) / s]
+    else:
+        s = 2.0 * np.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
+        q = [(R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s, (R[1, 0] - R[0, 1]) / s]
+    q = np.asarray(q)
+    q /= np.linalg.norm(q)
+    return q if q[3] >= 0.0 else -q
+
+
+def quat_to_rot(q: np.ndarray) -> np.ndarray:
+    """Unit quaternion (x, y, z, w) -> rotation matrix (normalises first)."""
+    x, y, z, w = np.asarray(q, dtype=float) / np.linalg.norm(q)
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def attitude_error(R: np.ndarray, Rd: np.ndarray) -> np.ndarray:
+    """e_R = 1/2 (Rd^T R - R^T Rd)^vee  (paper Eq. e_R0; Lee 2010). [-]"""
+    return 0.5 * vee(Rd.T @ R - R.T @ Rd)

@@ -1,0 +1,19 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>sanm_payload_controller</name>
+  <version>0.1.0</version>
+  <description>Ground-station control chain: payload wrench + SANM, tension planner and cable control, per-quadrotor geometric attitude control.</description>
+  <maintainer email="dev@sanm-transport.invalid">sanm-transport developers</maintainer>
+  <license>Apache-2.0</license>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>sanm_common</exec_depend>
+  <exec_depend>sanm_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <test_depend>python3-pytest</test_depend>
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
