@@ -1,0 +1,1 @@
+"""sanm_bringup"""

@@ -1,0 +1,196 @@
+"""Run project nodes without launch: in one process, or as OS processes.
+
+:class:`InProcessGraph` creates any set of nodes in this process on their own
+rclpy Context and a private ROS domain (:mod:`.domain`), spins them on an
+executor in a background thread and tears everything down on ``close()``,
+even when the caller failed. :class:`ProcessGraph` starts nodes the way a
+user's terminals do (``ros2 run <pkg> <exe> --ros-args ...``) and always
+reaps them (SIGINT, then SIGTERM, then SIGKILL, per process group).
+"""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import threading
+import time
+from pathlib import Path
+from typing import Callable, Iterable, Sequence
+
+from .domain import DomainLease
+
+
+class InProcessGraph:
+    """Nodes in this process on a private Context and domain.
+
+    ``executor``: 'single' (rclpy SingleThreadedExecutor) or 'events'
+    (rclpy.experimental.EventsExecutor, much faster in one process).
+    """
+
+    def __init__(self, executor: str = "single", domain: DomainLease | None = None):
+        import rclpy
+        from rclpy.context import Context
+
+        self._own_domain = domain is None
+        self.domain = domain or DomainLease()
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=self.domain.domain_id)
+        if executor == "events":
+            from rclpy.experimental import EventsExecutor
+            self.executor = EventsExecutor(context=self.context)
+        elif executor == "single":
+            from rclpy.executors import SingleThreadedExecutor
+            self.executor = SingleThreadedExecutor(context=self.context)
+        else:
+            raise ValueError(f"unknown executor '{executor}' (use 'single' or 'events')")
+        self.nodes: list = []
+        self._thread: threading.Thread | None = None
+        self._stop = threading.Event()
+        self.errors: list[BaseException] = []
+
+    def add(self, factory: Callable[..., object], *args, **kwargs):
+        """Create a node with ``factory(*args, context=self.context, **kwargs)``."""
+        node = factory(*args, context=self.context, **kwargs)
+        self.nodes.append(node)
+        self.executor.add_node(node)
+        return node
+
+    def start(self) -> "InProcessGraph":
+        """Spin the executor in a background thread."""
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._spin, name="sanm-graph-spin", daemon=True)
+            self._thread.start()
+        return self
+
+    def _spin(self) -> None:
+        from rclpy.executors import ExternalShutdownException
+        while not self._stop.is_set() and self.context.ok():
+            try:
+                self.executor.spin_once(timeout_sec=0.05)
+            except ExternalShutdownException:
+                return
+            except Exception as exc:  # keep it for the test to see, stop spinning
+                self.errors.append(exc)
+                return
+
+    def spin_until(self, predicate: Callable[[], bool], timeout: float = 10.0) -> bool:
+        """Wait (spinning in the background) until ``predicate()`` or timeout."""
+        self.start()
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if self.errors:
+                raise self.errors[0]
+            if predicate():
+                return True
+            time.sleep(0.002)
+        return bool(predicate())
+
+    def close(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=5.0)
+        for node in self.nodes:
+            try:
+                self.executor.remove_node(node)
+                node.destroy_node()
+            except Exception:
+                pass
+        self.nodes.clear()
+        try:
+            self.executor.shutdown(timeout_sec=1.0)
+        except Exception:
+            pass
+        if self.context.ok():
+            import rclpy
+            rclpy.shutdown(context=self.context)
+        if self._own_domain:
+            self.domain.release()
+
+    def __enter__(self) -> "InProcessGraph":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+class ManagedProcess:
+    """One started process with its log file."""
+
+    def __init__(self, name: str, popen: subprocess.Popen, log: Path):
+        self.name, self.popen, self.log = name, popen, log
+
+    def poll(self):
+        return self.popen.poll()
+
+    def output(self) -> str:
+        try:
+            return self.log.read_text(errors="replace")
+        except OSError:
+            return ""
+
+
+class ProcessGraph:
+    """Nodes as separate OS processes on a private domain; always reaped."""
+
+    def __init__(self, logdir: str | Path, domain: DomainLease | None = None,
+                 env: dict | None = None):
+        self._own_domain = domain is None
+        self.domain = domain or DomainLease()
+        self.logdir = Path(logdir)
+        self.logdir.mkdir(parents=True, exist_ok=True)
+        self.env = dict(os.environ if env is None else env)
+        self.env["ROS_DOMAIN_ID"] = str(self.domain.domain_id)
+        self.env.setdefault("PYTHONUNBUFFERED", "1")
+        self.procs: list[ManagedProcess] = []
+
+    def run(self, package: str, executable: str, ros_args: Sequence[str] = (),
+            args: Sequence[str] = (), name: str | None = None) -> ManagedProcess:
+        """``ros2 run package executable [args] --ros-args [ros_args]``."""
+        cmd = ["ros2", "run", package, executable, *args]
+        if ros_args:
+            cmd += ["--ros-args", *ros_args]
+        return self.popen(cmd, name or executable)
+
+    def popen(self, cmd: Iterable[str], name: str) -> ManagedProcess:
+        log = self.logdir / f"{name}.log"
+        fh = open(log, "w")
+        p = subprocess.Popen(list(cmd), stdout=fh, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                             env=self.env, start_new_session=True)
+        fh.close()
+        mp = ManagedProcess(name, p, log)
+        self.procs.append(mp)
+        return mp
+
+    @staticmethod
+    def _signal_group(p: subprocess.Popen, sig: int) -> None:
+        try:
+            os.killpg(p.pid, sig)
+        except (ProcessLookupError, PermissionError):
+            pass
+
+    def stop(self, mp: ManagedProcess, grace: float = 5.0) -> int | None:
+        """SIGINT, then SIGTERM, then SIGKILL the process group; return the exit code."""
+        p = mp.popen
+        for sig, wait in ((signal.SIGINT, grace), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
+            if p.poll() is not None:
+                break
+            self._signal_group(p, sig)
+            try:
+                p.wait(timeout=wait)
+            except subprocess.TimeoutExpired:
+                continue
+        # children the node left behind in its group
+        self._signal_group(p, signal.SIGKILL)
+        return p.poll()
+
+    def close(self) -> None:
+        for mp in reversed(self.procs):
+            self.stop(mp)
+        if self._own_domain:
+            self.domain.release()
+
+    def __enter__(self) -> "ProcessGraph":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

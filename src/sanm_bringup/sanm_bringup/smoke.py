@@ -1,0 +1,39 @@
+"""Smoke node: answers every RunStatus on ``ping`` with one on ``pong``.
+
+The smallest real node of the project; ``make demo`` used it before the
+graph existed, and tests use it to check ``ros2 run`` across processes.
+"""
+from __future__ import annotations
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+from sanm_msgs.msg import RunStatus
+
+
+class SmokeNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__("sanm_smoke", **kwargs)
+        self.pub = self.create_publisher(RunStatus, "pong", 10)
+        self.create_subscription(RunStatus, "ping", self._on_ping, 10)
+
+    def _on_ping(self, msg: RunStatus) -> None:
+        msg.message = "pong:" + msg.message
+        self.pub.publish(msg)
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    node = SmokeNode()
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

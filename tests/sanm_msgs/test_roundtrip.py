@@ -1,0 +1,96 @@
+"""Every sanm_msgs type round-trips through CDR and through a real
+publisher/subscriber pair, with every field filled with non-default values."""
+from __future__ import annotations
+
+import importlib
+import random
+
+import pytest
+
+MSG_NAMES = ["CableState", "QuadrotorState", "SystemState", "PayloadWrenchCommand",
+             "SanmDiagnostics", "CableSetpoint", "CableSetpoints", "QuadrotorCommand",
+             "Disturbances", "RunStatus"]
+
+
+def msg_class(name):
+    return getattr(importlib.import_module("sanm_msgs.msg"), name)
+
+
+def fill(msg, rng: random.Random, depth: int = 0):
+    """Set every field of ``msg`` to a random non-default value (recursively)."""
+    for field, slot in zip(msg.get_fields_and_field_types(), msg.SLOT_TYPES):
+        setattr(msg, field, _value(slot, getattr(msg, field), rng, depth))
+    return msg
+
+
+def _value(slot, current, rng, depth):
+    from rosidl_parser.definition import (AbstractNestedType, Array, BasicType, NamespacedType,
+                                          AbstractString)
+    if isinstance(slot, AbstractNestedType):
+        n = slot.size if isinstance(slot, Array) else rng.randint(1, 4)
+        vals = [_value(slot.value_type, None, rng, depth + 1) for _ in range(n)]
+        if isinstance(slot.value_type, BasicType) and isinstance(slot, Array):
+            current[:] = vals
+            return current
+        return vals
+    if isinstance(slot, BasicType):
+        t = slot.typename
+        if t in ("double", "float"):
+            return rng.uniform(-1e3, 1e3) if t == "double" else float(rng.randint(-1000, 1000)) / 4
+        if t == "boolean":
+            return True
+        if t.startswith("uint") or t in ("octet", "uint8"):
+            return rng.randint(1, 200)
+        if t.startswith("int"):
+            return rng.randint(-100, 100)
+        raise AssertionError(f"unhandled basic type {t}")
+    if isinstance(slot, AbstractString):
+        return "s%d" % rng.randint(0, 10 ** 6)
+    if isinstance(slot, NamespacedType):
+        mod = importlib.import_module(".".join(slot.namespaces))
+        sub = getattr(mod, slot.name)()
+        if slot.namespaces[0] == "builtin_interfaces":
+            sub.sec, sub.nanosec = rng.randint(1, 10 ** 6), rng.randint(0, 999_999_999)
+            return sub
+        if slot.name == "Quaternion":
+            sub.x, sub.y, sub.z, sub.w = 0.5, -0.5, 0.5, 0.5
+            return sub
+        return fill(sub, rng, depth + 1)
+    raise AssertionError(f"unhandled slot {slot!r}")
+
+
+@pytest.mark.parametrize("name", MSG_NAMES)
+def test_cdr_roundtrip(name):
+    from rclpy.serialization import deserialize_message, serialize_message
+    cls = msg_class(name)
+    msg = fill(cls(), random.Random(name))
+    assert msg != cls(), "filler left the message at its defaults"
+    back = deserialize_message(serialize_message(msg), cls)
+    assert back == msg
+
+
+def test_pubsub_roundtrip(ros_graph):
+    """All types through real publishers/subscribers on one private domain."""
+    from rclpy.node import Node
+    from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
+
+    qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
+    pub_node = ros_graph.add(Node, "roundtrip_pub")
+    sub_node = ros_graph.add(Node, "roundtrip_sub")
+    sent, got, pubs = {}, {}, {}
+    for name in MSG_NAMES:
+        cls = msg_class(name)
+        sent[name] = fill(cls(), random.Random("pub" + name))
+        pubs[name] = pub_node.create_publisher(cls, f"/rt/{name}", qos)
+        sub_node.create_subscription(cls, f"/rt/{name}", lambda m, n=name: got.setdefault(n, m), qos)
+    assert ros_graph.spin_until(lambda: all(p.get_subscription_count() == 1 for p in pubs.values()), 10.0)
+
+    def publish_missing():
+        for name, p in pubs.items():
+            if name not in got:
+                p.publish(sent[name])
+        return len(got) == len(MSG_NAMES)
+
+    assert ros_graph.spin_until(publish_missing, 10.0), f"missing: {set(MSG_NAMES) - set(got)}"
+    for name in MSG_NAMES:
+        assert got[name] == sent[name], name
