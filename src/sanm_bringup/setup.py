@@ -19,5 +19,8 @@ setup(
     entry_points={"console_scripts": [
         "recorder = sanm_bringup.recorder_node:main",
         "smoke = sanm_bringup.smoke:main",
+        "bag = sanm_bringup.bag_cli:main",
+        "run = sanm_bringup.run:main",
+        "demo = sanm_bringup.demo:main",
     ]},
 )

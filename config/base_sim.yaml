@@ -1,0 +1,57 @@
+# Plant, simulation and recording parameters shared by every scenario.
+# ROS 2 parameter file: every node takes what it needs from the one set, e.g.
+#   ros2 run cable_sim cable_sim_node --ros-args \
+#     --params-file config/base_sim.yaml --params-file config/base_controller.yaml \
+#     --params-file config/scenarios/group_b.yaml
+# Later files override earlier ones. Values marked "paper" are from
+# Sec. 5 of the seed paper; "project" values are our choices, justified in
+# docs/equations.md (controller side) and docs/scenarios.md (plant side).
+/**:
+  ros__parameters:
+    scenario:
+      name: "base"
+      description: "defaults shared by all scenarios"
+    sim:
+      control_rate: 400.0        # [Hz] paper: SANM runs at 400 Hz
+      duration: 30.0             # [s] project (paper figures span 30 s)
+      mode: "lockstep"           # lockstep | realtime
+      lockstep_timeout: 10.0     # [s wall] silent-vehicle timeout
+      resend_period: 0.25        # [s wall] resend state k while nobody answers (discovery)
+      start_delay: 0.5           # [s wall] settle after every expected subscriber appeared
+      min_state_subscribers: 0   # [-] wait for this many /system_state subscribers before step 0
+      odometry_decimation: 4     # [steps] nav_msgs/Odometry every 4 steps (100 Hz); 0 = off
+      status_decimation: 40      # [steps] /run_status every 40 steps (10 Hz) + on state change
+      qos_depth: 1000            # [-] KEEP_LAST depth of data topics (recorder never falls off)
+      linger: 0.5                # [s wall] keep publishing the final status before exiting
+      realtime:
+        latency: [0.0]           # [s] injected command latency per vehicle (one value = all)
+        loss: [0.0]              # [-] command loss probability per vehicle
+        seed: 1
+    plant:
+      n: 3                       # project default (Lee 2018 example; paper's conference version)
+      g: 9.81                    # [m/s^2]
+      m0: 1.0                    # [kg] real payload mass (Group A: = m0' of the paper)
+      J0: [0.125, 0.125, 0.16666666666666666]   # [kg m^2] diag, = J0' (paper)
+      # attachment points C_i in the payload body frame [m]: radius 1 m at 0, 120, 240 deg
+      # (project; closed-loop-findings: 0.5 m let Group C's moment zero a tension)
+      rho: [1.0, 0.0, 0.0,  -0.5, 0.8660254037844386, 0.0,  -0.5, -0.8660254037844386, 0.0]
+      l: [1.0, 1.0, 1.0]         # [m] cable lengths (project)
+      m: [1.0, 1.0, 1.0]         # [kg] quadrotor masses (= m_i', paper)
+      J: [0.04, 0.04, 0.08,  0.04, 0.04, 0.08,  0.04, 0.04, 0.08]   # [kg m^2] diag (= J_i', paper)
+      physics_dt: 0.0005         # [s] 2 kHz fixed-step physics (project; 5 substeps per control period)
+      integrator: "ode3"         # ode3 (Bogacki-Shampine, the paper's Simulink ODE3) | rk4
+    initial:
+      mode: "on_reference"       # on_reference | hover (closed-loop-findings point 4)
+      x0: [0.0, 0.0, 1.0]        # [m] used by mode hover
+    disturbances:
+      payload_force: {type: "none"}
+      payload_moment: {type: "none"}
+      quad_force: {type: "none"}
+      quad_moment: {type: "none"}
+      phi_x: {type: "none"}
+      phi_r: {type: "none"}
+    recorder:
+      topics: [""]               # [""] = every topic of the graph
+      qos_depth: 10000
+      discovery_period: 0.1      # [s wall]
+      stop_on_done: true

@@ -1,0 +1,363 @@
+r"""True equations of motion of n quadrotors carrying a rigid body on rigid cables.
+
+Source: T. Lee, "Geometric Control of Quadrotor UAVs Transporting a
+Cable-Suspended Rigid Body", IEEE TCST 26(1), 2018, Sec. II (equations of
+motion) and Sec. III (the form with the attachment-point accelerations
+a_i); written here in ENU (z up, gravity -g e3) like the seed paper
+(sanm-centralized-transport.tex, Sec. 2.1). Unlike the paper's Eqs. 1-7
+this is the plant, not the controller-reduced model: the inputs are the
+quadrotor thrusts and moments, and the cable tensions follow from the
+constraints. Disturbances are the paper's (Sec. 2.1, Eqs. 1-2 and 6).
+
+Symbols (frames: inertial ENU ``I``, payload body ``B0``, quadrotor body ``Bi``)
+-----------------------------------------------------------------------------
+State (layout: :mod:`cable_sim.state`)
+  x0, v0 [m, m/s, I]; R0 [-, B0->I]; Omega0 = W0 [rad/s, B0];
+  q_i [-, I] unit vector quadrotor i -> C_i; omega_i = w_i [rad/s, I],
+  q_i_dot = omega_i x q_i; R_i [-, Bi->I]; Omega_i = W_i [rad/s, Bi].
+Inputs
+  f_i (n,) thrust along R_i e3 [N]; M_i (n,3) moment [N m, Bi].
+Disturbances (:class:`cable_sim.disturbances.Disturbances`)
+  Dx0 (3,) force on the payload [N, I]; DR0 (3,) moment on the payload
+  [N m, B0]; Dxi (n,3) force on quadrotor i [N, I]; DRi (n,3) moment on
+  quadrotor i [N m, Bi]; phi_x (3,) [m/s^2, I], phi_R (3,) [rad/s^2, B0].
+Parameters (:class:`cable_sim.params.PlantParams`)
+  g [m/s^2], m0 [kg], J0 [kg m^2, B0], rho_i [m, B0], l_i [m], m_i [kg],
+  J_i [kg m^2, Bi].
+Outputs
+  T_i (n,) cable tension [N], > 0 when taut (the force of cable i is
+  +T_i q_i on quadrotor i and -T_i q_i on the payload); x0_ddot [m/s^2, I];
+  Omega0_dot [rad/s^2, B0]; xi_ddot (n,3) [m/s^2, I]; omega_i_dot [rad/s^2, I];
+  Omega_i_dot [rad/s^2, Bi].
+
+Derivation
+----------
+Kinematics: x_i = x0 + R0 rho_i - l_i q_i, R0_dot = R0 [Omega0]x,
+R_i_dot = R_i [Omega_i]x, q_i_dot = omega_i x q_i. The acceleration of C_i
+plus gravity (Lee's a_i, paper Sec. 2.1) is
+
+    a_i = x0_ddot + g e3 + R0 [Omega0]x^2 rho_i - R0 [rho_i]x Omega0_dot.
+
+Quadrotor i (Newton), with u_i = f_i R_i e3 + Dxi the non-gravity,
+non-cable force::
+
+    m_i xi_ddot = u_i - m_i g e3 + T_i q_i,
+    xi_ddot     = a_i - g e3 - l_i q_i_ddot,
+    q_i_ddot    = omega_i_dot x q_i + omega_i x q_i_dot.
+
+Its component along q_i (q_i . q_i_ddot = -|q_i_dot|^2) gives the tension
+
+    T_i = m_i q_i . a_i + m_i l_i |q_i_dot|^2 - q_i . u_i,              (T)
+
+and its component normal to q_i (q_i x q_i_ddot = omega_i_dot) gives the
+cable dynamics (paper Eq. 5 with the thrust written out)
+
+    omega_i_dot = (1/l_i) q_i x a_i - 1/(m_i l_i) q_i x u_i.           (W)
+
+Payload (Newton-Euler; phi_x, phi_R enter as the paper's Eqs. 1-2 write
+them, i.e. as an equivalent force m0 phi_x and moment J0 phi_R, so the
+cables react to them)::
+
+    m0 x0_ddot = Dx0 + m0 phi_x - m0 g e3 - sum_i T_i q_i,
+    J0 Omega0_dot = DR0 + J0 phi_R - Omega0 x J0 Omega0 - sum_i T_i r_i,
+
+with d_i = R0^T q_i and r_i = rho_i x d_i [m, B0]. Since
+q_i . R0 [rho_i]x Omega0_dot = -r_i . Omega0_dot, (T) reads
+T_i = m_i G_i . (x0_ddot, Omega0_dot) + b_i with G_i = (q_i, r_i) and
+
+    b_i = m_i q_i . (g e3 + R0 [Omega0]x^2 rho_i) + m_i l_i |q_i_dot|^2 - q_i . u_i.
+
+Substituting into the payload equations gives ONE symmetric positive
+definite 6x6 solve (Lee 2018's coupled payload equations)::
+
+    (diag(m0 I, J0) + sum_i m_i G_i G_i^T) (x0_ddot, Omega0_dot)
+        = (Dx0 + m0 phi_x - m0 g e3, DR0 + J0 phi_R - Omega0 x J0 Omega0)
+          - sum_i b_i G_i,
+
+then T_i from (T), omega_i_dot from (W), and the quadrotor attitude
+(paper Eqs. 6-7): J_i Omega_i_dot = M_i - Omega_i x J_i Omega_i + DRi.
+The model is two-sided: T_i < 0 means a real cable would be slack.
+
+Implementation
+--------------
+The kernel :func:`eval_kernel` is scalar numba code (``@njit(cache=True)``)
+because small numpy calls cost ~1 us each. The first call in a fresh
+checkout compiles the kernels (a few seconds); later processes load them
+from numba's cache (``__pycache__`` beside this file). Without numba the
+same code runs as plain (slow) Python.
+"""
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .params import PlantParams
+from .state import PlantState, state_size
+
+try:  # numba is a pinned requirement; the fallback only keeps the code importable
+    from numba import njit
+except ImportError:  # pragma: no cover
+    def njit(*args, **kwargs):
+        if args and callable(args[0]):
+            return args[0]
+        return lambda fn: fn
+
+
+@njit(cache=True)
+def _chol_solve6(A, b):
+    """Solve A z = b in place (z -> b) for the 6x6 SPD matrix A (A overwritten)."""
+    for j in range(6):
+        s = A[j, j]
+        for k in range(j):
+            s -= A[j, k] * A[j, k]
+        d = np.sqrt(s)
+        A[j, j] = d
+        for i in range(j + 1, 6):
+            s = A[i, j]
+            for k in range(j):
+                s -= A[i, k] * A[j, k]
+            A[i, j] = s / d
+    for i in range(6):          # forward: L y = b
+        s = b[i]
+        for k in range(i):
+            s -= A[i, k] * b[k]
+        b[i] = s / A[i, i]
+    for i in range(5, -1, -1):  # backward: L^T z = y
+        s = b[i]
+        for k in range(i + 1, 6):
+            s -= A[k, i] * b[k]
+        b[i] = s / A[i, i]
+
+
+@njit(cache=True)
+def eval_kernel(y, f, M, Dx0, DR0, Dxi, DRi, phx, phr,
+                g, m0, J0, rho, l, m, J, Jinv, dy, T, acc, xdd):
+    """State derivative and tensions (see module docstring).
+
+    In: y (18+18n,) state; f (n,) [N]; M (n,3) [N m, Bi]; Dx0 (3,) [N, I];
+    DR0 (3,) [N m, B0]; Dxi (n,3) [N, I]; DRi (n,3) [N m, Bi]; phx (3,)
+    [m/s^2, I]; phr (3,) [rad/s^2, B0]; params as in :class:`PlantParams`.
+    Out (written in place): dy (18+18n,) derivative; T (n,) tensions [N];
+    acc (6,) = (x0_ddot [m/s^2, I], Omega0_dot [rad/s^2, B0]);
+    xdd (n,3) quadrotor accelerations [m/s^2, I].
+    """
+    n = l.shape[0]
+    oq = 18
+    ow = oq + 3 * n
+    oR = ow + 3 * n
+    oW = oR + 9 * n
+    w0x, w0y, w0z = y[15], y[16], y[17]
+
+    # payload kinematics: x0_dot = v0, R0_dot = R0 [W0]x (row_r x W0, row-major)
+    for k in range(3):
+        dy[k] = y[3 + k]
+    for r in range(3):
+        a, b, c = y[6 + 3 * r], y[7 + 3 * r], y[8 + 3 * r]
+        dy[6 + 3 * r] = b * w0z - c * w0y
+        dy[7 + 3 * r] = c * w0x - a * w0z
+        dy[8 + 3 * r] = a * w0y - b * w0x
+
+    # payload external wrench (no cables)
+    A = np.zeros((6, 6))
+    z = np.empty(6)
+    jw0 = J0[0, 0] * w0x + J0[0, 1] * w0y + J0[0, 2] * w0z
+    jw1 = J0[1, 0] * w0x + J0[1, 1] * w0y + J0[1, 2] * w0z
+    jw2 = J0[2, 0] * w0x + J0[2, 1] * w0y + J0[2, 2] * w0z
+    for k in range(3):
+        A[k, k] = m0
+        z[k] = Dx0[k] + m0 * phx[k]
+        z[3 + k] = DR0[k] + J0[k, 0] * phr[0] + J0[k, 1] * phr[1] + J0[k, 2] * phr[2]
+        for c in range(3):
+            A[3 + k, 3 + c] = J0[k, c]
+    z[2] -= m0 * g
+    z[3] -= w0y * jw2 - w0z * jw1
+    z[4] -= w0z * jw0 - w0x * jw2
+    z[5] -= w0x * jw1 - w0y * jw0
+
+    # per-cable terms: G_i = (q_i, r_i), b_i; keep u_i and c_i for after the solve
+    G = np.empty((n, 6))
+    bb = np.empty(n)
+    U = np.empty((n, 3))
+    Cc = np.empty((n, 3))
+    for i in range(n):
+        qx, qy, qz = y[oq + 3 * i], y[oq + 3 * i + 1], y[oq + 3 * i + 2]
+        wx, wy, wz = y[ow + 3 * i], y[ow + 3 * i + 1], y[ow + 3 * i + 2]
+        base = oR + 9 * i
+        ux = f[i] * y[base + 2] + Dxi[i, 0]     # thrust along b3 = R_i e3 (column 2)
+        uy = f[i] * y[base + 5] + Dxi[i, 1]
+        uz = f[i] * y[base + 8] + Dxi[i, 2]
+        # d = R0^T q (payload body)
+        dx = y[6] * qx + y[9] * qy + y[12] * qz
+        dyy = y[7] * qx + y[10] * qy + y[13] * qz
+        dz = y[8] * qx + y[11] * qy + y[14] * qz
+        px, py, pz = rho[i, 0], rho[i, 1], rho[i, 2]
+        rx = py * dz - pz * dyy
+        ry = pz * dx - px * dz
+        rz = px * dyy - py * dx
+        # centripetal part of the C_i acceleration: R0 (W0 x (W0 x rho))
+        sx = w0y * pz - w0z * py
+        sy = w0z * px - w0x * pz
+        sz = w0x * py - w0y * px
+        tx = w0y * sz - w0z * sy
+        ty = w0z * sx - w0x * sz
+        tz = w0x * sy - w0y * sx
+        cx = y[6] * tx + y[7] * ty + y[8] * tz
+        cy = y[9] * tx + y[10] * ty + y[11] * tz
+        cz = y[12] * tx + y[13] * ty + y[14] * tz
+        # |q_dot|^2 = |w x q|^2 (robust to a residual component of w along q)
+        vx = wy * qz - wz * qy
+        vy = wz * qx - wx * qz
+        vz = wx * qy - wy * qx
+        qd2 = vx * vx + vy * vy + vz * vz
+        mi = m[i]
+        bi = (mi * (qx * cx + qy * cy + qz * (cz + g)) + mi * l[i] * qd2
+              - (qx * ux + qy * uy + qz * uz))
+        Gi = G[i]
+        Gi[0], Gi[1], Gi[2], Gi[3], Gi[4], Gi[5] = qx, qy, qz, rx, ry, rz
+        for a in range(6):
+            z[a] -= bi * Gi[a]
+            for c in range(6):
+                A[a, c] += mi * Gi[a] * Gi[c]
+        bb[i] = bi
+        U[i, 0], U[i, 1], U[i, 2] = ux, uy, uz
+        Cc[i, 0], Cc[i, 1], Cc[i, 2] = cx, cy, cz
+
+    _chol_solve6(A, z)
+    ax, ay, az = z[0], z[1], z[2]
+    ex, ey, ez = z[3], z[4], z[5]
+    for k in range(6):
+        acc[k] = z[k]
+    dy[3], dy[4], dy[5] = ax, ay, az
+    dy[15], dy[16], dy[17] = ex, ey, ez
+
+    for i in range(n):
+        Gi = G[i]
+        T[i] = m[i] * (Gi[0] * ax + Gi[1] * ay + Gi[2] * az
+                       + Gi[3] * ex + Gi[4] * ey + Gi[5] * ez) + bb[i]
+        qx, qy, qz = Gi[0], Gi[1], Gi[2]
+        wx, wy, wz = y[ow + 3 * i], y[ow + 3 * i + 1], y[ow + 3 * i + 2]
+        px, py, pz = rho[i, 0], rho[i, 1], rho[i, 2]
+        # R0 (Omega0_dot x rho)
+        sx = ey * pz - ez * py
+        sy = ez * px - ex * pz
+        sz = ex * py - ey * px
+        aix = ax + Cc[i, 0] + y[6] * sx + y[7] * sy + y[8] * sz
+        aiy = ay + Cc[i, 1] + y[9] * sx + y[10] * sy + y[11] * sz
+        aiz = az + g + Cc[i, 2] + y[12] * sx + y[13] * sy + y[14] * sz
+        # (W): omega_dot = q x (a_i - u_i / m_i) / l_i
+        hx = aix - U[i, 0] / m[i]
+        hy = aiy - U[i, 1] / m[i]
+        hz = aiz - U[i, 2] / m[i]
+        il = 1.0 / l[i]
+        odx = (qy * hz - qz * hy) * il
+        ody = (qz * hx - qx * hz) * il
+        odz = (qx * hy - qy * hx) * il
+        vx = wy * qz - wz * qy          # q_dot = w x q
+        vy = wz * qx - wx * qz
+        vz = wx * qy - wy * qx
+        dy[oq + 3 * i], dy[oq + 3 * i + 1], dy[oq + 3 * i + 2] = vx, vy, vz
+        dy[ow + 3 * i], dy[ow + 3 * i + 1], dy[ow + 3 * i + 2] = odx, ody, odz
+        # xi_ddot = a_i - g e3 - l (omega_dot x q + w x q_dot)
+        qddx = (ody * qz - odz * qy) + (wy * vz - wz * vy)
+        qddy = (odz * qx - odx * qz) + (wz * vx - wx * vz)
+        qddz = (odx * qy - ody * qx) + (wx * vy - wy * vx)
+        xdd[i, 0] = aix - l[i] * qddx
+        xdd[i, 1] = aiy - l[i] * qddy
+        xdd[i, 2] = aiz - g - l[i] * qddz
+
+        # quadrotor attitude: R_dot = R [W]x, J W_dot = M - W x J W + DRi
+        base = oR + 9 * i
+        Wx, Wy, Wz = y[oW + 3 * i], y[oW + 3 * i + 1], y[oW + 3 * i + 2]
+        for r in range(3):
+            a, b, c = y[base + 3 * r], y[base + 3 * r + 1], y[base + 3 * r + 2]
+            dy[base + 3 * r] = b * Wz - c * Wy
+            dy[base + 3 * r + 1] = c * Wx - a * Wz
+            dy[base + 3 * r + 2] = a * Wy - b * Wx
+        Ji = J[i]
+        j0 = Ji[0, 0] * Wx + Ji[0, 1] * Wy + Ji[0, 2] * Wz
+        j1 = Ji[1, 0] * Wx + Ji[1, 1] * Wy + Ji[1, 2] * Wz
+        j2 = Ji[2, 0] * Wx + Ji[2, 1] * Wy + Ji[2, 2] * Wz
+        tq0 = M[i, 0] + DRi[i, 0] - (Wy * j2 - Wz * j1)
+        tq1 = M[i, 1] + DRi[i, 1] - (Wz * j0 - Wx * j2)
+        tq2 = M[i, 2] + DRi[i, 2] - (Wx * j1 - Wy * j0)
+        Ki = Jinv[i]
+        for k in range(3):
+            dy[oW + 3 * i + k] = Ki[k, 0] * tq0 + Ki[k, 1] * tq1 + Ki[k, 2] * tq2
+
+
+# ---------------------------------------------------------------------------
+# Python-level API
+# ---------------------------------------------------------------------------
+
+def _dist_arrays(dist: Any, n: int) -> tuple[np.ndarray, ...]:
+    """(Dx0, DR0, Dxi, DRi, phi_x, phi_R) as float64 arrays; None -> zeros."""
+    if dist is None:
+        z3 = np.zeros(3)
+        zn = np.zeros((n, 3))
+        return z3, z3, zn, zn, z3, z3
+    c = lambda a, shp: np.ascontiguousarray(np.broadcast_to(np.asarray(a, dtype=np.float64), shp))
+    return (c(dist.payload_force, (3,)), c(dist.payload_moment, (3,)),
+            c(dist.quad_force, (n, 3)), c(dist.quad_moment, (n, 3)),
+            c(dist.phi_x, (3,)), c(dist.phi_r, (3,)))
+
+
+def _run(y, f, M, dist, params: PlantParams):
+    n = params.n
+    y = y.pack() if isinstance(y, PlantState) else np.ascontiguousarray(y, dtype=np.float64)
+    if y.shape != (state_size(n),):
+        raise ValueError(f"state vector must have shape ({state_size(n)},), got {y.shape}")
+    f = np.ascontiguousarray(np.broadcast_to(np.asarray(f, dtype=np.float64), (n,)))
+    M = np.ascontiguousarray(np.broadcast_to(np.asarray(M, dtype=np.float64), (n, 3)))
+    dy = np.empty_like(y)
+    T = np.empty(n)
+    acc = np.empty(6)
+    xdd = np.empty((n, 3))
+    eval_kernel(y, f, M, *_dist_arrays(dist, n), params.g, params.m0, params.J0,
+                params.rho, params.l, params.m, params.J, params.J_inv, dy, T, acc, xdd)
+    return dy, T, acc, xdd
+
+
+def derivative(y, f, M, dist, params: PlantParams) -> np.ndarray:
+    """State derivative dy/dt of the true plant.
+
+    y: flat state (18+18n,) in the :mod:`cable_sim.state` layout (or a
+    PlantState); f (n,) thrusts [N]; M (n,3) moments [N m, quadrotor body];
+    dist: a :class:`~cable_sim.disturbances.Disturbances` (or None for
+    none); params: :class:`PlantParams`. Returns dy (18+18n,) in the same
+    layout: (v0, x0_ddot, R0_dot, Omega0_dot, q_dot, omega_dot, R_dot,
+    Omega_dot). Equations: module docstring.
+    """
+    return _run(y, f, M, dist, params)[0]
+
+
+def accelerations(y, f, M, dist, params: PlantParams) -> dict:
+    """Derivative plus the constraint quantities.
+
+    Returns a dict: ``dy`` (18+18n,); ``tensions`` (n,) [N] (> 0 taut);
+    ``x0_ddot`` (3,) [m/s^2, inertial]; ``W0_dot`` (3,) Omega0_dot
+    [rad/s^2, payload body]; ``x_ddot`` (n,3) quadrotor accelerations
+    [m/s^2, inertial]; ``w_dot`` (n,3) cable angular accelerations
+    [rad/s^2, inertial]; ``W_dot`` (n,3) quadrotor angular accelerations
+    [rad/s^2, quadrotor body].
+    """
+    dy, T, acc, xdd = _run(y, f, M, dist, params)
+    n = params.n
+    ow = 18 + 3 * n
+    oW = 18 + 15 * n
+    return {"dy": dy, "tensions": T, "x0_ddot": acc[:3].copy(), "W0_dot": acc[3:].copy(),
+            "x_ddot": xdd, "w_dot": dy[ow:ow + 3 * n].reshape(n, 3).copy(),
+            "W_dot": dy[oW:oW + 3 * n].reshape(n, 3).copy()}
+
+
+def energy(state: PlantState, params: PlantParams) -> float:
+    """Total mechanical energy [J]: kinetic (payload translation and rotation,
+    quadrotor translation and rotation) plus gravitational potential, zero
+    at z = 0. Conserved with zero thrust, zero moments and no disturbance."""
+    ke0 = 0.5 * params.m0 * state.v0 @ state.v0 + 0.5 * state.W0 @ params.J0 @ state.W0
+    vi = state.quad_velocities(params)
+    xi = state.quad_positions(params)
+    ke = 0.5 * np.sum(params.m * np.sum(vi * vi, axis=1))
+    ke += 0.5 * np.einsum("ni,nij,nj->", state.W, params.J, state.W)
+    pe = params.g * (params.m0 * state.x0[2] + np.sum(params.m * xi[:, 2]))
+    return float(ke0 + ke + pe)

@@ -1,0 +1,178 @@
+"""Fixed-step explicit Runge-Kutta integration on the plant's manifold.
+
+Methods (Butcher tableaus below):
+
+* ``'ode3'`` - Bogacki-Shampine 3rd order (P. Bogacki, L. F. Shampine,
+  Appl. Math. Lett. 2(4), 1989), the fixed-step solver of the paper's
+  Simulink runs (Sec. 5, "ODE3 Bogacki-Shampine"): 3 derivative evaluations
+  per step (the 4th, FSAL stage only serves the error estimate of the
+  variable-step ode23 and is not used here).
+* ``'rk4'`` - classic 4th order Runge-Kutta: 4 evaluations per step.
+
+The state is integrated in its embedding (R as 9 numbers, q as 3) and
+re-projected after every step: R0, R_i onto SO(3) (polar factor, by
+Newton-Schulz iteration - the same matrix as the SVD projection of
+``sanm_common.so3.project_so3`` for a nearly orthogonal input), q_i onto S^2,
+and the component of omega_i along q_i removed. The projection error is
+of the order of the local truncation error, so the method order is kept.
+
+Inputs are held (zero-order hold) over the step; disturbances are given as
+a table with one row per stage evaluation, at times ``t_k + c_j h``
+(see :func:`stage_times`).
+
+Numba: kernels are ``@njit(cache=True)`` (see :mod:`cable_sim.dynamics`).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .dynamics import eval_kernel, njit
+from .params import PlantParams
+
+# Butcher tableaus (A strictly lower triangular, b weights, c nodes)
+_BS3 = (np.array([[0.0, 0.0, 0.0],
+                  [1.0 / 2.0, 0.0, 0.0],
+                  [0.0, 3.0 / 4.0, 0.0]]),
+        np.array([2.0 / 9.0, 1.0 / 3.0, 4.0 / 9.0]),
+        np.array([0.0, 1.0 / 2.0, 3.0 / 4.0]))
+_RK4 = (np.array([[0.0, 0.0, 0.0, 0.0],
+                  [1.0 / 2.0, 0.0, 0.0, 0.0],
+                  [0.0, 1.0 / 2.0, 0.0, 0.0],
+                  [0.0, 0.0, 1.0, 0.0]]),
+        np.array([1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0]),
+        np.array([0.0, 1.0 / 2.0, 1.0 / 2.0, 1.0]))
+TABLEAUS = {"ode3": _BS3, "rk4": _RK4}
+for _tab in TABLEAUS.values():
+    for _a in _tab:
+        _a.flags.writeable = False
+
+# Newton-Schulz polar iteration: stop when ||X^T X - I||_max is at rounding
+# level; from the O(h^p) drift of one step two iterations normally suffice,
+# the cap only guards against a state far off SO(3) (a blown-up step).
+_ORTHO_TOL = 8.0 * np.finfo(np.float64).eps
+_ORTHO_MAX_ITER = 20
+
+
+def stage_nodes(method: str) -> np.ndarray:
+    """c_j of the method (fractions of the step at which stages are evaluated)."""
+    return TABLEAUS[method][2]
+
+
+def stage_times(t: float, h: float, nsteps: int, method: str) -> np.ndarray:
+    """(nsteps*stages,) times t + (k + c_j) h of every stage evaluation, in
+    the row order the kernels read the disturbance table."""
+    c = stage_nodes(method)
+    return (t + (np.arange(nsteps)[:, None] + c[None, :]) * h).reshape(-1)
+
+
+@njit(cache=True)
+def _orthonormalize(y, base):
+    """Polar factor of the row-major 3x3 block y[base:base+9], in place."""
+    X = np.empty((3, 3))
+    for r in range(3):
+        for c in range(3):
+            X[r, c] = y[base + 3 * r + c]
+    S = np.empty((3, 3))
+    for _ in range(_ORTHO_MAX_ITER):
+        err = 0.0
+        for r in range(3):            # S = X^T X - I
+            for c in range(3):
+                s = X[0, r] * X[0, c] + X[1, r] * X[1, c] + X[2, r] * X[2, c]
+                if r == c:
+                    s -= 1.0
+                S[r, c] = s
+                err = max(err, abs(s))
+        if err <= _ORTHO_TOL:
+            break
+        Y = np.empty((3, 3))          # X <- X (3I - X^T X)/2 = X (I - S/2)
+        for r in range(3):
+            for c in range(3):
+                Y[r, c] = X[r, c] - 0.5 * (X[r, 0] * S[0, c] + X[r, 1] * S[1, c]
+                                           + X[r, 2] * S[2, c])
+        X = Y
+    for r in range(3):
+        for c in range(3):
+            y[base + 3 * r + c] = X[r, c]
+
+
+@njit(cache=True)
+def reproject_kernel(y, n):
+    """Project the flat state onto SO(3) x S^2 (in place); see module docstring."""
+    _orthonormalize(y, 6)
+    oq = 18
+    ow = oq + 3 * n
+    oR = ow + 3 * n
+    for i in range(n):
+        _orthonormalize(y, oR + 9 * i)
+        a = oq + 3 * i
+        nq = np.sqrt(y[a] ** 2 + y[a + 1] ** 2 + y[a + 2] ** 2)
+        for k in range(3):
+            y[a + k] /= nq
+        b = ow + 3 * i
+        wq = y[b] * y[a] + y[b + 1] * y[a + 1] + y[b + 2] * y[a + 2]
+        for k in range(3):
+            y[b + k] -= wq * y[a + k]
+
+
+@njit(cache=True)
+def integrate_kernel(y, h, nsteps, tabA, tabB, f, M, Dx0, DR0, Dxi, DRi, phx, phr,
+                     g, m0, J0, rho, l, m, J, Jinv):
+    """Advance y (in place) by nsteps fixed steps of size h [s].
+
+    Disturbance tables have one row per stage evaluation (row k*S + j is
+    stage j of step k, S = len(tabB)). Returns the minimum cable tension
+    [N] over the first-stage evaluations, i.e. over the states at the
+    start of every step."""
+    S = tabB.shape[0]
+    N = y.shape[0]
+    n = l.shape[0]
+    K = np.empty((S, N))
+    ys = np.empty(N)
+    T = np.empty(n)
+    acc = np.empty(6)
+    xdd = np.empty((n, 3))
+    tmin = np.inf
+    for k in range(nsteps):
+        for j in range(S):
+            for p in range(N):
+                s = y[p]
+                for q in range(j):
+                    s += h * tabA[j, q] * K[q, p]
+                ys[p] = s
+            row = k * S + j
+            eval_kernel(ys, f, M, Dx0[row], DR0[row], Dxi[row], DRi[row], phx[row], phr[row],
+                        g, m0, J0, rho, l, m, J, Jinv, K[j], T, acc, xdd)
+            if j == 0:
+                for i in range(n):
+                    tmin = min(tmin, T[i])
+        for p in range(N):
+            s = 0.0
+            for j in range(S):
+                s += tabB[j] * K[j, p]
+            y[p] += h * s
+        reproject_kernel(y, n)
+    return tmin
+
+
+def zero_tables(rows: int, n: int) -> tuple[np.ndarray, ...]:
+    """Disturbance tables of zeros: (Dx0, DR0, Dxi, DRi, phi_x, phi_R)."""
+    z3 = np.zeros((rows, 3))
+    zn = np.zeros((rows, n, 3))
+    return z3, z3, zn, zn, z3, z3
+
+
+def integrate(y: np.ndarray, h: float, nsteps: int, f: np.ndarray, M: np.ndarray,
+              tables: tuple[np.ndarray, ...] | None, params: PlantParams,
+              method: str | None = None) -> float:
+    """Advance the flat state y IN PLACE by nsteps steps of h [s] with f (n,),
+    M (n,3) held. tables: disturbance tables as from
+    :meth:`DisturbanceModel.tables` at :func:`stage_times` (None: none).
+    method defaults to ``params.integrator``. Returns the minimum tension
+    over the step-start states [N]. Inputs are trusted (see Plant.step)."""
+    method = params.integrator if method is None else method
+    A, b, _ = TABLEAUS[method]
+    if tables is None:
+        tables = zero_tables(nsteps * b.size, params.n)
+    return integrate_kernel(y, float(h), int(nsteps), A, b, f, M, *tables,
+                            params.g, params.m0, params.J0, params.rho, params.l,
+                            params.m, params.J, params.J_inv)

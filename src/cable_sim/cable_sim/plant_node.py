@@ -1,0 +1,288 @@
+"""cable_sim node: the plant (payload + n cables + n quadrotors) on ROS 2.
+
+Publishes every control period: ``/clock`` (it is the graph's clock),
+``/system_state`` (sanm_msgs/SystemState), ``/disturbances`` (ground truth),
+``/run_status``; and for standard tools ``/payload/odom`` and
+``/quad<i>/odom`` (nav_msgs/Odometry, every ``sim.odometry_decimation``
+steps). Subscribes ``/quad<i>/command`` (sanm_msgs/QuadrotorCommand), i = 1..n.
+
+Modes (``sim.mode``):
+* ``lockstep`` (default): publish the state of step k, wait for a command
+  stamped k from every quadrotor, integrate one control period, repeat.
+  Deterministic, independent of machine speed. While the graph is still
+  discovering itself the state of step k is resent every
+  ``sim.resend_period`` s (the controllers answer repeats idempotently).
+  A vehicle silent for ``sim.lockstep_timeout`` s stops the run with one
+  line naming the silent vehicles and the step.
+* ``realtime``: paced by the wall clock; zero-order hold on each vehicle's
+  latest command, with optional injected per-vehicle latency
+  ``sim.realtime.latency`` [s] and loss probability ``sim.realtime.loss``.
+
+Commands with NaN/inf, or whose vehicle_id does not match their topic, are
+rejected (logged) and the vehicle's last valid command is held.
+"""
+from __future__ import annotations
+
+import sys
+import time
+from collections import deque
+
+import numpy as np
+import rclpy
+from nav_msgs.msg import Odometry
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+
+from sanm_common import conversions as cv
+from sanm_common.config import section
+from sanm_common.errors import ConfigError, InputRejected
+from sanm_common.ros_params import node_params
+from sanm_msgs.msg import Disturbances as DisturbancesMsg
+from sanm_msgs.msg import QuadrotorCommand, RunStatus, SystemState
+
+from .plant import Plant, PlantDiverged
+from .run_config import PlantRunConfig, initial_state
+
+
+def data_qos(depth: int) -> QoSProfile:
+    """RELIABLE, KEEP_LAST(depth): a deep history so a slow recorder loses nothing."""
+    return QoSProfile(depth=depth, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE)
+
+
+class PlantNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__("cable_sim", automatically_declare_parameters_from_overrides=True,
+                         allow_undeclared_parameters=True, **kwargs)
+        # the plant *is* the clock: it never follows /clock itself
+        self.set_parameters([Parameter("use_sim_time", value=False)])
+        params = node_params(self)
+        self.cfg = PlantRunConfig.from_params(params)
+        state0 = initial_state(params, self.cfg)
+        self.plant = Plant.from_config(params, state=state0, t=0.0, control_period=self.cfg.period)
+        self.n = self.plant.params.n
+        self.scenario = str(params.get("scenario", {}).get("name", "unnamed"))
+        self.controller = "sanm" if params.get("sanm", {}).get("enabled", False) else "baseline"
+        qos = data_qos(self.cfg.qos_depth)
+        self.pub_clock = self.create_publisher(Clock, "/clock", qos)
+        self.pub_state = self.create_publisher(SystemState, "/system_state", qos)
+        self.pub_dist = self.create_publisher(DisturbancesMsg, "/disturbances", qos)
+        self.pub_status = self.create_publisher(RunStatus, "/run_status", qos)
+        self.pub_odom0 = self.create_publisher(Odometry, "/payload/odom", qos)
+        self.pub_odom = [self.create_publisher(Odometry, f"/quad{i + 1}/odom", qos) for i in range(self.n)]
+        for i in range(self.n):
+            self.create_subscription(QuadrotorCommand, f"/quad{i + 1}/command",
+                                     lambda m, i=i: self._on_command(i, m), qos)
+        f0, M0 = self.plant.outputs()["command"]
+        self.held_f, self.held_M = f0.copy(), M0.copy()   # last valid command per vehicle
+        self.k = 0
+        self.n_steps = int(round(self.cfg.duration / self.cfg.period))
+        self.got: dict[int, QuadrotorCommand] = {}
+        self.rejected = 0
+        self.done = False
+        self.failed = False
+        self.message = ""
+        self.t_wall0 = None
+        self.t_progress = time.monotonic()
+        self.t_sent = 0.0
+        self.started = False
+        self.rng = np.random.default_rng(self.cfg.rt_seed)
+        self.delayed: deque = deque()
+        if self.cfg.mode == "lockstep":
+            self.create_timer(self.cfg.resend_period / 4.0, self._lockstep_watchdog)
+        else:
+            self.create_timer(self.cfg.period, self._realtime_tick)
+        self.get_logger().info(f"scenario '{self.scenario}' ({self.controller}), n = {self.n}, "
+                               f"{self.cfg.mode} at {1.0 / self.cfg.period:.0f} Hz, {self.n_steps} steps")
+
+    # -- publishing --------------------------------------------------------
+    def _publish_step(self) -> None:
+        out = self.plant.outputs()
+        st = self.plant.state
+        t = self.plant.t
+        s = {"t": t, "step": self.k, "x0": st.x0, "v0": st.v0, "R0": st.R0, "W0": st.W0,
+             "q": st.q, "w": st.w, "T": out["tensions"], "xq": out["quad_positions"],
+             "vq": out["quad_velocities"], "R": st.R, "W": st.W}
+        self.pub_clock.publish(Clock(clock=cv.stamp(t)))
+        msg = cv.state_to_msg(s)
+        msg.min_tension = float(out["min_tension_step"])
+        msg.slack = bool(out["slack"])
+        self.pub_state.publish(msg)
+        d = out["disturbances"]
+        dm = DisturbancesMsg(step=self.k, payload_force=cv.vec(d.payload_force),
+                             payload_moment=cv.vec(d.payload_moment),
+                             quad_force=[cv.vec(v) for v in d.quad_force],
+                             quad_moment=[cv.vec(v) for v in d.quad_moment],
+                             phi_x=cv.vec(d.phi_x), phi_r=cv.vec(d.phi_r))
+        dm.header = msg.header
+        self.pub_dist.publish(dm)
+        if self.cfg.odometry_decimation and self.k % self.cfg.odometry_decimation == 0:
+            self._publish_odometry(msg, st)
+        if self.k % self.cfg.status_decimation == 0:
+            self._publish_status(RunStatus.STATE_RUNNING, out)
+        self.t_sent = time.monotonic()
+
+    def _publish_odometry(self, msg: SystemState, st) -> None:
+        o = Odometry()
+        o.header = msg.header
+        o.child_frame_id = "payload"
+        o.pose.pose = msg.payload_pose
+        o.twist.twist.linear = cv.vec(st.R0.T @ st.v0)   # Odometry twist is in the child frame
+        o.twist.twist.angular = msg.payload_twist.angular
+        self.pub_odom0.publish(o)
+        for i, qs in enumerate(msg.quadrotors):
+            o = Odometry()
+            o.header = msg.header
+            o.child_frame_id = f"quad{i + 1}"
+            o.pose.pose.position = qs.position
+            o.pose.pose.orientation = qs.orientation
+            o.twist.twist.linear = cv.vec(st.R[i].T @ cv.arr(qs.velocity))
+            o.twist.twist.angular = qs.angular_velocity
+            self.pub_odom[i].publish(o)
+
+    def _publish_status(self, state: int, out: dict | None = None) -> None:
+        out = out or self.plant.outputs()
+        rtf = 0.0
+        if self.t_wall0 is not None and time.monotonic() > self.t_wall0:
+            rtf = self.plant.t / (time.monotonic() - self.t_wall0)
+        m = RunStatus(step=self.k, state=state, scenario=self.scenario, controller=self.controller,
+                      sim_time=self.plant.t, duration=self.cfg.duration, real_time_factor=rtf,
+                      min_tension=float(out["min_tension_run"]), slack_seen=bool(out["slack_ever"]),
+                      rejected_commands=self.rejected, message=self.message)
+        m.header.stamp = cv.stamp(self.plant.t)
+        self.pub_status.publish(m)
+
+    # -- commands ----------------------------------------------------------
+    def _validate(self, i: int, m: QuadrotorCommand) -> bool:
+        vals = [m.thrust, m.moment.x, m.moment.y, m.moment.z]
+        if m.vehicle_id != i + 1:
+            why = f"vehicle_id {m.vehicle_id} on /quad{i + 1}/command"
+        elif not np.all(np.isfinite(vals)):
+            why = "non-finite thrust/moment"
+        else:
+            return True
+        self.rejected += 1
+        self.get_logger().warning(f"rejected command for quad{i + 1} at step {m.step}: {why}; "
+                                  "holding its last valid command")
+        return False
+
+    def _accept(self, i: int, m: QuadrotorCommand) -> None:
+        if self._validate(i, m):
+            self.held_f[i] = m.thrust
+            self.held_M[i] = cv.arr(m.moment)
+
+    def _on_command(self, i: int, m: QuadrotorCommand) -> None:
+        if self.done:
+            return
+        if self.cfg.mode == "realtime":
+            if self.rng.random() < self.cfg.rt_loss[i]:
+                return
+            self.delayed.append((time.monotonic() + self.cfg.rt_latency[i], i, m))
+            return
+        if m.step != self.k or i in self.got:
+            return        # a repeat of an answered step, or a stale one
+        self.got[i] = m
+        if len(self.got) == self.n:
+            for j, cmd in self.got.items():
+                self._accept(j, cmd)
+            self.got.clear()
+            self._advance()
+
+    # -- stepping ----------------------------------------------------------
+    def _advance(self) -> None:
+        try:
+            self.plant.step(self.plant.t, self.held_f, self.held_M)
+        except (InputRejected, PlantDiverged) as exc:
+            self._finish(failed=True, message=f"step {self.k}: {exc}")
+            return
+        self.k += 1
+        self.t_progress = time.monotonic()
+        if self.k >= self.n_steps:
+            self._publish_step()
+            self._finish(failed=False, message=f"completed {self.k} steps ({self.plant.t:.3f} s)")
+            return
+        self._publish_step()
+
+    def _begin(self) -> None:
+        self.started = True
+        self.t_wall0 = time.monotonic()
+        self.t_progress = self.t_wall0
+        self._publish_step()
+
+    def _ready_to_start(self) -> bool:
+        need = self.cfg.min_state_subscribers
+        return self.pub_state.get_subscription_count() >= need
+
+    def _lockstep_watchdog(self) -> None:
+        if self.done:
+            return
+        now = time.monotonic()
+        if not self.started:
+            if self._ready_to_start():
+                if self.cfg.start_delay > 0 and not hasattr(self, "_ready_at"):
+                    self._ready_at = now
+                if now - getattr(self, "_ready_at", now) >= self.cfg.start_delay:
+                    self._begin()
+            elif now - self.t_progress > self.cfg.lockstep_timeout:
+                self._finish(True, f"only {self.pub_state.get_subscription_count()} of "
+                                   f"{self.cfg.min_state_subscribers} subscribers of /system_state "
+                                   f"appeared within {self.cfg.lockstep_timeout} s")
+            return
+        if now - self.t_progress > self.cfg.lockstep_timeout:
+            silent = [f"quad{i + 1}" for i in range(self.n) if i not in self.got]
+            self._finish(True, f"lockstep timeout at step {self.k} (t = {self.plant.t:.4f} s): "
+                               f"no command from {', '.join(silent)} within {self.cfg.lockstep_timeout} s")
+        elif now - self.t_sent > self.cfg.resend_period:
+            self._publish_step()      # lost during discovery? the graph answers repeats
+
+    def _realtime_tick(self) -> None:
+        if self.done:
+            return
+        if not self.started:
+            if self._ready_to_start():
+                self._begin()
+            return
+        now = time.monotonic()
+        while self.delayed and self.delayed[0][0] <= now:
+            _, i, m = self.delayed.popleft()
+            self._accept(i, m)
+        self._advance()
+
+    def _finish(self, failed: bool, message: str) -> None:
+        self.done, self.failed, self.message = True, failed, message
+        if failed:
+            self.get_logger().error(message)
+        else:
+            self.get_logger().info(message)
+        self._publish_status(RunStatus.STATE_FAILED if failed else RunStatus.STATE_DONE)
+
+
+def main(args=None) -> int:
+    rclpy.init(args=args)
+    try:
+        node = PlantNode()
+    except ConfigError as exc:
+        print(f"cable_sim: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    code = 0
+    try:
+        while rclpy.ok() and not node.done:
+            rclpy.spin_once(node, timeout_sec=0.1)
+        code = 1 if node.failed else 0
+        # let the final status reach the recorder before the process goes
+        t_end = time.monotonic() + node.cfg.linger
+        while rclpy.ok() and time.monotonic() < t_end:
+            rclpy.spin_once(node, timeout_sec=0.05)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,116 @@
+"""Run-level settings of the plant node (scenario section ``sim``) and the
+initial state (section ``initial``). Pure Python: no rclpy.
+
+``sim`` keys (all required unless a default is named here in the table of
+config/base.yaml; every value lives in config/):
+  control_rate [Hz], duration [s], mode (lockstep|realtime),
+  lockstep_timeout [s wall], resend_period [s wall], start_delay [s wall],
+  min_state_subscribers [-], odometry_decimation [steps, 0 = off],
+  status_decimation [steps], qos_depth [-], linger [s wall],
+  realtime.latency (n) [s], realtime.loss (n) [-], realtime.seed.
+``initial.mode``: ``on_reference`` (payload on the reference at t = 0,
+moving with it, cables along the planned tension directions) or ``hover``
+(at rest at ``initial.x0`` [m, ENU], identity attitude).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping
+
+import numpy as np
+
+from sanm_common.config import require, section
+from sanm_common.errors import ConfigError
+
+from .initial import state_on_reference
+from .params import PlantParams
+
+
+def _positive(d: Mapping, key: str, where: str) -> float:
+    v = require(d, key, where)
+    try:
+        v = float(v)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{where}.{key} must be a number, got {v!r}") from None
+    if not np.isfinite(v) or v <= 0:
+        raise ConfigError(f"{where}.{key} must be > 0, got {v}")
+    return v
+
+
+def _nonneg_int(d: Mapping, key: str, where: str) -> int:
+    v = require(d, key, where)
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or v < 0 or int(v) != v:
+        raise ConfigError(f"{where}.{key} must be a non-negative integer, got {v!r}")
+    return int(v)
+
+
+@dataclass(frozen=True)
+class PlantRunConfig:
+    period: float
+    duration: float
+    mode: str
+    lockstep_timeout: float
+    resend_period: float
+    start_delay: float
+    min_state_subscribers: int
+    odometry_decimation: int
+    status_decimation: int
+    qos_depth: int
+    linger: float
+    rt_latency: np.ndarray
+    rt_loss: np.ndarray
+    rt_seed: int
+
+    @classmethod
+    def from_params(cls, params: Mapping) -> "PlantRunConfig":
+        sim = section(params, "sim")
+        n = int(require(section(params, "plant"), "n", "plant"))
+        mode = str(require(sim, "mode", "sim"))
+        if mode not in ("lockstep", "realtime"):
+            raise ConfigError(f"sim.mode must be 'lockstep' or 'realtime', got '{mode}'")
+        rt = sim.get("realtime", {}) or {}
+        lat = np.asarray(rt.get("latency", [0.0] * n), dtype=float).reshape(-1)
+        loss = np.asarray(rt.get("loss", [0.0] * n), dtype=float).reshape(-1)
+        if lat.size == 1:
+            lat = np.full(n, lat[0])
+        if loss.size == 1:
+            loss = np.full(n, loss[0])
+        if lat.size != n or not np.all(np.isfinite(lat)) or np.any(lat < 0):
+            raise ConfigError(f"sim.realtime.latency must be {n} non-negative values [s]")
+        if loss.size != n or np.any(loss < 0) or np.any(loss >= 1):
+            raise ConfigError(f"sim.realtime.loss must be {n} probabilities in [0, 1)")
+        status_dec = _nonneg_int(sim, "status_decimation", "sim")
+        if status_dec < 1:
+            raise ConfigError("sim.status_decimation must be >= 1")
+        return cls(
+            period=1.0 / _positive(sim, "control_rate", "sim"),
+            duration=_positive(sim, "duration", "sim"),
+            mode=mode,
+            lockstep_timeout=_positive(sim, "lockstep_timeout", "sim"),
+            resend_period=_positive(sim, "resend_period", "sim"),
+            start_delay=float(require(sim, "start_delay", "sim")),
+            min_state_subscribers=_nonneg_int(sim, "min_state_subscribers", "sim"),
+            odometry_decimation=_nonneg_int(sim, "odometry_decimation", "sim"),
+            status_decimation=status_dec,
+            qos_depth=max(1, _nonneg_int(sim, "qos_depth", "sim")),
+            linger=float(sim.get("linger", 0.5)),
+            rt_latency=lat, rt_loss=loss, rt_seed=int(rt.get("seed", 0)),
+        )
+
+
+def initial_state(params: Mapping, cfg: PlantRunConfig | None = None):
+    """The plant's state at t = 0 from the ``initial`` section (see module doc)."""
+    plant = PlantParams.from_dict(section(params, "plant"))
+    init = section(params, "initial")
+    mode = str(require(init, "mode", "initial"))
+    if mode == "on_reference":
+        from sanm_common.reference import Reference
+        r = Reference.from_dict(section(params, "reference")).evaluate(0.0)
+        return state_on_reference(plant, r["x"], r["v"], r["a"], r["R"], r["W"], r["W_dot"])
+    if mode == "hover":
+        x0 = np.asarray(require(init, "x0", "initial"), dtype=float)
+        if x0.shape != (3,) or not np.all(np.isfinite(x0)):
+            raise ConfigError("initial.x0 must be 3 finite values [m]")
+        z = np.zeros(3)
+        return state_on_reference(plant, x0, z, z, np.eye(3), z, z)
+    raise ConfigError(f"initial.mode must be 'on_reference' or 'hover', got '{mode}'")

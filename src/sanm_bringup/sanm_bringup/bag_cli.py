@@ -1,0 +1,127 @@
+"""Bag tools of sanm-transport (ros2cli's `ros2 bag` is not on PyPI):
+
+    ros2 run sanm_bringup bag info   BAG
+    ros2 run sanm_bringup bag play   BAG [--rate R] [--topics T ...]
+    ros2 run sanm_bringup bag report BAG [BAG ...] [--out DIR]
+
+(also ``python -m sanm_bringup.bag_cli ...``). Bad input - a missing bag, a
+bag of another project, a corrupt .mcap - gets one line on stderr and exit
+code 2; never a traceback.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from .bagio import BagError, custom_data, open_reader
+
+
+def cmd_info(a) -> int:
+    reader = open_reader(a.bag)
+    try:
+        meta = custom_data(reader)
+        dur = (reader.end_time - reader.start_time) * 1e-9 if reader.message_count else 0.0
+        print(f"bag:        {a.bag}")
+        print(f"scenario:   {meta.get('sanm.scenario', '?')}   controller: {meta.get('sanm.controller', '?')}")
+        print(f"revision:   {meta.get('sanm.git_revision', '?')}")
+        print(f"duration:   {dur:.3f} s (simulation time)   messages: {reader.message_count}")
+        print("topics:")
+        w = max((len(c.topic) for c in reader.connections), default=10)
+        for c in sorted(reader.connections, key=lambda c: c.topic):
+            print(f"  {c.topic:<{w}}  {c.msgcount:>8}  {c.msgtype}")
+    finally:
+        reader.close()
+    return 0
+
+
+def cmd_play(a) -> int:
+    """Republish the bag's messages (serialized, as recorded) on their topics,
+    paced by their log times (simulation time) divided by ``--rate``. /clock
+    comes from the bag, so nodes with use_sim_time follow the replay."""
+    import importlib
+
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.node import Node
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    if a.rate <= 0:
+        raise BagError(f"--rate must be > 0, got {a.rate}")
+    reader = open_reader(a.bag)
+    rclpy.init()
+    node = Node("sanm_bag_play")
+    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    pubs = {}
+    conns = [c for c in reader.connections if not a.topics or c.topic in a.topics]
+    for c in conns:
+        pkg, _, name = c.msgtype.split("/")
+        cls = getattr(importlib.import_module(f"{pkg}.msg"), name)
+        pubs[c.topic] = node.create_publisher(cls, c.topic, qos)
+    time.sleep(a.wait)   # let subscribers discover us
+    sent = 0
+    try:
+        t_bag0, t_wall0 = None, time.monotonic()
+        for conn, t, raw in reader.messages(connections=conns):
+            if t_bag0 is None:
+                t_bag0 = t
+            due = t_wall0 + (t - t_bag0) * 1e-9 / a.rate
+            delay = due - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+            pubs[conn.topic].publish(bytes(raw))
+            sent += 1
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        reader.close()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    print(f"played {sent} messages from {a.bag} at rate {a.rate}")
+    return 0
+
+
+def cmd_report(a) -> int:
+    from .report import build_report
+
+    bags: list[Path] = []
+    for b in a.bags:
+        p = Path(b)
+        if p.is_dir() and not (p / "metadata.yaml").exists():
+            bags += sorted(q.parent for q in p.glob("*/metadata.yaml"))
+        else:
+            bags.append(p)
+    if not bags:
+        raise BagError(f"no bags found in {' '.join(a.bags)}")
+    rows = build_report(bags, Path(a.out))
+    print(f"report of {len(rows)} run(s) written to {a.out}/summary.md")
+    return 0
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="bag", description="sanm-transport bag tools")
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    p = sub.add_parser("info", help="topics, types, counts, duration, scenario")
+    p.add_argument("bag")
+    p.set_defaults(fn=cmd_info)
+    p = sub.add_parser("play", help="republish a bag with its /clock")
+    p.add_argument("bag")
+    p.add_argument("--rate", type=float, default=1.0)
+    p.add_argument("--topics", nargs="*", default=[])
+    p.add_argument("--wait", type=float, default=1.0, help="[s] discovery wait before the first message")
+    p.set_defaults(fn=cmd_play)
+    p = sub.add_parser("report", help="metrics and figures from bags")
+    p.add_argument("bags", nargs="+", help="bag directories, or directories holding bags")
+    p.add_argument("--out", default="reports/latest")
+    p.set_defaults(fn=cmd_report)
+    a = ap.parse_args(argv)
+    try:
+        return a.fn(a)
+    except BagError as exc:
+        print(f"bag {a.cmd}: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

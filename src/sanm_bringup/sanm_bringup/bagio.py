@@ -1,0 +1,131 @@
+"""Opening and reading sanm-transport bags (rosbag2 directory with
+metadata.yaml + .mcap) with rosbags' AnyReader.
+
+Every failure a user can cause (no such path, not a bag, a bag of another
+project, a corrupt .mcap) raises :class:`BagError` with one line naming the
+bag; the CLIs print it and exit non-zero.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .typestore import typestore
+
+PROJECT_KEY = "sanm.project"
+
+
+class BagError(RuntimeError):
+    """A bag cannot be used; the message names it and says why."""
+
+
+def _bag_dir(path: str | Path) -> Path:
+    p = Path(path)
+    if p.is_file() and p.suffix == ".mcap":
+        p = p.parent
+    if not p.exists():
+        raise BagError(f"{path}: no such bag (expected a directory with metadata.yaml and a .mcap file)")
+    if not p.is_dir() or not (p / "metadata.yaml").is_file():
+        raise BagError(f"{path}: not a rosbag2 bag (no metadata.yaml)")
+    return p
+
+
+def open_reader(path: str | Path, require_project: bool = True):
+    """An opened rosbags AnyReader for the bag at ``path`` (caller closes it)."""
+    from rosbags.highlevel import AnyReader
+
+    p = _bag_dir(path)
+    try:
+        reader = AnyReader([p], default_typestore=typestore())
+        reader.open()
+    except Exception as exc:  # rosbags raises several types for broken files
+        raise BagError(f"{path}: cannot open bag ({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else 'corrupt'})") from None
+    if require_project:
+        custom = custom_data(reader)
+        if custom.get(PROJECT_KEY) != "sanm-transport":
+            reader.close()
+            raise BagError(f"{path}: not a sanm-transport bag (no '{PROJECT_KEY}' in metadata custom_data)")
+    return reader
+
+
+def custom_data(reader) -> dict:
+    out: dict = {}
+    for r in reader.readers:
+        md = getattr(r, "metadata", None) or {}
+        out.update(md.get("custom_data") or {})
+    return out
+
+
+def read_messages(reader, topics: list[str]):
+    """Yield (topic, log_time_ns, msg) for ``topics`` (deserialized), in log order."""
+    conns = [c for c in reader.connections if c.topic in topics]
+    try:
+        for conn, t, raw in reader.messages(connections=conns):
+            yield conn.topic, t, reader.deserialize(raw, conn.msgtype)
+    except Exception as exc:
+        raise BagError(f"bag is corrupt or truncated while reading ({type(exc).__name__}: {exc})") from None
+
+
+def v3(v) -> list[float]:
+    return [v.x, v.y, v.z]
+
+
+def load_run(path: str | Path) -> dict:
+    """Everything the report needs from one run's bag, as numpy arrays by step.
+
+    Keys: meta (custom_data), step, t [s], x0 (K,3), x0d (K,3), R0 (K,3,3),
+    R0d (K,3,3), e_q (K,n,3), m0_hat (K,3), j0_hat (K,3), phi_x (K,3),
+    phi_r (K,3), min_tension (K,), slack (K,), status (last RunStatus fields),
+    counts {topic: messages}.
+    """
+    from sanm_common.so3 import quat_to_rot
+
+    reader = open_reader(path)
+    try:
+        meta = custom_data(reader)
+        counts = {c.topic: c.msgcount for c in reader.connections}
+        states, wrenches, cables, status = {}, {}, {}, None
+        for topic, _t, m in read_messages(reader, ["/system_state", "/payload/wrench_command",
+                                                   "/cable_setpoints", "/run_status"]):
+            if topic == "/system_state":
+                states[m.step] = m
+            elif topic == "/payload/wrench_command":
+                wrenches[m.step] = m
+            elif topic == "/cable_setpoints":
+                cables[m.step] = m
+            else:
+                status = m
+    finally:
+        reader.close()
+    steps = sorted(set(states) & set(wrenches))
+    if not steps:
+        raise BagError(f"{path}: bag holds no complete control step (state + wrench command)")
+
+    def quat(q):
+        return quat_to_rot(np.array([q.x, q.y, q.z, q.w]))
+
+    S = [states[k] for k in steps]
+    W = [wrenches[k] for k in steps]
+    out = {
+        "meta": meta, "counts": counts, "step": np.array(steps),
+        "t": np.array([s.header.stamp.sec + 1e-9 * s.header.stamp.nanosec for s in S]),
+        "x0": np.array([v3(s.payload_pose.position) for s in S]),
+        "R0": np.array([quat(s.payload_pose.orientation) for s in S]),
+        "x0d": np.array([v3(w.reference.position) for w in W]),
+        "R0d": np.array([quat(w.reference.orientation) for w in W]),
+        "m0_hat": np.array([v3(w.m0_hat) for w in W]),
+        "j0_hat": np.array([v3(w.j0_hat) for w in W]),
+        "phi_x": np.array([v3(w.phi_x) for w in W]),
+        "phi_r": np.array([v3(w.phi_r) for w in W]),
+        "min_tension": np.array([s.min_tension for s in S]),
+        "slack": np.array([s.slack for s in S]),
+        "status": None if status is None else {
+            "state": int(status.state), "sim_time": status.sim_time, "rtf": status.real_time_factor,
+            "message": status.message, "slack_seen": bool(status.slack_seen),
+            "min_tension": status.min_tension, "rejected": int(status.rejected_commands)},
+    }
+    csteps = [k for k in steps if k in cables]
+    out["cable_step"] = np.array(csteps)
+    out["e_q"] = np.array([[v3(c.e_q) for c in cables[k].cables] for k in csteps]) if csteps else np.zeros((0, 0, 3))
+    return out

@@ -1,0 +1,39 @@
+"""Tracking metrics of one run (pure numpy; the report's numbers).
+
+e_x0 = x0 - x0d [m, ENU]; e_R0 = 1/2 (R0d^T R0 - R0^T R0d)^vee [-] (paper
+Eqs. e_x0, e_R0); cable direction error e_qi = q_id x q_i [-] (Eq. e_qi).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def attitude_error_norms(R: np.ndarray, Rd: np.ndarray) -> np.ndarray:
+    """||e_R0|| for stacks (K,3,3)."""
+    A = np.einsum("kji,kjl->kil", Rd, R)          # Rd^T R
+    S = A - np.transpose(A, (0, 2, 1))
+    e = 0.5 * np.stack([S[:, 2, 1], S[:, 0, 2], S[:, 1, 0]], axis=1)
+    return np.linalg.norm(e, axis=1)
+
+
+def rms(x: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.square(x)))) if x.size else float("nan")
+
+
+def run_metrics(run: dict) -> dict:
+    ex = np.linalg.norm(run["x0"] - run["x0d"], axis=1)
+    eR = attitude_error_norms(run["R0"], run["R0d"])
+    eq = np.linalg.norm(run["e_q"], axis=2).ravel() if run["e_q"].size else np.array([])
+    st = run["status"] or {}
+    sim_s = float(run["t"][-1] - run["t"][0]) if len(run["t"]) > 1 else 0.0
+    rtf = st.get("rtf", 0.0) or 0.0
+    return {
+        "rms_pos_err_m": rms(ex), "max_pos_err_m": float(np.max(ex)),
+        "rms_att_err": rms(eR), "max_att_err": float(np.max(eR)),
+        "rms_cable_dir_err": rms(eq),
+        "final_m0_hat": run["m0_hat"][-1].tolist(), "final_j0_hat": run["j0_hat"][-1].tolist(),
+        "min_tension_n": float(np.min(run["min_tension"])), "slack": bool(np.any(run["slack"])),
+        "sim_s": sim_s, "wall_s": (st.get("sim_time", sim_s) / rtf) if rtf > 0 else float("nan"),
+        "completed": st.get("state") == 2, "status_message": st.get("message", ""),
+        "steps": int(len(run["step"])),
+    }

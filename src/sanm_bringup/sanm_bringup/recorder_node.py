@@ -1,0 +1,183 @@
+"""Recorder: every topic of the graph into a rosbag2 bag (metadata.yaml
+version 9 + one .mcap file, profile ros2, ros2msg schemas, cdr).
+
+* Subscribes to every topic it discovers (or ``recorder.topics``) with raw
+  (serialized) subscriptions: nothing is deserialized on the hot path.
+* Log time of each message = its header stamp (simulation time; every type
+  the graph publishes starts with a Header or, for /clock, a Time), read
+  straight from the CDR bytes, so a bag's timeline is the simulation's.
+* The scenario's parameters, its name, the controller and the git revision
+  go into metadata.yaml ``custom_data``.
+* Finalized on the plant's DONE/FAILED status, on SIGINT and on SIGTERM.
+  Complete MCAP chunks (1 MiB) are on disk as the run goes, so a crash of
+  the recorder itself loses at most the last chunk.
+Parameters: ``recorder.output`` (bag directory, must not exist),
+``recorder.topics`` (list; empty = all), ``recorder.qos_depth``,
+``recorder.discovery_period`` [s wall], ``recorder.stop_on_done``.
+"""
+from __future__ import annotations
+
+import signal
+import struct
+import subprocess
+import sys
+from pathlib import Path
+
+import rclpy
+import yaml
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy, DurabilityPolicy
+
+from sanm_common.errors import ConfigError
+from sanm_common.ros_params import node_params
+from sanm_msgs.msg import RunStatus
+
+from .typestore import typestore
+
+_STAMP = struct.Struct("<iI")
+
+
+def _git_revision() -> str:
+    try:
+        here = Path(__file__).resolve().parent
+        out = subprocess.run(["git", "-C", str(here), "rev-parse", "HEAD"], capture_output=True,
+                             text=True, timeout=5)
+        rev = out.stdout.strip()
+        dirty = subprocess.run(["git", "-C", str(here), "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, timeout=5).stdout.strip()
+        return (rev + ("-dirty" if dirty else "")) if rev else "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+class RecorderNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__("recorder", automatically_declare_parameters_from_overrides=True,
+                         allow_undeclared_parameters=True, **kwargs)
+        from rosbags.rosbag2 import StoragePlugin, Writer
+
+        self.params = node_params(self)
+        rec = self.params.get("recorder", {})
+        if "output" not in rec:
+            raise ConfigError("missing parameter recorder.output (bag directory to create)")
+        self.out = Path(rec["output"])
+        if self.out.exists():
+            raise ConfigError(f"recorder.output: {self.out} exists already (bags are never overwritten)")
+        self.out.parent.mkdir(parents=True, exist_ok=True)
+        self.only = [t for t in (rec.get("topics", []) or []) if t]
+        self.depth = int(rec.get("qos_depth", 10000))
+        self.stop_on_done = bool(rec.get("stop_on_done", True))
+        self.ts = typestore()
+        self.writer = Writer(self.out, version=9, storage_plugin=StoragePlugin.MCAP)
+        scen = self.params.get("scenario", {})
+        self.writer.set_custom_data("sanm.scenario", str(scen.get("name", "unknown")))
+        self.writer.set_custom_data("sanm.controller",
+                                    "sanm" if self.params.get("sanm", {}).get("enabled", False) else "baseline")
+        self.writer.set_custom_data("sanm.git_revision", _git_revision())
+        self.writer.set_custom_data("sanm.parameters", yaml.safe_dump(self.params, sort_keys=True))
+        self.writer.set_custom_data("sanm.project", "sanm-transport")
+        self.writer.open()
+        self.conns: dict[str, object] = {}
+        self.counts: dict[str, int] = {}
+        self.finished = False
+        self.done_seen = False
+        self.last_t = 0
+        self.create_subscription(RunStatus, "/run_status", self._on_status, 100)
+        self.create_timer(float(rec.get("discovery_period", 0.1)), self._discover)
+        self._discover()
+
+    # ------------------------------------------------------------------
+    def _discover(self) -> None:
+        if self.finished:
+            return
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self.conns or (self.only and topic not in self.only):
+                continue
+            if topic in ("/rosout", "/parameter_events") and not self.only:
+                continue
+            ros_type = types[0]
+            if ros_type not in self.ts.types:
+                self.get_logger().warning(f"not recording {topic}: unknown type {ros_type}")
+                self.conns[topic] = None
+                continue
+            self._subscribe(topic, ros_type)
+
+    def _subscribe(self, topic: str, ros_type: str) -> None:
+        import importlib
+        pkg, _, name = ros_type.split("/")
+        cls = getattr(importlib.import_module(f"{pkg}.msg"), name)
+        qos = QoSProfile(depth=self.depth, history=HistoryPolicy.KEEP_LAST,
+                         reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+        from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+        offered = [Qos(history=QosHistory.KEEP_LAST, depth=self.depth, reliability=QosReliability.RELIABLE,
+                       durability=QosDurability.VOLATILE, deadline=QosTime(0, 0), lifespan=QosTime(0, 0),
+                       liveliness=QosLiveliness.AUTOMATIC, liveliness_lease_duration=QosTime(0, 0),
+                       avoid_ros_namespace_conventions=False)]
+        conn = self.writer.add_connection(topic, ros_type, typestore=self.ts, serialization_format="cdr",
+                                          offered_qos_profiles=offered)
+        self.conns[topic] = conn
+        self.counts[topic] = 0
+        self.create_subscription(cls, topic, lambda data, c=conn, t=topic: self._write(c, t, data),
+                                 qos, raw=True)
+
+    def _write(self, conn, topic: str, data: bytes) -> None:
+        if self.finished:
+            return
+        sec, nsec = _STAMP.unpack_from(data, 4)
+        t = sec * 1_000_000_000 + nsec
+        self.writer.write(conn, t, data)
+        self.counts[topic] += 1
+
+    def _on_status(self, msg: RunStatus) -> None:
+        if msg.state in (RunStatus.STATE_DONE, RunStatus.STATE_FAILED):
+            self.done_seen = True
+
+    def drain(self, quiet: float = 0.3, limit: float = 10.0) -> None:
+        """Keep taking messages until none arrived for ``quiet`` s (wall)."""
+        import time
+        t_end = time.monotonic() + limit
+        last, t_quiet = -1, time.monotonic()
+        while time.monotonic() < t_end:
+            rclpy.spin_once(self, timeout_sec=0.02)
+            total = sum(self.counts.values())
+            if total != last:
+                last, t_quiet = total, time.monotonic()
+            elif time.monotonic() - t_quiet > quiet:
+                return
+
+    def finish(self) -> None:
+        """Close the bag (idempotent): chunk, summary, statistics, metadata.yaml."""
+        if not self.finished:
+            self.finished = True
+            self.writer.close()
+            self.get_logger().info(f"bag closed: {self.out} ({sum(self.counts.values())} messages)")
+
+
+def main(args=None) -> int:
+    rclpy.init(args=args)
+    try:
+        node = RecorderNode()
+    except ConfigError as exc:
+        print(f"recorder: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    # SIGTERM ends the spin like SIGINT does, so the bag is finalized
+    signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
+    try:
+        while rclpy.ok():
+            rclpy.spin_once(node, timeout_sec=0.1)
+            if node.done_seen and node.stop_on_done:
+                node.drain()
+                break
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.finish()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,100 @@
+"""Summary tables and figures of a set of runs, from their bags alone.
+
+``build_report(bags, outdir)`` reads each bag (:mod:`.bagio`), computes
+:func:`.metrics.run_metrics`, and writes ``summary.csv``, ``summary.md`` and
+PNG figures: per group the tracking errors of both controllers side by side
+(the paper's "Comparison results" / "Numerical comparison results"), and the
+SANM outputs m0_hat, phi_x (Group B) and J0_hat, phi_R (Group C) (the
+paper's "Outputs of SANM module"). ``make demo`` calls exactly this on the
+bags it recorded, so ``report`` rebuilds the same numbers from the bags.
+"""
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+
+from .bagio import load_run
+from .metrics import attitude_error_norms, run_metrics
+
+COLUMNS = ["group", "controller", "completed", "rms_pos_err_m", "max_pos_err_m", "rms_att_err",
+           "max_att_err", "rms_cable_dir_err", "min_tension_n", "slack", "final_m0_hat",
+           "final_j0_hat", "sim_s", "wall_s", "steps", "bag"]
+
+
+def _fmt(v) -> str:
+    if isinstance(v, float):
+        return "nan" if np.isnan(v) else f"{v:.4g}"
+    if isinstance(v, list):
+        return "(" + ", ".join(f"{x:.3g}" for x in v) + ")"
+    return str(v)
+
+
+def build_report(bags: list[Path], outdir: Path) -> list[dict]:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    outdir.mkdir(parents=True, exist_ok=True)
+    runs, rows = {}, []
+    for bag in bags:
+        run = load_run(bag)
+        meta = run["meta"]
+        key = (meta.get("sanm.scenario", Path(bag).name), meta.get("sanm.controller", "?"))
+        runs[key] = run
+        m = run_metrics(run)
+        rows.append({"group": key[0], "controller": key[1], **m, "bag": str(bag)})
+    rows.sort(key=lambda r: (r["group"], r["controller"]))
+    with open(outdir / "summary.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(COLUMNS)
+        for r in rows:
+            w.writerow([_fmt(r[c]) for c in COLUMNS])
+    md = ["| " + " | ".join(COLUMNS[:-1]) + " |", "|" + "---|" * (len(COLUMNS) - 1)]
+    for r in rows:
+        md.append("| " + " | ".join(_fmt(r[c]) for c in COLUMNS[:-1]) + " |")
+    (outdir / "summary.md").write_text(
+        "# sanm-transport: comparison of the existing geometric method (baseline) and SANM\n\n"
+        "Numbers computed from the recorded bags by `sanm_bringup.report` "
+        "(position error ||x0 - x0d|| [m], attitude error ||e_R0|| [-], cable direction error "
+        "||e_qi|| [-], minimum cable tension [N]; `slack` = some cable would have gone slack).\n\n"
+        + "\n".join(md) + "\n\nFigures: " + ", ".join(sorted(p.name for p in outdir.glob("*.png"))) + "\n")
+
+    groups = sorted({g for g, _ in runs})
+    for g in groups:
+        fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+        for ctrl, style in (("baseline", "-"), ("sanm", "-")):
+            r = runs.get((g, ctrl))
+            if r is None:
+                continue
+            ax[0].plot(r["t"], np.linalg.norm(r["x0"] - r["x0d"], axis=1), style, label=ctrl)
+            ax[1].plot(r["t"], attitude_error_norms(r["R0"], r["R0d"]), style, label=ctrl)
+        ax[0].set_ylabel("||x0 - x0d|| [m]")
+        ax[1].set_ylabel("||e_R0|| [-]")
+        ax[1].set_xlabel("t [s]")
+        ax[0].set_title(f"{g}: payload tracking errors, existing geometric method vs SANM")
+        for a in ax:
+            a.grid(True, alpha=0.3)
+            a.legend()
+        fig.tight_layout()
+        fig.savefig(outdir / f"{g}_tracking.png", dpi=110)
+        plt.close(fig)
+    for g, keys, title in (("group_b", ("m0_hat", "phi_x"), ("m0_hat^[j] [kg]", "phi_x_hat^[j] [m/s^2]")),
+                           ("group_c", ("j0_hat", "phi_r"), ("J0_hat^[j] [kg m^2]", "phi_R_hat^[j] [rad/s^2]"))):
+        r = runs.get((g, "sanm"))
+        if r is None:
+            continue
+        fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+        for a, k, ttl in zip(ax, keys, title):
+            for j in range(3):
+                a.plot(r["t"], r[k][:, j], label=f"j = {j + 1}")
+            a.set_ylabel(ttl)
+            a.grid(True, alpha=0.3)
+            a.legend()
+        ax[1].set_xlabel("t [s]")
+        ax[0].set_title(f"{g}: outputs of the SANM module")
+        fig.tight_layout()
+        fig.savefig(outdir / f"{g}_sanm_outputs.png", dpi=110)
+        plt.close(fig)
+    return rows

@@ -1,0 +1,143 @@
+"""Run one scenario as a multi-process node graph, as a user's terminals would.
+
+    python -m sanm_bringup.run group_b --controller sanm --bag bags/group_b_sanm
+
+starts (each with ``ros2 run ... --ros-args --params-file ...``) the plant,
+the payload controller, the cable controller, one attitude controller per
+quadrotor (namespace /quad<i>) and the recorder, on a private ROS domain;
+shows progress from /run_status; ends when the plant ends; reaps every
+process. Exit code 0 when the run completed, 1 when it failed, 2 on bad
+input (one line on stderr).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from sanm_common.errors import ConfigError
+
+from .scenarios import scenario_files, scenario_params
+
+
+@dataclass
+class RunResult:
+    scenario: str
+    controller: str
+    bag: Path
+    ok: bool
+    message: str
+    wall_s: float
+    sim_s: float
+
+
+def _p(name: str, value) -> list[str]:
+    if isinstance(value, bool):
+        value = "true" if value else "false"
+    return ["-p", f"{name}:={value}"]
+
+
+def node_commands(scenario: str, controller: str, bag: Path) -> list[tuple[str, str, str, list[str]]]:
+    """(name, package, executable, ros_args) of every process of one run."""
+    params = scenario_params(scenario)
+    n = int(params["plant"]["n"])
+    files = []
+    for f in scenario_files(scenario):
+        files += ["--params-file", str(f)]
+    common = files + _p("sanm.enabled", controller == "sanm")
+    procs = [
+        ("recorder", "sanm_bringup", "recorder", common + _p("recorder.output", str(bag))),
+        ("payload_controller", "sanm_payload_controller", "payload_controller", common),
+        ("cable_controller", "sanm_payload_controller", "cable_controller", common),
+    ]
+    for i in range(1, n + 1):
+        procs.append((f"attitude_controller_{i}", "sanm_payload_controller", "attitude_controller",
+                      common + _p("vehicle_id", i) + ["-r", f"__ns:=/quad{i}"]))
+    # the plant starts stepping once all n + 3 subscribers of /system_state are there
+    procs.append(("cable_sim", "cable_sim", "cable_sim_node", common + _p("sim.min_state_subscribers", n + 3)))
+    return procs
+
+
+class _Monitor:
+    """An in-process node on the run's domain that follows /run_status."""
+
+    def __init__(self, domain):
+        from rclpy.node import Node
+        from sanm_msgs.msg import RunStatus
+        from .graph import InProcessGraph
+
+        self.graph = InProcessGraph(domain=domain)
+        self.last = None
+        node = self.graph.add(Node, "sanm_run_monitor")
+        node.create_subscription(RunStatus, "/run_status", self._on, 50)
+        self.graph.start()
+
+    def _on(self, msg) -> None:
+        self.last = msg
+
+    def close(self) -> None:
+        self.graph.close()
+
+
+def run_scenario(scenario: str, controller: str, bag: Path, logdir: Path,
+                 progress=None, timeout: float = 1800.0) -> RunResult:
+    """Run one scenario; ``progress(status_msg, wall_s)`` is called while it runs."""
+    from .graph import ProcessGraph
+
+    bag = Path(bag)
+    if bag.exists():
+        raise ConfigError(f"bag {bag} exists already (choose another --bag or remove it)")
+    cmds = node_commands(scenario, controller, bag)
+    t0 = time.monotonic()
+    with ProcessGraph(logdir) as g:
+        mon = _Monitor(g.domain)
+        try:
+            procs = {name: g.run(pkg, exe, ros_args=args, name=name) for name, pkg, exe, args in cmds}
+            plant = procs["cable_sim"]
+            while plant.poll() is None and time.monotonic() - t0 < timeout:
+                if any(p.poll() not in (None, 0) for name, p in procs.items() if name != "cable_sim"):
+                    break     # a node crashed: the plant would only time out
+                if progress and mon.last is not None:
+                    progress(mon.last, time.monotonic() - t0)
+                time.sleep(0.2)
+            wall = time.monotonic() - t0
+            ok = plant.poll() == 0
+            last = mon.last
+            message = last.message if last is not None else ""
+            if not ok:
+                crashed = [n for n, p in procs.items() if p.poll() not in (None, 0)]
+                message = message or f"processes ended with errors: {', '.join(crashed) or 'timeout'}"
+            # the recorder closes the bag itself on DONE/FAILED; give it time
+            rec = procs["recorder"]
+            t_rec = time.monotonic() + 30.0
+            while rec.poll() is None and time.monotonic() < t_rec:
+                time.sleep(0.1)
+        finally:
+            mon.close()
+    sim = last.sim_time if last is not None else 0.0
+    return RunResult(scenario, controller, bag, ok, message, wall, sim)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="sanm-run", description=__doc__.split("\n\n")[0])
+    ap.add_argument("scenario", help="scenario name (config/scenarios/<name>.yaml) or a yaml path")
+    ap.add_argument("--controller", choices=("sanm", "baseline"), default="sanm")
+    ap.add_argument("--bag", type=Path, default=None, help="bag directory to create")
+    ap.add_argument("--logs", type=Path, default=Path("bags/logs"))
+    a = ap.parse_args(argv)
+    try:
+        bag = a.bag or Path("bags") / f"{Path(a.scenario).stem}_{a.controller}_{time.strftime('%Y%m%d-%H%M%S')}"
+        res = run_scenario(a.scenario, a.controller, bag, a.logs / bag.name,
+                           progress=lambda s, w: print(f"\r  sim {s.sim_time:6.2f}/{s.duration:.0f} s  "
+                                                       f"RTF {s.real_time_factor:5.2f}x", end="", flush=True))
+    except ConfigError as exc:
+        print(f"sanm-run: {exc}", file=sys.stderr)
+        return 2
+    print(f"\n{'completed' if res.ok else 'FAILED'}: {res.message} (wall {res.wall_s:.1f} s); bag: {res.bag}")
+    return 0 if res.ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,101 @@
+"""sanm_msgs / geometry_msgs <-> numpy arrays.
+
+The nodes call these and nothing else to cross the message boundary, so
+units and frames stay those documented in the .msg files:
+state dict keys (see :func:`state_from_msg`):
+  t [s], step, x0 (3,) [m, ENU], v0 (3,) [m/s, ENU], R0 (3,3) body->ENU,
+  W0 (3,) [rad/s, payload body], q (n,3) [-, ENU], w (n,3) [rad/s, ENU],
+  T (n,) [N], xq (n,3) [m, ENU], vq (n,3) [m/s, ENU], R (n,3,3), W (n,3) [rad/s, body].
+"""
+from __future__ import annotations
+
+import numpy as np
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Point, Pose, Quaternion, Twist, Vector3
+
+from sanm_msgs.msg import CableState, QuadrotorState, SystemState
+
+from .so3 import quat_to_rot, rot_to_quat
+
+
+def stamp(t: float) -> Time:
+    """Simulation time [s] -> builtin_interfaces/Time (exact for k*dt grids to 1 ns)."""
+    ns = int(round(t * 1e9))
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def to_sec(tm: Time) -> float:
+    return tm.sec + tm.nanosec * 1e-9
+
+
+def vec(v) -> Vector3:
+    return Vector3(x=float(v[0]), y=float(v[1]), z=float(v[2]))
+
+
+def point(v) -> Point:
+    return Point(x=float(v[0]), y=float(v[1]), z=float(v[2]))
+
+
+def quat(R: np.ndarray) -> Quaternion:
+    q = rot_to_quat(R)
+    return Quaternion(x=float(q[0]), y=float(q[1]), z=float(q[2]), w=float(q[3]))
+
+
+def arr(v) -> np.ndarray:
+    """Vector3 / Point -> (3,)."""
+    return np.array([v.x, v.y, v.z])
+
+
+def arrs(vs) -> np.ndarray:
+    """Sequence of Vector3 -> (n,3)."""
+    return np.array([[v.x, v.y, v.z] for v in vs]).reshape(-1, 3)
+
+
+def rot(q: Quaternion) -> np.ndarray:
+    return quat_to_rot(np.array([q.x, q.y, q.z, q.w]))
+
+
+def pose(x, R) -> Pose:
+    return Pose(position=point(x), orientation=quat(R))
+
+
+def state_to_msg(s: dict, frame_id: str = "world") -> SystemState:
+    """Plant state dict -> SystemState (see module docstring for keys)."""
+    m = SystemState()
+    m.header.stamp = stamp(s["t"])
+    m.header.frame_id = frame_id
+    m.step = int(s["step"])
+    m.payload_pose = pose(s["x0"], s["R0"])
+    m.payload_twist = Twist(linear=vec(s["v0"]), angular=vec(s["W0"]))
+    n = len(s["q"])
+    m.cables = [CableState(q=vec(s["q"][i]), omega=vec(s["w"][i]), tension=float(s["T"][i]))
+                for i in range(n)]
+    m.quadrotors = [QuadrotorState(vehicle_id=i, position=point(s["xq"][i]), velocity=vec(s["vq"][i]),
+                                   orientation=quat(s["R"][i]), angular_velocity=vec(s["W"][i]))
+                    for i in range(n)]
+    m.min_tension = float(np.min(s["T"])) if n else 0.0
+    m.slack = bool(m.min_tension < 0.0)
+    return m
+
+
+def state_from_msg(m: SystemState) -> dict:
+    """SystemState -> state dict (see module docstring)."""
+    return {
+        "t": to_sec(m.header.stamp),
+        "step": int(m.step),
+        "x0": arr(m.payload_pose.position),
+        "R0": rot(m.payload_pose.orientation),
+        "v0": arr(m.payload_twist.linear),
+        "W0": arr(m.payload_twist.angular),
+        "q": arrs([c.q for c in m.cables]),
+        "w": arrs([c.omega for c in m.cables]),
+        "T": np.array([c.tension for c in m.cables]),
+        "xq": arrs([qd.position for qd in m.quadrotors]),
+        "vq": arrs([qd.velocity for qd in m.quadrotors]),
+        "R": np.array([rot(qd.orientation) for qd in m.quadrotors]).reshape(-1, 3, 3),
+        "W": arrs([qd.angular_velocity for qd in m.quadrotors]),
+    }
+
+
+def all_finite(*arrays) -> bool:
+    return all(np.all(np.isfinite(np.asarray(a, dtype=float))) for a in arrays)

@@ -1,0 +1,96 @@
+"""3-vector / 3x3 helpers for the compiled kernels (scalar arithmetic).
+
+Conventions as in ``sanm_common.so3``: ``cross(a, b) = [a]x b``; matrices
+are row-major ``(3, 3)``; ``R`` maps body vectors to the inertial frame.
+Functions ending in ``_to`` write into a caller-supplied output array.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._jit import njit
+
+
+@njit
+def dot(a, b):
+    """a . b"""
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+@njit
+def norm(a):
+    """||a||_2"""
+    return math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
+
+
+@njit
+def cross_to(a, b, out):
+    """out = a x b = [a]x b (out must not alias a or b)."""
+    out[0] = a[1] * b[2] - a[2] * b[1]
+    out[1] = a[2] * b[0] - a[0] * b[2]
+    out[2] = a[0] * b[1] - a[1] * b[0]
+
+
+@njit
+def cross(a, b):
+    out = np.empty(3)
+    cross_to(a, b, out)
+    return out
+
+
+@njit
+def matvec_to(M, v, out):
+    """out = M v"""
+    for r in range(3):
+        out[r] = M[r, 0] * v[0] + M[r, 1] * v[1] + M[r, 2] * v[2]
+
+
+@njit
+def matvec(M, v):
+    out = np.empty(3)
+    matvec_to(M, v, out)
+    return out
+
+
+@njit
+def matTvec_to(M, v, out):
+    """out = M^T v"""
+    for r in range(3):
+        out[r] = M[0, r] * v[0] + M[1, r] * v[1] + M[2, r] * v[2]
+
+
+@njit
+def matTvec(M, v):
+    out = np.empty(3)
+    matTvec_to(M, v, out)
+    return out
+
+
+@njit
+def matTmat(A, B):
+    """A^T B"""
+    out = np.empty((3, 3))
+    for r in range(3):
+        for c in range(3):
+            out[r, c] = A[0, r] * B[0, c] + A[1, r] * B[1, c] + A[2, r] * B[2, c]
+    return out
+
+
+@njit
+def attitude_error_to(R, Rd, out):
+    """out = 1/2 (Rd^T R - R^T Rd)^vee  (paper Eq. e_R0; == so3.attitude_error)."""
+    E = matTmat(Rd, R)   # Rd^T R ; (R^T Rd) = E^T
+    out[0] = 0.5 * (E[2, 1] - E[1, 2])
+    out[1] = 0.5 * (E[0, 2] - E[2, 0])
+    out[2] = 0.5 * (E[1, 0] - E[0, 1])
+
+
+@njit
+def all_finite(a):
+    """True when every element of the (any-shape) array is finite."""
+    for x in a.ravel():
+        if not math.isfinite(x):
+            return False
+    return True

@@ -1,0 +1,377 @@
+"""Controller parameters: the nested ``controller`` and ``sanm`` sections.
+
+Both sections come from a ROS 2 params file (``config/base_controller.yaml``
+plus scenario overrides) loaded as a nested dict. ROS 2 parameters are flat
+arrays of one primitive type, so every vector here is a *flat* list:
+``rho`` is 3n values ``[rho_1x, rho_1y, rho_1z, rho_2x, ...]`` [m, payload
+body], RBF centres are ``2*l`` values (first input's centres, then the
+second input's, shared by the three slices) or ``6*l`` (per slice), widths
+are 3 (one per slice) or ``3*l`` (per slice and neuron). A 3-vector
+parameter may also be given as one scalar (used for all three axes).
+
+Symbols (paper Sec. 3 / Sec. 5; ``'`` = reference-model value):
+
+``controller`` section -> :class:`ControllerParams`
+    g           gravitational acceleration, gravity is -g e3 [m/s^2]
+    m0_ref      m0' payload reference mass [kg]
+    J0_ref      J0' payload reference inertia, diagonal (3) [kg m^2, payload body]
+    m_ref       m_i' quadrotor reference masses (n) [kg]
+    J_ref       J_i' quadrotor reference inertias, diagonal, 3 (shared) or 3n [kg m^2, quad body]
+    rho         rho_i attachment points C_i, flat 3n [m, payload body]
+    l           l_i cable lengths (n) [m]
+    kp, kd      translational PD gains per inertial axis (3) [1/s^2], [1/s]
+    kR0, kOmega0  payload attitude gains [1/s^2], [1/s] (Eq. U_R acts on accelerations)
+    kq, kw      cable direction / angular-velocity gains [1/s^2], [1/s]
+    kR, kOmega  quadrotor attitude gains [N m], [N m s]
+    cq          cable cross-term constant c_q of V_q [1/s]
+    h_x0, h_R0, h_xi  integral-compensation gains [-]
+    b1d         quadrotor heading b_i1d (3, normalised) [-, inertial]
+    gyro_feedforward  add Omega0 x J0_bar Omega0 to U_R (False = paper, Remark 1) [bool]
+    cable_feedforward   'filtered' (omega_id, d/dt omega_id from a filtered S^2 difference
+                        of q_id) or 'none' (omega_id = d/dt omega_id = 0)
+    cable_ff_hz, cable_ff_zeta        bandwidth [Hz] / damping [-] of that filter
+    attitude_feedforward  'filtered' (Omega_ic, d/dt Omega_ic from a filtered SO(3)
+                        difference of R_ic) or 'none'
+    attitude_ff_hz, attitude_ff_zeta  bandwidth [Hz] / damping [-] of that filter
+    accel_estimate  'filtered' (xdd0, d/dt Omega0 from filtered differences of the
+                    measured v0, Omega0) or 'model' (F_d/m0' - g e3, J0'^-1(M_d - Omega0 x J0' Omega0))
+    accel_filter_hz, accel_filter_zeta  bandwidth [Hz] / damping [-] of that filter
+    mu_min      ||mu_id|| below which q_id is held at its last value [N]
+    u_min       ||u_i|| below which b_i3 is held at its last value [N]
+
+``sanm`` section -> :class:`SanmParams`
+    enabled     False = paper baseline (m0_bar = m0', J0_bar = J0', phi_bar = 0,
+                integral terms kept)
+    eta_m, eta_J  adaptive-law constants eta (3 each); 1/eta is the update rate of 1/m0_bar,
+                1/J0_bar (units in docs/equations.md §3.3)
+    c_R         rotational cross-term constant of V_R [1/s]
+    s_m, s_J    leak scaling factors (3 each) [-]
+    m0_max      maximum mass estimate [kg];  J0_max maximum inertia estimate (3) [kg m^2]
+    m0_min, J0_min  project floor keeping the estimates > 0 (paper: none) [kg], [kg m^2]
+    Q1, Q2, Q3  diagonals of the Lyapunov-equation matrices Q_j (2 each) [-]
+    rbf_neurons l neurons per RBF slice (paper: 5)
+    rbf_x_centres, rbf_x_widths, rbf_R_centres, rbf_R_widths  RBF slices (see above)
+    gamma_x, gamma_R  NN learning rates (3 each)
+    r_x, r_R    weight-ball radii (3 each): ||W_j|| <= r_j (paper: not given)
+    W_x_init, W_R_init  initial weights, scalar fill or 3*l values (paper: 0)
+
+Every failure raises :class:`sanm_common.errors.ConfigError` naming the key,
+e.g. ``"controller.kq must be > 0, got -1.0"``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+import numpy as np
+
+from sanm_common.config import load_params_file, section
+from sanm_common.errors import ConfigError
+
+CABLE_FF_MODES = ("filtered", "none")
+ATTITUDE_FF_MODES = ("filtered", "none")
+ACCEL_MODES = ("filtered", "model")
+
+
+# --------------------------------------------------------------------------- parsing helpers
+def _get(d: Mapping, key: str, where: str, default: Any = ...) -> Any:
+    if key in d:
+        return d[key]
+    if default is ...:
+        raise ConfigError(f"missing parameter {where}.{key}")
+    return default
+
+
+def _floats(d: Mapping, key: str, where: str, sizes: tuple[int, ...],
+            default: Any = ..., broadcast: int | None = None) -> np.ndarray:
+    """Flat float array of one of ``sizes``; a scalar is broadcast to ``broadcast``."""
+    name = f"{where}.{key}"
+    value = _get(d, key, where, default)
+    if isinstance(value, bool) or (isinstance(value, (list, tuple))
+                                   and any(isinstance(v, bool) for v in value)):
+        raise ConfigError(f"{name} must be numeric, got {value!r}")
+    try:
+        arr = np.asarray(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{name} must be numeric, got {value!r}") from None
+    if arr.size == 1 and broadcast is not None:
+        arr = np.full(broadcast, arr[0])
+    if arr.size not in sizes:
+        want = " or ".join(str(s) for s in sizes)
+        raise ConfigError(f"{name} must have {want} values, got {arr.size}")
+    if not np.all(np.isfinite(arr)):
+        raise ConfigError(f"{name} must be finite, got {arr.tolist()}")
+    return arr
+
+
+def _scalar(d: Mapping, key: str, where: str, default: Any = ...) -> float:
+    return float(_floats(d, key, where, (1,), default)[0])
+
+
+def _positive(arr: np.ndarray | float, name: str, strict: bool = True) -> None:
+    a = np.atleast_1d(arr)
+    bad = np.flatnonzero(a <= 0.0) if strict else np.flatnonzero(a < 0.0)
+    if bad.size:
+        idx = f"[{bad[0]}]" if a.size > 1 else ""
+        op = ">" if strict else ">="
+        raise ConfigError(f"{name}{idx} must be {op} 0, got {float(a[bad[0]])!r}")
+
+
+def _bool(d: Mapping, key: str, where: str, default: Any = ...) -> bool:
+    v = _get(d, key, where, default)
+    if not isinstance(v, (bool, np.bool_)):
+        raise ConfigError(f"{where}.{key} must be true or false, got {v!r}")
+    return bool(v)
+
+
+def _choice(d: Mapping, key: str, where: str, options: tuple[str, ...], default: str) -> str:
+    v = _get(d, key, where, default)
+    if v not in options:
+        raise ConfigError(f"{where}.{key} must be one of {list(options)}, got {v!r}")
+    return str(v)
+
+
+def _ro(a: np.ndarray) -> np.ndarray:
+    a = np.ascontiguousarray(a, dtype=np.float64).copy()
+    a.flags.writeable = False
+    return a
+
+
+# --------------------------------------------------------------------------- controller
+@dataclass(frozen=True, eq=False)
+class ControllerParams:
+    """Reference model and gains of the whole control chain (``controller`` section).
+
+    Arrays are read-only contiguous float64; see the module docstring for
+    symbols, units and frames."""
+
+    n: int
+    g: float
+    m0_ref: float
+    J0_ref: np.ndarray        # (3,)
+    m_ref: np.ndarray         # (n,)
+    J_ref: np.ndarray         # (n, 3) diagonals
+    rho: np.ndarray           # (n, 3)
+    l: np.ndarray             # (n,)
+    kp: np.ndarray            # (3,)
+    kd: np.ndarray            # (3,)
+    kR0: float
+    kOmega0: float
+    kq: float
+    kw: float
+    kR: float
+    kOmega: float
+    cq: float
+    h_x0: float
+    h_R0: float
+    h_xi: float
+    b1d: np.ndarray           # (3,) unit
+    gyro_feedforward: bool
+    cable_feedforward: str
+    cable_ff_hz: float
+    cable_ff_zeta: float
+    attitude_feedforward: str
+    attitude_ff_hz: float
+    attitude_ff_zeta: float
+    accel_estimate: str
+    accel_filter_hz: float
+    accel_filter_zeta: float
+    mu_min: float
+    u_min: float
+
+    @classmethod
+    def from_dict(cls, d: Mapping) -> "ControllerParams":
+        w = "controller"
+        if not isinstance(d, Mapping):
+            raise ConfigError(f"parameter section '{w}' must be a mapping")
+        m_ref = _floats(d, "m_ref", w, tuple(range(1, 65)))
+        n = int(m_ref.size)
+        _positive(m_ref, f"{w}.m_ref")
+        l = _floats(d, "l", w, (n,))
+        _positive(l, f"{w}.l")
+        rho = _floats(d, "rho", w, (3 * n,)).reshape(n, 3)
+        J_ref = _floats(d, "J_ref", w, (3, 3 * n))
+        J_ref = np.tile(J_ref, (n, 1)) if J_ref.size == 3 and n > 1 else J_ref.reshape(n, 3)
+        _positive(J_ref, f"{w}.J_ref")
+        g = _scalar(d, "g", w)
+        _positive(g, f"{w}.g", strict=False)
+        m0_ref = _scalar(d, "m0_ref", w)
+        _positive(m0_ref, f"{w}.m0_ref")
+        J0_ref = _floats(d, "J0_ref", w, (3,))
+        _positive(J0_ref, f"{w}.J0_ref")
+        kp = _floats(d, "kp", w, (3,), broadcast=3)
+        kd = _floats(d, "kd", w, (3,), broadcast=3)
+        _positive(kp, f"{w}.kp")
+        _positive(kd, f"{w}.kd")
+        sc = {}
+        for key in ("kR0", "kOmega0", "kq", "kw", "kR", "kOmega", "cq", "h_x0", "h_R0", "h_xi"):
+            sc[key] = _scalar(d, key, w)
+            _positive(sc[key], f"{w}.{key}")
+        b1d = _floats(d, "b1d", w, (3,))
+        nb = float(np.linalg.norm(b1d))
+        if nb < 1e-9:
+            raise ConfigError(f"{w}.b1d must be a non-zero vector, got {b1d.tolist()}")
+        cff = _choice(d, "cable_feedforward", w, CABLE_FF_MODES, "filtered")
+        aff = _choice(d, "attitude_feedforward", w, ATTITUDE_FF_MODES, "filtered")
+        acc = _choice(d, "accel_estimate", w, ACCEL_MODES, "filtered")
+        filt = {}
+        for key in ("cable_ff_hz", "cable_ff_zeta", "attitude_ff_hz", "attitude_ff_zeta",
+                    "accel_filter_hz", "accel_filter_zeta"):
+            filt[key] = _scalar(d, key, w)
+            _positive(filt[key], f"{w}.{key}")
+        mu_min = _scalar(d, "mu_min", w, 1e-3)
+        u_min = _scalar(d, "u_min", w, 1e-6)
+        _positive(mu_min, f"{w}.mu_min")
+        _positive(u_min, f"{w}.u_min")
+        # Lyapunov condition of V_q (paper Sec. 4.2: Z > 0 for c_q small enough)
+        kq, kw, cq = sc["kq"], sc["kw"], sc["cq"]
+        if not (cq < kw and cq * kq * (kw - cq) > (cq * kw / 2.0) ** 2):
+            raise ConfigError(
+                f"{w}.cq = {cq} too large for kq = {kq}, kw = {kw}: the paper's matrix Z = "
+                f"[[cq kq, cq kw/2], [cq kw/2, kw - cq]] must be positive definite (Sec. 4.2)")
+        return cls(n=n, g=g, m0_ref=m0_ref, J0_ref=_ro(J0_ref), m_ref=_ro(m_ref),
+                   J_ref=_ro(J_ref), rho=_ro(rho), l=_ro(l), kp=_ro(kp), kd=_ro(kd),
+                   b1d=_ro(b1d / nb), gyro_feedforward=_bool(d, "gyro_feedforward", w, False),
+                   cable_feedforward=cff, attitude_feedforward=aff, accel_estimate=acc,
+                   mu_min=mu_min, u_min=u_min, **sc, **filt)
+
+
+# --------------------------------------------------------------------------- sanm
+def _centres(d: Mapping, key: str, where: str, l: int) -> np.ndarray:
+    """(3, 2, l) centres from 2*l (shared by the slices) or 6*l (per slice) flat values."""
+    raw = _floats(d, key, where, (2 * l, 6 * l))
+    if raw.size == 6 * l:
+        return raw.reshape(3, 2, l)
+    return np.tile(raw.reshape(1, 2, l), (3, 1, 1))
+
+
+@dataclass(frozen=True, eq=False)
+class SanmParams:
+    """SANM module parameters (``sanm`` section); symbols in the module docstring."""
+
+    enabled: bool
+    eta_m: np.ndarray        # (3,)
+    eta_J: np.ndarray        # (3,)
+    c_R: float
+    s_m: np.ndarray          # (3,)
+    s_J: np.ndarray          # (3,)
+    m0_max: float
+    J0_max: np.ndarray       # (3,)
+    m0_min: float
+    J0_min: np.ndarray       # (3,)
+    Q: np.ndarray            # (3, 2) diagonals of Q_j
+    l: int                   # neurons per slice (paper: 5)
+    x_centres: np.ndarray    # (3, 2, l)
+    x_widths: np.ndarray     # (3, l)
+    R_centres: np.ndarray    # (3, 2, l)
+    R_widths: np.ndarray     # (3, l)
+    gamma_x: np.ndarray      # (3,)
+    gamma_R: np.ndarray      # (3,)
+    r_x: np.ndarray          # (3,)
+    r_R: np.ndarray          # (3,)
+    W_x_init: np.ndarray     # (3, l)
+    W_R_init: np.ndarray     # (3, l)
+
+    @classmethod
+    def from_dict(cls, d: Mapping, controller: ControllerParams) -> "SanmParams":
+        w = "sanm"
+        if not isinstance(d, Mapping):
+            raise ConfigError(f"parameter section '{w}' must be a mapping")
+        v3 = {}
+        for key in ("eta_m", "eta_J", "s_m", "s_J", "gamma_x", "gamma_R", "r_x", "r_R"):
+            v3[key] = _floats(d, key, w, (3,), broadcast=3)
+            _positive(v3[key], f"{w}.{key}")
+        c_R = _scalar(d, "c_R", w)
+        _positive(c_R, f"{w}.c_R")
+        kR0, kW0 = controller.kR0, controller.kOmega0
+        bound = min(kR0 * kW0 / (kW0 ** 2 + kR0), kW0)
+        if c_R >= bound:
+            raise ConfigError(f"{w}.c_R = {c_R} must be < min(kR0 kOmega0/(kOmega0^2 + kR0), "
+                              f"kOmega0) = {bound:g} (paper Eq. cR bound)")
+        m0_max = _scalar(d, "m0_max", w)
+        J0_max = _floats(d, "J0_max", w, (3,))
+        m0_min = _scalar(d, "m0_min", w, 0.1 * controller.m0_ref)
+        J0_min = _floats(d, "J0_min", w, (3,), 0.1 * np.asarray(controller.J0_ref), broadcast=3)
+        _positive(m0_min, f"{w}.m0_min")
+        _positive(J0_min, f"{w}.J0_min")
+        if not m0_min <= controller.m0_ref <= m0_max:
+            raise ConfigError(f"{w}.m0_max/m0_min must bracket controller.m0_ref: need "
+                              f"{m0_min} <= {controller.m0_ref} <= {m0_max}")
+        for j in range(3):
+            if not J0_min[j] <= controller.J0_ref[j] <= J0_max[j]:
+                raise ConfigError(f"{w}.J0_max[{j}]/J0_min[{j}] must bracket controller.J0_ref"
+                                  f"[{j}]: need {J0_min[j]} <= {controller.J0_ref[j]} <= "
+                                  f"{J0_max[j]}")
+        Q = np.empty((3, 2))
+        for j in range(3):
+            Q[j] = _floats(d, f"Q{j + 1}", w, (2,))
+            _positive(Q[j], f"{w}.Q{j + 1}")
+        l_raw = _get(d, "rbf_neurons", w)
+        if isinstance(l_raw, bool) or not isinstance(l_raw, (int, float, np.integer)) \
+                or not float(l_raw).is_integer() or not 1 <= l_raw <= 64:
+            raise ConfigError(f"{w}.rbf_neurons must be an integer in 1..64, got {l_raw!r}")
+        l = int(l_raw)
+        xc = _centres(d, "rbf_x_centres", w, l)
+        Rc = _centres(d, "rbf_R_centres", w, l)
+
+        def widths(key: str) -> np.ndarray:
+            raw = _floats(d, key, w, (3, 3 * l))
+            _positive(raw, f"{w}.{key}")
+            return np.repeat(raw[:, None], l, axis=1) if raw.size == 3 else raw.reshape(3, l)
+
+        def winit(key: str) -> np.ndarray:
+            raw = _floats(d, key, w, (1, 3 * l), 0.0)
+            return np.full((3, l), raw[0]) if raw.size == 1 else raw.reshape(3, l)
+
+        W_x0, W_R0 = winit("W_x_init"), winit("W_R_init")
+        for key, W0, r in (("W_x_init", W_x0, v3["r_x"]), ("W_R_init", W_R0, v3["r_R"])):
+            norms = np.linalg.norm(W0, axis=1)
+            if np.any(norms > r * (1 + 1e-12)):
+                j = int(np.argmax(norms > r))
+                raise ConfigError(f"{w}.{key} slice {j} has norm {norms[j]:g} > its weight-ball "
+                                  f"radius {r[j]:g}")
+        return cls(enabled=_bool(d, "enabled", w), c_R=c_R, m0_max=m0_max, J0_max=_ro(J0_max),
+                   m0_min=m0_min, J0_min=_ro(J0_min), Q=_ro(Q), l=int(l), x_centres=_ro(xc),
+                   x_widths=_ro(widths("rbf_x_widths")), R_centres=_ro(Rc),
+                   R_widths=_ro(widths("rbf_R_widths")), W_x_init=_ro(W_x0), W_R_init=_ro(W_R0),
+                   **{k: _ro(v) for k, v in v3.items()})
+
+
+# --------------------------------------------------------------------------- bundle
+@dataclass(frozen=True, eq=False)
+class Params:
+    """Both sections; :meth:`from_dict` takes the whole nested scenario dict."""
+
+    controller: ControllerParams
+    sanm: SanmParams
+
+    @classmethod
+    def from_dict(cls, d: Mapping) -> "Params":
+        if isinstance(d, Params):
+            return d
+        ctrl = ControllerParams.from_dict(section(d, "controller"))
+        return cls(controller=ctrl, sanm=SanmParams.from_dict(section(d, "sanm"), ctrl))
+
+    @classmethod
+    def from_file(cls, path) -> "Params":
+        return cls.from_dict(load_params_file(path))
+
+
+def as_params(p: Any) -> Params:
+    """Accept a :class:`Params` or the nested dict."""
+    return p if isinstance(p, Params) else Params.from_dict(p)
+
+
+def as_controller_params(p: Any) -> ControllerParams:
+    """Accept :class:`ControllerParams`, :class:`Params`, the nested dict or the bare section."""
+    if isinstance(p, ControllerParams):
+        return p
+    if isinstance(p, Params):
+        return p.controller
+    if isinstance(p, Mapping) and "controller" in p:
+        return ControllerParams.from_dict(section(p, "controller"))
+    return ControllerParams.from_dict(p)
+
+
+__all__ = ["ControllerParams", "SanmParams", "Params", "as_params", "as_controller_params",
+           "CABLE_FF_MODES", "ATTITUDE_FF_MODES", "ACCEL_MODES"]
