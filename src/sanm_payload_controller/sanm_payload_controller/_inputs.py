@@ -1,0 +1,85 @@
+"""Run-time input handling shared by the controllers.
+
+Shapes and dtypes are checked here (cheap, in Python); finiteness and
+unit-norm / orthonormality are checked inside the compiled kernels before
+anything is written. Both raise :class:`InputRejected` *before* any
+internal state changes, so a node can log the reject and hold its last
+output.
+"""
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from sanm_common.errors import InputRejected
+
+#: tolerance on ||q_i|| - 1 and on ||R^T R - I||_max for accepted inputs
+UNIT_TOL = 1e-5
+
+#: kernel status codes -> reason (the name of the input is added by the caller)
+REASONS = {1: "is not finite (NaN/inf)", 2: "is not a unit vector (tolerance 1e-5)",
+           3: "is not a rotation matrix (tolerance 1e-5)"}
+
+_F64 = np.float64
+
+
+def field(obj: Any, key: str, where: str) -> Any:
+    """obj[key] for dict-like inputs, else getattr(obj, key)."""
+    try:
+        return obj[key]
+    except (KeyError, TypeError, IndexError):
+        pass
+    try:
+        return getattr(obj, key)
+    except AttributeError:
+        raise InputRejected(f"{where}.{key} is missing") from None
+
+
+def array(x: Any, shape: tuple[int, ...], name: str) -> np.ndarray:
+    """C-contiguous float64 array of exactly ``shape`` (no copy when already so)."""
+    if type(x) is not np.ndarray or x.dtype != _F64 or not x.flags.c_contiguous:
+        try:
+            x = np.ascontiguousarray(x, dtype=_F64)
+        except (TypeError, ValueError):
+            raise InputRejected(f"{name} is not numeric") from None
+    if x.shape != shape:
+        raise InputRejected(f"{name} must have shape {shape}, got {x.shape}")
+    return x
+
+
+def scalar(x: Any, name: str, positive: bool = False) -> float:
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        raise InputRejected(f"{name} is not a number: {x!r}") from None
+    if not np.isfinite(v):
+        raise InputRejected(f"{name} is not finite: {v!r}")
+    if positive and v <= 0.0:
+        raise InputRejected(f"{name} must be > 0, got {v!r}")
+    return v
+
+
+def reject(code: int, names: tuple[str, ...]) -> InputRejected:
+    """InputRejected for a kernel status ``code = 10 * (index + 1) + reason``."""
+    idx, reason = divmod(int(code), 10)
+    return InputRejected(f"{names[idx - 1]} {REASONS.get(reason, 'is invalid')}")
+
+
+def layout(spec: list[tuple[str, tuple[int, ...]]]) -> tuple[list, int]:
+    """Offsets of a packed output buffer: [(name, start, stop, shape)], total size."""
+    out, pos = [], 0
+    for name, shape in spec:
+        size = int(np.prod(shape))
+        out.append((name, pos, pos + size, shape))
+        pos += size
+    return out, pos
+
+
+def unpack(buf: np.ndarray, lay: list) -> dict:
+    """Dict of views into a freshly allocated packed buffer (one view per key)."""
+    d = {}
+    for name, a, b, shape in lay:
+        v = buf[a:b]
+        d[name] = v if len(shape) == 1 else v.reshape(shape)
+    return d

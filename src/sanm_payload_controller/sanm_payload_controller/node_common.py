@@ -1,0 +1,97 @@
+"""What the three ground-station nodes share (ROS side only).
+
+A :class:`LockstepControllerNode` declares every parameter of the scenario
+files, joins its inputs by control step (:class:`sanm_common.lockstep.StepJoin`),
+takes the time step from the message stamps (simulation time), calls its
+math object, and on :class:`InputRejected` logs one line and holds its last
+valid output (status HOLD) instead of publishing NaN. ``run_node`` is the
+``main()`` of each executable: a bad parameter set is one line on stderr and
+exit code 2; Ctrl-C and external shutdown end it cleanly.
+"""
+from __future__ import annotations
+
+import sys
+from typing import Callable
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from sanm_common.config import require, section
+from sanm_common.errors import ConfigError, InputRejected
+from sanm_common.lockstep import StepJoin
+from sanm_common.ros_params import node_params
+
+
+def data_qos(depth: int) -> QoSProfile:
+    return QoSProfile(depth=depth, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE)
+
+
+class LockstepControllerNode(Node):
+    """Base of the payload, cable and attitude controller nodes."""
+
+    def __init__(self, name: str, inputs: list[str], **kwargs):
+        super().__init__(name, automatically_declare_parameters_from_overrides=True,
+                         allow_undeclared_parameters=True, **kwargs)
+        self.params = node_params(self)
+        sim = section(self.params, "sim")
+        rate = float(require(sim, "control_rate", "sim"))
+        if not rate > 0:
+            raise ConfigError(f"sim.control_rate must be > 0, got {rate}")
+        self.nominal_dt = 1.0 / rate
+        self.qos = data_qos(int(require(sim, "qos_depth", "sim")))
+        self.join = StepJoin(inputs, self._complete, self._publish_all)
+        self.t_prev: float | None = None
+        self.held = None          # last valid output
+        self.rejects = 0
+
+    def offer(self, key: str, step: int, msg) -> None:
+        self.join.offer(key, step, msg)
+
+    def _complete(self, step: int, inputs: dict):
+        t = self.input_time(inputs)
+        dt = self.nominal_dt if self.t_prev is None or t <= self.t_prev else t - self.t_prev
+        try:
+            out = self.compute(step, t, dt, inputs)
+        except InputRejected as exc:
+            self.rejects += 1
+            self.get_logger().warning(f"step {step}: input rejected ({exc}); holding the last valid output")
+            out = self.hold(step, t, inputs)
+        else:
+            self.t_prev = t
+            self.held = out
+        return out
+
+    # -- to implement ------------------------------------------------------
+    def input_time(self, inputs: dict) -> float:
+        raise NotImplementedError
+
+    def compute(self, step: int, t: float, dt: float, inputs: dict):
+        """Return the messages to publish (any object ``publish_all`` takes)."""
+        raise NotImplementedError
+
+    def hold(self, step: int, t: float, inputs: dict):
+        """Messages to publish when this step's input was rejected."""
+        raise NotImplementedError
+
+    def _publish_all(self, out) -> None:
+        raise NotImplementedError
+
+
+def run_node(factory: Callable[[], Node], prog: str) -> int:
+    rclpy.init()
+    try:
+        node = factory()
+    except ConfigError as exc:
+        print(f"{prog}: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
