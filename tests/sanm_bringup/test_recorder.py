@@ -1,0 +1,91 @@
+"""The recorder writes bags that rosbags' AnyReader and the mcap reader with
+ros2 decoding both read, every message decoded, custom types included; it
+finalizes the bag on SIGTERM."""
+from __future__ import annotations
+
+import time
+
+import pytest
+import yaml
+from rclpy.node import Node
+
+from sanm_common.ros_params import overrides
+
+
+def test_recorder_inprocess_roundtrip(ros_graph, tmp_path):
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from sanm_bringup.recorder_node import RecorderNode
+    from sanm_common.conversions import stamp
+    from sanm_msgs.msg import CableState, SystemState
+
+    bag = tmp_path / "bag"
+    src = ros_graph.add(Node, "source")
+    pub = src.create_publisher(SystemState, "/system_state", QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+    rec = ros_graph.add(RecorderNode, parameter_overrides=overrides(
+        {"recorder": {"output": str(bag), "qos_depth": 1000, "discovery_period": 0.05},
+         "scenario": {"name": "unit"}, "sanm": {"enabled": True}}))
+    ros_graph.start()
+    assert ros_graph.spin_until(lambda: pub.get_subscription_count() >= 1, 10.0)
+    K = 200
+    for k in range(K):
+        m = SystemState(step=k, cables=[CableState(tension=float(k))])
+        m.header.stamp = stamp(k * 0.0025)
+        pub.publish(m)
+    assert ros_graph.spin_until(lambda: rec.counts.get("/system_state", 0) == K, 10.0)
+    rec.finish()
+
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["version"] == 9 and meta["storage_identifier"] == "mcap"
+    assert meta["custom_data"]["sanm.scenario"] == "unit"
+    assert meta["custom_data"]["sanm.controller"] == "sanm"
+
+    from rosbags.highlevel import AnyReader
+    from sanm_bringup.typestore import typestore
+    with AnyReader([bag], default_typestore=typestore()) as r:
+        got = [r.deserialize(raw, c.msgtype) for c, t, raw in r.messages()
+               if c.topic == "/system_state"]
+        times = [t for c, t, raw in r.messages() if c.topic == "/system_state"]
+    assert [g.step for g in got] == list(range(K))
+    assert [g.cables[0].tension for g in got] == [float(k) for k in range(K)]
+    assert times == [round(k * 0.0025 * 1e9) for k in range(K)]   # log time = header stamp
+
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    mcap_file = next(bag.glob("*.mcap"))
+    with open(mcap_file, "rb") as fh:
+        reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+        assert reader.get_header().profile == "ros2"
+        summary = reader.get_summary()
+        assert summary.statistics.message_count == K
+        schemas = {s.name: s for s in summary.schemas.values()}
+        assert schemas["sanm_msgs/msg/SystemState"].encoding == "ros2msg"
+        decoded = [m.step for _, _, _, m in reader.iter_decoded_messages(topics=["/system_state"])]
+    assert decoded == list(range(K))
+
+
+def test_recorder_process_finalizes_on_sigterm(ros_processes, tmp_path):
+    import signal
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from sanm_bringup.graph import InProcessGraph
+    from sanm_common.conversions import stamp
+    from sanm_msgs.msg import SystemState
+
+    bag = tmp_path / "bag2"
+    proc = ros_processes.run("sanm_bringup", "recorder", ros_args=[
+        "-p", f"recorder.output:={bag}", "-p", "scenario.name:=sigterm"])
+    with InProcessGraph(domain=ros_processes.domain) as g:
+        node = g.add(Node, "src")
+        pub = node.create_publisher(SystemState, "/system_state", QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+        assert g.spin_until(lambda: pub.get_subscription_count() >= 1, 30.0), proc.output()
+        for k in range(50):
+            m = SystemState(step=k)
+            m.header.stamp = stamp(k * 0.01)
+            pub.publish(m)
+        time.sleep(1.0)
+    proc.popen.send_signal(signal.SIGTERM)
+    assert proc.popen.wait(timeout=20) == 0, proc.output()
+    from rosbags.highlevel import AnyReader
+    from sanm_bringup.typestore import typestore
+    with AnyReader([bag], default_typestore=typestore()) as r:
+        steps = [r.deserialize(raw, c.msgtype).step for c, t, raw in r.messages()]
+    assert steps == list(range(50))
