@@ -1,0 +1,34 @@
+import pytest
+
+from sanm_common.config import flatten, load_params, load_params_file, nest
+from sanm_common.errors import ConfigError
+
+
+def test_nest_flatten_inverse():
+    d = {"plant": {"m0": 1.0, "rho": [1.0, 2.0]}, "sanm": {"enabled": True}}
+    assert nest(flatten(d)) == d
+
+
+def test_layering_later_files_override(tmp_path):
+    a = tmp_path / "a.yaml"
+    b = tmp_path / "b.yaml"
+    a.write_text("/**:\n  ros__parameters:\n    plant: {m0: 1.0, n: 3}\n")
+    b.write_text("/**:\n  ros__parameters:\n    plant: {m0: 5.0}\n")
+    assert load_params([a, b])["plant"] == {"m0": 5.0, "n": 3}
+
+
+@pytest.mark.parametrize("text, needle", [
+    ("plant: {m0: 1}\n", "ros__parameters"),
+    ("[1, 2\n", "not valid YAML"),
+    ("- 1\n", "mapping"),
+])
+def test_bad_files_name_the_problem(tmp_path, text, needle):
+    f = tmp_path / "bad.yaml"
+    f.write_text(text)
+    with pytest.raises(ConfigError, match=needle):
+        load_params_file(f)
+
+
+def test_missing_file():
+    with pytest.raises(ConfigError, match="not found"):
+        load_params_file("/nonexistent/x.yaml")
