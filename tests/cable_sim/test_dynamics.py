@@ -183,3 +183,19 @@ def test_bad_state_vector_shape():
     p = random_params(rng, 2)
     with pytest.raises(ValueError):
         derivative(np.zeros(10), np.zeros(2), np.zeros((2, 3)), None, p)
+
+
+def test_quad_kinematics_kernel_matches_state_helpers():
+    from cable_sim.dynamics import quad_kinematics
+    rng = np.random.default_rng(6)
+    for n in (1, 4):
+        p, s = random_params(rng, n), random_state(rng, n)
+        xq, vq = quad_kinematics(s.pack(), p)
+        np.testing.assert_allclose(xq, s.quad_positions(p), atol=1e-14)
+        np.testing.assert_allclose(vq, s.quad_velocities(p), atol=1e-14)
+        # consistent with the derivative: d/dt x_i along dy
+        y = s.pack()
+        dy = derivative(y, np.zeros(n), np.zeros((n, 3)), None, p)
+        eps = 1e-7
+        fd = (quad_kinematics(y + eps * dy, p)[0] - quad_kinematics(y - eps * dy, p)[0]) / (2 * eps)
+        np.testing.assert_allclose(fd, vq, atol=1e-6)

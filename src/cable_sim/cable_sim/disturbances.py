@@ -263,21 +263,28 @@ class DisturbanceModel:
 
     def tables(self, times: np.ndarray) -> tuple[np.ndarray, ...]:
         """Values at many times: (Dx0 (K,3), DR0 (K,3), Dxi (K,n,3),
-        DRi (K,n,3), phi_x (K,3), phi_R (K,3)), contiguous float64."""
+        DRi (K,n,3), phi_x (K,3), phi_R (K,3)), contiguous float64.
+        Channels without signals share one zero array: treat as read-only."""
         t = np.asarray(times, dtype=float).reshape(-1)
+        z3, zn = np.zeros((t.size, 3)), np.zeros((t.size, self.n, 3))
         out = []
         for ch in CHANNELS:
+            sigs = self._sig[ch]
             if ch in _PER_VEHICLE:
+                if not any(sigs):
+                    out.append(zn)
+                    continue
                 arr = np.zeros((t.size, self.n, 3))
-                for i, sigs in enumerate(self._sig[ch]):
-                    if sigs:
-                        arr[:, i, :] = self._sum(sigs, t)
+                for i, si in enumerate(sigs):
+                    if si:
+                        arr[:, i, :] = self._sum(si, t)
                 out.append(arr)
             else:
-                out.append(self._sum(self._sig[ch], t))
+                out.append(self._sum(sigs, t) if sigs else z3)
         return tuple(out)
 
     def evaluate(self, t: float) -> Disturbances:
         """All disturbances at time t [s]."""
         Dx0, DR0, Dxi, DRi, px, pr = self.tables(np.array([float(t)]))
-        return Disturbances(Dx0[0], DR0[0], Dxi[0], DRi[0], px[0], pr[0])
+        return Disturbances(Dx0[0].copy(), DR0[0].copy(), Dxi[0].copy(), DRi[0].copy(),
+                            px[0].copy(), pr[0].copy())

@@ -290,32 +290,70 @@ def eval_kernel(y, f, M, Dx0, DR0, Dxi, DRi, phx, phr,
 # Python-level API
 # ---------------------------------------------------------------------------
 
+def _f64(a: Any, shape: tuple[int, ...]) -> np.ndarray:
+    """C-contiguous float64 array of the given shape (no copy when it already is)."""
+    a = np.asarray(a, dtype=np.float64)
+    if a.shape != shape:
+        a = np.broadcast_to(a, shape)
+    return a if a.flags.c_contiguous else np.ascontiguousarray(a)
+
+
 def _dist_arrays(dist: Any, n: int) -> tuple[np.ndarray, ...]:
     """(Dx0, DR0, Dxi, DRi, phi_x, phi_R) as float64 arrays; None -> zeros."""
     if dist is None:
         z3 = np.zeros(3)
         zn = np.zeros((n, 3))
         return z3, z3, zn, zn, z3, z3
-    c = lambda a, shp: np.ascontiguousarray(np.broadcast_to(np.asarray(a, dtype=np.float64), shp))
-    return (c(dist.payload_force, (3,)), c(dist.payload_moment, (3,)),
-            c(dist.quad_force, (n, 3)), c(dist.quad_moment, (n, 3)),
-            c(dist.phi_x, (3,)), c(dist.phi_r, (3,)))
+    return (_f64(dist.payload_force, (3,)), _f64(dist.payload_moment, (3,)),
+            _f64(dist.quad_force, (n, 3)), _f64(dist.quad_moment, (n, 3)),
+            _f64(dist.phi_x, (3,)), _f64(dist.phi_r, (3,)))
 
 
 def _run(y, f, M, dist, params: PlantParams):
     n = params.n
-    y = y.pack() if isinstance(y, PlantState) else np.ascontiguousarray(y, dtype=np.float64)
+    y = y.pack() if isinstance(y, PlantState) else _f64(y, np.shape(y))
     if y.shape != (state_size(n),):
         raise ValueError(f"state vector must have shape ({state_size(n)},), got {y.shape}")
-    f = np.ascontiguousarray(np.broadcast_to(np.asarray(f, dtype=np.float64), (n,)))
-    M = np.ascontiguousarray(np.broadcast_to(np.asarray(M, dtype=np.float64), (n, 3)))
     dy = np.empty_like(y)
     T = np.empty(n)
     acc = np.empty(6)
     xdd = np.empty((n, 3))
-    eval_kernel(y, f, M, *_dist_arrays(dist, n), params.g, params.m0, params.J0,
-                params.rho, params.l, params.m, params.J, params.J_inv, dy, T, acc, xdd)
+    eval_kernel(y, _f64(f, (n,)), _f64(M, (n, 3)), *_dist_arrays(dist, n), params.g, params.m0,
+                params.J0, params.rho, params.l, params.m, params.J, params.J_inv,
+                dy, T, acc, xdd)
     return dy, T, acc, xdd
+
+
+@njit(cache=True)
+def quad_kinematics_kernel(y, rho, l, xq, vq):
+    """Quadrotor positions xq (n,3) [m, I] and velocities vq (n,3) [m/s, I]
+    of the flat state y, written in place: x_i = x0 + R0 rho_i - l_i q_i,
+    v_i = v0 + R0 (Omega0 x rho_i) - l_i (omega_i x q_i)."""
+    n = l.shape[0]
+    oq = 18
+    ow = oq + 3 * n
+    w0x, w0y, w0z = y[15], y[16], y[17]
+    for i in range(n):
+        px, py, pz = rho[i, 0], rho[i, 1], rho[i, 2]
+        sx = w0y * pz - w0z * py
+        sy = w0z * px - w0x * pz
+        sz = w0x * py - w0y * px
+        qx, qy, qz = y[oq + 3 * i], y[oq + 3 * i + 1], y[oq + 3 * i + 2]
+        wx, wy, wz = y[ow + 3 * i], y[ow + 3 * i + 1], y[ow + 3 * i + 2]
+        qd = (wy * qz - wz * qy, wz * qx - wx * qz, wx * qy - wy * qx)
+        for r in range(3):
+            R0r = 6 + 3 * r
+            xq[i, r] = (y[r] + y[R0r] * px + y[R0r + 1] * py + y[R0r + 2] * pz
+                        - l[i] * y[oq + 3 * i + r])
+            vq[i, r] = y[3 + r] + y[R0r] * sx + y[R0r + 1] * sy + y[R0r + 2] * sz - l[i] * qd[r]
+
+
+def quad_kinematics(y: np.ndarray, params: PlantParams) -> tuple[np.ndarray, np.ndarray]:
+    """(x_i, v_i), each (n,3) [m, m/s, inertial], of the flat state y."""
+    xq = np.empty((params.n, 3))
+    vq = np.empty((params.n, 3))
+    quad_kinematics_kernel(_f64(y, np.shape(y)), params.rho, params.l, xq, vq)
+    return xq, vq
 
 
 def derivative(y, f, M, dist, params: PlantParams) -> np.ndarray:

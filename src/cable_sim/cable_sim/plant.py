@@ -20,7 +20,7 @@ from sanm_common.config import section
 from sanm_common.errors import ConfigError, InputRejected
 
 from .disturbances import Disturbances, DisturbanceModel
-from .dynamics import accelerations
+from .dynamics import accelerations, quad_kinematics
 from .initial import state_on_reference
 from .integrators import integrate, stage_times, zero_tables, TABLEAUS
 from .params import PlantParams
@@ -170,13 +170,12 @@ class Plant:
         tmin_step = min(self._tmin_step, tmin_now)
         self._tmin_run = min(self._tmin_run, tmin_now)
         self._slack_ever = self._slack_ever or tmin_now < 0.0
-        st = self.state
+        xq, vq = quad_kinematics(self._y, self.params)
         return {
             "t": self.t, "tensions": T, "min_tension": tmin_now,
             "min_tension_step": tmin_step, "min_tension_run": self._tmin_run,
             "slack": bool(tmin_step < 0.0), "slack_ever": bool(self._slack_ever),
-            "quad_positions": st.quad_positions(self.params),
-            "quad_velocities": st.quad_velocities(self.params),
+            "quad_positions": xq, "quad_velocities": vq,
             "x0_ddot": acc["x0_ddot"], "W0_dot": acc["W0_dot"], "x_ddot": acc["x_ddot"],
             "disturbances": dist, "command": (self._f.copy(), self._M.copy()),
         }

@@ -1,0 +1,105 @@
+"""cable_sim node in lockstep with a fake command publisher in-process."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from rclpy.node import Node
+
+from sanm_common.ros_params import overrides
+
+from ..conftest import CONFIG
+
+
+def plant_params(n: int, **sim):
+    from sanm_common.config import load_params
+    p = load_params([CONFIG / "base_sim.yaml"])
+    ang = 2 * np.pi * np.arange(n) / n
+    p["plant"].update(n=n, rho=np.ravel(np.c_[np.cos(ang), np.sin(ang), np.zeros(n)]).tolist(),
+                      l=[1.0] * n, m=[1.0] * n, J=[0.04, 0.04, 0.08] * n)
+    p["initial"]["mode"] = "hover"
+    p["sim"].update(duration=1.0, lockstep_timeout=1.0, resend_period=0.1, start_delay=0.0,
+                    min_state_subscribers=1, **sim)
+    return p
+
+
+class FakeVehicles(Node):
+    """Answers each state with a command from every vehicle except ``silent``."""
+
+    def __init__(self, n, silent=(), stop_after=None, **kw):
+        super().__init__("fake_vehicles", **kw)
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from sanm_msgs.msg import QuadrotorCommand, SystemState
+        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        self.n, self.silent, self.stop_after = n, set(silent), stop_after
+        self.pubs = [self.create_publisher(QuadrotorCommand, f"/quad{i + 1}/command", qos) for i in range(n)]
+        self.steps = []
+        self.Cmd = QuadrotorCommand
+        self.create_subscription(SystemState, "/system_state", self.on_state, qos)
+
+    def on_state(self, m):
+        self.steps.append(m.step)
+        if self.stop_after is not None and m.step >= self.stop_after:
+            return
+        for i in range(self.n):
+            if i + 1 in self.silent:
+                continue
+            c = self.Cmd(step=m.step, vehicle_id=i + 1)
+            c.header = m.header
+            c.thrust = 0.0
+            self.pubs[i].publish(c)
+
+
+@pytest.mark.parametrize("n", [3, 6])
+def test_lockstep_one_step_per_complete_command_set(ros_graph, n):
+    from cable_sim.plant_node import PlantNode
+    fake = ros_graph.add(FakeVehicles, n, stop_after=20)
+    plant = ros_graph.add(PlantNode, parameter_overrides=overrides(plant_params(n)))
+    # the fake answers steps 0..19 only: the plant must stop waiting at step 20
+    assert ros_graph.spin_until(lambda: plant.done, 20.0)
+    assert plant.k == 20 and plant.failed
+    assert "lockstep timeout at step 20" in plant.message
+    assert sorted(set(fake.steps)) == list(range(21))    # every step published, none skipped
+    assert abs(plant.plant.t - 20 / 400.0) < 1e-12
+
+
+def test_silent_vehicle_is_named(ros_graph):
+    from cable_sim.plant_node import PlantNode
+    ros_graph.add(FakeVehicles, 3, silent=(2,))
+    plant = ros_graph.add(PlantNode, parameter_overrides=overrides(plant_params(3)))
+    assert ros_graph.spin_until(lambda: plant.done, 20.0)
+    assert plant.failed and plant.k == 0
+    assert plant.message.startswith("lockstep timeout at step 0")
+    assert "no command from quad2 within" in plant.message and "quad1" not in plant.message
+
+
+def test_rejects_nan_and_wrong_id_and_holds(ros_graph):
+    from cable_sim.plant_node import PlantNode
+
+    class BadVehicles(FakeVehicles):
+        def on_state(self, m):
+            for i in range(self.n):
+                c = self.Cmd(step=m.step, vehicle_id=i + 1, thrust=5.0)
+                if m.step == 3 and i == 0:
+                    c.thrust = float("nan")
+                if m.step == 4 and i == 1:
+                    c.vehicle_id = 3
+                self.pubs[i].publish(c)
+
+    ros_graph.add(BadVehicles, 3)
+    p = plant_params(3)
+    p["sim"]["duration"] = 10 / 400.0
+    plant = ros_graph.add(PlantNode, parameter_overrides=overrides(p))
+    assert ros_graph.spin_until(lambda: plant.done, 20.0)
+    assert not plant.failed and plant.k == 10
+    assert plant.rejected == 2
+    assert np.all(plant.held_f == 5.0)       # the held commands were the last valid ones
+    assert np.all(np.isfinite(plant.plant.state_vector))
+
+
+def test_bad_parameter_named_at_startup(ros_graph):
+    from cable_sim.plant_node import PlantNode
+    from sanm_common.errors import ConfigError
+    p = plant_params(3)
+    p["plant"]["m0"] = -1.0
+    with pytest.raises(ConfigError, match="plant.m0"):
+        ros_graph.add(PlantNode, parameter_overrides=overrides(p))
