@@ -209,3 +209,18 @@ def test_reset_rejects_bad_state():
     st.v0[0] = np.nan
     with pytest.raises(InputRejected):
         plant.reset(st)
+    st = plant.state
+    st.q[1] = 0.0
+    with pytest.raises(InputRejected):
+        plant.reset(st)
+
+
+def test_reset_reprojects_and_state_round_trips():
+    p = paper_params()
+    st = tumbling_state(3, 1.0, seed=8)
+    st.q = st.q * 1.01
+    plant = Plant(p, st, t=2.5)
+    assert plant.t == 2.5
+    assert max(manifold_errors(plant.state)) < 1e-14
+    y = plant.state_vector
+    np.testing.assert_array_equal(PlantState.unpack(y, 3).pack(), y)

@@ -102,7 +102,8 @@ def _vec3(spec: Mapping, key: str, where: str, default: Any = None) -> np.ndarra
 
 def _scalar(spec: Mapping, key: str, where: str, default: float | None = None) -> float:
     val = require(spec, key, where) if default is None else spec.get(key, default)
-    if isinstance(val, bool) or not isinstance(val, (int, float)) or not np.isfinite(val):
+    if (isinstance(val, bool) or not isinstance(val, (int, float, np.integer, np.floating))
+            or not np.isfinite(val)):
         raise ConfigError(f"{where}.{key} must be a finite number, got {val!r}")
     return float(val)
 
@@ -205,9 +206,10 @@ def _build(spec: Any, where: str, channel: str, vehicle: int) -> list[Signal]:
         if bw <= 0.0:
             raise ConfigError(f"{where}.bandwidth_hz must be > 0, got {bw}")
         n_sines = spec.get("n_sines", DEFAULT_NOISE_SINES)
-        if isinstance(n_sines, bool) or not isinstance(n_sines, int) or n_sines < 1:
+        if (isinstance(n_sines, bool) or not isinstance(n_sines, (int, np.integer))
+                or n_sines < 1):
             raise ConfigError(f"{where}.n_sines must be an integer >= 1, got {n_sines!r}")
-        return [_noise(std, bw, _integer(spec, "seed", where) + vehicle, n_sines)]
+        return [_noise(std, bw, _integer(spec, "seed", where) + vehicle, int(n_sines))]
     if kind == "paper_group_b":
         _check_keys(spec, set(), where)
         return [_group_b]

@@ -82,8 +82,9 @@ Implementation
 --------------
 The kernel :func:`eval_kernel` is scalar numba code (``@njit(cache=True)``)
 because small numpy calls cost ~1 us each. The first call in a fresh
-checkout compiles the kernels (a few seconds); later processes load them
-from numba's cache (``__pycache__`` beside this file). Without numba the
+checkout compiles the kernels (~5 s on the 2-core dev machine); later
+processes load them from numba's cache (``__pycache__`` beside this file,
+or numba's user cache directory if that is not writable; ~0.5 s). Without numba the
 same code runs as plain (slow) Python.
 """
 from __future__ import annotations

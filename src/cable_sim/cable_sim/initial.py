@@ -15,6 +15,12 @@ x0 [m, I], v0 [m/s, I], a0 = x0_ddot [m/s^2, I], R0 [-], W0 = Omega0
 [rad/s, B0], dW0 = Omega0_dot [rad/s^2, B0]; mu_i (n,3) cable force on the
 payload [N, I], mu_i = -T_i q_i; u_i (n,3) force quadrotor i must produce
 (thrust plus no disturbance) [N, I].
+
+Without cable swing u_i = m_i a_i + mu_i, i.e. u_i^par = mu_i + m_i q_i q_i^T a_i
+(+ m_i l_i |omega_i|^2 q_i in general), as tension equation (T) of
+:mod:`cable_sim.dynamics` requires. The seed paper prints
+``- m_i (q_i (x) q_i) a_i`` in its u_i^par equation (Sec. 2.1), which
+contradicts (T) and its own u_i^perp; the plant follows the physics.
 """
 from __future__ import annotations
 

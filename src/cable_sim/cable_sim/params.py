@@ -170,8 +170,9 @@ class PlantParams:
         n = require(d, "n", _WHERE)
         if isinstance(n, float) and n.is_integer():
             n = int(n)
-        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
             raise ConfigError(f"{_name('n')} must be an integer >= 1, got {n!r}")
+        n = int(n)
         J0 = _inertia("J0", require(d, "J0", _WHERE), 1)[0]
         J = _inertia("J", require(d, "J", _WHERE), n)
         return cls(n=n, g=require(d, "g", _WHERE), m0=require(d, "m0", _WHERE), J0=J0,

@@ -86,6 +86,8 @@ class PlantState:
         for k in ("x0", "v0", "R0", "W0", "q", "w", "R", "W"):
             if not np.all(np.isfinite(getattr(self, k))):
                 raise InputRejected(f"state.{k} must be finite")
+        if np.any(np.linalg.norm(self.q, axis=1) <= np.finfo(float).tiny):
+            raise InputRejected("state.q must be non-zero (a direction per cable)")
         return self
 
     def copy(self) -> "PlantState":

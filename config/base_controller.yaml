@@ -1,0 +1,116 @@
+# Ground-station control chain (payload controller + SANM, tension planner,
+# cable controllers, quadrotor attitude controllers) and the payload reference.
+# ROS 2 parameter file; layer after base_sim.yaml, before a scenario file.
+# "paper Sec. 5" = printed in the seed paper; "project" = our choice, justified
+# in docs/equations.md (section given). The paper's printed SANM rates are kept
+# here on purpose (they diverge in closed loop per the prototype findings); a
+# documented stable set belongs in a scenario/override file, chosen by the lead
+# from closed-loop evidence.
+/**:
+  ros__parameters:
+    controller:
+      g: 9.81                          # [m/s^2] project; must equal plant.g
+      # ---- reference model (paper Sec. 5)
+      m0_ref: 1.0                      # m0' [kg] paper Sec. 5
+      J0_ref: [0.125, 0.125, 0.16666666666666666]   # J0' diag [kg m^2] paper Sec. 5
+      m_ref: [1.0, 1.0, 1.0]           # m_i' [kg] paper Sec. 5 (n = 3: project, equations.md §7)
+      J_ref: [0.04, 0.04, 0.08]        # J_i' = 1e-2 diag(4,4,8) [kg m^2] paper Sec. 5 (all vehicles)
+      # attachment points C_i [m, payload body]: radius 1 m at 0/120/240 deg in the body x-y plane
+      rho: [1.0, 0.0, 0.0,  -0.5, 0.8660254037844386, 0.0,  -0.5, -0.8660254037844386, 0.0]  # project, equations.md §7
+      l: [1.0, 1.0, 1.0]               # l_i [m] project, equations.md §7 (= plant)
+      # ---- payload PD gains (paper Sec. 5)
+      kp: [20.0, 20.0, 1000.0]         # [1/s^2] paper Sec. 5
+      kd: [10.0, 10.0, 200.0]          # [1/s] paper Sec. 5
+      kR0: 20.0                        # [1/s^2] paper Sec. 5
+      kOmega0: 10.0                    # [1/s] paper Sec. 5
+      # ---- cable gains (paper: not given)
+      kq: 100.0                        # [1/s^2] project, equations.md §7.2
+      kw: 20.0                         # [1/s] project, equations.md §7.2
+      # ---- quadrotor attitude gains (paper Sec. 5)
+      kR: 1.0                          # [N m] paper Sec. 5
+      kOmega: 1.0                      # [N m s] paper Sec. 5
+      b1d: [1.0, 0.0, 0.0]             # quadrotor heading b_i1d [-, inertial] project, equations.md §7
+      # ---- integral compensation (paper Sec. 5)
+      cq: 0.01                         # c_q [1/s] paper Sec. 5
+      h_x0: 1.0                        # paper Sec. 5
+      h_R0: 0.1                        # paper Sec. 5
+      h_xi: 0.1                        # paper Sec. 5
+      # ---- feedforward / estimation (paper: not specified; equations.md §6)
+      gyro_feedforward: false          # paper Remark 1: phi_R absorbs Omega0 x J0 Omega0
+      cable_feedforward: "filtered"    # filtered | none  (omega_id, d/dt omega_id)
+      cable_ff_hz: 5.0                 # [Hz] project, equations.md §6.1
+      cable_ff_zeta: 1.0               # [-] project, equations.md §6.1
+      attitude_feedforward: "filtered" # filtered | none  (Omega_ic, d/dt Omega_ic)
+      attitude_ff_hz: 20.0             # [Hz] project, equations.md §6.2
+      attitude_ff_zeta: 0.8            # [-] project, equations.md §6.2
+      accel_estimate: "filtered"       # filtered | model  (x0'', d/dt Omega0 in a_i)
+      accel_filter_hz: 10.0            # [Hz] project, equations.md §6.3
+      accel_filter_zeta: 1.0           # [-] project, equations.md §6.3
+      mu_min: 1.0e-3                   # [N] hold q_id below this ||mu_id|| (equations.md §5)
+      u_min: 1.0e-6                    # [N] hold b_i3 below this ||u_i|| (equations.md §5)
+    sanm:
+      enabled: true                    # false = paper baseline (Lee 2018 + integral terms)
+      eta_m: [0.01, 0.01, 0.01]        # paper Sec. 5
+      eta_J: [0.01, 0.01, 0.01]        # paper Sec. 5
+      c_R: 0.1                         # [1/s] paper Sec. 5
+      s_m: [0.01, 0.01, 0.1]           # paper Sec. 5
+      s_J: [0.01, 0.01, 0.1]           # paper Sec. 5
+      m0_max: 6.0                      # [kg] paper Sec. 5
+      J0_max: [0.75, 0.75, 0.3333333333333333]   # [kg m^2] paper Sec. 5
+      m0_min: 0.1                      # [kg] project floor (0.1 m0'), equations.md §3.3
+      J0_min: [0.0125, 0.0125, 0.016666666666666666]   # [kg m^2] project floor (0.1 J0')
+      Q1: [0.05, 0.05]                 # diag(1/20, 1/20) paper Sec. 5
+      Q2: [0.05, 0.05]                 # paper Sec. 5
+      Q3: [1.0, 1.0]                   # paper Sec. 5
+      rbf_neurons: 5                   # l, paper Sec. 5
+      rbf_x_centres: [-1.0, -0.5, 0.0, 0.5, 1.0,  -1.0, -0.5, 0.0, 0.5, 1.0]  # paper Sec. 5 (input 1, input 2; all slices)
+      rbf_x_widths: [1.0, 1.0, 2.0]    # b per slice, paper Sec. 5
+      rbf_R_centres: [-1.0, -0.5, 0.0, 0.5, 1.0,  -1.0, -0.5, 0.0, 0.5, 1.0]  # paper Sec. 5
+      rbf_R_widths: [1.0, 1.0, 1.0]    # paper Sec. 5
+      gamma_x: [5000.0, 5000.0, 1000.0]   # paper Sec. 5 (printed; see header)
+      gamma_R: [1500.0, 1500.0, 100.0]    # paper Sec. 5 (printed; see header)
+      r_x: [5.0, 5.0, 5.0]             # weight-ball radius, project, equations.md §3.4
+      r_R: [10.0, 10.0, 10.0]          # weight-ball radius, project, equations.md §3.4
+      W_x_init: 0.0                    # paper: weights start at 0
+      W_R_init: 0.0                    # paper
+    reference:
+      type: "paper_circle"             # paper_circle | climbing_circle | figure_eight | smooth_box | hover
+      paper_circle:                    # paper Sec. 5 (Groups A-C)
+        centre: [-4.0, 0.0]            # [m]
+        radius: 4.0                    # [m]
+        period: 10.0                   # [s] (pi/5 rad/s)
+        height: 1.0                    # [m]
+        phase: 0.0                     # [rad]
+      climbing_circle:                 # project, Group D (equations.md §8)
+        centre: [-4.0, 0.0]
+        radius: 4.0
+        period: 10.0
+        phase: 0.0
+        z0: 1.0                        # [m]
+        climb: 2.0                     # [m]
+        climb_start: 2.0               # [s]
+        climb_time: 10.0               # [s]
+        yaw: 0.0                       # [rad] fixed payload attitude Rz(yaw)
+      figure_eight:                    # project, Group E
+        centre: [-4.0, 0.0]
+        ax: 4.0                        # [m]
+        ay: 2.0                        # [m]
+        period: 20.0                   # [s]
+        z0: 1.5                        # [m]
+        dz: 0.5                        # [m]
+        z_phase: 0.0                   # [rad]
+        yaw: 0.0
+      smooth_box:                      # project, Group F
+        corner: [-4.0, 0.0]            # [m] start corner (rest)
+        width: 4.0                     # [m] along e1
+        depth: 4.0                     # [m] along e2
+        edge_time: 4.0                 # [s]
+        overlap: 1.0                   # [s] corner rounding
+        z0: 1.0
+        climb: 1.5
+        climb_start: 0.0
+        climb_time: 12.0
+        yaw: 0.0
+      hover:
+        position: [0.0, 0.0, 1.0]
+        yaw: 0.0
