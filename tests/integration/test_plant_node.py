@@ -103,3 +103,30 @@ def test_bad_parameter_named_at_startup(ros_graph):
     p["plant"]["m0"] = -1.0
     with pytest.raises(ConfigError, match="plant.m0"):
         ros_graph.add(PlantNode, parameter_overrides=overrides(p))
+
+
+def test_realtime_mode_paced_by_wall_clock_with_latency_and_loss(ros_graph):
+    """Real-time mode: the plant advances with the wall clock whether or not
+    commands come, holds each vehicle's latest delivered command, and drops /
+    delays commands as configured."""
+    import time
+    from cable_sim.plant_node import PlantNode
+
+    class Thrusters(FakeVehicles):
+        def on_state(self, m):
+            for i in range(self.n):
+                c = self.Cmd(step=m.step, vehicle_id=i + 1, thrust=7.0)
+                self.pubs[i].publish(c)
+
+    ros_graph.add(Thrusters, 3)
+    p = plant_params(3, mode="realtime", control_rate=100.0)
+    p["sim"]["duration"] = 0.5
+    p["sim"]["realtime"] = {"latency": [0.0, 0.05, 0.0], "loss": [0.0, 0.0, 0.999999], "seed": 3}
+    plant = ros_graph.add(PlantNode, parameter_overrides=overrides(p))
+    t0 = time.monotonic()
+    assert ros_graph.spin_until(lambda: plant.done, 20.0)
+    wall = time.monotonic() - t0
+    assert not plant.failed and plant.k == 50
+    assert wall > 0.4                      # paced by the wall clock, not by the commands
+    assert plant.held_f[0] == 7.0 and plant.held_f[1] == 7.0
+    assert plant.held_f[2] == 0.0          # every command of vehicle 3 was lost: initial hold
