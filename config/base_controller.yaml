@@ -43,7 +43,7 @@
       attitude_feedforward: "filtered" # filtered | none  (Omega_ic, d/dt Omega_ic)
       attitude_ff_hz: 20.0             # [Hz] project, equations.md §6.2
       attitude_ff_zeta: 0.8            # [-] project, equations.md §6.2
-      accel_estimate: "filtered"       # filtered | model  (x0'', d/dt Omega0 in a_i)
+      accel_estimate: "command"        # command | model | filtered  (x0'', d/dt Omega0 in a_i)
       accel_filter_hz: 10.0            # [Hz] project, equations.md §6.3
       accel_filter_zeta: 1.0           # [-] project, equations.md §6.3
       mu_min: 1.0e-3                   # [N] hold q_id below this ||mu_id|| (equations.md §5)

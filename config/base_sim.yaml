@@ -19,7 +19,8 @@
       resend_period: 0.25        # [s wall] resend state k while nobody answers (discovery)
       start_delay: 0.5           # [s wall] settle after every expected subscriber appeared
       min_state_subscribers: 0   # [-] wait for this many /system_state subscribers before step 0
-      odometry_decimation: 4     # [steps] nav_msgs/Odometry every 4 steps (100 Hz); 0 = off
+      wait_for_vehicles: false   # also wait for a subscriber on every /quad<i>/odom (the attitude controllers)
+      odometry_decimation: 4     # [steps] /payload/odom every 4 steps (100 Hz); 0 = off (/quad<i>/odom: every step)
       status_decimation: 40      # [steps] /run_status every 40 steps (10 Hz) + on state change
       qos_depth: 1000            # [-] KEEP_LAST depth of data topics (recorder never falls off)
       linger: 0.5                # [s wall] keep publishing the final status before exiting

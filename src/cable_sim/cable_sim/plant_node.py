@@ -2,9 +2,9 @@
 
 Publishes every control period: ``/clock`` (it is the graph's clock),
 ``/system_state`` (sanm_msgs/SystemState), ``/disturbances`` (ground truth),
-``/run_status``; and for standard tools ``/payload/odom`` and
-``/quad<i>/odom`` (nav_msgs/Odometry, every ``sim.odometry_decimation``
-steps). Subscribes ``/quad<i>/command`` (sanm_msgs/QuadrotorCommand), i = 1..n.
+``/run_status``; ``/quad<i>/odom`` (nav_msgs/Odometry, each vehicle's own
+state feed, every step: the attitude controllers use it) and ``/payload/odom``
+(every ``sim.odometry_decimation`` steps, for standard tools). Subscribes ``/quad<i>/command`` (sanm_msgs/QuadrotorCommand), i = 1..n.
 
 Modes (``sim.mode``):
 * ``lockstep`` (default): publish the state of step k, wait for a command
@@ -118,20 +118,22 @@ class PlantNode(Node):
                              phi_x=cv.vec(d.phi_x), phi_r=cv.vec(d.phi_r))
         dm.header = msg.header
         self.pub_dist.publish(dm)
-        if self.cfg.odometry_decimation and self.k % self.cfg.odometry_decimation == 0:
-            self._publish_odometry(msg, st)
+        self._publish_odometry(msg, st, payload=bool(
+            self.cfg.odometry_decimation and self.k % self.cfg.odometry_decimation == 0))
         if self.k % self.cfg.status_decimation == 0:
             self._publish_status(RunStatus.STATE_RUNNING, out)
         self.t_sent = time.monotonic()
 
-    def _publish_odometry(self, msg: SystemState, st) -> None:
-        o = Odometry()
-        o.header = msg.header
-        o.child_frame_id = "payload"
-        o.pose.pose = msg.payload_pose
-        o.twist.twist.linear = cv.vec(st.R0.T @ st.v0)   # Odometry twist is in the child frame
-        o.twist.twist.angular = msg.payload_twist.angular
-        self.pub_odom0.publish(o)
+    def _publish_odometry(self, msg: SystemState, st, payload: bool) -> None:
+        """nav_msgs/Odometry: pose in the world frame, twist in the child (body) frame."""
+        if payload:
+            o = Odometry()
+            o.header = msg.header
+            o.child_frame_id = "payload"
+            o.pose.pose = msg.payload_pose
+            o.twist.twist.linear = cv.vec(st.R0.T @ st.v0)
+            o.twist.twist.angular = msg.payload_twist.angular
+            self.pub_odom0.publish(o)
         for i, qs in enumerate(msg.quadrotors):
             o = Odometry()
             o.header = msg.header
@@ -212,8 +214,11 @@ class PlantNode(Node):
         self._publish_step()
 
     def _ready_to_start(self) -> bool:
-        need = self.cfg.min_state_subscribers
-        return self.pub_state.get_subscription_count() >= need
+        """Every expected consumer is there: ``sim.min_state_subscribers`` on
+        /system_state and, with ``sim.wait_for_vehicles``, one on each /quad<i>/odom."""
+        if self.pub_state.get_subscription_count() < self.cfg.min_state_subscribers:
+            return False
+        return not self.cfg.wait_for_vehicles or all(p.get_subscription_count() >= 1 for p in self.pub_odom)
 
     def _lockstep_watchdog(self) -> None:
         if self.done:
@@ -226,9 +231,12 @@ class PlantNode(Node):
                 if now - getattr(self, "_ready_at", now) >= self.cfg.start_delay:
                     self._begin()
             elif now - self.t_progress > self.cfg.lockstep_timeout:
-                self._finish(True, f"only {self.pub_state.get_subscription_count()} of "
-                                   f"{self.cfg.min_state_subscribers} subscribers of /system_state "
-                                   f"appeared within {self.cfg.lockstep_timeout} s")
+                missing = [f"/quad{i + 1}/odom" for i, p in enumerate(self.pub_odom)
+                           if self.cfg.wait_for_vehicles and p.get_subscription_count() < 1]
+                self._finish(True, f"graph incomplete after {self.cfg.lockstep_timeout} s: "
+                                   f"{self.pub_state.get_subscription_count()} of "
+                                   f"{self.cfg.min_state_subscribers} subscribers of /system_state"
+                                   + (f"; nobody on {', '.join(missing)}" if missing else ""))
             return
         if now - self.t_progress > self.cfg.lockstep_timeout:
             silent = [f"quad{i + 1}" for i in range(self.n) if i not in self.got]

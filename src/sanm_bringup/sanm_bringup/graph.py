@@ -85,6 +85,18 @@ class InProcessGraph:
             time.sleep(0.002)
         return bool(predicate())
 
+    def spin_here_until(self, predicate: Callable[[], bool], timeout: float = 10.0) -> bool:
+        """Spin in the calling thread (no background thread: fastest) until
+        ``predicate()`` or timeout."""
+        if self._thread is not None:
+            raise RuntimeError("already spinning in the background; use spin_until")
+        deadline = time.monotonic() + timeout
+        while not predicate():
+            if time.monotonic() > deadline:
+                return False
+            self.executor.spin_once(timeout_sec=0.05)
+        return True
+
     def close(self) -> None:
         self._stop.set()
         if self._thread is not None:

@@ -55,8 +55,10 @@ def node_commands(scenario: str, controller: str, bag: Path) -> list[tuple[str, 
     for i in range(1, n + 1):
         procs.append((f"attitude_controller_{i}", "sanm_payload_controller", "attitude_controller",
                       common + _p("vehicle_id", i) + ["-r", f"__ns:=/quad{i}"]))
-    # the plant starts stepping once all n + 3 subscribers of /system_state are there
-    procs.append(("cable_sim", "cable_sim", "cable_sim_node", common + _p("sim.min_state_subscribers", n + 3)))
+    # the plant starts stepping once payload + cable controller + recorder subscribe
+    # /system_state and every attitude controller its /quad<i>/odom
+    procs.append(("cable_sim", "cable_sim", "cable_sim_node",
+                  common + _p("sim.min_state_subscribers", 3) + _p("sim.wait_for_vehicles", True)))
     return procs
 
 

@@ -19,7 +19,7 @@ UNIT_TOL = 1e-5
 
 #: kernel status codes -> reason (the name of the input is added by the caller)
 REASONS = {1: "is not finite (NaN/inf)", 2: "is not a unit vector (tolerance 1e-5)",
-           3: "is not a rotation matrix (tolerance 1e-5)"}
+           3: "is not a rotation matrix (tolerance 1e-5)", 4: "is out of range"}
 
 _F64 = np.float64
 

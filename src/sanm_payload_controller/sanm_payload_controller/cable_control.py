@@ -28,12 +28,21 @@ Quantities no sensor gives (documented choices, docs/equations.md §6):
   derivative is w_id'. ``'none'`` sets both to zero. Unfiltered differences
   are *not* offered: they destabilise the loop (q_id carries the stiff
   vertical gains kd_z = 200 directly).
-* x0'', Omega0' in a_i: ``controller.accel_estimate = 'filtered'`` (default)
-  low-passes the differences of the measured v0 and Omega0 (model-free,
-  right also when m0 != m0'); ``'model'`` uses the reference model,
-  x0'' = F_d/m0' - g e3, Omega0' = J0'^-1 (M_d - Omega0 x J0' Omega0)
-  (exact in the model-matched case, wrong by (m0/m0' - 1) g in hover
-  otherwise).
+* x0'', Omega0' in a_i (``controller.accel_estimate``):
+  ``'command'`` (default): the accelerations the payload controller
+  commands, x0'' = U_x / m0_bar - g e3 = x0d'' - kp e_x - kd e_v - phi_x_bar
+  and Omega0' = U_R / J0_bar (componentwise; needs ``payload=`` with U_x,
+  U_R, m0_hat, J0_hat - the PayloadController output or the
+  PayloadWrenchCommand fields). Algebraic (no extra loop) and right in
+  steady tracking whatever the true mass.
+  ``'model'``: the reference model, x0'' = F_d/m0' - g e3,
+  Omega0' = J0'^-1 (M_d - Omega0 x J0' Omega0): identical to 'command' in
+  the model-matched case without integral terms, but off by about
+  (m0/m0' - 1) g in hover when the payload is heavier than m0'.
+  ``'filtered'``: low-passed differences of the measured v0, Omega0
+  (model-free). It closes a fast loop measured acceleration -> u_i ->
+  tension -> acceleration that went unstable together with the cable
+  feedforward in every test (docs/equations.md §6.3); kept for experiments.
 * ||mu_id|| < ``controller.mu_min``: q_id is undefined; it is held at its
   last value (at the measured q_i before any valid step) and the cable is
   flagged in ``q_d_hold``. Never NaN.
@@ -44,6 +53,8 @@ import math
 from typing import Any, Mapping
 
 import numpy as np
+
+from sanm_common.errors import InputRejected
 
 from . import _inputs as _in
 from ._jit import njit
@@ -140,9 +151,12 @@ def normal_component_to(q, w_perp, e_q, e_w, w_d, w_d_dot, a, d_xi, m, l, kq, kw
 
 
 # ============================================================================ fused step
+ACC_COMMAND, ACC_MODEL, ACC_FILTERED = 0, 1, 2
+
+
 @njit
-def _cable_step(dt, v0, R0, W0, q, w, F_d, M_d, d_xi,
-                pinv, rho, m, l, kq, kw, g, ff_on, acc_filtered, m0_ref, J0_ref, mu_min,
+def _cable_step(dt, v0, R0, W0, q, w, F_d, M_d, d_xi, U_x, U_R, m_hat, J_hat,
+                pinv, rho, m, l, kq, kw, g, ff_on, acc_mode, m0_ref, J0_ref, mu_min,
                 Ad_ff, Bd_ff, Ad_acc, Bd_acc,
                 qd_prev, wf, wfd, v0_prev, W0_prev, af, afd, Wdf, Wdfd, flags,
                 mu_d, mu, q_d, w_d, w_d_dot, u_par, u_perp, u, e_q, e_w, a, mu_norm,
@@ -163,6 +177,13 @@ def _cable_step(dt, v0, R0, W0, q, w, F_d, M_d, d_xi,
         st = check_finite(M_d, 7)
     if st == 0:
         st = check_finite(d_xi, 8)
+    if st == 0 and acc_mode == ACC_COMMAND:
+        st = check_finite(U_x, 9) or check_finite(U_R, 10)
+        if st == 0:
+            for r in range(3):
+                if not (m_hat[r] > 0.0 and J_hat[r] > 0.0):
+                    st = 114 if not m_hat[r] > 0.0 else 124
+                    break
     if st != 0:
         return st
     n = q.shape[0]
@@ -199,7 +220,14 @@ def _cable_step(dt, v0, R0, W0, q, w, F_d, M_d, d_xi,
                 w_d[i, r] = 0.0
                 w_d_dot[i, r] = 0.0
     # ---- payload accelerations for a_i
-    if acc_filtered:
+    if acc_mode == ACC_COMMAND:
+        # commanded accelerations: U_x/m_bar - g e3 = x0d'' - kp e_x - kd e_v - phi_x,
+        # U_R/J_bar = commanded Omega0' (exact for the reference model)
+        for r in range(3):
+            a0_hat[r] = U_x[r] / m_hat[r]
+            W0_dot_hat[r] = U_R[r] / J_hat[r]
+        a0_hat[2] -= g
+    elif acc_mode == ACC_FILTERED:
         ra = np.zeros(3)
         rW = np.zeros(3)
         if has_prev:
@@ -259,6 +287,9 @@ class CableController:
                 q (n,3) unit [I], w (n,3) [rad/s, I] (x0, R, W may be present; unused)
         F_d (3,) [N, I], M_d (3,) [N m, body] : payload controller output
         delta_xi (n,3) [N, I] : Delta_bar_xi from the payload controller (None = 0)
+        payload : mapping with U_x (3,) [N], U_R (3,) [N m], m0_hat (3,) [kg],
+                J0_hat (3,) [kg m^2] - required when accel_estimate = 'command'
+                (pass the PayloadController output dict), ignored otherwise
 
     Output dict (fresh arrays; all (n,3) inertial unless noted)
         mu_d [N] desired tensions, mu [N] = (q q^T) mu_d, q_d [-], w_d [rad/s], w_d_dot
@@ -268,10 +299,12 @@ class CableController:
         W0_dot_hat (3,) [rad/s^2, body], q_d_hold (n,) bool (q_d held: ||mu_d|| < mu_min)
 
     Raises InputRejected (state untouched) for missing keys, wrong shapes,
-    NaN/inf, non-unit q_i, non-rotation R0.
+    NaN/inf, non-unit q_i, non-rotation R0, missing ``payload`` in 'command'
+    mode or m0_hat / J0_hat <= 0.
     """
 
-    _NAMES = ("state.v0", "state.R0", "state.W0", "state.q", "state.w", "F_d", "M_d", "delta_xi")
+    _NAMES = ("state.v0", "state.R0", "state.W0", "state.q", "state.w", "F_d", "M_d", "delta_xi",
+              "payload.U_x", "payload.U_R", "payload.m0_hat", "payload.J0_hat")
 
     def __init__(self, params: ControllerParams | Mapping) -> None:
         c = as_controller_params(params)
@@ -282,9 +315,13 @@ class CableController:
         self._ff = LowPassCoefficients(c.cable_ff_hz, c.cable_ff_zeta)
         self._acc = LowPassCoefficients(c.accel_filter_hz, c.accel_filter_zeta)
         self._const = (self.pinv, f(c.rho), f(c.m_ref), f(c.l), c.kq, c.kw, c.g,
-                       c.cable_feedforward == "filtered", c.accel_estimate == "filtered",
+                       c.cable_feedforward == "filtered",
+                       {"command": ACC_COMMAND, "model": ACC_MODEL,
+                        "filtered": ACC_FILTERED}[c.accel_estimate],
                        c.m0_ref, f(c.J0_ref), c.mu_min)
         self._zeros = np.zeros((self.n, 3))
+        self._ones3 = np.ones(3)
+        self._accel_command = c.accel_estimate == "command"
         self.reset()
 
     def reset(self) -> None:
@@ -302,7 +339,8 @@ class CableController:
         self._flags = np.zeros(1, dtype=np.int64)
         self.steps = 0
 
-    def update(self, t: float, dt: float, state: Any, F_d, M_d, delta_xi=None) -> dict:
+    def update(self, t: float, dt: float, state: Any, F_d, M_d, delta_xi=None,
+               payload: Any = None) -> dict:
         _in.scalar(t, "t")
         dt = _in.scalar(dt, "dt", positive=True)
         n = self.n
@@ -315,6 +353,17 @@ class CableController:
         F_d = A(F_d, (3,), "F_d")
         M_d = A(M_d, (3,), "M_d")
         d_xi = self._zeros if delta_xi is None else A(delta_xi, (n, 3), "delta_xi")
+        if self._accel_command:
+            if payload is None:
+                raise InputRejected("controller.accel_estimate = 'command' needs payload= (the "
+                                    "payload controller's output or a mapping with U_x, U_R, "
+                                    "m0_hat, J0_hat)")
+            U_x = A(fld(payload, "U_x", "payload"), (3,), "payload.U_x")
+            U_R = A(fld(payload, "U_R", "payload"), (3,), "payload.U_R")
+            m_hat = A(fld(payload, "m0_hat", "payload"), (3,), "payload.m0_hat")
+            J_hat = A(fld(payload, "J0_hat", "payload"), (3,), "payload.J0_hat")
+        else:
+            U_x = U_R = m_hat = J_hat = self._ones3
         Ad_ff, Bd_ff = self._ff.get(dt)
         Ad_acc, Bd_acc = self._acc.get(dt)
         buf = np.empty(34 * n + 6)            # one fresh buffer, one view per output
@@ -323,7 +372,8 @@ class CableController:
         a0_hat = buf[34 * n:34 * n + 3]
         W0_dot_hat = buf[34 * n + 3:34 * n + 6]
         hold = np.zeros(n, dtype=np.bool_)
-        st = _cable_step(dt, v0, R0, W0, q, w, F_d, M_d, d_xi, *self._const,
+        st = _cable_step(dt, v0, R0, W0, q, w, F_d, M_d, d_xi, U_x, U_R, m_hat, J_hat,
+                         *self._const,
                          Ad_ff, Bd_ff, Ad_acc, Bd_acc,
                          self._qd_prev, self._wf, self._wfd, self._v0_prev, self._W0_prev,
                          self._af, self._afd, self._Wdf, self._Wdfd, self._flags,

@@ -18,6 +18,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from sanm_common import conversions as cv
 from sanm_common.config import require, section
 from sanm_common.errors import ConfigError, InputRejected
 from sanm_common.lockstep import StepJoin
@@ -45,6 +46,10 @@ class LockstepControllerNode(Node):
         self.t_prev: float | None = None
         self.held = None          # last valid output
         self.rejects = 0
+
+    def step_of(self, header) -> int:
+        """Control step of a stamp (for inputs without a step field)."""
+        return int(round(cv.to_sec(header.stamp) / self.nominal_dt))
 
     def offer(self, key: str, step: int, msg) -> None:
         self.join.offer(key, step, msg)

@@ -33,8 +33,11 @@ Symbols (paper Sec. 3 / Sec. 5; ``'`` = reference-model value):
     attitude_feedforward  'filtered' (Omega_ic, d/dt Omega_ic from a filtered SO(3)
                         difference of R_ic) or 'none'
     attitude_ff_hz, attitude_ff_zeta  bandwidth [Hz] / damping [-] of that filter
-    accel_estimate  'filtered' (xdd0, d/dt Omega0 from filtered differences of the
-                    measured v0, Omega0) or 'model' (F_d/m0' - g e3, J0'^-1(M_d - Omega0 x J0' Omega0))
+    accel_estimate  x0'', d/dt Omega0 in a_i: 'command' (the payload controller's commanded
+                    accelerations U_x/m0_bar - g e3 and U_R/J0_bar, default), 'model'
+                    (F_d/m0' - g e3, J0'^-1(M_d - Omega0 x J0' Omega0)) or 'filtered'
+                    (filtered differences of the measured v0, Omega0; unstable with the
+                    cable feedforward, kept for experiments - docs/equations.md §6.3)
     accel_filter_hz, accel_filter_zeta  bandwidth [Hz] / damping [-] of that filter
     mu_min      ||mu_id|| below which q_id is held at its last value [N]
     u_min       ||u_i|| below which b_i3 is held at its last value [N]
@@ -70,7 +73,7 @@ from sanm_common.errors import ConfigError
 
 CABLE_FF_MODES = ("filtered", "none")
 ATTITUDE_FF_MODES = ("filtered", "none")
-ACCEL_MODES = ("filtered", "model")
+ACCEL_MODES = ("command", "model", "filtered")
 
 
 # --------------------------------------------------------------------------- parsing helpers
@@ -213,7 +216,7 @@ class ControllerParams:
             raise ConfigError(f"{w}.b1d must be a non-zero vector, got {b1d.tolist()}")
         cff = _choice(d, "cable_feedforward", w, CABLE_FF_MODES, "filtered")
         aff = _choice(d, "attitude_feedforward", w, ATTITUDE_FF_MODES, "filtered")
-        acc = _choice(d, "accel_estimate", w, ACCEL_MODES, "filtered")
+        acc = _choice(d, "accel_estimate", w, ACCEL_MODES, "command")
         filt = {}
         for key in ("cable_ff_hz", "cable_ff_zeta", "attitude_ff_hz", "attitude_ff_zeta",
                     "accel_filter_hz", "accel_filter_zeta"):

@@ -1,0 +1,18 @@
+# Group D (paper Sec. 5 says only: altitude variations, fixed payload
+# attitude, the disturbances of Group B). Project trajectory: climbing_circle, its
+# formula and parameters in config/base_controller.yaml (reference.climbing_circle) and
+# src/sanm_common/sanm_common/reference.py; see docs/scenarios.md.
+/**:
+  ros__parameters:
+    scenario:
+      name: "group_d"
+      description: "climbing circle (project trajectory: circle of Groups A-C climbing 2 m from t = 2 s over 10 s), fixed attitude"
+    reference:
+      type: "climbing_circle"
+    plant:
+      m0: 5.0
+      J0: [0.688, 0.594, 0.783]
+    disturbances:
+      payload_force: {type: "paper_group_b"}
+      quad_force: {type: "noise", std: [0.3, 0.3, 0.3], bandwidth_hz: 2.0, seed: 11}
+      quad_moment: {type: "noise", std: [0.002, 0.002, 0.002], bandwidth_hz: 2.0, seed: 21}
