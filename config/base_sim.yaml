@@ -16,6 +16,7 @@
       duration: 30.0             # [s] project (paper figures span 30 s)
       mode: "lockstep"           # lockstep | realtime
       lockstep_timeout: 10.0     # [s wall] silent-vehicle timeout
+      startup_timeout: 120.0     # [s wall] for every node to come up (first start in a fresh clone JIT-compiles)
       resend_period: 0.25        # [s wall] resend state k while nobody answers (discovery)
       start_delay: 0.5           # [s wall] settle after every expected subscriber appeared
       min_state_subscribers: 0   # [-] wait for this many /system_state subscribers before step 0

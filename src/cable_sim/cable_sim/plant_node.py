@@ -30,7 +30,6 @@ from collections import deque
 import numpy as np
 import rclpy
 from nav_msgs.msg import Odometry
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -40,6 +39,7 @@ from sanm_common import conversions as cv
 from sanm_common.config import section
 from sanm_common.errors import ConfigError, InputRejected
 from sanm_common.ros_params import node_params
+from sanm_common.ros_spin import spin
 from sanm_msgs.msg import Disturbances as DisturbancesMsg
 from sanm_msgs.msg import QuadrotorCommand, RunStatus, SystemState
 
@@ -63,6 +63,9 @@ class PlantNode(Node):
         state0 = initial_state(params, self.cfg)
         self.plant = Plant.from_config(params, state=state0, t=0.0, control_period=self.cfg.period)
         self.n = self.plant.params.n
+        # JIT-compile (or load from cache) the kernels now, not inside the first lockstep step
+        self.plant.step(0.0, *self.plant.outputs()["command"])
+        self.plant.reset(state0, 0.0)
         self.scenario = str(params.get("scenario", {}).get("name", "unnamed"))
         self.controller = "sanm" if params.get("sanm", {}).get("enabled", False) else "baseline"
         qos = data_qos(self.cfg.qos_depth)
@@ -230,10 +233,10 @@ class PlantNode(Node):
                     self._ready_at = now
                 if now - getattr(self, "_ready_at", now) >= self.cfg.start_delay:
                     self._begin()
-            elif now - self.t_progress > self.cfg.lockstep_timeout:
+            elif now - self.t_progress > self.cfg.startup_timeout:
                 missing = [f"/quad{i + 1}/odom" for i, p in enumerate(self.pub_odom)
                            if self.cfg.wait_for_vehicles and p.get_subscription_count() < 1]
-                self._finish(True, f"graph incomplete after {self.cfg.lockstep_timeout} s: "
+                self._finish(True, f"graph incomplete after {self.cfg.startup_timeout} s: "
                                    f"{self.pub_state.get_subscription_count()} of "
                                    f"{self.cfg.min_state_subscribers} subscribers of /system_state"
                                    + (f"; nobody on {', '.join(missing)}" if missing else ""))
@@ -275,21 +278,16 @@ def main(args=None) -> int:
         print(f"cable_sim: {exc}", file=sys.stderr)
         rclpy.try_shutdown()
         return 2
-    code = 0
     try:
-        while rclpy.ok() and not node.done:
-            rclpy.spin_once(node, timeout_sec=0.1)
-        code = 1 if node.failed else 0
-        # let the final status reach the recorder before the process goes
-        t_end = time.monotonic() + node.cfg.linger
-        while rclpy.ok() and time.monotonic() < t_end:
-            rclpy.spin_once(node, timeout_sec=0.05)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        spin(node, stop=lambda: node.done)
+        if node.done:
+            # let the final status reach the recorder before the process goes
+            t_end = time.monotonic() + node.cfg.linger
+            spin(node, stop=lambda: time.monotonic() > t_end, period=0.05)
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
-    return code
+    return 1 if node.failed or not node.done else 0
 
 
 if __name__ == "__main__":

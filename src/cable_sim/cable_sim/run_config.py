@@ -4,7 +4,7 @@ initial state (section ``initial``). Pure Python: no rclpy.
 ``sim`` keys (all required unless a default is named here in the table of
 config/base.yaml; every value lives in config/):
   control_rate [Hz], duration [s], mode (lockstep|realtime),
-  lockstep_timeout [s wall], resend_period [s wall], start_delay [s wall],
+  lockstep_timeout [s wall], startup_timeout [s wall], resend_period [s wall], start_delay [s wall],
   min_state_subscribers [-], wait_for_vehicles (bool), odometry_decimation [steps, 0 = off],
   status_decimation [steps], qos_depth [-], linger [s wall],
   realtime.latency (n) [s], realtime.loss (n) [-], realtime.seed.
@@ -50,6 +50,7 @@ class PlantRunConfig:
     duration: float
     mode: str
     lockstep_timeout: float
+    startup_timeout: float
     resend_period: float
     start_delay: float
     min_state_subscribers: int
@@ -88,6 +89,7 @@ class PlantRunConfig:
             duration=_positive(sim, "duration", "sim"),
             mode=mode,
             lockstep_timeout=_positive(sim, "lockstep_timeout", "sim"),
+            startup_timeout=_positive(sim, "startup_timeout", "sim"),
             resend_period=_positive(sim, "resend_period", "sim"),
             start_delay=float(require(sim, "start_delay", "sim")),
             min_state_subscribers=_nonneg_int(sim, "min_state_subscribers", "sim"),

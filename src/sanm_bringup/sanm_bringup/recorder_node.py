@@ -17,7 +17,6 @@ Parameters: ``recorder.output`` (bag directory, must not exist),
 """
 from __future__ import annotations
 
-import signal
 import struct
 import subprocess
 import sys
@@ -25,12 +24,12 @@ from pathlib import Path
 
 import rclpy
 import yaml
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy, DurabilityPolicy
 
 from sanm_common.errors import ConfigError
 from sanm_common.ros_params import node_params
+from sanm_common.ros_spin import spin
 from sanm_msgs.msg import RunStatus
 
 from .typestore import typestore
@@ -137,14 +136,15 @@ class RecorderNode(Node):
         """Keep taking messages until none arrived for ``quiet`` s (wall)."""
         import time
         t_end = time.monotonic() + limit
-        last, t_quiet = -1, time.monotonic()
-        while time.monotonic() < t_end:
-            rclpy.spin_once(self, timeout_sec=0.02)
-            total = sum(self.counts.values())
-            if total != last:
-                last, t_quiet = total, time.monotonic()
-            elif time.monotonic() - t_quiet > quiet:
-                return
+        state = {"last": -1, "t": time.monotonic()}
+
+        def settled() -> bool:
+            now, total = time.monotonic(), sum(self.counts.values())
+            if total != state["last"]:
+                state["last"], state["t"] = total, now
+            return now > t_end or now - state["t"] > quiet
+
+        spin(self, stop=settled, period=0.02)
 
     def finish(self) -> None:
         """Close the bag (idempotent): chunk, summary, statistics, metadata.yaml."""
@@ -162,16 +162,11 @@ def main(args=None) -> int:
         print(f"recorder: {exc}", file=sys.stderr)
         rclpy.try_shutdown()
         return 2
-    # SIGTERM ends the spin like SIGINT does, so the bag is finalized
-    signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
     try:
-        while rclpy.ok():
-            rclpy.spin_once(node, timeout_sec=0.1)
-            if node.done_seen and node.stop_on_done:
-                node.drain()
-                break
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        # SIGINT/SIGTERM end the spin; the bag is finalized either way
+        spin(node, stop=lambda: node.done_seen and node.stop_on_done)
+        if node.done_seen and rclpy.ok():
+            node.drain()
     finally:
         node.finish()
         node.destroy_node()

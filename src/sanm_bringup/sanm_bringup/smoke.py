@@ -6,7 +6,7 @@ graph existed, and tests use it to check ``ros2 run`` across processes.
 from __future__ import annotations
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from sanm_common.ros_spin import spin
 from rclpy.node import Node
 
 from sanm_msgs.msg import RunStatus
@@ -27,9 +27,7 @@ def main(args=None) -> None:
     rclpy.init(args=args)
     node = SmokeNode()
     try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        spin(node)
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

@@ -14,7 +14,6 @@ import sys
 from typing import Callable
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -23,6 +22,7 @@ from sanm_common.config import require, section
 from sanm_common.errors import ConfigError, InputRejected
 from sanm_common.lockstep import StepJoin
 from sanm_common.ros_params import node_params
+from sanm_common.ros_spin import spin
 
 
 def data_qos(depth: int) -> QoSProfile:
@@ -93,9 +93,7 @@ def run_node(factory: Callable[[], Node], prog: str) -> int:
         rclpy.try_shutdown()
         return 2
     try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        spin(node)
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

@@ -90,8 +90,8 @@ def _floats(d: Mapping, key: str, where: str, sizes: tuple[int, ...],
     """Flat float array of one of ``sizes``; a scalar is broadcast to ``broadcast``."""
     name = f"{where}.{key}"
     value = _get(d, key, where, default)
-    if isinstance(value, bool) or (isinstance(value, (list, tuple))
-                                   and any(isinstance(v, bool) for v in value)):
+    if isinstance(value, (bool, str)) or (isinstance(value, (list, tuple))
+                                          and any(isinstance(v, (bool, str)) for v in value)):
         raise ConfigError(f"{name} must be numeric, got {value!r}")
     try:
         arr = np.asarray(value, dtype=float).reshape(-1)

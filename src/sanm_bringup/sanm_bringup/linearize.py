@@ -1,0 +1,511 @@
+"""Linearised-loop stability check of the 400 Hz closed loop (docs/closed_loop.md).
+
+What is linearised
+------------------
+The *one-control-period closed-loop map*
+
+    z_{k+1} = Phi_k(z_k)
+
+of the whole loop as :mod:`sanm_bringup.numpy_loop` runs it (lockstep: state k
+-> payload controller -> tension planner + cable controllers -> attitude
+controllers -> plant integrated over one period with the commands held), with
+the reference (and the disturbances) evaluated at t_k = k dt. The state z is
+the plant state *and every internal state of every controller*:
+
+* plant (tangent coordinates, 12 + 10 n): x0, v0 [m, m/s, inertial];
+  R0 = R0* Exp(r0) [rad, body]; Omega0 [rad/s, body]; per cable the direction
+  q_i = Exp(B_i dq_i) q_i* (dq_i in R^2, B_i an orthonormal basis of the
+  tangent plane at q_i*) and the rate omega_i (its two components in B_i; the
+  component along q_i* follows from omega_i . q_i = 0); per quadrotor
+  R_i = R_i* Exp(r_i) [rad, body], Omega_i [rad/s, body];
+* payload controller: m0_bar (3), J0_bar (3), W_x (3 l), W_R (3 l),
+  Delta_bar_x0 (3), Delta_bar_R0 (3), Delta_bar_xi (3 n);
+* the cable errors (e_q, e_omega) of the previous period that the payload
+  controller reads (3 n + 3 n; the lockstep one-period memory);
+* cable controller: q_id of the previous period, the cable-feedforward
+  filter (2 x 3 n), v0 / Omega0 of the previous period, the acceleration
+  filters (4 x 3);
+* attitude controllers: R_ic of the previous period (tangent, 3), the
+  Omega_ic filter (2 x 3), per vehicle.
+
+The Jacobian J_k = dPhi_k/dz at an operating point z*_k is taken by central
+finite differences with the step ``h = 1e-6`` in every coordinate (units as
+above; all coordinates are O(1e-3 .. 10) at the operating points used, the
+truncation error is O(h^2) ~ 1e-12 and the round-off O(eps |Phi| / h) ~ 1e-9).
+Input and output are expressed in the same chart (centred on z*_k), so the
+eigenvalues are those of the frozen-time variational map of the trajectory
+at step k. For a fixed point (hover) this is exact; on the moving circle the
+chart changes by O(dt |rates|) ~ 1e-3 rad per step, far below the
+eigenvalue distances that matter here.
+
+Operating points (:func:`operating_point`): the loop is started the
+project's way (``initial.mode = on_reference``, or ``hover``) and run
+``t_op`` seconds with the configuration under test; the state it reaches is
+a point of the actual closed-loop trajectory (for hover: an equilibrium,
+checked by the fixed-point residual).
+
+Eigenvalues z of J_k are mapped to continuous time by s = ln(z)/dt.
+Coordinates that no other coordinate reads and that nothing drives (e.g. the
+filter states of a feedforward that is switched off) are removed before the
+eigen-decomposition (:data:`LinearResult.inactive`). Modes with
+|s| < ``s_slow`` (default 0.01 1/s: a time constant of more than 100 s, so
+they cannot grow by more than e^0.3 = 1.35 within a 30 s run) are reported
+separately as *slow* (count and largest Re s): they are integrators nothing
+drives at this point (the RBF weight directions orthogonal to h(E), J0_bar
+while the rotational drive U_R is zero), the paper's integral terms (whose
+gains make them hours slow, e.g. Delta_bar_x0 horizontally at
+s ~ -6e-5 1/s) and the frozen-time picture of a drifting adaptive estimate
+(s = -chi m_bar / eta for the mass law at a point with drive chi != 0).
+``rho`` is the spectral radius of the other (*fast*) modes, ``max_re`` their
+largest Re s [1/s]; rho < 1 <=> max_re < 0.
+
+Also here: :class:`StudyLoop`, the numpy closed loop with one addition
+(``payload=`` is handed to the cable controller, needed by
+``controller.accel_estimate = 'command'``; NumpyLoop does not do that yet)
+and a lean trace, and :func:`run_summary` for 30 s runs.
+"""
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import numpy as np
+import scipy.linalg
+
+from cable_sim.state import PlantState, offsets
+from sanm_common.so3 import expm_so3, hat
+from sanm_bringup.numpy_loop import NumpyLoop
+
+#: finite-difference step [units of each coordinate, see module doc]
+FD_STEP = 1e-6
+#: |s| [1/s] below which a mode is "slow" (see module doc)
+S_SLOW = 0.01
+
+
+# ============================================================================ generic Jacobian
+def jacobian(fun: Callable[[np.ndarray], np.ndarray], x: np.ndarray, h: float | np.ndarray = FD_STEP
+             ) -> np.ndarray:
+    """Central-difference Jacobian dfun/dx at x: column j = (f(x + h_j e_j) - f(x - h_j e_j)) / 2 h_j.
+
+    fun : R^n -> R^m;  x : (n,);  h : scalar or (n,) steps (> 0). Exact for affine fun
+    up to round-off."""
+    x = np.asarray(x, dtype=float)
+    hh = np.broadcast_to(np.asarray(h, dtype=float), x.shape)
+    cols = []
+    for j in range(x.size):
+        e = np.zeros_like(x)
+        e[j] = hh[j]
+        cols.append((np.asarray(fun(x + e), float) - np.asarray(fun(x - e), float)) / (2 * hh[j]))
+    return np.column_stack(cols)
+
+
+# ============================================================================ SO(3) / S^2 charts
+def so3_log(R: np.ndarray) -> np.ndarray:
+    """log(R)^vee [rad] (angles < pi - 1e-6; the charts here only see small ones)."""
+    c = min(1.0, max(-1.0, 0.5 * (np.trace(R) - 1.0)))
+    th = math.acos(c)
+    v = 0.5 * np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    if th < 1e-7:
+        return v
+    return v * (th / math.sin(th))
+
+
+def tangent_basis(q: np.ndarray) -> np.ndarray:
+    """(3,2) orthonormal basis of the plane normal to the unit vector q: columns a, b with
+    a the unit projection of e1 (e2 if q ~ e1), b = q x a."""
+    e = np.array([1.0, 0.0, 0.0]) if abs(q[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    a = e - (e @ q) * q
+    a /= np.linalg.norm(a)
+    return np.column_stack([a, np.cross(q, a)])
+
+
+# ============================================================================ the loop under study
+class StudyLoop(NumpyLoop):
+    """:class:`NumpyLoop` whose step also hands ``payload=`` (the payload controller's
+    output) to the cable controller, so that every ``controller.accel_estimate`` mode
+    runs, and keeps a lean trace (``record=False`` steps record nothing: used by the
+    finite differences)."""
+
+    def __init__(self, params: dict):
+        super().__init__(params)
+        self.min_mu_d: list = []
+        self.slack_t: float | None = None
+
+    def advance(self, record: bool = True) -> None:
+        t = self.k * self.dt
+        s = self.state_dict()
+        ref = self.ref.evaluate(t)
+        po = self.pc.update(t, self.dt, s, ref, self.cable_errors)
+        co = self.cc.update(t, self.dt, s, po["F_d"], po["M_d"], po["delta_xi"], payload=po)
+        self.cable_errors = (co["e_q"], co["e_w"])
+        f = np.empty(self.n)
+        M = np.empty((self.n, 3))
+        for i, a in enumerate(self.ac):
+            ao = a.update(t, self.dt, s["R"][i], s["W"][i], co["u"][i])
+            f[i], M[i] = ao["f"], ao["M"]
+        self.plant.step(self.plant.t, f, M)
+        if record:
+            tr = self.trace
+            tr.t.append(t)
+            tr.e_x.append(po["e_x"])
+            tr.e_R.append(po["e_R"])
+            tr.e_q.append(np.linalg.norm(co["e_q"], axis=1))
+            tr.m0_hat.append(po["m0_hat"])
+            tr.J0_hat.append(po["J0_hat"])
+            tmin = self.plant.outputs()["min_tension_step"]
+            tr.min_T.append(tmin)
+            self.min_mu_d.append(float(np.min(co["mu_d_norm"])))
+            if tmin < 0.0 and self.slack_t is None:
+                self.slack_t = t
+        self.k += 1
+
+    def step(self) -> None:  # NumpyLoop API
+        self.advance(True)
+
+
+# ============================================================================ snapshots
+_PC_ATTRS = ("_m_bar", "_J_bar", "_Wx", "_WR", "_dx0", "_dR0", "_dxi")
+_CC_ATTRS = ("_qd_prev", "_wf", "_wfd", "_v0_prev", "_W0_prev", "_af", "_afd", "_Wdf", "_Wdfd")
+_AC_ATTRS = ("_Rc_prev", "_Wc_f", "_Wc_fd")
+#: human-readable group of each controller attribute (eigenvector participation)
+GROUP_OF = {
+    "_m_bar": "SANM m0_bar", "_J_bar": "SANM J0_bar", "_Wx": "SANM W_x", "_WR": "SANM W_R",
+    "_dx0": "integral D_x0", "_dR0": "integral D_R0", "_dxi": "integral D_xi",
+    "e_q_prev": "cable-error memory", "e_w_prev": "cable-error memory",
+    "_qd_prev": "q_d previous", "_wf": "cable ff filter", "_wfd": "cable ff filter",
+    "_v0_prev": "v0/W0 previous", "_W0_prev": "v0/W0 previous",
+    "_af": "accel filter", "_afd": "accel filter", "_Wdf": "accel filter", "_Wdfd": "accel filter",
+    "_Rc_prev": "R_ic previous", "_Wc_f": "attitude ff filter", "_Wc_fd": "attitude ff filter",
+}
+
+
+def _ndarray_attrs(obj, known: Sequence[str]) -> list[str]:
+    """Float-array attributes of a controller that are not in ``known`` nor constants: a
+    guard against new internal states that this module would silently freeze."""
+    const = {"_zeros", "_zeros_n3", "_ones3", "pinv", "P", "J"}
+    out = []
+    for k, v in vars(obj).items():
+        if isinstance(v, np.ndarray) and v.dtype.kind == "f" and k not in known and k not in const:
+            out.append(k)
+    return out
+
+
+@dataclass
+class Snapshot:
+    y: np.ndarray
+    k: int
+    pc: dict
+    cc: dict
+    ac: list
+    cable_errors: tuple | None
+    flags: tuple
+
+    @classmethod
+    def take(cls, L: StudyLoop) -> "Snapshot":
+        return cls(L.plant.state_vector, L.k,
+                   {a: getattr(L.pc, a).copy() for a in _PC_ATTRS},
+                   {a: getattr(L.cc, a).copy() for a in _CC_ATTRS},
+                   [{a: getattr(c, a).copy() for a in _AC_ATTRS} for c in L.ac],
+                   None if L.cable_errors is None else tuple(np.array(e) for e in L.cable_errors),
+                   (L.cc._flags.copy(), [c._flags.copy() for c in L.ac]))
+
+    def put(self, L: StudyLoop) -> None:
+        L.plant.reset(PlantState.unpack(self.y, L.n), self.k * L.dt)
+        L.k = self.k
+        for a, v in self.pc.items():
+            getattr(L.pc, a)[...] = v
+        for a, v in self.cc.items():
+            getattr(L.cc, a)[...] = v
+        for c, d in zip(L.ac, self.ac):
+            for a, v in d.items():
+                getattr(c, a)[...] = v
+        L.cable_errors = None if self.cable_errors is None else tuple(e.copy() for e in self.cable_errors)
+        L.cc._flags[...] = self.flags[0]
+        for c, fl in zip(L.ac, self.flags[1]):
+            c._flags[...] = fl
+
+
+class Chart:
+    """Local coordinates z of the closed-loop state centred on a base snapshot (module doc).
+
+    ``encode(snap) -> z`` and ``decode(z) -> snap`` are inverse to each other near the
+    base; ``names[j]`` / ``groups[j]`` label coordinate j."""
+
+    def __init__(self, L: StudyLoop, base: Snapshot):
+        if base.cable_errors is None:
+            raise ValueError("operating point must be after the first control period")
+        self.n = n = L.n
+        self.base = base
+        self.off = offsets(n)
+        st = PlantState.unpack(base.y, n)
+        self.st = st
+        self.B = [tangent_basis(st.q[i]) for i in range(n)]
+        names, groups = [], []
+
+        def add(prefix, group, labels):
+            for lab in labels:
+                names.append(f"{prefix}.{lab}")
+                groups.append(group)
+        xyz = ("x", "y", "z")
+        add("x0", "payload position", xyz)
+        add("v0", "payload velocity", xyz)
+        add("R0", "payload attitude", xyz)
+        add("W0", "payload rate", xyz)
+        for i in range(n):
+            add(f"q{i+1}", "cable direction", ("a", "b"))
+            add(f"w{i+1}", "cable rate", ("a", "b"))
+            add(f"R{i+1}", "quad attitude", xyz)
+            add(f"W{i+1}", "quad rate", xyz)
+        self.n_plant = len(names)
+        for a in _PC_ATTRS:
+            sz = base.pc[a].size
+            add(a.lstrip("_"), GROUP_OF[a], [str(j) for j in range(sz)])
+        for a, sz in (("e_q_prev", 3 * n), ("e_w_prev", 3 * n)):
+            add(a, GROUP_OF[a], [str(j) for j in range(sz)])
+        for a in _CC_ATTRS:
+            add(a.lstrip("_"), GROUP_OF[a], [str(j) for j in range(base.cc[a].size)])
+        for i in range(n):
+            add(f"ac{i+1}.Rc_prev", GROUP_OF["_Rc_prev"], xyz)
+            add(f"ac{i+1}.Wc_f", GROUP_OF["_Wc_f"], xyz)
+            add(f"ac{i+1}.Wc_fd", GROUP_OF["_Wc_fd"], xyz)
+        self.names, self.groups = names, groups
+        self.size = len(names)
+
+    # ---------------------------------------------------------------- plant part
+    def _enc_plant(self, y: np.ndarray) -> list:
+        st, b = PlantState.unpack(y, self.n), self.st
+        out = [st.x0 - b.x0, st.v0 - b.v0, so3_log(b.R0.T @ st.R0), st.W0 - b.W0]
+        for i in range(self.n):
+            B = self.B[i]
+            c = np.cross(b.q[i], st.q[i])
+            s = np.linalg.norm(c)
+            rv = c * (math.atan2(s, b.q[i] @ st.q[i]) / s) if s > 1e-300 else np.zeros(3)
+            out += [B.T @ rv, B.T @ (st.w[i] - b.w[i]), so3_log(b.R[i].T @ st.R[i]),
+                    st.W[i] - b.W[i]]
+        return out
+
+    def _dec_plant(self, z: np.ndarray) -> np.ndarray:
+        b, n = self.st, self.n
+        x0, v0 = b.x0 + z[0:3], b.v0 + z[3:6]
+        R0 = b.R0 @ expm_so3(z[6:9])
+        W0 = b.W0 + z[9:12]
+        q = np.empty((n, 3))
+        w = np.empty((n, 3))
+        R = np.empty((n, 3, 3))
+        W = np.empty((n, 3))
+        p = 12
+        for i in range(n):
+            B = self.B[i]
+            q[i] = expm_so3(B @ z[p:p + 2]) @ b.q[i]
+            wt = B @ (B.T @ b.w[i] + z[p + 2:p + 4])
+            w[i] = wt - (wt @ q[i]) / (b.q[i] @ q[i]) * b.q[i]
+            R[i] = b.R[i] @ expm_so3(z[p + 4:p + 7])
+            W[i] = b.W[i] + z[p + 7:p + 10]
+            p += 10
+        return PlantState(x0, v0, R0, W0, q, w, R, W).pack()
+
+    # ---------------------------------------------------------------- all
+    def encode(self, s: Snapshot) -> np.ndarray:
+        b = self.base
+        parts = self._enc_plant(s.y)
+        parts += [(s.pc[a] - b.pc[a]).ravel() for a in _PC_ATTRS]
+        parts += [(s.cable_errors[j] - b.cable_errors[j]).ravel() for j in (0, 1)]
+        parts += [(s.cc[a] - b.cc[a]).ravel() for a in _CC_ATTRS]
+        for d, db in zip(s.ac, b.ac):
+            parts += [so3_log(db["_Rc_prev"].T @ d["_Rc_prev"]), d["_Wc_f"] - db["_Wc_f"],
+                      d["_Wc_fd"] - db["_Wc_fd"]]
+        return np.concatenate([np.ravel(p) for p in parts])
+
+    def decode(self, z: np.ndarray) -> Snapshot:
+        b = self.base
+        y = self._dec_plant(z)
+        p = self.n_plant
+        pc = {}
+        for a in _PC_ATTRS:
+            sz = b.pc[a].size
+            pc[a] = b.pc[a] + z[p:p + sz].reshape(b.pc[a].shape)
+            p += sz
+        ce = []
+        for j in (0, 1):
+            e = b.cable_errors[j]
+            ce.append(e + z[p:p + e.size].reshape(e.shape))
+            p += e.size
+        cc = {}
+        for a in _CC_ATTRS:
+            sz = b.cc[a].size
+            cc[a] = b.cc[a] + z[p:p + sz].reshape(b.cc[a].shape)
+            p += sz
+        ac = []
+        for db in b.ac:
+            ac.append({"_Rc_prev": db["_Rc_prev"] @ expm_so3(z[p:p + 3]),
+                       "_Wc_f": db["_Wc_f"] + z[p + 3:p + 6],
+                       "_Wc_fd": db["_Wc_fd"] + z[p + 6:p + 9]})
+            p += 9
+        return Snapshot(y, b.k, pc, cc, ac, tuple(ce), b.flags)
+
+
+# ============================================================================ linearisation
+@dataclass
+class Mode:
+    z: complex            # eigenvalue of the one-period map
+    s: complex            # ln(z)/dt [1/s]
+    groups: dict          # participation factor per group (sums to 1), largest first
+    top: list             # [(coordinate name, participation)] of the 5 largest
+
+
+@dataclass
+class LinearResult:
+    J: np.ndarray                 # full Jacobian (size x size)
+    names: list
+    groups: list
+    active: np.ndarray            # indices kept for the eigen-decomposition
+    inactive: list                # names of the removed (disconnected) coordinates
+    eig: np.ndarray               # eigenvalues of J[active][:, active]
+    n_slow: int                   # how many modes have |s| < s_slow
+    slow_max_re: float            # their largest Re s [1/s]
+    rho: float                    # spectral radius of the fast modes
+    max_re: float                 # their largest Re s = ln(rho)/dt [1/s]
+    modes: list                   # the dominant fast modes, |z| descending
+    dt: float
+    t_op: float
+    residual: float               # ||Phi(z*) - z*|| in the chart (0 at a fixed point)
+    notes: list = field(default_factory=list)
+
+    def s_of(self, z):
+        return np.log(z.astype(complex)) / self.dt
+
+
+def _participation(v: np.ndarray, wl: np.ndarray, groups: list, names: list
+                   ) -> tuple[dict, list]:
+    """Participation factors p_j = |wl_j v_j| / sum |wl v| of a mode (right eigenvector v,
+    left eigenvector wl): dimensionless and independent of the units (diagonal scaling)
+    of the coordinates, unlike |v_j|^2."""
+    p = np.abs(np.conj(wl) * v)
+    p = p / p.sum()
+    g: dict = {}
+    for pj, gj in zip(p, groups):
+        g[gj] = g.get(gj, 0.0) + float(pj)
+    g = dict(sorted(g.items(), key=lambda kv: -kv[1]))
+    idx = np.argsort(-p)[:5]
+    return g, [(names[j], float(p[j])) for j in idx]
+
+
+def linearize(L: StudyLoop, h: float = FD_STEP, s_slow: float = S_SLOW,
+              n_modes: int = 6) -> LinearResult:
+    """Jacobian of the one-period map of loop ``L`` at its current state (after >= 1 step),
+    its eigenvalues and the dominant modes. ``L`` is left at its current state."""
+    base = Snapshot.take(L)
+    notes = []
+    for obj, known in ((L.pc, _PC_ATTRS), (L.cc, _CC_ATTRS)) + tuple((a, _AC_ATTRS) for a in L.ac):
+        extra = _ndarray_attrs(obj, known)
+        if extra:
+            notes.append(f"{type(obj).__name__} has float-array attributes not linearised: {extra}")
+    ch = Chart(L, base)
+
+    def phi(z):
+        ch.decode(z).put(L)
+        L.advance(record=False)
+        return ch.encode(Snapshot.take(L))
+
+    z0 = np.zeros(ch.size)
+    f0 = phi(z0)
+    J = jacobian(phi, z0, h)
+    base.put(L)
+    # remove disconnected coordinates: J row and column = unit vector, J_jj = 1
+    size = ch.size
+    active, inactive = [], []
+    for j in range(size):
+        col = J[:, j].copy()
+        row = J[j, :].copy()
+        col[j] = row[j] = 0.0
+        if abs(J[j, j] - 1.0) < 1e-9 and np.max(np.abs(col)) < 1e-9 and np.max(np.abs(row)) < 1e-9:
+            inactive.append(ch.names[j])
+        else:
+            active.append(j)
+    active = np.array(active)
+    A = J[np.ix_(active, active)]
+    w, Wl, V = scipy.linalg.eig(A, left=True, right=True)
+    with np.errstate(divide="ignore"):
+        s_all = np.log(w.astype(complex)) / L.dt
+    neutral = np.abs(s_all) < s_slow
+    order = np.argsort(-np.abs(w))
+    rho = float(np.max(np.abs(w[~neutral]))) if np.any(~neutral) else 0.0
+    slow_max_re = float(np.max(s_all[neutral].real)) if np.any(neutral) else float("nan")
+    names_a = [ch.names[j] for j in active]
+    groups_a = [ch.groups[j] for j in active]
+    modes = []
+    for j in order:
+        if neutral[j]:
+            continue
+        if w[j].imag < -1e-12:          # one of each conjugate pair
+            continue
+        g, top = _participation(V[:, j], Wl[:, j], groups_a, names_a)
+        modes.append(Mode(complex(w[j]), complex(np.log(complex(w[j])) / L.dt), g, top))
+        if len(modes) >= n_modes:
+            break
+    max_re = math.log(rho) / L.dt if rho > 0 else -math.inf
+    return LinearResult(J, ch.names, ch.groups, active, inactive, w, int(neutral.sum()),
+                        slow_max_re, rho, max_re, modes, L.dt, base.k * L.dt,
+                        float(np.linalg.norm(f0)), notes)
+
+
+def operating_point(params: dict, t_op: float) -> StudyLoop:
+    """The loop of ``params`` run from its configured start to t_op [s] (>= one period):
+    a point of the actual closed-loop trajectory (module doc). Raises if the run fails."""
+    L = StudyLoop(params)
+    steps = max(1, int(round(t_op / L.dt)))
+    for _ in range(steps):
+        L.advance(record=False)
+    return L
+
+
+# ============================================================================ runs
+def run_summary(params: dict, duration: float, stop_err: float = 2.0) -> dict:
+    """Run the loop ``duration`` [s]; stop when ||e_x|| > stop_err [m], the plant state
+    becomes non-finite or a controller rejects its input. Returns
+    rms_ex, max_ex [m], rms_eR [-] (over the steps run), min_T [N] (true tension, every
+    physics step), min_mu_d [N] (desired tension norm), slack_t [s] (first negative
+    tension or None), m0_hat (3,), J0_hat (3,) (last), diverged_at [s] or None."""
+    L = StudyLoop(params)
+    steps = int(round(duration / L.dt))
+    div = None
+    for _ in range(steps):
+        try:
+            L.advance(True)
+        except Exception:                         # PlantDiverged, InputRejected
+            div = L.k * L.dt
+            break
+        if not np.isfinite(L.trace.e_x[-1]).all() or np.linalg.norm(L.trace.e_x[-1]) > stop_err:
+            div = L.k * L.dt
+            break
+    tr = L.trace.arrays()
+    ex = np.linalg.norm(tr["e_x"], axis=1) if len(tr["t"]) else np.array([np.nan])
+    eR = np.linalg.norm(tr["e_R"], axis=1) if len(tr["t"]) else np.array([np.nan])
+    return {"rms_ex": float(np.sqrt(np.mean(ex ** 2))), "max_ex": float(np.max(ex)),
+            "rms_eR": float(np.sqrt(np.mean(eR ** 2))),
+            "min_T": float(np.min(tr["min_T"])) if len(tr["min_T"]) else float("nan"),
+            "min_mu_d": float(np.min(L.min_mu_d)) if L.min_mu_d else float("nan"),
+            "slack_t": L.slack_t,
+            "m0_hat": tr["m0_hat"][-1] if len(tr["t"]) else np.full(3, np.nan),
+            "J0_hat": tr["J0_hat"][-1] if len(tr["t"]) else np.full(3, np.nan),
+            "diverged_at": div}
+
+
+def merge(*dicts: dict) -> dict:
+    """Deep merge of override dicts (later wins), for scenario_params overrides."""
+    from sanm_common.config import _deep_merge
+    out: dict = {}
+    for d in dicts:
+        _deep_merge(out, copy.deepcopy(d))
+    return out
+
+
+def at_state(params: dict, source: StudyLoop) -> StudyLoop:
+    """A loop with ``params`` put in the state (plant + every controller state + k) of
+    ``source``: evaluates another parameter set (e.g. other SANM rates) at the same
+    operating point. Shapes must agree (same n and RBF size)."""
+    L = StudyLoop(params)
+    Snapshot.take(source).put(L)
+    return L
