@@ -39,7 +39,7 @@ from sanm_common import conversions as cv
 from sanm_common.config import section
 from sanm_common.errors import ConfigError, InputRejected
 from sanm_common.ros_params import node_params
-from sanm_common.ros_spin import spin
+from sanm_common.ros_spin import init as ros_init, signalled, spin
 from sanm_msgs.msg import Disturbances as DisturbancesMsg
 from sanm_msgs.msg import QuadrotorCommand, RunStatus, SystemState
 
@@ -271,7 +271,7 @@ class PlantNode(Node):
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
+    ros_init(args)
     try:
         node = PlantNode()
     except ConfigError as exc:
@@ -280,7 +280,7 @@ def main(args=None) -> int:
         return 2
     try:
         spin(node, stop=lambda: node.done)
-        if node.done:
+        if node.done and not signalled():
             # let the final status reach the recorder before the process goes
             t_end = time.monotonic() + node.cfg.linger
             spin(node, stop=lambda: time.monotonic() > t_end, period=0.05)

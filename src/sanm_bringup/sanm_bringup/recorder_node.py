@@ -29,7 +29,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy, DurabilityPo
 
 from sanm_common.errors import ConfigError
 from sanm_common.ros_params import node_params
-from sanm_common.ros_spin import spin
+from sanm_common.ros_spin import init as ros_init, signalled, spin
 from sanm_msgs.msg import RunStatus
 
 from .typestore import typestore
@@ -155,7 +155,7 @@ class RecorderNode(Node):
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
+    ros_init(args)
     try:
         node = RecorderNode()
     except ConfigError as exc:
@@ -165,7 +165,7 @@ def main(args=None) -> int:
     try:
         # SIGINT/SIGTERM end the spin; the bag is finalized either way
         spin(node, stop=lambda: node.done_seen and node.stop_on_done)
-        if node.done_seen and rclpy.ok():
+        if node.done_seen and rclpy.ok() and not signalled():
             node.drain()
     finally:
         node.finish()

@@ -6,7 +6,7 @@ graph existed, and tests use it to check ``ros2 run`` across processes.
 from __future__ import annotations
 
 import rclpy
-from sanm_common.ros_spin import spin
+from sanm_common.ros_spin import init as ros_init, spin
 from rclpy.node import Node
 
 from sanm_msgs.msg import RunStatus
@@ -24,7 +24,7 @@ class SmokeNode(Node):
 
 
 def main(args=None) -> None:
-    rclpy.init(args=args)
+    ros_init(args)
     node = SmokeNode()
     try:
         spin(node)

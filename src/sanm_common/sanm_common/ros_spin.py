@@ -6,7 +6,9 @@ Measured here: its ``spin()`` delivered nothing between processes, while a
 ``spin_once`` loop works (0.41 ms per cross-process round trip against
 0.72 ms with SingleThreadedExecutor), so we always spin in a ``spin_once``
 loop. ``SANM_EXECUTOR=single`` switches back to the SingleThreadedExecutor.
-SIGTERM is turned into the same clean shutdown as Ctrl-C.
+SIGINT and SIGTERM only raise a flag that ends the loop: no callback runs on
+an invalidated context, and the caller's ``finally`` (closing a bag,
+destroying the node, ``rclpy.try_shutdown()``) does the rest.
 """
 from __future__ import annotations
 
@@ -27,13 +29,29 @@ def make_executor(context=None):
     return EventsExecutor(context=context)
 
 
+_signalled = []
+
+
+def _on_signal(signum, _frame) -> None:
+    _signalled.append(signum)
+
+
+def signalled() -> bool:
+    """True once SIGINT or SIGTERM arrived (the process should wind down)."""
+    return bool(_signalled)
+
+
 def spin(node, stop: Callable[[], bool] = lambda: False, period: float = 0.1) -> None:
-    """Spin ``node`` until ``stop()``, Ctrl-C, SIGTERM or external shutdown."""
-    signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
+    """Spin ``node`` until ``stop()``, SIGINT/SIGTERM, or external shutdown.
+
+    rclpy must have been initialised with ``signal_handler_options=NO`` (see
+    :func:`init`) for SIGINT to reach our handler."""
+    signal.signal(signal.SIGTERM, _on_signal)
+    signal.signal(signal.SIGINT, _on_signal)
     ex = make_executor()
     ex.add_node(node)
     try:
-        while rclpy.ok() and not stop():
+        while rclpy.ok() and not stop() and not _signalled:
             ex.spin_once(timeout_sec=period)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -43,3 +61,9 @@ def spin(node, stop: Callable[[], bool] = lambda: False, period: float = 0.1) ->
             ex.shutdown(timeout_sec=1.0)
         except Exception:
             pass
+
+
+def init(args=None) -> None:
+    """``rclpy.init`` without rclpy's own SIGINT handler (ours ends the spin)."""
+    from rclpy.signals import SignalHandlerOptions
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)

@@ -22,7 +22,7 @@ from sanm_common.config import require, section
 from sanm_common.errors import ConfigError, InputRejected
 from sanm_common.lockstep import StepJoin
 from sanm_common.ros_params import node_params
-from sanm_common.ros_spin import spin
+from sanm_common.ros_spin import init as ros_init, spin
 
 
 def data_qos(depth: int) -> QoSProfile:
@@ -85,7 +85,7 @@ class LockstepControllerNode(Node):
 
 
 def run_node(factory: Callable[[], Node], prog: str) -> int:
-    rclpy.init()
+    ros_init()
     try:
         node = factory()
     except ConfigError as exc:
