@@ -39,16 +39,21 @@ def _p(name: str, value) -> list[str]:
     return ["-p", f"{name}:={value}"]
 
 
-def node_commands(scenario: str, controller: str, bag: Path) -> list[tuple[str, str, str, list[str]]]:
-    """(name, package, executable, ros_args) of every process of one run."""
+def node_commands(scenario: str, controller: str, bag: Path | None,
+                  extra: dict | None = None) -> list[tuple[str, str, str, list[str]]]:
+    """(name, package, executable, ros_args) of every process of one run
+    (no recorder when ``bag`` is None; ``extra``: more ``-p name:=value``)."""
     params = scenario_params(scenario)
     n = int(params["plant"]["n"])
     files = []
     for f in scenario_files(scenario):
         files += ["--params-file", str(f)]
     common = files + _p("sanm.enabled", controller == "sanm")
-    procs = [
-        ("recorder", "sanm_bringup", "recorder", common + _p("recorder.output", str(bag))),
+    for k, v in (extra or {}).items():
+        common += _p(k, v)
+    procs = [] if bag is None else [
+        ("recorder", "sanm_bringup", "recorder", common + _p("recorder.output", str(bag)))]
+    procs += [
         ("payload_controller", "sanm_payload_controller", "payload_controller", common),
         ("cable_controller", "sanm_payload_controller", "cable_controller", common),
     ]
@@ -58,43 +63,58 @@ def node_commands(scenario: str, controller: str, bag: Path) -> list[tuple[str, 
     # the plant starts stepping once payload + cable controller + recorder subscribe
     # /system_state and every attitude controller its /quad<i>/odom
     procs.append(("cable_sim", "cable_sim", "cable_sim_node",
-                  common + _p("sim.min_state_subscribers", 3) + _p("sim.wait_for_vehicles", True)))
+                  common + _p("sim.min_state_subscribers", 3 if bag is not None else 2)
+                  + _p("sim.wait_for_vehicles", True)))
     return procs
 
 
-class _Monitor:
-    """An in-process node on the run's domain that follows /run_status."""
+class Monitor:
+    """An in-process node on the run's domain that follows /run_status and,
+    with ``clock=True``, stamps every /clock arrival with the wall clock."""
 
-    def __init__(self, domain):
+    def __init__(self, domain, clock: bool = False):
         from rclpy.node import Node
+        from rosgraph_msgs.msg import Clock
         from sanm_msgs.msg import RunStatus
         from .graph import InProcessGraph
 
-        self.graph = InProcessGraph(domain=domain)
+        self.graph = InProcessGraph(domain=domain, executor="events")
         self.last = None
+        self.clock: list[tuple[float, float]] = []   # (wall [s], sim [s])
         node = self.graph.add(Node, "sanm_run_monitor")
         node.create_subscription(RunStatus, "/run_status", self._on, 50)
+        if clock:
+            node.create_subscription(Clock, "/clock", self._on_clock, 1000)
         self.graph.start()
 
     def _on(self, msg) -> None:
         self.last = msg
 
+    def _on_clock(self, msg) -> None:
+        self.clock.append((time.perf_counter(), msg.clock.sec + 1e-9 * msg.clock.nanosec))
+
     def close(self) -> None:
         self.graph.close()
 
 
-def run_scenario(scenario: str, controller: str, bag: Path, logdir: Path,
-                 progress=None, timeout: float = 1800.0) -> RunResult:
-    """Run one scenario; ``progress(status_msg, wall_s)`` is called while it runs."""
+def run_scenario(scenario: str, controller: str, bag: Path | None, logdir: Path,
+                 progress=None, timeout: float = 1800.0, extra: dict | None = None,
+                 monitor: list | None = None) -> RunResult:
+    """Run one scenario; ``progress(status_msg, wall_s)`` is called while it
+    runs. ``monitor``: a list that receives the :class:`Monitor` (with /clock
+    arrival times) for benchmarks."""
     from .graph import ProcessGraph
 
-    bag = Path(bag)
-    if bag.exists():
-        raise ConfigError(f"bag {bag} exists already (choose another --bag or remove it)")
-    cmds = node_commands(scenario, controller, bag)
+    if bag is not None:
+        bag = Path(bag)
+        if bag.exists():
+            raise ConfigError(f"bag {bag} exists already (choose another --bag or remove it)")
+    cmds = node_commands(scenario, controller, bag, extra)
     t0 = time.monotonic()
     with ProcessGraph(logdir) as g:
-        mon = _Monitor(g.domain)
+        mon = Monitor(g.domain, clock=monitor is not None)
+        if monitor is not None:
+            monitor.append(mon)
         try:
             procs = {name: g.run(pkg, exe, ros_args=args, name=name) for name, pkg, exe, args in cmds}
             plant = procs["cable_sim"]
@@ -112,9 +132,9 @@ def run_scenario(scenario: str, controller: str, bag: Path, logdir: Path,
                 crashed = [n for n, p in procs.items() if p.poll() not in (None, 0)]
                 message = message or f"processes ended with errors: {', '.join(crashed) or 'timeout'}"
             # the recorder closes the bag itself on DONE/FAILED; give it time
-            rec = procs["recorder"]
+            rec = procs.get("recorder")
             t_rec = time.monotonic() + 30.0
-            while rec.poll() is None and time.monotonic() < t_rec:
+            while rec is not None and rec.poll() is None and time.monotonic() < t_rec:
                 time.sleep(0.1)
         finally:
             mon.close()
