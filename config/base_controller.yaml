@@ -24,8 +24,8 @@
       kR0: 20.0                        # [1/s^2] paper Sec. 5
       kOmega0: 10.0                    # [1/s] paper Sec. 5
       # ---- cable gains (paper: not given)
-      kq: 100.0                        # [1/s^2] project, equations.md §7.2
-      kw: 20.0                         # [1/s] project, equations.md §7.2
+      kq: 200.0                        # [1/s^2] project, equations.md §7 (Routh margin 2.4 without feedforward)
+      kw: 25.0                         # [1/s] project, equations.md §7
       # ---- quadrotor attitude gains (paper Sec. 5)
       kR: 1.0                          # [N m] paper Sec. 5
       kOmega: 1.0                      # [N m s] paper Sec. 5
@@ -35,19 +35,19 @@
       h_x0: 1.0                        # paper Sec. 5
       h_R0: 0.1                        # paper Sec. 5
       h_xi: 0.1                        # paper Sec. 5
-      # ---- feedforward / estimation (paper: not specified; equations.md §6)
+      # ---- feedforward / estimation (paper: not specified; equations.md §6F)
       gyro_feedforward: false          # paper Remark 1: phi_R absorbs Omega0 x J0 Omega0
       cable_feedforward: "filtered"    # filtered | none  (omega_id, d/dt omega_id)
-      cable_ff_hz: 5.0                 # [Hz] project, equations.md §6.1
-      cable_ff_zeta: 1.0               # [-] project, equations.md §6.1
+      cable_ff_hz: 2.0                 # [Hz] project, equations.md §6F.1 (5 Hz diverged with m0 = 5 kg)
+      cable_ff_zeta: 1.0               # [-] project, equations.md §6F.1
       attitude_feedforward: "filtered" # filtered | none  (Omega_ic, d/dt Omega_ic)
-      attitude_ff_hz: 20.0             # [Hz] project, equations.md §6.2
-      attitude_ff_zeta: 0.8            # [-] project, equations.md §6.2
+      attitude_ff_hz: 20.0             # [Hz] project, equations.md §6F.2 (5 Hz diverged)
+      attitude_ff_zeta: 0.8            # [-] project, equations.md §6F.2
       accel_estimate: "command"        # command | model | filtered  (x0'', d/dt Omega0 in a_i)
-      accel_filter_hz: 10.0            # [Hz] project, equations.md §6.3
-      accel_filter_zeta: 1.0           # [-] project, equations.md §6.3
-      mu_min: 1.0e-3                   # [N] hold q_id below this ||mu_id|| (equations.md §5)
-      u_min: 1.0e-6                    # [N] hold b_i3 below this ||u_i|| (equations.md §5)
+      accel_filter_hz: 10.0            # [Hz] project, equations.md §6F.3 (used by 'filtered' only)
+      accel_filter_zeta: 1.0           # [-] project, equations.md §6F.3
+      mu_min: 1.0e-3                   # [N] hold q_id below this ||mu_id|| (equations.md §5, §7)
+      u_min: 1.0e-6                    # [N] hold b_i3 below this ||u_i|| (equations.md §6, §7)
     sanm:
       enabled: true                    # false = paper baseline (Lee 2018 + integral terms)
       eta_m: [0.01, 0.01, 0.01]        # paper Sec. 5
@@ -69,8 +69,8 @@
       rbf_R_widths: [1.0, 1.0, 1.0]    # paper Sec. 5
       gamma_x: [5000.0, 5000.0, 1000.0]   # paper Sec. 5 (printed; see header)
       gamma_R: [1500.0, 1500.0, 100.0]    # paper Sec. 5 (printed; see header)
-      r_x: [5.0, 5.0, 5.0]             # weight-ball radius, project, equations.md §3.4
-      r_R: [10.0, 10.0, 10.0]          # weight-ball radius, project, equations.md §3.4
+      r_x: [5.0, 5.0, 5.0]             # weight-ball radius, project, equations.md §7
+      r_R: [10.0, 10.0, 10.0]          # weight-ball radius, project, equations.md §7
       W_x_init: 0.0                    # paper: weights start at 0
       W_R_init: 0.0                    # paper
     reference:

@@ -57,7 +57,7 @@ class NumpyLoop:
         s = self.state_dict()
         ref = self.ref.evaluate(t)
         po = self.pc.update(t, self.dt, s, ref, self.cable_errors)
-        co = self.cc.update(t, self.dt, s, po["F_d"], po["M_d"], po["delta_xi"])
+        co = self.cc.update(t, self.dt, s, po["F_d"], po["M_d"], po["delta_xi"], payload=po)
         self.cable_errors = (co["e_q"], co["e_w"])
         f = np.empty(self.n)
         M = np.empty((self.n, 3))

@@ -22,6 +22,16 @@ REASONS = {1: "is not finite (NaN/inf)", 2: "is not a unit vector (tolerance 1e-
            3: "is not a rotation matrix (tolerance 1e-5)", 4: "is out of range"}
 
 _F64 = np.float64
+_F64DT = np.dtype(np.float64)
+_CSTRIDES: dict = {}
+
+
+def _cstrides(shape: tuple[int, ...]) -> tuple[int, ...]:
+    st = _CSTRIDES.get(shape)
+    if st is None:
+        st = np.empty(shape).strides
+        _CSTRIDES[shape] = st
+    return st
 
 
 def field(obj: Any, key: str, where: str) -> Any:
@@ -38,6 +48,9 @@ def field(obj: Any, key: str, where: str) -> Any:
 
 def array(x: Any, shape: tuple[int, ...], name: str) -> np.ndarray:
     """C-contiguous float64 array of exactly ``shape`` (no copy when already so)."""
+    if type(x) is np.ndarray and x.dtype is _F64DT and x.shape == shape \
+            and x.strides == _cstrides(shape):
+        return x                                   # fast path: already what the kernels take
     if type(x) is not np.ndarray or x.dtype != _F64 or not x.flags.c_contiguous:
         try:
             x = np.ascontiguousarray(x, dtype=_F64)
@@ -67,19 +80,35 @@ def reject(code: int, names: tuple[str, ...]) -> InputRejected:
 
 
 def layout(spec: list[tuple[str, tuple[int, ...]]]) -> tuple[list, int]:
-    """Offsets of a packed output buffer: [(name, start, stop, shape)], total size."""
-    out, pos = [], 0
+    """Rows of a packed (rows, 3) output buffer for outputs of shape (3,), (k,3) or (3,k).
+
+    Returns [(name, row0, row1, kind)], total rows; kind 0: one row (3,),
+    1: rows (k,3), 2: rows (k,3) seen transposed as (3,k). The kernel writes
+    the same order row-major (a (3,k) output is stored transposed)."""
+    out, row = [], 0
     for name, shape in spec:
-        size = int(np.prod(shape))
-        out.append((name, pos, pos + size, shape))
-        pos += size
-    return out, pos
+        if shape == (3,):
+            out.append((name, row, row + 1, 0))
+            row += 1
+        elif len(shape) == 2 and shape[1] == 3:
+            out.append((name, row, row + shape[0], 1))
+            row += shape[0]
+        elif len(shape) == 2 and shape[0] == 3:
+            out.append((name, row, row + shape[1], 2))
+            row += shape[1]
+        else:  # pragma: no cover
+            raise ValueError(f"unsupported output shape {shape}")
+    return out, row
 
 
 def unpack(buf: np.ndarray, lay: list) -> dict:
-    """Dict of views into a freshly allocated packed buffer (one view per key)."""
+    """Dict of views into a freshly allocated (rows, 3) buffer (one view per key)."""
     d = {}
-    for name, a, b, shape in lay:
-        v = buf[a:b]
-        d[name] = v if len(shape) == 1 else v.reshape(shape)
+    for name, a, b, kind in lay:
+        if kind == 0:
+            d[name] = buf[a]
+        elif kind == 1:
+            d[name] = buf[a:b]
+        else:
+            d[name] = buf[a:b].T
     return d

@@ -213,6 +213,12 @@ class AttitudeController:
         self._flags = np.zeros(1, dtype=np.int64)
         self.steps = 0
 
+    def warm_up(self) -> None:
+        """Compile / load the kernel with two dummy steps, then :meth:`reset`."""
+        for k in range(2):
+            self.update(k * 0.0025, 0.0025, np.eye(3), np.zeros(3), np.array([0.0, 0.0, 10.0]))
+        self.reset()
+
     def update(self, t: float, dt: float, R_i, W_i, u_i) -> dict:
         _in.scalar(t, "t")
         dt = _in.scalar(dt, "dt", positive=True)

@@ -29,6 +29,7 @@ class AttitudeControllerNode(LockstepControllerNode):
             raise ConfigError(f"vehicle_id must be an integer 1..n (one per quadrotor), got {vid!r}")
         self.vid = vid
         self.ctrl = AttitudeController(self.params, vid - 1)
+        self.ctrl.warm_up()     # JIT-compile before the graph starts stepping
         self.pub = self.create_publisher(QuadrotorCommand, "command", self.qos)
         self.create_subscription(Odometry, "odom", lambda m: self.offer("state", self.step_of(m.header), m), self.qos)
         self.create_subscription(CableSetpoint, "cable_setpoint", lambda m: self.offer("setpoint", m.step, m), self.qos)

@@ -18,7 +18,7 @@ Eq. (14) is printed with ``- m_i (q_i q_i^T) a_i``; the paper's own ENU
 model gives ``+`` (docs/equations.md §2: at hover a_i = g e3 and the
 quadrotor must lift its own weight, u^par = mu + m g e3, not mu - m g e3).
 
-Quantities no sensor gives (documented choices, docs/equations.md §6):
+Quantities no sensor gives (documented choices, docs/equations.md §6F):
 
 * w_id = q_id x q_id', w_id': ``controller.cable_feedforward = 'filtered'``
   takes the S^2 log-map difference of q_id over the last period and passes
@@ -42,7 +42,7 @@ Quantities no sensor gives (documented choices, docs/equations.md §6):
   ``'filtered'``: low-passed differences of the measured v0, Omega0
   (model-free). It closes a fast loop measured acceleration -> u_i ->
   tension -> acceleration that went unstable together with the cable
-  feedforward in every test (docs/equations.md §6.3); kept for experiments.
+  feedforward in every test (docs/equations.md §6F.3); kept for experiments.
 * ||mu_id|| < ``controller.mu_min``: q_id is undefined; it is held at its
   last value (at the measured q_i before any valid step) and the cable is
   flagged in ``q_d_hold``. Never NaN.
@@ -339,6 +339,19 @@ class CableController:
         self._flags = np.zeros(1, dtype=np.int64)
         self.steps = 0
 
+    def warm_up(self) -> None:
+        """Compile / load the kernel with a dummy hover step, then :meth:`reset`
+        (first call: ~10 s cold, fast from the numba cache). Call at start-up."""
+        n = self.n
+        hover = {"v0": np.zeros(3), "R0": np.eye(3), "W0": np.zeros(3),
+                 "q": np.tile([0.0, 0.0, -1.0], (n, 1)), "w": np.zeros((n, 3))}
+        F = np.array([0.0, 0.0, self.params.m0_ref * self.params.g])
+        payload = {"U_x": F, "U_R": np.zeros(3), "m0_hat": np.full(3, self.params.m0_ref),
+                   "J0_hat": np.array(self.params.J0_ref)}
+        self.update(0.0, 0.0025, hover, F, np.zeros(3), np.zeros((n, 3)), payload=payload)
+        self.update(0.0025, 0.0025, hover, F, np.zeros(3), np.zeros((n, 3)), payload=payload)
+        self.reset()
+
     def update(self, t: float, dt: float, state: Any, F_d, M_d, delta_xi=None,
                payload: Any = None) -> dict:
         _in.scalar(t, "t")
@@ -366,11 +379,11 @@ class CableController:
             U_x = U_R = m_hat = J_hat = self._ones3
         Ad_ff, Bd_ff = self._ff.get(dt)
         Ad_acc, Bd_acc = self._acc.get(dt)
-        buf = np.empty(34 * n + 6)            # one fresh buffer, one view per output
-        o = [buf[k * 3 * n:(k + 1) * 3 * n].reshape(n, 3) for k in range(11)]
-        mu_norm = buf[33 * n:34 * n]
-        a0_hat = buf[34 * n:34 * n + 3]
-        W0_dot_hat = buf[34 * n + 3:34 * n + 6]
+        buf = np.empty((11 * n + 2, 3))        # one fresh buffer, one view per output
+        o = [buf[k * n:(k + 1) * n] for k in range(11)]
+        a0_hat = buf[11 * n]
+        W0_dot_hat = buf[11 * n + 1]
+        mu_norm = np.empty(n)
         hold = np.zeros(n, dtype=np.bool_)
         st = _cable_step(dt, v0, R0, W0, q, w, F_d, M_d, d_xi, U_x, U_R, m_hat, J_hat,
                          *self._const,

@@ -24,6 +24,7 @@ class CableControllerNode(LockstepControllerNode):
     def __init__(self, **kwargs):
         super().__init__("cable_controller", ["state", "wrench"], **kwargs)
         self.ctrl = CableController(self.params)
+        self.ctrl.warm_up()     # JIT-compile before the graph starts stepping
         self.n = self.ctrl.n
         self.pub_all = self.create_publisher(CableSetpoints, "/cable_setpoints", self.qos)
         self.pub_one = [self.create_publisher(CableSetpoint, f"/quad{i + 1}/cable_setpoint", self.qos)
@@ -38,8 +39,12 @@ class CableControllerNode(LockstepControllerNode):
     def compute(self, step, t, dt, inputs):
         m, w = inputs["state"], inputs["wrench"]
         s = cv.state_from_msg(m)
+        # U_x, U_R and the SANM estimates feed the a_i acceleration estimate
+        payload = {"U_x": cv.arr(w.u_x), "U_R": cv.arr(w.u_r), "m0_hat": cv.arr(w.m0_hat),
+                   "J0_hat": cv.arr(w.j0_hat)}
         out = self.ctrl.update(t, dt, s, cv.arr(w.wrench.force), cv.arr(w.wrench.torque),
-                               cv.arrs(w.delta_xi) if len(w.delta_xi) == self.n else None)
+                               cv.arrs(w.delta_xi) if len(w.delta_xi) == self.n else None,
+                               payload=payload)
         msg = CableSetpoints(step=m.step)
         msg.header = m.header
         for i in range(self.n):

@@ -26,7 +26,7 @@ estimators:
    by 40 / 20 dB per decade above ``wn``.
 
 The bandwidths are parameters (``controller.*_hz``, ``*_zeta``); the
-choices are justified in docs/equations.md §6.
+choices are justified in docs/equations.md §6F.
 """
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """Integral compensation Delta_bar_x0, Delta_bar_R0, Delta_bar_xi (paper Sec. 3.1).
 
-Re-derived from the paper's Lyapunov function (docs/equations.md §3.1.3);
+Re-derived from the paper's Lyapunov function (docs/equations.md §3.1.4);
 the printed Eq. "integral compensations" has three defects, corrected here:
 
 * translational payload term, as printed (Eq. integral compensations0):

@@ -37,7 +37,7 @@ Symbols (paper Sec. 3 / Sec. 5; ``'`` = reference-model value):
                     accelerations U_x/m0_bar - g e3 and U_R/J0_bar, default), 'model'
                     (F_d/m0' - g e3, J0'^-1(M_d - Omega0 x J0' Omega0)) or 'filtered'
                     (filtered differences of the measured v0, Omega0; unstable with the
-                    cable feedforward, kept for experiments - docs/equations.md §6.3)
+                    cable feedforward, kept for experiments - docs/equations.md §6F.3)
     accel_filter_hz, accel_filter_zeta  bandwidth [Hz] / damping [-] of that filter
     mu_min      ||mu_id|| below which q_id is held at its last value [N]
     u_min       ||u_i|| below which b_i3 is held at its last value [N]
@@ -45,8 +45,8 @@ Symbols (paper Sec. 3 / Sec. 5; ``'`` = reference-model value):
 ``sanm`` section -> :class:`SanmParams`
     enabled     False = paper baseline (m0_bar = m0', J0_bar = J0', phi_bar = 0,
                 integral terms kept)
-    eta_m, eta_J  adaptive-law constants eta (3 each); 1/eta is the update rate of 1/m0_bar,
-                1/J0_bar (units in docs/equations.md §3.3)
+    eta_m, eta_J  adaptive-law constants eta (3 each): per step 1/m0_bar (1/J0_bar) moves by
+                dt chi/eta, chi = the slice drive (docs/equations.md §3.3)
     c_R         rotational cross-term constant of V_R [1/s]
     s_m, s_J    leak scaling factors (3 each) [-]
     m0_max      maximum mass estimate [kg];  J0_max maximum inertia estimate (3) [kg m^2]

@@ -124,10 +124,21 @@ def payload_wrench_to(U_x, U_R, d_x0, d_R0, d_xi, q, rho, R0, F_d, M_d):
 # ============================================================================ fused step
 @njit
 def _put(out, pos, a):
+    """Copy a (3,) or (k,3) array into rows pos.. of the (rows,3) buffer; returns next row."""
     f = a.ravel()
+    o = out.ravel()
     for k in range(f.size):
-        out[pos + k] = f[k]
-    return pos + f.size
+        o[3 * pos + k] = f[k]
+    return pos + f.size // 3
+
+
+@njit
+def _put_T(out, pos, a):
+    """Copy a (3,k) array transposed into rows pos..pos+k-1 of the (rows,3) buffer."""
+    for k in range(a.shape[1]):
+        for j in range(3):
+            out[pos + k, j] = a[j, k]
+    return pos + a.shape[1]
 
 
 @njit
@@ -211,12 +222,12 @@ def _payload_step(dt, x0, v0, R0, W0, q, xd, vd, ad, Rd, Wd, Wd_dot, e_q_prev, e
     pos = _put(out, pos, e_v)
     pos = _put(out, pos, e_R)
     pos = _put(out, pos, e_W)
-    pos = _put(out, pos, Wx)
-    pos = _put(out, pos, WR)
+    pos = _put_T(out, pos, Wx)
+    pos = _put_T(out, pos, WR)
     pos = _put(out, pos, Wxn)
     pos = _put(out, pos, WRn)
-    pos = _put(out, pos, hx)
-    pos = _put(out, pos, hR)
+    pos = _put_T(out, pos, hx)
+    pos = _put_T(out, pos, hR)
     pos = _put(out, pos, y_x)
     pos = _put(out, pos, s_R)
     # ---- explicit-Euler updates to step k+1
@@ -280,7 +291,8 @@ class PayloadController:
         phi_x (3,) [m/s^2, I], phi_R (3,) [rad/s^2, body]  RBF slices (0 if disabled)
         e_x (3,) [m], e_v (3,) [m/s] (I); e_R (3,) [-], e_W (3,) [rad/s] (body)
         W_x (3,l), W_R (3,l)       RBF weights; W_x_norm (3,), W_R_norm (3,) their norms
-        h_x (3,l), h_R (3,l)       Gaussian activations
+        h_x (3,l), h_R (3,l)       Gaussian activations (the (3,l) arrays are transposed
+                                   views, not C-contiguous; np.ascontiguousarray if needed)
         m_case (3,), J_case (3,)   active switching case 1/2/3 of this step's update
                                    (0 when SANM is disabled)
         y_x (3,) [m/s]             E_xj^T P_j B;  s_R (3,) [rad/s] e_Omega0 + c_R e_R0
@@ -332,6 +344,18 @@ class PayloadController:
         self._dxi = np.zeros((self.n, 3))
         self.steps = 0
 
+    def warm_up(self) -> None:
+        """Compile / load the kernel (first call: ~10 s cold, ~0.2 s from the numba
+        cache) with a dummy hover step, then :meth:`reset`. Call at node start-up,
+        before the first real control step."""
+        n = self.n
+        hover = {"x0": np.zeros(3), "v0": np.zeros(3), "R0": np.eye(3), "W0": np.zeros(3),
+                 "q": np.tile([0.0, 0.0, -1.0], (n, 1))}
+        ref = {"x": np.zeros(3), "v": np.zeros(3), "a": np.zeros(3), "R": np.eye(3),
+               "W": np.zeros(3), "W_dot": np.zeros(3)}
+        self.update(0.0, 0.0025, hover, ref, (np.zeros((n, 3)), np.zeros((n, 3))))
+        self.reset()
+
     @property
     def estimates(self) -> dict:
         """Copies of the internal states that the *next* update will use."""
@@ -369,7 +393,7 @@ class PayloadController:
             e_q = A(e_q_raw, (n, 3), "cable_errors.e_q")
             e_w = A(e_w_raw, (n, 3), "cable_errors.e_w")
             has_cable = True
-        buf = np.empty(self._size)
+        buf = np.empty((self._size, 3))
         cases = np.zeros(6, dtype=np.int64)
         st = _payload_step(dt, x0, v0, R0, W0, q, xd, vd, ad, Rd, Wd, Wdd, e_q, e_w, has_cable,
                            *self._const, self._m_bar, self._J_bar, self._Wx, self._WR,

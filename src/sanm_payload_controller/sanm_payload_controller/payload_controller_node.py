@@ -29,6 +29,7 @@ class PayloadControllerNode(LockstepControllerNode):
     def __init__(self, **kwargs):
         super().__init__("payload_controller", ["state", "cables"], **kwargs)
         self.ctrl = PayloadController(self.params)
+        self.ctrl.warm_up()     # JIT-compile before the graph starts stepping
         self.ref = Reference.from_dict(section(self.params, "reference"))
         self.sanm_enabled = bool(self.ctrl.params.sanm.enabled)
         c = self.ctrl.params.controller

@@ -1,0 +1,146 @@
+"""attitude_control.py (Sec. 3.7): convergence on a lone rigid body, R_ic, degenerate input."""
+import copy
+
+import numpy as np
+import pytest
+
+from sanm_common.errors import ConfigError, InputRejected
+from sanm_common.so3 import attitude_error, expm_so3, hat, project_so3
+from sanm_payload_controller import AttitudeController
+
+from spc_testkit import base_params, random_rotation
+
+DT = 0.0025
+
+
+def _rigid_body_run(params, R, W, u, T, substeps=5):
+    """400 Hz ZOH control of J W' = M - W x J W, R' = R [W]x (RK4 substeps)."""
+    ac = AttitudeController(params, 0)
+    J = np.diag(ac.J)
+    Jinv = np.linalg.inv(J)
+
+    def f(R, W, M):
+        return R @ hat(W), Jinv @ (M - np.cross(W, J @ W))
+
+    errs = []
+    h = DT / substeps
+    for k in range(int(round(T / DT))):
+        out = ac.update(k * DT, DT, R, W, u)
+        errs.append(np.linalg.norm(out["e_R"]))
+        M = out["M"]
+        for _ in range(substeps):
+            k1 = f(R, W, M)
+            k2 = f(R + h / 2 * k1[0], W + h / 2 * k1[1], M)
+            k3 = f(R + h / 2 * k2[0], W + h / 2 * k2[1], M)
+            k4 = f(R + h * k3[0], W + h * k3[1], M)
+            R = project_so3(R + h / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0]))
+            W = W + h / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+    return np.array(errs), out
+
+
+@pytest.mark.parametrize("gains,T,rate", [((1.0, 1.0), 22.0, 0.9),      # paper Sec. 5: slow pole ~ -1.04
+                                          ((20.0, 4.0), 6.0, 4.5)])     # faster set: pole ~ -5.3
+def test_lone_rigid_body_90deg_converges_exponentially(gains, T, rate):
+    d = base_params()
+    d["controller"]["kR"], d["controller"]["kOmega"] = gains
+    R0 = expm_so3(np.pi / 2 * np.array([1.0, 1.0, 0.0]) / np.sqrt(2))   # 90 deg from R_c = I
+    errs, out = _rigid_body_run(d, R0, np.zeros(3), np.array([0.0, 0.0, 20.0]), T)
+    assert errs[0] == pytest.approx(1.0, rel=1e-12)                     # ||e_R|| = sin 90 deg
+    assert errs[-1] < 1e-6
+    np.testing.assert_allclose(out["R_c"], np.eye(3), atol=1e-15)
+    # exponential decay: after the first 2 s the error shrinks at least like exp(-rate t)
+    t = np.arange(errs.size) * DT
+    k2 = int(2.0 / DT)
+    win = int(1.0 / DT)
+    for k in range(k2, errs.size - win, win):
+        assert errs[k + win] <= errs[k] * np.exp(-rate * 1.0), t[k]
+
+
+def test_commanded_attitude_geometry_and_thrust():
+    d = base_params()
+    ac = AttitudeController(d, 2)
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        u = rng.normal(size=3) + [0, 0, 5]
+        R = random_rotation(rng)
+        out = ac.update(0.0, DT, R, rng.normal(size=3), u)
+        Rc = out["R_c"]
+        np.testing.assert_allclose(Rc.T @ Rc, np.eye(3), atol=1e-14)
+        assert np.linalg.det(Rc) == pytest.approx(1.0, abs=1e-14)
+        np.testing.assert_allclose(Rc[:, 2], u / np.linalg.norm(u), atol=1e-15)
+        b1d = np.array([1.0, 0, 0])
+        b1 = b1d - (b1d @ Rc[:, 2]) * Rc[:, 2]
+        np.testing.assert_allclose(Rc[:, 0], b1 / np.linalg.norm(b1), atol=1e-14)
+        assert out["f"] == pytest.approx(u @ R[:, 2], rel=1e-14)
+
+
+def test_moment_matches_formula():
+    d = base_params()
+    d["controller"]["kR"], d["controller"]["kOmega"] = 2.0, 0.7
+    ac = AttitudeController(d, 1)
+    J = np.diag(ac.J)
+    rng = np.random.default_rng(6)
+    for k in range(30):
+        u = rng.normal(size=3) + [0, 0, 8]
+        R, W = random_rotation(rng), rng.normal(size=3)
+        out = ac.update(k * DT, DT, R, W, u)
+        Rc, Wc, Wcd = out["R_c"], out["W_c"], out["W_c_dot"]
+        eR = attitude_error(R, Rc)
+        eW = W - R.T @ Rc @ Wc
+        M = -2.0 * eR - 0.7 * eW + np.cross(W, J @ W) - J @ (hat(W) @ R.T @ Rc @ Wc - R.T @ Rc @ Wcd)
+        np.testing.assert_allclose(out["M"], M, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(out["e_R"], eR, atol=1e-15)
+        np.testing.assert_allclose(out["e_W"], eW, atol=1e-13)
+
+
+def test_feedforward_estimates_constant_rotation_rate():
+    """u precessing on a cone at rate Om about e3: Omega_c -> R_c^T (Om e3) after the filter settles."""
+    d = base_params()
+    ac = AttitudeController(d, 0)
+    Om, tilt = 0.8, 0.3
+    for k in range(int(3.0 / DT)):
+        t = k * DT
+        u = np.array([np.sin(tilt) * np.cos(Om * t), np.sin(tilt) * np.sin(Om * t), np.cos(tilt)])
+        out = ac.update(t, DT, np.eye(3), np.zeros(3), 10 * u)
+    # true body rate of R_c: finite difference of the analytic R_c(t)
+    ac2 = AttitudeController(d, 0)
+    Rs = []
+    for tt in (t - 1e-4, t + 1e-4):
+        u = np.array([np.sin(tilt) * np.cos(Om * tt), np.sin(tilt) * np.sin(Om * tt), np.cos(tilt)])
+        Rs.append(ac2.update(0, DT, np.eye(3), np.zeros(3), u)["R_c"])
+        ac2.reset()
+    S = out["R_c"].T @ (Rs[1] - Rs[0]) / 2e-4
+    true = np.array([S[2, 1], S[0, 2], S[1, 0]])
+    np.testing.assert_allclose(out["W_c"], true, atol=0.02 * np.linalg.norm(true) + 1e-6)
+
+
+def test_degenerate_inputs_never_nan():
+    d = base_params()
+    ac = AttitudeController(d, 0)
+    R = expm_so3([0.1, -0.2, 0.05])
+    out = ac.update(0, DT, R, np.zeros(3), np.zeros(3))               # ||u|| = 0 at first call
+    assert out["b3_hold"] and np.allclose(out["R_c"][:, 2], R[:, 2]) and out["f"] == 0.0
+    assert all(np.all(np.isfinite(np.asarray(v))) for v in out.values())
+    out1 = ac.update(DT, DT, R, np.zeros(3), [0.0, 0.0, 10.0])
+    out2 = ac.update(2 * DT, DT, R, np.zeros(3), [0.0, 0.0, 0.0])    # hold previous b3
+    assert out2["b3_hold"] and np.allclose(out2["R_c"][:, 2], out1["R_c"][:, 2])
+    out3 = ac.update(3 * DT, DT, R, np.zeros(3), [5.0, 0.0, 0.0])    # b3 parallel to b1d = e1
+    assert out3["heading_fallback"] and not out3["b3_hold"]
+    np.testing.assert_allclose(out3["R_c"].T @ out3["R_c"], np.eye(3), atol=1e-14)
+    assert all(np.all(np.isfinite(np.asarray(v))) for v in (out2 | out3).values())
+
+
+def test_rejects_and_config_errors():
+    d = base_params()
+    ac = AttitudeController(d, 0)
+    ac.update(0, DT, np.eye(3), np.zeros(3), [0, 0, 10.0])
+    before = copy.deepcopy(ac.__dict__)
+    with pytest.raises(InputRejected, match="u_i is not finite"):
+        ac.update(DT, DT, np.eye(3), np.zeros(3), [0, np.nan, 10.0])
+    with pytest.raises(InputRejected, match="R_i is not a rotation"):
+        ac.update(DT, DT, 1.1 * np.eye(3), np.zeros(3), [0, 0, 10.0])
+    for k, v in before.items():
+        if isinstance(v, np.ndarray):
+            assert np.array_equal(v, ac.__dict__[k]), k
+    with pytest.raises(ConfigError, match="vehicle_id"):
+        AttitudeController(d, 3)
