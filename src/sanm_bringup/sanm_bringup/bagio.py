@@ -52,8 +52,9 @@ def open_reader(path: str | Path, require_project: bool = True):
 def custom_data(reader) -> dict:
     out: dict = {}
     for r in reader.readers:
-        md = getattr(r, "metadata", None) or {}
-        out.update(md.get("custom_data") or {})
+        # rosbags keeps metadata.yaml's custom_data on the reader's storage
+        md = getattr(getattr(r, "storage", None), "metadata", None)
+        out.update(getattr(md, "custom", None) or {})
     return out
 
 

@@ -1,0 +1,78 @@
+"""Slow end-to-end: one short run of the multi-process graph (every node its
+own `ros2 run` process, as a user's terminals) recorded to a bag; the bag
+holds every step of state, wrench, cable setpoints and commands, and every
+message decodes with rosbags' AnyReader and with the mcap ros2 decoder."""
+from __future__ import annotations
+
+from collections import Counter
+from pathlib import Path
+
+import pytest
+
+DURATION = 1.0      # [s] simulated
+RATE = 400.0
+
+
+@pytest.fixture(scope="module")
+def recorded_run(tmp_path_factory):
+    from sanm_bringup.run import run_scenario
+    tmp = tmp_path_factory.mktemp("e2e")
+    res = run_scenario("group_b", "sanm", tmp / "bag", tmp / "logs", extra={"sim.duration": DURATION},
+                       timeout=600.0)
+    logs = {p.name: p.read_text()[-3000:] for p in (tmp / "logs").glob("*.log")}
+    return res, logs
+
+
+@pytest.mark.slow
+def test_run_completes_and_no_step_is_lost(recorded_run):
+    res, logs = recorded_run
+    assert res.ok, (res.message, logs)
+    from rosbags.highlevel import AnyReader
+    from sanm_bringup.typestore import typestore
+    steps = int(round(DURATION * RATE))
+    per_topic: dict[str, Counter] = {}
+    with AnyReader([res.bag], default_typestore=typestore()) as r:
+        for c, t, raw in r.messages():
+            m = r.deserialize(raw, c.msgtype)        # every message decodes
+            if hasattr(m, "step"):
+                per_topic.setdefault(c.topic, Counter())[m.step] += 1
+    want = ["/system_state", "/payload/wrench_command", "/sanm/diagnostics", "/cable_setpoints",
+            "/disturbances"] + [f"/quad{i}/command" for i in (1, 2, 3)] + \
+           [f"/quad{i}/cable_setpoint" for i in (1, 2, 3)]
+    for topic in want:
+        got = per_topic.get(topic, Counter())
+        # state k = 0..steps; controllers answer 0..steps-1 (the plant stops after the last step)
+        expect = set(range(steps + 1)) if topic in ("/system_state", "/disturbances") else set(range(steps))
+        assert expect <= set(got), f"{topic}: missing steps {sorted(expect - set(got))[:10]}"
+
+
+@pytest.mark.slow
+def test_bag_decodes_with_mcap_ros2_reader(recorded_run):
+    res, _ = recorded_run
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    f = next(Path(res.bag).glob("*.mcap"))
+    n = 0
+    with open(f, "rb") as fh:
+        reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+        total = reader.get_summary().statistics.message_count
+        for _schema, _channel, _message, decoded in reader.iter_decoded_messages():
+            n += 1
+    assert n == total and n > 10 * DURATION * RATE
+
+
+@pytest.mark.slow
+def test_bag_info_and_report_from_the_bag(recorded_run, tmp_path):
+    import subprocess
+    res, _ = recorded_run
+    r = subprocess.run(["ros2", "run", "sanm_bringup", "bag", "info", str(res.bag)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert "scenario:   group_b   controller: sanm" in r.stdout
+    assert "/system_state" in r.stdout and "sanm_msgs/msg/SystemState" in r.stdout
+    out = tmp_path / "rep"
+    r = subprocess.run(["ros2", "run", "sanm_bringup", "bag", "report", str(res.bag), "--out", str(out)],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    csv = (out / "summary.csv").read_text().splitlines()
+    assert csv[0].startswith("group,controller,completed") and csv[1].startswith("group_b,sanm,True")
