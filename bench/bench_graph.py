@@ -12,10 +12,8 @@ inprocess_rtf   real-time factor with every node in one process (as the tests ru
 from __future__ import annotations
 
 import statistics
-import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 SIM_S = 5.0

@@ -9,7 +9,7 @@ from sanm_common.so3 import attitude_error, expm_so3, hat
 from sanm_payload_controller import PayloadController
 from sanm_payload_controller.lyapunov import lyapunov_matrices
 
-from spc_testkit import base_params, random_rotation
+from spc_testkit import base_params
 
 DT = 0.0025
 KEYS = ["F_d", "M_d", "U_x", "U_R", "delta_x0", "delta_R0", "delta_xi", "m0_hat", "J0_hat",

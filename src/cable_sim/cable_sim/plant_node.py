@@ -28,28 +28,20 @@ import time
 from collections import deque
 
 import numpy as np
-import rclpy
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from sanm_common import conversions as cv
-from sanm_common.config import section
-from sanm_common.errors import ConfigError, InputRejected
-from sanm_common.ros_params import node_params
-from sanm_common.ros_spin import init as ros_init, signalled, spin
+from sanm_common.errors import InputRejected
+from sanm_common.ros_params import data_qos, node_params
+from sanm_common.ros_spin import run, signalled, spin
 from sanm_msgs.msg import Disturbances as DisturbancesMsg
 from sanm_msgs.msg import QuadrotorCommand, RunStatus, SystemState
 
 from .plant import Plant, PlantDiverged
 from .run_config import PlantRunConfig, initial_state
-
-
-def data_qos(depth: int) -> QoSProfile:
-    """RELIABLE, KEEP_LAST(depth): a deep history so a slow recorder loses nothing."""
-    return QoSProfile(depth=depth, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE)
 
 
 class PlantNode(Node):
@@ -270,24 +262,16 @@ class PlantNode(Node):
         self._publish_status(RunStatus.STATE_FAILED if failed else RunStatus.STATE_DONE)
 
 
-def main(args=None) -> int:
-    ros_init(args)
-    try:
-        node = PlantNode()
-    except ConfigError as exc:
-        print(f"cable_sim: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        spin(node, stop=lambda: node.done)
-        if node.done and not signalled():
-            # let the final status reach the recorder before the process goes
-            t_end = time.monotonic() + node.cfg.linger
-            spin(node, stop=lambda: time.monotonic() > t_end, period=0.05)
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+def _finish(node: PlantNode) -> int:
+    if node.done and not signalled():
+        # let the final status reach the recorder before the process goes
+        t_end = time.monotonic() + node.cfg.linger
+        spin(node, stop=lambda: time.monotonic() > t_end, period=0.05)
     return 1 if node.failed or not node.done else 0
+
+
+def main(args=None) -> int:
+    return run(PlantNode, "cable_sim", stop=lambda node: node.done, finish=_finish)
 
 
 if __name__ == "__main__":

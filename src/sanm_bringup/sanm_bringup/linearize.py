@@ -75,7 +75,7 @@ import numpy as np
 import scipy.linalg
 
 from cable_sim.state import PlantState, offsets
-from sanm_common.so3 import expm_so3, hat
+from sanm_common.so3 import expm_so3
 from sanm_bringup.numpy_loop import NumpyLoop
 
 #: finite-difference step [units of each coordinate, see module doc]

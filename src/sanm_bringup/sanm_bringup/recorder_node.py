@@ -22,14 +22,13 @@ import subprocess
 import sys
 from pathlib import Path
 
-import rclpy
 import yaml
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy, DurabilityPolicy
 
 from sanm_common.errors import ConfigError
 from sanm_common.ros_params import node_params
-from sanm_common.ros_spin import init as ros_init, signalled, spin
+from sanm_common.ros_spin import run, signalled, spin
 from sanm_msgs.msg import RunStatus
 
 from .typestore import typestore
@@ -154,24 +153,17 @@ class RecorderNode(Node):
             self.get_logger().info(f"bag closed: {self.out} ({sum(self.counts.values())} messages)")
 
 
-def main(args=None) -> int:
-    ros_init(args)
-    try:
-        node = RecorderNode()
-    except ConfigError as exc:
-        print(f"recorder: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        # SIGINT/SIGTERM end the spin; the bag is finalized either way
-        spin(node, stop=lambda: node.done_seen and node.stop_on_done)
-        if node.done_seen and rclpy.ok() and not signalled():
-            node.drain()
-    finally:
-        node.finish()
-        node.destroy_node()
-        rclpy.try_shutdown()
+def _finish(node: RecorderNode) -> int:
+    if node.done_seen and not signalled():
+        node.drain()
+    node.finish()
     return 0
+
+
+def main(args=None) -> int:
+    # SIGINT/SIGTERM end the spin; the bag is finalized either way
+    return run(RecorderNode, "recorder", stop=lambda node: node.done_seen and node.stop_on_done,
+               finish=_finish)
 
 
 if __name__ == "__main__":

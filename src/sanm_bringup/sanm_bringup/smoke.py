@@ -5,8 +5,7 @@ graph existed, and tests use it to check ``ros2 run`` across processes.
 """
 from __future__ import annotations
 
-import rclpy
-from sanm_common.ros_spin import init as ros_init, spin
+from sanm_common.ros_spin import run
 from rclpy.node import Node
 
 from sanm_msgs.msg import RunStatus
@@ -23,14 +22,8 @@ class SmokeNode(Node):
         self.pub.publish(msg)
 
 
-def main(args=None) -> None:
-    ros_init(args)
-    node = SmokeNode()
-    try:
-        spin(node)
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+def main(args=None) -> int:
+    return run(SmokeNode, "smoke")
 
 
 if __name__ == "__main__":

@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import Mapping
 
 from rclpy.parameter import Parameter
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from .config import flatten, nest
 
@@ -40,3 +41,9 @@ def node_params(node) -> dict:
             v = list(v)
         flat[name] = v
     return nest(flat)
+
+
+def data_qos(depth: int) -> QoSProfile:
+    """QoS of every data topic of the graph: RELIABLE, KEEP_LAST(depth) with a
+    deep history (``sim.qos_depth``), so a slow recorder never loses a message."""
+    return QoSProfile(depth=depth, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE)

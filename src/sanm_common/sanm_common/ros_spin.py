@@ -67,3 +67,29 @@ def init(args=None) -> None:
     """``rclpy.init`` without rclpy's own SIGINT handler (ours ends the spin)."""
     from rclpy.signals import SignalHandlerOptions
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+
+
+def run(factory: Callable[[], object], prog: str,
+        stop: Callable[[object], bool] = lambda node: False,
+        finish: Callable[[object], int] = lambda node: 0) -> int:
+    """The ``main()`` of every executable: init, build the node (a
+    ConfigError is one line on stderr and exit code 2), spin until
+    ``stop(node)`` or a signal, then ``finish(node)`` (its return value is the
+    exit code), destroy the node and shut down - whatever happened."""
+    import sys
+
+    from .errors import ConfigError
+
+    init()
+    try:
+        node = factory()
+    except ConfigError as exc:
+        print(f"{prog}: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        spin(node, stop=lambda: stop(node))
+        return finish(node)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()

@@ -29,7 +29,7 @@ Degenerate inputs (documented safe fallbacks, never NaN):
 from __future__ import annotations
 
 import math
-from typing import Any, Mapping
+from typing import Mapping
 
 import numpy as np
 

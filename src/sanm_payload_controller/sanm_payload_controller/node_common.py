@@ -10,23 +10,16 @@ exit code 2; Ctrl-C and external shutdown end it cleanly.
 """
 from __future__ import annotations
 
-import sys
 from typing import Callable
 
-import rclpy
 from rclpy.node import Node
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from sanm_common import conversions as cv
 from sanm_common.config import require, section
 from sanm_common.errors import ConfigError, InputRejected
 from sanm_common.lockstep import StepJoin
-from sanm_common.ros_params import node_params
-from sanm_common.ros_spin import init as ros_init, spin
-
-
-def data_qos(depth: int) -> QoSProfile:
-    return QoSProfile(depth=depth, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE)
+from sanm_common.ros_params import data_qos, node_params
+from sanm_common.ros_spin import run
 
 
 class LockstepControllerNode(Node):
@@ -85,16 +78,4 @@ class LockstepControllerNode(Node):
 
 
 def run_node(factory: Callable[[], Node], prog: str) -> int:
-    ros_init()
-    try:
-        node = factory()
-    except ConfigError as exc:
-        print(f"{prog}: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        spin(node)
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run(factory, prog)

@@ -33,7 +33,7 @@ from sanm_common.errors import InputRejected
 
 from . import _inputs as _in
 from ._jit import njit
-from ._vec import attitude_error_to, check_finite, check_rotation, check_unit_rows, matTmat, matvec
+from ._vec import attitude_error_to, check_finite, check_rotation, check_unit_rows, matTmat
 from .adaptive_slice import inertia_law_step, mass_law_step
 from .integral_compensation import delta_R0_rate_to, delta_x0_rate_to, delta_xi_rate_to
 from .lyapunov import lyapunov_matrices, pb_coefficients
