@@ -129,4 +129,6 @@ def test_realtime_mode_paced_by_wall_clock_with_latency_and_loss(ros_graph):
     assert not plant.failed and plant.k == 50
     assert wall > 0.4                      # paced by the wall clock, not by the commands
     assert plant.held_f[0] == 7.0 and plant.held_f[1] == 7.0
-    assert plant.held_f[2] == 0.0          # every command of vehicle 3 was lost: initial hold
+    from cable_sim.run_config import initial_condition
+    f0 = initial_condition(p)[1]
+    assert plant.held_f[2] == f0[2] != 7.0  # every command of vehicle 3 was lost: initial hold

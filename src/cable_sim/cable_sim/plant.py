@@ -146,6 +146,12 @@ class Plant:
         self._tmin_run = min(self._tmin_run, tmin)
         self._slack_ever = self._slack_ever or tmin < 0.0
 
+    def hold(self, f, M) -> None:
+        """Set the held command (f (n,) [N], M (n,3) [N m]) that :meth:`outputs`
+        reports before the first step, e.g. the inputs consistent with the
+        initial state (validated like a step's command)."""
+        self._f, self._M = self._check_command(f, M)
+
     # -- outputs -------------------------------------------------------------
     def disturbance_now(self) -> Disturbances:
         """Ground-truth disturbances at the current time."""

@@ -41,7 +41,7 @@ from sanm_msgs.msg import Disturbances as DisturbancesMsg
 from sanm_msgs.msg import QuadrotorCommand, RunStatus, SystemState
 
 from .plant import Plant, PlantDiverged
-from .run_config import PlantRunConfig, initial_state
+from .run_config import PlantRunConfig, initial_condition
 
 
 class PlantNode(Node):
@@ -52,12 +52,13 @@ class PlantNode(Node):
         self.set_parameters([Parameter("use_sim_time", value=False)])
         params = node_params(self)
         self.cfg = PlantRunConfig.from_params(params)
-        state0 = initial_state(params, self.cfg)
+        state0, f0, M0 = initial_condition(params)
         self.plant = Plant.from_config(params, state=state0, t=0.0, control_period=self.cfg.period)
         self.n = self.plant.params.n
         # JIT-compile (or load from cache) the kernels now, not inside the first lockstep step
-        self.plant.step(0.0, *self.plant.outputs()["command"])
+        self.plant.step(0.0, f0, M0)
         self.plant.reset(state0, 0.0)
+        self.plant.hold(f0, M0)
         self.scenario = str(params.get("scenario", {}).get("name", "unnamed"))
         self.controller = "sanm" if params.get("sanm", {}).get("enabled", False) else "baseline"
         qos = data_qos(self.cfg.qos_depth)

@@ -22,7 +22,7 @@ import numpy as np
 from sanm_common.config import require, section
 from sanm_common.errors import ConfigError
 
-from .initial import state_on_reference
+from .initial import hover_thrusts, inputs_on_reference, state_on_reference
 from .params import PlantParams
 
 
@@ -102,19 +102,28 @@ class PlantRunConfig:
         )
 
 
-def initial_state(params: Mapping, cfg: PlantRunConfig | None = None):
-    """The plant's state at t = 0 from the ``initial`` section (see module doc)."""
+def initial_condition(params: Mapping):
+    """(state, f0, M0) at t = 0 from the ``initial`` section (see module doc):
+    the state and the thrusts [N] / moments [N m] consistent with it (the
+    plant reports them as the held command until the first real one)."""
     plant = PlantParams.from_dict(section(params, "plant"))
     init = section(params, "initial")
     mode = str(require(init, "mode", "initial"))
     if mode == "on_reference":
         from sanm_common.reference import Reference
         r = Reference.from_dict(section(params, "reference")).evaluate(0.0)
-        return state_on_reference(plant, r["x"], r["v"], r["a"], r["R"], r["W"], r["W_dot"])
+        st = state_on_reference(plant, r["x"], r["v"], r["a"], r["R"], r["W"], r["W_dot"])
+        return (st, *inputs_on_reference(plant, st, r["a"], r["W_dot"]))
     if mode == "hover":
         x0 = np.asarray(require(init, "x0", "initial"), dtype=float)
         if x0.shape != (3,) or not np.all(np.isfinite(x0)):
             raise ConfigError("initial.x0 must be 3 finite values [m]")
         z = np.zeros(3)
-        return state_on_reference(plant, x0, z, z, np.eye(3), z, z)
+        st = state_on_reference(plant, x0, z, z, np.eye(3), z, z)
+        return (st, *hover_thrusts(plant, st))
     raise ConfigError(f"initial.mode must be 'on_reference' or 'hover', got '{mode}'")
+
+
+def initial_state(params: Mapping):
+    """The plant's state at t = 0 (see :func:`initial_condition`)."""
+    return initial_condition(params)[0]

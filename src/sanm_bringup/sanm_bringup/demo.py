@@ -10,7 +10,9 @@ from __future__ import annotations
 import argparse
 import shutil
 import sys
+import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from sanm_common.errors import ConfigError
@@ -30,44 +32,77 @@ def main(argv=None) -> int:
     ap.add_argument("--controllers", nargs="+", choices=("baseline", "sanm"), default=["baseline", "sanm"])
     ap.add_argument("--bags", type=Path, default=Path("bags/demo"))
     ap.add_argument("--out", type=Path, default=Path("reports/latest"))
+    ap.add_argument("--jobs", type=int, default=2,
+                    help="runs at once, each its own graph on its own ROS domain (default 2: a lockstep "
+                         "graph is a chain of hops and leaves a core idle)")
+    ap.add_argument("--duration", type=float, default=None,
+                    help="[s] override every scenario's sim.duration (a quick look; default: the scenario's)")
     a = ap.parse_args(argv)
     unknown = [g for g in a.groups if g not in available()]
     if unknown:
         print(f"sanm-demo: unknown scenario(s) {', '.join(unknown)} (available: {', '.join(available())})",
               file=sys.stderr)
         return 2
+    if a.jobs < 1:
+        print(f"sanm-demo: --jobs must be >= 1, got {a.jobs}", file=sys.stderr)
+        return 2
     runs = [(g, c) for g in a.groups for c in a.controllers]
     if a.bags.exists():
         shutil.rmtree(a.bags)       # the demo's own bags: a fresh set every time
     a.bags.mkdir(parents=True)
     t0 = time.monotonic()
-    results = []
-    for i, (g, c) in enumerate(runs, 1):
-        def progress(st, wall, i=i, g=g, c=c):
-            done = (i - 1) + (st.sim_time / st.duration if st.duration else 0.0)
+    lock = threading.Lock()
+    live: dict[tuple[str, str], object] = {}
+    results: dict[tuple[str, str], object] = {}
+
+    def show() -> None:
+        with lock:
+            done = len(results) + sum(st.sim_time / st.duration for st in live.values() if st and st.duration)
             elapsed = time.monotonic() - t0
             eta = elapsed / done * (len(runs) - done) if done > 0 else float("nan")
-            print(f"\r[run {i}/{len(runs)}] {g:8s} {c:8s} sim {st.sim_time:5.1f}/{st.duration:.0f} s "
-                  f"RTF {st.real_time_factor:4.2f}x  elapsed {_fmt_s(elapsed)}  ETA "
-                  f"{_fmt_s(eta) if eta == eta else '?'}   ", end="", flush=True)
+            parts = [f"{g}/{c} {st.sim_time:4.1f}s RTF {st.real_time_factor:.2f}x" if st else f"{g}/{c} starting"
+                     for (g, c), st in live.items()]
+            print(f"\r[{len(results)}/{len(runs)} done] " + " | ".join(parts)
+                  + f" | elapsed {_fmt_s(elapsed)} ETA {_fmt_s(eta) if eta == eta else '?'}   ",
+                  end="", flush=True)
+
+    def one(run) -> None:
+        g, c = run
+        with lock:
+            live[run] = None
+
+        def progress(st, _wall):
+            with lock:
+                live[run] = st
+            show()
         try:
-            res = run_scenario(g, c, a.bags / f"{g}_{c}", a.bags / "logs" / f"{g}_{c}", progress=progress)
-        except ConfigError as exc:
-            print(f"\nsanm-demo: {exc}", file=sys.stderr)
-            return 2
-        results.append(res)
-        print(f"\r[run {i}/{len(runs)}] {g:8s} {c:8s} {'done' if res.ok else 'FAILED'}: {res.message} "
-              f"(wall {res.wall_s:.1f} s)" + " " * 10)
+            res = run_scenario(g, c, a.bags / f"{g}_{c}", a.bags / "logs" / f"{g}_{c}", progress=progress,
+                               extra=None if a.duration is None else {"sim.duration": a.duration})
+        finally:
+            with lock:
+                live.pop(run, None)
+        with lock:
+            results[run] = res
+            print(f"\r[{len(results)}/{len(runs)}] {g:8s} {c:8s} {'done' if res.ok else 'FAILED'}: "
+                  f"{res.message} (wall {res.wall_s:.1f} s)" + " " * 40)
+
+    try:
+        with ThreadPoolExecutor(max_workers=a.jobs) as pool:
+            for f in [pool.submit(one, r) for r in runs]:
+                f.result()
+    except ConfigError as exc:
+        print(f"\nsanm-demo: {exc}", file=sys.stderr)
+        return 2
     from .report import build_report
     try:
-        rows = build_report([r.bag for r in results], a.out)
+        rows = build_report([results[r].bag for r in runs], a.out)
     except BagError as exc:
         print(f"sanm-demo: {exc}", file=sys.stderr)
         return 1
     wall = time.monotonic() - t0
-    (a.out / "demo_wall_time.txt").write_text(f"demo_wall_s: {wall:.1f} s for {len(runs)} runs\n")
-    print(f"\n{len(runs)} runs in {_fmt_s(wall)} (wall {wall:.1f} s); "
-          f"{sum(r.ok for r in results)} completed")
+    (a.out / "demo_wall_time.txt").write_text(f"demo_wall_s: {wall:.1f} s for {len(runs)} runs, {a.jobs} at once\n")
+    print(f"\n{len(runs)} runs in {_fmt_s(wall)} (wall {wall:.1f} s, {a.jobs} at once); "
+          f"{sum(results[r].ok for r in runs)} completed")
     print(f"report: {a.out / 'summary.md'} (+ summary.csv, {len(list(a.out.glob('*.png')))} figures); "
           f"bags: {a.bags}/")
     for r in rows:

@@ -51,16 +51,6 @@ def build_report(bags: list[Path], outdir: Path) -> list[dict]:
         w.writerow(COLUMNS)
         for r in rows:
             w.writerow([_fmt(r[c]) for c in COLUMNS])
-    md = ["| " + " | ".join(COLUMNS[:-1]) + " |", "|" + "---|" * (len(COLUMNS) - 1)]
-    for r in rows:
-        md.append("| " + " | ".join(_fmt(r[c]) for c in COLUMNS[:-1]) + " |")
-    (outdir / "summary.md").write_text(
-        "# sanm-transport: comparison of the existing geometric method (baseline) and SANM\n\n"
-        "Numbers computed from the recorded bags by `sanm_bringup.report` "
-        "(position error ||x0 - x0d|| [m], attitude error ||e_R0|| [-], cable direction error "
-        "||e_qi|| [-], minimum cable tension [N]; `slack` = some cable would have gone slack).\n\n"
-        + "\n".join(md) + "\n\nFigures: " + ", ".join(sorted(p.name for p in outdir.glob("*.png"))) + "\n")
-
     groups = sorted({g for g, _ in runs})
     for g in groups:
         fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
@@ -97,4 +87,14 @@ def build_report(bags: list[Path], outdir: Path) -> list[dict]:
         fig.tight_layout()
         fig.savefig(outdir / f"{g}_sanm_outputs.png", dpi=110)
         plt.close(fig)
+    md = ["| " + " | ".join(COLUMNS[:-1]) + " |", "|" + "---|" * (len(COLUMNS) - 1)]
+    for r in rows:
+        md.append("| " + " | ".join(_fmt(r[c]) for c in COLUMNS[:-1]) + " |")
+    (outdir / "summary.md").write_text(
+        "# sanm-transport: comparison of the existing geometric method (baseline) and SANM\n\n"
+        "Numbers computed from the recorded bags by `sanm_bringup.report` "
+        "(position error ||x0 - x0d|| [m], attitude error ||e_R0|| [-], cable direction error "
+        "||e_qi|| [-], minimum cable tension [N]; `slack` = some cable would have gone slack).\n\n"
+        + "\n".join(md) + "\n\nFigures: " + ", ".join(sorted(p.name for p in outdir.glob("*.png"))) + "\n")
+
     return rows
