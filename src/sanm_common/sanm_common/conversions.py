@@ -29,7 +29,8 @@ def to_sec(tm: Time) -> float:
 
 
 def vec(v) -> Vector3:
-    return Vector3(x=float(v[0]), y=float(v[1]), z=float(v[2]))
+    x, y, z = np.asarray(v, dtype=float).tolist()
+    return Vector3(x=x, y=y, z=z)
 
 
 def point(v) -> Point:
@@ -48,7 +49,12 @@ def arr(v) -> np.ndarray:
 
 def arrs(vs) -> np.ndarray:
     """Sequence of Vector3 -> (n,3)."""
-    return np.array([[v.x, v.y, v.z] for v in vs]).reshape(-1, 3)
+    return np.array([[v.x, v.y, v.z] for v in vs], dtype=float).reshape(-1, 3)
+
+
+def vecs(a: np.ndarray) -> list[Vector3]:
+    """(n,3) -> list of Vector3 (one tolist() instead of 3n float() calls)."""
+    return [Vector3(x=x, y=y, z=z) for x, y, z in np.asarray(a, dtype=float).tolist()]
 
 
 def rot(q: Quaternion) -> np.ndarray:
@@ -78,9 +84,10 @@ def state_to_msg(s: dict, frame_id: str = "world") -> SystemState:
     return m
 
 
-def state_from_msg(m: SystemState) -> dict:
-    """SystemState -> state dict (see module docstring)."""
-    return {
+def state_from_msg(m: SystemState, quadrotors: bool = True) -> dict:
+    """SystemState -> state dict (see module docstring); ``quadrotors=False``
+    skips xq, vq, R, W (the payload and cable controllers do not use them)."""
+    s = {
         "t": to_sec(m.header.stamp),
         "step": int(m.step),
         "x0": arr(m.payload_pose.position),
@@ -90,11 +97,13 @@ def state_from_msg(m: SystemState) -> dict:
         "q": arrs([c.q for c in m.cables]),
         "w": arrs([c.omega for c in m.cables]),
         "T": np.array([c.tension for c in m.cables]),
-        "xq": arrs([qd.position for qd in m.quadrotors]),
-        "vq": arrs([qd.velocity for qd in m.quadrotors]),
-        "R": np.array([rot(qd.orientation) for qd in m.quadrotors]).reshape(-1, 3, 3),
-        "W": arrs([qd.angular_velocity for qd in m.quadrotors]),
     }
+    if quadrotors:
+        s["xq"] = arrs([qd.position for qd in m.quadrotors])
+        s["vq"] = arrs([qd.velocity for qd in m.quadrotors])
+        s["R"] = np.array([rot(qd.orientation) for qd in m.quadrotors]).reshape(-1, 3, 3)
+        s["W"] = arrs([qd.angular_velocity for qd in m.quadrotors])
+    return s
 
 
 def all_finite(*arrays) -> bool:

@@ -38,7 +38,7 @@ class CableControllerNode(LockstepControllerNode):
 
     def compute(self, step, t, dt, inputs):
         m, w = inputs["state"], inputs["wrench"]
-        s = cv.state_from_msg(m)
+        s = cv.state_from_msg(m, quadrotors=False)
         # U_x, U_R and the SANM estimates feed the a_i acceleration estimate
         payload = {"U_x": cv.arr(w.u_x), "U_R": cv.arr(w.u_r), "m0_hat": cv.arr(w.m0_hat),
                    "J0_hat": cv.arr(w.j0_hat)}
@@ -47,11 +47,11 @@ class CableControllerNode(LockstepControllerNode):
                                payload=payload)
         msg = CableSetpoints(step=m.step)
         msg.header = m.header
+        cols = {field: cv.vecs(out[key]) for field, key in _FIELDS}
         for i in range(self.n):
-            c = CableSetpoint(step=m.step, vehicle_id=i + 1, status=CableSetpoint.STATUS_OK)
+            c = CableSetpoint(step=m.step, vehicle_id=i + 1, status=CableSetpoint.STATUS_OK,
+                              **{field: v[i] for field, v in cols.items()})
             c.header = m.header
-            for field, key in _FIELDS:
-                setattr(c, field, cv.vec(out[key][i]))
             msg.cables.append(c)
         return msg
 

@@ -48,7 +48,7 @@ class PayloadControllerNode(LockstepControllerNode):
 
     def compute(self, step, t, dt, inputs):
         m = inputs["state"]
-        s = cv.state_from_msg(m)
+        s = cv.state_from_msg(m, quadrotors=False)
         cab = inputs["cables"]
         errors = None
         if cab is not None:
@@ -78,7 +78,7 @@ class PayloadControllerNode(LockstepControllerNode):
         cmd.wrench.force, cmd.wrench.torque = cv.vec(o["F_d"]), cv.vec(o["M_d"])
         cmd.u_x, cmd.u_r = cv.vec(o["U_x"]), cv.vec(o["U_R"])
         cmd.delta_x0, cmd.delta_r0 = cv.vec(o["delta_x0"]), cv.vec(o["delta_R0"])
-        cmd.delta_xi = [cv.vec(v) for v in o["delta_xi"]]
+        cmd.delta_xi = cv.vecs(o["delta_xi"])
         cmd.m0_hat, cmd.j0_hat = cv.vec(o["m0_hat"]), cv.vec(o["J0_hat"])
         cmd.phi_x, cmd.phi_r = cv.vec(o["phi_x"]), cv.vec(o["phi_R"])
         cmd.e_x, cmd.e_v, cmd.e_r, cmd.e_omega = (cv.vec(o["e_x"]), cv.vec(o["e_v"]),
