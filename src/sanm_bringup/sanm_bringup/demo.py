@@ -19,7 +19,7 @@ from sanm_common.errors import ConfigError
 
 from .bagio import BagError
 from .run import run_scenario
-from .scenarios import GROUPS, available
+from .scenarios import DEFAULT_OVERLAYS, GROUPS, available
 
 
 def _fmt_s(s: float) -> str:
@@ -35,6 +35,8 @@ def main(argv=None) -> int:
     ap.add_argument("--jobs", type=int, default=2,
                     help="runs at once, each its own graph on its own ROS domain (default 2: a lockstep "
                          "graph is a chain of hops and leaves a core idle)")
+    ap.add_argument("--overlay", nargs="*", default=list(DEFAULT_OVERLAYS),
+                    help="config/overlays/<name>.yaml layered last (default: stable)")
     ap.add_argument("--duration", type=float, default=None,
                     help="[s] override every scenario's sim.duration (a quick look; default: the scenario's)")
     a = ap.parse_args(argv)
@@ -77,7 +79,8 @@ def main(argv=None) -> int:
             show()
         try:
             res = run_scenario(g, c, a.bags / f"{g}_{c}", a.bags / "logs" / f"{g}_{c}", progress=progress,
-                               extra=None if a.duration is None else {"sim.duration": a.duration})
+                               extra=None if a.duration is None else {"sim.duration": a.duration},
+                               overlays=a.overlay)
         finally:
             with lock:
                 live.pop(run, None)

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from sanm_common.errors import ConfigError
 
-from .scenarios import scenario_files, scenario_params
+from .scenarios import DEFAULT_OVERLAYS, scenario_files, scenario_params
 
 
 @dataclass
@@ -40,15 +40,15 @@ def _p(name: str, value) -> list[str]:
 
 
 def node_commands(scenario: str, controller: str, bag: Path | None,
-                  extra: dict | None = None) -> list[tuple[str, str, str, list[str]]]:
+                  extra: dict | None = None, overlays=DEFAULT_OVERLAYS) -> list[tuple[str, str, str, list[str]]]:
     """(name, package, executable, ros_args) of every process of one run
     (no recorder when ``bag`` is None; ``extra``: more ``-p name:=value``)."""
-    params = scenario_params(scenario)
+    params = scenario_params(scenario, overlays=overlays)
     n = int(params["plant"]["n"])
     files = []
-    for f in scenario_files(scenario):
+    for f in scenario_files(scenario, overlays):
         files += ["--params-file", str(f)]
-    common = files + _p("sanm.enabled", controller == "sanm")
+    common = files + _p("sanm.enabled", controller == "sanm") + _p("scenario.overlays", ",".join(overlays) or "none")
     for k, v in (extra or {}).items():
         common += _p(k, v)
     procs = [] if bag is None else [
@@ -99,7 +99,7 @@ class Monitor:
 
 def run_scenario(scenario: str, controller: str, bag: Path | None, logdir: Path,
                  progress=None, timeout: float = 1800.0, extra: dict | None = None,
-                 monitor: list | None = None) -> RunResult:
+                 monitor: list | None = None, overlays=DEFAULT_OVERLAYS) -> RunResult:
     """Run one scenario; ``progress(status_msg, wall_s)`` is called while it
     runs. ``monitor``: a list that receives the :class:`Monitor` (with /clock
     arrival times) for benchmarks."""
@@ -109,7 +109,7 @@ def run_scenario(scenario: str, controller: str, bag: Path | None, logdir: Path,
         bag = Path(bag)
         if bag.exists():
             raise ConfigError(f"bag {bag} exists already (choose another --bag or remove it)")
-    cmds = node_commands(scenario, controller, bag, extra)
+    cmds = node_commands(scenario, controller, bag, extra, overlays)
     t0 = time.monotonic()
     with ProcessGraph(logdir) as g:
         mon = Monitor(g.domain, clock=monitor is not None)
@@ -148,10 +148,15 @@ def main(argv=None) -> int:
     ap.add_argument("--controller", choices=("sanm", "baseline"), default="sanm")
     ap.add_argument("--bag", type=Path, default=None, help="bag directory to create")
     ap.add_argument("--logs", type=Path, default=Path("bags/logs"))
+    ap.add_argument("--overlay", nargs="*", default=list(DEFAULT_OVERLAYS),
+                    help="config/overlays/<name>.yaml layered last (default: stable; "
+                         "'stable paper_printed' = the paper's printed SANM rates)")
+    ap.add_argument("--duration", type=float, default=None, help="[s] override sim.duration")
     a = ap.parse_args(argv)
     try:
         bag = a.bag or Path("bags") / f"{Path(a.scenario).stem}_{a.controller}_{time.strftime('%Y%m%d-%H%M%S')}"
-        res = run_scenario(a.scenario, a.controller, bag, a.logs / bag.name,
+        res = run_scenario(a.scenario, a.controller, bag, a.logs / bag.name, overlays=a.overlay,
+                           extra=None if a.duration is None else {"sim.duration": a.duration},
                            progress=lambda s, w: print(f"\r  sim {s.sim_time:6.2f}/{s.duration:.0f} s  "
                                                        f"RTF {s.real_time_factor:5.2f}x", end="", flush=True))
     except ConfigError as exc:

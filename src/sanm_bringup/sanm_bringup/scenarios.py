@@ -1,7 +1,10 @@
 """Where scenario files live and how a run's parameter files are layered.
 
 A run = config/base_sim.yaml + config/base_controller.yaml +
-config/scenarios/<name>.yaml (+ per-run overrides such as sanm.enabled).
+config/scenarios/<name>.yaml + config/overlays/<overlay>.yaml for each
+overlay (default: ``stable``, the documented stable configuration of the
+comparison, docs/closed_loop.md; ``paper_printed`` restores the paper's
+printed SANM rates) + per-run overrides such as sanm.enabled.
 """
 from __future__ import annotations
 
@@ -13,6 +16,7 @@ from sanm_common.errors import ConfigError
 
 BASE_FILES = ("base_sim.yaml", "base_controller.yaml")
 GROUPS = ("group_a", "group_b", "group_c", "group_d", "group_e", "group_f")
+DEFAULT_OVERLAYS = ("stable",)
 
 
 def repo_root() -> Path:
@@ -34,8 +38,20 @@ def available() -> list[str]:
     return sorted(p.stem for p in (config_dir() / "scenarios").glob("*.yaml"))
 
 
-def scenario_files(name: str) -> list[Path]:
-    """The parameter files of scenario ``name`` (a name or a path to a yaml)."""
+def overlay_files(overlays) -> list[Path]:
+    out = []
+    for o in overlays:
+        f = config_dir() / "overlays" / f"{o}.yaml"
+        if not f.is_file():
+            have = sorted(p.stem for p in (config_dir() / "overlays").glob("*.yaml"))
+            raise ConfigError(f"unknown overlay '{o}' (available: {', '.join(have)})")
+        out.append(f)
+    return out
+
+
+def scenario_files(name: str, overlays=DEFAULT_OVERLAYS) -> list[Path]:
+    """The parameter files of scenario ``name`` (a name or a path to a yaml),
+    in layering order."""
     p = Path(name)
     if p.suffix in (".yaml", ".yml"):
         if not p.is_file():
@@ -45,12 +61,12 @@ def scenario_files(name: str) -> list[Path]:
         scen = config_dir() / "scenarios" / f"{name}.yaml"
         if not scen.is_file():
             raise ConfigError(f"unknown scenario '{name}' (available: {', '.join(available())})")
-    return [config_dir() / f for f in BASE_FILES] + [scen]
+    return [config_dir() / f for f in BASE_FILES] + [scen] + overlay_files(overlays)
 
 
-def scenario_params(name: str, overrides: dict | None = None) -> dict:
+def scenario_params(name: str, overrides: dict | None = None, overlays=DEFAULT_OVERLAYS) -> dict:
     from sanm_common.config import _deep_merge
-    params = load_params(scenario_files(name))
+    params = load_params(scenario_files(name, overlays))
     if overrides:
         _deep_merge(params, overrides)
     return params
