@@ -90,7 +90,9 @@ def test_tables_match_evaluate():
     for k, t in enumerate(TS):
         d = m.evaluate(t)
         np.testing.assert_array_equal(tabs[0][k], d.payload_force)
-        np.testing.assert_array_equal(tabs[2][k], d.quad_force)
+        # noise over a batch of stage times uses the angle-addition form
+        # (disturbances._noise): equal to rounding, not bit for bit
+        np.testing.assert_allclose(tabs[2][k], d.quad_force, rtol=0, atol=1e-12)
 
 
 NOISE = {"type": "noise", "std": [0.5, 1.0, 2.0], "bandwidth_hz": 3.0, "seed": 42}

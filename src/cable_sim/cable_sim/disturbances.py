@@ -143,8 +143,26 @@ def _noise(std: np.ndarray, bandwidth: float, seed: int, n_sines: int) -> Signal
     amp = std[:, None] * np.sqrt(2.0 / n_sines) * np.ones((3, n_sines))
     w = 2.0 * np.pi * freq
 
+    # The plant asks for the same stage offsets t - t[0] every control period:
+    # sin(w t0 + phase + w d) = sin(w t0 + phase) cos(w d) + cos(w t0 + phase) sin(w d),
+    # with cos(w d), sin(w d) cached per offset set, costs 2 * 3 * n_sines sines per
+    # call instead of len(t) * 3 * n_sines (same values to rounding).
+    cache: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+
     def sig(t: np.ndarray) -> np.ndarray:
-        return np.einsum("ak,tak->ta", amp, np.sin(t[:, None, None] * w[None] + phase[None]))
+        t = np.asarray(t, dtype=float)
+        t0 = t[0]
+        d = t - t0
+        key = d.tobytes()
+        cs = cache.get(key)
+        if cs is None:
+            if len(cache) > 8:
+                cache.clear()
+            wd = d[:, None, None] * w[None]
+            cs = cache[key] = (np.cos(wd), np.sin(wd))
+        a = w * t0 + phase
+        return (np.einsum("ak,tak->ta", amp * np.sin(a), cs[0])
+                + np.einsum("ak,tak->ta", amp * np.cos(a), cs[1]))
     return sig
 
 
