@@ -41,9 +41,11 @@ def test_run_completes_and_no_step_is_lost(recorded_run):
            [f"/quad{i}/cable_setpoint" for i in (1, 2, 3)]
     for topic in want:
         got = per_topic.get(topic, Counter())
-        # state k = 0..steps; controllers answer 0..steps-1 (the plant stops after the last step)
-        expect = set(range(steps + 1)) if topic in ("/system_state", "/disturbances") else set(range(steps))
-        assert expect <= set(got), f"{topic}: missing steps {sorted(expect - set(got))[:10]}"
+        # states k = 0..steps, and the controllers answer every one of them (also the
+        # final state, after which the plant stops): each exactly once
+        expect = set(range(steps + 1))
+        assert set(got) == expect, f"{topic}: missing steps {sorted(expect - set(got))[:10]}"
+        assert max(got.values()) == 1, f"{topic}: duplicated steps"
 
 
 @pytest.mark.slow

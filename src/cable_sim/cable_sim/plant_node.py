@@ -36,7 +36,7 @@ from rosgraph_msgs.msg import Clock
 from sanm_common import conversions as cv
 from sanm_common.errors import InputRejected
 from sanm_common.ros_params import data_qos, node_params
-from sanm_common.ros_spin import run, signalled, spin
+from sanm_common.ros_spin import run
 from sanm_msgs.msg import Disturbances as DisturbancesMsg
 from sanm_msgs.msg import QuadrotorCommand, RunStatus, SystemState
 
@@ -78,6 +78,7 @@ class PlantNode(Node):
         self.got: dict[int, QuadrotorCommand] = {}
         self.rejected = 0
         self.done = False
+        self.t_done = None
         self.failed = False
         self.message = ""
         self.t_wall0 = None
@@ -263,16 +264,18 @@ class PlantNode(Node):
         self._publish_status(RunStatus.STATE_FAILED if failed else RunStatus.STATE_DONE)
 
 
-def _finish(node: PlantNode) -> int:
-    if node.done and not signalled():
-        # let the final status reach the recorder before the process goes
-        t_end = time.monotonic() + node.cfg.linger
-        spin(node, stop=lambda: time.monotonic() > t_end, period=0.05)
-    return 1 if node.failed or not node.done else 0
+def _lingered(node: PlantNode) -> bool:
+    """Done, and ``sim.linger`` s passed so the final status reached the recorder."""
+    if not node.done:
+        return False
+    if node.t_done is None:
+        node.t_done = time.monotonic()
+    return time.monotonic() - node.t_done >= node.cfg.linger
 
 
 def main(args=None) -> int:
-    return run(PlantNode, "cable_sim", stop=lambda node: node.done, finish=_finish)
+    return run(PlantNode, "cable_sim", stop=_lingered,
+               finish=lambda node: 1 if node.failed or not node.done else 0)
 
 
 if __name__ == "__main__":

@@ -57,7 +57,11 @@ gains make them hours slow, e.g. Delta_bar_x0 horizontally at
 s ~ -6e-5 1/s) and the frozen-time picture of a drifting adaptive estimate
 (s = -chi m_bar / eta for the mass law at a point with drive chi != 0).
 ``rho`` is the spectral radius of the other (*fast*) modes, ``max_re`` their
-largest Re s [1/s]; rho < 1 <=> max_re < 0.
+largest Re s [1/s]; rho < 1 <=> max_re < 0. ``rho_loop`` leaves out, in
+addition, the modes that live mostly (participation > 1/2) in the adaptive-law
+estimates m0_bar, J0_bar: at a point where the law is driven (chi != 0) its
+own linearisation is z = 1 - dt chi m_bar / eta, a frozen-time picture of the
+estimate still moving, not of the loop (docs/closed_loop.md §4.7).
 
 Also here: :class:`StudyLoop`, the numpy closed loop with one addition
 (``payload=`` is handed to the cable controller, needed by
@@ -372,6 +376,10 @@ class LinearResult:
     t_op: float
     residual: float               # ||Phi(z*) - z*|| in the chart (0 at a fixed point)
     notes: list = field(default_factory=list)
+    #: spectral radius of the fast modes whose participation in the adaptive-law states
+    #: (SANM m0_bar, J0_bar) is below one half: the loop without the frozen-time drift of
+    #: the estimates (module doc; docs/closed_loop.md §4.7)
+    rho_loop: float = float("nan")
 
     def s_of(self, z):
         return np.log(z.astype(complex)) / self.dt
@@ -402,6 +410,7 @@ def linearize(L: StudyLoop, h: float = FD_STEP, s_slow: float = S_SLOW,
         extra = _ndarray_attrs(obj, known)
         if extra:
             notes.append(f"{type(obj).__name__} has float-array attributes not linearised: {extra}")
+    notes += bound_notes(L)
     ch = Chart(L, base)
 
     def phi(z):
@@ -435,6 +444,16 @@ def linearize(L: StudyLoop, h: float = FD_STEP, s_slow: float = S_SLOW,
     slow_max_re = float(np.max(s_all[neutral].real)) if np.any(neutral) else float("nan")
     names_a = [ch.names[j] for j in active]
     groups_a = [ch.groups[j] for j in active]
+    ADAPT = ("SANM m0_bar", "SANM J0_bar")
+    adapt_cols = np.array([g in ADAPT for g in groups_a])
+    rho_loop = 0.0
+    for j in range(w.size):
+        if neutral[j]:
+            continue
+        pj = np.abs(np.conj(Wl[:, j]) * V[:, j])
+        share = float(pj[adapt_cols].sum() / pj.sum()) if adapt_cols.any() else 0.0
+        if share < 0.5:
+            rho_loop = max(rho_loop, float(abs(w[j])))
     modes = []
     for j in order:
         if neutral[j]:
@@ -448,7 +467,28 @@ def linearize(L: StudyLoop, h: float = FD_STEP, s_slow: float = S_SLOW,
     max_re = math.log(rho) / L.dt if rho > 0 else -math.inf
     return LinearResult(J, ch.names, ch.groups, active, inactive, w, int(neutral.sum()),
                         slow_max_re, rho, max_re, modes, L.dt, base.k * L.dt,
-                        float(np.linalg.norm(f0)), notes)
+                        float(np.linalg.norm(f0)), notes, rho_loop)
+
+
+def bound_notes(L: StudyLoop, rtol: float = 1e-6) -> list:
+    """Where the one-period map is not smooth at the current state: an adaptive estimate on
+    its bound (m0_max / m0_min, J0_max / J0_min: the switching law changes case there), an
+    RBF weight vector on its ball ||W|| = r (projection). Finite differences across such a
+    point are meaningless (the bench reports these notes with every linearisation)."""
+    s = L.pc.params.sanm
+    out = []
+    if not s.enabled:
+        return out
+    for j in range(3):
+        m, J = L.pc._m_bar[j], L.pc._J_bar[j]
+        if abs(m - s.m0_max) <= rtol * s.m0_max or abs(m - s.m0_min) <= rtol * s.m0_min:
+            out.append(f"m0_bar[{j}] = {m:.4g} on its bound")
+        if abs(J - s.J0_max[j]) <= rtol * s.J0_max[j] or abs(J - s.J0_min[j]) <= rtol * s.J0_min[j]:
+            out.append(f"J0_bar[{j}] = {J:.4g} on its bound")
+        for name, W, r in (("W_x", L.pc._Wx[j], s.r_x[j]), ("W_R", L.pc._WR[j], s.r_R[j])):
+            if np.linalg.norm(W) >= r * (1 - rtol):
+                out.append(f"||{name}[{j}]|| on the ball radius {r:g}")
+    return out
 
 
 def operating_point(params: dict, t_op: float) -> StudyLoop:
@@ -462,12 +502,14 @@ def operating_point(params: dict, t_op: float) -> StudyLoop:
 
 
 # ============================================================================ runs
-def run_summary(params: dict, duration: float, stop_err: float = 2.0) -> dict:
+def run_summary(params: dict, duration: float, stop_err: float = 2.0, t_from: float = 0.0
+                ) -> dict:
     """Run the loop ``duration`` [s]; stop when ||e_x|| > stop_err [m], the plant state
     becomes non-finite or a controller rejects its input. Returns
     rms_ex, max_ex [m], rms_eR [-] (over the steps run), min_T [N] (true tension, every
     physics step), min_mu_d [N] (desired tension norm), slack_t [s] (first negative
-    tension or None), m0_hat (3,), J0_hat (3,) (last), diverged_at [s] or None."""
+    tension or None), m0_hat (3,), J0_hat (3,) (last), diverged_at [s] or None;
+    min_T_from, min_mu_d_from: the same minima over t >= t_from [s] only."""
     L = StudyLoop(params)
     steps = int(round(duration / L.dt))
     div = None
@@ -483,7 +525,12 @@ def run_summary(params: dict, duration: float, stop_err: float = 2.0) -> dict:
     tr = L.trace.arrays()
     ex = np.linalg.norm(tr["e_x"], axis=1) if len(tr["t"]) else np.array([np.nan])
     eR = np.linalg.norm(tr["e_R"], axis=1) if len(tr["t"]) else np.array([np.nan])
+    sel = np.asarray(tr["t"]) >= t_from if len(tr["t"]) else np.zeros(0, bool)
+    mT = np.asarray(tr["min_T"])[sel] if len(tr["min_T"]) else np.zeros(0)
+    mmu = np.asarray(L.min_mu_d)[sel] if L.min_mu_d else np.zeros(0)
     return {"rms_ex": float(np.sqrt(np.mean(ex ** 2))), "max_ex": float(np.max(ex)),
+            "min_T_from": float(np.min(mT)) if mT.size else float("nan"),
+            "min_mu_d_from": float(np.min(mmu)) if mmu.size else float("nan"),
             "rms_eR": float(np.sqrt(np.mean(eR ** 2))),
             "min_T": float(np.min(tr["min_T"])) if len(tr["min_T"]) else float("nan"),
             "min_mu_d": float(np.min(L.min_mu_d)) if L.min_mu_d else float("nan"),

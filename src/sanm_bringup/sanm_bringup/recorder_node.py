@@ -28,7 +28,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy, DurabilityPo
 
 from sanm_common.errors import ConfigError
 from sanm_common.ros_params import node_params
-from sanm_common.ros_spin import run, signalled, spin
+from sanm_common.ros_spin import run
 from sanm_msgs.msg import RunStatus
 
 from .typestore import typestore
@@ -80,6 +80,7 @@ class RecorderNode(Node):
         self.counts: dict[str, int] = {}
         self.finished = False
         self.done_seen = False
+        self._drain = None
         self.last_t = 0
         self.create_subscription(RunStatus, "/run_status", self._on_status, 100)
         self.create_timer(float(rec.get("discovery_period", 0.1)), self._discover)
@@ -131,19 +132,19 @@ class RecorderNode(Node):
         if msg.state in (RunStatus.STATE_DONE, RunStatus.STATE_FAILED):
             self.done_seen = True
 
-    def drain(self, quiet: float = 0.3, limit: float = 10.0) -> None:
-        """Keep taking messages until none arrived for ``quiet`` s (wall)."""
+    def settled(self, quiet: float = 0.3, limit: float = 10.0) -> bool:
+        """True once the plant reported DONE/FAILED and no message arrived for
+        ``quiet`` s (wall), or ``limit`` s after DONE: the stop condition of the
+        one spin loop (a second executor would drop the first one's queued events)."""
         import time
-        t_end = time.monotonic() + limit
-        state = {"last": -1, "t": time.monotonic()}
-
-        def settled() -> bool:
-            now, total = time.monotonic(), sum(self.counts.values())
-            if total != state["last"]:
-                state["last"], state["t"] = total, now
-            return now > t_end or now - state["t"] > quiet
-
-        spin(self, stop=settled, period=0.02)
+        now = time.monotonic()
+        total = sum(self.counts.values())
+        if self._drain is None:
+            self._drain = {"since": now, "last": total, "t": now}
+        d = self._drain
+        if total != d["last"]:
+            d["last"], d["t"] = total, now
+        return now - d["t"] > quiet or now - d["since"] > limit
 
     def finish(self) -> None:
         """Close the bag (idempotent): chunk, summary, statistics, metadata.yaml."""
@@ -154,15 +155,14 @@ class RecorderNode(Node):
 
 
 def _finish(node: RecorderNode) -> int:
-    if node.done_seen and not signalled():
-        node.drain()
     node.finish()
     return 0
 
 
 def main(args=None) -> int:
     # SIGINT/SIGTERM end the spin; the bag is finalized either way
-    return run(RecorderNode, "recorder", stop=lambda node: node.done_seen and node.stop_on_done,
+    return run(RecorderNode, "recorder",
+               stop=lambda node: node.done_seen and node.stop_on_done and node.settled(),
                finish=_finish)
 
 

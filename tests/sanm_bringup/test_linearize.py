@@ -1,0 +1,84 @@
+"""Linearised-loop stability check (sanm_bringup.linearize, docs/closed_loop.md).
+
+Fast (< 60 s together): one Group A operating point, two Jacobians of the 400 Hz loop.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sanm_common.config import load_params_file
+from sanm_bringup.linearize import (Chart, Snapshot, StudyLoop, at_state, jacobian, linearize,
+                                    merge, operating_point)
+from sanm_bringup.numpy_loop import NumpyLoop
+from sanm_bringup.scenarios import config_dir, scenario_params
+
+STABLE = load_params_file(config_dir() / "overlays" / "stable.yaml")
+PRINTED = load_params_file(config_dir() / "overlays" / "paper_printed.yaml")
+
+
+def test_jacobian_of_a_linear_map_is_recovered():
+    rng = np.random.default_rng(3)
+    A = rng.normal(size=(7, 5))
+    b = rng.normal(size=7)
+    x0 = rng.normal(size=5)
+    J = jacobian(lambda x: A @ x + b, x0)
+    assert J.shape == (7, 5)
+    np.testing.assert_allclose(J, A, atol=1e-8)
+    # a nonlinear map: the central difference is second-order accurate
+    J2 = jacobian(lambda x: np.array([np.sin(x[0]) * x[1], x[1] ** 3]), np.array([0.3, -1.2]))
+    exact = np.array([[np.cos(0.3) * -1.2, np.sin(0.3)], [0.0, 3 * 1.2 ** 2]])
+    np.testing.assert_allclose(J2, exact, atol=1e-8)
+
+
+def test_eigenvalues_of_a_linear_toy_loop():
+    """The spectral radius logic on a known map: z_{k+1} = A z_k with eigenvalues 0.9, 1.1."""
+    A = np.array([[1.0, 0.2], [0.05, 1.0]])        # eigenvalues 1 +- 0.1
+    J = jacobian(lambda z: A @ z, np.zeros(2))
+    assert max(abs(np.linalg.eigvals(J))) == pytest.approx(1.1, abs=1e-9)
+
+
+@pytest.fixture(scope="module")
+def group_a_point():
+    """Group A, stable configuration, its own trajectory at t = 3 s."""
+    p = scenario_params("group_a", merge(STABLE, {"sanm": {"enabled": True}}))
+    return operating_point(p, 3.0)
+
+
+def test_chart_round_trip(group_a_point):
+    L = group_a_point
+    base = Snapshot.take(L)
+    ch = Chart(L, base)
+    z = 1e-3 * np.random.default_rng(1).normal(size=ch.size)
+    np.testing.assert_allclose(ch.encode(ch.decode(z)), z, atol=1e-12)
+    assert ch.size == 12 + 10 * L.n + 2 * 3 * L.pc.l + 21 + 3 * L.n + 6 * L.n + 9 * L.n + 12 + 9 * L.n
+
+
+def test_study_loop_step_equals_numpy_loop():
+    """StudyLoop only adds payload= (for accel 'command') and a lean trace: in a mode
+    NumpyLoop supports, both give the same plant state."""
+    p = scenario_params("group_b", merge(STABLE, {"controller": {"accel_estimate": "model"},
+                                                  "sanm": {"enabled": True}}))
+    a, b = NumpyLoop(p), StudyLoop(p)
+    for _ in range(40):
+        a.step()
+        b.advance(record=False)
+    np.testing.assert_array_equal(a.plant.state_vector, b.plant.state_vector)
+
+
+def test_stable_configuration_is_stable_at_group_a(group_a_point):
+    r = linearize(group_a_point)
+    assert r.residual < 5.0                  # a trajectory point, not a jump
+    assert r.rho < 1.0, [m.s for m in r.modes[:3]]
+    assert r.max_re < 0.0
+
+
+def test_printed_sanm_rates_are_unstable_at_group_a(group_a_point):
+    """Same state, the paper's printed SANM rates (shared parts as in stable.yaml): the
+    payload-yaw / cable-direction mode driven by the yaw RBF slice goes unstable."""
+    p = scenario_params("group_a", merge(STABLE, PRINTED, {"sanm": {"enabled": True}}))
+    r = linearize(at_state(p, group_a_point))
+    assert r.rho > 1.0
+    top = r.modes[0]
+    assert top.s.real > 1.0 and abs(top.s.imag) > 1.0       # an oscillatory mode, s = +4.6 + 12j
+    assert "SANM W_R" in list(top.groups)[:4]
