@@ -51,7 +51,9 @@ def test_chart_round_trip(group_a_point):
     ch = Chart(L, base)
     z = 1e-3 * np.random.default_rng(1).normal(size=ch.size)
     np.testing.assert_allclose(ch.encode(ch.decode(z)), z, atol=1e-12)
-    assert ch.size == 12 + 10 * L.n + 2 * 3 * L.pc.l + 21 + 3 * L.n + 6 * L.n + 9 * L.n + 12 + 9 * L.n
+    n, l = L.n, L.pc.l
+    # plant 12 + 10 n | payload 2*3l + 12 + 3n | cable errors 6n | cable ctrl 9n + 18 | attitude 9n
+    assert ch.size == (12 + 10 * n) + (6 * l + 12 + 3 * n) + 6 * n + (9 * n + 18) + 9 * n
 
 
 def test_study_loop_step_equals_numpy_loop():

@@ -436,7 +436,7 @@ def linearize(L: StudyLoop, h: float = FD_STEP, s_slow: float = S_SLOW,
     active = np.array(active)
     A = J[np.ix_(active, active)]
     w, Wl, V = scipy.linalg.eig(A, left=True, right=True)
-    with np.errstate(divide="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore"):
         s_all = np.log(w.astype(complex)) / L.dt
     neutral = np.abs(s_all) < s_slow
     order = np.argsort(-np.abs(w))
