@@ -104,12 +104,13 @@ def lin_row(label: str, L, t_used, t_div, n_modes: int = 40) -> str:
     notes = ("; " + "; ".join(r.notes)) if r.notes else ""
     return (f"| {label} | {when} | {r.rho:.5f} | {r.rho_loop:.5f} | {r.max_re:+.3f} | {mode_txt(r.modes[0])} | "
             + (f"{fs(osc.s)}, zeta {zeta(osc.s):.3f}" if osc else "-")
-            + f" | {r.n_slow} ({r.slow_max_re:+.1e}){notes} |")
+            + f" | {r.n_slow} ({r.slow_max_re:+.1e}) | {r.residual:.1e}{notes} |")
 
 
 LIN_HEAD = ("| configuration @ point | t_op [s] | rho | rho_loop | max Re s [1/s] | dominant mode "
-            "(participation) | least-damped oscillatory mode | slow modes (max Re s) |\n"
-            "|---|---|---|---|---|---|---|---|")
+            "(participation) | least-damped oscillatory mode | slow modes (max Re s) | "
+            "residual ||Phi(z*) - z*|| |\n"
+            "|---|---|---|---|---|---|---|---|---|")
 
 
 # ------------------------------------------------------------------ sections
@@ -184,6 +185,32 @@ def section_tilt():
         T = L.plant.outputs()["tensions"]
         print(f"| {t:.1f} | {', '.join(f'{a:.1f}' for a in tilt)} | {', '.join(f'{a:.1f}' for a in T)} | "
               f"{np.linalg.norm(L.trace.e_x[-1]):.3f} |")
+
+
+#: the shared parts docs/equations.md §6F/§7 proposes (kq 200, kw 25, ff filtered 2 Hz), for comparison
+Q_SHARED = {"controller": {"kq": 200.0, "kw": 25.0, "cable_feedforward": "filtered",
+                           "cable_ff_hz": 2.0, "cable_ff_zeta": 1.0, "accel_estimate": "command"}}
+
+
+def section_candidate():
+    q = merge(COMMON, Q_SHARED)
+    print("\n## Candidate Q = kq 200, kw 25, ff filtered 2 Hz (docs/equations.md §6F.1, §7)\n")
+    print(LIN_HEAD)
+    pts = POINTS + [("B 7.0 s", "group_b", {}, 7.0), ("B 7.5 s", "group_b", {}, 7.5),
+                    ("B 8.0 s", "group_b", {}, 8.0)]
+    for lab, g, ex, t in pts:
+        L, tu, td = own_point(params(g, q, ex, sanm=False), t)
+        print(lin_row(f"baseline Q @ {lab}", L, tu, td), flush=True)
+    for lab, g, ex, t in POINTS[:2]:
+        L, tu, td = own_point(params(g, q, {"sanm": STABLE["sanm"]}, ex, sanm=True), t)
+        print(lin_row(f"SANM Q + S rates @ {lab}", L, tu, td), flush=True)
+    print()
+    print(RUN_HEAD)
+    for g in GROUPS:
+        for ctl, ov, sanm in (("baseline Q", {}, False), ("SANM Q + S rates", {"sanm": STABLE["sanm"]}, True),
+                              ("SANM Q + printed rates", {"sanm": PRINTED["sanm"]}, True)):
+            r = run_summary(params(g, q, ov, sanm=sanm), 30.0, t_from=5.0)
+            print(f"| {g[-1].upper()} | {ctl} | {fmt_run(r)} |", flush=True)
 
 
 def section_sanm_rates():
@@ -311,7 +338,7 @@ def section_justify(quick: bool):
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--only", default="", help="comma list: model,rbf,shared,tilt,rates,bounds,runs,justify")
+    ap.add_argument("--only", default="", help="comma list: model,rbf,shared,tilt,rates,bounds,runs,candidate,justify")
     a = ap.parse_args(argv)
     only = set(a.only.split(",")) if a.only else None
     t0 = time.time()
@@ -322,6 +349,7 @@ def main(argv=None) -> int:
              ("shared", lambda: section_shared(a.quick)), ("tilt", section_tilt),
              ("rates", section_sanm_rates),
              ("bounds", section_boundaries), ("runs", section_runs),
+             ("candidate", section_candidate),
              ("justify", lambda: section_justify(a.quick))]
     for key, fn in steps:
         if only is None or key in only:

@@ -52,10 +52,9 @@ eigen-decomposition (:data:`LinearResult.inactive`). Modes with
 they cannot grow by more than e^0.3 = 1.35 within a 30 s run) are reported
 separately as *slow* (count and largest Re s): they are integrators nothing
 drives at this point (the RBF weight directions orthogonal to h(E), J0_bar
-while the rotational drive U_R is zero), the paper's integral terms (whose
-gains make them hours slow, e.g. Delta_bar_x0 horizontally at
-s ~ -6e-5 1/s) and the frozen-time picture of a drifting adaptive estimate
-(s = -chi m_bar / eta for the mass law at a point with drive chi != 0).
+while the rotational drive U_R is zero), the slowest of the paper's integral
+terms (their printed gains are small) and slow drifts of the adaptive
+estimates.
 ``rho`` is the spectral radius of the other (*fast*) modes, ``max_re`` their
 largest Re s [1/s]; rho < 1 <=> max_re < 0. ``rho_loop`` leaves out, in
 addition, the modes that live mostly (participation > 1/2) in the adaptive-law
