@@ -6,6 +6,10 @@
 # here on purpose (they diverge in closed loop per the prototype findings); a
 # documented stable set belongs in a scenario/override file, chosen by the lead
 # from closed-loop evidence.
+# WARNING (docs/closed_loop.md §8.6): without config/overlays/stable.yaml the shared
+# cable defaults below (kw 25, 2 Hz omega_id feedforward) lose both controllers at ~8 s in
+# Groups B, D-F (Group B's ~50 deg cable tilt). Every run of the project layers the stable
+# overlay (sanm_bringup.scenarios.DEFAULT_OVERLAYS; README's by-hand commands too).
 /**:
   ros__parameters:
     controller:
