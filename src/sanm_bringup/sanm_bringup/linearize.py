@@ -126,10 +126,8 @@ def tangent_basis(q: np.ndarray) -> np.ndarray:
 
 # ============================================================================ the loop under study
 class StudyLoop(NumpyLoop):
-    """:class:`NumpyLoop` whose step also hands ``payload=`` (the payload controller's
-    output) to the cable controller, so that every ``controller.accel_estimate`` mode
-    runs, and keeps a lean trace (``record=False`` steps record nothing: used by the
-    finite differences)."""
+    """:class:`NumpyLoop` with a lean trace (``record=False`` steps record nothing:
+    used by the finite differences) and the smallest desired tension per period."""
 
     def __init__(self, params: dict):
         super().__init__(params)
@@ -137,28 +135,10 @@ class StudyLoop(NumpyLoop):
         self.slack_t: float | None = None
 
     def advance(self, record: bool = True) -> None:
-        t = self.k * self.dt
-        s = self.state_dict()
-        ref = self.ref.evaluate(t)
-        po = self.pc.update(t, self.dt, s, ref, self.cable_errors)
-        co = self.cc.update(t, self.dt, s, po["F_d"], po["M_d"], po["delta_xi"], payload=po)
-        self.cable_errors = (co["e_q"], co["e_w"])
-        f = np.empty(self.n)
-        M = np.empty((self.n, 3))
-        for i, a in enumerate(self.ac):
-            ao = a.update(t, self.dt, s["R"][i], s["W"][i], co["u"][i])
-            f[i], M[i] = ao["f"], ao["M"]
+        t, po, co, f, M = self.control()
         self.plant.step(self.plant.t, f, M)
         if record:
-            tr = self.trace
-            tr.t.append(t)
-            tr.e_x.append(po["e_x"])
-            tr.e_R.append(po["e_R"])
-            tr.e_q.append(np.linalg.norm(co["e_q"], axis=1))
-            tr.m0_hat.append(po["m0_hat"])
-            tr.J0_hat.append(po["J0_hat"])
-            tmin = self.plant.outputs()["min_tension_step"]
-            tr.min_T.append(tmin)
+            tmin = self.record(t, po, co)
             self.min_mu_d.append(float(np.min(co["mu_d_norm"])))
             if tmin < 0.0 and self.slack_t is None:
                 self.slack_t = t

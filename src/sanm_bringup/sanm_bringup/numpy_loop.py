@@ -52,7 +52,9 @@ class NumpyLoop:
         return {"x0": st.x0, "v0": st.v0, "R0": st.R0, "W0": st.W0, "q": st.q, "w": st.w,
                 "R": st.R, "W": st.W}
 
-    def step(self) -> None:
+    def control(self):
+        """The ground-station chain at the current state, in the nodes' order:
+        returns (t, payload output, cable output, f (n,) [N], M (n,3) [N m])."""
         t = self.k * self.dt
         s = self.state_dict()
         ref = self.ref.evaluate(t)
@@ -64,6 +66,11 @@ class NumpyLoop:
         for i, a in enumerate(self.ac):
             ao = a.update(t, self.dt, s["R"][i], s["W"][i], co["u"][i])
             f[i], M[i] = ao["f"], ao["M"]
+        return t, po, co, f, M
+
+    def record(self, t: float, po: dict, co: dict) -> float:
+        """Append this period to the trace (after the plant step); returns the
+        minimum tension [N] over the period."""
         tr = self.trace
         tr.t.append(t)
         tr.e_x.append(po["e_x"])
@@ -71,8 +78,14 @@ class NumpyLoop:
         tr.e_q.append(np.linalg.norm(co["e_q"], axis=1))
         tr.m0_hat.append(po["m0_hat"])
         tr.J0_hat.append(po["J0_hat"])
+        tmin = self.plant.outputs()["min_tension_step"]
+        tr.min_T.append(tmin)
+        return tmin
+
+    def step(self) -> None:
+        t, po, co, f, M = self.control()
         self.plant.step(self.plant.t, f, M)
-        tr.min_T.append(self.plant.outputs()["min_tension_step"])
+        self.record(t, po, co)
         self.k += 1
 
     def run(self, duration: float, stop_err: float = 50.0) -> dict:
