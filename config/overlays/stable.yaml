@@ -12,9 +12,10 @@
   ros__parameters:
     controller:
       # no omega_id / d(omega_id)/dt feedforward: its filtered S^2 difference of q_id carries
-      # the stiff vertical gains (kd_z = 200) into the cable loop; at 5 Hz the loop diverges
-      # in every group, at 2 Hz a quadrotor-attitude mode is unstable at Group B's ~50 deg
-      # cable tilt (docs/closed_loop.md §4.1). Paper: not specified.
+      # the stiff vertical gains (kd_z = 200) into the cable loop; at 5 Hz the loop has real
+      # unstable modes (Re s = +38..+45 1/s) and diverges within 2 s in Groups A, B, C; at 2 Hz
+      # a quadrotor-attitude mode is unstable at Group B's ~50 deg cable tilt
+      # (docs/closed_loop.md §4.1). Paper: not specified.
       cable_feedforward: "none"
       # x0'', Omega0' in a_i = the accelerations the payload controller commands
       # (U_x/m0_bar - g e3, U_R/J0_bar; = the repository default): exact for whatever mass
@@ -33,12 +34,13 @@
       # against kp = 20) to the lightly damped horizontal payload-cable mode; stability
       # boundary x0.59 (hover, Group A); vertical slice unchanged (docs/closed_loop.md §4.5)
       gamma_x: [2000.0, 2000.0, 1000.0]
-      # roll/pitch x0.7 (boundary x1.04: the printed slices add a stiffness 3726 against
+      # roll/pitch x0.7 (boundary x1.02: the printed slices add a stiffness 3726 against
       # kR0 = 20, a ~61 rad/s mode with zeta ~ 0); yaw x0.07 (boundary x0.10: payload yaw is
       # actuated through the cable directions, the slow path) (docs/closed_loop.md §4.6)
       gamma_R: [1050.0, 1050.0, 7.0]
       # x10: with the printed rate the mass slices drift to m0_max = 6 kg and the loop diverges
-      # in Groups B, D, E, F; x3 still diverges in a 60 s Group B run (docs/closed_loop.md §4.7)
+      # (Group B at 13.3 s, Group E at 17.4 s); x3 still diverges at 54.4 s in a 60 s Group B
+      # run (docs/closed_loop.md §4.7)
       eta_m: [0.1, 0.1, 0.1]
       # eta_J, r_x, r_R, c_R, s_m, s_J, m0_max, J0_max: printed/project values kept
       # (no run or linearisation needs a change, docs/closed_loop.md §4.8)

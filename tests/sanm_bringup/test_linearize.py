@@ -70,7 +70,7 @@ def test_study_loop_step_equals_numpy_loop():
 
 def test_stable_configuration_is_stable_at_group_a(group_a_point):
     r = linearize(group_a_point)
-    assert r.residual < 5.0                  # a trajectory point, not a jump
+    assert r.residual < 1.0                  # a trajectory point, not a jump (0.025 here)
     assert r.rho < 1.0, [m.s for m in r.modes[:3]]
     assert r.max_re < 0.0
 
