@@ -26,7 +26,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from sanm_common.config import require
+from sanm_common.config import require, readonly
 from sanm_common.errors import ConfigError
 
 INTEGRATORS = ("ode3", "rk4")
@@ -87,10 +87,6 @@ def _check_inertia(key: str, Js: np.ndarray, indexed: bool) -> None:
                 f"({lam[0]:g} + {lam[1]:g} < {lam[2]:g})")
 
 
-def _readonly(a: np.ndarray) -> np.ndarray:
-    a = np.ascontiguousarray(a, dtype=np.float64).copy()
-    a.flags.writeable = False
-    return a
 
 
 @dataclass(frozen=True, eq=False)
@@ -151,12 +147,12 @@ class PlantParams:
             raise ConfigError(f"{_name('J')} must be finite")
         _check_inertia("J", J, indexed=True)
 
-        set_("J0", _readonly(J0))
-        set_("rho", _readonly(rho))
-        set_("l", _readonly(l))
-        set_("m", _readonly(m))
-        set_("J", _readonly(J))
-        set_("J_inv", _readonly(np.linalg.inv(J)))
+        set_("J0", readonly(J0))
+        set_("rho", readonly(rho))
+        set_("l", readonly(l))
+        set_("m", readonly(m))
+        set_("J", readonly(J))
+        set_("J_inv", readonly(np.linalg.inv(J)))
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> "PlantParams":

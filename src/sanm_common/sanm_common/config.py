@@ -12,6 +12,7 @@ import copy
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
+import numpy as np
 import yaml
 
 from .errors import ConfigError
@@ -93,3 +94,11 @@ def require(params: Mapping, key: str, where: str) -> Any:
     if key not in params:
         raise ConfigError(f"missing parameter {where}.{key}")
     return params[key]
+
+
+def readonly(a) -> np.ndarray:
+    """A contiguous float64 copy of ``a`` that cannot be written (parameter arrays
+    of the frozen parameter dataclasses)."""
+    out = np.ascontiguousarray(a, dtype=np.float64).copy()
+    out.flags.writeable = False
+    return out

@@ -68,7 +68,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from sanm_common.config import load_params_file, section
+from sanm_common.config import load_params_file, section, readonly
 from sanm_common.errors import ConfigError
 
 CABLE_FF_MODES = ("filtered", "none")
@@ -134,10 +134,6 @@ def _choice(d: Mapping, key: str, where: str, options: tuple[str, ...], default:
     return str(v)
 
 
-def _ro(a: np.ndarray) -> np.ndarray:
-    a = np.ascontiguousarray(a, dtype=np.float64).copy()
-    a.flags.writeable = False
-    return a
 
 
 # --------------------------------------------------------------------------- controller
@@ -232,9 +228,9 @@ class ControllerParams:
             raise ConfigError(
                 f"{w}.cq = {cq} too large for kq = {kq}, kw = {kw}: the paper's matrix Z = "
                 f"[[cq kq, cq kw/2], [cq kw/2, kw - cq]] must be positive definite (Sec. 4.2)")
-        return cls(n=n, g=g, m0_ref=m0_ref, J0_ref=_ro(J0_ref), m_ref=_ro(m_ref),
-                   J_ref=_ro(J_ref), rho=_ro(rho), l=_ro(l), kp=_ro(kp), kd=_ro(kd),
-                   b1d=_ro(b1d / nb), gyro_feedforward=_bool(d, "gyro_feedforward", w, False),
+        return cls(n=n, g=g, m0_ref=m0_ref, J0_ref=readonly(J0_ref), m_ref=readonly(m_ref),
+                   J_ref=readonly(J_ref), rho=readonly(rho), l=readonly(l), kp=readonly(kp), kd=readonly(kd),
+                   b1d=readonly(b1d / nb), gyro_feedforward=_bool(d, "gyro_feedforward", w, False),
                    cable_feedforward=cff, attitude_feedforward=aff, accel_estimate=acc,
                    mu_min=mu_min, u_min=u_min, **sc, **filt)
 
@@ -333,11 +329,11 @@ class SanmParams:
                 j = int(np.argmax(norms > r))
                 raise ConfigError(f"{w}.{key} slice {j} has norm {norms[j]:g} > its weight-ball "
                                   f"radius {r[j]:g}")
-        return cls(enabled=_bool(d, "enabled", w), c_R=c_R, m0_max=m0_max, J0_max=_ro(J0_max),
-                   m0_min=m0_min, J0_min=_ro(J0_min), Q=_ro(Q), l=int(l), x_centres=_ro(xc),
-                   x_widths=_ro(widths("rbf_x_widths")), R_centres=_ro(Rc),
-                   R_widths=_ro(widths("rbf_R_widths")), W_x_init=_ro(W_x0), W_R_init=_ro(W_R0),
-                   **{k: _ro(v) for k, v in v3.items()})
+        return cls(enabled=_bool(d, "enabled", w), c_R=c_R, m0_max=m0_max, J0_max=readonly(J0_max),
+                   m0_min=m0_min, J0_min=readonly(J0_min), Q=readonly(Q), l=int(l), x_centres=readonly(xc),
+                   x_widths=readonly(widths("rbf_x_widths")), R_centres=readonly(Rc),
+                   R_widths=readonly(widths("rbf_R_widths")), W_x_init=readonly(W_x0), W_R_init=readonly(W_R0),
+                   **{k: readonly(v) for k, v in v3.items()})
 
 
 # --------------------------------------------------------------------------- bundle
