@@ -62,6 +62,30 @@ def test_recorder_inprocess_roundtrip(ros_graph, tmp_path):
     assert decoded == list(range(K))
 
 
+def test_recorder_subscribes_the_gate_topic_only_when_every_expected_topic_is_connected(ros_graph, tmp_path):
+    """The lockstep plant starts when the recorder subscribes /system_state:
+    that must wait until every expected topic is being recorded."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from sanm_bringup.recorder_node import RecorderNode
+    from sanm_msgs.msg import RunStatus, SystemState
+
+    qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    src = ros_graph.add(Node, "source")
+    pub_state = src.create_publisher(SystemState, "/system_state", qos)
+    rec = ros_graph.add(RecorderNode, parameter_overrides=overrides(
+        {"recorder": {"output": str(tmp_path / "bag"), "discovery_period": 0.05,
+                      "expect_topics": ["/late_a", "/late_b"]}, "scenario": {"name": "unit"}}))
+    ros_graph.start()
+    pub_a = src.create_publisher(RunStatus, "/late_a", qos)
+    assert ros_graph.spin_until(lambda: pub_a.get_subscription_count() >= 1, 10.0)
+    ros_graph.spin_until(lambda: False, 1.0)
+    assert pub_state.get_subscription_count() == 0 and not rec.gate_open   # /late_b still missing
+    pub_b = src.create_publisher(RunStatus, "/late_b", qos)
+    assert ros_graph.spin_until(lambda: pub_state.get_subscription_count() >= 1, 10.0)
+    assert pub_b.get_subscription_count() >= 1
+    rec.finish()
+
+
 def test_recorder_process_finalizes_on_sigterm(ros_processes, tmp_path):
     import signal
     from rclpy.qos import QoSProfile, ReliabilityPolicy

@@ -11,8 +11,16 @@ version 9 + one .mcap file, profile ros2, ros2msg schemas, cdr).
 * Finalized on the plant's DONE/FAILED status, on SIGINT and on SIGTERM.
   Complete MCAP chunks (1 MiB) are on disk as the run goes, so a crash of
   the recorder itself loses at most the last chunk.
+* It subscribes to ``recorder.gate_topic`` (/system_state) only once each
+  of ``recorder.expect_topics`` has a subscription matched to a publisher;
+  by default those are the run's topics (topics.graph_topics of the
+  scenario's ``plant.n``; none when no scenario is loaded). The lockstep plant counts the
+  recorder among the /system_state subscribers it waits for, so step 0 is
+  not published before every topic of the graph is being recorded (without
+  the gate a slow discovery lost the first steps of a controller's topic).
 Parameters: ``recorder.output`` (bag directory, must not exist),
-``recorder.topics`` (list; empty = all), ``recorder.qos_depth``,
+``recorder.topics`` (list; empty = all), ``recorder.expect_topics`` (list),
+``recorder.gate_topic``, ``recorder.qos_depth``,
 ``recorder.discovery_period`` [s wall], ``recorder.stop_on_done``.
 """
 from __future__ import annotations
@@ -20,6 +28,7 @@ from __future__ import annotations
 import struct
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import yaml
@@ -31,6 +40,7 @@ from sanm_common.ros_params import node_params
 from sanm_common.ros_spin import run
 from sanm_msgs.msg import RunStatus
 
+from .topics import graph_topics
 from .typestore import typestore
 
 _STAMP = struct.Struct("<iI")
@@ -64,6 +74,13 @@ class RecorderNode(Node):
             raise ConfigError(f"recorder.output: {self.out} exists already (bags are never overwritten)")
         self.out.parent.mkdir(parents=True, exist_ok=True)
         self.only = [t for t in (rec.get("topics", []) or []) if t]
+        self.gate = str(rec.get("gate_topic", "/system_state"))
+        expect = rec.get("expect_topics")
+        if expect is None and "n" in self.params.get("plant", {}):
+            expect = graph_topics(int(self.params["plant"]["n"]))
+        self.expect = [t for t in (expect or []) if t and t != self.gate]
+        self._waiting_since = time.monotonic()
+        self.gate_open = not self.expect
         self.depth = int(rec.get("qos_depth", 10000))
         self.stop_on_done = bool(rec.get("stop_on_done", True))
         self.ts = typestore()
@@ -77,6 +94,7 @@ class RecorderNode(Node):
         self.writer.set_custom_data("sanm.project", "sanm-transport")
         self.writer.open()
         self.conns: dict[str, object] = {}
+        self.subs: dict[str, object] = {}
         self.counts: dict[str, int] = {}
         self.finished = False
         self.done_seen = False
@@ -90,8 +108,19 @@ class RecorderNode(Node):
     def _discover(self) -> None:
         if self.finished:
             return
+        if not self.gate_open and all(t in self.subs and self.subs[t].get_publisher_count() >= 1
+                                      for t in self.expect):
+            self.gate_open = True
+            self.get_logger().info(f"all {len(self.expect)} expected topics connected; "
+                                   f"subscribing {self.gate}")
+        elif not self.gate_open and time.monotonic() - self._waiting_since > 10.0:
+            self._waiting_since = time.monotonic()
+            missing = [t for t in self.expect if t not in self.subs or self.subs[t].get_publisher_count() < 1]
+            self.get_logger().info(f"waiting for publishers on {', '.join(missing)} before subscribing {self.gate}")
         for topic, types in self.get_topic_names_and_types():
             if topic in self.conns or (self.only and topic not in self.only):
+                continue
+            if topic == self.gate and not self.gate_open:
                 continue
             if topic in ("/rosout", "/parameter_events") and not self.only:
                 continue
@@ -117,8 +146,8 @@ class RecorderNode(Node):
                                           offered_qos_profiles=offered)
         self.conns[topic] = conn
         self.counts[topic] = 0
-        self.create_subscription(cls, topic, lambda data, c=conn, t=topic: self._write(c, t, data),
-                                 qos, raw=True)
+        self.subs[topic] = self.create_subscription(
+            cls, topic, lambda data, c=conn, t=topic: self._write(c, t, data), qos, raw=True)
 
     def _write(self, conn, topic: str, data: bytes) -> None:
         if self.finished:
@@ -136,7 +165,6 @@ class RecorderNode(Node):
         """True once the plant reported DONE/FAILED and no message arrived for
         ``quiet`` s (wall), or ``limit`` s after DONE: the stop condition of the
         one spin loop (a second executor would drop the first one's queued events)."""
-        import time
         now = time.monotonic()
         total = sum(self.counts.values())
         if self._drain is None:
