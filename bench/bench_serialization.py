@@ -23,7 +23,7 @@ def median_us(fn, n: int = 2000) -> float:
 def main() -> int:
     from geometry_msgs.msg import Vector3
     from rclpy.serialization import deserialize_message, serialize_message
-    from sanm_bringup.typestore import typestore
+    from sanm_common.typestore import typestore
     from sanm_msgs.msg import CableState, QuadrotorState, SystemState
 
     ts = typestore()

@@ -28,7 +28,7 @@ def test_run_completes_and_no_step_is_lost(recorded_run):
     res, logs = recorded_run
     assert res.ok, (res.message, logs)
     from rosbags.highlevel import AnyReader
-    from sanm_bringup.typestore import typestore
+    from sanm_common.typestore import typestore
     steps = int(round(DURATION * RATE))
     per_topic: dict[str, Counter] = {}
     with AnyReader([res.bag], default_typestore=typestore()) as r:

@@ -11,7 +11,7 @@ import pytest
 def write_bag(path, project=True, n=5):
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.typesys.stores.ros2_jazzy import std_msgs__msg__Header as _H  # noqa: F401
-    from sanm_bringup.typestore import typestore
+    from sanm_common.typestore import typestore
     ts = typestore()
     RunStatus = ts.types["sanm_msgs/msg/RunStatus"]
     Header = ts.types["std_msgs/msg/Header"]

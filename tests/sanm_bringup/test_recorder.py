@@ -39,7 +39,7 @@ def test_recorder_inprocess_roundtrip(ros_graph, tmp_path):
     assert meta["custom_data"]["sanm.controller"] == "sanm"
 
     from rosbags.highlevel import AnyReader
-    from sanm_bringup.typestore import typestore
+    from sanm_common.typestore import typestore
     with AnyReader([bag], default_typestore=typestore()) as r:
         got = [r.deserialize(raw, c.msgtype) for c, t, raw in r.messages()
                if c.topic == "/system_state"]
@@ -108,7 +108,7 @@ def test_recorder_process_finalizes_on_sigterm(ros_processes, tmp_path):
     proc.popen.send_signal(signal.SIGTERM)
     assert proc.popen.wait(timeout=20) == 0, proc.output()
     from rosbags.highlevel import AnyReader
-    from sanm_bringup.typestore import typestore
+    from sanm_common.typestore import typestore
     with AnyReader([bag], default_typestore=typestore()) as r:
         steps = [r.deserialize(raw, c.msgtype).step for c, t, raw in r.messages()]
     assert steps == list(range(50))

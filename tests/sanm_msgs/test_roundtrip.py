@@ -94,3 +94,61 @@ def test_pubsub_roundtrip(ros_graph):
     assert ros_graph.spin_until(publish_missing, 10.0), f"missing: {set(MSG_NAMES) - set(got)}"
     for name in MSG_NAMES:
         assert got[name] == sent[name], name
+
+
+STD_TYPES = [("nav_msgs.msg", "Odometry"), ("rosgraph_msgs.msg", "Clock"),
+             ("geometry_msgs.msg", "WrenchStamped")]
+
+
+def _cls(mod, name):
+    return getattr(importlib.import_module(mod), name)
+
+
+@pytest.mark.parametrize("mod,name", [("sanm_msgs.msg", n) for n in MSG_NAMES] + STD_TYPES)
+def test_wire_codec_speaks_rclpy_cdr(mod, name):
+    """The nodes' raw path (sanm_common.wire: rosbags CDR) reads exactly what
+    rclpy writes and writes exactly what rclpy reads (the same bytes up to
+    alignment padding, which rclpy's serializer leaves uninitialised)."""
+    from rclpy.serialization import deserialize_message, serialize_message
+    from sanm_common.wire import Codec
+    cls = _cls(mod, name)
+    msg = fill(cls(), random.Random("wire" + name))
+    raw = serialize_message(msg)
+    codec = Codec.of(cls)
+    obj = codec.decode(raw)
+    out = codec.encode(obj)
+    assert len(out) == len(raw)
+    assert deserialize_message(out, cls) == msg
+    assert codec.encode(codec.decode(out)) == out
+
+
+def test_wire_publisher_and_raw_subscription_talk_to_rclpy(ros_graph):
+    """rosbags objects published by RawPublisher arrive at an ordinary rclpy
+    subscription; an ordinary rclpy publisher reaches a raw subscription."""
+    from rclpy.node import Node
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from sanm_common.wire import Codec, RawPublisher, subscribe
+
+    qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    cls = msg_class("SystemState")
+    sent = fill(cls(), random.Random("wirepub"))
+    a, b = ros_graph.add(Node, "wire_a"), ros_graph.add(Node, "wire_b")
+    raw_pub = RawPublisher(a, cls, "/wire/out", qos)
+    got_rclpy, got_raw = [], []
+    b.create_subscription(cls, "/wire/out", got_rclpy.append, qos)
+    plain_pub = b.create_publisher(cls, "/wire/in", qos)
+    subscribe(a, cls, "/wire/in", got_raw.append, qos)
+    obj = Codec.of(cls).decode(__import__("rclpy.serialization").serialization.serialize_message(sent))
+    assert ros_graph.spin_until(lambda: raw_pub.get_subscription_count() == 1
+                                and plain_pub.get_subscription_count() == 1, 10.0)
+
+    def send():
+        if not got_rclpy:
+            raw_pub.publish(obj)
+        if not got_raw:
+            plain_pub.publish(sent)
+        return bool(got_rclpy and got_raw)
+
+    assert ros_graph.spin_until(send, 10.0)
+    assert got_rclpy[0] == sent
+    assert got_raw[0].step == sent.step and got_raw[0].cables[0].q.x == sent.cables[0].q.x

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .typestore import typestore
+from sanm_common.typestore import typestore
 
 PROJECT_KEY = "sanm.project"
 

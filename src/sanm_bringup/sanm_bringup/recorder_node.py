@@ -41,7 +41,7 @@ from sanm_common.ros_spin import run
 from sanm_msgs.msg import RunStatus
 
 from .topics import graph_topics
-from .typestore import typestore
+from sanm_common.typestore import typestore
 
 _STAMP = struct.Struct("<iI")
 
