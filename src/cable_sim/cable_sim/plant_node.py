@@ -20,6 +20,9 @@ Modes (``sim.mode``):
 
 Commands with NaN/inf, or whose vehicle_id does not match their topic, are
 rejected (logged) and the vehicle's last valid command is held.
+
+The per-step messages go over the raw CDR path of :mod:`sanm_common.wire`:
+each is one message object built at start-up and refilled every step.
 """
 from __future__ import annotations
 
@@ -37,7 +40,9 @@ from sanm_common import conversions as cv
 from sanm_common.errors import InputRejected
 from sanm_common.ros_params import data_qos, node_params
 from sanm_common.ros_spin import run
+from sanm_common.wire import RawPublisher, subscribe
 from sanm_msgs.msg import Disturbances as DisturbancesMsg
+from geometry_msgs.msg import Vector3
 from sanm_msgs.msg import QuadrotorCommand, RunStatus, SystemState
 
 from .plant import Plant, PlantDiverged
@@ -62,15 +67,21 @@ class PlantNode(Node):
         self.scenario = str(params.get("scenario", {}).get("name", "unnamed"))
         self.controller = "sanm" if params.get("sanm", {}).get("enabled", False) else "baseline"
         qos = data_qos(self.cfg.qos_depth)
-        self.pub_clock = self.create_publisher(Clock, "/clock", qos)
-        self.pub_state = self.create_publisher(SystemState, "/system_state", qos)
-        self.pub_dist = self.create_publisher(DisturbancesMsg, "/disturbances", qos)
+        self.pub_clock = RawPublisher(self, Clock, "/clock", qos)
+        self.pub_state = RawPublisher(self, SystemState, "/system_state", qos)
+        self.pub_dist = RawPublisher(self, DisturbancesMsg, "/disturbances", qos)
         self.pub_status = self.create_publisher(RunStatus, "/run_status", qos)
-        self.pub_odom0 = self.create_publisher(Odometry, "/payload/odom", qos)
-        self.pub_odom = [self.create_publisher(Odometry, f"/quad{i + 1}/odom", qos) for i in range(self.n)]
+        self.pub_odom0 = RawPublisher(self, Odometry, "/payload/odom", qos)
+        self.pub_odom = [RawPublisher(self, Odometry, f"/quad{i + 1}/odom", qos) for i in range(self.n)]
+        # the per-step messages: built once, refilled every step
+        self.m_clock = self.pub_clock.codec.new()
+        self.m_state = self.pub_state.codec.new(cv.state_prototype(self.n))
+        self.m_dist = self.pub_dist.codec.new(DisturbancesMsg(quad_force=[Vector3() for _ in range(self.n)],
+                                                              quad_moment=[Vector3() for _ in range(self.n)]))
+        self.m_odom0 = self.pub_odom0.codec.new(Odometry(child_frame_id="payload"))
+        self.m_odom = [self.pub_odom[i].codec.new(Odometry(child_frame_id=f"quad{i + 1}")) for i in range(self.n)]
         for i in range(self.n):
-            self.create_subscription(QuadrotorCommand, f"/quad{i + 1}/command",
-                                     lambda m, i=i: self._on_command(i, m), qos)
+            subscribe(self, QuadrotorCommand, f"/quad{i + 1}/command", lambda m, i=i: self._on_command(i, m), qos)
         f0, M0 = self.plant.outputs()["command"]
         self.held_f, self.held_M = f0.copy(), M0.copy()   # last valid command per vehicle
         self.k = 0
@@ -102,18 +113,21 @@ class PlantNode(Node):
         s = {"t": t, "step": self.k, "x0": st.x0, "v0": st.v0, "R0": st.R0, "W0": st.W0,
              "q": st.q, "w": st.w, "T": out["tensions"], "xq": out["quad_positions"],
              "vq": out["quad_velocities"], "R": st.R, "W": st.W}
-        self.pub_clock.publish(Clock(clock=cv.stamp(t)))
-        msg = cv.state_to_msg(s)
+        cv.set_stamp(self.m_clock.clock, t)
+        self.pub_clock.publish(self.m_clock)
+        msg = cv.fill_state(self.m_state, s)
         msg.min_tension = float(out["min_tension_step"])
         msg.slack = bool(out["slack"])
         self.pub_state.publish(msg)
         d = out["disturbances"]
-        dm = DisturbancesMsg(step=self.k, payload_force=cv.vec(d.payload_force),
-                             payload_moment=cv.vec(d.payload_moment),
-                             quad_force=[cv.vec(v) for v in d.quad_force],
-                             quad_moment=[cv.vec(v) for v in d.quad_moment],
-                             phi_x=cv.vec(d.phi_x), phi_r=cv.vec(d.phi_r))
-        dm.header = msg.header
+        dm = self.m_dist
+        dm.header, dm.step = msg.header, self.k
+        cv.set_vec(dm.payload_force, d.payload_force)
+        cv.set_vec(dm.payload_moment, d.payload_moment)
+        cv.set_vecs(dm.quad_force, d.quad_force)
+        cv.set_vecs(dm.quad_moment, d.quad_moment)
+        cv.set_vec(dm.phi_x, d.phi_x)
+        cv.set_vec(dm.phi_r, d.phi_r)
         self.pub_dist.publish(dm)
         self._publish_odometry(msg, st, payload=bool(
             self.cfg.odometry_decimation and self.k % self.cfg.odometry_decimation == 0))
@@ -121,23 +135,21 @@ class PlantNode(Node):
             self._publish_status(RunStatus.STATE_RUNNING, out)
         self.t_sent = time.monotonic()
 
-    def _publish_odometry(self, msg: SystemState, st, payload: bool) -> None:
+    def _publish_odometry(self, msg, st, payload: bool) -> None:
         """nav_msgs/Odometry: pose in the world frame, twist in the child (body) frame."""
         if payload:
-            o = Odometry()
+            o = self.m_odom0
             o.header = msg.header
-            o.child_frame_id = "payload"
             o.pose.pose = msg.payload_pose
-            o.twist.twist.linear = cv.vec(st.R0.T @ st.v0)
+            cv.set_vec(o.twist.twist.linear, st.R0.T @ st.v0)
             o.twist.twist.angular = msg.payload_twist.angular
             self.pub_odom0.publish(o)
         for i, qs in enumerate(msg.quadrotors):
-            o = Odometry()
+            o = self.m_odom[i]
             o.header = msg.header
-            o.child_frame_id = f"quad{i + 1}"
             o.pose.pose.position = qs.position
             o.pose.pose.orientation = qs.orientation
-            o.twist.twist.linear = cv.vec(st.R[i].T @ cv.arr(qs.velocity))
+            cv.set_vec(o.twist.twist.linear, st.R[i].T @ cv.arr(qs.velocity))
             o.twist.twist.angular = qs.angular_velocity
             self.pub_odom[i].publish(o)
 

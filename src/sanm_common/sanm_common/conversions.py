@@ -1,7 +1,11 @@
 """sanm_msgs / geometry_msgs <-> numpy arrays.
 
 The nodes call these and nothing else to cross the message boundary, so
-units and frames stay those documented in the .msg files:
+units and frames stay those documented in the .msg files. Readers
+(``arr``, ``rot``, ``state_from_msg``...) and the in-place fillers
+(``set_*``, ``fill_state``) take rclpy messages and the rosbags message
+objects of :mod:`sanm_common.wire` alike (same field names).
+State dict keys
 state dict keys (see :func:`state_from_msg`):
   t [s], step, x0 (3,) [m, ENU], v0 (3,) [m/s, ENU], R0 (3,3) body->ENU,
   W0 (3,) [rad/s, payload body], q (n,3) [-, ENU], w (n,3) [rad/s, ENU],
@@ -65,23 +69,65 @@ def pose(x, R) -> Pose:
     return Pose(position=point(x), orientation=quat(R))
 
 
-def state_to_msg(s: dict, frame_id: str = "world") -> SystemState:
-    """Plant state dict -> SystemState (see module docstring for keys)."""
-    m = SystemState()
-    m.header.stamp = stamp(s["t"])
+def set_stamp(tm, t: float) -> None:
+    """Fill a builtin_interfaces/Time in place from simulation time [s]."""
+    ns = int(round(t * 1e9))
+    tm.sec, tm.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
+
+
+def copy_stamp(dst, src) -> None:
+    """Copy a Time (sec, nanosec) in place."""
+    dst.sec, dst.nanosec = src.sec, src.nanosec
+
+
+def set_vec(v, a) -> None:
+    """Fill a Vector3 / Point in place from (3,)."""
+    v.x, v.y, v.z = np.asarray(a, dtype=float).tolist()
+
+
+def set_vecs(vs, a) -> None:
+    """Fill a sequence of n Vector3 in place from (n,3)."""
+    for v, (x, y, z) in zip(vs, np.asarray(a, dtype=float).tolist()):
+        v.x, v.y, v.z = x, y, z
+
+
+def set_quat(q, R: np.ndarray) -> None:
+    """Fill a Quaternion in place from a rotation matrix."""
+    q.x, q.y, q.z, q.w = rot_to_quat(R).tolist()
+
+
+def state_prototype(n: int) -> SystemState:
+    """An rclpy SystemState with n cables and n quadrotors (vehicle ids 1..n, as on every other topic)."""
+    return SystemState(cables=[CableState() for _ in range(n)],
+                       quadrotors=[QuadrotorState(vehicle_id=i + 1) for i in range(n)])
+
+
+def fill_state(m, s: dict, frame_id: str = "world"):
+    """Fill a SystemState with n cables/quadrotors in place from a plant
+    state dict (see module docstring for keys); returns ``m``."""
+    set_stamp(m.header.stamp, s["t"])
     m.header.frame_id = frame_id
     m.step = int(s["step"])
-    m.payload_pose = pose(s["x0"], s["R0"])
-    m.payload_twist = Twist(linear=vec(s["v0"]), angular=vec(s["W0"]))
-    n = len(s["q"])
-    m.cables = [CableState(q=vec(s["q"][i]), omega=vec(s["w"][i]), tension=float(s["T"][i]))
-                for i in range(n)]
-    m.quadrotors = [QuadrotorState(vehicle_id=i, position=point(s["xq"][i]), velocity=vec(s["vq"][i]),
-                                   orientation=quat(s["R"][i]), angular_velocity=vec(s["W"][i]))
-                    for i in range(n)]
-    m.min_tension = float(np.min(s["T"])) if n else 0.0
+    set_vec(m.payload_pose.position, s["x0"])
+    set_quat(m.payload_pose.orientation, s["R0"])
+    set_vec(m.payload_twist.linear, s["v0"])
+    set_vec(m.payload_twist.angular, s["W0"])
+    T = np.asarray(s["T"], dtype=float)
+    for c, q, w, Ti in zip(m.cables, np.asarray(s["q"]).tolist(), np.asarray(s["w"]).tolist(), T.tolist()):
+        (c.q.x, c.q.y, c.q.z), (c.omega.x, c.omega.y, c.omega.z), c.tension = q, w, Ti
+    for i, qd in enumerate(m.quadrotors):
+        set_vec(qd.position, s["xq"][i])
+        set_vec(qd.velocity, s["vq"][i])
+        set_quat(qd.orientation, s["R"][i])
+        set_vec(qd.angular_velocity, s["W"][i])
+    m.min_tension = float(np.min(T)) if len(T) else 0.0
     m.slack = bool(m.min_tension < 0.0)
     return m
+
+
+def state_to_msg(s: dict, frame_id: str = "world") -> SystemState:
+    """Plant state dict -> a new rclpy SystemState (see module docstring for keys)."""
+    return fill_state(state_prototype(len(s["q"])), s, frame_id)
 
 
 def state_from_msg(m: SystemState, quadrotors: bool = True) -> dict:

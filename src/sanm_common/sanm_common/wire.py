@@ -59,7 +59,13 @@ class Codec:
         """A fresh rosbags message with rclpy's default values (constants,
         zeros, w = 1 quaternions...), or those of ``prototype`` (an rclpy
         message, e.g. one with n sub-messages in a sequence). Called once per
-        publisher; the node then refills the object every step."""
+        publisher; the node then refills the object every step.
+
+        Give every sequence of 8-byte elements (float64[]) at least one
+        element in the prototype: rclpy's serializer (Fast CDR) aligns the
+        payload of an *empty* such sequence to 8 bytes and rosbags does not,
+        so rosbags cannot read rclpy's bytes of, e.g., a default
+        SanmDiagnostics (the nodes never publish empty ones)."""
         from rclpy.serialization import serialize_message
         return self.decode(serialize_message(prototype if prototype is not None else self.cls()))
 

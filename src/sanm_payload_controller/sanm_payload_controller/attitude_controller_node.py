@@ -5,15 +5,19 @@ and the namespace ``/quad<i>`` (``-r __ns:=/quad<i>``).
 Subscribes ``odom`` (nav_msgs/Odometry, this vehicle's state feed from the
 plant: R_i and Omega_i [rad/s, body]) and ``cable_setpoint`` (u_i of the same
 step; steps are matched by stamp); publishes ``command`` (sanm_msgs/QuadrotorCommand:
-f_i, M_i, and R_ic, Omega_ic, e_Ri, e_Omegai for diagnostics).
+f_i, M_i, and R_ic, Omega_ic, e_Ri, e_Omegai for diagnostics). Messages go
+over the raw CDR path of :mod:`sanm_common.wire`; the command is one
+message object refilled every step.
 """
 from __future__ import annotations
 
 import sys
 
+from nav_msgs.msg import Odometry
+
 from sanm_common import conversions as cv
 from sanm_common.errors import ConfigError
-from nav_msgs.msg import Odometry
+from sanm_common.wire import RawPublisher, subscribe
 
 from sanm_msgs.msg import CableSetpoint, QuadrotorCommand
 
@@ -30,9 +34,10 @@ class AttitudeControllerNode(LockstepControllerNode):
         self.vid = vid
         self.ctrl = AttitudeController(self.params, vid - 1)
         self.ctrl.warm_up()     # JIT-compile before the graph starts stepping
-        self.pub = self.create_publisher(QuadrotorCommand, "command", self.qos)
-        self.create_subscription(Odometry, "odom", lambda m: self.offer("state", self.step_of(m.header), m), self.qos)
-        self.create_subscription(CableSetpoint, "cable_setpoint", lambda m: self.offer("setpoint", m.step, m), self.qos)
+        self.pub = RawPublisher(self, QuadrotorCommand, "command", self.qos)
+        self.cmd = self.pub.codec.new(QuadrotorCommand(vehicle_id=vid))
+        subscribe(self, Odometry, "odom", lambda m: self.offer("state", self.step_of(m.header), m), self.qos)
+        subscribe(self, CableSetpoint, "cable_setpoint", lambda m: self.offer("setpoint", m.step, m), self.qos)
 
     def input_time(self, inputs: dict) -> float:
         return cv.to_sec(inputs["state"].header.stamp)
@@ -41,24 +46,27 @@ class AttitudeControllerNode(LockstepControllerNode):
         m, sp = inputs["state"], inputs["setpoint"]
         out = self.ctrl.update(t, dt, cv.rot(m.pose.pose.orientation), cv.arr(m.twist.twist.angular),
                                cv.arr(sp.u))
-        c = QuadrotorCommand(step=step, vehicle_id=self.vid, thrust=out["f"], moment=cv.vec(out["M"]),
-                             attitude_command=cv.quat(out["R_c"]), omega_command=cv.vec(out["W_c"]),
-                             e_r=cv.vec(out["e_R"]), e_omega=cv.vec(out["e_W"]),
-                             status=QuadrotorCommand.STATUS_OK)
-        c.header = m.header
-        return c
+        c = self.cmd
+        c.thrust = float(out["f"])
+        cv.set_vec(c.moment, out["M"])
+        cv.set_quat(c.attitude_command, out["R_c"])
+        cv.set_vec(c.omega_command, out["W_c"])
+        cv.set_vec(c.e_r, out["e_R"])
+        cv.set_vec(c.e_omega, out["e_W"])
+        return self._encode(step, m.header, QuadrotorCommand.STATUS_OK)
 
     def hold(self, step, t, inputs):
-        m = inputs["state"]
-        c = QuadrotorCommand(step=step, vehicle_id=self.vid, status=QuadrotorCommand.STATUS_HOLD)
-        if self.held is not None:
-            c.thrust, c.moment = self.held.thrust, self.held.moment
-            c.attitude_command, c.omega_command = self.held.attitude_command, self.held.omega_command
-        c.header = m.header
-        return c
+        # the command object still holds the last valid f_i, M_i (zero thrust before any)
+        return self._encode(step, inputs["state"].header, QuadrotorCommand.STATUS_HOLD)
 
-    def _publish_all(self, msg) -> None:
-        self.pub.publish(msg)
+    def _encode(self, step, header, status) -> bytes:
+        c = self.cmd
+        c.step, c.status = step, status
+        c.header = header
+        return self.pub.codec.encode(c)
+
+    def _publish_all(self, raw: bytes) -> None:
+        self.pub.publish(raw)
 
 
 def main(args=None) -> int:

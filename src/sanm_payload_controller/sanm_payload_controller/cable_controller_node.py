@@ -3,13 +3,16 @@
 Subscribes ``/system_state`` and ``/payload/wrench_command`` (same step k);
 publishes ``/cable_setpoints`` (all cables; the payload controller's
 Delta_bar_xi law and the recorder use it) and ``/quad<i>/cable_setpoint``
-(sanm_msgs/CableSetpoint) for each vehicle i = 1..n.
+(sanm_msgs/CableSetpoint) for each vehicle i = 1..n. Raw CDR path
+(:mod:`sanm_common.wire`); the setpoint messages are built once and
+refilled every step.
 """
 from __future__ import annotations
 
 import sys
 
 from sanm_common import conversions as cv
+from sanm_common.wire import Codec, RawPublisher, subscribe
 from sanm_msgs.msg import CableSetpoint, CableSetpoints, PayloadWrenchCommand, SystemState
 
 from .cable_control import CableController
@@ -26,12 +29,15 @@ class CableControllerNode(LockstepControllerNode):
         self.ctrl = CableController(self.params)
         self.ctrl.warm_up()     # JIT-compile before the graph starts stepping
         self.n = self.ctrl.n
-        self.pub_all = self.create_publisher(CableSetpoints, "/cable_setpoints", self.qos)
-        self.pub_one = [self.create_publisher(CableSetpoint, f"/quad{i + 1}/cable_setpoint", self.qos)
+        self.pub_all = RawPublisher(self, CableSetpoints, "/cable_setpoints", self.qos)
+        self.pub_one = [RawPublisher(self, CableSetpoint, f"/quad{i + 1}/cable_setpoint", self.qos)
                         for i in range(self.n)]
-        self.create_subscription(SystemState, "/system_state", lambda m: self.offer("state", m.step, m), self.qos)
-        self.create_subscription(PayloadWrenchCommand, "/payload/wrench_command",
-                                 lambda m: self.offer("wrench", m.step, m), self.qos)
+        self.one = Codec.of(CableSetpoint)
+        self.msg = self.pub_all.codec.new(CableSetpoints(
+            cables=[CableSetpoint(vehicle_id=i + 1) for i in range(self.n)]))
+        subscribe(self, SystemState, "/system_state", lambda m: self.offer("state", m.step, m), self.qos)
+        subscribe(self, PayloadWrenchCommand, "/payload/wrench_command",
+                  lambda m: self.offer("wrench", m.step, m), self.qos)
 
     def input_time(self, inputs: dict) -> float:
         return cv.to_sec(inputs["state"].header.stamp)
@@ -45,33 +51,27 @@ class CableControllerNode(LockstepControllerNode):
         out = self.ctrl.update(t, dt, s, cv.arr(w.wrench.force), cv.arr(w.wrench.torque),
                                cv.arrs(w.delta_xi) if len(w.delta_xi) == self.n else None,
                                payload=payload)
-        msg = CableSetpoints(step=m.step)
-        msg.header = m.header
-        cols = {field: cv.vecs(out[key]) for field, key in _FIELDS}
-        for i in range(self.n):
-            c = CableSetpoint(step=m.step, vehicle_id=i + 1, status=CableSetpoint.STATUS_OK,
-                              **{field: v[i] for field, v in cols.items()})
-            c.header = m.header
-            msg.cables.append(c)
-        return msg
+        for field, key in _FIELDS:
+            cv.set_vecs([getattr(c, field) for c in self.msg.cables], out[key])
+        return self._encode(m.step, m.header, CableSetpoint.STATUS_OK)
 
     def hold(self, step, t, inputs):
-        m = inputs["state"]
-        msg = CableSetpoints(step=m.step)
-        msg.header = m.header
-        prev = self.held.cables if self.held is not None else [CableSetpoint(vehicle_id=i + 1) for i in range(self.n)]
-        for c in prev:
-            h = CableSetpoint()
-            for f in h.get_fields_and_field_types():
-                setattr(h, f, getattr(c, f))
-            h.header, h.step, h.status = m.header, m.step, CableSetpoint.STATUS_HOLD
-            msg.cables.append(h)
-        return msg
+        # the setpoint objects still hold the last valid values (zeros before any)
+        return self._encode(inputs["state"].step, inputs["state"].header, CableSetpoint.STATUS_HOLD)
 
-    def _publish_all(self, msg) -> None:
-        for i, c in enumerate(msg.cables):
-            self.pub_one[i].publish(c)
-        self.pub_all.publish(msg)
+    def _encode(self, step, header, status) -> tuple[bytes, list[bytes]]:
+        """(/cable_setpoints, [/quad<i>/cable_setpoint]) as CDR bytes."""
+        msg = self.msg
+        msg.step, msg.header = step, header
+        for c in msg.cables:
+            c.step, c.header, c.status = step, header, status
+        return self.pub_all.codec.encode(msg), [self.one.encode(c) for c in msg.cables]
+
+    def _publish_all(self, out) -> None:
+        all_raw, each = out
+        for pub, raw in zip(self.pub_one, each):
+            pub.publish(raw)
+        self.pub_all.publish(all_raw)
 
 
 def main(args=None) -> int:

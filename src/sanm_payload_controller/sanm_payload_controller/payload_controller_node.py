@@ -7,18 +7,21 @@ the cable errors e_qi, e_omegai that the Delta_bar_xi law needs, one control
 period old because the cable controller is another node). Publishes
 ``/payload/wrench_command`` (sanm_msgs/PayloadWrenchCommand), ``/sanm/diagnostics``
 (sanm_msgs/SanmDiagnostics) and ``/payload/wrench`` (geometry_msgs/WrenchStamped,
-force and torque in the payload frame, for standard tools).
+force and torque in the payload frame, for standard tools). Raw CDR path
+(:mod:`sanm_common.wire`); the three outgoing messages are built once and
+refilled every step.
 """
 from __future__ import annotations
 
 import sys
 
 import numpy as np
-from geometry_msgs.msg import WrenchStamped
+from geometry_msgs.msg import Vector3, WrenchStamped
 
 from sanm_common import conversions as cv
 from sanm_common.config import section
 from sanm_common.reference import Reference
+from sanm_common.wire import RawPublisher, subscribe
 from sanm_msgs.msg import CableSetpoints, PayloadWrenchCommand, SanmDiagnostics, SystemState
 
 from .node_common import LockstepControllerNode, run_node
@@ -34,13 +37,24 @@ class PayloadControllerNode(LockstepControllerNode):
         self.sanm_enabled = bool(self.ctrl.params.sanm.enabled)
         c = self.ctrl.params.controller
         self.hover_wrench = (np.array([0.0, 0.0, c.m0_ref * c.g]), np.zeros(3))
-        self.pub_cmd = self.create_publisher(PayloadWrenchCommand, "/payload/wrench_command", self.qos)
-        self.pub_diag = self.create_publisher(SanmDiagnostics, "/sanm/diagnostics", self.qos)
-        self.pub_wrench = self.create_publisher(WrenchStamped, "/payload/wrench", self.qos)
-        self.create_subscription(SystemState, "/system_state", lambda m: self.offer("state", m.step, m), self.qos)
+        self.pub_cmd = RawPublisher(self, PayloadWrenchCommand, "/payload/wrench_command", self.qos)
+        self.pub_diag = RawPublisher(self, SanmDiagnostics, "/sanm/diagnostics", self.qos)
+        self.pub_wrench = RawPublisher(self, WrenchStamped, "/payload/wrench", self.qos)
+        n = self.ctrl.n
+        self.cmd = self.pub_cmd.codec.new(PayloadWrenchCommand(
+            delta_xi=[Vector3() for _ in range(n)], sanm_enabled=self.sanm_enabled))
+        # before any valid step the held command carries the reference model's weight
+        cv.set_vec(self.cmd.wrench.force, self.hover_wrench[0])
+        cv.set_vec(self.cmd.wrench.torque, self.hover_wrench[1])
+        # non-empty float64[] in the prototype (see wire.Codec.new); refilled every step
+        self.diag = self.pub_diag.codec.new(SanmDiagnostics(w_x=[0.0], w_r=[0.0], h_x=[0.0], h_r=[0.0]))
+        sp = self.ctrl.params.sanm
+        self.diag.r_x, self.diag.r_r = np.array(sp.r_x, dtype=float), np.array(sp.r_R, dtype=float)
+        self.wrench = self.pub_wrench.codec.new()
+        self.wrench.header.frame_id = "payload"
+        subscribe(self, SystemState, "/system_state", lambda m: self.offer("state", m.step, m), self.qos)
         # the cable errors of step k-1 complete step k
-        self.create_subscription(CableSetpoints, "/cable_setpoints",
-                                 lambda m: self.offer("cables", m.step + 1, m), self.qos)
+        subscribe(self, CableSetpoints, "/cable_setpoints", lambda m: self.offer("cables", m.step + 1, m), self.qos)
         self.offer("cables", 0, None)   # step 0 has no previous cable errors
 
     def input_time(self, inputs: dict) -> float:
@@ -58,47 +72,39 @@ class PayloadControllerNode(LockstepControllerNode):
         return self._messages(m, s, ref, out, PayloadWrenchCommand.STATUS_OK)
 
     def hold(self, step, t, inputs):
-        m = inputs["state"]
-        if self.held is None:   # nothing valid yet: carry the reference model's weight
-            cmd = PayloadWrenchCommand(step=m.step, status=PayloadWrenchCommand.STATUS_HOLD,
-                                       sanm_enabled=self.sanm_enabled)
-            cmd.header = m.header
-            cmd.wrench.force, cmd.wrench.torque = cv.vec(self.hover_wrench[0]), cv.vec(self.hover_wrench[1])
-            return cmd, None, None
-        cmd, _, wr = self.held
-        held = PayloadWrenchCommand()
-        for f in held.get_fields_and_field_types():
-            setattr(held, f, getattr(cmd, f))
-        held.header, held.step, held.status = m.header, m.step, PayloadWrenchCommand.STATUS_HOLD
-        return held, None, None
+        # the command object still holds the last valid wrench (the hover wrench before any);
+        # no diagnostics and no standard wrench for a held step
+        c = self.cmd
+        c.header, c.step, c.status = inputs["state"].header, inputs["state"].step, PayloadWrenchCommand.STATUS_HOLD
+        return self.pub_cmd.codec.encode(c), None, None
 
     def _messages(self, m, s, ref, o, status):
-        cmd = PayloadWrenchCommand(step=m.step, status=status, sanm_enabled=self.sanm_enabled)
-        cmd.header = m.header
-        cmd.wrench.force, cmd.wrench.torque = cv.vec(o["F_d"]), cv.vec(o["M_d"])
-        cmd.u_x, cmd.u_r = cv.vec(o["U_x"]), cv.vec(o["U_R"])
-        cmd.delta_x0, cmd.delta_r0 = cv.vec(o["delta_x0"]), cv.vec(o["delta_R0"])
-        cmd.delta_xi = cv.vecs(o["delta_xi"])
-        cmd.m0_hat, cmd.j0_hat = cv.vec(o["m0_hat"]), cv.vec(o["J0_hat"])
-        cmd.phi_x, cmd.phi_r = cv.vec(o["phi_x"]), cv.vec(o["phi_R"])
-        cmd.e_x, cmd.e_v, cmd.e_r, cmd.e_omega = (cv.vec(o["e_x"]), cv.vec(o["e_v"]),
-                                                  cv.vec(o["e_R"]), cv.vec(o["e_W"]))
-        cmd.reference = cv.pose(ref["x"], ref["R"])
-        d = SanmDiagnostics(step=m.step, neurons=int(o["W_x"].shape[1]))
-        d.header = m.header
-        d.w_x, d.w_r = o["W_x"].ravel().tolist(), o["W_R"].ravel().tolist()
-        d.h_x, d.h_r = o["h_x"].ravel().tolist(), o["h_R"].ravel().tolist()
-        sp = self.ctrl.params.sanm
-        d.w_x_norm, d.w_r_norm = o["W_x_norm"].tolist(), o["W_R_norm"].tolist()
-        d.r_x, d.r_r = list(map(float, sp.r_x)), list(map(float, sp.r_R))
-        d.m0_hat, d.j0_hat = o["m0_hat"].tolist(), o["J0_hat"].tolist()
-        d.m_case, d.j_case = [int(v) for v in o["m_case"]], [int(v) for v in o["J_case"]]
-        d.phi_x, d.phi_r = o["phi_x"].tolist(), o["phi_R"].tolist()
-        w = WrenchStamped()
-        w.header.stamp, w.header.frame_id = m.header.stamp, "payload"
-        w.wrench.force = cv.vec(s["R0"].T @ o["F_d"])
-        w.wrench.torque = cv.vec(o["M_d"])
-        return cmd, d, w
+        """Fill the three outgoing messages; returns their CDR bytes."""
+        c = self.cmd
+        c.header, c.step, c.status = m.header, m.step, status
+        for field, key in (("u_x", "U_x"), ("u_r", "U_R"), ("delta_x0", "delta_x0"), ("delta_r0", "delta_R0"),
+                           ("m0_hat", "m0_hat"), ("j0_hat", "J0_hat"), ("phi_x", "phi_x"), ("phi_r", "phi_R"),
+                           ("e_x", "e_x"), ("e_v", "e_v"), ("e_r", "e_R"), ("e_omega", "e_W")):
+            cv.set_vec(getattr(c, field), o[key])
+        cv.set_vec(c.wrench.force, o["F_d"])
+        cv.set_vec(c.wrench.torque, o["M_d"])
+        cv.set_vecs(c.delta_xi, o["delta_xi"])
+        cv.set_vec(c.reference.position, ref["x"])
+        cv.set_quat(c.reference.orientation, ref["R"])
+        d = self.diag
+        d.header, d.step, d.neurons = m.header, m.step, int(o["W_x"].shape[1])
+        d.w_x, d.w_r = _f64(o["W_x"]), _f64(o["W_R"])
+        d.h_x, d.h_r = _f64(o["h_x"]), _f64(o["h_R"])
+        d.w_x_norm, d.w_r_norm = _f64(o["W_x_norm"]), _f64(o["W_R_norm"])
+        d.m0_hat, d.j0_hat = _f64(o["m0_hat"]), _f64(o["J0_hat"])
+        d.m_case, d.j_case = np.asarray(o["m_case"], dtype=np.uint8), np.asarray(o["J_case"], dtype=np.uint8)
+        d.phi_x, d.phi_r = _f64(o["phi_x"]), _f64(o["phi_R"])
+        w = self.wrench
+        cv.copy_stamp(w.header.stamp, m.header.stamp)
+        cv.set_vec(w.wrench.force, s["R0"].T @ o["F_d"])
+        cv.set_vec(w.wrench.torque, o["M_d"])
+        return (self.pub_cmd.codec.encode(c), self.pub_diag.codec.encode(d),
+                self.pub_wrench.codec.encode(w))
 
     def _publish_all(self, out) -> None:
         cmd, diag, wrench = out
@@ -107,6 +113,11 @@ class PayloadControllerNode(LockstepControllerNode):
             self.pub_diag.publish(diag)
         if wrench is not None:
             self.pub_wrench.publish(wrench)
+
+
+def _f64(a) -> np.ndarray:
+    """A flat float64 array (what rosbags serializes for float64[] / float64[3])."""
+    return np.ascontiguousarray(a, dtype=np.float64).ravel()
 
 
 def main(args=None) -> int:
