@@ -7,16 +7,24 @@ by bench/bench_graph.py as ``dds_floor_ms`` (the same number of sequential
 hops as one lockstep step, with messages of the same serialized sizes).
 
     python -m sanm_bringup.dds_ring member K M SIZE      (runs until SIGINT/SIGTERM)
-    python -m sanm_bringup.dds_ring leader M SIZE0 CYCLES  (prints 'median_ms: X')
+    python -m sanm_bringup.dds_ring leader M SIZE0 CYCLES
+        (prints 'median_ms: X' and 'cpu_us_per_hop: Y': the leader's own CPU,
+         all threads, per cycle = one take + one publish, the rclpy cost of a hop)
+
+Every member takes raw (serialized) messages and publishes pre-serialized
+bytes, the cheapest path rclpy offers and the one the graph's nodes use
+(sanm_common.wire).
 """
 from __future__ import annotations
 
+import resource
 import sys
 import time
 
 import rclpy
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.serialization import serialize_message
 from std_msgs.msg import UInt8MultiArray
 
 from sanm_common.ros_spin import init as ros_init, make_executor, signalled, spin
@@ -24,12 +32,18 @@ from sanm_common.ros_spin import init as ros_init, make_executor, signalled, spi
 QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
 
+def _payload(size: int) -> bytes:
+    """A serialized UInt8MultiArray of ``size`` serialized bytes in all."""
+    empty = len(serialize_message(UInt8MultiArray()))
+    return serialize_message(UInt8MultiArray(data=bytes(max(0, size - empty))))
+
+
 def member(k: int, m: int, size: int) -> int:
     ros_init()
     node = Node(f"ring_{k}")
-    out = UInt8MultiArray(data=bytes(size))
+    out = _payload(size)
     pub = node.create_publisher(UInt8MultiArray, f"/sanm_ring/hop{(k + 1) % m}", QOS)
-    node.create_subscription(UInt8MultiArray, f"/sanm_ring/hop{k}", lambda _m: pub.publish(out), QOS)
+    node.create_subscription(UInt8MultiArray, f"/sanm_ring/hop{k}", lambda _m: pub.publish(out), QOS, raw=True)
     try:
         spin(node)
     finally:
@@ -42,9 +56,10 @@ def leader(m: int, size: int, cycles: int) -> int:
     ros_init()
     node = Node("ring_0")
     got = []
-    out = UInt8MultiArray(data=bytes(size))
+    out = _payload(size)
     pub = node.create_publisher(UInt8MultiArray, "/sanm_ring/hop1", QOS)
-    node.create_subscription(UInt8MultiArray, "/sanm_ring/hop0", lambda _m: got.append(time.perf_counter()), QOS)
+    node.create_subscription(UInt8MultiArray, "/sanm_ring/hop0", lambda _m: got.append(time.perf_counter()), QOS,
+                             raw=True)
     ex = make_executor()
     ex.add_node(node)
     # the whole ring must be matched: probe until a message comes back
@@ -61,6 +76,7 @@ def leader(m: int, size: int, cycles: int) -> int:
     for _ in range(20):
         ex.spin_once(timeout_sec=0.01)
     lat = []
+    r0 = resource.getrusage(resource.RUSAGE_SELF)
     for _ in range(cycles):
         n0 = len(got)
         t0 = time.perf_counter()
@@ -68,8 +84,11 @@ def leader(m: int, size: int, cycles: int) -> int:
         while len(got) == n0:
             ex.spin_once(timeout_sec=1.0)
         lat.append(got[-1] - t0)
+    r1 = resource.getrusage(resource.RUSAGE_SELF)
+    cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
     lat.sort()
     print(f"median_ms: {1e3 * lat[len(lat) // 2]:.4f}")
+    print(f"cpu_us_per_hop: {1e6 * cpu / cycles:.1f}")
     node.destroy_node()
     rclpy.try_shutdown()
     return 0

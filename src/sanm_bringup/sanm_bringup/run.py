@@ -81,7 +81,7 @@ class Monitor:
         self.graph = InProcessGraph(domain=domain, executor="events")
         self.last = None
         self.clock: list[tuple[float, float]] = []   # (wall [s], sim [s])
-        node = self.graph.add(Node, f"sanm_run_monitor_{domain.domain_id}")
+        node = self.node = self.graph.add(Node, f"sanm_run_monitor_{domain.domain_id}")
         node.create_subscription(RunStatus, "/run_status", self._on, 50)
         if clock:
             node.create_subscription(Clock, "/clock", self._on_clock, 1000)
