@@ -13,8 +13,9 @@ config/base_controller.yaml do not change the numbers):
   (config/overlays/paper_printed.yaml) with the project defaults for what the paper
   does not print: kq = 100, kw = 20, cable feedforward filtered at 5 Hz, accel estimate
   'command' (attitude feedforward filtered 20 Hz, zeta 0.8, in every configuration);
-* P1 = the stable shared parts of config/overlays/stable.yaml + the printed SANM rates;
-* S  = config/overlays/stable.yaml (shared parts + SANM rates).
+* P1 = the stable shared parts (S_SHARED: config/base_controller.yaml's defaults since
+  session 2, set in config/overlays/stable.yaml before) + the printed SANM rates;
+* S  = S_SHARED + config/overlays/stable.yaml (the stable SANM rates).
 
 The baseline (sanm.enabled = false) never reads the SANM rates: "baseline P0" and
 "baseline S" differ only in the shared parts.
@@ -42,11 +43,14 @@ P0_SHARED = {"controller": {"kq": 100.0, "kw": 20.0, "cable_feedforward": "filte
                             "accel_estimate": "command"}}
 COMMON = {"controller": {"attitude_feedforward": "filtered", "attitude_ff_hz": 20.0,
                          "attitude_ff_zeta": 0.8}}
-S_SHARED = {"controller": STABLE["controller"]}
+#: the stable shared parts (docs/closed_loop.md §4.1-4.4), explicit so that the study does not
+#: depend on the base file's defaults (which equal them since session 2)
+S_SHARED = {"controller": {"kq": 200.0, "kw": 40.0, "cable_feedforward": "none",
+                           "accel_estimate": "command"}}
 CONFIGS = {
     "P0": merge(COMMON, P0_SHARED, PRINTED),
     "P1": merge(COMMON, S_SHARED, PRINTED),
-    "S": merge(COMMON, STABLE),
+    "S": merge(COMMON, S_SHARED, STABLE),
 }
 HOVER = {"reference": {"type": "hover"}, "initial": {"mode": "hover"}}
 #: operating points: label, scenario, extra overrides, time [s]
@@ -151,7 +155,7 @@ def section_shared(quick: bool):
     variants = [
         ("P0: ff filtered 5 Hz, kq 100, kw 20", merge(COMMON, P0_SHARED)),
         ("ff none, kq 100, kw 20", merge(COMMON, P0_SHARED, {"controller": {"cable_feedforward": "none"}})),
-        ("S: ff none, kq {kq:g}, kw {kw:g}".format(**STABLE["controller"]), merge(COMMON, S_SHARED)),
+        ("S: ff none, kq {kq:g}, kw {kw:g}".format(**S_SHARED["controller"]), merge(COMMON, S_SHARED)),
     ]
     if not quick:
         variants += [

@@ -6,10 +6,11 @@
 # here on purpose (they diverge in closed loop per the prototype findings); a
 # documented stable set belongs in a scenario/override file, chosen by the lead
 # from closed-loop evidence.
-# WARNING (docs/closed_loop.md §8.6): without config/overlays/stable.yaml the shared
-# cable defaults below (kw 25, 2 Hz omega_id feedforward) lose both controllers at ~8 s in
-# Groups B, D-F (Group B's ~50 deg cable tilt). Every run of the project layers the stable
-# overlay (sanm_bringup.scenarios.DEFAULT_OVERLAYS; README's by-hand commands too).
+# The shared cable parts the paper leaves open (kq, kw, cable feedforward, acceleration
+# estimate) are the closed-loop study's stable choice (docs/closed_loop.md §4.1-4.4,
+# decision of session 2 in §8.6): the baseline is stable in every group with this file
+# alone. The printed SANM rates below still diverge; config/overlays/stable.yaml holds the
+# stable SANM rates, and every run of the project layers it (sanm_bringup.scenarios).
 /**:
   ros__parameters:
     controller:
@@ -28,8 +29,8 @@
       kR0: 20.0                        # [1/s^2] paper Sec. 5
       kOmega0: 10.0                    # [1/s] paper Sec. 5
       # ---- cable gains (paper: not given)
-      kq: 200.0                        # [1/s^2] project, equations.md §7 (Routh margin 2.4 without feedforward)
-      kw: 25.0                         # [1/s] project, equations.md §7
+      kq: 200.0                        # [1/s^2] project, equations.md §7, closed_loop.md §4.2-4.3
+      kw: 40.0                         # [1/s] project, equations.md §7, closed_loop.md §4.2-4.3 (25: unstable at Group B's cable tilt)
       # ---- quadrotor attitude gains (paper Sec. 5)
       kR: 1.0                          # [N m] paper Sec. 5
       kOmega: 1.0                      # [N m s] paper Sec. 5
@@ -41,9 +42,10 @@
       h_xi: 0.1                        # paper Sec. 5
       # ---- feedforward / estimation (paper: not specified; equations.md §6F)
       gyro_feedforward: false          # paper Remark 1: phi_R absorbs Omega0 x J0 Omega0
-      cable_feedforward: "filtered"    # filtered | none  (omega_id, d/dt omega_id)
-      cable_ff_hz: 2.0                 # [Hz] project, equations.md §6F.1 (5 Hz diverged with m0 = 5 kg)
-      cable_ff_zeta: 1.0               # [-] project, equations.md §6F.1
+      cable_feedforward: "none"        # none | filtered  (omega_id, d/dt omega_id); closed_loop.md §4.1:
+                                       # filtered 5 Hz diverges in A-C, 2 Hz at Group B's cable tilt
+      cable_ff_hz: 2.0                 # [Hz] project, equations.md §6F.1 (used by 'filtered' only)
+      cable_ff_zeta: 1.0               # [-] project, equations.md §6F.1 (used by 'filtered' only)
       attitude_feedforward: "filtered" # filtered | none  (Omega_ic, d/dt Omega_ic)
       attitude_ff_hz: 20.0             # [Hz] project, equations.md §6F.2 (5 Hz diverged)
       attitude_ff_zeta: 0.8            # [-] project, equations.md §6F.2

@@ -4,8 +4,8 @@
 # stable overlay (then only the SANM rates differ from the stable comparison):
 #   ... --params-file config/scenarios/group_a.yaml \
 #       --params-file config/overlays/stable.yaml --params-file config/overlays/paper_printed.yaml
-# The shared parts that stable.yaml also changes (controller.kq, kw, cable_feedforward,
-# accel_estimate) are NOT printed in the paper, so this file has no printed value for
+# The shared parts (controller.kq, kw, cable_feedforward, accel_estimate; set by the base
+# file, by stable.yaml before session 2) are NOT printed in the paper, so this file has no printed value for
 # them; the project defaults the study started from are listed, commented, at the end
 # (docs/closed_loop.md §2, configuration "P0").
 /**:

@@ -2,7 +2,6 @@
 # Layer it after the scenario file:
 #   --params-file config/base_sim.yaml --params-file config/base_controller.yaml \
 #   --params-file config/scenarios/group_b.yaml --params-file config/overlays/stable.yaml
-# "controller" = parts shared by BOTH controllers (baseline and SANM get the same values);
 # "sanm" = the SANM rates the linearisation or the runs show must change; a learning
 # rate gets the largest one-significant-digit factor (on the printed value) that lies at
 # least 1.4x inside the smallest stability boundary found at the hover / Group A / B / C
@@ -10,25 +9,9 @@
 # Every number quoted here is printed by bench/closed_loop_study.py.
 /**:
   ros__parameters:
-    controller:
-      # no omega_id / d(omega_id)/dt feedforward: its filtered S^2 difference of q_id carries
-      # the stiff vertical gains (kd_z = 200) into the cable loop; at 5 Hz the loop has real
-      # unstable modes (Re s = +38..+45 1/s) and diverges within 2 s in Groups A, B, C; at 2 Hz
-      # a quadrotor-attitude mode is unstable at Group B's ~50 deg cable tilt
-      # (docs/closed_loop.md §4.1). Paper: not specified.
-      cable_feedforward: "none"
-      # x0'', Omega0' in a_i = the accelerations the payload controller commands
-      # (U_x/m0_bar - g e3, U_R/J0_bar; = the repository default): exact for whatever mass
-      # estimate either controller uses; 'filtered' (measured differences) has unstable
-      # modes at hover, A and C; 'model' (F_d/m0') is as stable here but divides SANM's force
-      # by m0' instead of m0_bar (docs/closed_loop.md §4.4).
-      accel_estimate: "command"
-      # cable gains (paper: not given), x2 of the project default 100 / 20: the least
-      # damping ratio of the baseline loop over hover, Groups A, B, C and the ~50 deg cable
-      # tilt of Group B at 7-8 s goes from 0.05 (100/20) to 0.15; kq >= 300 (kw 30) makes a
-      # quadrotor-attitude mode unstable at that tilt (docs/closed_loop.md §4.2, §4.3).
-      kq: 200.0                            # [1/s^2]
-      kw: 40.0                             # [1/s]
+    # The shared cable parts this overlay used to set (cable_feedforward none, accel_estimate
+    # command, kq 200, kw 40; closed_loop.md §4.1-4.4) are config/base_controller.yaml's
+    # defaults since session 2 (closed_loop.md §8.6): same values for both controllers.
     sanm:
       # x0.4 on the horizontal slices: they add a stiffness gamma |h(0)|^2 p22 (32.6 printed
       # against kp = 20) to the lightly damped horizontal payload-cable mode; stability

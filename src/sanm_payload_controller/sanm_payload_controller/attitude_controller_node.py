@@ -22,6 +22,7 @@ from sanm_common.wire import RawPublisher, subscribe
 from sanm_msgs.msg import CableSetpoint, QuadrotorCommand
 
 from .attitude_control import AttitudeController
+from .params import as_controller_params
 from .node_common import LockstepControllerNode, run_node
 
 
@@ -32,7 +33,11 @@ class AttitudeControllerNode(LockstepControllerNode):
         if isinstance(vid, bool) or not isinstance(vid, int) or vid < 1:
             raise ConfigError(f"vehicle_id must be an integer 1..n (one per quadrotor), got {vid!r}")
         self.vid = vid
-        self.ctrl = AttitudeController(self.params, vid - 1)
+        ctrl_params = as_controller_params(self.params)
+        if vid > ctrl_params.n:
+            raise ConfigError(f"vehicle_id must be an integer 1..n = 1..{ctrl_params.n} (one per quadrotor), "
+                              f"got {vid}")
+        self.ctrl = AttitudeController(ctrl_params, vid - 1)
         self.ctrl.warm_up()     # JIT-compile before the graph starts stepping
         self.pub = RawPublisher(self, QuadrotorCommand, "command", self.qos)
         self.cmd = self.pub.codec.new(QuadrotorCommand(vehicle_id=vid))

@@ -43,9 +43,14 @@ class PayloadControllerNode(LockstepControllerNode):
         n = self.ctrl.n
         self.cmd = self.pub_cmd.codec.new(PayloadWrenchCommand(
             delta_xi=[Vector3() for _ in range(n)], sanm_enabled=self.sanm_enabled))
-        # before any valid step the held command carries the reference model's weight
+        # before any valid step the held command carries the reference model's weight, and
+        # says so consistently: U_x = m0' g e3 with m0_hat = m0' (the cable controller's a_i
+        # estimate then reads zero payload acceleration), U_R = 0, J0_hat = J0'
         cv.set_vec(self.cmd.wrench.force, self.hover_wrench[0])
         cv.set_vec(self.cmd.wrench.torque, self.hover_wrench[1])
+        cv.set_vec(self.cmd.u_x, self.hover_wrench[0])
+        cv.set_vec(self.cmd.m0_hat, np.full(3, c.m0_ref))
+        cv.set_vec(self.cmd.j0_hat, c.J0_ref)
         # non-empty float64[] in the prototype (see wire.Codec.new); refilled every step
         self.diag = self.pub_diag.codec.new(SanmDiagnostics(w_x=[0.0], w_r=[0.0], h_x=[0.0], h_r=[0.0]))
         sp = self.ctrl.params.sanm
