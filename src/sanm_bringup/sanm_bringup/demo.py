@@ -61,7 +61,8 @@ def main(argv=None) -> int:
         with lock:
             done = len(results) + sum(st.sim_time / st.duration for st in live.values() if st and st.duration)
             elapsed = time.monotonic() - t0
-            eta = elapsed / done * (len(runs) - done) if done > 0 else float("nan")
+            # clamp: a finished last run counts fully in `done` before its result is in
+            eta = max(0.0, elapsed / done * (len(runs) - done)) if done > 0 else float("nan")
             parts = [f"{g}/{c} {st.sim_time:4.1f}s RTF {st.real_time_factor:.2f}x" if st else f"{g}/{c} starting"
                      for (g, c), st in live.items()]
             print(f"\r[{len(results)}/{len(runs)} done] " + " | ".join(parts)
