@@ -114,3 +114,17 @@ def test_from_ros_params_file(tmp_path):
     path.write_text(yaml.safe_dump(doc))
     p = PlantParams.from_dict(section(load_params_file(path), "plant"))
     assert p.n == 4 and p.physics_dt == 0.0005
+
+
+@pytest.mark.parametrize("over,name", [
+    ({"sim": {"duraton": 3.0}}, "sim.duraton"),
+    ({"sim": {"realtime": {"latncy": [0.0]}}}, "sim.realtime.latncy"),
+    ({"initial": {"mod": "hover"}}, "initial.mod"),
+])
+def test_misspelt_run_parameter_is_named_not_ignored(over, name):
+    from cable_sim.run_config import PlantRunConfig, initial_condition
+    from sanm_bringup.scenarios import scenario_params
+    p = scenario_params("group_a", over)
+    with pytest.raises(ConfigError, match=f"unknown parameter {name}"):
+        PlantRunConfig.from_params(p)
+        initial_condition(p)

@@ -32,3 +32,22 @@ def test_bad_files_name_the_problem(tmp_path, text, needle):
 def test_missing_file():
     with pytest.raises(ConfigError, match="not found"):
         load_params_file("/nonexistent/x.yaml")
+
+
+def test_misspelt_reference_parameter_is_named_not_ignored():
+    from sanm_common.reference import Reference
+    good = {"type": "paper_circle", "paper_circle": {"centre": [0.0, 0.0], "radius": 4.0, "period": 10.0,
+                                                     "height": 1.0}}
+    Reference.from_dict(good)
+    with pytest.raises(ConfigError, match="unknown parameter reference.paper_circle.radius_m"):
+        Reference.from_dict({**good, "paper_circle": {**good["paper_circle"], "radius_m": 4.0}})
+    with pytest.raises(ConfigError, match="unknown parameter reference.tpye"):
+        Reference.from_dict({**good, "tpye": "hover"})
+
+
+def test_tracked_section_names_the_first_unread_key():
+    from sanm_common.config import Tracked
+    t = Tracked({"a": 1, "b": 2, "c": 3})
+    assert t["a"] == 1 and "b" in t and t.get("zz", 5) == 5
+    with pytest.raises(ConfigError, match=r"unknown parameter s\.c$"):
+        t.check_all_read("s")

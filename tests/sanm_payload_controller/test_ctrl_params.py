@@ -48,6 +48,9 @@ def test_base_file_loads_with_paper_values():
     ("sanm", "Q3", [1.0, 0.0], "sanm.Q3[1] must be > 0"),
     ("sanm", "enabled", "yes", "sanm.enabled must be true or false"),
     ("sanm", "W_x_init", 100.0, "sanm.W_x_init slice 0 has norm"),
+    # a key no parser reads (a typo) is named, never silently ignored
+    ("controller", "kww", 40.0, "unknown parameter controller.kww"),
+    ("sanm", "gama_x", [1.0, 1.0, 1.0], "unknown parameter sanm.gama_x"),
 ])
 def test_bad_values_name_the_key(section, key, value, message):
     d = base_params()

@@ -19,7 +19,7 @@ from typing import Mapping
 
 import numpy as np
 
-from sanm_common.config import require, section
+from sanm_common.config import Tracked, check_known, require, section
 from sanm_common.errors import ConfigError
 
 from .initial import hover_thrusts, inputs_on_reference, state_on_reference
@@ -65,12 +65,12 @@ class PlantRunConfig:
 
     @classmethod
     def from_params(cls, params: Mapping) -> "PlantRunConfig":
-        sim = section(params, "sim")
+        sim = Tracked(section(params, "sim"))     # a misspelt key is an error, not ignored
         n = int(require(section(params, "plant"), "n", "plant"))
         mode = str(require(sim, "mode", "sim"))
         if mode not in ("lockstep", "realtime"):
             raise ConfigError(f"sim.mode must be 'lockstep' or 'realtime', got '{mode}'")
-        rt = sim.get("realtime", {}) or {}
+        rt = Tracked(sim.get("realtime", {}) or {})
         lat = np.asarray(rt.get("latency", [0.0] * n), dtype=float).reshape(-1)
         loss = np.asarray(rt.get("loss", [0.0] * n), dtype=float).reshape(-1)
         if lat.size == 1:
@@ -84,7 +84,7 @@ class PlantRunConfig:
         status_dec = _nonneg_int(sim, "status_decimation", "sim")
         if status_dec < 1:
             raise ConfigError("sim.status_decimation must be >= 1")
-        return cls(
+        cfg = cls(
             period=1.0 / _positive(sim, "control_rate", "sim"),
             duration=_positive(sim, "duration", "sim"),
             mode=mode,
@@ -100,6 +100,9 @@ class PlantRunConfig:
             linger=float(sim.get("linger", 0.5)),
             rt_latency=lat, rt_loss=loss, rt_seed=int(rt.get("seed", 0)),
         )
+        sim.check_all_read("sim")
+        rt.check_all_read("sim.realtime")
+        return cfg
 
 
 def initial_condition(params: Mapping):
@@ -108,6 +111,7 @@ def initial_condition(params: Mapping):
     plant reports them as the held command until the first real one)."""
     plant = PlantParams.from_dict(section(params, "plant"))
     init = section(params, "initial")
+    check_known(init, ("mode", "x0"), "initial")
     mode = str(require(init, "mode", "initial"))
     if mode == "on_reference":
         from sanm_common.reference import Reference

@@ -96,6 +96,40 @@ def require(params: Mapping, key: str, where: str) -> Any:
     return params[key]
 
 
+class Tracked(Mapping):
+    """A parameter section that records which keys its parser reads, so that a key
+    nobody reads (a typo such as ``controller.kww``) becomes a ConfigError naming it
+    (:meth:`check_all_read`) instead of being silently ignored."""
+
+    def __init__(self, d: Mapping):
+        self._d, self._read = d, set()
+
+    def __getitem__(self, key):
+        self._read.add(key)
+        return self._d[key]
+
+    def __contains__(self, key) -> bool:
+        self._read.add(key)
+        return key in self._d
+
+    def __iter__(self):
+        return iter(self._d)
+
+    def __len__(self) -> int:
+        return len(self._d)
+
+    def check_all_read(self, where: str) -> None:
+        check_known(self._d, self._read, where)
+
+
+def check_known(d: Mapping, known, where: str) -> None:
+    """ConfigError naming the first key of ``d`` not in ``known``."""
+    unknown = sorted(set(d) - set(known))
+    if unknown:
+        raise ConfigError(f"unknown parameter {where}.{unknown[0]}"
+                          + (f" (and {len(unknown) - 1} more)" if len(unknown) > 1 else ""))
+
+
 def readonly(a) -> np.ndarray:
     """A contiguous float64 copy of ``a`` that cannot be written (parameter arrays
     of the frozen parameter dataclasses)."""

@@ -45,6 +45,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from .config import Tracked, check_known
 from .errors import ConfigError
 
 _SIG = (0.0, 0.0, 0.0, 0.0, 0.0, 126.0, -420.0, 540.0, -315.0, 70.0)
@@ -82,7 +83,7 @@ class _Params:
     def __init__(self, d: Mapping, where: str) -> None:
         if not isinstance(d, Mapping):
             raise ConfigError(f"{where} must be a mapping of parameters, got {d!r}")
-        self.d, self.where = d, where
+        self.d, self.where = Tracked(d), where
 
     def num(self, key: str, default: Any = ..., positive: bool = False,
             nonneg: bool = False) -> float:
@@ -146,11 +147,15 @@ class Reference:
         kind = d.get("type")
         if kind not in _TYPES:
             raise ConfigError(f"reference.type must be one of {sorted(_TYPES)}, got {kind!r}")
+        check_known(d, {"type", "params", *_TYPES}, "reference")
         if "params" in d:
             sub, where = d["params"], "reference.params"
         else:
             sub, where = d.get(kind, {}), f"reference.{kind}"
-        return _TYPES[kind](_Params(sub, where))
+        p = _Params(sub, where)
+        ref = _TYPES[kind](p)
+        p.d.check_all_read(where)     # a misspelt key of the chosen kind is an error
+        return ref
 
 
 class PaperCircle(Reference):

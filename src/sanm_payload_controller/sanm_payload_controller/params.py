@@ -68,7 +68,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from sanm_common.config import load_params_file, section, readonly
+from sanm_common.config import Tracked, load_params_file, readonly, section
 from sanm_common.errors import ConfigError
 
 CABLE_FF_MODES = ("filtered", "none")
@@ -183,6 +183,7 @@ class ControllerParams:
         w = "controller"
         if not isinstance(d, Mapping):
             raise ConfigError(f"parameter section '{w}' must be a mapping")
+        d = Tracked(d)
         m_ref = _floats(d, "m_ref", w, tuple(range(1, 65)))
         n = int(m_ref.size)
         _positive(m_ref, f"{w}.m_ref")
@@ -222,6 +223,8 @@ class ControllerParams:
         u_min = _scalar(d, "u_min", w, 1e-6)
         _positive(mu_min, f"{w}.mu_min")
         _positive(u_min, f"{w}.u_min")
+        gyro = _bool(d, "gyro_feedforward", w, False)
+        d.check_all_read(w)
         # Lyapunov condition of V_q (paper Sec. 4.2: Z > 0 for c_q small enough)
         kq, kw, cq = sc["kq"], sc["kw"], sc["cq"]
         if not (cq < kw and cq * kq * (kw - cq) > (cq * kw / 2.0) ** 2):
@@ -230,7 +233,7 @@ class ControllerParams:
                 f"[[cq kq, cq kw/2], [cq kw/2, kw - cq]] must be positive definite (Sec. 4.2)")
         return cls(n=n, g=g, m0_ref=m0_ref, J0_ref=readonly(J0_ref), m_ref=readonly(m_ref),
                    J_ref=readonly(J_ref), rho=readonly(rho), l=readonly(l), kp=readonly(kp), kd=readonly(kd),
-                   b1d=readonly(b1d / nb), gyro_feedforward=_bool(d, "gyro_feedforward", w, False),
+                   b1d=readonly(b1d / nb), gyro_feedforward=gyro,
                    cable_feedforward=cff, attitude_feedforward=aff, accel_estimate=acc,
                    mu_min=mu_min, u_min=u_min, **sc, **filt)
 
@@ -276,6 +279,7 @@ class SanmParams:
         w = "sanm"
         if not isinstance(d, Mapping):
             raise ConfigError(f"parameter section '{w}' must be a mapping")
+        d = Tracked(d)
         v3 = {}
         for key in ("eta_m", "eta_J", "s_m", "s_J", "gamma_x", "gamma_R", "r_x", "r_R"):
             v3[key] = _floats(d, key, w, (3,), broadcast=3)
@@ -323,16 +327,19 @@ class SanmParams:
             return np.full((3, l), raw[0]) if raw.size == 1 else raw.reshape(3, l)
 
         W_x0, W_R0 = winit("W_x_init"), winit("W_R_init")
+        enabled = _bool(d, "enabled", w)
+        x_widths, R_widths = widths("rbf_x_widths"), widths("rbf_R_widths")
+        d.check_all_read(w)
         for key, W0, r in (("W_x_init", W_x0, v3["r_x"]), ("W_R_init", W_R0, v3["r_R"])):
             norms = np.linalg.norm(W0, axis=1)
             if np.any(norms > r * (1 + 1e-12)):
                 j = int(np.argmax(norms > r))
                 raise ConfigError(f"{w}.{key} slice {j} has norm {norms[j]:g} > its weight-ball "
                                   f"radius {r[j]:g}")
-        return cls(enabled=_bool(d, "enabled", w), c_R=c_R, m0_max=m0_max, J0_max=readonly(J0_max),
+        return cls(enabled=enabled, c_R=c_R, m0_max=m0_max, J0_max=readonly(J0_max),
                    m0_min=m0_min, J0_min=readonly(J0_min), Q=readonly(Q), l=int(l), x_centres=readonly(xc),
-                   x_widths=readonly(widths("rbf_x_widths")), R_centres=readonly(Rc),
-                   R_widths=readonly(widths("rbf_R_widths")), W_x_init=readonly(W_x0), W_R_init=readonly(W_R0),
+                   x_widths=readonly(x_widths), R_centres=readonly(Rc),
+                   R_widths=readonly(R_widths), W_x_init=readonly(W_x0), W_R_init=readonly(W_R0),
                    **{k: readonly(v) for k, v in v3.items()})
 
 
