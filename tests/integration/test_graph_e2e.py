@@ -79,3 +79,31 @@ def test_bag_info_and_report_from_the_bag(recorded_run, tmp_path):
     assert r.returncode == 0, r.stderr
     csv = (out / "summary.csv").read_text().splitlines()
     assert csv[0].startswith("group,controller,completed") and csv[1].startswith("group_b,sanm,True")
+
+
+@pytest.mark.slow
+def test_realtime_mode_multi_process_graph_answers_and_reports_command_age(tmp_path):
+    """sim.mode realtime with every node its own process: the plant runs on the wall
+    clock, the controllers take their inputs latest-first, and the payload controller
+    uses the latest cable errors instead of joining on step k-1. The chain must keep
+    answering from the first steps on (before this mode was handled it answered step 0
+    only), and the plant reports how old the commands it held were. Not asserted:
+    tracking. On this 2-core VM the graph needs ~4.7 ms per step against the 2.5 ms
+    period, held commands are a median 2 and up to ~20 steps old, and that delay can
+    destabilise the stiff vertical loop (docs/performance.md §5)."""
+    from rosbags.highlevel import AnyReader
+    from sanm_bringup.run import run_scenario
+    from sanm_common.typestore import typestore
+    duration = 1.0
+    res = run_scenario("group_a", "baseline", tmp_path / "bag", tmp_path / "logs",
+                       extra={"sim.mode": "realtime", "sim.duration": duration}, timeout=600.0)
+    assert "held command age median" in res.message, res.message
+    steps = int(round(duration * RATE))
+    answered = set()
+    with AnyReader([res.bag], default_typestore=typestore()) as r:
+        for c, t, raw in r.messages():
+            if c.topic == "/payload/wrench_command":
+                answered.add(r.deserialize(raw, c.msgtype).step)
+    early = [k for k in answered if k < steps // 4]
+    assert len(answered) > steps // 4, f"only {len(answered)} of {steps} steps answered"
+    assert len(early) > steps // 16, f"only {len(early)} of the first {steps // 4} steps answered"

@@ -98,6 +98,10 @@ class PlantNode(Node):
         self.started = False
         self.rng = np.random.default_rng(self.cfg.rt_seed)
         self.delayed: deque = deque()
+        # realtime: step of each vehicle's held command, and per step the age of the oldest
+        # held command [steps] (reported at the end: how far the ground station lags)
+        self.cmd_step = np.full(self.n, -1, dtype=np.int64)
+        self.cmd_age: list[int] = []
         if self.cfg.mode == "lockstep":
             self.create_timer(self.cfg.resend_period / 4.0, self._lockstep_watchdog)
         else:
@@ -183,6 +187,7 @@ class PlantNode(Node):
         if self._validate(i, m):
             self.held_f[i] = m.thrust
             self.held_M[i] = cv.arr(m.moment)
+            self.cmd_step[i] = max(self.cmd_step[i], int(m.step))
 
     def _on_command(self, i: int, m: QuadrotorCommand) -> None:
         if self.done:
@@ -206,15 +211,26 @@ class PlantNode(Node):
         try:
             self.plant.step(self.plant.t, self.held_f, self.held_M)
         except (InputRejected, PlantDiverged) as exc:
-            self._finish(failed=True, message=f"step {self.k}: {exc}")
+            self._finish(failed=True, message=f"step {self.k}: {exc}" + self._age_summary())
             return
         self.k += 1
         self.t_progress = time.monotonic()
         if self.k >= self.n_steps:
             self._publish_step()
-            self._finish(failed=False, message=f"completed {self.k} steps ({self.plant.t:.3f} s)")
+            self._finish(failed=False, message=f"completed {self.k} steps ({self.plant.t:.3f} s)"
+                         + self._age_summary())
             return
         self._publish_step()
+
+    def _age_summary(self) -> str:
+        """Realtime mode: how old the held commands were (0 = the current step's)."""
+        if self.cfg.mode != "realtime":
+            return ""
+        if not self.cmd_age:
+            return "; no command from every vehicle arrived"
+        a = np.asarray(self.cmd_age)
+        return (f"; held command age median {np.median(a):.0f}, max {a.max()} steps "
+                f"({np.mean(a <= 1):.0%} of steps within 1)")
 
     def _begin(self) -> None:
         self.started = True
@@ -258,13 +274,20 @@ class PlantNode(Node):
         if self.done:
             return
         if not self.started:
+            now = time.monotonic()
             if self._ready_to_start():
-                self._begin()
+                # settle like lockstep does: the wall clock will not wait for late matches
+                if not hasattr(self, "_ready_at"):
+                    self._ready_at = now
+                if now - self._ready_at >= self.cfg.start_delay:
+                    self._begin()
             return
         now = time.monotonic()
         while self.delayed and self.delayed[0][0] <= now:
             _, i, m = self.delayed.popleft()
             self._accept(i, m)
+        if np.all(self.cmd_step >= 0):
+            self.cmd_age.append(int(self.k - self.cmd_step.min()))
         self._advance()
 
     def _finish(self, failed: bool, message: str) -> None:

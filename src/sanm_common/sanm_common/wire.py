@@ -67,7 +67,9 @@ class Codec:
         so rosbags cannot read rclpy's bytes of, e.g., a default
         SanmDiagnostics (the nodes never publish empty ones)."""
         from rclpy.serialization import serialize_message
-        return self.decode(serialize_message(prototype if prototype is not None else self.cls()))
+        obj = self.decode(serialize_message(prototype if prototype is not None else self.cls()))
+        self.encode(obj)       # rosbags generates its (de)serializers on first use: not in step 1
+        return obj
 
 
 class RawPublisher:
@@ -91,5 +93,7 @@ class RawPublisher:
 
 def subscribe(node, cls, topic: str, callback: Callable[[Any], None], qos):
     """A raw subscription whose ``callback`` gets the decoded rosbags message."""
-    decode = Codec.of(cls).decode
+    codec = Codec.of(cls)
+    codec.new()              # generate the decoder now, not on the first (timed) message
+    decode = codec.decode
     return node.create_subscription(cls, topic, lambda raw: callback(decode(raw)), qos, raw=True)

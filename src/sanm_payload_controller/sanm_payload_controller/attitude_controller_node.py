@@ -41,8 +41,8 @@ class AttitudeControllerNode(LockstepControllerNode):
         self.ctrl.warm_up()     # JIT-compile before the graph starts stepping
         self.pub = RawPublisher(self, QuadrotorCommand, "command", self.qos)
         self.cmd = self.pub.codec.new(QuadrotorCommand(vehicle_id=vid))
-        subscribe(self, Odometry, "odom", lambda m: self.offer("state", self.step_of(m.header), m), self.qos)
-        subscribe(self, CableSetpoint, "cable_setpoint", lambda m: self.offer("setpoint", m.step, m), self.qos)
+        subscribe(self, Odometry, "odom", lambda m: self.offer("state", self.step_of(m.header), m), self.in_qos)
+        subscribe(self, CableSetpoint, "cable_setpoint", lambda m: self.offer("setpoint", m.step, m), self.in_qos)
 
     def input_time(self, inputs: dict) -> float:
         return cv.to_sec(inputs["state"].header.stamp)

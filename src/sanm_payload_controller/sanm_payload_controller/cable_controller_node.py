@@ -35,9 +35,9 @@ class CableControllerNode(LockstepControllerNode):
         self.one = Codec.of(CableSetpoint)
         self.msg = self.pub_all.codec.new(CableSetpoints(
             cables=[CableSetpoint(vehicle_id=i + 1) for i in range(self.n)]))
-        subscribe(self, SystemState, "/system_state", lambda m: self.offer("state", m.step, m), self.qos)
+        subscribe(self, SystemState, "/system_state", lambda m: self.offer("state", m.step, m), self.in_qos)
         subscribe(self, PayloadWrenchCommand, "/payload/wrench_command",
-                  lambda m: self.offer("wrench", m.step, m), self.qos)
+                  lambda m: self.offer("wrench", m.step, m), self.in_qos)
 
     def input_time(self, inputs: dict) -> float:
         return cv.to_sec(inputs["state"].header.stamp)

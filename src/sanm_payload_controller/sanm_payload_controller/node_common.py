@@ -35,6 +35,11 @@ class LockstepControllerNode(Node):
             raise ConfigError(f"sim.control_rate must be > 0, got {rate}")
         self.nominal_dt = 1.0 / rate
         self.qos = data_qos(int(require(sim, "qos_depth", "sim")))
+        # lockstep: one step in flight, every input is used. realtime: the plant does not
+        # wait, so inputs are taken latest-first (depth 1) instead of queueing a backlog
+        # that would make every command older than the last
+        self.realtime = str(sim.get("mode", "lockstep")) == "realtime"
+        self.in_qos = data_qos(1) if self.realtime else self.qos
         self.join = StepJoin(inputs, self._complete, self._publish_all)
         self.t_prev: float | None = None
         self.held = None          # last valid output

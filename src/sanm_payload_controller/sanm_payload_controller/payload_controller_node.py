@@ -57,10 +57,19 @@ class PayloadControllerNode(LockstepControllerNode):
         self.diag.r_x, self.diag.r_r = np.array(sp.r_x, dtype=float), np.array(sp.r_R, dtype=float)
         self.wrench = self.pub_wrench.codec.new()
         self.wrench.header.frame_id = "payload"
-        subscribe(self, SystemState, "/system_state", lambda m: self.offer("state", m.step, m), self.qos)
+        subscribe(self, SystemState, "/system_state", lambda m: self.offer("state", m.step, m), self.in_qos)
         # the cable errors of step k-1 complete step k
-        subscribe(self, CableSetpoints, "/cable_setpoints", lambda m: self.offer("cables", m.step + 1, m), self.qos)
-        self.offer("cables", 0, None)   # step 0 has no previous cable errors
+        if self.realtime:
+            # the plant does not wait for the chain: step k takes the latest cable errors
+            # there are (normally k-1, older when the chain lags) instead of joining on k-1
+            self.join.keys = ["state"]
+            self.latest_cables = None
+            subscribe(self, CableSetpoints, "/cable_setpoints", lambda m: setattr(self, "latest_cables", m),
+                      self.in_qos)
+        else:
+            subscribe(self, CableSetpoints, "/cable_setpoints", lambda m: self.offer("cables", m.step + 1, m),
+                      self.in_qos)
+            self.offer("cables", 0, None)   # step 0 has no previous cable errors
 
     def input_time(self, inputs: dict) -> float:
         return cv.to_sec(inputs["state"].header.stamp)
@@ -68,7 +77,7 @@ class PayloadControllerNode(LockstepControllerNode):
     def compute(self, step, t, dt, inputs):
         m = inputs["state"]
         s = cv.state_from_msg(m, quadrotors=False)
-        cab = inputs["cables"]
+        cab = self.latest_cables if self.realtime else inputs["cables"]
         errors = None
         if cab is not None:
             errors = (cv.arrs([c.e_q for c in cab.cables]), cv.arrs([c.e_omega for c in cab.cables]))
