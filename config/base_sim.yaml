@@ -22,6 +22,7 @@
       min_state_subscribers: 0   # [-] wait for this many /system_state subscribers before step 0
       wait_for_vehicles: false   # also wait for a subscriber on every /quad<i>/odom (the attitude controllers)
       odometry_decimation: 4     # [steps] /payload/odom every 4 steps (100 Hz); 0 = off (/quad<i>/odom: every step)
+      marker_decimation: 20      # [steps] /sanm/markers (Foxglove/RViz MarkerArray) every 20 steps (20 Hz); 0 = off
       status_decimation: 40      # [steps] /run_status every 40 steps (10 Hz) + on state change
       qos_depth: 1000            # [-] KEEP_LAST depth of data topics (recorder never falls off)
       linger: 0.5                # [s wall] keep publishing the final status before exiting

@@ -132,3 +132,38 @@ def test_realtime_mode_paced_by_wall_clock_with_latency_and_loss(ros_graph):
     from cable_sim.run_config import initial_condition
     f0 = initial_condition(p)[1]
     assert plant.held_f[2] == f0[2] != 7.0  # every command of vehicle 3 was lost: initial hold
+
+
+def test_markers_show_the_bodies_where_the_state_has_them(ros_graph):
+    """/sanm/markers (Foxglove/RViz): every sim.marker_decimation steps, the payload,
+    one cable line per vehicle from C_i to x_i, one sphere per quadrotor at x_i."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from cable_sim.plant_node import PlantNode
+    from sanm_msgs.msg import SystemState
+    from visualization_msgs.msg import Marker, MarkerArray
+    n = 3
+    p = plant_params(n, marker_decimation=5)
+    p["sim"]["duration"] = 0.05                    # 20 steps
+    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    ros_graph.add(FakeVehicles, n)
+    probe = ros_graph.add(Node, "marker_probe")
+    got, states = [], {}
+    probe.create_subscription(MarkerArray, "/sanm/markers", got.append, qos)
+    probe.create_subscription(SystemState, "/system_state", lambda m: states.setdefault(m.step, m), qos)
+    p["sim"]["min_state_subscribers"] = 2
+    plant = ros_graph.add(PlantNode, parameter_overrides=overrides(p))
+    assert ros_graph.spin_until(lambda: plant.done and len(got) >= 5, 20.0), (plant.message, len(got))
+    assert len(got) == 5                            # steps 0, 5, 10, 15, 20
+    for arr in got:
+        payload, cables, quads = arr.markers[0], arr.markers[1], arr.markers[2:]
+        assert payload.type == Marker.CYLINDER and cables.type == Marker.LINE_LIST and len(quads) == n
+        assert all(m.header.frame_id == "world" for m in arr.markers)
+        k = int(round((arr.markers[0].header.stamp.sec + 1e-9 * arr.markers[0].header.stamp.nanosec) * 400.0))
+        st = states[k]
+        for i, q in enumerate(quads):
+            want = st.quadrotors[i].position
+            assert (q.pose.position.x, q.pose.position.y, q.pose.position.z) == (want.x, want.y, want.z)
+            end = cables.points[2 * i + 1]
+            assert (end.x, end.y, end.z) == (want.x, want.y, want.z)
+        assert (payload.pose.position.x, payload.pose.position.z) == (st.payload_pose.position.x,
+                                                                      st.payload_pose.position.z)

@@ -4,7 +4,10 @@ Publishes every control period: ``/clock`` (it is the graph's clock),
 ``/system_state`` (sanm_msgs/SystemState), ``/disturbances`` (ground truth),
 ``/run_status``; ``/quad<i>/odom`` (nav_msgs/Odometry, each vehicle's own
 state feed, every step: the attitude controllers use it) and ``/payload/odom``
-(every ``sim.odometry_decimation`` steps, for standard tools). Subscribes ``/quad<i>/command`` (sanm_msgs/QuadrotorCommand), i = 1..n.
+(every ``sim.odometry_decimation`` steps, for standard tools) and ``/sanm/markers``
+(visualization_msgs/MarkerArray of payload, cables and quadrotors every
+``sim.marker_decimation`` steps, for Foxglove / RViz; cable_sim/markers.py).
+Subscribes ``/quad<i>/command`` (sanm_msgs/QuadrotorCommand), i = 1..n.
 
 Modes (``sim.mode``):
 * ``lockstep`` (default): publish the state of step k, wait for a command
@@ -35,6 +38,7 @@ from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
+from visualization_msgs.msg import MarkerArray
 
 from sanm_common import conversions as cv
 from sanm_common.errors import InputRejected
@@ -45,6 +49,7 @@ from sanm_msgs.msg import Disturbances as DisturbancesMsg
 from geometry_msgs.msg import Vector3
 from sanm_msgs.msg import QuadrotorCommand, RunStatus, SystemState
 
+from .markers import body_markers
 from .plant import Plant, PlantDiverged
 from .run_config import PlantRunConfig, initial_condition
 
@@ -73,6 +78,7 @@ class PlantNode(Node):
         self.pub_status = self.create_publisher(RunStatus, "/run_status", qos)
         self.pub_odom0 = RawPublisher(self, Odometry, "/payload/odom", qos)
         self.pub_odom = [RawPublisher(self, Odometry, f"/quad{i + 1}/odom", qos) for i in range(self.n)]
+        self.pub_markers = self.create_publisher(MarkerArray, "/sanm/markers", qos)
         # the per-step messages: built once, refilled every step
         self.m_clock = self.pub_clock.codec.new()
         self.m_state = self.pub_state.codec.new(cv.state_prototype(self.n))
@@ -135,6 +141,9 @@ class PlantNode(Node):
         self.pub_dist.publish(dm)
         self._publish_odometry(msg, st, payload=bool(
             self.cfg.odometry_decimation and self.k % self.cfg.odometry_decimation == 0))
+        if self.cfg.marker_decimation and self.k % self.cfg.marker_decimation == 0:
+            self.pub_markers.publish(body_markers(msg.header, st.x0, st.R0, self.plant.params.rho,
+                                                  out["quad_positions"], st.R))
         if self.k % self.cfg.status_decimation == 0:
             self._publish_status(RunStatus.STATE_RUNNING, out)
         self.t_sent = time.monotonic()

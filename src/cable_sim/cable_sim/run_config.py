@@ -6,6 +6,7 @@ config/base.yaml; every value lives in config/):
   control_rate [Hz], duration [s], mode (lockstep|realtime),
   lockstep_timeout [s wall], startup_timeout [s wall], resend_period [s wall], start_delay [s wall],
   min_state_subscribers [-], wait_for_vehicles (bool), odometry_decimation [steps, 0 = off],
+  marker_decimation [steps, 0 = off],
   status_decimation [steps], qos_depth [-], linger [s wall],
   realtime.latency (n) [s], realtime.loss (n) [-], realtime.seed.
 ``initial.mode``: ``on_reference`` (payload on the reference at t = 0,
@@ -56,6 +57,7 @@ class PlantRunConfig:
     min_state_subscribers: int
     wait_for_vehicles: bool
     odometry_decimation: int
+    marker_decimation: int
     status_decimation: int
     qos_depth: int
     linger: float
@@ -95,6 +97,7 @@ class PlantRunConfig:
             min_state_subscribers=_nonneg_int(sim, "min_state_subscribers", "sim"),
             wait_for_vehicles=bool(require(sim, "wait_for_vehicles", "sim")),
             odometry_decimation=_nonneg_int(sim, "odometry_decimation", "sim"),
+            marker_decimation=_nonneg_int(sim, "marker_decimation", "sim"),
             status_decimation=status_dec,
             qos_depth=max(1, _nonneg_int(sim, "qos_depth", "sim")),
             linger=float(sim.get("linger", 0.5)),

@@ -10,7 +10,7 @@ from __future__ import annotations
 def graph_topics(n: int) -> list[str]:
     """Every topic of an n-quadrotor run (plant, payload controller, cable
     controller, attitude controllers /quad<i>)."""
-    plant = ["/clock", "/system_state", "/disturbances", "/run_status", "/payload/odom"]
+    plant = ["/clock", "/system_state", "/disturbances", "/run_status", "/payload/odom", "/sanm/markers"]
     payload = ["/payload/wrench_command", "/sanm/diagnostics", "/payload/wrench"]
     cable = ["/cable_setpoints"]
     per_vehicle = []

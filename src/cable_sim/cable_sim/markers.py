@@ -1,0 +1,56 @@
+"""visualization_msgs/MarkerArray of the plant's bodies, for Foxglove's 3D panel
+and RViz (display frame ``world``; no tf needed: every marker is in ``world``).
+
+Markers (namespace ``sanm``, ids fixed so each update replaces the last):
+* id 0: the payload, a flat cylinder of diameter 2 max|rho_i| at x0, R0;
+* id 1: the n cables, one LINE_LIST from each attachment point
+  C_i = x0 + R0 rho_i to its quadrotor x_i = C_i - l_i q_i [m, world ENU];
+* ids 2..n+1: the quadrotors, spheres at x_i, oriented R_i.
+Sizes are for display only [m].
+"""
+from __future__ import annotations
+
+import numpy as np
+from geometry_msgs.msg import Point
+from visualization_msgs.msg import Marker, MarkerArray
+
+from sanm_common import conversions as cv
+
+PAYLOAD_THICKNESS = 0.05     # [m] display
+QUAD_DIAMETER = 0.3          # [m] display
+CABLE_WIDTH = 0.02           # [m] display
+_COLOURS = {"payload": (0.2, 0.4, 0.9, 1.0), "cable": (0.1, 0.1, 0.1, 1.0), "quad": (0.9, 0.3, 0.1, 1.0)}
+
+
+def _marker(kind: int, mid: int, header, colour) -> Marker:
+    m = Marker(ns="sanm", id=mid, type=kind, action=Marker.ADD)
+    m.header = header
+    m.color.r, m.color.g, m.color.b, m.color.a = colour
+    m.pose.orientation.w = 1.0
+    return m
+
+
+def body_markers(header, x0, R0, rho, xq, R) -> MarkerArray:
+    """Markers for one state: ``x0`` (3,) [m], ``R0`` (3,3) body->world, ``rho``
+    (n,3) [m, payload body], ``xq`` (n,3) [m], ``R`` (n,3,3)."""
+    x0, R0 = np.asarray(x0, dtype=float), np.asarray(R0, dtype=float)
+    rho, xq = np.asarray(rho, dtype=float), np.asarray(xq, dtype=float)
+    out = MarkerArray()
+    p = _marker(Marker.CYLINDER, 0, header, _COLOURS["payload"])
+    p.pose = cv.pose(x0, R0)
+    d = 2.0 * float(np.max(np.linalg.norm(rho, axis=1)))
+    p.scale.x, p.scale.y, p.scale.z = d, d, PAYLOAD_THICKNESS
+    out.markers.append(p)
+    c = _marker(Marker.LINE_LIST, 1, header, _COLOURS["cable"])
+    c.scale.x = CABLE_WIDTH
+    for a, b in zip(x0 + rho @ R0.T, xq):
+        c.points += [Point(x=float(a[0]), y=float(a[1]), z=float(a[2])),
+                     Point(x=float(b[0]), y=float(b[1]), z=float(b[2]))]
+    out.markers.append(c)
+    for i in range(len(xq)):
+        q = _marker(Marker.SPHERE, 2 + i, header, _COLOURS["quad"])
+        q.pose = cv.pose(xq[i], R[i])
+        q.scale.x = q.scale.y = QUAD_DIAMETER
+        q.scale.z = QUAD_DIAMETER / 3.0
+        out.markers.append(q)
+    return out
