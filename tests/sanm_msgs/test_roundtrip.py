@@ -152,3 +152,24 @@ def test_wire_publisher_and_raw_subscription_talk_to_rclpy(ros_graph):
     assert ros_graph.spin_until(send, 10.0)
     assert got_rclpy[0] == sent
     assert got_raw[0].step == sent.step and got_raw[0].cables[0].q.x == sent.cables[0].q.x
+
+
+def test_raw_subscription_drops_undecodable_bytes_and_keeps_going(ros_graph):
+    """Garbage published as raw bytes on a typed topic (DDS does not check the
+    payload) is logged and dropped; the next valid message is delivered."""
+    from rclpy.node import Node
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rclpy.serialization import serialize_message
+    from sanm_common.wire import subscribe
+
+    qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    cls = msg_class("SystemState")
+    a, b = ros_graph.add(Node, "garbage_pub"), ros_graph.add(Node, "garbage_sub")
+    pub = a.create_publisher(cls, "/wire/garbage", qos)
+    got = []
+    subscribe(b, cls, "/wire/garbage", got.append, qos)
+    assert ros_graph.spin_until(lambda: pub.get_subscription_count() == 1, 10.0)
+    pub.publish(b"\x00\x01\x00\x00" + b"\xff" * 7)            # a CDR header, then nonsense
+    pub.publish(serialize_message(cls(step=42)))
+    assert ros_graph.spin_until(lambda: bool(got), 10.0)
+    assert [m.step for m in got] == [42]

@@ -92,8 +92,24 @@ class RawPublisher:
 
 
 def subscribe(node, cls, topic: str, callback: Callable[[Any], None], qos):
-    """A raw subscription whose ``callback`` gets the decoded rosbags message."""
+    """A raw subscription whose ``callback`` gets the decoded rosbags message.
+
+    Bytes that do not decode (a publisher sending raw bytes of another layout:
+    DDS matches on the type name, it does not check the payload) are dropped
+    with one logged line, never raised out of the executor."""
+    from rosbags.serde import SerdeError
+
     codec = Codec.of(cls)
     codec.new()              # generate the decoder now, not on the first (timed) message
     decode = codec.decode
-    return node.create_subscription(cls, topic, lambda raw: callback(decode(raw)), qos, raw=True)
+
+    def on_raw(raw: bytes) -> None:
+        try:
+            msg = decode(raw)
+        except (SerdeError, ValueError, IndexError) as exc:
+            node.get_logger().warning(f"dropped an undecodable {codec.name} on {topic} "
+                                      f"({len(raw)} bytes): {exc}")
+            return
+        callback(msg)
+
+    return node.create_subscription(cls, topic, on_raw, qos, raw=True)
