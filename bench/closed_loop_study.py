@@ -26,7 +26,6 @@ import argparse
 import math
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
@@ -314,7 +313,6 @@ def section_runs(duration: float = 30.0):
             ("SANM", "P1", True), ("SANM", "S", True)]
     for g in GROUPS:
         for ctl, cfg, sanm in rows:
-            t = time.time()
             r = run_summary(params(g, CONFIGS[cfg], sanm=sanm), duration, t_from=5.0)
             print(f"| {g[-1].upper()} | {ctl} {cfg} | {fmt_run(r)} |", flush=True)
 

@@ -74,7 +74,7 @@ class RigidCablePlant:
 
     # state: dict x0 v0 R0 W0 q w R W
     def deriv(self, t, s, f, M):
-        n, g = self.n, self.g
+        g = self.g
         R0, W0, q, w = s["R0"], s["W0"], s["q"], s["w"]
         e3 = np.array([0.0, 0.0, 1.0])
         F = f[:, None] * s["R"][:, :, 2] - (self.m * g)[:, None] * e3       # thrust + weight
