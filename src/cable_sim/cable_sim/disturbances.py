@@ -46,7 +46,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from sanm_common.config import require
+from sanm_common.config import check_known, require
 from sanm_common.errors import ConfigError
 
 DEFAULT_NOISE_SINES = 64   # enough sinusoids for a noise-like, near-Gaussian signal
@@ -116,9 +116,7 @@ def _integer(spec: Mapping, key: str, where: str) -> int:
 
 
 def _check_keys(spec: Mapping, allowed: set[str], where: str) -> None:
-    extra = sorted(set(spec) - allowed - {"type"})
-    if extra:
-        raise ConfigError(f"unknown parameter {where}.{extra[0]}")
+    check_known(spec, set(allowed) | {"type"}, where)
 
 
 # -- signal builders (each returns times (K,) -> (K,3)) ----------------------
@@ -261,10 +259,7 @@ class DisturbanceModel:
         d = {} if d is None else d
         if not isinstance(d, Mapping):
             raise ConfigError(f"parameter section '{where}' must be a mapping")
-        unknown = sorted(set(d) - set(CHANNELS))
-        if unknown:
-            raise ConfigError(f"unknown parameter {where}.{unknown[0]} "
-                              f"(channels: {', '.join(CHANNELS)})")
+        check_known(d, CHANNELS, where, hint=f"(channels: {', '.join(CHANNELS)})")
         sig: dict[str, list] = {}
         for ch, spec in d.items():
             w = f"{where}.{ch}"

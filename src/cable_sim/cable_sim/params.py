@@ -26,7 +26,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from sanm_common.config import require, readonly
+from sanm_common.config import check_known, readonly, require
 from sanm_common.errors import ConfigError
 
 INTEGRATORS = ("ode3", "rk4")
@@ -159,10 +159,7 @@ class PlantParams:
         """Parameters from the nested ``plant`` section of a scenario."""
         if not isinstance(d, Mapping):
             raise ConfigError(f"parameter section '{_WHERE}' must be a mapping")
-        known = {"n", "g", "m0", "J0", "rho", "l", "m", "J", "physics_dt", "integrator"}
-        unknown = sorted(set(d) - known)
-        if unknown:
-            raise ConfigError(f"unknown parameter {_WHERE}.{unknown[0]}")
+        check_known(d, ("n", "g", "m0", "J0", "rho", "l", "m", "J", "physics_dt", "integrator"), _WHERE)
         n = require(d, "n", _WHERE)
         if isinstance(n, float) and n.is_integer():
             n = int(n)

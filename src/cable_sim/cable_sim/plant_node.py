@@ -102,6 +102,7 @@ class PlantNode(Node):
         self.t_progress = time.monotonic()
         self.t_sent = 0.0
         self.started = False
+        self._ready_at: float | None = None     # [s wall] when the graph was first complete
         self.rng = np.random.default_rng(self.cfg.rt_seed)
         self.delayed: deque = deque()
         # realtime: step of each vehicle's held command, and per step the age of the oldest
@@ -254,15 +255,20 @@ class PlantNode(Node):
             return False
         return not self.cfg.wait_for_vehicles or all(p.get_subscription_count() >= 1 for p in self.pub_odom)
 
+    def _settled(self, now: float) -> bool:
+        """``sim.start_delay`` s [wall] have passed since the graph was first complete
+        (both modes: late DDS matches settle before step 0 is published)."""
+        if self._ready_at is None:
+            self._ready_at = now
+        return now - self._ready_at >= self.cfg.start_delay
+
     def _lockstep_watchdog(self) -> None:
         if self.done:
             return
         now = time.monotonic()
         if not self.started:
             if self._ready_to_start():
-                if self.cfg.start_delay > 0 and not hasattr(self, "_ready_at"):
-                    self._ready_at = now
-                if now - getattr(self, "_ready_at", now) >= self.cfg.start_delay:
+                if self._settled(now):
                     self._begin()
             elif now - self.t_progress > self.cfg.startup_timeout:
                 missing = [f"/quad{i + 1}/odom" for i, p in enumerate(self.pub_odom)
@@ -283,13 +289,8 @@ class PlantNode(Node):
         if self.done:
             return
         if not self.started:
-            now = time.monotonic()
-            if self._ready_to_start():
-                # settle like lockstep does: the wall clock will not wait for late matches
-                if not hasattr(self, "_ready_at"):
-                    self._ready_at = now
-                if now - self._ready_at >= self.cfg.start_delay:
-                    self._begin()
+            if self._ready_to_start() and self._settled(time.monotonic()):
+                self._begin()
             return
         now = time.monotonic()
         while self.delayed and self.delayed[0][0] <= now:

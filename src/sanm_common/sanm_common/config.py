@@ -122,12 +122,13 @@ class Tracked(Mapping):
         check_known(self._d, self._read, where)
 
 
-def check_known(d: Mapping, known, where: str) -> None:
-    """ConfigError naming the first key of ``d`` not in ``known``."""
+def check_known(d: Mapping, known, where: str, hint: str = "") -> None:
+    """ConfigError naming the first key of ``d`` not in ``known`` (``hint``: appended)."""
     unknown = sorted(set(d) - set(known))
     if unknown:
         raise ConfigError(f"unknown parameter {where}.{unknown[0]}"
-                          + (f" (and {len(unknown) - 1} more)" if len(unknown) > 1 else ""))
+                          + (f" (and {len(unknown) - 1} more)" if len(unknown) > 1 else "")
+                          + (f" {hint}" if hint else ""))
 
 
 def readonly(a) -> np.ndarray:
