@@ -18,6 +18,7 @@ setup(
     license="Apache-2.0",
     entry_points={"console_scripts": [
         "recorder = sanm_bringup.recorder_node:main",
+        "container = sanm_bringup.container:main",
         "smoke = sanm_bringup.smoke:main",
         "bag = sanm_bringup.bag_cli:main",
         "run = sanm_bringup.run:main",

@@ -49,6 +49,8 @@ import numpy as np
 from sanm_common.config import check_known, require
 from sanm_common.errors import ConfigError
 
+from ._jit import njit
+
 DEFAULT_NOISE_SINES = 64   # enough sinusoids for a noise-like, near-Gaussian signal
 
 CHANNELS = ("payload_force", "payload_moment", "quad_force", "quad_moment", "phi_x", "phi_r")
@@ -134,34 +136,76 @@ def _sinusoid(amp, freq, phase, offset, t0) -> Signal:
     return lambda t: (t >= t0)[:, None] * (offset + amp * np.sin(np.outer(t - t0, w) + phase))
 
 
-def _noise(std: np.ndarray, bandwidth: float, seed: int, n_sines: int) -> Signal:
-    rng = np.random.default_rng(seed)
-    freq = rng.uniform(0.0, bandwidth, size=(3, n_sines))       # [Hz]
-    phase = rng.uniform(0.0, 2.0 * np.pi, size=(3, n_sines))    # [rad]
-    amp = std[:, None] * np.sqrt(2.0 / n_sines) * np.ones((3, n_sines))
-    w = 2.0 * np.pi * freq
+class _Noise:
+    """Seeded band-limited noise (module docstring): sum over k of
+    amp_k sin(w_k t + phase_k) per axis. Called with times (K,) it
+    evaluates exactly those times; :meth:`block` evaluates a uniform grid of
+    control periods at once (the plant's :class:`Schedule`)."""
 
-    # The plant asks for the same stage offsets t - t[0] every control period:
-    # sin(w t0 + phase + w d) = sin(w t0 + phase) cos(w d) + cos(w t0 + phase) sin(w d),
-    # with cos(w d), sin(w d) cached per offset set, costs 2 * 3 * n_sines sines per
-    # call instead of len(t) * 3 * n_sines (same values to rounding).
-    cache: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+    def __init__(self, std: np.ndarray, bandwidth: float, seed: int, n_sines: int) -> None:
+        rng = np.random.default_rng(seed)
+        freq = rng.uniform(0.0, bandwidth, size=(3, n_sines))       # [Hz]
+        self.phase = rng.uniform(0.0, 2.0 * np.pi, size=(3, n_sines))    # [rad]
+        self.amp = std[:, None] * np.sqrt(2.0 / n_sines) * np.ones((3, n_sines))
+        self.w = 2.0 * np.pi * freq                                  # [rad/s]
+        # The plant asks for the same stage offsets t - t[0] every control period:
+        # sin(w t0 + phase + w d) = sin(w t0 + phase) cos(w d) + cos(w t0 + phase) sin(w d),
+        # with cos(w d), sin(w d) cached per offset set, costs 2 * 3 * n_sines sines per
+        # call instead of len(t) * 3 * n_sines (same values to rounding).
+        self._cache: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
 
-    def sig(t: np.ndarray) -> np.ndarray:
+    def __call__(self, t: np.ndarray) -> np.ndarray:
         t = np.asarray(t, dtype=float)
         t0 = t[0]
         d = t - t0
         key = d.tobytes()
-        cs = cache.get(key)
+        cs = self._cache.get(key)
         if cs is None:
-            if len(cache) > 8:
-                cache.clear()
-            wd = d[:, None, None] * w[None]
-            cs = cache[key] = (np.cos(wd), np.sin(wd))
-        a = w * t0 + phase
-        return (np.einsum("ak,tak->ta", amp * np.sin(a), cs[0])
-                + np.einsum("ak,tak->ta", amp * np.cos(a), cs[1]))
-    return sig
+            if len(self._cache) > 8:
+                self._cache.clear()
+            wd = d[:, None, None] * self.w[None]
+            cs = self._cache[key] = (np.cos(wd), np.sin(wd))
+        a = self.w * t0 + self.phase
+        return (np.einsum("ak,tak->ta", self.amp * np.sin(a), cs[0])
+                + np.einsum("ak,tak->ta", self.amp * np.cos(a), cs[1]))
+
+    def block(self, t_base: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+        """Values (B*S, 3) at t_base[b] + offsets[s], row b*S + s, for an evenly
+        spaced t_base (B,): the same angle addition as :meth:`__call__`, with
+        sin/cos(w t_b + phase) advanced from b to b+1 by one rotation instead of
+        new sines (re-anchored exactly every :data:`_ANCHOR` periods, so the
+        rounding drift stays below ~1e-14 relative)."""
+        wd = offsets[:, None, None] * self.w[None]
+        out = np.zeros((t_base.size, offsets.size, 3))
+        _noise_block(np.ascontiguousarray(t_base, dtype=float), self.w, self.phase, self.amp,
+                     np.cos(wd), np.sin(wd), _ANCHOR, out)
+        return out.reshape(-1, 3)
+
+
+_ANCHOR = 64     # [control periods] exact sines at every 64th period of a noise block
+
+
+@njit(cache=True)
+def _noise_block(t_base, w, phase, amp, cos_wd, sin_wd, anchor, out):
+    """out[b, s, a] += sum_k amp[a,k] (sin(A) cos(w d_s) + cos(A) sin(w d_s)),
+    A = w[a,k] t_base[b] + phase[a,k] (see :meth:`_Noise.block`)."""
+    B = t_base.shape[0]
+    S = cos_wd.shape[0]
+    P = (t_base[B - 1] - t_base[0]) / (B - 1) if B > 1 else 0.0
+    for a in range(3):
+        for k in range(w.shape[1]):
+            wk = w[a, k]
+            cr, sr = np.cos(wk * P), np.sin(wk * P)
+            sa = ca = 0.0
+            for b in range(B):
+                if b % anchor == 0:
+                    A = wk * t_base[b] + phase[a, k]
+                    sa, ca = np.sin(A), np.cos(A)
+                elif b > 0:
+                    sa, ca = sa * cr + ca * sr, ca * cr - sa * sr
+                ps, pc = amp[a, k] * sa, amp[a, k] * ca
+                for s in range(S):
+                    out[b, s, a] += ps * cos_wd[s, a, k] + pc * sin_wd[s, a, k]
 
 
 def _group_b(t: np.ndarray) -> np.ndarray:
@@ -225,7 +269,7 @@ def _build(spec: Any, where: str, channel: str, vehicle: int) -> list[Signal]:
         if (isinstance(n_sines, bool) or not isinstance(n_sines, (int, np.integer))
                 or n_sines < 1):
             raise ConfigError(f"{where}.n_sines must be an integer >= 1, got {n_sines!r}")
-        return [_noise(std, bw, _integer(spec, "seed", where) + vehicle, int(n_sines))]
+        return [_Noise(std, bw, _integer(spec, "seed", where) + vehicle, int(n_sines))]
     if kind == "paper_group_b":
         _check_keys(spec, set(), where)
         return [_group_b]
@@ -298,8 +342,92 @@ class DisturbanceModel:
                 out.append(self._sum(sigs, t) if sigs else z3)
         return tuple(out)
 
+    def block_tables(self, t_base: np.ndarray, offsets: np.ndarray) -> tuple[np.ndarray, ...]:
+        """:meth:`tables` at the times t_base[b] + offsets[s] (row b*S + s) of
+        B control periods at once; t_base (B,) evenly spaced [s], offsets (S,) [s].
+        Signals with a block form (noise) use it; the others are evaluated at
+        the same flattened times as :meth:`tables` would be."""
+        t_base = np.asarray(t_base, dtype=float).reshape(-1)
+        offsets = np.asarray(offsets, dtype=float).reshape(-1)
+        t = (t_base[:, None] + offsets[None, :]).reshape(-1)
+        out = []
+        for ch in CHANNELS:
+            sigs = self._sig[ch]
+            per = sigs if ch in _PER_VEHICLE else [sigs]
+            arr = np.zeros((t.size, len(per), 3))
+            for i, si in enumerate(per):
+                for sg in si:
+                    arr[:, i, :] += sg.block(t_base, offsets) if hasattr(sg, "block") else sg(t)
+            out.append(arr if ch in _PER_VEHICLE else arr[:, 0, :])
+        return tuple(np.ascontiguousarray(a) for a in out)
+
     def evaluate(self, t: float) -> Disturbances:
         """All disturbances at time t [s]."""
         Dx0, DR0, Dxi, DRi, px, pr = self.tables(np.array([float(t)]))
         return Disturbances(Dx0[0].copy(), DR0[0].copy(), Dxi[0].copy(), DRi[0].copy(),
                             px[0].copy(), pr[0].copy())
+
+
+class DisturbanceSchedule:
+    """The disturbance tables of a plant's control grid, computed a block of
+    control periods at a time (per-step Python was the plant's largest cost
+    with Groups B-F's noise: ~240 us a period against ~10 us now).
+
+    The grid is the plant's own: t_0 = ``t0``, t_{k+1} = t_k + ``nsub`` * ``h``
+    (the same float additions as :meth:`cable_sim.plant.Plant.step`, so the
+    times are the plant's to the bit); period k has ``nsub`` physics steps of
+    ``len(nodes)`` stages at t_k + (j + c) h, as :func:`cable_sim.integrators.stage_times`.
+    ``tables(k)`` gives views of rows k*R .. (k+1)*R - 1 (R = nsub * stages);
+    ``now(k)`` the single row at t_k. Values equal :meth:`DisturbanceModel.tables`
+    to rounding (1e-14 relative for noise, bit-identical for the others)."""
+
+    def __init__(self, model: DisturbanceModel, t0: float, h: float, nsub: int,
+                 nodes: np.ndarray, block: int = 400) -> None:
+        self.model, self.h, self.nsub, self.block = model, float(h), int(nsub), int(block)
+        self.t0 = float(t0)
+        self.offsets = ((np.arange(self.nsub)[:, None] + np.asarray(nodes)[None, :]) * self.h).reshape(-1)
+        self.rows = self.offsets.size
+        self._first = -10 ** 12      # index of the first period of the cached block (none yet)
+        self._tabs: tuple[np.ndarray, ...] = ()
+        self._times = np.empty(0)
+        self._t_next = self.t0       # accumulated grid time after the cached block
+        self._k_next = 0
+
+    def time(self, k: int) -> float:
+        """t_k [s] of the grid (only for k inside the cached block or the next one)."""
+        self._ensure(k)
+        return float(self._times[k - self._first])
+
+    def _ensure(self, k: int) -> None:
+        if 0 <= k - self._first < self.block:
+            return
+        if k != self._k_next:        # restart the accumulation from t0 (a jump, rare)
+            self._t_next, self._k_next = self.t0, 0
+            step = self.nsub * self.h
+            while self._k_next < k:
+                self._t_next = self._t_next + step
+                self._k_next += 1
+        times = np.empty(self.block + 1)
+        t, step = self._t_next, self.nsub * self.h
+        for b in range(self.block + 1):
+            times[b] = t
+            t = t + step             # the plant's accumulation, float for float
+        # one period more than the block: now(k) of the block's last period + 1
+        self._tabs = self.model.block_tables(times, self.offsets)
+        self._times, self._first = times, k
+        self._t_next, self._k_next = float(times[self.block]), k + self.block
+
+    def tables(self, k: int) -> tuple[np.ndarray, ...]:
+        """Rows of control period k (see :meth:`DisturbanceModel.tables`)."""
+        self._ensure(k)
+        a = (k - self._first) * self.rows
+        return tuple(x[a:a + self.rows] for x in self._tabs)
+
+    def now(self, k: int) -> tuple[np.ndarray, ...]:
+        """The row at t_k (stage 0 of period k); k may be one past the cached block."""
+        if k - self._first == self.block:
+            a = self.block * self.rows
+            return tuple(x[a] for x in self._tabs)
+        self._ensure(k)
+        a = (k - self._first) * self.rows
+        return tuple(x[a] for x in self._tabs)

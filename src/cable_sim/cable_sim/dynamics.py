@@ -96,13 +96,7 @@ import numpy as np
 from .params import PlantParams
 from .state import PlantState, state_size
 
-try:  # numba is a pinned requirement; the fallback only keeps the code importable
-    from numba import njit
-except ImportError:  # pragma: no cover
-    def njit(*args, **kwargs):
-        if args and callable(args[0]):
-            return args[0]
-        return lambda fn: fn
+from ._jit import njit
 
 
 @njit(cache=True)

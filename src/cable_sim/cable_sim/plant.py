@@ -19,10 +19,10 @@ import numpy as np
 from sanm_common.config import section
 from sanm_common.errors import ConfigError, InputRejected
 
-from .disturbances import Disturbances, DisturbanceModel
-from .dynamics import accelerations, quad_kinematics
+from .disturbances import Disturbances, DisturbanceModel, DisturbanceSchedule
+from .dynamics import eval_kernel, quad_kinematics_kernel
 from .initial import state_on_reference
-from .integrators import integrate, stage_times, zero_tables, TABLEAUS
+from .integrators import integrate_kernel, stage_times, zero_tables, TABLEAUS
 from .params import PlantParams
 from .state import PlantState
 
@@ -52,9 +52,19 @@ class Plant:
             raise ConfigError(f"control_period: {exc}") from None
         n = params.n
         self._tab = TABLEAUS[params.integrator]
+        self._nsub = self._substeps(self.control_period)
         self._zero_tabs: dict[int, tuple] = {}
         self._f = np.zeros(n)
         self._M = np.zeros((n, 3))
+        # the kernels' constant arguments and output buffers, once
+        self._kparams = (params.g, params.m0, params.J0, params.rho, params.l, params.m, params.J,
+                         params.J_inv)
+        self._dy = np.empty(18 + 18 * n)
+        self._T = np.empty(n)
+        self._acc = np.empty(6)
+        self._xdd = np.empty((n, 3))
+        self._xq = np.empty((n, 3))
+        self._vq = np.empty((n, 3))
         if state is None:   # payload at rest at the origin, cables as planned
             z = np.zeros(3)
             state = state_on_reference(params, z, z, z, np.eye(3), z, z)
@@ -75,9 +85,13 @@ class Plant:
         st = state.copy().validate(self.params.n).reproject()
         self._y = st.pack()
         self.t = float(t)
+        self.k = 0                   # control periods since reset (the schedule's index)
         self._tmin_step = np.inf
         self._tmin_run = np.inf
         self._slack_ever = False
+        self._schedule = None if self.disturbances.is_zero else DisturbanceSchedule(
+            self.disturbances, self.t, self.params.physics_dt, self._nsub, self._tab[2])
+        self._on_grid = True         # t is t_k of the schedule's grid
 
     @property
     def state(self) -> PlantState:
@@ -117,12 +131,14 @@ class Plant:
             raise InputRejected("command contains NaN or inf")
         return f, M
 
-    def _tables(self, t: float, nsub: int) -> tuple[np.ndarray, ...]:
+    def _tables(self, t: float, nsub: int, on_grid: bool) -> tuple[np.ndarray, ...]:
         rows = nsub * self._tab[1].size
         if self.disturbances.is_zero:
             if rows not in self._zero_tabs:
                 self._zero_tabs[rows] = zero_tables(rows, self.params.n)
             return self._zero_tabs[rows]
+        if on_grid:
+            return self._schedule.tables(self.k)
         return self.disturbances.tables(
             stage_times(t, self.params.physics_dt, nsub, self.params.integrator))
 
@@ -133,15 +149,22 @@ class Plant:
         Raises InputRejected for a bad command or period (plant untouched),
         PlantDiverged if the result is not finite (plant untouched)."""
         f, M = self._check_command(f, M)
-        nsub = self._substeps(self.control_period if period is None else period)
+        nsub = self._nsub if period is None else self._substeps(period)
+        t = float(t)
+        # on the control grid (the normal case) the disturbances come from the schedule
+        on_grid = self._on_grid and nsub == self._nsub and t == self.t
         y = self._y.copy()
-        tmin = integrate(y, self.params.physics_dt, nsub, f, M, self._tables(float(t), nsub),
-                         self.params)
+        A, b, _ = self._tab
+        tmin = integrate_kernel(y, self.params.physics_dt, nsub, A, b, f, M,
+                                *self._tables(t, nsub, on_grid), *self._kparams)
         if not np.isfinite(y).all():
             raise PlantDiverged(f"plant state became non-finite in the step from t = {t} s")
         self._y = y
         self._f, self._M = f, M
-        self.t = float(t) + nsub * self.params.physics_dt
+        self.t = t + nsub * self.params.physics_dt
+        if on_grid:
+            self.k += 1
+        self._on_grid = on_grid
         self._tmin_step = tmin
         self._tmin_run = min(self._tmin_run, tmin)
         self._slack_ever = self._slack_ever or tmin < 0.0
@@ -153,9 +176,17 @@ class Plant:
         self._f, self._M = self._check_command(f, M)
 
     # -- outputs -------------------------------------------------------------
+    def _dist_now(self) -> tuple[np.ndarray, ...]:
+        """(Dx0, DR0, Dxi, DRi, phi_x, phi_R) at the current time (views: read only)."""
+        if self.disturbances.is_zero:
+            return tuple(a[0] for a in self._tables(self.t, 1, False))
+        if self._on_grid:
+            return self._schedule.now(self.k)
+        return tuple(a[0] for a in self.disturbances.tables(np.array([self.t])))
+
     def disturbance_now(self) -> Disturbances:
         """Ground-truth disturbances at the current time."""
-        return self.disturbances.evaluate(self.t)
+        return Disturbances(*(a.copy() for a in self._dist_now()))
 
     def outputs(self) -> dict:
         """What a node publishes, at the current state and time, with the
@@ -168,20 +199,23 @@ class Plant:
         ``quad_positions``, ``quad_velocities`` (n,3) [m, m/s, inertial];
         ``x0_ddot`` [m/s^2, inertial]; ``W0_dot`` [rad/s^2, payload body];
         ``x_ddot`` (n,3) [m/s^2, inertial]; ``disturbances`` (Disturbances);
-        ``command`` (f, M) held."""
+        ``command`` (f, M) held. Arrays are fresh copies."""
         dist = self.disturbance_now()
-        acc = accelerations(self._y, self._f, self._M, dist, self.params)
-        T = acc["tensions"]
+        eval_kernel(self._y, self._f, self._M, dist.payload_force, dist.payload_moment,
+                    dist.quad_force, dist.quad_moment, dist.phi_x, dist.phi_r, *self._kparams,
+                    self._dy, self._T, self._acc, self._xdd)
+        quad_kinematics_kernel(self._y, self.params.rho, self.params.l, self._xq, self._vq)
+        T = self._T.copy()
         tmin_now = float(np.min(T))
         tmin_step = min(self._tmin_step, tmin_now)
         self._tmin_run = min(self._tmin_run, tmin_now)
         self._slack_ever = self._slack_ever or tmin_now < 0.0
-        xq, vq = quad_kinematics(self._y, self.params)
         return {
             "t": self.t, "tensions": T, "min_tension": tmin_now,
             "min_tension_step": tmin_step, "min_tension_run": self._tmin_run,
             "slack": bool(tmin_step < 0.0), "slack_ever": bool(self._slack_ever),
-            "quad_positions": xq, "quad_velocities": vq,
-            "x0_ddot": acc["x0_ddot"], "W0_dot": acc["W0_dot"], "x_ddot": acc["x_ddot"],
+            "quad_positions": self._xq.copy(), "quad_velocities": self._vq.copy(),
+            "x0_ddot": self._acc[:3].copy(), "W0_dot": self._acc[3:].copy(),
+            "x_ddot": self._xdd.copy(),
             "disturbances": dist, "command": (self._f.copy(), self._M.copy()),
         }

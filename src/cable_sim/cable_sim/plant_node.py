@@ -308,19 +308,22 @@ class PlantNode(Node):
             self.get_logger().info(message)
         self._publish_status(RunStatus.STATE_FAILED if failed else RunStatus.STATE_DONE)
 
+    # -- end of the process (sanm_common.ros_spin) ---------------------------
+    def finished(self) -> bool:
+        """Done, and ``sim.linger`` s passed so the final status reached the recorder."""
+        if not self.done:
+            return False
+        if self.t_done is None:
+            self.t_done = time.monotonic()
+        return time.monotonic() - self.t_done >= self.cfg.linger
 
-def _lingered(node: PlantNode) -> bool:
-    """Done, and ``sim.linger`` s passed so the final status reached the recorder."""
-    if not node.done:
-        return False
-    if node.t_done is None:
-        node.t_done = time.monotonic()
-    return time.monotonic() - node.t_done >= node.cfg.linger
+    def close(self) -> int:
+        """Exit code: 0 when the run completed."""
+        return 1 if self.failed or not self.done else 0
 
 
 def main(args=None) -> int:
-    return run(PlantNode, "cable_sim", stop=_lingered,
-               finish=lambda node: 1 if node.failed or not node.done else 0)
+    return run(PlantNode, "cable_sim")
 
 
 if __name__ == "__main__":

@@ -18,7 +18,8 @@ from pathlib import Path
 from sanm_common.errors import ConfigError
 
 from .bagio import BagError
-from .run import run_scenario
+from .layouts import LAYOUTS
+from .run import DEFAULT_LAYOUT, run_scenario
 from .scenarios import DEFAULT_OVERLAYS, GROUPS, available
 
 
@@ -39,6 +40,9 @@ def main(argv=None) -> int:
                     help="config/overlays/<name>.yaml layered last (default: stable)")
     ap.add_argument("--duration", type=float, default=None,
                     help="[s] override every scenario's sim.duration (a quick look; default: the scenario's)")
+    ap.add_argument("--layout", choices=LAYOUTS, default=DEFAULT_LAYOUT,
+                    help=f"process layout of every run (default {DEFAULT_LAYOUT}, the fastest here; "
+                         "see sanm_bringup.layouts)")
     a = ap.parse_args(argv)
     unknown = [g for g in a.groups if g not in available()]
     if unknown:
@@ -81,7 +85,7 @@ def main(argv=None) -> int:
         try:
             res = run_scenario(g, c, a.bags / f"{g}_{c}", a.bags / "logs" / f"{g}_{c}", progress=progress,
                                extra=None if a.duration is None else {"sim.duration": a.duration},
-                               overlays=a.overlay)
+                               overlays=a.overlay, layout=a.layout)
         finally:
             with lock:
                 live.pop(run, None)
@@ -104,8 +108,9 @@ def main(argv=None) -> int:
         print(f"sanm-demo: {exc}", file=sys.stderr)
         return 1
     wall = time.monotonic() - t0
-    (a.out / "demo_wall_time.txt").write_text(f"demo_wall_s: {wall:.1f} s for {len(runs)} runs, {a.jobs} at once\n")
-    print(f"\n{len(runs)} runs in {_fmt_s(wall)} (wall {wall:.1f} s, {a.jobs} at once); "
+    (a.out / "demo_wall_time.txt").write_text(
+        f"demo_wall_s: {wall:.1f} s for {len(runs)} runs, {a.jobs} at once, layout {a.layout}\n")
+    print(f"\n{len(runs)} runs in {_fmt_s(wall)} (wall {wall:.1f} s, {a.jobs} at once, layout {a.layout}); "
           f"{sum(results[r].ok for r in runs)} completed")
     print(f"report: {a.out / 'summary.md'} (+ summary.csv, {len(list(a.out.glob('*.png')))} figures); "
           f"bags: {a.bags}/")

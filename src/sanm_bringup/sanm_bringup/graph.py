@@ -63,15 +63,11 @@ class InProcessGraph:
         return self
 
     def _spin(self) -> None:
-        from rclpy.executors import ExternalShutdownException
-        while not self._stop.is_set() and self.context.ok():
-            try:
-                self.executor.spin_once(timeout_sec=0.05)
-            except ExternalShutdownException:
-                return
-            except Exception as exc:  # keep it for the test to see, stop spinning
-                self.errors.append(exc)
-                return
+        from sanm_common.ros_spin import drive
+        try:
+            drive(self.executor, self._stop.is_set, period=0.02, ok=self.context.ok)
+        except Exception as exc:  # keep it for the test to see, stop spinning
+            self.errors.append(exc)
 
     def spin_until(self, predicate: Callable[[], bool], timeout: float = 10.0) -> bool:
         """Wait (spinning in the background) until ``predicate()`` or timeout."""
@@ -87,15 +83,15 @@ class InProcessGraph:
 
     def spin_here_until(self, predicate: Callable[[], bool], timeout: float = 10.0) -> bool:
         """Spin in the calling thread (no background thread: fastest) until
-        ``predicate()`` or timeout."""
+        ``predicate()`` or timeout; the project's drive loop
+        (:func:`sanm_common.ros_spin.drive`), the predicate checked every 20 ms."""
+        from sanm_common.ros_spin import drive
         if self._thread is not None:
             raise RuntimeError("already spinning in the background; use spin_until")
         deadline = time.monotonic() + timeout
-        while not predicate():
-            if time.monotonic() > deadline:
-                return False
-            self.executor.spin_once(timeout_sec=0.05)
-        return True
+        drive(self.executor, lambda: predicate() or time.monotonic() > deadline, period=0.02,
+              ok=self.context.ok)
+        return bool(predicate())
 
     def close(self) -> None:
         self._stop.set()

@@ -96,7 +96,7 @@ class RecorderNode(Node):
         self.conns: dict[str, object] = {}
         self.subs: dict[str, object] = {}
         self.counts: dict[str, int] = {}
-        self.finished = False
+        self.closed = False
         self.done_seen = False
         self._drain = None
         self.last_t = 0
@@ -106,7 +106,7 @@ class RecorderNode(Node):
 
     # ------------------------------------------------------------------
     def _discover(self) -> None:
-        if self.finished:
+        if self.closed:
             return
         if not self.gate_open and all(t in self.subs and self.subs[t].get_publisher_count() >= 1
                                       for t in self.expect):
@@ -150,7 +150,7 @@ class RecorderNode(Node):
             cls, topic, lambda data, c=conn, t=topic: self._write(c, t, data), qos, raw=True)
 
     def _write(self, conn, topic: str, data: bytes) -> None:
-        if self.finished:
+        if self.closed:
             return
         sec, nsec = _STAMP.unpack_from(data, 4)
         t = sec * 1_000_000_000 + nsec
@@ -174,24 +174,25 @@ class RecorderNode(Node):
             d["last"], d["t"] = total, now
         return now - d["t"] > quiet or now - d["since"] > limit
 
+    def finished(self) -> bool:
+        """The end of the run was seen and the graph went quiet (see :meth:`settled`)."""
+        return self.done_seen and self.stop_on_done and self.settled()
+
+    def close(self) -> int:
+        self.finish()
+        return 0
+
     def finish(self) -> None:
         """Close the bag (idempotent): chunk, summary, statistics, metadata.yaml."""
-        if not self.finished:
-            self.finished = True
+        if not self.closed:
+            self.closed = True
             self.writer.close()
             self.get_logger().info(f"bag closed: {self.out} ({sum(self.counts.values())} messages)")
 
 
-def _finish(node: RecorderNode) -> int:
-    node.finish()
-    return 0
-
-
 def main(args=None) -> int:
-    # SIGINT/SIGTERM end the spin; the bag is finalized either way
-    return run(RecorderNode, "recorder",
-               stop=lambda node: node.done_seen and node.stop_on_done and node.settled(),
-               finish=_finish)
+    # SIGINT/SIGTERM end the spin; the bag is finalized either way (close)
+    return run(RecorderNode, "recorder")
 
 
 if __name__ == "__main__":

@@ -19,7 +19,12 @@ from pathlib import Path
 
 from sanm_common.errors import ConfigError
 
+from .layouts import LAYOUTS, Proc, processes
 from .scenarios import DEFAULT_OVERLAYS, scenario_files, scenario_params
+
+#: the layout of ``run`` and ``demo`` unless --layout says otherwise (the fastest here:
+#: docs/performance.md)
+DEFAULT_LAYOUT = "composed"
 
 
 @dataclass
@@ -40,9 +45,10 @@ def _p(name: str, value) -> list[str]:
 
 
 def node_commands(scenario: str, controller: str, bag: Path | None,
-                  extra: dict | None = None, overlays=DEFAULT_OVERLAYS) -> list[tuple[str, str, str, list[str]]]:
-    """(name, package, executable, ros_args) of every process of one run
-    (no recorder when ``bag`` is None; ``extra``: more ``-p name:=value``)."""
+                  extra: dict | None = None, overlays=DEFAULT_OVERLAYS,
+                  layout: str = DEFAULT_LAYOUT) -> list[Proc]:
+    """The processes of one run (no recorder when ``bag`` is None; ``extra``:
+    more ``-p name:=value`` for every node) in ``layout`` (:mod:`.layouts`)."""
     params = scenario_params(scenario, overlays=overlays)
     n = int(params["plant"]["n"])
     files = []
@@ -51,21 +57,10 @@ def node_commands(scenario: str, controller: str, bag: Path | None,
     common = files + _p("sanm.enabled", controller == "sanm") + _p("scenario.overlays", ",".join(overlays) or "none")
     for k, v in (extra or {}).items():
         common += _p(k, v)
-    procs = [] if bag is None else [
-        ("recorder", "sanm_bringup", "recorder", common + _p("recorder.output", str(bag)))]
-    procs += [
-        ("payload_controller", "sanm_payload_controller", "payload_controller", common),
-        ("cable_controller", "sanm_payload_controller", "cable_controller", common),
-    ]
-    for i in range(1, n + 1):
-        procs.append((f"attitude_controller_{i}", "sanm_payload_controller", "attitude_controller",
-                      common + _p("vehicle_id", i) + ["-r", f"__ns:=/quad{i}"]))
     # the plant starts stepping once payload + cable controller + recorder subscribe
     # /system_state and every attitude controller its /quad<i>/odom
-    procs.append(("cable_sim", "cable_sim", "cable_sim_node",
-                  common + _p("sim.min_state_subscribers", 3 if bag is not None else 2)
-                  + _p("sim.wait_for_vehicles", True)))
-    return procs
+    plant = _p("sim.min_state_subscribers", 3 if bag is not None else 2) + _p("sim.wait_for_vehicles", True)
+    return processes(layout, n, common, plant, None if bag is None else _p("recorder.output", str(bag)))
 
 
 class Monitor:
@@ -99,7 +94,8 @@ class Monitor:
 
 def run_scenario(scenario: str, controller: str, bag: Path | None, logdir: Path,
                  progress=None, timeout: float = 1800.0, extra: dict | None = None,
-                 monitor: list | None = None, overlays=DEFAULT_OVERLAYS) -> RunResult:
+                 monitor: list | None = None, overlays=DEFAULT_OVERLAYS,
+                 layout: str = DEFAULT_LAYOUT) -> RunResult:
     """Run one scenario; ``progress(status_msg, wall_s)`` is called while it
     runs. ``monitor``: a list that receives the :class:`Monitor` (with /clock
     arrival times) for benchmarks."""
@@ -109,17 +105,19 @@ def run_scenario(scenario: str, controller: str, bag: Path | None, logdir: Path,
         bag = Path(bag)
         if bag.exists():
             raise ConfigError(f"bag {bag} exists already (choose another --bag or remove it)")
-    cmds = node_commands(scenario, controller, bag, extra, overlays)
+    cmds = node_commands(scenario, controller, bag, extra, overlays, layout)
     t0 = time.monotonic()
     with ProcessGraph(logdir) as g:
         mon = Monitor(g.domain, clock=monitor is not None)
         if monitor is not None:
             monitor.append(mon)
         try:
-            procs = {name: g.run(pkg, exe, ros_args=args, name=name) for name, pkg, exe, args in cmds}
-            plant = procs["cable_sim"]
+            procs = {c.name: g.run(c.package, c.executable, ros_args=c.ros_args, args=c.args, name=c.name)
+                     for c in cmds}
+            plant_name = next(c.name for c in cmds if c.has_plant)
+            plant = procs[plant_name]
             while plant.poll() is None and time.monotonic() - t0 < timeout:
-                if any(p.poll() not in (None, 0) for name, p in procs.items() if name != "cable_sim"):
+                if any(p.poll() not in (None, 0) for name, p in procs.items() if name != plant_name):
                     break     # a node crashed: the plant would only time out
                 if progress and mon.last is not None:
                     progress(mon.last, time.monotonic() - t0)
@@ -152,10 +150,12 @@ def main(argv=None) -> int:
                     help="config/overlays/<name>.yaml layered last (default: stable; "
                          "'stable paper_printed' = the paper's printed SANM rates)")
     ap.add_argument("--duration", type=float, default=None, help="[s] override sim.duration")
+    ap.add_argument("--layout", choices=LAYOUTS, default=DEFAULT_LAYOUT,
+                    help=f"process layout (default {DEFAULT_LAYOUT}; see sanm_bringup.layouts)")
     a = ap.parse_args(argv)
     try:
         bag = a.bag or Path("bags") / f"{Path(a.scenario).stem}_{a.controller}_{time.strftime('%Y%m%d-%H%M%S')}"
-        res = run_scenario(a.scenario, a.controller, bag, a.logs / bag.name, overlays=a.overlay,
+        res = run_scenario(a.scenario, a.controller, bag, a.logs / bag.name, overlays=a.overlay, layout=a.layout,
                            extra=None if a.duration is None else {"sim.duration": a.duration},
                            progress=lambda s, w: print(f"\r  sim {s.sim_time:6.2f}/{s.duration:.0f} s  "
                                                        f"RTF {s.real_time_factor:5.2f}x", end="", flush=True))

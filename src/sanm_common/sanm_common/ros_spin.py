@@ -1,23 +1,50 @@
-"""How every executable of the project spins.
+"""How every executable of the project spins its node(s).
 
-rclpy's ``EventsExecutor`` (rclpy.experimental, in the Jazzy 7.1.6 wheel)
-costs a fraction of the ``SingleThreadedExecutor``'s per-callback overhead.
-Measured here: its ``spin()`` delivered nothing between processes, while a
-``spin_once`` loop works (0.41 ms per cross-process round trip against
-0.72 ms with SingleThreadedExecutor), so we always spin in a ``spin_once``
-loop. ``SANM_EXECUTOR=single`` switches back to the SingleThreadedExecutor.
-SIGINT and SIGTERM only raise a flag that ends the loop: no callback runs on
-an invalidated context, and the caller's ``finally`` (closing a bag,
-destroying the node, ``rclpy.try_shutdown()``) does the rest.
+The drive loop: rclpy's ``EventsExecutor`` (rclpy.experimental, in the Jazzy
+7.1.6 wheel) costs a fraction of the ``SingleThreadedExecutor``'s
+per-callback overhead. Its ``spin()``, and ``spin_until_future_complete``
+without a timeout, never run events that arrive from other threads here
+(nothing crosses processes, timers never fire); with a finite timeout they
+do. ``spin_until_future_complete(never, timeout_sec=period)`` in a loop is
+also cheaper per event than a ``spin_once`` loop (measured: 0.25 against
+0.31 ms per lockstep step of the bare graph in one process), so that is the
+loop, with the stop condition and the signal flag checked every ``period``.
+``SANM_EXECUTOR=single`` switches to the SingleThreadedExecutor (spin_once).
+
+One process may hold several nodes (a composed deployment:
+:mod:`sanm_bringup.container`); they share one executor. A node takes part
+in the end of a run through two optional methods:
+
+* ``finished() -> bool``: the node has done its job (the plant: the run
+  ended and its final status had time to go out; the recorder: the bag
+  saw the end of the run and went quiet). Nodes without it (the
+  controllers) serve until the process ends.
+* ``close() -> int | None``: called once after spinning, before the node is
+  destroyed (the recorder closes its bag); returns the node's exit code.
+
+The process ends when every node that has ``finished`` says so, on
+SIGINT/SIGTERM (which only raise a flag: no callback runs on an invalidated
+context), or on external shutdown; then ``close`` runs for every node,
+whatever happened.
+
+Garbage collection: after the nodes are built, every object alive is moved
+out of the collector's reach (``gc.freeze``): a full collection over the
+import-heavy heap (numpy, numba, rclpy) otherwise stalls a step for tens of
+ms now and then.
 """
 from __future__ import annotations
 
+import gc
 import os
 import signal
-from typing import Callable
+import sys
+from typing import Callable, Iterable, Sequence
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
+
+#: [s] longest time between two looks at the stop condition / the signal flag
+PERIOD = 0.05
 
 
 def make_executor(context=None):
@@ -29,7 +56,27 @@ def make_executor(context=None):
     return EventsExecutor(context=context)
 
 
-_signalled = []
+def drive(executor, stop: Callable[[], bool], period: float = PERIOD,
+          ok: Callable[[], bool] = rclpy.ok) -> None:
+    """Run ``executor`` until ``stop()`` (checked every ``period`` s), a signal,
+    ``not ok()`` (the context's) or external shutdown: the one drive loop of
+    the project (module docstring)."""
+    from rclpy.executors import Executor
+    from rclpy.task import Future
+
+    never = Future()
+    events = not isinstance(executor, Executor)      # EventsExecutor is a C++ object
+    try:
+        while ok() and not _signalled and not stop():
+            if events:
+                executor.spin_until_future_complete(never, timeout_sec=period)
+            else:
+                executor.spin_once(timeout_sec=period)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+
+
+_signalled: list[int] = []
 
 
 def _on_signal(signum, _frame) -> None:
@@ -41,23 +88,35 @@ def signalled() -> bool:
     return bool(_signalled)
 
 
-def spin(node, stop: Callable[[], bool] = lambda: False, period: float = 0.1) -> None:
-    """Spin ``node`` until ``stop()``, SIGINT/SIGTERM, or external shutdown.
+def install_signal_handlers() -> None:
+    signal.signal(signal.SIGTERM, _on_signal)
+    signal.signal(signal.SIGINT, _on_signal)
+
+
+def all_finished(nodes: Sequence) -> bool:
+    """True when at least one node can finish and every such node has."""
+    enders = [n for n in nodes if hasattr(n, "finished")]
+    return bool(enders) and all(n.finished() for n in enders)
+
+
+def spin(nodes, stop: Callable[[], bool] | None = None, period: float = PERIOD) -> None:
+    """Spin one node or a list of nodes on one executor until ``stop()``
+    (default: :func:`all_finished`), SIGINT/SIGTERM, or external shutdown.
 
     rclpy must have been initialised with ``signal_handler_options=NO`` (see
     :func:`init`) for SIGINT to reach our handler."""
-    signal.signal(signal.SIGTERM, _on_signal)
-    signal.signal(signal.SIGINT, _on_signal)
+    nodes = list(nodes) if isinstance(nodes, (list, tuple)) else [nodes]
+    stop = stop or (lambda: all_finished(nodes))
+    install_signal_handlers()
     ex = make_executor()
-    ex.add_node(node)
+    for node in nodes:
+        ex.add_node(node)
     try:
-        while rclpy.ok() and not stop() and not _signalled:
-            ex.spin_once(timeout_sec=period)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        drive(ex, stop, period)
     finally:
         try:
-            ex.remove_node(node)
+            for node in nodes:
+                ex.remove_node(node)
             ex.shutdown(timeout_sec=1.0)
         except Exception:
             pass
@@ -69,27 +128,49 @@ def init(args=None) -> None:
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
 
 
-def run(factory: Callable[[], object], prog: str,
-        stop: Callable[[object], bool] = lambda node: False,
-        finish: Callable[[object], int] = lambda node: 0) -> int:
-    """The ``main()`` of every executable: init, build the node (a
-    ConfigError is one line on stderr and exit code 2), spin until
-    ``stop(node)`` or a signal, then ``finish(node)`` (its return value is the
-    exit code), destroy the node and shut down - whatever happened."""
-    import sys
+def settle_heap() -> None:
+    """Collect once, then freeze what is alive (module docstring)."""
+    gc.collect()
+    gc.freeze()
 
+
+def run_nodes(factories: Iterable[Callable[[], object]], prog: str) -> int:
+    """The ``main()`` of every executable: init, build the node(s) (a
+    ConfigError is one line on stderr and exit code 2), spin until they are
+    finished or a signal, then ``close()`` each (the highest exit code it
+    returns is the process's), destroy them and shut down - whatever happened."""
     from .errors import ConfigError
 
-    init()
+    if not rclpy.ok():       # (a caller may have initialised already, e.g. to read parameters)
+        init()
+    nodes: list = []
+    code = 0
     try:
-        node = factory()
-    except ConfigError as exc:
-        print(f"{prog}: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        spin(node, stop=lambda: stop(node))
-        return finish(node)
+        try:
+            for factory in factories:
+                nodes.append(factory())
+        except ConfigError as exc:
+            print(f"{prog}: {exc}", file=sys.stderr)
+            return 2
+        settle_heap()
+        spin(nodes)
     finally:
-        node.destroy_node()
+        for node in nodes:
+            try:
+                if hasattr(node, "close"):
+                    code = max(code, int(node.close() or 0))
+            except Exception as exc:   # one line, and the other nodes still close
+                print(f"{prog}: closing {node.get_name()} failed: {exc}", file=sys.stderr)
+                code = max(code, 1)
+        for node in nodes:
+            try:
+                node.destroy_node()
+            except Exception:
+                pass
         rclpy.try_shutdown()
+    return code
+
+
+def run(factory: Callable[[], object], prog: str) -> int:
+    """:func:`run_nodes` for one node."""
+    return run_nodes([factory], prog)

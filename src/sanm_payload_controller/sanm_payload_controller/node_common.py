@@ -83,4 +83,5 @@ class LockstepControllerNode(Node):
 
 
 def run_node(factory: Callable[[], Node], prog: str) -> int:
+    """``main()`` of a controller executable (it serves until a signal)."""
     return run(factory, prog)

@@ -1,0 +1,85 @@
+"""The one numba helper of every package: ``njit = jit_for(__file__)``.
+
+Every per-step kernel of the project is plain scalar/loop Python decorated
+with the ``njit`` this returns. With numba installed (pinned in
+requirements.txt) kernels are compiled once and cached on disk
+(``cache=True``, ``nogil``, ``error_model="numpy"``: every division is
+guarded); without numba, or with ``NUMBA_DISABLE_JIT=1``, the very same
+code runs as ordinary Python (slow, same results).
+
+Cache hygiene: numba keys a cached kernel on the source file of *that*
+kernel only, so a kernel that inlines a function of another file keeps
+running the old compiled code after that other file is edited (seen: an
+edit of ``cable_sim/dynamics.py`` did not reach the compiled integrator).
+:func:`jit_for` therefore hashes, at import time, every ``.py`` source of
+the calling package *and* of ``sanm_common`` (whose kernels the packages
+inline) and deletes the package's numba cache files when the hash changed.
+Only files in the package's own ``__pycache__`` are touched; failures (a
+read-only install) are ignored, numba then recompiles.
+"""
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+from typing import Callable
+
+_COMMON = Path(__file__).resolve().parent
+_purged: set[Path] = set()
+
+
+def _sources_digest(pkg: Path) -> str:
+    h = hashlib.sha1()
+    for d in dict.fromkeys([pkg, _COMMON]):
+        for p in sorted(d.glob("*.py")):
+            h.update(str(p.relative_to(d.parent)).encode())
+            h.update(p.read_bytes())
+    return h.hexdigest()
+
+
+def purge_stale_cache(pkg: Path) -> bool:
+    """Delete ``pkg/__pycache__``'s numba files when a source changed; True if it did."""
+    digest = _sources_digest(pkg)
+    cache = pkg / "__pycache__"
+    stamp = cache / "numba-sources.sha1"
+    try:
+        if stamp.read_text() == digest:
+            return False
+    except OSError:
+        pass
+    try:
+        cache.mkdir(exist_ok=True)
+        for pattern in ("*.nbi", "*.nbc"):
+            for f in cache.glob(pattern):
+                f.unlink()
+        stamp.write_text(digest)
+    except OSError:
+        pass
+    return True
+
+
+def jit_for(module_file: str) -> Callable:
+    """The ``njit`` decorator for the package of ``module_file`` (call once per
+    package, e.g. in its ``_jit.py``). Use as ``@njit`` or ``@njit(cache=True)``
+    (options are fixed here; the call form exists for readability)."""
+    pkg = Path(module_file).resolve().parent
+    try:
+        import numba
+    except ImportError:  # pragma: no cover - numba is pinned
+        def plain(*args, **_kw):
+            if args and callable(args[0]):
+                return args[0]
+            return lambda fn: fn
+        return plain
+    if pkg not in _purged:
+        purge_stale_cache(pkg)
+        _purged.add(pkg)
+    compiled = numba.njit(cache=True, nogil=True, error_model="numpy")
+
+    def njit(*args, **_kw):
+        if args and callable(args[0]):
+            return compiled(args[0])
+        return compiled
+    return njit
+
+
+njit = jit_for(__file__)
