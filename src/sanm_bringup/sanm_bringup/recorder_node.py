@@ -3,9 +3,13 @@ version 9 + one .mcap file, profile ros2, ros2msg schemas, cdr).
 
 * Subscribes to every topic it discovers (or ``recorder.topics``) with raw
   (serialized) subscriptions: nothing is deserialized on the hot path.
-* Log time of each message = its header stamp (simulation time; every type
-  the graph publishes starts with a Header or, for /clock, a Time), read
-  straight from the CDR bytes, so a bag's timeline is the simulation's.
+* Log time of each message = its stamp (simulation time), read straight
+  from the CDR bytes where the type's definition in the typestore puts it
+  (:func:`stamp_reader`: a leading Header or Time, or that of a sequence's
+  first element as in MarkerArray), so a bag's timeline is the simulation's;
+  a type without one takes the latest stamp seen.
+* Messages go to the bag through :class:`sanm_bringup.fast_bag.BagWriter`
+  (rosbags' writer with a faster per-message path, byte-identical files).
 * The scenario's parameters, its name, the controller and the git revision
   go into metadata.yaml ``custom_data``.
 * Finalized on the plant's DONE/FAILED status, on SIGINT and on SIGTERM.
@@ -13,7 +17,7 @@ version 9 + one .mcap file, profile ros2, ros2msg schemas, cdr).
   the recorder itself loses at most the last chunk.
 * It subscribes to ``recorder.gate_topic`` (/system_state) only once each
   of ``recorder.expect_topics`` has a subscription matched to a publisher;
-  by default those are the run's topics (topics.graph_topics of the
+  by default those are the run's topics (sanm_common.topics.graph_topics of the
   scenario's ``plant.n``; none when no scenario is loaded). The lockstep plant counts the
   recorder among the /system_state subscribers it waits for, so step 0 is
   not published before every topic of the graph is being recorded (without
@@ -40,10 +44,46 @@ from sanm_common.ros_params import node_params
 from sanm_common.ros_spin import run
 from sanm_msgs.msg import RunStatus
 
-from .topics import graph_topics
+from sanm_common.topics import graph_topics
 from sanm_common.typestore import typestore
 
 _STAMP = struct.Struct("<iI")
+_COUNT = struct.Struct("<I")
+
+
+def stamp_reader(ts, type_name: str):
+    """``reader(raw) -> stamp [ns] or None`` for CDR bytes of ``type_name``,
+    derived from the typestore's field definitions: the first field is a
+    std_msgs/Header or builtin_interfaces/Time (its sec, nanosec sit right
+    after the 4-byte CDR header), or a sequence whose elements start with one
+    (the first element's, after the uint32 count). None: the type has no
+    leading stamp (or the sequence is empty)."""
+    from rosbags.interfaces import Nodetype
+
+    def leading_time(name: str) -> bool:
+        fields = ts.fielddefs[name][1]
+        if not fields:
+            return False
+        kind, arg = fields[0][1]
+        return kind == Nodetype.NAME and (arg == "builtin_interfaces/msg/Time"
+                                          or (arg == "std_msgs/msg/Header" or leading_time(arg)))
+
+    fields = ts.fielddefs[type_name][1]
+    if leading_time(type_name):
+        def at4(raw):
+            sec, nsec = _STAMP.unpack_from(raw, 4)
+            return sec * 1_000_000_000 + nsec
+        return at4
+    if fields and fields[0][1][0] == Nodetype.SEQUENCE:
+        elem = fields[0][1][1][0]
+        if elem[0] == Nodetype.NAME and leading_time(elem[1]):
+            def first_element(raw):
+                if len(raw) < 16 or _COUNT.unpack_from(raw, 4)[0] == 0:
+                    return None
+                sec, nsec = _STAMP.unpack_from(raw, 8)
+                return sec * 1_000_000_000 + nsec
+            return first_element
+    return lambda raw: None
 
 
 def _git_revision() -> str:
@@ -63,7 +103,7 @@ class RecorderNode(Node):
     def __init__(self, **kwargs):
         super().__init__("recorder", automatically_declare_parameters_from_overrides=True,
                          allow_undeclared_parameters=True, **kwargs)
-        from rosbags.rosbag2 import StoragePlugin, Writer
+        from .fast_bag import BagWriter
 
         self.params = node_params(self)
         rec = self.params.get("recorder", {})
@@ -84,7 +124,7 @@ class RecorderNode(Node):
         self.depth = int(rec.get("qos_depth", 10000))
         self.stop_on_done = bool(rec.get("stop_on_done", True))
         self.ts = typestore()
-        self.writer = Writer(self.out, version=9, storage_plugin=StoragePlugin.MCAP)
+        self.writer = BagWriter(self.out)
         scen = self.params.get("scenario", {})
         self.writer.set_custom_data("sanm.scenario", str(scen.get("name", "unknown")))
         self.writer.set_custom_data("sanm.controller",
@@ -95,7 +135,7 @@ class RecorderNode(Node):
         self.writer.open()
         self.conns: dict[str, object] = {}
         self.subs: dict[str, object] = {}
-        self.counts: dict[str, int] = {}
+        self.total = 0                        # messages written
         self.closed = False
         self.done_seen = False
         self._drain = None
@@ -145,17 +185,20 @@ class RecorderNode(Node):
         conn = self.writer.add_connection(topic, ros_type, typestore=self.ts, serialization_format="cdr",
                                           offered_qos_profiles=offered)
         self.conns[topic] = conn
-        self.counts[topic] = 0
+        stamp = stamp_reader(self.ts, ros_type)
         self.subs[topic] = self.create_subscription(
-            cls, topic, lambda data, c=conn, t=topic: self._write(c, t, data), qos, raw=True)
+            cls, topic, lambda data, c=conn, s=stamp: self._write(c, s, data), qos, raw=True)
 
-    def _write(self, conn, topic: str, data: bytes) -> None:
+    def _write(self, conn, stamp, data: bytes) -> None:
         if self.closed:
             return
-        sec, nsec = _STAMP.unpack_from(data, 4)
-        t = sec * 1_000_000_000 + nsec
+        t = stamp(data)
+        if t is None:
+            t = self.last_t
+        else:
+            self.last_t = t
         self.writer.write(conn, t, data)
-        self.counts[topic] += 1
+        self.total += 1
 
     def _on_status(self, msg: RunStatus) -> None:
         if msg.state in (RunStatus.STATE_DONE, RunStatus.STATE_FAILED):
@@ -166,13 +209,19 @@ class RecorderNode(Node):
         ``quiet`` s (wall), or ``limit`` s after DONE: the stop condition of the
         one spin loop (a second executor would drop the first one's queued events)."""
         now = time.monotonic()
-        total = sum(self.counts.values())
+        total = self.total
         if self._drain is None:
             self._drain = {"since": now, "last": total, "t": now}
         d = self._drain
         if total != d["last"]:
             d["last"], d["t"] = total, now
         return now - d["t"] > quiet or now - d["since"] > limit
+
+    @property
+    def counts(self) -> dict[str, int]:
+        """Messages written so far, per topic."""
+        counts = self.writer.writer.counts
+        return {t: counts.get(c.id, 0) for t, c in self.conns.items() if c is not None}
 
     def finished(self) -> bool:
         """The end of the run was seen and the graph went quiet (see :meth:`settled`)."""
@@ -187,7 +236,7 @@ class RecorderNode(Node):
         if not self.closed:
             self.closed = True
             self.writer.close()
-            self.get_logger().info(f"bag closed: {self.out} ({sum(self.counts.values())} messages)")
+            self.get_logger().info(f"bag closed: {self.out} ({self.total} messages)")
 
 
 def main(args=None) -> int:

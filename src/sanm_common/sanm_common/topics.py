@@ -1,0 +1,73 @@
+"""Every topic of the graph, named once (nodes, recorder, benchmarks and tests use these).
+
+Per control step k (lockstep), with n quadrotors:
+
+=============================  =========================  ==========================  ============
+topic                          type                       publisher -> subscribers    rate
+=============================  =========================  ==========================  ============
+/system_state                  sanm_msgs/SystemState      plant -> payload, cable     every step
+/disturbances                  sanm_msgs/Disturbances     plant (ground truth)        every step
+/quad<i>/odom                  nav_msgs/Odometry          plant -> attitude i         every step
+/clock                         rosgraph_msgs/Clock        plant (for sim-time tools)  sim.clock_decimation
+/payload/odom                  nav_msgs/Odometry          plant (standard view)       sim.odometry_decimation
+/sanm/markers                  visualization_msgs/        plant (3D view)             sim.marker_decimation
+                               MarkerArray
+/run_status                    sanm_msgs/RunStatus        plant -> recorder, run      sim.status_decimation
+/payload/wrench_command        sanm_msgs/PayloadWrench-   payload -> cable            every step
+                               Command
+/sanm/diagnostics              sanm_msgs/SanmDiagnostics  payload                     every step
+/payload/wrench                geometry_msgs/             payload (standard view)     controller.wrench_decimation
+                               WrenchStamped
+/cable_setpoints               sanm_msgs/CableSetpoints   cable -> payload (k+1)      every step
+/quad<i>/cable_setpoint        sanm_msgs/CableSetpoint    cable -> attitude i         every step
+/quad<i>/command               sanm_msgs/QuadrotorCommand attitude i -> plant         every step
+=============================  =========================  ==========================  ============
+
+The recorder takes every topic. The views for standard tools (/clock,
+/payload/odom, /payload/wrench, /sanm/markers) duplicate what a custom topic
+carries at full rate, so they run decimated (README, "Bags").
+"""
+from __future__ import annotations
+
+SYSTEM_STATE = "/system_state"
+DISTURBANCES = "/disturbances"
+CLOCK = "/clock"
+PAYLOAD_ODOM = "/payload/odom"
+MARKERS = "/sanm/markers"
+RUN_STATUS = "/run_status"
+WRENCH_COMMAND = "/payload/wrench_command"
+DIAGNOSTICS = "/sanm/diagnostics"
+PAYLOAD_WRENCH = "/payload/wrench"
+CABLE_SETPOINTS = "/cable_setpoints"
+
+#: relative names inside a vehicle's namespace /quad<i> (the attitude controller's view)
+ODOM, CABLE_SETPOINT, COMMAND = "odom", "cable_setpoint", "command"
+
+
+def vehicle_ns(i: int) -> str:
+    """Namespace of vehicle i (1..n)."""
+    return f"/quad{i}"
+
+
+def quad_odom(i: int) -> str:
+    return f"{vehicle_ns(i)}/{ODOM}"
+
+
+def quad_cable_setpoint(i: int) -> str:
+    return f"{vehicle_ns(i)}/{CABLE_SETPOINT}"
+
+
+def quad_command(i: int) -> str:
+    return f"{vehicle_ns(i)}/{COMMAND}"
+
+
+def graph_topics(n: int) -> list[str]:
+    """Every topic of an n-quadrotor run: what a complete bag of it holds
+    (the recorder waits for each before it lets the lockstep plant start)."""
+    plant = [CLOCK, SYSTEM_STATE, DISTURBANCES, RUN_STATUS, PAYLOAD_ODOM, MARKERS]
+    payload = [WRENCH_COMMAND, DIAGNOSTICS, PAYLOAD_WRENCH]
+    cable = [CABLE_SETPOINTS]
+    per_vehicle = []
+    for i in range(1, n + 1):
+        per_vehicle += [quad_odom(i), quad_cable_setpoint(i), quad_command(i)]
+    return plant + payload + cable + per_vehicle
