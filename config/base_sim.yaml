@@ -23,6 +23,8 @@
       wait_for_vehicles: false   # also wait for a subscriber on every /quad<i>/odom (the attitude controllers)
       odometry_decimation: 4     # [steps] /payload/odom every 4 steps (100 Hz); 0 = off (/quad<i>/odom: every step)
       marker_decimation: 20      # [steps] /sanm/markers (Foxglove/RViz MarkerArray) every 20 steps (20 Hz); 0 = off
+      clock_decimation: 4        # [steps] /clock every 4 steps (100 Hz; every message carries its sim time); 0 = off
+      wrench_decimation: 4       # [steps] /payload/wrench (WrenchStamped view of /payload/wrench_command) every 4 steps; 0 = off
       status_decimation: 40      # [steps] /run_status every 40 steps (10 Hz) + on state change
       qos_depth: 1000            # [-] KEEP_LAST depth of data topics (recorder never falls off)
       linger: 0.5                # [s wall] keep publishing the final status before exiting

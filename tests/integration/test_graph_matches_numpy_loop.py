@@ -24,6 +24,12 @@ def test_node_graph_reproduces_numpy_loop(group, sanm):
     y_loop = loop.plant.state_vector
     assert r["nodes"]["plant"].k == loop.k == int(round(duration * 400))
     np.testing.assert_allclose(y_graph, y_loop, rtol=0, atol=1e-8)
-    est = r["nodes"]["payload"].ctrl.estimates
+    # the graph stops when the plant is done: the payload controller may or may not
+    # have answered the final state (one more update); compare after as many updates
+    pc = r["nodes"]["payload"].ctrl
+    assert pc.steps - loop.pc.steps in (0, 1), (pc.steps, loop.pc.steps)
+    if pc.steps > loop.pc.steps:
+        loop.control()
+    est = pc.estimates
     np.testing.assert_allclose(est["m0_bar"], loop.pc.estimates["m0_bar"], atol=1e-9)
     np.testing.assert_allclose(est["W_R"], loop.pc.estimates["W_R"], atol=1e-8)

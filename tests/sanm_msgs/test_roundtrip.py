@@ -105,53 +105,63 @@ def _cls(mod, name):
 
 
 @pytest.mark.parametrize("mod,name", [("sanm_msgs.msg", n) for n in MSG_NAMES] + STD_TYPES)
-def test_wire_codec_speaks_rclpy_cdr(mod, name):
-    """The nodes' raw path (sanm_common.wire: rosbags CDR) reads exactly what
-    rclpy writes and writes exactly what rclpy reads (the same bytes up to
-    alignment padding, which rclpy's serializer leaves uninitialised)."""
+def test_wire_layouts_speak_rclpy_cdr(mod, name):
+    """The nodes' fixed-layout path (sanm_common.wire / cdr) reads exactly what
+    rclpy writes and writes what rclpy reads back as the same message."""
     from rclpy.serialization import deserialize_message, serialize_message
-    from sanm_common.wire import Codec
+    from sanm_common.cdr import Layout
+    from sanm_common.wire import type_name
     cls = _cls(mod, name)
     msg = fill(cls(), random.Random("wire" + name))
     raw = serialize_message(msg)
-    codec = Codec.of(cls)
-    obj = codec.decode(raw)
-    out = codec.encode(obj)
-    assert len(out) == len(raw)
-    assert deserialize_message(out, cls) == msg
-    assert codec.encode(codec.decode(out)) == out
+    lay = Layout.for_bytes(type_name(cls), raw)
+    assert lay.matches(raw) and lay.size == len(raw)
+    assert deserialize_message(Layout.of(type_name(cls), msg).template, cls) == msg
 
 
 def test_wire_publisher_and_raw_subscription_talk_to_rclpy(ros_graph):
-    """rosbags objects published by RawPublisher arrive at an ordinary rclpy
-    subscription; an ordinary rclpy publisher reaches a raw subscription."""
+    """An Outgoing buffer arrives at an ordinary rclpy subscription as the
+    message it was filled with; an ordinary rclpy publisher reaches a
+    fixed-layout subscription with the right values."""
+    import numpy as np
     from rclpy.node import Node
     from rclpy.qos import QoSProfile, ReliabilityPolicy
-    from sanm_common.wire import Codec, RawPublisher, subscribe
+    from sanm_common.wire import Outgoing, subscribe
 
     qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
     cls = msg_class("SystemState")
     sent = fill(cls(), random.Random("wirepub"))
     a, b = ros_graph.add(Node, "wire_a"), ros_graph.add(Node, "wire_b")
-    raw_pub = RawPublisher(a, cls, "/wire/out", qos)
+    out = Outgoing(a, cls, "/wire/out", qos, prototype=cls(cables=sent.cables, quadrotors=sent.quadrotors,
+                                                             header=sent.header))
+    # the rest of the message through the accessors, as the nodes fill it
+    out.floats(x0="payload_pose.position", q0="payload_pose.orientation", tw="payload_twist",
+               mt="min_tension").write_flat(out.buf, np.array(
+                   [sent.payload_pose.position.x, sent.payload_pose.position.y, sent.payload_pose.position.z,
+                    sent.payload_pose.orientation.x, sent.payload_pose.orientation.y,
+                    sent.payload_pose.orientation.z, sent.payload_pose.orientation.w,
+                    sent.payload_twist.linear.x, sent.payload_twist.linear.y, sent.payload_twist.linear.z,
+                    sent.payload_twist.angular.x, sent.payload_twist.angular.y, sent.payload_twist.angular.z,
+                    sent.min_tension]))
+    out.scalars("step", "slack").write(out.buf, sent.step, sent.slack)
     got_rclpy, got_raw = [], []
     b.create_subscription(cls, "/wire/out", got_rclpy.append, qos)
     plain_pub = b.create_publisher(cls, "/wire/in", qos)
-    subscribe(a, cls, "/wire/in", got_raw.append, qos)
-    obj = Codec.of(cls).decode(__import__("rclpy.serialization").serialization.serialize_message(sent))
-    assert ros_graph.spin_until(lambda: raw_pub.get_subscription_count() == 1
+    subscribe(a, cls, "/wire/in", got_raw.append, qos, floats={"q": "cables[*].q"}, scalars={"step": "step"})
+    assert ros_graph.spin_until(lambda: out.get_subscription_count() == 1
                                 and plain_pub.get_subscription_count() == 1, 10.0)
 
     def send():
         if not got_rclpy:
-            raw_pub.publish(obj)
+            out.publish()
         if not got_raw:
             plain_pub.publish(sent)
         return bool(got_rclpy and got_raw)
 
     assert ros_graph.spin_until(send, 10.0)
     assert got_rclpy[0] == sent
-    assert got_raw[0].step == sent.step and got_raw[0].cables[0].q.x == sent.cables[0].q.x
+    assert got_raw[0]["step"] == sent.step
+    assert got_raw[0]["q"].tolist() == [[c.q.x, c.q.y, c.q.z] for c in sent.cables]
 
 
 def test_raw_subscription_drops_undecodable_bytes_and_keeps_going(ros_graph):
@@ -167,9 +177,9 @@ def test_raw_subscription_drops_undecodable_bytes_and_keeps_going(ros_graph):
     a, b = ros_graph.add(Node, "garbage_pub"), ros_graph.add(Node, "garbage_sub")
     pub = a.create_publisher(cls, "/wire/garbage", qos)
     got = []
-    subscribe(b, cls, "/wire/garbage", got.append, qos)
+    subscribe(b, cls, "/wire/garbage", got.append, qos, scalars={"step": "step"})
     assert ros_graph.spin_until(lambda: pub.get_subscription_count() == 1, 10.0)
     pub.publish(b"\x00\x01\x00\x00" + b"\xff" * 7)            # a CDR header, then nonsense
     pub.publish(serialize_message(cls(step=42)))
     assert ros_graph.spin_until(lambda: bool(got), 10.0)
-    assert [m.step for m in got] == [42]
+    assert [m["step"] for m in got] == [42]

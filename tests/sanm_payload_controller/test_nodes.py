@@ -76,8 +76,9 @@ class Period:
 
 
 def scenario_params() -> dict:
+    """The scenario with /payload/wrench at full rate (its decimation has a test of its own)."""
     from sanm_bringup.scenarios import scenario_params as load
-    return load(SCENARIO, {"sanm": {"enabled": True}})
+    return load(SCENARIO, {"sanm": {"enabled": True}, "sim": {"wrench_decimation": 1}})
 
 
 @pytest.fixture(scope="module")
@@ -395,6 +396,22 @@ def test_attitude_controller_one_ok_output_per_step(ros_graph, params, trace):
     assert rig.node.rejects == 0
 
 
+def test_payload_controller_standard_wrench_is_decimated(ros_graph, trace):
+    """/payload/wrench (a view of /payload/wrench_command for standard tools)
+    goes out every sim.wrench_decimation steps only; the command every step."""
+    params = scenario_params()
+    params["sim"]["wrench_decimation"] = 4
+    rig = payload_rig(ros_graph, params)
+    for p in trace:
+        rig.send(payload_inputs(trace, p.k))
+    want = [k for k in range(STEPS) if k % 4 == 0]
+    assert ros_graph.spin_until(lambda: len(rig.got["wrench"]) >= len(want) and len(rig.got["diag"]) >= STEPS,
+                                WAIT)
+    assert [(m.header.stamp.sec, m.header.stamp.nanosec) for m in rig.got["wrench"]] == \
+        [(trace[k].state.header.stamp.sec, trace[k].state.header.stamp.nanosec) for k in want]
+    assert [m.step for m in rig.got["cmd"]] == list(range(STEPS))
+
+
 # --------------------------------------------------------------------------- 2. NaN input -> HOLD
 # steps: 0 bad (nothing valid yet), 1 and 2 valid, 3 bad (hold step 2), 4 valid
 BAD = (0, 3)
@@ -585,7 +602,7 @@ def test_cable_controller_accepts_the_payload_controllers_initial_hold(ros_graph
     probe = ros_graph.add(Probe, {"state": (SystemState, "/system_state")},
                           {"cmd": (PayloadWrenchCommand, "/payload/wrench_command"),
                            "all": (CableSetpoints, "/cable_setpoints")})
-    assert ros_graph.spin_until(lambda: probe.connected(readers=2) and pn.pub_cmd.get_subscription_count() >= 2,
+    assert ros_graph.spin_until(lambda: probe.connected(readers=2) and pn.o_cmd.get_subscription_count() >= 2,
                                 WAIT)
     rig = Rig(ros_graph, cn, probe, "all")
     out = rig.send([("state", nan_state(trace[0].state, "x0"))])

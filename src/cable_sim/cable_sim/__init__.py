@@ -7,6 +7,15 @@ Modules: params (PlantParams), state (PlantState, flat layout), dynamics
 manifold), disturbances (DisturbanceModel, Disturbances), initial
 (state_on_reference, inputs_on_reference, hover_thrusts), plant (Plant).
 """
+
+import os as _os
+
+# every node is a single-threaded real-time loop: BLAS worker threads (OpenBLAS spins
+# them after each call) only burn the cores the other nodes need (measured: a third
+# of a core per controller process). A value the user set is kept.
+for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    _os.environ.setdefault(_v, "1")
+
 from .params import PlantParams
 from .state import PlantState, state_size, offsets
 from .dynamics import derivative, accelerations, energy

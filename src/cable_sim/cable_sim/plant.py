@@ -99,6 +99,11 @@ class Plant:
         return PlantState.unpack(self._y, self.params.n)
 
     @property
+    def state_view(self) -> np.ndarray:
+        """The current flat state itself (no copy; read only: the next step replaces it)."""
+        return self._y
+
+    @property
     def state_vector(self) -> np.ndarray:
         """A copy of the current flat state (layout: :mod:`cable_sim.state`)."""
         return self._y.copy()

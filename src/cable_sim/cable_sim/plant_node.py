@@ -38,20 +38,26 @@ from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Header
 from visualization_msgs.msg import MarkerArray
 
 from sanm_common import conversions as cv
+from sanm_common import prototypes as proto
+from sanm_common import topics
 from sanm_common.errors import InputRejected
 from sanm_common.ros_params import data_qos, node_params
 from sanm_common.ros_spin import run
-from sanm_common.wire import RawPublisher, subscribe
+from sanm_common.so3 import rots_to_quats
+from sanm_common.wire import Outgoing, subscribe
 from sanm_msgs.msg import Disturbances as DisturbancesMsg
-from geometry_msgs.msg import Vector3
 from sanm_msgs.msg import QuadrotorCommand, RunStatus, SystemState
 
 from .markers import body_markers
 from .plant import Plant, PlantDiverged
 from .run_config import PlantRunConfig, initial_condition
+from .state import offsets
+
+FRAME = proto.WORLD
 
 
 class PlantNode(Node):
@@ -64,7 +70,7 @@ class PlantNode(Node):
         self.cfg = PlantRunConfig.from_params(params)
         state0, f0, M0 = initial_condition(params)
         self.plant = Plant.from_config(params, state=state0, t=0.0, control_period=self.cfg.period)
-        self.n = self.plant.params.n
+        n = self.n = self.plant.params.n
         # JIT-compile (or load from cache) the kernels now, not inside the first lockstep step
         self.plant.step(0.0, f0, M0)
         self.plant.reset(state0, 0.0)
@@ -72,27 +78,17 @@ class PlantNode(Node):
         self.scenario = str(params.get("scenario", {}).get("name", "unnamed"))
         self.controller = "sanm" if params.get("sanm", {}).get("enabled", False) else "baseline"
         qos = data_qos(self.cfg.qos_depth)
-        self.pub_clock = RawPublisher(self, Clock, "/clock", qos)
-        self.pub_state = RawPublisher(self, SystemState, "/system_state", qos)
-        self.pub_dist = RawPublisher(self, DisturbancesMsg, "/disturbances", qos)
-        self.pub_status = self.create_publisher(RunStatus, "/run_status", qos)
-        self.pub_odom0 = RawPublisher(self, Odometry, "/payload/odom", qos)
-        self.pub_odom = [RawPublisher(self, Odometry, f"/quad{i + 1}/odom", qos) for i in range(self.n)]
-        self.pub_markers = self.create_publisher(MarkerArray, "/sanm/markers", qos)
-        # the per-step messages: built once, refilled every step
-        self.m_clock = self.pub_clock.codec.new()
-        self.m_state = self.pub_state.codec.new(cv.state_prototype(self.n))
-        self.m_dist = self.pub_dist.codec.new(DisturbancesMsg(quad_force=[Vector3() for _ in range(self.n)],
-                                                              quad_moment=[Vector3() for _ in range(self.n)]))
-        self.m_odom0 = self.pub_odom0.codec.new(Odometry(child_frame_id="payload"))
-        self.m_odom = [self.pub_odom[i].codec.new(Odometry(child_frame_id=f"quad{i + 1}")) for i in range(self.n)]
-        for i in range(self.n):
-            subscribe(self, QuadrotorCommand, f"/quad{i + 1}/command", lambda m, i=i: self._on_command(i, m), qos)
+        self._make_publishers(qos)
+        for i in range(n):
+            subscribe(self, QuadrotorCommand, topics.quad_command(i + 1),
+                      lambda m, i=i: self._on_command(i, m), qos,
+                      floats={"thrust": "thrust", "moment": "moment"},
+                      scalars={"step": "step", "vehicle_id": "vehicle_id"})
         f0, M0 = self.plant.outputs()["command"]
         self.held_f, self.held_M = f0.copy(), M0.copy()   # last valid command per vehicle
         self.k = 0
         self.n_steps = int(round(self.cfg.duration / self.cfg.period))
-        self.got: dict[int, QuadrotorCommand] = {}
+        self.got: dict[int, dict] = {}
         self.rejected = 0
         self.done = False
         self.t_done = None
@@ -103,69 +99,111 @@ class PlantNode(Node):
         self.t_sent = 0.0
         self.started = False
         self._ready_at: float | None = None     # [s wall] when the graph was first complete
+        self.step_walls: list[float] = []       # [s wall] perf_counter at each new step published
         self.rng = np.random.default_rng(self.cfg.rt_seed)
         self.delayed: deque = deque()
         # realtime: step of each vehicle's held command, and per step the age of the oldest
         # held command [steps] (reported at the end: how far the ground station lags)
-        self.cmd_step = np.full(self.n, -1, dtype=np.int64)
+        self.cmd_step = np.full(n, -1, dtype=np.int64)
         self.cmd_age: list[int] = []
         if self.cfg.mode == "lockstep":
             self.create_timer(self.cfg.resend_period / 4.0, self._lockstep_watchdog)
         else:
             self.create_timer(self.cfg.period, self._realtime_tick)
-        self.get_logger().info(f"scenario '{self.scenario}' ({self.controller}), n = {self.n}, "
+        self.get_logger().info(f"scenario '{self.scenario}' ({self.controller}), n = {n}, "
                                f"{self.cfg.mode} at {1.0 / self.cfg.period:.0f} Hz, {self.n_steps} steps")
+
+    def _make_publishers(self, qos) -> None:
+        """Every per-step message as one fixed-shape buffer (:class:`sanm_common.wire.Outgoing`)
+        with the accessors that fill it, made once."""
+        n = self.n
+        hdr = {"sec": "header.stamp.sec", "nsec": "header.stamp.nanosec"}
+        self.o_clock = Outgoing(self, Clock, topics.CLOCK, qos, proto.clock())
+        self.w_clock = self.o_clock.scalars("clock.sec", "clock.nanosec")
+        st = Outgoing(self, SystemState, topics.SYSTEM_STATE, qos, proto.system_state(n))
+        self.o_state = st
+        # the order of the float vector assembled in _publish_step
+        self.w_state = st.floats(x0="payload_pose.position", quat0="payload_pose.orientation",
+                                 v0="payload_twist.linear", W0="payload_twist.angular",
+                                 q="cables[*].q", w="cables[*].omega", T="cables[*].tension",
+                                 xq="quadrotors[*].position", vq="quadrotors[*].velocity",
+                                 quat="quadrotors[*].orientation", W="quadrotors[*].angular_velocity",
+                                 min_tension="min_tension")
+        self.w_state_s = st.scalars(hdr["sec"], hdr["nsec"], "step", "slack")
+        self.o_dist = Outgoing(self, DisturbancesMsg, topics.DISTURBANCES, qos, proto.disturbances(n))
+        self.w_dist = self.o_dist.floats(payload_force="payload_force", payload_moment="payload_moment",
+                                         quad_force="quad_force[*]", quad_moment="quad_moment[*]",
+                                         phi_x="phi_x", phi_r="phi_r")
+        self.w_dist_s = self.o_dist.scalars(hdr["sec"], hdr["nsec"], "step")
+        self.pub_status = self.create_publisher(RunStatus, topics.RUN_STATUS, qos)
+
+        def odom(topic, child):
+            return Outgoing(self, Odometry, topic, qos, proto.odometry(child))
+        odom_fields = {"pose": "pose.pose", "lin": "twist.twist.linear", "ang": "twist.twist.angular"}
+        self.o_odom0 = odom(topics.PAYLOAD_ODOM, "payload")
+        self.o_odom = [odom(topics.quad_odom(i + 1), f"quad{i + 1}") for i in range(n)]
+        self.w_odom = self.o_odom0.floats(**odom_fields)
+        self.w_odom_s = self.o_odom0.scalars(hdr["sec"], hdr["nsec"])
+        self.w_odoms = [o.floats(**odom_fields) for o in self.o_odom]
+        self.w_odoms_s = [o.scalars(hdr["sec"], hdr["nsec"]) for o in self.o_odom]
+        self.pub_markers = self.create_publisher(MarkerArray, topics.MARKERS, qos)
+        off = offsets(n)
+        self._sl = {k: off[k] for k in ("q", "w", "R", "W")}
+        self._quats = np.empty((n + 1, 4))
+        self._rots = np.empty((n + 1, 3, 3))
 
     # -- publishing --------------------------------------------------------
     def _publish_step(self) -> None:
-        out = self.plant.outputs()
-        st = self.plant.state
-        t = self.plant.t
-        s = {"t": t, "step": self.k, "x0": st.x0, "v0": st.v0, "R0": st.R0, "W0": st.W0,
-             "q": st.q, "w": st.w, "T": out["tensions"], "xq": out["quad_positions"],
-             "vq": out["quad_velocities"], "R": st.R, "W": st.W}
-        cv.set_stamp(self.m_clock.clock, t)
-        self.pub_clock.publish(self.m_clock)
-        msg = cv.fill_state(self.m_state, s)
-        msg.min_tension = float(out["min_tension_step"])
-        msg.slack = bool(out["slack"])
-        self.pub_state.publish(msg)
+        """Publish the state of step k (and the decimated views)."""
+        pl, n, k, cfg = self.plant, self.n, self.k, self.cfg
+        out = pl.outputs()
+        y = pl.state_view
+        sl = self._sl
+        rots = self._rots
+        rots[0] = y[6:15].reshape(3, 3)
+        rots[1:] = y[sl["R"]].reshape(n, 3, 3)
+        rots_to_quats(rots, self._quats)
+        ns = int(round(pl.t * 1e9))
+        sec, nsec = ns // 1_000_000_000, ns % 1_000_000_000
+        T = out["tensions"]
+        tmin = float(out["min_tension_step"])
+        xq, vq = out["quad_positions"], out["quad_velocities"]
+        st = self.o_state
+        self.w_state.write_flat(st.buf, np.concatenate((
+            y[0:3], self._quats[0], y[3:6], y[15:18], y[sl["q"]], y[sl["w"]], T,
+            xq.ravel(), vq.ravel(), self._quats[1:].ravel(), y[sl["W"]], (tmin,))))
+        self.w_state_s.write(st.buf, sec, nsec, k, bool(out["slack"]))
+        if cfg.clock_decimation and k % cfg.clock_decimation == 0:
+            self.w_clock.write(self.o_clock.buf, sec, nsec)
+            self.o_clock.publish()
+        st.publish()
         d = out["disturbances"]
-        dm = self.m_dist
-        dm.header, dm.step = msg.header, self.k
-        cv.set_vec(dm.payload_force, d.payload_force)
-        cv.set_vec(dm.payload_moment, d.payload_moment)
-        cv.set_vecs(dm.quad_force, d.quad_force)
-        cv.set_vecs(dm.quad_moment, d.quad_moment)
-        cv.set_vec(dm.phi_x, d.phi_x)
-        cv.set_vec(dm.phi_r, d.phi_r)
-        self.pub_dist.publish(dm)
-        self._publish_odometry(msg, st, payload=bool(
-            self.cfg.odometry_decimation and self.k % self.cfg.odometry_decimation == 0))
-        if self.cfg.marker_decimation and self.k % self.cfg.marker_decimation == 0:
-            self.pub_markers.publish(body_markers(msg.header, st.x0, st.R0, self.plant.params.rho,
-                                                  out["quad_positions"], st.R))
-        if self.k % self.cfg.status_decimation == 0:
+        dm = self.o_dist
+        self.w_dist.write_flat(dm.buf, np.concatenate((
+            d.payload_force, d.payload_moment, d.quad_force.ravel(), d.quad_moment.ravel(), d.phi_x, d.phi_r)))
+        self.w_dist_s.write(dm.buf, sec, nsec, k)
+        dm.publish()
+        # nav_msgs/Odometry: pose in the world frame, twist in the child (body) frame
+        R = rots[1:]
+        v_body = np.einsum("nji,nj->ni", R, vq)
+        W = y[sl["W"]].reshape(n, 3)
+        for i in range(n):
+            o = self.o_odom[i]
+            self.w_odoms[i].write_flat(o.buf, np.concatenate((xq[i], self._quats[1 + i], v_body[i], W[i])))
+            self.w_odoms_s[i].write(o.buf, sec, nsec)
+            o.publish()
+        if cfg.odometry_decimation and k % cfg.odometry_decimation == 0:
+            o = self.o_odom0
+            self.w_odom.write_flat(o.buf, np.concatenate((y[0:3], self._quats[0], rots[0].T @ y[3:6], y[15:18])))
+            self.w_odom_s.write(o.buf, sec, nsec)
+            o.publish()
+        if cfg.marker_decimation and k % cfg.marker_decimation == 0:
+            header = Header(frame_id=FRAME)
+            header.stamp.sec, header.stamp.nanosec = sec, nsec
+            self.pub_markers.publish(body_markers(header, y[0:3], rots[0], pl.params.rho, xq, R))
+        if k % cfg.status_decimation == 0:
             self._publish_status(RunStatus.STATE_RUNNING, out)
         self.t_sent = time.monotonic()
-
-    def _publish_odometry(self, msg, st, payload: bool) -> None:
-        """nav_msgs/Odometry: pose in the world frame, twist in the child (body) frame."""
-        if payload:
-            o = self.m_odom0
-            o.header = msg.header
-            o.pose.pose = msg.payload_pose
-            cv.set_vec(o.twist.twist.linear, st.R0.T @ st.v0)
-            o.twist.twist.angular = msg.payload_twist.angular
-            self.pub_odom0.publish(o)
-        for i, qs in enumerate(msg.quadrotors):
-            o = self.m_odom[i]
-            o.header = msg.header
-            o.pose.pose.position = qs.position
-            o.pose.pose.orientation = qs.orientation
-            cv.set_vec(o.twist.twist.linear, st.R[i].T @ cv.arr(qs.velocity))
-            o.twist.twist.angular = qs.angular_velocity
-            self.pub_odom[i].publish(o)
 
     def _publish_status(self, state: int, out: dict | None = None) -> None:
         out = out or self.plant.outputs()
@@ -180,26 +218,26 @@ class PlantNode(Node):
         self.pub_status.publish(m)
 
     # -- commands ----------------------------------------------------------
-    def _validate(self, i: int, m: QuadrotorCommand) -> bool:
-        vals = [m.thrust, m.moment.x, m.moment.y, m.moment.z]
-        if m.vehicle_id != i + 1:
-            why = f"vehicle_id {m.vehicle_id} on /quad{i + 1}/command"
-        elif not np.all(np.isfinite(vals)):
+    def _validate(self, i: int, m: dict) -> bool:
+        """A command dict (``thrust``, ``moment``, ``step``, ``vehicle_id``) fit to hold."""
+        if m["vehicle_id"] != i + 1:
+            why = f"vehicle_id {m['vehicle_id']} on {topics.quad_command(i + 1)}"
+        elif not (np.isfinite(m["thrust"]) and np.isfinite(m["moment"]).all()):
             why = "non-finite thrust/moment"
         else:
             return True
         self.rejected += 1
-        self.get_logger().warning(f"rejected command for quad{i + 1} at step {m.step}: {why}; "
+        self.get_logger().warning(f"rejected command for quad{i + 1} at step {m['step']}: {why}; "
                                   "holding its last valid command")
         return False
 
-    def _accept(self, i: int, m: QuadrotorCommand) -> None:
+    def _accept(self, i: int, m: dict) -> None:
         if self._validate(i, m):
-            self.held_f[i] = m.thrust
-            self.held_M[i] = cv.arr(m.moment)
-            self.cmd_step[i] = max(self.cmd_step[i], int(m.step))
+            self.held_f[i] = m["thrust"]
+            self.held_M[i] = m["moment"]
+            self.cmd_step[i] = max(self.cmd_step[i], int(m["step"]))
 
-    def _on_command(self, i: int, m: QuadrotorCommand) -> None:
+    def _on_command(self, i: int, m: dict) -> None:
         if self.done:
             return
         if self.cfg.mode == "realtime":
@@ -207,7 +245,7 @@ class PlantNode(Node):
                 return
             self.delayed.append((time.monotonic() + self.cfg.rt_latency[i], i, m))
             return
-        if m.step != self.k or i in self.got:
+        if m["step"] != self.k or i in self.got:
             return        # a repeat of an answered step, or a stale one
         self.got[i] = m
         if len(self.got) == self.n:
@@ -225,10 +263,11 @@ class PlantNode(Node):
             return
         self.k += 1
         self.t_progress = time.monotonic()
+        self.step_walls.append(time.perf_counter())
         if self.k >= self.n_steps:
             self._publish_step()
             self._finish(failed=False, message=f"completed {self.k} steps ({self.plant.t:.3f} s)"
-                         + self._age_summary())
+                         + self._age_summary() + self._step_summary())
             return
         self._publish_step()
 
@@ -242,6 +281,14 @@ class PlantNode(Node):
         return (f"; held command age median {np.median(a):.0f}, max {a.max()} steps "
                 f"({np.mean(a <= 1):.0%} of steps within 1)")
 
+    def _step_summary(self) -> str:
+        """Lockstep: the median wall time of a step after the first fifth (start-up) [ms]."""
+        w = np.asarray(self.step_walls)
+        if self.cfg.mode != "lockstep" or w.size < 20:
+            return ""
+        d = np.diff(w[w.size // 5:])
+        return f"; step wall median {1e3 * np.median(d):.3f} ms, p99 {1e3 * np.percentile(d, 99):.3f} ms"
+
     def _begin(self) -> None:
         self.started = True
         self.t_wall0 = time.monotonic()
@@ -251,9 +298,9 @@ class PlantNode(Node):
     def _ready_to_start(self) -> bool:
         """Every expected consumer is there: ``sim.min_state_subscribers`` on
         /system_state and, with ``sim.wait_for_vehicles``, one on each /quad<i>/odom."""
-        if self.pub_state.get_subscription_count() < self.cfg.min_state_subscribers:
+        if self.o_state.get_subscription_count() < self.cfg.min_state_subscribers:
             return False
-        return not self.cfg.wait_for_vehicles or all(p.get_subscription_count() >= 1 for p in self.pub_odom)
+        return not self.cfg.wait_for_vehicles or all(p.get_subscription_count() >= 1 for p in self.o_odom)
 
     def _settled(self, now: float) -> bool:
         """``sim.start_delay`` s [wall] have passed since the graph was first complete
@@ -271,10 +318,10 @@ class PlantNode(Node):
                 if self._settled(now):
                     self._begin()
             elif now - self.t_progress > self.cfg.startup_timeout:
-                missing = [f"/quad{i + 1}/odom" for i, p in enumerate(self.pub_odom)
+                missing = [f"/quad{i + 1}/odom" for i, p in enumerate(self.o_odom)
                            if self.cfg.wait_for_vehicles and p.get_subscription_count() < 1]
                 self._finish(True, f"graph incomplete after {self.cfg.startup_timeout} s: "
-                                   f"{self.pub_state.get_subscription_count()} of "
+                                   f"{self.o_state.get_subscription_count()} of "
                                    f"{self.cfg.min_state_subscribers} subscribers of /system_state"
                                    + (f"; nobody on {', '.join(missing)}" if missing else ""))
             return

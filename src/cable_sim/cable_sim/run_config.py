@@ -6,7 +6,8 @@ config/base.yaml; every value lives in config/):
   control_rate [Hz], duration [s], mode (lockstep|realtime),
   lockstep_timeout [s wall], startup_timeout [s wall], resend_period [s wall], start_delay [s wall],
   min_state_subscribers [-], wait_for_vehicles (bool), odometry_decimation [steps, 0 = off],
-  marker_decimation [steps, 0 = off],
+  marker_decimation [steps, 0 = off], clock_decimation [steps, 0 = off],
+  wrench_decimation [steps, 0 = off] (read by the payload controller: /payload/wrench),
   status_decimation [steps], qos_depth [-], linger [s wall],
   realtime.latency (n) [s], realtime.loss (n) [-], realtime.seed.
 ``initial.mode``: ``on_reference`` (payload on the reference at t = 0,
@@ -58,6 +59,8 @@ class PlantRunConfig:
     wait_for_vehicles: bool
     odometry_decimation: int
     marker_decimation: int
+    clock_decimation: int
+    wrench_decimation: int
     status_decimation: int
     qos_depth: int
     linger: float
@@ -98,6 +101,8 @@ class PlantRunConfig:
             wait_for_vehicles=bool(require(sim, "wait_for_vehicles", "sim")),
             odometry_decimation=_nonneg_int(sim, "odometry_decimation", "sim"),
             marker_decimation=_nonneg_int(sim, "marker_decimation", "sim"),
+            clock_decimation=_nonneg_int(sim, "clock_decimation", "sim"),
+            wrench_decimation=_nonneg_int(sim, "wrench_decimation", "sim"),
             status_decimation=status_dec,
             qos_depth=max(1, _nonneg_int(sim, "qos_depth", "sim")),
             linger=float(sim.get("linger", 0.5)),

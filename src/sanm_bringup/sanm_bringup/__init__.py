@@ -1,1 +1,10 @@
 """sanm_bringup"""
+
+import os as _os
+
+# every node is a single-threaded real-time loop: BLAS worker threads (OpenBLAS spins
+# them after each call) only burn the cores the other nodes need (measured: a third
+# of a core per controller process). A value the user set is kept.
+for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    _os.environ.setdefault(_v, "1")
+

@@ -44,11 +44,9 @@ def _p(name: str, value) -> list[str]:
     return ["-p", f"{name}:={value}"]
 
 
-def node_commands(scenario: str, controller: str, bag: Path | None,
-                  extra: dict | None = None, overlays=DEFAULT_OVERLAYS,
-                  layout: str = DEFAULT_LAYOUT) -> list[Proc]:
-    """The processes of one run (no recorder when ``bag`` is None; ``extra``:
-    more ``-p name:=value`` for every node) in ``layout`` (:mod:`.layouts`)."""
+def scenario_args(scenario: str, controller: str, recorder: bool, extra: dict | None = None,
+                  overlays=DEFAULT_OVERLAYS) -> tuple[list[str], list[str], int]:
+    """(every node's ros args, the plant's extra ones, n) of one run."""
     params = scenario_params(scenario, overlays=overlays)
     n = int(params["plant"]["n"])
     files = []
@@ -59,7 +57,16 @@ def node_commands(scenario: str, controller: str, bag: Path | None,
         common += _p(k, v)
     # the plant starts stepping once payload + cable controller + recorder subscribe
     # /system_state and every attitude controller its /quad<i>/odom
-    plant = _p("sim.min_state_subscribers", 3 if bag is not None else 2) + _p("sim.wait_for_vehicles", True)
+    plant = _p("sim.min_state_subscribers", 3 if recorder else 2) + _p("sim.wait_for_vehicles", True)
+    return common, plant, n
+
+
+def node_commands(scenario: str, controller: str, bag: Path | None,
+                  extra: dict | None = None, overlays=DEFAULT_OVERLAYS,
+                  layout: str = DEFAULT_LAYOUT) -> list[Proc]:
+    """The processes of one run (no recorder when ``bag`` is None; ``extra``:
+    more ``-p name:=value`` for every node) in ``layout`` (:mod:`.layouts`)."""
+    common, plant, n = scenario_args(scenario, controller, bag is not None, extra, overlays)
     return processes(layout, n, common, plant, None if bag is None else _p("recorder.output", str(bag)))
 
 

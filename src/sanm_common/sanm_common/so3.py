@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .jit import njit
+
 
 def hat(a: np.ndarray) -> np.ndarray:
     """[a]_x, the skew-symmetric matrix of a 3-vector (Notation 1)."""
@@ -71,3 +73,38 @@ def quat_to_rot(q: np.ndarray) -> np.ndarray:
 def attitude_error(R: np.ndarray, Rd: np.ndarray) -> np.ndarray:
     """e_R = 1/2 (Rd^T R - R^T Rd)^vee  (paper Eq. e_R0; Lee 2010). [-]"""
     return 0.5 * vee(Rd.T @ R - R.T @ Rd)
+
+
+# -- compiled twins for the per-step message path (tests hold them to the functions above) --
+
+@njit
+def rots_to_quats(Rs, out):
+    """:func:`rot_to_quat` of each of Rs (m,3,3) into out (m,4) [x, y, z, w], w >= 0."""
+    for k in range(Rs.shape[0]):
+        R = Rs[k]
+        t = R[0, 0] + R[1, 1] + R[2, 2]
+        if t > 0.0:
+            s = 2.0 * np.sqrt(t + 1.0)
+            x, y, z, w = (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s, 0.25 * s
+        elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
+            s = 2.0 * np.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
+            x, y, z, w = 0.25 * s, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s, (R[2, 1] - R[1, 2]) / s
+        elif R[1, 1] > R[2, 2]:
+            s = 2.0 * np.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2])
+            x, y, z, w = (R[0, 1] + R[1, 0]) / s, 0.25 * s, (R[1, 2] + R[2, 1]) / s, (R[0, 2] - R[2, 0]) / s
+        else:
+            s = 2.0 * np.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
+            x, y, z, w = (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s, (R[1, 0] - R[0, 1]) / s
+        nrm = np.sqrt(x * x + y * y + z * z + w * w)
+        sg = 1.0 if w >= 0.0 else -1.0
+        out[k, 0], out[k, 1], out[k, 2], out[k, 3] = sg * x / nrm, sg * y / nrm, sg * z / nrm, sg * w / nrm
+
+
+@njit
+def quat_to_rot_to(q, out):
+    """:func:`quat_to_rot` of q (4,) [x, y, z, w] into out (3,3) (normalises first)."""
+    nrm = np.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    x, y, z, w = q[0] / nrm, q[1] / nrm, q[2] / nrm, q[3] / nrm
+    out[0, 0], out[0, 1], out[0, 2] = 1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)
+    out[1, 0], out[1, 1], out[1, 2] = 2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)
+    out[2, 0], out[2, 1], out[2, 2] = 2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)

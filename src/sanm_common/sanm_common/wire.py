@@ -1,28 +1,36 @@
-"""The nodes' message path: raw CDR on the wire, rosbags message objects in Python.
+"""The nodes' message path: CDR bytes on the wire, numpy arrays in the node.
 
 Why: rclpy converts every message between its Python class and a C struct
-on each publish and take, and builds one Python object per nested field
-(a SystemState with n = 3 is ~50 objects). That conversion, not the math,
-was the cost of a lockstep step (docs/performance.md). Here the nodes
+on each publish and take, building one Python object per nested field (a
+SystemState with n = 3 is ~50 objects), and the rosbags serializer that
+replaced it in session 2 still cost ~20 us a message. The per-step messages
+of this graph keep their *shape* (sequence lengths, frame ids) for a whole
+run, so the nodes read and write their fields at fixed offsets
+(:mod:`sanm_common.cdr`, layouts derived from the rosbags typestore):
 
-* take **raw subscriptions** (``raw=True``: the serialized CDR bytes) and
-  decode them with the rosbags typestore's CDR deserializer
-  (:meth:`Codec.decode`), and
-* publish **CDR bytes** (rclpy's ``publish(bytes)`` path, no conversion)
-  that rosbags serializes from message objects each node builds once and
-  refills every step (:meth:`Codec.new`, :meth:`Codec.encode`).
+* :class:`Outgoing` - one outgoing message: a buffer made once from a
+  prototype, into which the node scatters each step's values
+  (:meth:`Outgoing.floats` / :meth:`Outgoing.scalars` accessors), published
+  as bytes (rclpy's ``publish(bytes)``, no conversion);
+* :func:`subscribe` - a raw subscription whose callback gets a dict of the
+  named fields (numpy arrays for float64 fields, Python numbers for the
+  scalar ones) from an :class:`Incoming` reader. Bytes of another shape are
+  read with the layout of *their* shape (derived once and cached); bytes
+  that are not a valid message are dropped with one logged line, never
+  raised out of the executor.
 
-The bytes are the CDR that rclpy itself sends and reads: any rclpy node,
-``ros2 topic echo``, the recorder and Foxglove see ordinary messages
-(tests/sanm_common/test_wire.py round-trips every type against rclpy).
-The rosbags objects carry the same field names as the rclpy classes, so
-:mod:`sanm_common.conversions` reads and fills either kind.
+The bytes are ordinary CDR: any rclpy node, ``ros2 topic echo``, the
+recorder and Foxglove see ordinary messages (tests/sanm_common/test_cdr.py
+holds the layouts to rosbags and rclpy, tests/sanm_msgs/test_roundtrip.py
+the round trip through DDS).
 """
 from __future__ import annotations
 
-from typing import Any, Callable
+from typing import Any, Callable, Mapping
 
-from .typestore import typestore
+import numpy as np
+
+from .cdr import Layout
 
 
 def type_name(cls) -> str:
@@ -30,86 +38,107 @@ def type_name(cls) -> str:
     return f"{cls.__module__.split('.')[0]}/msg/{cls.__name__}"
 
 
-class Codec:
-    """CDR bytes <-> rosbags message objects of one ROS message type."""
+class Outgoing:
+    """One message of fixed shape, refilled in place every step and published as CDR.
 
-    _cache: dict[type, "Codec"] = {}
+    ``prototype``: an rclpy (or rosbags) message of the shape to publish, e.g.
+    with n elements in its sequences and its constant fields set (frame ids,
+    vehicle ids...); default ``cls()``. Give every float64[] sequence at least
+    one element (an empty one has no portable layout: :mod:`sanm_common.cdr`)."""
 
-    def __init__(self, cls):
-        self.cls = cls
-        self.name = type_name(cls)
-        ts = typestore()
-        self._ts = ts
-        self.type = ts.types[self.name]
-
-    @classmethod
-    def of(cls, msg_cls) -> "Codec":
-        codec = cls._cache.get(msg_cls)
-        if codec is None:
-            codec = cls._cache[msg_cls] = cls(msg_cls)
-        return codec
-
-    def decode(self, raw: bytes):
-        return self._ts.deserialize_cdr(raw, self.name)
-
-    def encode(self, msg) -> bytes:
-        return bytes(self._ts.serialize_cdr(msg, self.name))
-
-    def new(self, prototype=None):
-        """A fresh rosbags message with rclpy's default values (constants,
-        zeros, w = 1 quaternions...), or those of ``prototype`` (an rclpy
-        message, e.g. one with n sub-messages in a sequence). Called once per
-        publisher; the node then refills the object every step.
-
-        Give every sequence of 8-byte elements (float64[]) at least one
-        element in the prototype: rclpy's serializer (Fast CDR) aligns the
-        payload of an *empty* such sequence to 8 bytes and rosbags does not,
-        so rosbags cannot read rclpy's bytes of, e.g., a default
-        SanmDiagnostics (the nodes never publish empty ones)."""
-        from rclpy.serialization import serialize_message
-        obj = self.decode(serialize_message(prototype if prototype is not None else self.cls()))
-        self.encode(obj)       # rosbags generates its (de)serializers on first use: not in step 1
-        return obj
-
-
-class RawPublisher:
-    """``publish(msg)`` for a rosbags message object (serialized by rosbags),
-    CDR ``bytes``, or an ordinary rclpy message of the type."""
-
-    def __init__(self, node, cls, topic: str, qos):
-        self.codec = Codec.of(cls)
+    def __init__(self, node, cls, topic: str, qos, prototype=None):
+        self.layout = Layout.of(type_name(cls), cls() if prototype is None else prototype)
+        self.buf = self.layout.new_buffer()
         self.pub = node.create_publisher(cls, topic, qos)
-        self._cls = cls
+        self.topic = topic
+        # rclpy's Publisher.publish(bytes) is `with handle: isinstance checks; publish_raw`; the
+        # pybind publisher's publish_raw is the same call without ~1 us of wrapper per message
+        # (rclpy 7.1.6; the plain path where that attribute does not exist)
+        self._raw = getattr(getattr(self.pub, "_Publisher__publisher", None), "publish_raw", self.pub.publish)
 
-    def publish(self, msg) -> None:
-        if isinstance(msg, (bytes, self._cls)):
-            self.pub.publish(msg)
-        else:
-            self.pub.publish(self.codec.encode(msg))
+    def floats(self, **named: str):
+        """A :class:`sanm_common.cdr.Floats` accessor of this message (``write_flat(self.buf, v)``)."""
+        return self.layout.floats(**named)
+
+    def scalars(self, *paths: str):
+        """A :class:`sanm_common.cdr.Scalars` accessor of this message (``write(self.buf, ...)``)."""
+        return self.layout.scalars(*paths)
+
+    def publish(self) -> bytes:
+        """Publish the buffer as it is now; returns the bytes sent."""
+        data = bytes(self.buf)
+        self._raw(data)
+        return data
 
     def get_subscription_count(self) -> int:
         return self.pub.get_subscription_count()
 
 
-def subscribe(node, cls, topic: str, callback: Callable[[Any], None], qos):
-    """A raw subscription whose ``callback`` gets the decoded rosbags message.
+class Incoming:
+    """Reads named fields of one message type from CDR bytes.
 
-    Bytes that do not decode (a publisher sending raw bytes of another layout:
-    DDS matches on the type name, it does not check the payload) are dropped
-    with one logged line, never raised out of the executor."""
+    ``floats``: {name: field path} of float64 fields (``cdr.Layout.floats``
+    patterns, e.g. ``"cables[*].q"``); ``scalars``: {name: leaf path} of
+    other primitive leaves (``"step"``, ``"header.stamp.sec"``). ``read(raw)``
+    returns {name: value}; raises ValueError (or rosbags' SerdeError) for
+    bytes that are not a message of the type or lack a field."""
+
+    def __init__(self, cls, floats: Mapping[str, str] | None = None,
+                 scalars: Mapping[str, str] | None = None):
+        self.name = type_name(cls)
+        self.float_spec = dict(floats or {})
+        self.scalar_names = tuple((scalars or {}).keys())
+        self.scalar_paths = tuple((scalars or {}).values())
+        self._layout: Layout | None = None
+        self._acc: tuple = (None, None)
+
+    def _accessors(self, layout: Layout) -> tuple:
+        return (layout.floats(**self.float_spec) if self.float_spec else None,
+                layout.scalars(*self.scalar_paths) if self.scalar_paths else None)
+
+    def read(self, raw) -> dict[str, Any]:
+        lay = self._layout
+        if lay is None or not lay.matches(raw):
+            lay = Layout.for_bytes(self.name, raw)
+            self._acc = self._accessors(lay)
+            self._layout = lay
+        fl, sc = self._acc
+        out = fl.read(raw) if fl is not None else {}
+        if sc is not None:
+            out.update(zip(self.scalar_names, sc.read(raw)))
+        return out
+
+
+def subscribe(node, cls, topic: str, callback: Callable[[dict], None], qos,
+              floats: Mapping[str, str] | None = None, scalars: Mapping[str, str] | None = None):
+    """A raw subscription whose ``callback`` gets the :class:`Incoming` dict of each message.
+
+    Bytes that do not read (a publisher of another layout: DDS matches on the
+    type name, it does not check payloads) are dropped with one logged line."""
     from rosbags.serde import SerdeError
 
-    codec = Codec.of(cls)
-    codec.new()              # generate the decoder now, not on the first (timed) message
-    decode = codec.decode
+    reader = Incoming(cls, floats, scalars)
+    log = node.get_logger()
 
     def on_raw(raw: bytes) -> None:
         try:
-            msg = decode(raw)
-        except (SerdeError, ValueError, IndexError) as exc:
-            node.get_logger().warning(f"dropped an undecodable {codec.name} on {topic} "
-                                      f"({len(raw)} bytes): {exc}")
+            msg = reader.read(raw)
+        except (SerdeError, ValueError, IndexError, KeyError, RuntimeError) as exc:
+            log.warning(f"dropped an unreadable {reader.name} on {topic} ({len(raw)} bytes): {exc}")
             return
         callback(msg)
 
     return node.create_subscription(cls, topic, on_raw, qos, raw=True)
+
+
+def stamp_of(msg: Mapping) -> float:
+    """[s] of the ``sec``/``nsec`` scalars of an :class:`Incoming` dict."""
+    return msg["sec"] + msg["nsec"] * 1e-9
+
+
+#: the scalar fields every stamped input reads (header stamp; copied to the outputs)
+STAMP = {"sec": "header.stamp.sec", "nsec": "header.stamp.nanosec"}
+
+
+def finite(*arrays: np.ndarray) -> bool:
+    return all(bool(np.isfinite(a).all()) for a in arrays)

@@ -15,6 +15,15 @@ One paper section per module (Gao, Tomita, Kamimura: SANM):
 
 Equations, corrections and parameter choices: docs/equations.md.
 """
+
+import os as _os
+
+# every node is a single-threaded real-time loop: BLAS worker threads (OpenBLAS spins
+# them after each call) only burn the cores the other nodes need (measured: a third
+# of a core per controller process). A value the user set is kept.
+for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    _os.environ.setdefault(_v, "1")
+
 from .attitude_control import AttitudeController
 from .cable_control import CableController
 from .params import ControllerParams, Params, SanmParams

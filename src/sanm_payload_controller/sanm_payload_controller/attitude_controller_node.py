@@ -1,29 +1,31 @@
 """attitude_controller node: geometric attitude control of one quadrotor
-(paper Sec. 3.7). One process per vehicle: parameter ``vehicle_id`` (1..n)
+(paper Sec. 3.7). One node per vehicle: parameter ``vehicle_id`` (1..n)
 and the namespace ``/quad<i>`` (``-r __ns:=/quad<i>``).
 
 Subscribes ``odom`` (nav_msgs/Odometry, this vehicle's state feed from the
 plant: R_i and Omega_i [rad/s, body]) and ``cable_setpoint`` (u_i of the same
 step; steps are matched by stamp); publishes ``command`` (sanm_msgs/QuadrotorCommand:
-f_i, M_i, and R_ic, Omega_ic, e_Ri, e_Omegai for diagnostics). Messages go
-over the raw CDR path of :mod:`sanm_common.wire`; the command is one
-message object refilled every step.
+f_i, M_i, and R_ic, Omega_ic, e_Ri, e_Omegai for diagnostics). Fixed-layout
+message path (:mod:`sanm_common.wire`): the command is one buffer refilled
+every step.
 """
 from __future__ import annotations
 
 import sys
 
+import numpy as np
 from nav_msgs.msg import Odometry
 
-from sanm_common import conversions as cv
+from sanm_common import prototypes as proto
+from sanm_common import topics
 from sanm_common.errors import ConfigError
-from sanm_common.wire import RawPublisher, subscribe
-
+from sanm_common.so3 import quat_to_rot_to, rots_to_quats
+from sanm_common.wire import STAMP, Outgoing, subscribe
 from sanm_msgs.msg import CableSetpoint, QuadrotorCommand
 
 from .attitude_control import AttitudeController
-from .params import as_controller_params
 from .node_common import LockstepControllerNode, run_node
+from .params import as_controller_params
 
 
 class AttitudeControllerNode(LockstepControllerNode):
@@ -39,39 +41,38 @@ class AttitudeControllerNode(LockstepControllerNode):
                               f"got {vid}")
         self.ctrl = AttitudeController(ctrl_params, vid - 1)
         self.ctrl.warm_up()     # JIT-compile before the graph starts stepping
-        self.pub = RawPublisher(self, QuadrotorCommand, "command", self.qos)
-        self.cmd = self.pub.codec.new(QuadrotorCommand(vehicle_id=vid))
-        subscribe(self, Odometry, "odom", lambda m: self.offer("state", self.step_of(m.header), m), self.in_qos)
-        subscribe(self, CableSetpoint, "cable_setpoint", lambda m: self.offer("setpoint", m.step, m), self.in_qos)
-
-    def input_time(self, inputs: dict) -> float:
-        return cv.to_sec(inputs["state"].header.stamp)
+        self.o_cmd = Outgoing(self, QuadrotorCommand, topics.COMMAND, self.qos, proto.command(vid))
+        self.w_cmd = self.o_cmd.floats(f="thrust", M="moment", q_c="attitude_command", W_c="omega_command",
+                                       e_R="e_r", e_W="e_omega")
+        self.w_cmd_s = self.o_cmd.scalars("header.stamp.sec", "header.stamp.nanosec", "step", "status")
+        self._R = np.empty((3, 3))
+        self._Rc = np.empty((1, 3, 3))
+        self._qc = np.empty((1, 4))
+        subscribe(self, Odometry, topics.ODOM, lambda m: self.offer("state", self.step_of(m), m), self.in_qos,
+                  floats={"quat": "pose.pose.orientation", "W": "twist.twist.angular"}, scalars=STAMP)
+        subscribe(self, CableSetpoint, topics.CABLE_SETPOINT, lambda m: self.offer("setpoint", m["step"], m),
+                  self.in_qos, floats={"u": "u"}, scalars={"step": "step"})
 
     def compute(self, step, t, dt, inputs):
         m, sp = inputs["state"], inputs["setpoint"]
-        out = self.ctrl.update(t, dt, cv.rot(m.pose.pose.orientation), cv.arr(m.twist.twist.angular),
-                               cv.arr(sp.u))
-        c = self.cmd
-        c.thrust = float(out["f"])
-        cv.set_vec(c.moment, out["M"])
-        cv.set_quat(c.attitude_command, out["R_c"])
-        cv.set_vec(c.omega_command, out["W_c"])
-        cv.set_vec(c.e_r, out["e_R"])
-        cv.set_vec(c.e_omega, out["e_W"])
-        return self._encode(step, m.header, QuadrotorCommand.STATUS_OK)
+        quat_to_rot_to(m["quat"], self._R)
+        out = self.ctrl.update(t, dt, self._R, m["W"], sp["u"])
+        self._Rc[0] = out["R_c"]
+        rots_to_quats(self._Rc, self._qc)
+        self.w_cmd.write_flat(self.o_cmd.buf, np.concatenate(
+            ((out["f"],), out["M"], self._qc[0], out["W_c"], out["e_R"], out["e_W"])))
+        return self._stamp(step, m, QuadrotorCommand.STATUS_OK)
 
     def hold(self, step, t, inputs):
-        # the command object still holds the last valid f_i, M_i (zero thrust before any)
-        return self._encode(step, inputs["state"].header, QuadrotorCommand.STATUS_HOLD)
+        # the command buffer still holds the last valid f_i, M_i (zero thrust before any)
+        return self._stamp(step, inputs["state"], QuadrotorCommand.STATUS_HOLD)
 
-    def _encode(self, step, header, status) -> bytes:
-        c = self.cmd
-        c.step, c.status = step, status
-        c.header = header
-        return self.pub.codec.encode(c)
+    def _stamp(self, step, m, status) -> bool:
+        self.w_cmd_s.write(self.o_cmd.buf, m["sec"], m["nsec"], step, status)
+        return True
 
-    def _publish_all(self, raw: bytes) -> None:
-        self.pub.publish(raw)
+    def _publish_all(self, _out) -> None:
+        self.o_cmd.publish()
 
 
 def main(args=None) -> int:

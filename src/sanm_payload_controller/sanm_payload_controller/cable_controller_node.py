@@ -3,21 +3,26 @@
 Subscribes ``/system_state`` and ``/payload/wrench_command`` (same step k);
 publishes ``/cable_setpoints`` (all cables; the payload controller's
 Delta_bar_xi law and the recorder use it) and ``/quad<i>/cable_setpoint``
-(sanm_msgs/CableSetpoint) for each vehicle i = 1..n. Raw CDR path
-(:mod:`sanm_common.wire`); the setpoint messages are built once and
-refilled every step.
+(sanm_msgs/CableSetpoint) for each vehicle i = 1..n. Fixed-layout message
+path (:mod:`sanm_common.wire`): inputs arrive as arrays, the n + 1 outgoing
+messages are buffers made once and refilled every step.
 """
 from __future__ import annotations
 
 import sys
 
-from sanm_common import conversions as cv
-from sanm_common.wire import Codec, RawPublisher, subscribe
+import numpy as np
+
+from sanm_common import prototypes as proto
+from sanm_common import topics
+from sanm_common.so3 import quat_to_rot_to
+from sanm_common.wire import STAMP, Outgoing, subscribe
 from sanm_msgs.msg import CableSetpoint, CableSetpoints, PayloadWrenchCommand, SystemState
 
 from .cable_control import CableController
 from .node_common import LockstepControllerNode, run_node
 
+#: CableSetpoint float fields <- CableController.update outputs (each (n, 3)), in this order
 _FIELDS = (("mu_d", "mu_d"), ("mu", "mu"), ("q_d", "q_d"), ("omega_d", "w_d"),
            ("omega_d_dot", "w_d_dot"), ("u_par", "u_par"), ("u_perp", "u_perp"), ("u", "u"),
            ("e_q", "e_q"), ("e_omega", "e_w"))
@@ -28,50 +33,60 @@ class CableControllerNode(LockstepControllerNode):
         super().__init__("cable_controller", ["state", "wrench"], **kwargs)
         self.ctrl = CableController(self.params)
         self.ctrl.warm_up()     # JIT-compile before the graph starts stepping
-        self.n = self.ctrl.n
-        self.pub_all = RawPublisher(self, CableSetpoints, "/cable_setpoints", self.qos)
-        self.pub_one = [RawPublisher(self, CableSetpoint, f"/quad{i + 1}/cable_setpoint", self.qos)
-                        for i in range(self.n)]
-        self.one = Codec.of(CableSetpoint)
-        self.msg = self.pub_all.codec.new(CableSetpoints(
-            cables=[CableSetpoint(vehicle_id=i + 1) for i in range(self.n)]))
-        subscribe(self, SystemState, "/system_state", lambda m: self.offer("state", m.step, m), self.in_qos)
-        subscribe(self, PayloadWrenchCommand, "/payload/wrench_command",
-                  lambda m: self.offer("wrench", m.step, m), self.in_qos)
-
-    def input_time(self, inputs: dict) -> float:
-        return cv.to_sec(inputs["state"].header.stamp)
+        n = self.n = self.ctrl.n
+        hdr = ("header.stamp.sec", "header.stamp.nanosec")
+        self.o_all = Outgoing(self, CableSetpoints, topics.CABLE_SETPOINTS, self.qos, proto.cable_setpoints(n))
+        # (n, 3) per field, cables in order: the outputs' layout
+        self.w_all = self.o_all.floats(**{key: f"cables[*].{field}" for field, key in _FIELDS})
+        self.w_all_s = self.o_all.scalars(*hdr, "step", *[p for i in range(n) for p in (
+            f"cables[{i}].header.stamp.sec", f"cables[{i}].header.stamp.nanosec", f"cables[{i}].step",
+            f"cables[{i}].status")])
+        self.o_one = [Outgoing(self, CableSetpoint, topics.quad_cable_setpoint(i + 1), self.qos,
+                               proto.cable_setpoint(i + 1))
+                      for i in range(n)]
+        self.w_one = [o.floats(**{key: field for field, key in _FIELDS}) for o in self.o_one]
+        self.w_one_s = [o.scalars(*hdr, "step", "status") for o in self.o_one]
+        self._R0 = np.empty((3, 3))
+        subscribe(self, SystemState, topics.SYSTEM_STATE, lambda m: self.offer("state", m["step"], m),
+                  self.in_qos, floats={"quat0": "payload_pose.orientation", "v0": "payload_twist.linear",
+                                       "W0": "payload_twist.angular", "q": "cables[*].q",
+                                       "w": "cables[*].omega"},
+                  scalars={**STAMP, "step": "step"})
+        subscribe(self, PayloadWrenchCommand, topics.WRENCH_COMMAND, lambda m: self.offer("wrench", m["step"], m),
+                  self.in_qos, floats={"F_d": "wrench.force", "M_d": "wrench.torque", "delta_xi": "delta_xi[*]",
+                                       "U_x": "u_x", "U_R": "u_r", "m0_hat": "m0_hat", "J0_hat": "j0_hat"},
+                  scalars={"step": "step"})
 
     def compute(self, step, t, dt, inputs):
         m, w = inputs["state"], inputs["wrench"]
-        s = cv.state_from_msg(m, quadrotors=False)
+        quat_to_rot_to(m["quat0"], self._R0)
+        s = {"v0": m["v0"], "R0": self._R0, "W0": m["W0"], "q": m["q"], "w": m["w"]}
         # U_x, U_R and the SANM estimates feed the a_i acceleration estimate
-        payload = {"U_x": cv.arr(w.u_x), "U_R": cv.arr(w.u_r), "m0_hat": cv.arr(w.m0_hat),
-                   "J0_hat": cv.arr(w.j0_hat)}
-        out = self.ctrl.update(t, dt, s, cv.arr(w.wrench.force), cv.arr(w.wrench.torque),
-                               cv.arrs(w.delta_xi) if len(w.delta_xi) == self.n else None,
-                               payload=payload)
-        for field, key in _FIELDS:
-            cv.set_vecs([getattr(c, field) for c in self.msg.cables], out[key])
-        return self._encode(m.step, m.header, CableSetpoint.STATUS_OK)
+        d_xi = w["delta_xi"]
+        out = self.ctrl.update(t, dt, s, w["F_d"], w["M_d"], d_xi if d_xi.shape == (self.n, 3) else None,
+                               payload=w)
+        vals = [out[key] for _, key in _FIELDS]
+        self.w_all.write_flat(self.o_all.buf, np.concatenate([v.ravel() for v in vals]))
+        each = np.stack(vals, axis=1)        # (n, fields, 3): vehicle i's fields in order
+        for i in range(self.n):
+            self.w_one[i].write_flat(self.o_one[i].buf, each[i].ravel())
+        return self._stamp(m, CableSetpoint.STATUS_OK)
 
     def hold(self, step, t, inputs):
-        # the setpoint objects still hold the last valid values (zeros before any)
-        return self._encode(inputs["state"].step, inputs["state"].header, CableSetpoint.STATUS_HOLD)
+        # the buffers still hold the last valid setpoints (zeros before any)
+        return self._stamp(inputs["state"], CableSetpoint.STATUS_HOLD)
 
-    def _encode(self, step, header, status) -> tuple[bytes, list[bytes]]:
-        """(/cable_setpoints, [/quad<i>/cable_setpoint]) as CDR bytes."""
-        msg = self.msg
-        msg.step, msg.header = step, header
-        for c in msg.cables:
-            c.step, c.header, c.status = step, header, status
-        return self.pub_all.codec.encode(msg), [self.one.encode(c) for c in msg.cables]
+    def _stamp(self, m, status) -> bool:
+        sec, nsec, step = m["sec"], m["nsec"], m["step"]
+        self.w_all_s.write(self.o_all.buf, sec, nsec, step, *((sec, nsec, step, status) * self.n))
+        for o, w in zip(self.o_one, self.w_one_s):
+            w.write(o.buf, sec, nsec, step, status)
+        return True
 
-    def _publish_all(self, out) -> None:
-        all_raw, each = out
-        for pub, raw in zip(self.pub_one, each):
-            pub.publish(raw)
-        self.pub_all.publish(all_raw)
+    def _publish_all(self, _out) -> None:
+        for o in self.o_one:
+            o.publish()
+        self.o_all.publish()
 
 
 def main(args=None) -> int:

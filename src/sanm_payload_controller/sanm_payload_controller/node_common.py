@@ -14,12 +14,12 @@ from typing import Callable
 
 from rclpy.node import Node
 
-from sanm_common import conversions as cv
 from sanm_common.config import require, section
 from sanm_common.errors import ConfigError, InputRejected
 from sanm_common.lockstep import StepJoin
 from sanm_common.ros_params import data_qos, node_params
 from sanm_common.ros_spin import run
+from sanm_common.wire import stamp_of
 
 
 class LockstepControllerNode(Node):
@@ -45,9 +45,9 @@ class LockstepControllerNode(Node):
         self.held = None          # last valid output
         self.rejects = 0
 
-    def step_of(self, header) -> int:
-        """Control step of a stamp (for inputs without a step field)."""
-        return int(round(cv.to_sec(header.stamp) / self.nominal_dt))
+    def step_of(self, msg) -> int:
+        """Control step of an input's stamp (for inputs without a step field)."""
+        return int(round(stamp_of(msg) / self.nominal_dt))
 
     def offer(self, key: str, step: int, msg) -> None:
         self.join.offer(key, step, msg)
@@ -66,10 +66,11 @@ class LockstepControllerNode(Node):
             self.held = out
         return out
 
-    # -- to implement ------------------------------------------------------
     def input_time(self, inputs: dict) -> float:
-        raise NotImplementedError
+        """[s] simulation time of a step: the stamp of its ``state`` input."""
+        return stamp_of(inputs["state"])
 
+    # -- to implement ------------------------------------------------------
     def compute(self, step: int, t: float, dt: float, inputs: dict):
         """Return the messages to publish (any object ``publish_all`` takes)."""
         raise NotImplementedError

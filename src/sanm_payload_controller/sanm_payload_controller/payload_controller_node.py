@@ -6,26 +6,39 @@ Subscribes ``/system_state`` (step k) and ``/cable_setpoints`` (step k-1:
 the cable errors e_qi, e_omegai that the Delta_bar_xi law needs, one control
 period old because the cable controller is another node). Publishes
 ``/payload/wrench_command`` (sanm_msgs/PayloadWrenchCommand), ``/sanm/diagnostics``
-(sanm_msgs/SanmDiagnostics) and ``/payload/wrench`` (geometry_msgs/WrenchStamped,
-force and torque in the payload frame, for standard tools). Raw CDR path
-(:mod:`sanm_common.wire`); the three outgoing messages are built once and
-refilled every step.
+(sanm_msgs/SanmDiagnostics) and, every ``sim.wrench_decimation`` steps,
+``/payload/wrench`` (geometry_msgs/WrenchStamped, force and torque in the
+payload frame: a view for standard tools). Messages go over the
+fixed-layout path of :mod:`sanm_common.wire`: inputs arrive as arrays, the
+three outgoing messages are buffers made once and refilled every step.
 """
 from __future__ import annotations
 
 import sys
 
 import numpy as np
-from geometry_msgs.msg import Vector3, WrenchStamped
+from geometry_msgs.msg import WrenchStamped
 
-from sanm_common import conversions as cv
+from sanm_common import prototypes as proto
+from sanm_common import topics
 from sanm_common.config import section
 from sanm_common.reference import Reference
-from sanm_common.wire import RawPublisher, subscribe
+from sanm_common.so3 import quat_to_rot_to, rots_to_quats
+from sanm_common.wire import STAMP, Outgoing, subscribe
 from sanm_msgs.msg import CableSetpoints, PayloadWrenchCommand, SanmDiagnostics, SystemState
 
 from .node_common import LockstepControllerNode, run_node
 from .payload_control import PayloadController
+
+#: /payload/wrench_command float fields <- PayloadController.update outputs (in this order)
+_CMD = (("wrench.force", "F_d"), ("wrench.torque", "M_d"), ("u_x", "U_x"), ("u_r", "U_R"),
+        ("delta_x0", "delta_x0"), ("delta_r0", "delta_R0"), ("delta_xi[*]", "delta_xi"),
+        ("m0_hat", "m0_hat"), ("j0_hat", "J0_hat"), ("phi_x", "phi_x"), ("phi_r", "phi_R"),
+        ("e_x", "e_x"), ("e_v", "e_v"), ("e_r", "e_R"), ("e_omega", "e_W"))
+#: /sanm/diagnostics float fields <- outputs ((3, l) arrays row-major; r_x, r_r are constant)
+_DIAG = (("w_x", "W_x"), ("w_r", "W_R"), ("w_x_norm", "W_x_norm"), ("w_r_norm", "W_R_norm"),
+         ("h_x", "h_x"), ("h_r", "h_R"), ("m0_hat", "m0_hat"), ("j0_hat", "J0_hat"),
+         ("phi_x", "phi_x"), ("phi_r", "phi_R"))
 
 
 class PayloadControllerNode(LockstepControllerNode):
@@ -35,103 +48,100 @@ class PayloadControllerNode(LockstepControllerNode):
         self.ctrl.warm_up()     # JIT-compile before the graph starts stepping
         self.ref = Reference.from_dict(section(self.params, "reference"))
         self.sanm_enabled = bool(self.ctrl.params.sanm.enabled)
-        c = self.ctrl.params.controller
-        self.hover_wrench = (np.array([0.0, 0.0, c.m0_ref * c.g]), np.zeros(3))
-        self.pub_cmd = RawPublisher(self, PayloadWrenchCommand, "/payload/wrench_command", self.qos)
-        self.pub_diag = RawPublisher(self, SanmDiagnostics, "/sanm/diagnostics", self.qos)
-        self.pub_wrench = RawPublisher(self, WrenchStamped, "/payload/wrench", self.qos)
-        n = self.ctrl.n
-        self.cmd = self.pub_cmd.codec.new(PayloadWrenchCommand(
-            delta_xi=[Vector3() for _ in range(n)], sanm_enabled=self.sanm_enabled))
+        c, sp = self.ctrl.params.controller, self.ctrl.params.sanm
+        n, l = self.ctrl.n, self.ctrl.l
+        self.wrench_decimation = _decimation(section(self.params, "sim"), "wrench_decimation")
+        # -- outgoing messages
+        self.o_cmd = Outgoing(self, PayloadWrenchCommand, topics.WRENCH_COMMAND, self.qos,
+                              proto.wrench_command(n, self.sanm_enabled))
+        self.w_cmd = self.o_cmd.floats(**{f"f{j}": path for j, (path, _) in enumerate(_CMD)},
+                                       ref="reference")
+        self.w_cmd_s = self.o_cmd.scalars("header.stamp.sec", "header.stamp.nanosec", "step", "status")
         # before any valid step the held command carries the reference model's weight, and
         # says so consistently: U_x = m0' g e3 with m0_hat = m0' (the cable controller's a_i
         # estimate then reads zero payload acceleration), U_R = 0, J0_hat = J0'
-        cv.set_vec(self.cmd.wrench.force, self.hover_wrench[0])
-        cv.set_vec(self.cmd.wrench.torque, self.hover_wrench[1])
-        cv.set_vec(self.cmd.u_x, self.hover_wrench[0])
-        cv.set_vec(self.cmd.m0_hat, np.full(3, c.m0_ref))
-        cv.set_vec(self.cmd.j0_hat, c.J0_ref)
-        # non-empty float64[] in the prototype (see wire.Codec.new); refilled every step
-        self.diag = self.pub_diag.codec.new(SanmDiagnostics(w_x=[0.0], w_r=[0.0], h_x=[0.0], h_r=[0.0]))
-        sp = self.ctrl.params.sanm
-        self.diag.r_x, self.diag.r_r = np.array(sp.r_x, dtype=float), np.array(sp.r_R, dtype=float)
-        self.wrench = self.pub_wrench.codec.new()
-        self.wrench.header.frame_id = "payload"
-        subscribe(self, SystemState, "/system_state", lambda m: self.offer("state", m.step, m), self.in_qos)
+        hover = np.array([0.0, 0.0, c.m0_ref * c.g])
+        self.o_cmd.floats(force="wrench.force", u_x="u_x", m0_hat="m0_hat", j0_hat="j0_hat").write_flat(
+            self.o_cmd.buf, np.concatenate((hover, hover, np.full(3, c.m0_ref), c.J0_ref)))
+        # r_x, r_r and neurons are constant
+        self.o_diag = Outgoing(self, SanmDiagnostics, topics.DIAGNOSTICS, self.qos,
+                               proto.diagnostics(l, sp.r_x, sp.r_R))
+        self.w_diag = self.o_diag.floats(**{f"f{j}": path for j, (path, _) in enumerate(_DIAG)})
+        self.w_diag_s = self.o_diag.scalars("header.stamp.sec", "header.stamp.nanosec", "step",
+                                            "m_case", "j_case")
+        self.o_wrench = Outgoing(self, WrenchStamped, topics.PAYLOAD_WRENCH, self.qos, proto.payload_wrench())
+        self.w_wrench = self.o_wrench.floats(force="wrench.force", torque="wrench.torque")
+        self.w_wrench_s = self.o_wrench.scalars("header.stamp.sec", "header.stamp.nanosec")
+        self._R0 = np.empty((3, 3))
+        self._Rd = np.empty((1, 3, 3))
+        self._qd = np.empty((1, 4))
+        # -- inputs
+        subscribe(self, SystemState, topics.SYSTEM_STATE, lambda m: self.offer("state", m["step"], m),
+                  self.in_qos, floats={"x0": "payload_pose.position", "quat0": "payload_pose.orientation",
+                                       "v0": "payload_twist.linear", "W0": "payload_twist.angular",
+                                       "q": "cables[*].q"},
+                  scalars={**STAMP, "step": "step"})
+        cables = {"floats": {"e_q": "cables[*].e_q", "e_w": "cables[*].e_omega"}, "scalars": {"step": "step"}}
         # the cable errors of step k-1 complete step k
         if self.realtime:
             # the plant does not wait for the chain: step k takes the latest cable errors
             # there are (normally k-1, older when the chain lags) instead of joining on k-1
             self.join.keys = ["state"]
             self.latest_cables = None
-            subscribe(self, CableSetpoints, "/cable_setpoints", lambda m: setattr(self, "latest_cables", m),
-                      self.in_qos)
+            subscribe(self, CableSetpoints, topics.CABLE_SETPOINTS, lambda m: setattr(self, "latest_cables", m),
+                      self.in_qos, **cables)
         else:
-            subscribe(self, CableSetpoints, "/cable_setpoints", lambda m: self.offer("cables", m.step + 1, m),
-                      self.in_qos)
+            subscribe(self, CableSetpoints, topics.CABLE_SETPOINTS,
+                      lambda m: self.offer("cables", m["step"] + 1, m), self.in_qos, **cables)
             self.offer("cables", 0, None)   # step 0 has no previous cable errors
-
-    def input_time(self, inputs: dict) -> float:
-        return cv.to_sec(inputs["state"].header.stamp)
 
     def compute(self, step, t, dt, inputs):
         m = inputs["state"]
-        s = cv.state_from_msg(m, quadrotors=False)
+        quat_to_rot_to(m["quat0"], self._R0)
+        s = {"x0": m["x0"], "v0": m["v0"], "R0": self._R0, "W0": m["W0"], "q": m["q"]}
         cab = self.latest_cables if self.realtime else inputs["cables"]
-        errors = None
-        if cab is not None:
-            errors = (cv.arrs([c.e_q for c in cab.cables]), cv.arrs([c.e_omega for c in cab.cables]))
+        errors = None if cab is None else (cab["e_q"], cab["e_w"])
         ref = self.ref.evaluate(t)
-        out = self.ctrl.update(t, dt, s, ref, errors)
-        return self._messages(m, s, ref, out, PayloadWrenchCommand.STATUS_OK)
+        o = self.ctrl.update(t, dt, s, ref, errors)
+        # the three messages, filled now (published by _publish_all)
+        sec, nsec = m["sec"], m["nsec"]
+        buf = self.o_cmd.buf
+        self._Rd[0] = ref["R"]
+        rots_to_quats(self._Rd, self._qd)
+        self.w_cmd.write_flat(buf, np.concatenate(
+            [np.ravel(o[key]) for _, key in _CMD] + [ref["x"], self._qd[0]]))
+        self.w_cmd_s.write(buf, sec, nsec, step, PayloadWrenchCommand.STATUS_OK)
+        buf = self.o_diag.buf
+        self.w_diag.write_flat(buf, np.concatenate([np.ravel(np.ascontiguousarray(o[key])) for _, key in _DIAG]))
+        self.w_diag_s.write(buf, sec, nsec, step, *o["m_case"].tolist(), *o["J_case"].tolist())
+        wrench = self.wrench_decimation and step % self.wrench_decimation == 0
+        if wrench:
+            self.w_wrench.write_flat(self.o_wrench.buf, np.concatenate((self._R0.T @ o["F_d"], o["M_d"])))
+            self.w_wrench_s.write(self.o_wrench.buf, sec, nsec)
+        return (True, wrench)
 
     def hold(self, step, t, inputs):
-        # the command object still holds the last valid wrench (the hover wrench before any);
+        # the command buffer still holds the last valid wrench (the hover wrench before any);
         # no diagnostics and no standard wrench for a held step
-        c = self.cmd
-        c.header, c.step, c.status = inputs["state"].header, inputs["state"].step, PayloadWrenchCommand.STATUS_HOLD
-        return self.pub_cmd.codec.encode(c), None, None
-
-    def _messages(self, m, s, ref, o, status):
-        """Fill the three outgoing messages; returns their CDR bytes."""
-        c = self.cmd
-        c.header, c.step, c.status = m.header, m.step, status
-        for field, key in (("u_x", "U_x"), ("u_r", "U_R"), ("delta_x0", "delta_x0"), ("delta_r0", "delta_R0"),
-                           ("m0_hat", "m0_hat"), ("j0_hat", "J0_hat"), ("phi_x", "phi_x"), ("phi_r", "phi_R"),
-                           ("e_x", "e_x"), ("e_v", "e_v"), ("e_r", "e_R"), ("e_omega", "e_W")):
-            cv.set_vec(getattr(c, field), o[key])
-        cv.set_vec(c.wrench.force, o["F_d"])
-        cv.set_vec(c.wrench.torque, o["M_d"])
-        cv.set_vecs(c.delta_xi, o["delta_xi"])
-        cv.set_vec(c.reference.position, ref["x"])
-        cv.set_quat(c.reference.orientation, ref["R"])
-        d = self.diag
-        d.header, d.step, d.neurons = m.header, m.step, int(o["W_x"].shape[1])
-        d.w_x, d.w_r = _f64(o["W_x"]), _f64(o["W_R"])
-        d.h_x, d.h_r = _f64(o["h_x"]), _f64(o["h_R"])
-        d.w_x_norm, d.w_r_norm = _f64(o["W_x_norm"]), _f64(o["W_R_norm"])
-        d.m0_hat, d.j0_hat = _f64(o["m0_hat"]), _f64(o["J0_hat"])
-        d.m_case, d.j_case = np.asarray(o["m_case"], dtype=np.uint8), np.asarray(o["J_case"], dtype=np.uint8)
-        d.phi_x, d.phi_r = _f64(o["phi_x"]), _f64(o["phi_R"])
-        w = self.wrench
-        cv.copy_stamp(w.header.stamp, m.header.stamp)
-        cv.set_vec(w.wrench.force, s["R0"].T @ o["F_d"])
-        cv.set_vec(w.wrench.torque, o["M_d"])
-        return (self.pub_cmd.codec.encode(c), self.pub_diag.codec.encode(d),
-                self.pub_wrench.codec.encode(w))
+        m = inputs["state"]
+        self.w_cmd_s.write(self.o_cmd.buf, m["sec"], m["nsec"], m["step"], PayloadWrenchCommand.STATUS_HOLD)
+        return (False, False)
 
     def _publish_all(self, out) -> None:
-        cmd, diag, wrench = out
-        self.pub_cmd.publish(cmd)
-        if diag is not None:
-            self.pub_diag.publish(diag)
-        if wrench is not None:
-            self.pub_wrench.publish(wrench)
+        valid, wrench = out
+        self.o_cmd.publish()
+        if valid:
+            self.o_diag.publish()
+        if wrench:
+            self.o_wrench.publish()
 
 
-def _f64(a) -> np.ndarray:
-    """A flat float64 array (what rosbags serializes for float64[] / float64[3])."""
-    return np.ascontiguousarray(a, dtype=np.float64).ravel()
+def _decimation(sim, key: str) -> int:
+    from sanm_common.errors import ConfigError
+    v = sim.get(key, 1)
+    if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+        raise ConfigError(f"sim.{key} must be a non-negative integer, got {v!r}")
+    return v
 
 
 def main(args=None) -> int:

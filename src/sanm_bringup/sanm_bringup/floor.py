@@ -1,0 +1,333 @@
+"""The graph's transport floor: a bare-bytes copy of its lockstep pattern.
+
+Every node of the graph has a stand-in here with the node's name and
+namespace, the same subscriptions (raw, same QoS) and the same publications
+(same types and topics, the same payload sizes: the bytes of
+:mod:`sanm_common.prototypes`' shapes, as the real nodes send), joined by step
+the way the node joins them and driven by the project's drive loop
+(:mod:`sanm_common.ros_spin`). The callbacks only read the step of what
+arrived and forward bytes: no decoding, no math, no bag. What a lockstep step
+costs here is what rclpy + Fast DDS + the executor cost for this pattern in
+this process layout; ``bench/bench_graph.py`` sets the real graph's step
+against it (``graph_floor_ms_<layout>``).
+
+    python -m sanm_bringup.floor <parts...> --ros-args --params-file ...
+
+Parts as for :mod:`sanm_bringup.container`. The plant's stand-in starts when
+the graph is connected (``sim.min_state_subscribers`` and, with
+``sim.wait_for_vehicles``, every /quad<i>/odom), runs ``sim.duration`` and
+prints ``floor step wall median <x> ms`` (after the first fifth), publishes a
+DONE /run_status like the plant, and ends after ``sim.linger``.
+"""
+from __future__ import annotations
+
+import struct
+import sys
+import time
+
+import numpy as np
+from rclpy.node import Node
+
+from sanm_common import prototypes as proto
+from sanm_common import topics
+from sanm_common.cdr import Layout
+from sanm_common.ros_params import data_qos, node_params
+from sanm_common.wire import type_name
+
+from .container import expand
+
+_STAMP = struct.Struct("<iI")
+_STEP = struct.Struct("<Q")
+
+
+class _Out:
+    """One publication: fixed bytes of the real shape; step and stamp written per step."""
+
+    def __init__(self, node, cls, topic, qos, prototype, every: int = 1):
+        lay = Layout.of(type_name(cls), prototype)
+        self.buf = lay.new_buffer()
+        self.pub = node.create_publisher(cls, topic, qos)
+        paths = {lf.path for lf in lay.leaves}
+        self.step_at = lay.leaf("step").offset if "step" in paths else None
+        self.stamp_at = (lay.leaf("header.stamp.sec").offset if "header.stamp.sec" in paths
+                         else lay.leaf("clock.sec").offset if "clock.sec" in paths else None)
+        self.every = every
+
+    def send(self, k: int, dt: float) -> None:
+        if not self.every or k % self.every:
+            return
+        if self.step_at is not None:
+            _STEP.pack_into(self.buf, self.step_at, k)
+        if self.stamp_at is not None:
+            ns = int(round(k * dt * 1e9))
+            _STAMP.pack_into(self.buf, self.stamp_at, ns // 1_000_000_000, ns % 1_000_000_000)
+        self.pub.publish(bytes(self.buf))
+
+
+def _step_reader(cls, prototype, dt: float):
+    """raw -> step: the ``step`` field, or the stamp / dt for types without one (Odometry)."""
+    lay = Layout.of(type_name(cls), prototype)
+    paths = {lf.path for lf in lay.leaves}
+    if "step" in paths:
+        at = lay.leaf("step").offset
+        return lambda raw: _STEP.unpack_from(raw, at)[0]
+    at = lay.leaf("header.stamp.sec").offset
+    return lambda raw: int(round((lambda s: s[0] + s[1] * 1e-9)(_STAMP.unpack_from(raw, at)) / dt))
+
+
+class FloorNode(Node):
+    """Stand-in of one node (module docstring). ``inputs``: [(cls, topic, prototype, shift)]
+    - a message of step s counts for step s + shift; ``outputs``: [_Out] sent for step
+    k + ``out_shift`` once every input of step k arrived."""
+
+    def __init__(self, name: str, params: dict, inputs, make_outputs, out_shift: int = 0, **kwargs):
+        super().__init__(name, automatically_declare_parameters_from_overrides=True,
+                         allow_undeclared_parameters=True, **kwargs)
+        self.p = params or node_params(self)
+        sim = self.p["sim"]
+        self.dt = 1.0 / float(sim["control_rate"])
+        self.qos = data_qos(int(sim["qos_depth"]))
+        self.outputs = make_outputs(self)
+        self.out_shift = out_shift
+        self.pending: dict[int, int] = {}
+        self.need = len(inputs)
+        for j, (cls, topic, prototype, shift) in enumerate(inputs):
+            read = _step_reader(cls, prototype, self.dt)
+            self.create_subscription(cls, topic, lambda raw, r=read, s=shift: self._on(r(raw) + s), self.qos,
+                                     raw=True)
+
+    def _on(self, step: int) -> None:
+        c = self.pending.get(step, 0) + 1
+        if c < self.need:
+            self.pending[step] = c
+            return
+        self.pending.pop(step, None)
+        self.fire(step + self.out_shift)
+
+    def fire(self, k: int) -> None:
+        for o in self.outputs:
+            o.send(k, self.dt)
+
+
+class FloorPlant(FloorNode):
+    """The plant's stand-in: waits for the graph, then sends step k+1 once all n commands of k arrived."""
+
+    def __init__(self, params: dict, **kwargs):
+        from rosgraph_msgs.msg import Clock
+        from nav_msgs.msg import Odometry
+        from visualization_msgs.msg import MarkerArray
+        from sanm_msgs.msg import Disturbances, QuadrotorCommand, RunStatus, SystemState
+
+        n = int(params["plant"]["n"])
+        sim = params["sim"]
+
+        def outputs(node):
+            q = node.qos
+            markers = _marker_prototype(n)
+            outs = [_Out(node, Clock, topics.CLOCK, q, proto.clock(), int(sim["clock_decimation"])),
+                    _Out(node, SystemState, topics.SYSTEM_STATE, q, proto.system_state(n)),
+                    _Out(node, Disturbances, topics.DISTURBANCES, q, proto.disturbances(n))]
+            outs += [_Out(node, Odometry, topics.quad_odom(i + 1), q, proto.odometry(f"quad{i + 1}"))
+                     for i in range(n)]
+            outs += [_Out(node, Odometry, topics.PAYLOAD_ODOM, q, proto.odometry("payload"),
+                          int(sim["odometry_decimation"])),
+                     _Out(node, MarkerArray, topics.MARKERS, q, markers, int(sim["marker_decimation"])),
+                     _Out(node, RunStatus, topics.RUN_STATUS, q, _status_prototype(), int(sim["status_decimation"]))]
+            node.o_state, node.o_odoms = outs[1], outs[3:3 + n]
+            node.o_status = outs[-1]
+            return outs
+        inputs = [(QuadrotorCommand, topics.quad_command(i + 1), proto.command(i + 1), 0) for i in range(n)]
+        super().__init__("cable_sim", params, inputs, outputs, out_shift=1, **kwargs)
+        self.RunStatus = RunStatus
+        self.n_steps = int(round(float(sim["duration"]) * float(sim["control_rate"])))
+        self.min_subs = int(sim["min_state_subscribers"])
+        self.wait_vehicles = bool(sim["wait_for_vehicles"])
+        self.start_delay = float(sim["start_delay"])
+        self.linger = float(sim.get("linger", 0.5))
+        self.walls: list[float] = []
+        self.started = False
+        self.ready_at = None
+        self.done_at = None
+        self.create_timer(0.01, self._watch)
+
+    def _watch(self) -> None:
+        if self.started:
+            return
+        ok = self.o_state.pub.get_subscription_count() >= self.min_subs and (
+            not self.wait_vehicles or all(o.pub.get_subscription_count() >= 1 for o in self.o_odoms))
+        if not ok:
+            return
+        now = time.monotonic()
+        self.ready_at = self.ready_at or now
+        if now - self.ready_at >= self.start_delay:
+            self.started = True
+            self.fire(0)
+
+    def fire(self, k: int) -> None:
+        if self.done_at is not None:
+            return
+        self.walls.append(time.perf_counter())
+        super().fire(k)
+        if k >= self.n_steps:
+            d = np.diff(np.asarray(self.walls)[len(self.walls) // 5:])
+            msg = f"floor step wall median {1e3 * np.median(d):.4f} ms, p99 {1e3 * np.percentile(d, 99):.4f} ms"
+            self.get_logger().info(msg)
+            print(msg, flush=True)
+            st = self.RunStatus(step=k, state=self.RunStatus.STATE_DONE, message=msg)
+            self.o_status.pub.publish(st)
+            self.done_at = time.monotonic()
+
+    def finished(self) -> bool:
+        return self.done_at is not None and time.monotonic() - self.done_at >= self.linger
+
+
+def _status_prototype():
+    from sanm_msgs.msg import RunStatus
+    return RunStatus(state=RunStatus.STATE_RUNNING, scenario="group_a", controller="baseline",
+                     message="")
+
+
+def _marker_prototype(n: int):
+    """A MarkerArray of the plant's shape (cable_sim.markers) for n vehicles."""
+    from cable_sim.markers import body_markers
+    from std_msgs.msg import Header
+    rho = np.tile([1.0, 0.0, 0.0], (n, 1))
+    return body_markers(Header(frame_id=proto.WORLD), np.zeros(3), np.eye(3), rho, np.zeros((n, 3)),
+                        np.tile(np.eye(3), (n, 1, 1)))
+
+
+def make_floor(kind: str, vid: int | None, params: dict, **kwargs):
+    """The stand-in of one node kind (``container`` part names)."""
+    from geometry_msgs.msg import WrenchStamped
+    from nav_msgs.msg import Odometry
+    from sanm_msgs.msg import (CableSetpoint, CableSetpoints, PayloadWrenchCommand, QuadrotorCommand,
+                               RunStatus, SanmDiagnostics, SystemState)
+    n = int(params["plant"]["n"])
+    sim = params["sim"]
+    if kind == "plant":
+        return FloorPlant(params, **kwargs)
+    if kind == "payload_controller":
+        from sanm_payload_controller.params import as_params
+        sp = as_params(params).sanm
+
+        def outs(node):
+            return [_Out(node, PayloadWrenchCommand, topics.WRENCH_COMMAND, node.qos,
+                         proto.wrench_command(n, bool(sp.enabled))),
+                    _Out(node, SanmDiagnostics, topics.DIAGNOSTICS, node.qos, proto.diagnostics(sp.l, sp.r_x, sp.r_R)),
+                    _Out(node, WrenchStamped, topics.PAYLOAD_WRENCH, node.qos, proto.payload_wrench(),
+                         int(sim["wrench_decimation"]))]
+        node = FloorNode("payload_controller", params,
+                         [(SystemState, topics.SYSTEM_STATE, proto.system_state(n), 0),
+                          (CableSetpoints, topics.CABLE_SETPOINTS, proto.cable_setpoints(n), 1)], outs, **kwargs)
+        node.pending[0] = 1       # step 0 has no previous cable errors
+        return node
+    if kind == "cable_controller":
+        def outs(node):
+            return ([_Out(node, CableSetpoint, topics.quad_cable_setpoint(i + 1), node.qos, proto.cable_setpoint(i + 1))
+                     for i in range(n)]
+                    + [_Out(node, CableSetpoints, topics.CABLE_SETPOINTS, node.qos, proto.cable_setpoints(n))])
+        return FloorNode("cable_controller", params,
+                         [(SystemState, topics.SYSTEM_STATE, proto.system_state(n), 0),
+                          (PayloadWrenchCommand, topics.WRENCH_COMMAND, proto.wrench_command(n, True), 0)],
+                         outs, **kwargs)
+    if kind == "attitude_controller":
+        def outs(node):
+            return [_Out(node, QuadrotorCommand, topics.COMMAND, node.qos, proto.command(vid))]
+        return FloorNode("attitude_controller", params,
+                         [(Odometry, topics.ODOM, proto.odometry(f"quad{vid}"), 0),
+                          (CableSetpoint, topics.CABLE_SETPOINT, proto.cable_setpoint(vid), 0)],
+                         outs, namespace=topics.vehicle_ns(vid), **kwargs)
+    # recorder: every topic, raw, plus its own /run_status subscription (as the recorder has)
+    node = FloorNode("recorder", params, [], lambda node: [], **kwargs)
+    from rosbags.typesys import Stores  # noqa: F401  (the recorder imports rosbags too)
+    types = _topic_types(n)
+    for topic, cls in types.items():
+        node.create_subscription(cls, topic, lambda raw: None, data_qos(10000), raw=True)
+    node.create_subscription(RunStatus, topics.RUN_STATUS, lambda m: None, 100)
+    return node
+
+
+def _topic_types(n: int) -> dict:
+    from geometry_msgs.msg import WrenchStamped
+    from nav_msgs.msg import Odometry
+    from rosgraph_msgs.msg import Clock
+    from visualization_msgs.msg import MarkerArray
+    from sanm_msgs.msg import (CableSetpoint, CableSetpoints, Disturbances, PayloadWrenchCommand,
+                               QuadrotorCommand, RunStatus, SanmDiagnostics, SystemState)
+    t = {topics.CLOCK: Clock, topics.SYSTEM_STATE: SystemState, topics.DISTURBANCES: Disturbances,
+         topics.RUN_STATUS: RunStatus, topics.PAYLOAD_ODOM: Odometry, topics.MARKERS: MarkerArray,
+         topics.WRENCH_COMMAND: PayloadWrenchCommand, topics.DIAGNOSTICS: SanmDiagnostics,
+         topics.PAYLOAD_WRENCH: WrenchStamped, topics.CABLE_SETPOINTS: CableSetpoints}
+    for i in range(1, n + 1):
+        t.update({topics.quad_odom(i): Odometry, topics.quad_cable_setpoint(i): CableSetpoint,
+                  topics.quad_command(i): QuadrotorCommand})
+    assert set(t) == set(topics.graph_topics(n))
+    return t
+
+
+def commands(layout: str, n: int, common: list[str], plant_args: list[str], recorder: bool):
+    """The floor's processes in ``layout``: [(name, command, has_plant)], each the
+    stand-in of the matching process of :func:`sanm_bringup.layouts.processes`."""
+    from .layouts import processes
+    out = []
+    for p in processes(layout, n, common, plant_args, [] if recorder else None):
+        if p.executable == "container":
+            parts = list(p.args)
+        elif p.executable == "cable_sim_node":
+            parts = ["plant"]
+        elif p.executable == "attitude_controller":
+            parts = [f"attitude_controller:{p.name.rsplit('_', 1)[1]}"]
+        else:
+            parts = [p.executable]
+        out.append((p.name, [sys.executable, "-m", "sanm_bringup.floor", *parts, "--ros-args", *p.ros_args],
+                    p.has_plant))
+    return out
+
+
+def run_floor(scenario: str, layout: str, logdir, duration: float, recorder: bool = True,
+              extra: dict | None = None, timeout: float = 600.0) -> dict:
+    """Run the floor of ``scenario`` in ``layout`` for ``duration`` s of steps; returns
+    {"step_ms": median, "p99_ms": ..., "cpu_s": {process: CPU s}}."""
+    import re
+    from .graph import ProcessGraph
+    from .run import Monitor, _p, scenario_args
+
+    common, plant, n = scenario_args(scenario, "baseline", recorder, {**(extra or {}), "sim.duration": duration})
+    with ProcessGraph(logdir) as g:
+        mon = Monitor(g.domain)
+        try:
+            procs = {name: (g.popen(cmd, name), has) for name, cmd, has in commands(layout, n, common, plant, recorder)}
+            plant_p = next(mp for mp, has in procs.values() if has)
+            t0 = time.monotonic()
+            while plant_p.poll() is None and time.monotonic() - t0 < timeout:
+                time.sleep(0.1)
+            text = plant_p.output()
+        finally:
+            mon.close()
+    m = re.search(r"floor step wall median ([0-9.]+) ms, p99 ([0-9.]+) ms", text)
+    if not m:
+        raise RuntimeError(f"floor run failed ({layout}): {text[-800:]}")
+    return {"step_ms": float(m.group(1)), "p99_ms": float(m.group(2))}
+
+
+def main(argv=None) -> int:
+    import rclpy
+    from rclpy.utilities import remove_ros_args
+
+    from sanm_common.ros_spin import init, run_nodes
+
+    argv = list(sys.argv if argv is None else argv)
+    parts = remove_ros_args(argv)[1:]
+    init(args=argv)
+    probe = Node("sanm_floor_probe", automatically_declare_parameters_from_overrides=True,
+                 allow_undeclared_parameters=True, start_parameter_services=False)
+    params = node_params(probe)
+    probe.destroy_node()
+    nodes = expand(parts, int(params["plant"]["n"]))
+    if not rclpy.ok():
+        return 2
+    return run_nodes([lambda k=k, v=v: make_floor(k, v, params) for k, v in nodes], "floor")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
