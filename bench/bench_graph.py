@@ -1,43 +1,42 @@
-"""Speed of the node graph (issue #5). One figure a line, `name: value unit`:
+"""Speed of the node graph against its own transport floor, per process layout
+(issue #8). One figure a line, `name: value unit`:
 
-graph_step_ms   median wall time of one lockstep step of the multi-process
-                graph (Group A, baseline, n = 3, 400 Hz, recorder on), from
-                the wall-clock arrival times of /clock at an observer node
-graph_rtf       simulated seconds per wall second of that run (after start-up)
-dds_floor_ms    the same 4 sequential hops (state -> wrench -> cable setpoint
-                -> command -> plant) as a ring of 4 processes passing bare
-                std_msgs/UInt8MultiArray of the same serialized sizes, median
-                (raw take + pre-serialized publish: rclpy's cheapest path)
-hop_cpu_us      CPU time (all threads) one ring process spends per hop: one
-                take + one publish, the fixed rclpy + DDS cost of a message
-graph_cpu_ms_per_step   CPU time of all graph processes (all threads) per
-                lockstep step: on 2 cores the step cannot be shorter than half
-                of it, whatever the latency
+graph_floor_ms_<L>      median lockstep step of the bare-bytes copy of the graph
+                        (sanm_bringup.floor: the same nodes, topics, fan-out,
+                        payload sizes, QoS and drive loop, callbacks that only
+                        forward bytes) in layout L, recorder stand-in on
+graph_step_ms_<L>       median lockstep step of the real graph in layout L
+                        (Group A, baseline, n = 3, 400 Hz, recorder on), as the
+                        plant measures it (after the first fifth of the run)
+graph_floor_ratio_<L>   graph_step_ms_<L> / graph_floor_ms_<L> (runs interleaved)
+graph_cpu_ms_per_step   CPU time of all processes of the `processes` layout (all
+                        threads, recorder on) per lockstep step, in steady state
 graph_msgs_per_step     messages published per step (from the recorded bag)
 graph_deliveries_per_step   messages taken per step by all subscribers
-inprocess_rtf   real-time factor with every node in one process (as the tests run it)
+inprocess_rtf           real-time factor of the whole graph in one process with the
+                        recorder (composed, as the tests run it), each graph in a
+                        fresh Python process, median of REPEATS
+
+L in processes, split, composed (sanm_bringup.layouts). Floor and graph runs
+alternate, REPEATS of each; the machine is shared and noisy, so the ratios
+(same run) are the figures to compare.
 """
 from __future__ import annotations
 
 import os
+import re
 import statistics
+import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
+SCENARIO = "group_a"
 SIM_S = 5.0
 RATE = 400.0       # [Hz] Group A control rate
-
-
-def message_sizes(n: int = 3) -> list[int]:
-    """Serialized sizes [bytes] of the four messages of one lockstep cycle."""
-    from geometry_msgs.msg import Vector3
-    from rclpy.serialization import serialize_message
-    from sanm_msgs.msg import (CableSetpoint, CableState, PayloadWrenchCommand, QuadrotorCommand,
-                               QuadrotorState, SystemState)
-    st = SystemState(cables=[CableState() for _ in range(n)], quadrotors=[QuadrotorState() for _ in range(n)])
-    wr = PayloadWrenchCommand(delta_xi=[Vector3() for _ in range(n)])
-    return [len(serialize_message(m)) for m in (st, wr, CableSetpoint(), QuadrotorCommand())]
+REPEATS = 2
+LAYOUTS = ("processes", "split", "composed")
+_STEP = re.compile(r"step wall median ([0-9.]+) ms")
 
 
 def descendants_cpu_s() -> dict[int, float]:
@@ -63,24 +62,8 @@ def descendants_cpu_s() -> dict[int, float]:
     return out
 
 
-def dds_floor_ms(sizes: list[int], cycles: int = 400) -> tuple[float, float]:
-    from sanm_bringup.graph import ProcessGraph
-    m = len(sizes)
-    with tempfile.TemporaryDirectory() as tmp, ProcessGraph(tmp) as g:
-        for k in range(1, m):
-            g.popen([sys.executable, "-m", "sanm_bringup.dds_ring", "member", str(k), str(m),
-                     str(sizes[(k + 1) % m])], f"ring{k}")
-        lead = g.popen([sys.executable, "-m", "sanm_bringup.dds_ring", "leader", str(m), str(sizes[1]),
-                        str(cycles)], "leader")
-        lead.popen.wait(timeout=300)
-        out = lead.output()
-    vals = {line.split(":")[0]: float(line.split()[1]) for line in out.splitlines() if ":" in line}
-    if "median_ms" not in vals or "cpu_us_per_hop" not in vals:
-        raise RuntimeError(f"dds ring failed: {out[-500:]}")
-    return vals["median_ms"], vals["cpu_us_per_hop"]
-
-
-def graph_run() -> dict:
+def graph_run(layout: str, measure: bool = False) -> dict:
+    """One recorded lockstep run; with ``measure`` also CPU per step and message counts."""
     from rosbags.highlevel import AnyReader
     from sanm_bringup.run import run_scenario
     mons: list = []
@@ -88,56 +71,76 @@ def graph_run() -> dict:
     subs: dict[str, int] = {}                # subscribers per topic (graph + recorder), seen mid-run
 
     def progress(status, _wall):
-        if status.state == status.STATE_RUNNING:
+        if measure and status.state == status.STATE_RUNNING:
             snaps.append((int(status.step), descendants_cpu_s()))
             if not subs and mons:
                 node = mons[0].node
-                own = {"/run_status", "/clock"}     # the monitor's own subscriptions
+                own = {"/run_status"}     # the monitor's own subscription
                 subs.update({t: node.count_subscribers(t) - (t in own)
                              for t, _ in node.get_topic_names_and_types()})
 
     with tempfile.TemporaryDirectory() as tmp:
-        res = run_scenario("group_a", "baseline", Path(tmp) / "bag", Path(tmp) / "logs",
+        res = run_scenario(SCENARIO, "baseline", Path(tmp) / "bag", Path(tmp) / "logs", layout=layout,
                            extra={"sim.duration": SIM_S}, monitor=mons, progress=progress)
         if not res.ok:
-            raise RuntimeError(f"graph run failed: {res.message}")
-        with AnyReader([res.bag]) as r:
-            counts = {c.topic: c.msgcount for c in r.connections}
-    n_steps = SIM_S * RATE
-    published = sum(counts.values())
-    delivered = sum(v * subs.get(t, 0) for t, v in counts.items())
-    (k0, c0), (k1, c1) = snaps[len(snaps) // 5], snaps[-1]   # skip the first fifth (start-up)
-    cpu = sum(c1[p] - c0[p] for p in c1 if p in c0)
-    clk = mons[0].clock
-    walls = [w for w, _ in clk]
-    steps = [b - a for a, b in zip(walls, walls[1:])]
-    rtf = (clk[-1][1] - clk[0][1]) / (clk[-1][0] - clk[0][0])
-    return {"step_ms": 1e3 * statistics.median(steps), "rtf": rtf, "cpu_ms_per_step": 1e3 * cpu / max(1, k1 - k0),
-            "msgs_per_step": published / n_steps, "deliveries_per_step": delivered / n_steps}
+            raise RuntimeError(f"graph run failed ({layout}): {res.message}")
+        m = _STEP.search(res.message)
+        if m is None:
+            raise RuntimeError(f"the plant reported no step time: {res.message}")
+        out = {"step_ms": float(m.group(1))}
+        if measure:
+            with AnyReader([res.bag]) as r:
+                counts = {c.topic: c.msgcount for c in r.connections}
+            n_steps = SIM_S * RATE
+            out["msgs_per_step"] = sum(counts.values()) / n_steps
+            out["deliveries_per_step"] = sum(v * subs.get(t, 0) for t, v in counts.items()) / n_steps
+            (k0, c0), (k1, c1) = snaps[len(snaps) // 5], snaps[-1]   # skip the first fifth (start-up)
+            out["cpu_ms_per_step"] = 1e3 * sum(c1[p] - c0[p] for p in c1 if p in c0) / max(1, k1 - k0)
+    return out
+
+
+def floor_run(layout: str) -> float:
+    from sanm_bringup.floor import run_floor
+    with tempfile.TemporaryDirectory() as tmp:
+        return run_floor(SCENARIO, layout, Path(tmp) / "logs", SIM_S)["step_ms"]
 
 
 def inprocess_rtf() -> float:
-    from sanm_bringup.inprocess import run_inprocess
-    from sanm_bringup.scenarios import scenario_params
-    p = scenario_params("group_a", {"sim": {"duration": 1.0}, "sanm": {"enabled": False}})
-    run_inprocess(p)                       # warm-up (JIT caches, imports)
-    p["sim"]["duration"] = SIM_S
-    r = run_inprocess(p)
-    return r["sim_s"] / r["wall_s"]
+    """RTF of one composed in-process run with the recorder, in a fresh interpreter."""
+    code = (
+        "import sys, tempfile, pathlib\n"
+        "from sanm_bringup.inprocess import run_inprocess\n"
+        "from sanm_bringup.scenarios import scenario_params\n"
+        f"p = scenario_params({SCENARIO!r}, {{'sim': {{'duration': {SIM_S}}}, 'sanm': {{'enabled': False}}}})\n"
+        "r = run_inprocess(p, bag=pathlib.Path(tempfile.mkdtemp()) / 'bag')\n"
+        "print('RTF', r['sim_s'] / r['wall_s'])\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+    m = re.search(r"RTF ([0-9.]+)", out.stdout)
+    if m is None:
+        raise RuntimeError(f"in-process run failed: {out.stdout[-400:]} {out.stderr[-800:]}")
+    return float(m.group(1))
 
 
 def main() -> int:
-    sizes = message_sizes()
-    floor, hop_cpu = dds_floor_ms(sizes)
-    g = graph_run()
-    print(f"graph_step_ms: {g['step_ms']:.3f} ms")
-    print(f"dds_floor_ms: {floor:.3f} ms")
-    print(f"graph_rtf: {g['rtf']:.3f} x")
-    print(f"hop_cpu_us: {hop_cpu:.1f} us")
-    print(f"graph_cpu_ms_per_step: {g['cpu_ms_per_step']:.3f} ms")
-    print(f"graph_msgs_per_step: {g['msgs_per_step']:.1f} msgs")
-    print(f"graph_deliveries_per_step: {g['deliveries_per_step']:.1f} msgs")
-    print(f"inprocess_rtf: {inprocess_rtf():.3f} x")
+    floors = {L: [] for L in LAYOUTS}
+    steps = {L: [] for L in LAYOUTS}
+    measured = None
+    for rep in range(REPEATS):
+        for L in LAYOUTS:
+            floors[L].append(floor_run(L))
+            g = graph_run(L, measure=(L == "processes" and rep == 0))
+            steps[L].append(g["step_ms"])
+            if "cpu_ms_per_step" in g:
+                measured = g
+    for L in LAYOUTS:
+        f, s = statistics.median(floors[L]), statistics.median(steps[L])
+        print(f"graph_floor_ms_{L}: {f:.3f} ms")
+        print(f"graph_step_ms_{L}: {s:.3f} ms")
+        print(f"graph_floor_ratio_{L}: {s / f:.2f} x")
+    print(f"graph_cpu_ms_per_step: {measured['cpu_ms_per_step']:.3f} ms")
+    print(f"graph_msgs_per_step: {measured['msgs_per_step']:.1f} msgs")
+    print(f"graph_deliveries_per_step: {measured['deliveries_per_step']:.1f} msgs")
+    print(f"inprocess_rtf: {statistics.median(inprocess_rtf() for _ in range(REPEATS)):.3f} x")
     return 0
 
 

@@ -47,7 +47,7 @@ from sanm_common import topics
 from sanm_common.errors import InputRejected
 from sanm_common.ros_params import data_qos, node_params
 from sanm_common.ros_spin import run
-from sanm_common.so3 import rots_to_quats
+from sanm_common.so3 import rotate_t_to, rots_to_quats
 from sanm_common.wire import Outgoing, subscribe
 from sanm_msgs.msg import Disturbances as DisturbancesMsg
 from sanm_msgs.msg import QuadrotorCommand, RunStatus, SystemState
@@ -147,10 +147,30 @@ class PlantNode(Node):
         self.w_odoms = [o.floats(**odom_fields) for o in self.o_odom]
         self.w_odoms_s = [o.scalars(hdr["sec"], hdr["nsec"]) for o in self.o_odom]
         self.pub_markers = self.create_publisher(MarkerArray, topics.MARKERS, qos)
+        # every float of the per-step messages is gathered from one source vector
+        # src = [y | T | xq | vq | quaternions of R0, R_1..n | body velocities of payload, 1..n | T_min]
+        S = 18 + 18 * n                                  # the flat state (cable_sim.state)
         off = offsets(n)
-        self._sl = {k: off[k] for k in ("q", "w", "R", "W")}
+        ix = {"y": np.arange(S)}
+        pos = S
+        for name, size in (("T", n), ("xq", 3 * n), ("vq", 3 * n), ("quat", 4 * (n + 1)),
+                           ("vb", 3 * (n + 1)), ("tmin", 1)):
+            ix[name] = np.arange(pos, pos + size)
+            pos += size
+        yr = lambda key: np.arange(S)[off[key]]          # noqa: E731
+        quat = ix["quat"].reshape(n + 1, 4)
+        vb = ix["vb"].reshape(n + 1, 3)
+        xq, vq = ix["xq"].reshape(n, 3), ix["vq"].reshape(n, 3)
+        W = yr("W").reshape(n, 3)
+        self._ix_state = np.concatenate((yr("x0"), quat[0], yr("v0"), yr("W0"), yr("q"), yr("w"), ix["T"],
+                                         ix["xq"], ix["vq"], quat[1:].ravel(), yr("W"), ix["tmin"]))
+        self._ix_odom0 = np.concatenate((yr("x0"), quat[0], vb[0], yr("W0")))
+        self._ix_odom = [np.concatenate((xq[i], quat[1 + i], vb[1 + i], W[i])) for i in range(n)]
+        self._oR = off["R"]
         self._quats = np.empty((n + 1, 4))
+        self._vb = np.empty((n + 1, 3))
         self._rots = np.empty((n + 1, 3, 3))
+        self._vel = np.empty((n + 1, 3))
 
     # -- publishing --------------------------------------------------------
     def _publish_step(self) -> None:
@@ -158,20 +178,19 @@ class PlantNode(Node):
         pl, n, k, cfg = self.plant, self.n, self.k, self.cfg
         out = pl.outputs()
         y = pl.state_view
-        sl = self._sl
-        rots = self._rots
+        rots, vel = self._rots, self._vel
         rots[0] = y[6:15].reshape(3, 3)
-        rots[1:] = y[sl["R"]].reshape(n, 3, 3)
+        rots[1:] = y[self._oR].reshape(n, 3, 3)
+        vel[0] = y[3:6]
+        vel[1:] = out["quad_velocities"]
         rots_to_quats(rots, self._quats)
+        rotate_t_to(rots, vel, self._vb)          # twist of nav_msgs/Odometry: child (body) frame
+        src = np.concatenate((y, out["tensions"], out["quad_positions"].ravel(), vel[1:].ravel(),
+                              self._quats.ravel(), self._vb.ravel(), (out["min_tension_step"],)))
         ns = int(round(pl.t * 1e9))
         sec, nsec = ns // 1_000_000_000, ns % 1_000_000_000
-        T = out["tensions"]
-        tmin = float(out["min_tension_step"])
-        xq, vq = out["quad_positions"], out["quad_velocities"]
         st = self.o_state
-        self.w_state.write_flat(st.buf, np.concatenate((
-            y[0:3], self._quats[0], y[3:6], y[15:18], y[sl["q"]], y[sl["w"]], T,
-            xq.ravel(), vq.ravel(), self._quats[1:].ravel(), y[sl["W"]], (tmin,))))
+        self.w_state.write_flat(st.buf, src[self._ix_state])
         self.w_state_s.write(st.buf, sec, nsec, k, bool(out["slack"]))
         if cfg.clock_decimation and k % cfg.clock_decimation == 0:
             self.w_clock.write(self.o_clock.buf, sec, nsec)
@@ -183,24 +202,20 @@ class PlantNode(Node):
             d.payload_force, d.payload_moment, d.quad_force.ravel(), d.quad_moment.ravel(), d.phi_x, d.phi_r)))
         self.w_dist_s.write(dm.buf, sec, nsec, k)
         dm.publish()
-        # nav_msgs/Odometry: pose in the world frame, twist in the child (body) frame
-        R = rots[1:]
-        v_body = np.einsum("nji,nj->ni", R, vq)
-        W = y[sl["W"]].reshape(n, 3)
-        for i in range(n):
-            o = self.o_odom[i]
-            self.w_odoms[i].write_flat(o.buf, np.concatenate((xq[i], self._quats[1 + i], v_body[i], W[i])))
-            self.w_odoms_s[i].write(o.buf, sec, nsec)
+        for o, w, ws, ix in zip(self.o_odom, self.w_odoms, self.w_odoms_s, self._ix_odom):
+            w.write_flat(o.buf, src[ix])
+            ws.write(o.buf, sec, nsec)
             o.publish()
         if cfg.odometry_decimation and k % cfg.odometry_decimation == 0:
             o = self.o_odom0
-            self.w_odom.write_flat(o.buf, np.concatenate((y[0:3], self._quats[0], rots[0].T @ y[3:6], y[15:18])))
+            self.w_odom.write_flat(o.buf, src[self._ix_odom0])
             self.w_odom_s.write(o.buf, sec, nsec)
             o.publish()
         if cfg.marker_decimation and k % cfg.marker_decimation == 0:
             header = Header(frame_id=FRAME)
             header.stamp.sec, header.stamp.nanosec = sec, nsec
-            self.pub_markers.publish(body_markers(header, y[0:3], rots[0], pl.params.rho, xq, R))
+            self.pub_markers.publish(body_markers(header, y[0:3], rots[0], pl.params.rho,
+                                                  out["quad_positions"], rots[1:]))
         if k % cfg.status_decimation == 0:
             self._publish_status(RunStatus.STATE_RUNNING, out)
         self.t_sent = time.monotonic()
@@ -278,7 +293,8 @@ class PlantNode(Node):
         if not self.cmd_age:
             return "; no command from every vehicle arrived"
         a = np.asarray(self.cmd_age)
-        return (f"; held command age median {np.median(a):.0f}, max {a.max()} steps "
+        return (f"; held command age median {np.median(a):.0f}, p99 {np.percentile(a, 99):.0f}, "
+                f"max {a.max()} steps "
                 f"({np.mean(a <= 1):.0%} of steps within 1)")
 
     def _step_summary(self) -> str:

@@ -71,29 +71,22 @@ def node_commands(scenario: str, controller: str, bag: Path | None,
 
 
 class Monitor:
-    """An in-process node on the run's domain that follows /run_status and,
-    with ``clock=True``, stamps every /clock arrival with the wall clock."""
+    """An in-process node on the run's domain that follows /run_status (the
+    plant's progress and final message)."""
 
-    def __init__(self, domain, clock: bool = False):
+    def __init__(self, domain):
         from rclpy.node import Node
-        from rosgraph_msgs.msg import Clock
         from sanm_msgs.msg import RunStatus
         from .graph import InProcessGraph
 
         self.graph = InProcessGraph(domain=domain, executor="events")
         self.last = None
-        self.clock: list[tuple[float, float]] = []   # (wall [s], sim [s])
         node = self.node = self.graph.add(Node, f"sanm_run_monitor_{domain.domain_id}")
         node.create_subscription(RunStatus, "/run_status", self._on, 50)
-        if clock:
-            node.create_subscription(Clock, "/clock", self._on_clock, 1000)
         self.graph.start()
 
     def _on(self, msg) -> None:
         self.last = msg
-
-    def _on_clock(self, msg) -> None:
-        self.clock.append((time.perf_counter(), msg.clock.sec + 1e-9 * msg.clock.nanosec))
 
     def close(self) -> None:
         self.graph.close()
@@ -104,8 +97,7 @@ def run_scenario(scenario: str, controller: str, bag: Path | None, logdir: Path,
                  monitor: list | None = None, overlays=DEFAULT_OVERLAYS,
                  layout: str = DEFAULT_LAYOUT) -> RunResult:
     """Run one scenario; ``progress(status_msg, wall_s)`` is called while it
-    runs. ``monitor``: a list that receives the :class:`Monitor` (with /clock
-    arrival times) for benchmarks."""
+    runs. ``monitor``: a list that receives the :class:`Monitor` (benchmarks ask it for the graph)."""
     from .graph import ProcessGraph
 
     if bag is not None:
@@ -115,7 +107,7 @@ def run_scenario(scenario: str, controller: str, bag: Path | None, logdir: Path,
     cmds = node_commands(scenario, controller, bag, extra, overlays, layout)
     t0 = time.monotonic()
     with ProcessGraph(logdir) as g:
-        mon = Monitor(g.domain, clock=monitor is not None)
+        mon = Monitor(g.domain)
         if monitor is not None:
             monitor.append(mon)
         try:
@@ -131,6 +123,10 @@ def run_scenario(scenario: str, controller: str, bag: Path | None, logdir: Path,
                 time.sleep(0.2)
             wall = time.monotonic() - t0
             ok = plant.poll() == 0
+            t_end = time.monotonic() + 2.0       # the final status may still be on its way
+            while (mon.last is None or mon.last.state not in (mon.last.STATE_DONE, mon.last.STATE_FAILED)) \
+                    and time.monotonic() < t_end and plant.poll() is not None:
+                time.sleep(0.05)
             last = mon.last
             message = last.message if last is not None else ""
             if not ok:

@@ -108,3 +108,11 @@ def quat_to_rot_to(q, out):
     out[0, 0], out[0, 1], out[0, 2] = 1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)
     out[1, 0], out[1, 1], out[1, 2] = 2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)
     out[2, 0], out[2, 1], out[2, 2] = 2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)
+
+
+@njit
+def rotate_t_to(Rs, vs, out):
+    """out[k] = Rs[k]^T vs[k] (inertial -> body) for Rs (m,3,3), vs (m,3)."""
+    for k in range(Rs.shape[0]):
+        for i in range(3):
+            out[k, i] = Rs[k, 0, i] * vs[k, 0] + Rs[k, 1, i] * vs[k, 1] + Rs[k, 2, i] * vs[k, 2]

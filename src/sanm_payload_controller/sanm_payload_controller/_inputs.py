@@ -112,3 +112,19 @@ def unpack(buf: np.ndarray, lay: list) -> dict:
         else:
             d[name] = buf[a:b].T
     return d
+
+
+def packed_index(lay: list, names) -> np.ndarray:
+    """Flat indices into ``buf.ravel()`` of a (rows, 3) output buffer (see :func:`layout`)
+    of the named outputs, each in the C order of its documented shape, concatenated:
+    ``buf.ravel()[packed_index(lay, names)]`` is ``np.concatenate([out[k].ravel() for k in names])``
+    in one gather (nodes fill a message's floats this way)."""
+    rows = {name: (a, b, kind) for name, a, b, kind in lay}
+    parts = []
+    for name in names:
+        a, b, kind = rows[name]
+        if kind == 2:      # stored transposed: element [j, k] of the (3, k) output is row a + k, column j
+            parts.append(((a + np.arange(b - a))[None, :] * 3 + np.arange(3)[:, None]).ravel())
+        else:
+            parts.append(np.arange(3 * a, 3 * b))
+    return np.concatenate(parts).astype(np.intp) if parts else np.empty(0, np.intp)

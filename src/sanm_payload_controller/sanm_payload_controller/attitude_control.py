@@ -176,6 +176,12 @@ def _attitude_step(dt, R, W, u, J, kR, kW, b1d, ff_on, Ad, Bd, u_min,
     return 0
 
 
+#: where each output lies in ``AttitudeController.packed`` (27,): f, M_i, R_ic (row-major),
+#: Omega_ic, Omega_ic', e_Ri, e_Omegai, then the two flags
+PACKED = {"f": slice(0, 1), "M": slice(1, 4), "R_c": slice(4, 13), "W_c": slice(13, 16),
+          "W_c_dot": slice(16, 19), "e_R": slice(19, 22), "e_W": slice(22, 25)}
+
+
 class AttitudeController:
     """Geometric attitude controller of quadrotor ``vehicle_id`` (paper Sec. 3.7).
 
@@ -226,7 +232,7 @@ class AttitudeController:
         W = _in.array(W_i, (3,), "W_i")
         u = _in.array(u_i, (3,), "u_i")
         Ad, Bd = self._lp.get(dt)
-        buf = np.empty(27)
+        buf = self.packed = np.empty(27)
         st = _attitude_step(dt, R, W, u, *self._const, Ad, Bd, self.params.u_min,
                             self._Rc_prev, self._Wc_f, self._Wc_fd, self._flags, buf)
         if st:

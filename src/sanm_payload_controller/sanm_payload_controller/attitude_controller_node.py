@@ -23,6 +23,7 @@ from sanm_common.so3 import quat_to_rot_to, rots_to_quats
 from sanm_common.wire import STAMP, Outgoing, subscribe
 from sanm_msgs.msg import CableSetpoint, QuadrotorCommand
 
+from .attitude_control import PACKED as _P
 from .attitude_control import AttitudeController
 from .node_common import LockstepControllerNode, run_node
 from .params import as_controller_params
@@ -56,11 +57,12 @@ class AttitudeControllerNode(LockstepControllerNode):
     def compute(self, step, t, dt, inputs):
         m, sp = inputs["state"], inputs["setpoint"]
         quat_to_rot_to(m["quat"], self._R)
-        out = self.ctrl.update(t, dt, self._R, m["W"], sp["u"])
-        self._Rc[0] = out["R_c"]
+        self.ctrl.update(t, dt, self._R, m["W"], sp["u"])
+        b = self.ctrl.packed
+        self._Rc[0] = b[_P["R_c"]].reshape(3, 3)
         rots_to_quats(self._Rc, self._qc)
         self.w_cmd.write_flat(self.o_cmd.buf, np.concatenate(
-            ((out["f"],), out["M"], self._qc[0], out["W_c"], out["e_R"], out["e_W"])))
+            (b[_P["f"]], b[_P["M"]], self._qc[0], b[_P["W_c"]], b[_P["e_R"]], b[_P["e_W"]])))
         return self._stamp(step, m, QuadrotorCommand.STATUS_OK)
 
     def hold(self, step, t, inputs):

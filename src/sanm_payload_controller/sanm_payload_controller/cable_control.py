@@ -339,6 +339,21 @@ class CableController:
         self._flags = np.zeros(1, dtype=np.int64)
         self.steps = 0
 
+    #: the (n, 3) outputs in the order of the packed buffer's row blocks
+    PACKED = ("mu_d", "mu", "q_d", "w_d", "w_d_dot", "u_par", "u_perp", "u", "e_q", "e_w", "a")
+
+    def packed_index(self, names, vehicle: int | None = None) -> np.ndarray:
+        """Flat indices into ``self.packed.ravel()`` (the last update's output buffer) of
+        the named (n, 3) outputs, concatenated (each (n, 3) in C order), or only row
+        ``vehicle`` (0-based) of each."""
+        n = self.n
+        parts = []
+        for name in names:
+            r0 = self.PACKED.index(name) * n
+            rows = np.arange(r0, r0 + n) if vehicle is None else np.array([r0 + vehicle])
+            parts.append((rows[:, None] * 3 + np.arange(3)[None, :]).ravel())
+        return np.concatenate(parts).astype(np.intp)
+
     def warm_up(self) -> None:
         """Compile / load the kernel with a dummy hover step, then :meth:`reset`
         (first call: ~10 s cold, fast from the numba cache). Call at start-up."""
@@ -379,7 +394,7 @@ class CableController:
             U_x = U_R = m_hat = J_hat = self._ones3
         Ad_ff, Bd_ff = self._ff.get(dt)
         Ad_acc, Bd_acc = self._acc.get(dt)
-        buf = np.empty((11 * n + 2, 3))        # one fresh buffer, one view per output
+        buf = self.packed = np.empty((11 * n + 2, 3))   # one fresh buffer, one view per output
         o = [buf[k * n:(k + 1) * n] for k in range(11)]
         a0_hat = buf[11 * n]
         W0_dot_hat = buf[11 * n + 1]

@@ -46,6 +46,9 @@ class CableControllerNode(LockstepControllerNode):
                       for i in range(n)]
         self.w_one = [o.floats(**{key: field for field, key in _FIELDS}) for o in self.o_one]
         self.w_one_s = [o.scalars(*hdr, "step", "status") for o in self.o_one]
+        # each message's floats in one gather from the controller's packed output buffer
+        self._all_ix = self.ctrl.packed_index([key for _, key in _FIELDS])
+        self._one_ix = [self.ctrl.packed_index([key for _, key in _FIELDS], vehicle=i) for i in range(n)]
         self._R0 = np.empty((3, 3))
         subscribe(self, SystemState, topics.SYSTEM_STATE, lambda m: self.offer("state", m["step"], m),
                   self.in_qos, floats={"quat0": "payload_pose.orientation", "v0": "payload_twist.linear",
@@ -63,13 +66,11 @@ class CableControllerNode(LockstepControllerNode):
         s = {"v0": m["v0"], "R0": self._R0, "W0": m["W0"], "q": m["q"], "w": m["w"]}
         # U_x, U_R and the SANM estimates feed the a_i acceleration estimate
         d_xi = w["delta_xi"]
-        out = self.ctrl.update(t, dt, s, w["F_d"], w["M_d"], d_xi if d_xi.shape == (self.n, 3) else None,
-                               payload=w)
-        vals = [out[key] for _, key in _FIELDS]
-        self.w_all.write_flat(self.o_all.buf, np.concatenate([v.ravel() for v in vals]))
-        each = np.stack(vals, axis=1)        # (n, fields, 3): vehicle i's fields in order
+        self.ctrl.update(t, dt, s, w["F_d"], w["M_d"], d_xi if d_xi.shape == (self.n, 3) else None, payload=w)
+        packed = self.ctrl.packed.ravel()
+        self.w_all.write_flat(self.o_all.buf, packed[self._all_ix])
         for i in range(self.n):
-            self.w_one[i].write_flat(self.o_one[i].buf, each[i].ravel())
+            self.w_one[i].write_flat(self.o_one[i].buf, packed[self._one_ix[i]])
         return self._stamp(m, CableSetpoint.STATUS_OK)
 
     def hold(self, step, t, inputs):

@@ -331,6 +331,12 @@ class PayloadController:
         self._zeros_n3 = np.zeros((n, 3))
         self.reset()
 
+    def packed_index(self, names) -> np.ndarray:
+        """Flat indices into ``self.packed.ravel()`` (the last update's output buffer, of
+        which the output dict's arrays are views) of the named outputs, concatenated in
+        the C order of their documented shapes (``m_case``/``J_case`` are in ``self.cases``)."""
+        return _in.packed_index(self._layout, names)
+
     # ------------------------------------------------------------------ state
     def reset(self) -> None:
         """Back to the initial estimates: m_bar = m0', J_bar = J0', W = W_init, Delta_bar = 0."""
@@ -393,8 +399,8 @@ class PayloadController:
             e_q = A(e_q_raw, (n, 3), "cable_errors.e_q")
             e_w = A(e_w_raw, (n, 3), "cable_errors.e_w")
             has_cable = True
-        buf = np.empty((self._size, 3))
-        cases = np.zeros(6, dtype=np.int64)
+        buf = self.packed = np.empty((self._size, 3))
+        cases = self.cases = np.zeros(6, dtype=np.int64)
         st = _payload_step(dt, x0, v0, R0, W0, q, xd, vd, ad, Rd, Wd, Wdd, e_q, e_w, has_cable,
                            *self._const, self._m_bar, self._J_bar, self._Wx, self._WR,
                            self._dx0, self._dR0, self._dxi, buf, cases)

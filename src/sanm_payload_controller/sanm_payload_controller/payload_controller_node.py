@@ -72,6 +72,9 @@ class PayloadControllerNode(LockstepControllerNode):
         self.o_wrench = Outgoing(self, WrenchStamped, topics.PAYLOAD_WRENCH, self.qos, proto.payload_wrench())
         self.w_wrench = self.o_wrench.floats(force="wrench.force", torque="wrench.torque")
         self.w_wrench_s = self.o_wrench.scalars("header.stamp.sec", "header.stamp.nanosec")
+        # each message's floats in one gather from the controller's packed output buffer
+        self._cmd_ix = self.ctrl.packed_index([key for _, key in _CMD])
+        self._diag_ix = self.ctrl.packed_index([key for _, key in _DIAG])
         self._R0 = np.empty((3, 3))
         self._Rd = np.empty((1, 3, 3))
         self._qd = np.empty((1, 4))
@@ -108,12 +111,12 @@ class PayloadControllerNode(LockstepControllerNode):
         buf = self.o_cmd.buf
         self._Rd[0] = ref["R"]
         rots_to_quats(self._Rd, self._qd)
-        self.w_cmd.write_flat(buf, np.concatenate(
-            [np.ravel(o[key]) for _, key in _CMD] + [ref["x"], self._qd[0]]))
+        packed = self.ctrl.packed.ravel()
+        self.w_cmd.write_flat(buf, np.concatenate((packed[self._cmd_ix], ref["x"], self._qd[0])))
         self.w_cmd_s.write(buf, sec, nsec, step, PayloadWrenchCommand.STATUS_OK)
         buf = self.o_diag.buf
-        self.w_diag.write_flat(buf, np.concatenate([np.ravel(np.ascontiguousarray(o[key])) for _, key in _DIAG]))
-        self.w_diag_s.write(buf, sec, nsec, step, *o["m_case"].tolist(), *o["J_case"].tolist())
+        self.w_diag.write_flat(buf, packed[self._diag_ix])
+        self.w_diag_s.write(buf, sec, nsec, step, *self.ctrl.cases.tolist())
         wrench = self.wrench_decimation and step % self.wrench_decimation == 0
         if wrench:
             self.w_wrench.write_flat(self.o_wrench.buf, np.concatenate((self._R0.T @ o["F_d"], o["M_d"])))
