@@ -174,38 +174,45 @@ class _Noise:
         spaced t_base (B,): the same angle addition as :meth:`__call__`, with
         sin/cos(w t_b + phase) advanced from b to b+1 by one rotation instead of
         new sines (re-anchored exactly every :data:`_ANCHOR` periods, so the
-        rounding drift stays below ~1e-14 relative)."""
-        wd = offsets[:, None, None] * self.w[None]
-        out = np.zeros((t_base.size, offsets.size, 3))
-        _noise_block(np.ascontiguousarray(t_base, dtype=float), self.w, self.phase, self.amp,
-                     np.cos(wd), np.sin(wd), _ANCHOR, out)
-        return out.reshape(-1, 3)
+        rounding drift stays below ~1e-14 relative); the sums over the sinusoids
+        are one matrix product per axis."""
+        t_base = np.ascontiguousarray(t_base, dtype=float)
+        ps = np.empty((3, t_base.size, self.w.shape[1]))     # amp sin(w t_b + phase)
+        pc = np.empty_like(ps)                               # amp cos(w t_b + phase)
+        _noise_phasors(t_base, self.w, self.phase, self.amp, _ANCHOR, ps, pc)
+        wd = self.w[:, :, None] * offsets[None, None, :]     # (3, K, S)
+        out = np.matmul(ps, np.cos(wd)) + np.matmul(pc, np.sin(wd))   # (3, B, S)
+        return np.ascontiguousarray(out.transpose(1, 2, 0)).reshape(-1, 3)
 
 
 _ANCHOR = 64     # [control periods] exact sines at every 64th period of a noise block
 
 
 @njit(cache=True)
-def _noise_block(t_base, w, phase, amp, cos_wd, sin_wd, anchor, out):
-    """out[b, s, a] += sum_k amp[a,k] (sin(A) cos(w d_s) + cos(A) sin(w d_s)),
-    A = w[a,k] t_base[b] + phase[a,k] (see :meth:`_Noise.block`)."""
+def _noise_phasors(t_base, w, phase, amp, anchor, ps, pc):
+    """ps[a, b, k] = amp sin(A), pc[a, b, k] = amp cos(A), A = w[a,k] t_base[b] + phase[a,k]
+    (see :meth:`_Noise.block`; periods outer, sinusoids inner: contiguous writes)."""
     B = t_base.shape[0]
-    S = cos_wd.shape[0]
+    K = w.shape[1]
     P = (t_base[B - 1] - t_base[0]) / (B - 1) if B > 1 else 0.0
-    for a in range(3):
-        for k in range(w.shape[1]):
-            wk = w[a, k]
-            cr, sr = np.cos(wk * P), np.sin(wk * P)
-            sa = ca = 0.0
-            for b in range(B):
-                if b % anchor == 0:
-                    A = wk * t_base[b] + phase[a, k]
-                    sa, ca = np.sin(A), np.cos(A)
-                elif b > 0:
-                    sa, ca = sa * cr + ca * sr, ca * cr - sa * sr
-                ps, pc = amp[a, k] * sa, amp[a, k] * ca
-                for s in range(S):
-                    out[b, s, a] += ps * cos_wd[s, a, k] + pc * sin_wd[s, a, k]
+    cr = np.cos(w * P)
+    sr = np.sin(w * P)
+    sa = np.empty((3, K))
+    ca = np.empty((3, K))
+    for b in range(B):
+        exact = b % anchor == 0
+        for a in range(3):
+            for k in range(K):
+                if exact:
+                    A = w[a, k] * t_base[b] + phase[a, k]
+                    s, c = np.sin(A), np.cos(A)
+                else:
+                    s = sa[a, k] * cr[a, k] + ca[a, k] * sr[a, k]
+                    c = ca[a, k] * cr[a, k] - sa[a, k] * sr[a, k]
+                sa[a, k] = s
+                ca[a, k] = c
+                ps[a, b, k] = amp[a, k] * s
+                pc[a, b, k] = amp[a, k] * c
 
 
 def _group_b(t: np.ndarray) -> np.ndarray:
@@ -354,12 +361,12 @@ class DisturbanceModel:
         for ch in CHANNELS:
             sigs = self._sig[ch]
             per = sigs if ch in _PER_VEHICLE else [sigs]
-            arr = np.zeros((t.size, len(per), 3))
+            arr = np.zeros((len(per), t.size, 3))
             for i, si in enumerate(per):
                 for sg in si:
-                    arr[:, i, :] += sg.block(t_base, offsets) if hasattr(sg, "block") else sg(t)
-            out.append(arr if ch in _PER_VEHICLE else arr[:, 0, :])
-        return tuple(np.ascontiguousarray(a) for a in out)
+                    arr[i] += sg.block(t_base, offsets) if hasattr(sg, "block") else sg(t)
+            out.append(np.ascontiguousarray(arr.transpose(1, 0, 2)) if ch in _PER_VEHICLE else arr[0])
+        return tuple(out)
 
     def evaluate(self, t: float) -> Disturbances:
         """All disturbances at time t [s]."""

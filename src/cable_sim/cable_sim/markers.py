@@ -6,7 +6,9 @@ Markers (namespace ``sanm``, ids fixed so each update replaces the last):
 * id 1: the n cables, one LINE_LIST from each attachment point
   C_i = x0 + R0 rho_i to its quadrotor x_i = C_i - l_i q_i [m, world ENU];
 * ids 2..n+1: the quadrotors, spheres at x_i, oriented R_i.
-Sizes are for display only [m].
+Sizes are for display only [m]. :func:`body_markers` builds the message;
+:class:`MarkerWriter` refills the fixed-layout bytes of one built once (the
+plant node's path: constructing a MarkerArray costs ~0.5 ms).
 """
 from __future__ import annotations
 
@@ -54,3 +56,45 @@ def body_markers(header, x0, R0, rho, xq, R) -> MarkerArray:
         q.scale.z = QUAD_DIAMETER / 3.0
         out.markers.append(q)
     return out
+
+
+class MarkerWriter:
+    """The /sanm/markers message of n vehicles as a fixed-layout buffer
+    (:mod:`sanm_common.wire`): :meth:`fill` writes the stamps, poses and cable
+    points of one state; every other field stays as :func:`body_markers` made it."""
+
+    def __init__(self, out, rho) -> None:
+        """``out``: the :class:`sanm_common.wire.Outgoing` made from :func:`prototype`;
+        ``rho`` (n,3) [m, payload body]."""
+        self.out, self.rho = out, np.asarray(rho, dtype=float)
+        m = len(self.rho) + 2
+        lay = out.layout
+        self.f = lay.floats(payload="markers[0].pose", points="markers[1].points[*]",
+                            quads="markers[*].pose")
+        self._quads = slice(2, m)
+        self.s = lay.scalars(*[p for j in range(m) for p in (f"markers[{j}].header.stamp.sec",
+                                                              f"markers[{j}].header.stamp.nanosec")])
+        self.m = m
+
+    def fill(self, sec: int, nsec: int, x0, quat0, R0, xq, quats) -> None:
+        """x0 (3,) [m], quat0 (4,) and R0 (3,3) of the payload; xq (n,3) [m] and
+        quats (n,4) of the quadrotors (quaternions x, y, z, w)."""
+        n = len(self.rho)
+        C = x0 + self.rho @ R0.T                  # attachment points [m, world]
+        pts = np.empty((2 * n, 3))
+        pts[0::2], pts[1::2] = C, xq
+        poses = np.zeros((self.m, 7))
+        poses[0, :3], poses[0, 3:] = x0, quat0
+        poses[1, 6] = 1.0
+        poses[2:, :3], poses[2:, 3:] = xq, quats
+        self.f.write_flat(self.out.buf, np.concatenate((poses[0], pts.ravel(), poses.ravel())))
+        self.s.write(self.out.buf, *((sec, nsec) * self.m))
+
+
+def prototype(rho) -> MarkerArray:
+    """The plant's MarkerArray shape for attachment points ``rho`` (n,3)."""
+    from std_msgs.msg import Header
+    rho = np.asarray(rho, dtype=float)
+    n = len(rho)
+    return body_markers(Header(frame_id="world"), np.zeros(3), np.eye(3), rho, np.zeros((n, 3)),
+                        np.tile(np.eye(3), (n, 1, 1)))

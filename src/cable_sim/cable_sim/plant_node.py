@@ -38,7 +38,6 @@ from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
-from std_msgs.msg import Header
 from visualization_msgs.msg import MarkerArray
 
 from sanm_common import conversions as cv
@@ -52,7 +51,8 @@ from sanm_common.wire import Outgoing, subscribe
 from sanm_msgs.msg import Disturbances as DisturbancesMsg
 from sanm_msgs.msg import QuadrotorCommand, RunStatus, SystemState
 
-from .markers import body_markers
+from .markers import MarkerWriter
+from .markers import prototype as markers_prototype
 from .plant import Plant, PlantDiverged
 from .run_config import PlantRunConfig, initial_condition
 from .state import offsets
@@ -146,7 +146,8 @@ class PlantNode(Node):
         self.w_odom_s = self.o_odom0.scalars(hdr["sec"], hdr["nsec"])
         self.w_odoms = [o.floats(**odom_fields) for o in self.o_odom]
         self.w_odoms_s = [o.scalars(hdr["sec"], hdr["nsec"]) for o in self.o_odom]
-        self.pub_markers = self.create_publisher(MarkerArray, topics.MARKERS, qos)
+        self.o_markers = Outgoing(self, MarkerArray, topics.MARKERS, qos, markers_prototype(self.plant.params.rho))
+        self.w_markers = MarkerWriter(self.o_markers, self.plant.params.rho)
         # every float of the per-step messages is gathered from one source vector
         # src = [y | T | xq | vq | quaternions of R0, R_1..n | body velocities of payload, 1..n | T_min]
         S = 18 + 18 * n                                  # the flat state (cable_sim.state)
@@ -212,10 +213,8 @@ class PlantNode(Node):
             self.w_odom_s.write(o.buf, sec, nsec)
             o.publish()
         if cfg.marker_decimation and k % cfg.marker_decimation == 0:
-            header = Header(frame_id=FRAME)
-            header.stamp.sec, header.stamp.nanosec = sec, nsec
-            self.pub_markers.publish(body_markers(header, y[0:3], rots[0], pl.params.rho,
-                                                  out["quad_positions"], rots[1:]))
+            self.w_markers.fill(sec, nsec, y[0:3], self._quats[0], rots[0], out["quad_positions"], self._quats[1:])
+            self.o_markers.publish()
         if k % cfg.status_decimation == 0:
             self._publish_status(RunStatus.STATE_RUNNING, out)
         self.t_sent = time.monotonic()

@@ -123,7 +123,8 @@ class FloorPlant(FloorNode):
 
         def outputs(node):
             q = node.qos
-            markers = _marker_prototype(n)
+            from cable_sim.markers import prototype as markers_prototype
+            markers = markers_prototype(np.zeros((n, 3)))      # the shape depends on n only
             outs = [_Out(node, Clock, topics.CLOCK, q, proto.clock(), int(sim["clock_decimation"])),
                     _Out(node, SystemState, topics.SYSTEM_STATE, q, proto.system_state(n)),
                     _Out(node, Disturbances, topics.DISTURBANCES, q, proto.disturbances(n))]
@@ -185,15 +186,6 @@ def _status_prototype():
     from sanm_msgs.msg import RunStatus
     return RunStatus(state=RunStatus.STATE_RUNNING, scenario="group_a", controller="baseline",
                      message="")
-
-
-def _marker_prototype(n: int):
-    """A MarkerArray of the plant's shape (cable_sim.markers) for n vehicles."""
-    from cable_sim.markers import body_markers
-    from std_msgs.msg import Header
-    rho = np.tile([1.0, 0.0, 0.0], (n, 1))
-    return body_markers(Header(frame_id=proto.WORLD), np.zeros(3), np.eye(3), rho, np.zeros((n, 3)),
-                        np.tile(np.eye(3), (n, 1, 1)))
 
 
 def make_floor(kind: str, vid: int | None, params: dict, **kwargs):

@@ -120,6 +120,7 @@ class RecorderNode(Node):
             expect = graph_topics(int(self.params["plant"]["n"]))
         self.expect = [t for t in (expect or []) if t and t != self.gate]
         self._waiting_since = time.monotonic()
+        self._last_scan = 0.0
         self.gate_open = not self.expect
         self.depth = int(rec.get("qos_depth", 10000))
         self.stop_on_done = bool(rec.get("stop_on_done", True))
@@ -148,6 +149,10 @@ class RecorderNode(Node):
     def _discover(self) -> None:
         if self.closed:
             return
+        now = time.monotonic()
+        if self.gate_open and now - self._last_scan < 1.0:
+            return      # the run's graph is complete: look for late topics once a second only
+        self._last_scan = now
         if not self.gate_open and all(t in self.subs and self.subs[t].get_publisher_count() >= 1
                                       for t in self.expect):
             self.gate_open = True
@@ -155,6 +160,7 @@ class RecorderNode(Node):
                                    f"subscribing {self.gate}")
         elif not self.gate_open and time.monotonic() - self._waiting_since > 10.0:
             self._waiting_since = time.monotonic()
+        self._last_scan = 0.0
             missing = [t for t in self.expect if t not in self.subs or self.subs[t].get_publisher_count() < 1]
             self.get_logger().info(f"waiting for publishers on {', '.join(missing)} before subscribing {self.gate}")
         for topic, types in self.get_topic_names_and_types():

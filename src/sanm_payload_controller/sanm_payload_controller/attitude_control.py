@@ -226,18 +226,26 @@ class AttitudeController:
         self.reset()
 
     def update(self, t: float, dt: float, R_i, W_i, u_i) -> dict:
+        """One control period (see the class docstring); returns the output dict."""
+        self.step(t, dt, R_i, W_i, u_i)
+        buf = self.packed
+        return {"f": float(buf[0]), "M": buf[1:4], "R_c": buf[4:13].reshape(3, 3),
+                "W_c": buf[13:16], "W_c_dot": buf[16:19], "e_R": buf[19:22], "e_W": buf[22:25],
+                "b3_hold": bool(buf[25]), "heading_fallback": bool(buf[26])}
+
+    def step(self, t: float, dt: float, R_i, W_i, u_i) -> None:
+        """:meth:`update` without building the output dict: the outputs are in
+        ``self.packed`` (layout :data:`PACKED`)."""
         _in.scalar(t, "t")
         dt = _in.scalar(dt, "dt", positive=True)
         R = _in.array(R_i, (3, 3), "R_i")
         W = _in.array(W_i, (3,), "W_i")
         u = _in.array(u_i, (3,), "u_i")
         Ad, Bd = self._lp.get(dt)
-        buf = self.packed = np.empty(27)
+        buf = np.empty(27)
         st = _attitude_step(dt, R, W, u, *self._const, Ad, Bd, self.params.u_min,
                             self._Rc_prev, self._Wc_f, self._Wc_fd, self._flags, buf)
         if st:
             raise _in.reject(st, self._NAMES)
+        self.packed = buf      # the last valid outputs
         self.steps += 1
-        return {"f": float(buf[0]), "M": buf[1:4], "R_c": buf[4:13].reshape(3, 3),
-                "W_c": buf[13:16], "W_c_dot": buf[16:19], "e_R": buf[19:22], "e_W": buf[22:25],
-                "b3_hold": bool(buf[25]), "heading_fallback": bool(buf[26])}

@@ -57,7 +57,7 @@ class AttitudeControllerNode(LockstepControllerNode):
     def compute(self, step, t, dt, inputs):
         m, sp = inputs["state"], inputs["setpoint"]
         quat_to_rot_to(m["quat"], self._R)
-        self.ctrl.update(t, dt, self._R, m["W"], sp["u"])
+        self.ctrl.step(t, dt, self._R, m["W"], sp["u"])
         b = self.ctrl.packed
         self._Rc[0] = b[_P["R_c"]].reshape(3, 3)
         rots_to_quats(self._Rc, self._qc)

@@ -369,6 +369,18 @@ class CableController:
 
     def update(self, t: float, dt: float, state: Any, F_d, M_d, delta_xi=None,
                payload: Any = None) -> dict:
+        """One control period (see the class docstring); returns the output dict."""
+        self.step(t, dt, state, F_d, M_d, delta_xi, payload)
+        n, buf = self.n, self.packed
+        o = [buf[k * n:(k + 1) * n] for k in range(11)]
+        return {"mu_d": o[0], "mu": o[1], "q_d": o[2], "w_d": o[3], "w_d_dot": o[4],
+                "u_par": o[5], "u_perp": o[6], "u": o[7], "e_q": o[8], "e_w": o[9], "a": o[10],
+                "mu_d_norm": self.mu_norm, "x0_ddot_hat": buf[11 * n], "W0_dot_hat": buf[11 * n + 1],
+                "q_d_hold": self.hold}
+
+    def step(self, t: float, dt: float, state: Any, F_d, M_d, delta_xi=None, payload: Any = None) -> None:
+        """:meth:`update` without building the output dict: the outputs are in
+        ``self.packed`` (:meth:`packed_index`), ``self.mu_norm`` and ``self.hold``."""
         _in.scalar(t, "t")
         dt = _in.scalar(dt, "dt", positive=True)
         n = self.n
@@ -394,7 +406,7 @@ class CableController:
             U_x = U_R = m_hat = J_hat = self._ones3
         Ad_ff, Bd_ff = self._ff.get(dt)
         Ad_acc, Bd_acc = self._acc.get(dt)
-        buf = self.packed = np.empty((11 * n + 2, 3))   # one fresh buffer, one view per output
+        buf = np.empty((11 * n + 2, 3))   # one fresh buffer, one view per output
         o = [buf[k * n:(k + 1) * n] for k in range(11)]
         a0_hat = buf[11 * n]
         W0_dot_hat = buf[11 * n + 1]
@@ -408,9 +420,6 @@ class CableController:
                          *o, mu_norm, a0_hat, W0_dot_hat, hold)
         if st:
             raise _in.reject(st, self._NAMES)
+        self.packed, self.mu_norm, self.hold = buf, mu_norm, hold   # the last valid outputs
         self.steps += 1
-        return {"mu_d": o[0], "mu": o[1], "q_d": o[2], "w_d": o[3], "w_d_dot": o[4],
-                "u_par": o[5], "u_perp": o[6], "u": o[7], "e_q": o[8], "e_w": o[9], "a": o[10],
-                "mu_d_norm": mu_norm, "x0_ddot_hat": a0_hat, "W0_dot_hat": W0_dot_hat,
-                "q_d_hold": hold}
 

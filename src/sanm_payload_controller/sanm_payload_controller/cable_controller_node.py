@@ -66,7 +66,7 @@ class CableControllerNode(LockstepControllerNode):
         s = {"v0": m["v0"], "R0": self._R0, "W0": m["W0"], "q": m["q"], "w": m["w"]}
         # U_x, U_R and the SANM estimates feed the a_i acceleration estimate
         d_xi = w["delta_xi"]
-        self.ctrl.update(t, dt, s, w["F_d"], w["M_d"], d_xi if d_xi.shape == (self.n, 3) else None, payload=w)
+        self.ctrl.step(t, dt, s, w["F_d"], w["M_d"], d_xi if d_xi.shape == (self.n, 3) else None, payload=w)
         packed = self.ctrl.packed.ravel()
         self.w_all.write_flat(self.o_all.buf, packed[self._all_ix])
         for i in range(self.n):

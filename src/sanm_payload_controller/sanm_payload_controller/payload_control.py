@@ -372,6 +372,16 @@ class PayloadController:
     # ------------------------------------------------------------------ step
     def update(self, t: float, dt: float, state: Any, ref: Any,
                cable_errors: tuple | None = None) -> dict:
+        """One control period (see the class docstring); returns the output dict."""
+        self.step(t, dt, state, ref, cable_errors)
+        out = _in.unpack(self.packed, self._layout)
+        out["m_case"] = self.cases[:3]
+        out["J_case"] = self.cases[3:]
+        return out
+
+    def step(self, t: float, dt: float, state: Any, ref: Any, cable_errors: tuple | None = None) -> None:
+        """:meth:`update` without building the output dict: the outputs are in
+        ``self.packed`` (:meth:`packed_index`) and ``self.cases`` (what a node reads)."""
         _in.scalar(t, "t")
         dt = _in.scalar(dt, "dt", positive=True)
         n = self.n
@@ -399,15 +409,12 @@ class PayloadController:
             e_q = A(e_q_raw, (n, 3), "cable_errors.e_q")
             e_w = A(e_w_raw, (n, 3), "cable_errors.e_w")
             has_cable = True
-        buf = self.packed = np.empty((self._size, 3))
-        cases = self.cases = np.zeros(6, dtype=np.int64)
+        buf = np.empty((self._size, 3))
+        cases = np.zeros(6, dtype=np.int64)
         st = _payload_step(dt, x0, v0, R0, W0, q, xd, vd, ad, Rd, Wd, Wdd, e_q, e_w, has_cable,
                            *self._const, self._m_bar, self._J_bar, self._Wx, self._WR,
                            self._dx0, self._dR0, self._dxi, buf, cases)
         if st:
             raise _in.reject(st, self._STATE_NAMES)
+        self.packed, self.cases = buf, cases      # the last valid outputs
         self.steps += 1
-        out = _in.unpack(buf, self._layout)
-        out["m_case"] = cases[:3]
-        out["J_case"] = cases[3:]
-        return out

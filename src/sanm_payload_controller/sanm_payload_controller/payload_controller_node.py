@@ -105,21 +105,22 @@ class PayloadControllerNode(LockstepControllerNode):
         cab = self.latest_cables if self.realtime else inputs["cables"]
         errors = None if cab is None else (cab["e_q"], cab["e_w"])
         ref = self.ref.evaluate(t)
-        o = self.ctrl.update(t, dt, s, ref, errors)
+        self.ctrl.step(t, dt, s, ref, errors)
         # the three messages, filled now (published by _publish_all)
         sec, nsec = m["sec"], m["nsec"]
         buf = self.o_cmd.buf
         self._Rd[0] = ref["R"]
         rots_to_quats(self._Rd, self._qd)
         packed = self.ctrl.packed.ravel()
-        self.w_cmd.write_flat(buf, np.concatenate((packed[self._cmd_ix], ref["x"], self._qd[0])))
+        cmd = packed[self._cmd_ix]          # starts with F_d [N, world], M_d [N m, payload]
+        self.w_cmd.write_flat(buf, np.concatenate((cmd, ref["x"], self._qd[0])))
         self.w_cmd_s.write(buf, sec, nsec, step, PayloadWrenchCommand.STATUS_OK)
         buf = self.o_diag.buf
         self.w_diag.write_flat(buf, packed[self._diag_ix])
         self.w_diag_s.write(buf, sec, nsec, step, *self.ctrl.cases.tolist())
         wrench = self.wrench_decimation and step % self.wrench_decimation == 0
         if wrench:
-            self.w_wrench.write_flat(self.o_wrench.buf, np.concatenate((self._R0.T @ o["F_d"], o["M_d"])))
+            self.w_wrench.write_flat(self.o_wrench.buf, np.concatenate((self._R0.T @ cmd[0:3], cmd[3:6])))
             self.w_wrench_s.write(self.o_wrench.buf, sec, nsec)
         return (True, wrench)
 
