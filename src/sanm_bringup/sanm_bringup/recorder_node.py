@@ -160,7 +160,6 @@ class RecorderNode(Node):
                                    f"subscribing {self.gate}")
         elif not self.gate_open and time.monotonic() - self._waiting_since > 10.0:
             self._waiting_since = time.monotonic()
-        self._last_scan = 0.0
             missing = [t for t in self.expect if t not in self.subs or self.subs[t].get_publisher_count() < 1]
             self.get_logger().info(f"waiting for publishers on {', '.join(missing)} before subscribing {self.gate}")
         for topic, types in self.get_topic_names_and_types():
