@@ -190,20 +190,25 @@ class RecorderNode(Node):
         conn = self.writer.add_connection(topic, ros_type, typestore=self.ts, serialization_format="cdr",
                                           offered_qos_profiles=offered)
         self.conns[topic] = conn
-        stamp = stamp_reader(self.ts, ros_type)
-        self.subs[topic] = self.create_subscription(
-            cls, topic, lambda data, c=conn, s=stamp: self._write(c, s, data), qos, raw=True)
+        self.subs[topic] = self.create_subscription(cls, topic, self._writer_for(conn, ros_type), qos, raw=True)
 
-    def _write(self, conn, stamp, data: bytes) -> None:
-        if self.closed:
-            return
-        t = stamp(data)
-        if t is None:
-            t = self.last_t
-        else:
-            self.last_t = t
-        self.writer.write(conn, t, data)
-        self.total += 1
+    def _writer_for(self, conn, ros_type: str):
+        """The raw subscription's callback for one connection: stamp, write, count
+        (one closure: this runs for every message of the graph)."""
+        stamp = stamp_reader(self.ts, ros_type)
+        write = self.writer.write
+
+        def on_message(data: bytes) -> None:
+            if self.closed:
+                return
+            t = stamp(data)
+            if t is None:
+                t = self.last_t
+            else:
+                self.last_t = t
+            write(conn, t, data)
+            self.total += 1
+        return on_message
 
     def _on_status(self, msg: RunStatus) -> None:
         if msg.state in (RunStatus.STATE_DONE, RunStatus.STATE_FAILED):

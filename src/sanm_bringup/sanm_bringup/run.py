@@ -143,6 +143,17 @@ def run_scenario(scenario: str, controller: str, bag: Path | None, logdir: Path,
     return RunResult(scenario, controller, bag, ok, message, wall, sim)
 
 
+def parse_sets(items) -> dict:
+    """``["name:=value", ...]`` -> {name: value} (values as ros2 -p takes them)."""
+    out = {}
+    for it in items:
+        name, sep, value = it.partition(":=")
+        if not sep or not name:
+            raise ConfigError(f"--set {it!r}: expected NAME:=VALUE (e.g. sim.mode:=realtime)")
+        out[name] = value
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="sanm-run", description=__doc__.split("\n\n")[0])
     ap.add_argument("scenario", help="scenario name (config/scenarios/<name>.yaml) or a yaml path")
@@ -155,11 +166,17 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=None, help="[s] override sim.duration")
     ap.add_argument("--layout", choices=LAYOUTS, default=DEFAULT_LAYOUT,
                     help=f"process layout (default {DEFAULT_LAYOUT}; see sanm_bringup.layouts)")
+    ap.add_argument("--set", action="append", default=[], metavar="NAME:=VALUE",
+                    help="one more parameter for every node, as ros2's -p (repeatable), "
+                         "e.g. --set sim.mode:=realtime")
     a = ap.parse_args(argv)
     try:
+        extra = parse_sets(a.set)
+        if a.duration is not None:
+            extra["sim.duration"] = a.duration
         bag = a.bag or Path("bags") / f"{Path(a.scenario).stem}_{a.controller}_{time.strftime('%Y%m%d-%H%M%S')}"
         res = run_scenario(a.scenario, a.controller, bag, a.logs / bag.name, overlays=a.overlay, layout=a.layout,
-                           extra=None if a.duration is None else {"sim.duration": a.duration},
+                           extra=extra,
                            progress=lambda s, w: print(f"\r  sim {s.sim_time:6.2f}/{s.duration:.0f} s  "
                                                        f"RTF {s.real_time_factor:5.2f}x", end="", flush=True))
     except ConfigError as exc:

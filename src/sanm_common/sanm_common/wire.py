@@ -64,11 +64,9 @@ class Outgoing:
         """A :class:`sanm_common.cdr.Scalars` accessor of this message (``write(self.buf, ...)``)."""
         return self.layout.scalars(*paths)
 
-    def publish(self) -> bytes:
-        """Publish the buffer as it is now; returns the bytes sent."""
-        data = bytes(self.buf)
-        self._raw(data)
-        return data
+    def publish(self) -> None:
+        """Publish the buffer as it is now (publish_raw copies it before it returns)."""
+        self._raw(self.buf if self._raw is not self.pub.publish else bytes(self.buf))
 
     def get_subscription_count(self) -> int:
         return self.pub.get_subscription_count()
