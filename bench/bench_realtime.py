@@ -1,11 +1,18 @@
-"""Real-time mode of the multi-process graph (docs/performance.md §5). Group A,
-baseline, n = 3, 400 Hz, sim.mode realtime, RUNS runs of SIM_S s each; one figure a line:
+"""Real-time mode per process layout (issue #8): Group B, n = 3, 400 Hz,
+``sim.mode: realtime``, recorder on, RUNS runs of SIM_S s per layout, the
+existing geometric method (baseline: it tolerates a few steps of command delay,
+so a divergence here is the graph's, not the controller's; SANM does not
+tolerate even one step: scripts/check_delay_tolerance.py,
+docs/performance.md). One figure a line:
 
-realtime_cmd_age_median_steps   median over runs of the plant's median held-command age
-realtime_cmd_age_max_steps      largest held-command age seen in any run
-realtime_max_pos_err_m          largest |e_x| (payload controller) over the second half of
-                                the runs that did not diverge
-realtime_diverged_runs          runs whose state went non-finite (or failed otherwise)
+realtime_cmd_age_p99_steps_<L>   largest over the runs of the p99 held-command age
+realtime_cmd_age_max_steps_<L>   largest held-command age seen in any run
+realtime_diverged_runs_<L>       runs that failed (state non-finite or otherwise)
+realtime_rms_ratio_<L>           median over completed runs of RMS ||x0 - x0d||
+                                 divided by that of the lockstep run (same scenario)
+
+The age of a held command: control steps between the state it answers and
+the state the plant integrates from (0 = the lockstep timing).
 """
 from __future__ import annotations
 
@@ -15,39 +22,48 @@ import sys
 import tempfile
 from pathlib import Path
 
-SIM_S = 2.0
+SCENARIO = "group_b"
+CONTROLLER = "baseline"
+SIM_S = 60.0
 RUNS = 3
-RATE = 400.0
+LAYOUTS = ("processes", "split", "composed")
+_AGE = re.compile(r"held command age median (\d+), p99 (\d+), max (\d+) steps")
 
 
-def one_run() -> tuple[bool, int, int, float]:
-    import numpy as np
-    from rosbags.highlevel import AnyReader
+def rms_pos(bag: Path) -> float:
+    from sanm_bringup.bagio import load_run
+    from sanm_bringup.metrics import run_metrics
+    return run_metrics(load_run(bag))["rms_pos_err_m"]
+
+
+def one_run(layout: str, realtime: bool) -> tuple[bool, int, int, float]:
     from sanm_bringup.run import run_scenario
-    from sanm_common.typestore import typestore
+    extra = {"sim.duration": SIM_S}
+    if realtime:
+        extra["sim.mode"] = "realtime"
     with tempfile.TemporaryDirectory() as tmp:
-        res = run_scenario("group_a", "baseline", Path(tmp) / "bag", Path(tmp) / "logs",
-                           extra={"sim.mode": "realtime", "sim.duration": SIM_S}, timeout=600.0)
-        m = re.search(r"held command age median (\d+), max (\d+) steps", res.message)
+        res = run_scenario(SCENARIO, CONTROLLER, Path(tmp) / "bag", Path(tmp) / "logs", extra=extra,
+                           layout=layout, timeout=1200.0)
+        if not realtime:
+            if not res.ok:
+                raise RuntimeError(f"lockstep reference run failed: {res.message}")
+            return True, 0, 0, rms_pos(res.bag)
+        m = _AGE.search(res.message)
         if m is None:
             raise RuntimeError(f"realtime run reported no command age: {res.message}")
-        err = 0.0
-        with AnyReader([Path(tmp) / "bag"], default_typestore=typestore()) as r:
-            for c, _t, raw in r.messages():
-                if c.topic == "/payload/wrench_command":
-                    w = r.deserialize(raw, c.msgtype)
-                    if w.step >= SIM_S * RATE / 2:
-                        err = max(err, float(np.linalg.norm([w.e_x.x, w.e_x.y, w.e_x.z])))
-    return res.ok, int(m.group(1)), int(m.group(2)), err
+        return res.ok, int(m.group(2)), int(m.group(3)), (rms_pos(res.bag) if res.ok else float("nan"))
 
 
 def main() -> int:
-    runs = [one_run() for _ in range(RUNS)]
-    ok = [r for r in runs if r[0]]
-    print(f"realtime_cmd_age_median_steps: {statistics.median(r[1] for r in runs):.0f} steps")
-    print(f"realtime_cmd_age_max_steps: {max(r[2] for r in runs)} steps")
-    print(f"realtime_max_pos_err_m: {max((r[3] for r in ok), default=float('nan')):.4f} m")
-    print(f"realtime_diverged_runs: {len(runs) - len(ok)} of {len(runs)}")
+    ref = one_run("composed", realtime=False)[3]
+    for L in LAYOUTS:
+        runs = [one_run(L, realtime=True) for _ in range(RUNS)]
+        ok = [r for r in runs if r[0]]
+        print(f"realtime_cmd_age_p99_steps_{L}: {max(r[1] for r in runs)} steps")
+        print(f"realtime_cmd_age_max_steps_{L}: {max(r[2] for r in runs)} steps")
+        print(f"realtime_diverged_runs_{L}: {len(runs) - len(ok)} of {len(runs)}")
+        ratio = statistics.median(r[3] / ref for r in ok) if ok else float("nan")
+        print(f"realtime_rms_ratio_{L}: {ratio:.3f} x")
     return 0
 
 

@@ -1,0 +1,55 @@
+"""Slow end-to-end: the same scenario in every process layout (one process
+per node, vehicles / ground station / recorder, everything in one process)
+records the same data. How nodes are grouped into processes is a deployment
+choice; results must not depend on it."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+DURATION = 0.5      # [s] simulated
+#: wall-clock figures (real-time factor, the plant's step timing) live on /run_status only
+WALL_CLOCK_TOPICS = {"/run_status"}
+
+
+def canonical(bag: Path) -> dict[str, list[bytes]]:
+    """topic -> every message's CDR as rosbags writes it (bytes received across
+    processes carry up to 3 bytes of DDS padding; in one process they do not)."""
+    from rosbags.highlevel import AnyReader
+    from sanm_common.typestore import typestore
+    ts = typestore()
+    out: dict[str, list[bytes]] = {}
+    with AnyReader([bag], default_typestore=ts) as r:
+        for c, _t, raw in r.messages():
+            out.setdefault(c.topic, []).append(bytes(ts.serialize_cdr(r.deserialize(raw, c.msgtype), c.msgtype)))
+    return out
+
+
+@pytest.fixture(scope="module")
+def bags(tmp_path_factory):
+    from sanm_bringup.layouts import LAYOUTS
+    from sanm_bringup.run import run_scenario
+    tmp = tmp_path_factory.mktemp("layouts")
+    out = {}
+    for layout in LAYOUTS:
+        res = run_scenario("group_b", "sanm", tmp / layout / "bag", tmp / layout / "logs", layout=layout,
+                           extra={"sim.duration": DURATION}, timeout=600.0)
+        assert res.ok, (layout, res.message)
+        out[layout] = canonical(res.bag)
+    return out
+
+
+@pytest.mark.slow
+def test_every_layout_records_the_same_data(bags):
+    from sanm_common.topics import graph_topics
+    ref = bags["composed"]
+    assert set(ref) == set(graph_topics(3)), sorted(set(graph_topics(3)) ^ set(ref))
+    steps = int(round(DURATION * 400)) + 1
+    assert len(ref["/system_state"]) == steps
+    for layout, got in bags.items():
+        assert set(got) == set(ref), layout
+        for topic in sorted(set(ref) - WALL_CLOCK_TOPICS):
+            assert len(got[topic]) == len(ref[topic]), (layout, topic)
+            diff = [k for k, (a, b) in enumerate(zip(got[topic], ref[topic])) if a != b]
+            assert not diff, f"{layout}: {topic} differs from composed at messages {diff[:5]}"
