@@ -205,22 +205,29 @@ class Plant:
         ``x0_ddot`` [m/s^2, inertial]; ``W0_dot`` [rad/s^2, payload body];
         ``x_ddot`` (n,3) [m/s^2, inertial]; ``disturbances`` (Disturbances);
         ``command`` (f, M) held. Arrays are fresh copies."""
-        dist = self.disturbance_now()
-        eval_kernel(self._y, self._f, self._M, dist.payload_force, dist.payload_moment,
-                    dist.quad_force, dist.quad_moment, dist.phi_x, dist.phi_r, *self._kparams,
-                    self._dy, self._T, self._acc, self._xdd)
+        out = self.outputs_view()
+        for k in ("tensions", "quad_positions", "quad_velocities", "x0_ddot", "W0_dot", "x_ddot"):
+            out[k] = out[k].copy()
+        out["disturbances"] = Disturbances(*(a.copy() for a in out["disturbances"]))
+        out["command"] = (self._f.copy(), self._M.copy())
+        return out
+
+    def outputs_view(self) -> dict:
+        """:meth:`outputs` without the copies: the arrays are the plant's own buffers
+        (valid until the next step or outputs call; read only), ``disturbances`` is the
+        tuple (Dx0, DR0, Dxi, DRi, phi_x, phi_R) and there is no ``command``. What a
+        node that publishes at once takes."""
+        d = self._dist_now()
+        eval_kernel(self._y, self._f, self._M, *d, *self._kparams, self._dy, self._T, self._acc, self._xdd)
         quad_kinematics_kernel(self._y, self.params.rho, self.params.l, self._xq, self._vq)
-        T = self._T.copy()
-        tmin_now = float(np.min(T))
+        tmin_now = float(self._T.min())
         tmin_step = min(self._tmin_step, tmin_now)
         self._tmin_run = min(self._tmin_run, tmin_now)
         self._slack_ever = self._slack_ever or tmin_now < 0.0
         return {
-            "t": self.t, "tensions": T, "min_tension": tmin_now,
+            "t": self.t, "tensions": self._T, "min_tension": tmin_now,
             "min_tension_step": tmin_step, "min_tension_run": self._tmin_run,
             "slack": bool(tmin_step < 0.0), "slack_ever": bool(self._slack_ever),
-            "quad_positions": self._xq.copy(), "quad_velocities": self._vq.copy(),
-            "x0_ddot": self._acc[:3].copy(), "W0_dot": self._acc[3:].copy(),
-            "x_ddot": self._xdd.copy(),
-            "disturbances": dist, "command": (self._f.copy(), self._M.copy()),
+            "quad_positions": self._xq, "quad_velocities": self._vq,
+            "x0_ddot": self._acc[:3], "W0_dot": self._acc[3:], "x_ddot": self._xdd, "disturbances": d,
         }

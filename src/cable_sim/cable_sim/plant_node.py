@@ -177,7 +177,7 @@ class PlantNode(Node):
     def _publish_step(self) -> None:
         """Publish the state of step k (and the decimated views)."""
         pl, n, k, cfg = self.plant, self.n, self.k, self.cfg
-        out = pl.outputs()
+        out = pl.outputs_view()
         y = pl.state_view
         rots, vel = self._rots, self._vel
         rots[0] = y[6:15].reshape(3, 3)
@@ -197,10 +197,9 @@ class PlantNode(Node):
             self.w_clock.write(self.o_clock.buf, sec, nsec)
             self.o_clock.publish()
         st.publish()
-        d = out["disturbances"]
+        Dx0, DR0, Dxi, DRi, phx, phr = out["disturbances"]
         dm = self.o_dist
-        self.w_dist.write_flat(dm.buf, np.concatenate((
-            d.payload_force, d.payload_moment, d.quad_force.ravel(), d.quad_moment.ravel(), d.phi_x, d.phi_r)))
+        self.w_dist.write_flat(dm.buf, np.concatenate((Dx0, DR0, Dxi.ravel(), DRi.ravel(), phx, phr)))
         self.w_dist_s.write(dm.buf, sec, nsec, k)
         dm.publish()
         for o, w, ws, ix in zip(self.o_odom, self.w_odoms, self.w_odoms_s, self._ix_odom):
