@@ -14,8 +14,10 @@ graph_cpu_ms_per_step   CPU time of all processes of the `processes` layout (all
 graph_msgs_per_step     messages published per step (from the recorded bag)
 graph_deliveries_per_step   messages taken per step by all subscribers
 inprocess_rtf           real-time factor of the whole graph in one process with the
-                        recorder (composed, as the tests run it), each graph in a
-                        fresh Python process, median of REPEATS
+                        recorder (composed, as the tests run it): simulated over
+                        wall time of the steps after the first fifth, as the plant
+                        measures it; each graph in a fresh Python process, median
+                        of REPEATS
 
 L in processes, split, composed (sanm_bringup.layouts). Floor and graph runs
 alternate, REPEATS of each; the machine is shared and noisy, so the ratios
@@ -32,7 +34,7 @@ import tempfile
 from pathlib import Path
 
 SCENARIO = "group_a"
-SIM_S = 5.0
+SIM_S = 10.0
 RATE = 400.0       # [Hz] Group A control rate
 REPEATS = 2
 LAYOUTS = ("processes", "split", "composed")
@@ -113,9 +115,9 @@ def inprocess_rtf() -> float:
         "from sanm_bringup.scenarios import scenario_params\n"
         f"p = scenario_params({SCENARIO!r}, {{'sim': {{'duration': {SIM_S}}}, 'sanm': {{'enabled': False}}}})\n"
         "r = run_inprocess(p, bag=pathlib.Path(tempfile.mkdtemp()) / 'bag')\n"
-        "print('RTF', r['sim_s'] / r['wall_s'])\n")
+        "print(r['message'])\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
-    m = re.search(r"RTF ([0-9.]+)", out.stdout)
+    m = re.search(r"real-time factor ([0-9.]+)", out.stdout)
     if m is None:
         raise RuntimeError(f"in-process run failed: {out.stdout[-400:]} {out.stderr[-800:]}")
     return float(m.group(1))

@@ -1,83 +1,86 @@
-"""Per-update cost of each controller node *with* message conversion
-(CDR bytes in -> decode -> arrays -> math -> messages -> CDR bytes out, as the
-nodes' raw path does it; no DDS), median over a recorded-like sequence of
-inputs from the ROS-free closed loop (Group A, SANM enabled):
+"""Per-step Python cost of each node (no DDS delivery): the node's own
+subscription callbacks fed the raw CDR inputs a recorded run gave it, step by
+step - decode, join, math, encode and publish (to no subscribers). Group B,
+SANM, n = 3; median over the steps after the first fifth:
 
-    payload_controller_msg_us: <v> us
-    cable_controller_msg_us: <v> us
-    attitude_controller_msg_us: <v> us
+    plant_msg_us: <v> us                  cable_sim: n commands in, the step, its 4 + n (+ views) messages out
+    payload_controller_msg_us: <v> us     /system_state + /cable_setpoints in, 2-3 messages out
+    cable_controller_msg_us: <v> us       /system_state + /payload/wrench_command in, n + 1 out
+    attitude_controller_msg_us: <v> us    /quad1/odom + /quad1/cable_setpoint in, /quad1/command out
 
-(the math-only figures are bench/bench_controllers.py).
+(the math alone: bench/bench_controllers.py, bench/bench_plant.py).
 """
 from __future__ import annotations
 
 import statistics
 import sys
+import tempfile
 import time
+from pathlib import Path
 
-STEPS = 400
+SIM_S = 2.0
+
+
+def recorded_inputs(tmp: Path) -> dict[str, list[bytes]]:
+    from rosbags.highlevel import AnyReader
+    from sanm_bringup.inprocess import run_inprocess
+    from sanm_bringup.scenarios import scenario_params
+    p = scenario_params("group_b", {"sim": {"duration": SIM_S}, "sanm": {"enabled": True}})
+    r = run_inprocess(p, bag=tmp / "bag")
+    if not r["done"] or r["failed"]:
+        raise RuntimeError(f"recording run failed: {r['message']}")
+    msgs: dict[str, list[bytes]] = {}
+    with AnyReader([tmp / "bag"]) as rd:
+        for c, _t, raw in rd.messages():
+            msgs.setdefault(c.topic, []).append(bytes(raw))
+    return msgs
+
+
+def per_step_us(node, feeds) -> float:
+    subs = {s.topic_name: s.callback for s in node.subscriptions}
+    cbs = [(subs[t], seq) for t, seq in feeds]
+    n = min(len(seq) for _, seq in feeds) - 1
+    ts = []
+    for k in range(n):
+        t0 = time.perf_counter_ns()
+        for cb, seq in cbs:
+            if seq[k] is not None:
+                cb(seq[k])
+        ts.append(time.perf_counter_ns() - t0)
+    return statistics.median(ts[n // 5:]) / 1e3
 
 
 def main() -> int:
-    from nav_msgs.msg import Odometry
-    from rclpy.node import Node  # noqa: F401
+    from cable_sim.plant_node import PlantNode
     from sanm_bringup.graph import InProcessGraph
-    from sanm_bringup.numpy_loop import NumpyLoop
     from sanm_bringup.scenarios import scenario_params
-    from sanm_common import conversions as cv
     from sanm_common.ros_params import overrides
     from sanm_payload_controller.attitude_controller_node import AttitudeControllerNode
     from sanm_payload_controller.cable_controller_node import CableControllerNode
     from sanm_payload_controller.payload_controller_node import PayloadControllerNode
-    from sanm_common.wire import Codec
-    from sanm_msgs.msg import CableSetpoint, CableSetpoints, PayloadWrenchCommand, SystemState
-    from rclpy.serialization import serialize_message
 
-    p = scenario_params("group_a", {"sanm": {"enabled": True}})
-    loop = NumpyLoop(p)
-    states = []
-    for k in range(STEPS):          # a realistic input sequence
-        st = loop.plant.state
-        out = loop.plant.outputs()
-        states.append(serialize_message(cv.state_to_msg({"t": loop.plant.t, "step": k, "x0": st.x0, "v0": st.v0, "R0": st.R0,
-                                       "W0": st.W0, "q": st.q, "w": st.w, "T": out["tensions"],
-                                       "xq": out["quad_positions"], "vq": out["quad_velocities"],
-                                       "R": st.R, "W": st.W})))
-        loop.step()
-    with InProcessGraph() as g:
-        ov = overrides(p)
-        pn = g.add(PayloadControllerNode, parameter_overrides=ov)
-        cn = g.add(CableControllerNode, parameter_overrides=ov)
-        an = g.add(AttitudeControllerNode, namespace="/quad1", parameter_overrides=ov + overrides({"vehicle_id": 1}))
-        c_state, c_cables, c_wrench, c_one, c_odom = (Codec.of(t) for t in (
-            SystemState, CableSetpoints, PayloadWrenchCommand, CableSetpoint, Odometry))
-        tp, tc, ta = [], [], []
-        cables_raw = None
-        for k, raw in enumerate(states):
-            t0 = time.perf_counter_ns()
-            cab = c_cables.decode(cables_raw) if cables_raw is not None else None
-            wr_raw = pn._complete(k, {"state": c_state.decode(raw), "cables": cab})[0]
-            t1 = time.perf_counter_ns()
-            cables_raw, each = cn._complete(k, {"state": c_state.decode(raw), "wrench": c_wrench.decode(wr_raw)})
-            t2 = time.perf_counter_ns()
-            sm = c_state.decode(raw)
-            od = Odometry()
-            od.header.stamp.sec, od.header.stamp.nanosec = sm.header.stamp.sec, sm.header.stamp.nanosec
-            q = sm.quadrotors[0]
-            o, w = od.pose.pose.orientation, od.twist.twist.angular
-            o.x, o.y, o.z, o.w = q.orientation.x, q.orientation.y, q.orientation.z, q.orientation.w
-            w.x, w.y, w.z = q.angular_velocity.x, q.angular_velocity.y, q.angular_velocity.z
-            od_raw = serialize_message(od)
-            t3 = time.perf_counter_ns()
-            an._complete(k, {"state": c_odom.decode(od_raw), "setpoint": c_one.decode(each[0])})
-            t4 = time.perf_counter_ns()
-            if k >= 20:
-                tp.append(t1 - t0)
-                tc.append(t2 - t1)
-                ta.append(t4 - t3)
-    print(f"payload_controller_msg_us: {statistics.median(tp) / 1e3:.1f} us")
-    print(f"cable_controller_msg_us: {statistics.median(tc) / 1e3:.1f} us")
-    print(f"attitude_controller_msg_us: {statistics.median(ta) / 1e3:.1f} us")
+    with tempfile.TemporaryDirectory() as tmp:
+        m = recorded_inputs(Path(tmp))
+    p = scenario_params("group_b", {"sanm": {"enabled": True}, "sim": {"duration": 100.0}})
+    ov = overrides(p)
+    cases = {
+        "plant": (PlantNode, {}, [(f"/quad{i}/command", m[f"/quad{i}/command"]) for i in (1, 2, 3)]),
+        "payload_controller": (PayloadControllerNode, {}, [("/system_state", m["/system_state"]),
+                                                           ("/cable_setpoints", [None] + m["/cable_setpoints"])]),
+        "cable_controller": (CableControllerNode, {}, [("/system_state", m["/system_state"]),
+                                                       ("/payload/wrench_command", m["/payload/wrench_command"])]),
+        "attitude_controller": (AttitudeControllerNode, {"vehicle_id": 1},
+                                [("/quad1/odom", m["/quad1/odom"]), ("/quad1/cable_setpoint", m["/quad1/cable_setpoint"])]),
+    }
+    out = {}
+    for name, (cls, extra, feeds) in cases.items():
+        # each node alone on its own context: nothing else in the process takes its outputs
+        with InProcessGraph(executor="events") as g:
+            kw = {"namespace": "/quad1"} if extra else {}
+            node = g.add(cls, parameter_overrides=ov + overrides(extra), **kw)
+            out[name] = per_step_us(node, feeds)
+    for name, us in out.items():
+        print(f"{name}_msg_us: {us:.1f} us")
     return 0
 
 

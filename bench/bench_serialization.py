@@ -1,8 +1,11 @@
-"""Why the graph is slow: per-message cost of rclpy's Python message handling
-against the rosbags CDR (de)serializer, SystemState with n = 3 (median):
+"""Per-message cost of the ways to turn CDR into arrays and back, SystemState
+with n = 3 (median): rclpy's Python message classes, the rosbags CDR
+(de)serializer, and the fixed-layout path the nodes use (sanm_common.cdr):
 
-    rclpy_deserialize_state_us, rosbags_deserialize_state_us,
-    rclpy_serialize_state_us, rosbags_serialize_state_us, vector3_construct_us
+    rclpy_deserialize_state_us, rosbags_deserialize_state_us, layout_read_state_us
+    (the payload controller's fields: matches + float gather + step/stamp),
+    rclpy_serialize_state_us, rosbags_serialize_state_us, layout_write_state_us
+    (the plant's: one float scatter + scalars + bytes), vector3_construct_us
 """
 from __future__ import annotations
 
@@ -34,6 +37,33 @@ def main() -> int:
     print(f"rosbags_deserialize_state_us: {median_us(lambda: ts.deserialize_cdr(raw, 'sanm_msgs/msg/SystemState')):.1f} us")
     print(f"rclpy_serialize_state_us: {median_us(lambda: serialize_message(m)):.1f} us")
     print(f"rosbags_serialize_state_us: {median_us(lambda: ts.serialize_cdr(d, 'sanm_msgs/msg/SystemState')):.1f} us")
+    import numpy as np
+    from sanm_common import prototypes
+    from sanm_common.cdr import Layout
+    lay = Layout.of("sanm_msgs/msg/SystemState", prototypes.system_state(3))
+    raw = bytes(ts.serialize_cdr(ts.deserialize_cdr(serialize_message(prototypes.system_state(3)),
+                                                     "sanm_msgs/msg/SystemState"), "sanm_msgs/msg/SystemState"))
+    rd = lay.floats(x0="payload_pose.position", quat0="payload_pose.orientation", v0="payload_twist.linear",
+                    W0="payload_twist.angular", q="cables[*].q")
+    sc = lay.scalars("header.stamp.sec", "header.stamp.nanosec", "step")
+
+    def layout_read():
+        lay.matches(raw)
+        rd.read(raw)
+        sc.read(raw)
+    print(f"layout_read_state_us: {median_us(layout_read):.1f} us")
+    allf = lay.floats(x="payload_pose", t="payload_twist", c="cables[*]", qp="quadrotors[*].position",
+                      qv="quadrotors[*].velocity", qo="quadrotors[*].orientation",
+                      qw="quadrotors[*].angular_velocity", mt="min_tension")
+    vals = np.arange(len(allf.index), dtype=float)
+    buf = lay.new_buffer()
+    ws = lay.scalars("header.stamp.sec", "header.stamp.nanosec", "step", "slack")
+
+    def layout_write():
+        allf.write_flat(buf, vals)
+        ws.write(buf, 1, 2, 3, False)
+        bytes(buf)
+    print(f"layout_write_state_us: {median_us(layout_write):.1f} us")
     print(f"vector3_construct_us: {median_us(lambda: Vector3(x=1.0, y=2.0, z=3.0), 20000):.2f} us")
     return 0
 

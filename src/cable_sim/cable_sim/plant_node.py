@@ -193,19 +193,20 @@ class PlantNode(Node):
         st = self.o_state
         self.w_state.write_flat(st.buf, src[self._ix_state])
         self.w_state_s.write(st.buf, sec, nsec, k, bool(out["slack"]))
-        if cfg.clock_decimation and k % cfg.clock_decimation == 0:
-            self.w_clock.write(self.o_clock.buf, sec, nsec)
-            self.o_clock.publish()
         st.publish()
+        # the controllers' inputs first, then what only the recorder takes
+        for o, w, ws, ix in zip(self.o_odom, self.w_odoms, self.w_odoms_s, self._ix_odom):
+            w.write_flat(o.buf, src[ix])
+            ws.write(o.buf, sec, nsec)
+            o.publish()
         Dx0, DR0, Dxi, DRi, phx, phr = out["disturbances"]
         dm = self.o_dist
         self.w_dist.write_flat(dm.buf, np.concatenate((Dx0, DR0, Dxi.ravel(), DRi.ravel(), phx, phr)))
         self.w_dist_s.write(dm.buf, sec, nsec, k)
         dm.publish()
-        for o, w, ws, ix in zip(self.o_odom, self.w_odoms, self.w_odoms_s, self._ix_odom):
-            w.write_flat(o.buf, src[ix])
-            ws.write(o.buf, sec, nsec)
-            o.publish()
+        if cfg.clock_decimation and k % cfg.clock_decimation == 0:
+            self.w_clock.write(self.o_clock.buf, sec, nsec)
+            self.o_clock.publish()
         if cfg.odometry_decimation and k % cfg.odometry_decimation == 0:
             o = self.o_odom0
             self.w_odom.write_flat(o.buf, src[self._ix_odom0])
@@ -296,12 +297,15 @@ class PlantNode(Node):
                 f"({np.mean(a <= 1):.0%} of steps within 1)")
 
     def _step_summary(self) -> str:
-        """Lockstep: the median wall time of a step after the first fifth (start-up) [ms]."""
+        """Lockstep: wall time of a step after the first fifth (start-up) [ms], median and
+        p99, and the real-time factor over those steps (simulated / wall time)."""
         w = np.asarray(self.step_walls)
         if self.cfg.mode != "lockstep" or w.size < 20:
             return ""
         d = np.diff(w[w.size // 5:])
-        return f"; step wall median {1e3 * np.median(d):.3f} ms, p99 {1e3 * np.percentile(d, 99):.3f} ms"
+        rtf = self.cfg.period * d.size / max(1e-9, float(w[-1] - w[w.size // 5]))
+        return (f"; step wall median {1e3 * np.median(d):.3f} ms, p99 {1e3 * np.percentile(d, 99):.3f} ms, "
+                f"real-time factor {rtf:.2f}")
 
     def _begin(self) -> None:
         self.started = True

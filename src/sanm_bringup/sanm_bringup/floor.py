@@ -125,16 +125,17 @@ class FloorPlant(FloorNode):
             q = node.qos
             from cable_sim.markers import prototype as markers_prototype
             markers = markers_prototype(np.zeros((n, 3)))      # the shape depends on n only
-            outs = [_Out(node, Clock, topics.CLOCK, q, proto.clock(), int(sim["clock_decimation"])),
-                    _Out(node, SystemState, topics.SYSTEM_STATE, q, proto.system_state(n)),
-                    _Out(node, Disturbances, topics.DISTURBANCES, q, proto.disturbances(n))]
+            # the plant node's order: the controllers' inputs, then what only the recorder takes
+            outs = [_Out(node, SystemState, topics.SYSTEM_STATE, q, proto.system_state(n))]
             outs += [_Out(node, Odometry, topics.quad_odom(i + 1), q, proto.odometry(f"quad{i + 1}"))
                      for i in range(n)]
-            outs += [_Out(node, Odometry, topics.PAYLOAD_ODOM, q, proto.odometry("payload"),
+            outs += [_Out(node, Disturbances, topics.DISTURBANCES, q, proto.disturbances(n)),
+                     _Out(node, Clock, topics.CLOCK, q, proto.clock(), int(sim["clock_decimation"])),
+                     _Out(node, Odometry, topics.PAYLOAD_ODOM, q, proto.odometry("payload"),
                           int(sim["odometry_decimation"])),
                      _Out(node, MarkerArray, topics.MARKERS, q, markers, int(sim["marker_decimation"])),
                      _Out(node, RunStatus, topics.RUN_STATUS, q, _status_prototype(), int(sim["status_decimation"]))]
-            node.o_state, node.o_odoms = outs[1], outs[3:3 + n]
+            node.o_state, node.o_odoms = outs[0], outs[1:1 + n]
             node.o_status = outs[-1]
             return outs
         inputs = [(QuadrotorCommand, topics.quad_command(i + 1), proto.command(i + 1), 0) for i in range(n)]
