@@ -18,7 +18,7 @@ from pathlib import Path
 from sanm_common.errors import ConfigError
 
 from .bagio import BagError
-from .layouts import LAYOUTS
+from .layouts import DEFAULT_RT_PRIORITY, LAYOUTS, rt_available
 from .run import DEFAULT_LAYOUT, run_scenario
 from .scenarios import DEFAULT_OVERLAYS, GROUPS, available
 
@@ -43,6 +43,8 @@ def main(argv=None) -> int:
     ap.add_argument("--layout", choices=LAYOUTS, default=DEFAULT_LAYOUT,
                     help=f"process layout of every run (default {DEFAULT_LAYOUT}, the fastest here; "
                          "see sanm_bringup.layouts)")
+    ap.add_argument("--rt-priority", type=int, default=DEFAULT_RT_PRIORITY, metavar="P",
+                    help=f"SCHED_FIFO priority of every run's processes (default {DEFAULT_RT_PRIORITY}; 0 = off)")
     a = ap.parse_args(argv)
     unknown = [g for g in a.groups if g not in available()]
     if unknown:
@@ -85,7 +87,7 @@ def main(argv=None) -> int:
         try:
             res = run_scenario(g, c, a.bags / f"{g}_{c}", a.bags / "logs" / f"{g}_{c}", progress=progress,
                                extra=None if a.duration is None else {"sim.duration": a.duration},
-                               overlays=a.overlay, layout=a.layout)
+                               overlays=a.overlay, layout=a.layout, rt_priority=a.rt_priority)
         finally:
             with lock:
                 live.pop(run, None)
@@ -108,9 +110,10 @@ def main(argv=None) -> int:
         print(f"sanm-demo: {exc}", file=sys.stderr)
         return 1
     wall = time.monotonic() - t0
+    sched = f"SCHED_FIFO {a.rt_priority}" if rt_available(a.rt_priority) else "default scheduler"
     (a.out / "demo_wall_time.txt").write_text(
-        f"demo_wall_s: {wall:.1f} s for {len(runs)} runs, {a.jobs} at once, layout {a.layout}\n")
-    print(f"\n{len(runs)} runs in {_fmt_s(wall)} (wall {wall:.1f} s, {a.jobs} at once, layout {a.layout}); "
+        f"demo_wall_s: {wall:.1f} s for {len(runs)} runs, {a.jobs} at once, layout {a.layout}, {sched}\n")
+    print(f"\n{len(runs)} runs in {_fmt_s(wall)} (wall {wall:.1f} s, {a.jobs} at once, layout {a.layout}, {sched}); "
           f"{sum(results[r].ok for r in runs)} completed")
     print(f"report: {a.out / 'summary.md'} (+ summary.csv, {len(list(a.out.glob('*.png')))} figures); "
           f"bags: {a.bags}/")

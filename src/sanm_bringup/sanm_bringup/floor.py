@@ -278,15 +278,17 @@ def commands(layout: str, n: int, common: list[str], plant_args: list[str], reco
 
 
 def run_floor(scenario: str, layout: str, logdir, duration: float, recorder: bool = True,
-              extra: dict | None = None, timeout: float = 600.0) -> dict:
+              extra: dict | None = None, timeout: float = 600.0, rt_priority: int | None = None) -> dict:
     """Run the floor of ``scenario`` in ``layout`` for ``duration`` s of steps; returns
     {"step_ms": median, "p99_ms": ..., "cpu_s": {process: CPU s}}."""
     import re
     from .graph import ProcessGraph
-    from .run import Monitor, _p, scenario_args
+    from .layouts import DEFAULT_RT_PRIORITY, rt_prefix
+    from .run import Monitor, scenario_args
 
     common, plant, n = scenario_args(scenario, "baseline", recorder, {**(extra or {}), "sim.duration": duration})
-    with ProcessGraph(logdir) as g:
+    prio = DEFAULT_RT_PRIORITY if rt_priority is None else rt_priority
+    with ProcessGraph(logdir, prefix=rt_prefix(prio)) as g:       # as run_scenario starts the graph
         mon = Monitor(g.domain)
         try:
             procs = {name: (g.popen(cmd, name), has) for name, cmd, has in commands(layout, n, common, plant, recorder)}

@@ -141,7 +141,8 @@ class ProcessGraph:
     """Nodes as separate OS processes on a private domain; always reaped."""
 
     def __init__(self, logdir: str | Path, domain: DomainLease | None = None,
-                 env: dict | None = None):
+                 env: dict | None = None, prefix: Sequence[str] = ()):
+        """``prefix``: a command every process is started under (e.g. :func:`.layouts.rt_prefix`)."""
         self._own_domain = domain is None
         self.domain = domain or DomainLease()
         self.logdir = Path(logdir)
@@ -150,6 +151,7 @@ class ProcessGraph:
         self.env["ROS_DOMAIN_ID"] = str(self.domain.domain_id)
         self.env.setdefault("PYTHONUNBUFFERED", "1")
         self.procs: list[ManagedProcess] = []
+        self.prefix = list(prefix)
 
     def run(self, package: str, executable: str, ros_args: Sequence[str] = (),
             args: Sequence[str] = (), name: str | None = None) -> ManagedProcess:
@@ -162,7 +164,7 @@ class ProcessGraph:
     def popen(self, cmd: Iterable[str], name: str) -> ManagedProcess:
         log = self.logdir / f"{name}.log"
         fh = open(log, "w")
-        p = subprocess.Popen(list(cmd), stdout=fh, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+        p = subprocess.Popen(self.prefix + list(cmd), stdout=fh, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                              env=self.env, start_new_session=True)
         fh.close()
         mp = ManagedProcess(name, p, log)

@@ -15,11 +15,38 @@ results are identical (tests/integration/test_layouts.py compares bags).
 """
 from __future__ import annotations
 
+import shutil
+import subprocess
 from dataclasses import dataclass
+from functools import lru_cache
 
 from sanm_common.errors import ConfigError
 
 LAYOUTS = ("processes", "split", "composed")
+
+#: SCHED_FIFO priority of every process of a run started by ``run``/``demo`` (0: the
+#: default scheduler). Real-time scheduling lets each node run to its next wait
+#: instead of being time-sliced against the other processes on the two cores:
+#: measured, the `processes` layout's lockstep step 2.1-2.4 -> 1.5 ms (docs/performance.md).
+DEFAULT_RT_PRIORITY = 10
+
+
+@lru_cache(maxsize=None)
+def rt_available(priority: int) -> bool:
+    """True when this user may start processes under SCHED_FIFO ``priority`` (root,
+    CAP_SYS_NICE or an RLIMIT_RTPRIO that allows it) and chrt exists."""
+    if priority <= 0 or shutil.which("chrt") is None:
+        return False
+    try:
+        return subprocess.run(["chrt", "-f", str(priority), "true"], capture_output=True, timeout=10).returncode == 0
+    except (OSError, subprocess.SubprocessError):
+        return False
+
+
+def rt_prefix(priority: int) -> list[str]:
+    """The command prefix that starts a process under SCHED_FIFO ``priority`` (its
+    threads, DDS's included, inherit it), or [] when that is off or not permitted."""
+    return ["chrt", "-f", str(priority)] if rt_available(priority) else []
 
 
 @dataclass(frozen=True)

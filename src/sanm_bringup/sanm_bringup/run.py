@@ -19,7 +19,7 @@ from pathlib import Path
 
 from sanm_common.errors import ConfigError
 
-from .layouts import LAYOUTS, Proc, processes
+from .layouts import DEFAULT_RT_PRIORITY, LAYOUTS, Proc, processes, rt_prefix
 from .scenarios import DEFAULT_OVERLAYS, scenario_files, scenario_params
 
 #: the layout of ``run`` and ``demo`` unless --layout says otherwise (the fastest here:
@@ -95,7 +95,7 @@ class Monitor:
 def run_scenario(scenario: str, controller: str, bag: Path | None, logdir: Path,
                  progress=None, timeout: float = 1800.0, extra: dict | None = None,
                  monitor: list | None = None, overlays=DEFAULT_OVERLAYS,
-                 layout: str = DEFAULT_LAYOUT) -> RunResult:
+                 layout: str = DEFAULT_LAYOUT, rt_priority: int = DEFAULT_RT_PRIORITY) -> RunResult:
     """Run one scenario; ``progress(status_msg, wall_s)`` is called while it
     runs. ``monitor``: a list that receives the :class:`Monitor` (benchmarks ask it for the graph)."""
     from .graph import ProcessGraph
@@ -106,7 +106,7 @@ def run_scenario(scenario: str, controller: str, bag: Path | None, logdir: Path,
             raise ConfigError(f"bag {bag} exists already (choose another --bag or remove it)")
     cmds = node_commands(scenario, controller, bag, extra, overlays, layout)
     t0 = time.monotonic()
-    with ProcessGraph(logdir) as g:
+    with ProcessGraph(logdir, prefix=rt_prefix(rt_priority)) as g:
         mon = Monitor(g.domain)
         if monitor is not None:
             monitor.append(mon)
@@ -166,6 +166,9 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=None, help="[s] override sim.duration")
     ap.add_argument("--layout", choices=LAYOUTS, default=DEFAULT_LAYOUT,
                     help=f"process layout (default {DEFAULT_LAYOUT}; see sanm_bringup.layouts)")
+    ap.add_argument("--rt-priority", type=int, default=DEFAULT_RT_PRIORITY, metavar="P",
+                    help=f"SCHED_FIFO priority of the run's processes (default {DEFAULT_RT_PRIORITY}; "
+                         "0 = the default scheduler; used where permitted, e.g. as root)")
     ap.add_argument("--set", action="append", default=[], metavar="NAME:=VALUE",
                     help="one more parameter for every node, as ros2's -p (repeatable), "
                          "e.g. --set sim.mode:=realtime")
@@ -176,6 +179,7 @@ def main(argv=None) -> int:
             extra["sim.duration"] = a.duration
         bag = a.bag or Path("bags") / f"{Path(a.scenario).stem}_{a.controller}_{time.strftime('%Y%m%d-%H%M%S')}"
         res = run_scenario(a.scenario, a.controller, bag, a.logs / bag.name, overlays=a.overlay, layout=a.layout,
+                           rt_priority=a.rt_priority,
                            extra=extra,
                            progress=lambda s, w: print(f"\r  sim {s.sim_time:6.2f}/{s.duration:.0f} s  "
                                                        f"RTF {s.real_time_factor:5.2f}x", end="", flush=True))
