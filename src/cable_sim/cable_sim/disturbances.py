@@ -389,7 +389,7 @@ class DisturbanceSchedule:
     to rounding (1e-14 relative for noise, bit-identical for the others)."""
 
     def __init__(self, model: DisturbanceModel, t0: float, h: float, nsub: int,
-                 nodes: np.ndarray, block: int = 400) -> None:
+                 nodes: np.ndarray, block: int = 100) -> None:
         self.model, self.h, self.nsub, self.block = model, float(h), int(nsub), int(block)
         self.t0 = float(t0)
         self.offsets = ((np.arange(self.nsub)[:, None] + np.asarray(nodes)[None, :]) * self.h).reshape(-1)

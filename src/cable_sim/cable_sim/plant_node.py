@@ -98,6 +98,7 @@ class PlantNode(Node):
         self.t_progress = time.monotonic()
         self.t_sent = 0.0
         self.started = False
+        self.armed = False                       # realtime: every vehicle answered step 0
         self._ready_at: float | None = None     # [s wall] when the graph was first complete
         self.step_walls: list[float] = []       # [s wall] perf_counter at each new step published
         self.rng = np.random.default_rng(self.cfg.rt_seed)
@@ -361,8 +362,23 @@ class PlantNode(Node):
         while self.delayed and self.delayed[0][0] <= now:
             _, i, m = self.delayed.popleft()
             self._accept(i, m)
-        if np.all(self.cmd_step >= 0):
-            self.cmd_age.append(int(self.k - self.cmd_step.min()))
+        if not self.armed:
+            # real time starts once every vehicle answered step 0 (through the link's
+            # latency): the loop closes from its first step, as in lockstep, instead
+            # of running open-loop while the chain's first messages are under way
+            if np.all(self.cmd_step >= 0):
+                self.armed = True
+                self.t_wall0 = self.t_progress = now
+            elif now - self.t_progress > self.cfg.lockstep_timeout:
+                silent = [f"quad{i + 1}" for i in range(self.n) if self.cmd_step[i] < 0]
+                self._finish(True, f"realtime start: no command for step 0 from {', '.join(silent)} "
+                                   f"within {self.cfg.lockstep_timeout} s")
+                return
+            elif now - self.t_sent > self.cfg.resend_period:
+                self._publish_step()
+            if not self.armed:
+                return
+        self.cmd_age.append(int(self.k - self.cmd_step.min()))
         self._advance()
 
     def _finish(self, failed: bool, message: str) -> None:
