@@ -32,6 +32,7 @@
         latency: [0.0]           # [s] injected command latency per vehicle (one value = all)
         loss: [0.0]              # [-] command loss probability per vehicle
         seed: 1
+        arm_timeout: 2.0         # [s wall] real time starts once every vehicle answered step 0, or after this
     plant:
       n: 3                       # project default (Lee 2018 example; paper's conference version)
       g: 9.81                    # [m/s^2]

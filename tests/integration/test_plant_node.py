@@ -167,3 +167,25 @@ def test_markers_show_the_bodies_where_the_state_has_them(ros_graph):
             assert (end.x, end.y, end.z) == (want.x, want.y, want.z)
         assert (payload.pose.position.x, payload.pose.position.z) == (st.payload_pose.position.x,
                                                                       st.payload_pose.position.z)
+
+
+def test_realtime_starts_armed_once_every_vehicle_answered_step_0(ros_graph):
+    """Real time begins when the chain has answered step 0 (the loop is closed from
+    its first tick, as in lockstep), not while the first commands are under way."""
+    from cable_sim.plant_node import PlantNode
+
+    class Slow(FakeVehicles):
+        def on_state(self, m):
+            import time
+            if m.step == 0:
+                time.sleep(0.2)        # a slow first answer (first messages, JIT, discovery)
+            super().on_state(m)
+
+    ros_graph.add(Slow, 3)
+    p = plant_params(3, mode="realtime", control_rate=100.0)
+    p["sim"]["duration"] = 0.3
+    plant = ros_graph.add(PlantNode, parameter_overrides=overrides(p))
+    assert ros_graph.spin_until(lambda: plant.done, 20.0)
+    assert not plant.failed and plant.k == 30, plant.message
+    # the first tick integrated step 0 with step 0's commands: age 0, no open-loop ticks
+    assert plant.cmd_age[0] == 0 and len(plant.cmd_age) == 30, plant.cmd_age[:5]

@@ -368,17 +368,19 @@ class PlantNode(Node):
             # of running open-loop while the chain's first messages are under way
             if np.all(self.cmd_step >= 0):
                 self.armed = True
-                self.t_wall0 = self.t_progress = now
-            elif now - self.t_progress > self.cfg.lockstep_timeout:
+            elif now - self.t_progress > self.cfg.rt_arm_timeout:
                 silent = [f"quad{i + 1}" for i in range(self.n) if self.cmd_step[i] < 0]
-                self._finish(True, f"realtime start: no command for step 0 from {', '.join(silent)} "
-                                   f"within {self.cfg.lockstep_timeout} s")
-                return
+                self.get_logger().warning(f"realtime start: no command for step 0 from {', '.join(silent)} "
+                                          f"within sim.realtime.arm_timeout = {self.cfg.rt_arm_timeout} s; "
+                                          "starting with their initial hold")
+                self.armed = True
             elif now - self.t_sent > self.cfg.resend_period:
                 self._publish_step()
             if not self.armed:
                 return
-        self.cmd_age.append(int(self.k - self.cmd_step.min()))
+            self.t_wall0 = self.t_progress = now
+        if np.all(self.cmd_step >= 0):
+            self.cmd_age.append(int(self.k - self.cmd_step.min()))
         self._advance()
 
     def _finish(self, failed: bool, message: str) -> None:

@@ -9,7 +9,9 @@ config/base.yaml; every value lives in config/):
   marker_decimation [steps, 0 = off], clock_decimation [steps, 0 = off],
   wrench_decimation [steps, 0 = off] (read by the payload controller: /payload/wrench),
   status_decimation [steps], qos_depth [-], linger [s wall],
-  realtime.latency (n) [s], realtime.loss (n) [-], realtime.seed.
+  realtime.latency (n) [s], realtime.loss (n) [-], realtime.seed,
+  realtime.arm_timeout [s wall] (real time starts when every vehicle answered
+  step 0, or after this long).
 ``initial.mode``: ``on_reference`` (payload on the reference at t = 0,
 moving with it, cables along the planned tension directions) or ``hover``
 (at rest at ``initial.x0`` [m, ENU], identity attitude).
@@ -67,6 +69,7 @@ class PlantRunConfig:
     rt_latency: np.ndarray
     rt_loss: np.ndarray
     rt_seed: int
+    rt_arm_timeout: float
 
     @classmethod
     def from_params(cls, params: Mapping) -> "PlantRunConfig":
@@ -107,6 +110,7 @@ class PlantRunConfig:
             qos_depth=max(1, _nonneg_int(sim, "qos_depth", "sim")),
             linger=float(sim.get("linger", 0.5)),
             rt_latency=lat, rt_loss=loss, rt_seed=int(rt.get("seed", 0)),
+            rt_arm_timeout=_positive(rt, "arm_timeout", "sim.realtime") if "arm_timeout" in rt else 2.0,
         )
         sim.check_all_read("sim")
         rt.check_all_read("sim.realtime")
