@@ -36,7 +36,7 @@ from pathlib import Path
 SCENARIO = "group_a"
 SIM_S = 10.0
 RATE = 400.0       # [Hz] Group A control rate
-REPEATS = 2
+REPEATS = 3
 LAYOUTS = ("processes", "split", "composed")
 _STEP = re.compile(r"step wall median ([0-9.]+) ms")
 
