@@ -296,10 +296,15 @@ def run_floor(scenario: str, layout: str, logdir, duration: float, recorder: boo
             t0 = time.monotonic()
             while plant_p.poll() is None and time.monotonic() - t0 < timeout:
                 time.sleep(0.1)
-            text = plant_p.output()
+            pat = re.compile(r"floor step wall median ([0-9.]+) ms, p99 ([0-9.]+) ms")
+            for _ in range(20):          # the log may trail the process's exit by a moment
+                text = plant_p.output()
+                if pat.search(text):
+                    break
+                time.sleep(0.1)
         finally:
             mon.close()
-    m = re.search(r"floor step wall median ([0-9.]+) ms, p99 ([0-9.]+) ms", text)
+    m = pat.search(text)
     if not m:
         raise RuntimeError(f"floor run failed ({layout}): {text[-800:]}")
     return {"step_ms": float(m.group(1)), "p99_ms": float(m.group(2))}
