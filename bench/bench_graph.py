@@ -33,6 +33,9 @@ import sys
 import tempfile
 from pathlib import Path
 
+#: SCHED_FIFO priority of every process of the runs (graph and floor alike; run --rt-priority)
+RT_PRIORITY = 10
+
 SCENARIO = "group_a"
 SIM_S = 10.0
 RATE = 400.0       # [Hz] Group A control rate
@@ -83,7 +86,8 @@ def graph_run(layout: str, measure: bool = False) -> dict:
 
     with tempfile.TemporaryDirectory() as tmp:
         res = run_scenario(SCENARIO, "baseline", Path(tmp) / "bag", Path(tmp) / "logs", layout=layout,
-                           extra={"sim.duration": SIM_S}, monitor=mons, progress=progress)
+                           extra={"sim.duration": SIM_S}, monitor=mons, progress=progress,
+                           rt_priority=RT_PRIORITY)
         if not res.ok:
             raise RuntimeError(f"graph run failed ({layout}): {res.message}")
         m = _STEP.search(res.message)
@@ -104,7 +108,7 @@ def graph_run(layout: str, measure: bool = False) -> dict:
 def floor_run(layout: str) -> float:
     from sanm_bringup.floor import run_floor
     with tempfile.TemporaryDirectory() as tmp:
-        return run_floor(SCENARIO, layout, Path(tmp) / "logs", SIM_S)["step_ms"]
+        return run_floor(SCENARIO, layout, Path(tmp) / "logs", SIM_S, rt_priority=RT_PRIORITY)["step_ms"]
 
 
 def inprocess_rtf() -> float:

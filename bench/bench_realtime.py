@@ -22,6 +22,9 @@ import sys
 import tempfile
 from pathlib import Path
 
+#: SCHED_FIFO priority of every process of the runs (graph and floor alike; run --rt-priority)
+RT_PRIORITY = 10
+
 SCENARIO = "group_b"
 CONTROLLER = "baseline"
 SIM_S = 60.0
@@ -43,7 +46,7 @@ def one_run(layout: str, realtime: bool) -> tuple[bool, int, int, float]:
         extra["sim.mode"] = "realtime"
     with tempfile.TemporaryDirectory() as tmp:
         res = run_scenario(SCENARIO, CONTROLLER, Path(tmp) / "bag", Path(tmp) / "logs", extra=extra,
-                           layout=layout, timeout=1200.0)
+                           layout=layout, timeout=1200.0, rt_priority=RT_PRIORITY)
         if not realtime:
             if not res.ok:
                 raise RuntimeError(f"lockstep reference run failed: {res.message}")

@@ -27,6 +27,8 @@
       wrench_decimation: 4       # [steps] /payload/wrench (WrenchStamped view of /payload/wrench_command) every 4 steps; 0 = off
       status_decimation: 40      # [steps] /run_status every 40 steps (10 Hz) + on state change
       qos_depth: 1000            # [-] KEEP_LAST depth of data topics (recorder never falls off)
+      liveliness_lease: 0.8      # [s] a node whose process died is noticed within ~1.5 leases (0 = off)
+      exit_on_done: true         # every node ends with the run (the plant's final status or silence)
       linger: 0.5                # [s wall] keep publishing the final status before exiting
       realtime:
         latency: [0.0]           # [s] injected command latency per vehicle (one value = all)

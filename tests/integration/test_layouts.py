@@ -15,14 +15,19 @@ WALL_CLOCK_TOPICS = {"/run_status"}
 
 def canonical(bag: Path) -> dict[str, list[bytes]]:
     """topic -> every message's CDR as rosbags writes it (bytes received across
-    processes carry up to 3 bytes of DDS padding; in one process they do not)."""
+    processes carry up to 3 bytes of DDS padding; in one process they do not),
+    without repeats: the lockstep plant resends a step nobody answered yet during
+    start-up (sim.resend_period), and a resent message is the same bytes."""
     from rosbags.highlevel import AnyReader
     from sanm_common.typestore import typestore
     ts = typestore()
     out: dict[str, list[bytes]] = {}
     with AnyReader([bag], default_typestore=ts) as r:
         for c, _t, raw in r.messages():
-            out.setdefault(c.topic, []).append(bytes(ts.serialize_cdr(r.deserialize(raw, c.msgtype), c.msgtype)))
+            data = bytes(ts.serialize_cdr(r.deserialize(raw, c.msgtype), c.msgtype))
+            seq = out.setdefault(c.topic, [])
+            if not seq or seq[-1] != data:
+                seq.append(data)
     return out
 
 

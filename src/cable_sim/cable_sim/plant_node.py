@@ -41,6 +41,7 @@ from rosgraph_msgs.msg import Clock
 from visualization_msgs.msg import MarkerArray
 
 from sanm_common import conversions as cv
+from sanm_common import liveliness
 from sanm_common import prototypes as proto
 from sanm_common import topics
 from sanm_common.errors import InputRejected
@@ -107,6 +108,13 @@ class PlantNode(Node):
         # held command [steps] (reported at the end: how far the ground station lags)
         self.cmd_step = np.full(n, -1, dtype=np.int64)
         self.cmd_age: list[int] = []
+        # the run's owner watches every other node: one that goes silent ends the run
+        if self.cfg.liveliness_lease > 0:
+            self._beacon = liveliness.beacon(self, self.cfg.liveliness_lease)
+            self._watch = liveliness.watch(self, liveliness.run_nodes(n), self.cfg.liveliness_lease,
+                                           self._on_node_lost,
+                                           grace=lambda: liveliness.RUN_GRACE if self.started
+                                           else liveliness.START_GRACE)
         if self.cfg.mode == "lockstep":
             self.create_timer(self.cfg.resend_period / 4.0, self._lockstep_watchdog)
         else:
@@ -382,6 +390,11 @@ class PlantNode(Node):
         if np.all(self.cmd_step >= 0):
             self.cmd_age.append(int(self.k - self.cmd_step.min()))
         self._advance()
+
+    def _on_node_lost(self, name: str) -> None:
+        if not self.done:
+            where = f"at step {self.k} (t = {self.plant.t:.4f} s)" if self.started else "during start-up"
+            self._finish(True, f"{name} went silent {where}: its process ended or hangs")
 
     def _finish(self, failed: bool, message: str) -> None:
         self.done, self.failed, self.message = True, failed, message

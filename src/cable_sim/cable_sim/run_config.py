@@ -8,6 +8,7 @@ config/base.yaml; every value lives in config/):
   min_state_subscribers [-], wait_for_vehicles (bool), odometry_decimation [steps, 0 = off],
   marker_decimation [steps, 0 = off], clock_decimation [steps, 0 = off],
   wrench_decimation [steps, 0 = off] (read by the payload controller: /payload/wrench),
+  liveliness_lease [s] (sanm_common.liveliness; 0 = off), exit_on_done (read by the other nodes),
   status_decimation [steps], qos_depth [-], linger [s wall],
   realtime.latency (n) [s], realtime.loss (n) [-], realtime.seed,
   realtime.arm_timeout [s wall] (real time starts when every vehicle answered
@@ -41,6 +42,20 @@ def _positive(d: Mapping, key: str, where: str) -> float:
     return v
 
 
+def _nonneg(d: Mapping, key: str, where: str) -> float:
+    v = require(d, key, where)
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v) or v < 0:
+        raise ConfigError(f"{where}.{key} must be a number >= 0, got {v!r}")
+    return float(v)
+
+
+def _bool(d: Mapping, key: str, where: str) -> bool:
+    v = require(d, key, where)
+    if not isinstance(v, bool):
+        raise ConfigError(f"{where}.{key} must be true or false, got {v!r}")
+    return v
+
+
 def _nonneg_int(d: Mapping, key: str, where: str) -> int:
     v = require(d, key, where)
     if isinstance(v, bool) or not isinstance(v, (int, float)) or v < 0 or int(v) != v:
@@ -64,6 +79,8 @@ class PlantRunConfig:
     clock_decimation: int
     wrench_decimation: int
     status_decimation: int
+    liveliness_lease: float
+    exit_on_done: bool
     qos_depth: int
     linger: float
     rt_latency: np.ndarray
@@ -107,6 +124,8 @@ class PlantRunConfig:
             clock_decimation=_nonneg_int(sim, "clock_decimation", "sim"),
             wrench_decimation=_nonneg_int(sim, "wrench_decimation", "sim"),
             status_decimation=status_dec,
+            liveliness_lease=_nonneg(sim, "liveliness_lease", "sim"),
+            exit_on_done=_bool(sim, "exit_on_done", "sim"),
             qos_depth=max(1, _nonneg_int(sim, "qos_depth", "sim")),
             linger=float(sim.get("linger", 0.5)),
             rt_latency=lat, rt_loss=loss, rt_seed=int(rt.get("seed", 0)),

@@ -3,6 +3,7 @@
     ros2 run sanm_bringup bag info   BAG
     ros2 run sanm_bringup bag play   BAG [--rate R] [--topics T ...]
     ros2 run sanm_bringup bag report BAG [BAG ...] [--out DIR]
+    ros2 run sanm_bringup bag reindex BAG       (a bag whose recorder was killed)
 
 (also ``python -m sanm_bringup.bag_cli ...``). Bad input - a missing bag, a
 bag of another project, a corrupt .mcap - gets one line on stderr and exit
@@ -99,6 +100,15 @@ def cmd_report(a) -> int:
     return 0
 
 
+def cmd_reindex(a) -> int:
+    from .reindex import reindex
+    r = reindex(a.bag)
+    tail = " (its last record was incomplete and is left out)" if r["truncated"] else ""
+    skipped = f"; not rebuilt (unknown type): {', '.join(r['skipped_topics'])}" if r["skipped_topics"] else ""
+    print(f"rebuilt {a.bag}: {r['messages']} messages on {r['topics']} topics{tail}{skipped}")
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="bag", description="sanm-transport bag tools")
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -115,6 +125,9 @@ def main(argv=None) -> int:
     p.add_argument("bags", nargs="+", help="bag directories, or directories holding bags")
     p.add_argument("--out", default="reports/latest")
     p.set_defaults(fn=cmd_report)
+    p = sub.add_parser("reindex", help="rebuild a bag whose recorder did not close it")
+    p.add_argument("bag")
+    p.set_defaults(fn=cmd_reindex)
     a = ap.parse_args(argv)
     try:
         return a.fn(a)

@@ -26,6 +26,9 @@ def _bag_dir(path: str | Path) -> Path:
         p = p.parent
     if not p.exists():
         raise BagError(f"{path}: no such bag (expected a directory with metadata.yaml and a .mcap file)")
+    if p.is_dir() and not (p / "metadata.yaml").is_file() and any(p.glob("*.mcap")):
+        raise BagError(f"{path}: no metadata.yaml: its recorder did not close it; "
+                       f"`ros2 run sanm_bringup bag reindex {path}` rebuilds it from the .mcap")
     if not p.is_dir() or not (p / "metadata.yaml").is_file():
         raise BagError(f"{path}: not a rosbag2 bag (no metadata.yaml)")
     return p

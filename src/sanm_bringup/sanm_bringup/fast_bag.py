@@ -118,6 +118,18 @@ class BagWriter:
         self._cids[id(conn)] = conn.id
         return conn
 
+    def flush(self) -> None:
+        """Put what was written so far on disk: close the pending chunk with rosbags'
+        own ``close_chunk`` (a bag can have any number of chunks) and flush the file,
+        so that a killed process loses nothing written before (``bag reindex``
+        rebuilds such a bag). Not part of rosbags' API: a no-op off the fast path."""
+        st = self._storage
+        if st is None or st is not self.writer.storage:
+            return
+        if st.chunk.bio.tell():
+            st.close_chunk()
+        st.bio.flush()
+
     def close(self) -> None:
         self._storage = None
         self.writer.close()

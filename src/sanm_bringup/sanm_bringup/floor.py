@@ -21,6 +21,7 @@ DONE /run_status like the plant, and ends after ``sim.linger``.
 """
 from __future__ import annotations
 
+
 import struct
 import sys
 import time
@@ -283,12 +284,12 @@ def run_floor(scenario: str, layout: str, logdir, duration: float, recorder: boo
     {"step_ms": median, "p99_ms": ..., "cpu_s": {process: CPU s}}."""
     import re
     from .graph import ProcessGraph
-    from .layouts import DEFAULT_RT_PRIORITY, rt_prefix
+    from .layouts import DEFAULT_RT_PRIORITY, rt_env
     from .run import Monitor, scenario_args
 
     common, plant, n = scenario_args(scenario, "baseline", recorder, {**(extra or {}), "sim.duration": duration})
-    prio = DEFAULT_RT_PRIORITY if rt_priority is None else rt_priority
-    with ProcessGraph(logdir, prefix=rt_prefix(prio)) as g:       # as run_scenario starts the graph
+    prio = DEFAULT_RT_PRIORITY if rt_priority is None else rt_priority   # as run_scenario's
+    with ProcessGraph(logdir, env=rt_env(prio)) as g:       # as run_scenario starts the graph
         mon = Monitor(g.domain)
         try:
             procs = {name: (g.popen(cmd, name), has) for name, cmd, has in commands(layout, n, common, plant, recorder)}

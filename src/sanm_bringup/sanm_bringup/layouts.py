@@ -15,38 +15,44 @@ results are identical (tests/integration/test_layouts.py compares bags).
 """
 from __future__ import annotations
 
-import shutil
-import subprocess
 from dataclasses import dataclass
-from functools import lru_cache
 
 from sanm_common.errors import ConfigError
 
 LAYOUTS = ("processes", "split", "composed")
 
-#: SCHED_FIFO priority of every process of a run started by ``run``/``demo`` (0: the
-#: default scheduler). Real-time scheduling lets each node run to its next wait
-#: instead of being time-sliced against the other processes on the two cores:
-#: measured, the `processes` layout's lockstep step 2.1-2.4 -> 1.5 ms (docs/performance.md).
-DEFAULT_RT_PRIORITY = 10
+#: SCHED_FIFO priority of the processes ``run``/``demo`` start (0: the default scheduler).
+#: Real-time scheduling lets each node run to its next wait instead of being time-sliced
+#: against the other processes on the two cores (measured: the `processes` layout's
+#: lockstep step 2.1-2.4 -> 1.5 ms), but a process that spins under it starves the
+#: machine; so it is opt-in (``--rt-priority``), the benchmarks use it.
+DEFAULT_RT_PRIORITY = 0
 
 
-@lru_cache(maxsize=None)
+def rt_env(priority: int, base=None) -> dict:
+    """The environment (``base``, default os.environ) with which every node process
+    switches itself to SCHED_FIFO ``priority`` once its nodes are built
+    (:func:`sanm_common.ros_spin.apply_rt_priority`); 0: the default scheduler."""
+    import os
+    env = {k: v for k, v in (os.environ if base is None else base).items() if k != "SANM_RT_PRIORITY"}
+    if priority > 0:
+        env["SANM_RT_PRIORITY"] = str(int(priority))
+    return env
+
+
 def rt_available(priority: int) -> bool:
-    """True when this user may start processes under SCHED_FIFO ``priority`` (root,
-    CAP_SYS_NICE or an RLIMIT_RTPRIO that allows it) and chrt exists."""
-    if priority <= 0 or shutil.which("chrt") is None:
+    """True when this user may use SCHED_FIFO ``priority`` (root, CAP_SYS_NICE or an
+    RLIMIT_RTPRIO that allows it)."""
+    import os
+    if priority <= 0:
         return False
     try:
-        return subprocess.run(["chrt", "-f", str(priority), "true"], capture_output=True, timeout=10).returncode == 0
-    except (OSError, subprocess.SubprocessError):
+        old = os.sched_getscheduler(0), os.sched_getparam(0)
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        os.sched_setscheduler(0, old[0], old[1])
+        return True
+    except OSError:
         return False
-
-
-def rt_prefix(priority: int) -> list[str]:
-    """The command prefix that starts a process under SCHED_FIFO ``priority`` (its
-    threads, DDS's included, inherit it), or [] when that is off or not permitted."""
-    return ["chrt", "-f", str(priority)] if rt_available(priority) else []
 
 
 @dataclass(frozen=True)

@@ -25,7 +25,8 @@ version 9 + one .mcap file, profile ros2, ros2msg schemas, cdr).
 Parameters: ``recorder.output`` (bag directory, must not exist),
 ``recorder.topics`` (list; empty = all), ``recorder.expect_topics`` (list),
 ``recorder.gate_topic``, ``recorder.qos_depth``,
-``recorder.discovery_period`` [s wall], ``recorder.stop_on_done``.
+``recorder.discovery_period`` [s wall], ``recorder.stop_on_done``,
+``recorder.flush_period`` [s wall] (chunks go to disk at least this often).
 """
 from __future__ import annotations
 
@@ -44,10 +45,22 @@ from sanm_common.ros_params import node_params
 from sanm_common.ros_spin import run
 from sanm_msgs.msg import RunStatus
 
+from sanm_common.liveliness import PREFIX as ALIVE_PREFIX
 from sanm_common.topics import graph_topics
+
+from .reindex import CUSTOM_DATA_SIDECAR
 from sanm_common.typestore import typestore
 
 _STAMP = struct.Struct("<iI")
+
+
+def offered_qos(depth: int = 10000) -> list:
+    """The QoS the recorder subscribes with, as rosbags records it in metadata.yaml."""
+    from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+    return [Qos(history=QosHistory.KEEP_LAST, depth=depth, reliability=QosReliability.RELIABLE,
+                durability=QosDurability.VOLATILE, deadline=QosTime(0, 0), lifespan=QosTime(0, 0),
+                liveliness=QosLiveliness.AUTOMATIC, liveliness_lease_duration=QosTime(0, 0),
+                avoid_ros_namespace_conventions=False)]
 _COUNT = struct.Struct("<I")
 
 
@@ -134,14 +147,21 @@ class RecorderNode(Node):
         self.writer.set_custom_data("sanm.parameters", yaml.safe_dump(self.params, sort_keys=True))
         self.writer.set_custom_data("sanm.project", "sanm-transport")
         self.writer.open()
+        # the custom data also beside the bag from the start: metadata.yaml is written at close,
+        # so a recorder killed mid-run leaves this for `bag reindex` (removed at a clean close)
+        self._sidecar = self.out / CUSTOM_DATA_SIDECAR
+        self._sidecar.write_text(yaml.safe_dump(dict(self.writer.writer.custom_data), sort_keys=True))
+        # chunks on disk at least every second: a killed recorder loses at most that
+        self.create_timer(float(rec.get("flush_period", 1.0)), self._flush)
         self.conns: dict[str, object] = {}
         self.subs: dict[str, object] = {}
         self.total = 0                        # messages written
         self.closed = False
-        self.done_seen = False
         self._drain = None
         self.last_t = 0
-        self.create_subscription(RunStatus, "/run_status", self._on_status, 100)
+        from sanm_common.run_end import RunEnd
+        # the run's end: the plant's final status, or its silence (then the bag ends there)
+        self.run_end = RunEnd(self, self.params.get("sim", {}))
         self.create_timer(float(rec.get("discovery_period", 0.1)), self._discover)
         self._discover()
 
@@ -167,8 +187,8 @@ class RecorderNode(Node):
                 continue
             if topic == self.gate and not self.gate_open:
                 continue
-            if topic in ("/rosout", "/parameter_events") and not self.only:
-                continue
+            if (topic in ("/rosout", "/parameter_events") or topic.startswith(ALIVE_PREFIX + "/")) and not self.only:
+                continue      # ROS' own, and the liveliness beacons (they carry no data)
             ros_type = types[0]
             if ros_type not in self.ts.types:
                 self.get_logger().warning(f"not recording {topic}: unknown type {ros_type}")
@@ -182,11 +202,7 @@ class RecorderNode(Node):
         cls = getattr(importlib.import_module(f"{pkg}.msg"), name)
         qos = QoSProfile(depth=self.depth, history=HistoryPolicy.KEEP_LAST,
                          reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
-        from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
-        offered = [Qos(history=QosHistory.KEEP_LAST, depth=self.depth, reliability=QosReliability.RELIABLE,
-                       durability=QosDurability.VOLATILE, deadline=QosTime(0, 0), lifespan=QosTime(0, 0),
-                       liveliness=QosLiveliness.AUTOMATIC, liveliness_lease_duration=QosTime(0, 0),
-                       avoid_ros_namespace_conventions=False)]
+        offered = offered_qos(self.depth)
         conn = self.writer.add_connection(topic, ros_type, typestore=self.ts, serialization_format="cdr",
                                           offered_qos_profiles=offered)
         self.conns[topic] = conn
@@ -210,9 +226,13 @@ class RecorderNode(Node):
             self.total += 1
         return on_message
 
-    def _on_status(self, msg: RunStatus) -> None:
-        if msg.state in (RunStatus.STATE_DONE, RunStatus.STATE_FAILED):
-            self.done_seen = True
+    def _flush(self) -> None:
+        if not self.closed:
+            self.writer.flush()
+
+    @property
+    def done_seen(self) -> bool:
+        return self.run_end.ended
 
     def settled(self, quiet: float = 0.3, limit: float = 10.0) -> bool:
         """True once the plant reported DONE/FAILED and no message arrived for
@@ -245,7 +265,11 @@ class RecorderNode(Node):
         """Close the bag (idempotent): chunk, summary, statistics, metadata.yaml."""
         if not self.closed:
             self.closed = True
+            if self.run_end.ended:
+                self.writer.set_custom_data("sanm.run_end", ("failed: " if self.run_end.failed else "completed: ")
+                                            + self.run_end.reason)
             self.writer.close()
+            self._sidecar.unlink(missing_ok=True)
             self.get_logger().info(f"bag closed: {self.out} ({self.total} messages)")
 
 

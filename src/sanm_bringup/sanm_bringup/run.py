@@ -19,7 +19,7 @@ from pathlib import Path
 
 from sanm_common.errors import ConfigError
 
-from .layouts import DEFAULT_RT_PRIORITY, LAYOUTS, Proc, processes, rt_prefix
+from .layouts import DEFAULT_RT_PRIORITY, LAYOUTS, Proc, processes, rt_env
 from .scenarios import DEFAULT_OVERLAYS, scenario_files, scenario_params
 
 #: the layout of ``run`` and ``demo`` unless --layout says otherwise (the fastest here:
@@ -98,49 +98,130 @@ def run_scenario(scenario: str, controller: str, bag: Path | None, logdir: Path,
                  layout: str = DEFAULT_LAYOUT, rt_priority: int = DEFAULT_RT_PRIORITY) -> RunResult:
     """Run one scenario; ``progress(status_msg, wall_s)`` is called while it
     runs. ``monitor``: a list that receives the :class:`Monitor` (benchmarks ask it for the graph)."""
-    from .graph import ProcessGraph
+    run = GraphRun(scenario, controller, bag, logdir, extra, overlays, layout, rt_priority)
+    run.start()
+    if monitor is not None:
+        monitor.append(run.mon)
+    return run.wait(timeout, progress)
 
-    if bag is not None:
-        bag = Path(bag)
-        if bag.exists():
-            raise ConfigError(f"bag {bag} exists already (choose another --bag or remove it)")
-    cmds = node_commands(scenario, controller, bag, extra, overlays, layout)
-    t0 = time.monotonic()
-    with ProcessGraph(logdir, prefix=rt_prefix(rt_priority)) as g:
-        mon = Monitor(g.domain)
-        if monitor is not None:
-            monitor.append(mon)
+
+def _signal_name(code: int) -> str:
+    import signal
+    try:
+        return signal.Signals(-code).name
+    except ValueError:
+        return f"signal {-code}"
+
+
+class GraphRun:
+    """One run's processes: :meth:`start`, :meth:`wait` (always reaps them);
+    tests may :meth:`kill` one in between."""
+
+    def __init__(self, scenario, controller, bag, logdir, extra=None, overlays=DEFAULT_OVERLAYS,
+                 layout=DEFAULT_LAYOUT, rt_priority=DEFAULT_RT_PRIORITY):
+        from .graph import ProcessGraph
+        if bag is not None:
+            bag = Path(bag)
+            if bag.exists():
+                raise ConfigError(f"bag {bag} exists already (choose another --bag or remove it)")
+        self.scenario, self.controller, self.bag = scenario, controller, bag
+        self.cmds = node_commands(scenario, controller, bag, extra, overlays, layout)
+        self.graph = ProcessGraph(logdir, env=rt_env(rt_priority))
+        self.plant_name = next(c.name for c in self.cmds if c.has_plant)
+        self.procs: dict = {}
+        self.mon = None
+
+    def start(self) -> "GraphRun":
+        self.t0 = time.monotonic()
+        self.mon = Monitor(self.graph.domain)
+        self.procs = {c.name: self.graph.run(c.package, c.executable, ros_args=c.ros_args, args=c.args,
+                                             name=c.name) for c in self.cmds}
+        return self
+
+    def kill(self, name: str, sig: int = 9) -> None:
+        """Send ``sig`` to one process (its whole group: the ``ros2 run`` wrapper and the node)."""
+        import os
+        os.killpg(self.procs[name].popen.pid, sig)
+
+    def _last_line(self, name: str) -> str:
+        """The process's own last word: its one-line error, else its last log line."""
+        lines = [ln.strip() for ln in self.procs[name].output().splitlines() if ln.strip()]
+        own = [ln for ln in lines if ln.startswith(("[ERROR]", "cable_sim:", "payload_controller:",
+                                                     "cable_controller:", "attitude_controller:", "recorder:",
+                                                     "container:"))]
+        return (own or lines or ["(no output)"])[-1]
+
+    def wait(self, timeout: float = 1800.0, progress=None) -> RunResult:
+        mon, procs, plant = self.mon, self.procs, self.procs[self.plant_name]
+        failed_other = None           # (name, exit code) of another process that ended badly
         try:
-            procs = {c.name: g.run(c.package, c.executable, ros_args=c.ros_args, args=c.args, name=c.name)
-                     for c in cmds}
-            plant_name = next(c.name for c in cmds if c.has_plant)
-            plant = procs[plant_name]
-            while plant.poll() is None and time.monotonic() - t0 < timeout:
-                if any(p.poll() not in (None, 0) for name, p in procs.items() if name != plant_name):
-                    break     # a node crashed: the plant would only time out
+            while plant.poll() is None and time.monotonic() - self.t0 < timeout:
+                bad = [(n, p.poll()) for n, p in procs.items() if n != self.plant_name and p.poll() not in (None, 0)]
+                if bad and failed_other is None:
+                    failed_other, t_bad = bad[0], time.monotonic()
+                if failed_other is not None and time.monotonic() - t_bad > 3.0:
+                    break     # the plant did not end the run by itself: it waits for a dead node
                 if progress and mon.last is not None:
-                    progress(mon.last, time.monotonic() - t0)
-                time.sleep(0.2)
-            wall = time.monotonic() - t0
-            ok = plant.poll() == 0
+                    progress(mon.last, time.monotonic() - self.t0)
+                time.sleep(0.1)
+            wall = time.monotonic() - self.t0
+            code = plant.poll()
             t_end = time.monotonic() + 2.0       # the final status may still be on its way
             while (mon.last is None or mon.last.state not in (mon.last.STATE_DONE, mon.last.STATE_FAILED)) \
-                    and time.monotonic() < t_end and plant.poll() is not None:
+                    and time.monotonic() < t_end and code is not None:
                 time.sleep(0.05)
             last = mon.last
-            message = last.message if last is not None else ""
-            if not ok:
-                crashed = [n for n, p in procs.items() if p.poll() not in (None, 0)]
-                message = message or f"processes ended with errors: {', '.join(crashed) or 'timeout'}"
-            # the recorder closes the bag itself on DONE/FAILED; give it time
-            rec = procs.get("recorder")
+            final = last is not None and last.state in (last.STATE_DONE, last.STATE_FAILED)
+            ok = code == 0
+            if code is None:
+                message = (f"{failed_other[0]} exited with code {failed_other[1]}: {self._last_line(failed_other[0])}"
+                           if failed_other else f"timeout after {timeout:.0f} s")
+            elif code < 0:
+                at = f" at t = {last.sim_time:.3f} s (simulated)" if last is not None else ""
+                message = f"{self.plant_name} ended by {_signal_name(code)}{at}"
+            elif final and code in (0, 1):
+                message = last.message
+            else:
+                message = f"{self.plant_name} exited with code {code}: {self._last_line(self.plant_name)}"
+            # the recorder closes the bag itself at the run's end; give it time
+            rec = procs.get("recorder") or (procs.get(self.plant_name) if "recorder" not in procs else None)
             t_rec = time.monotonic() + 30.0
             while rec is not None and rec.poll() is None and time.monotonic() < t_rec:
                 time.sleep(0.1)
         finally:
-            mon.close()
-    sim = last.sim_time if last is not None else 0.0
-    return RunResult(scenario, controller, bag, ok, message, wall, sim)
+            self.mon.close()
+            self.graph.close()
+        message += self._bag_note()
+        sim = last.sim_time if last is not None else 0.0
+        return RunResult(self.scenario, self.controller, self.bag, ok, message, wall, sim)
+
+    def _bag_note(self) -> str:
+        """What became of the bag, when it is not a complete one."""
+        import shutil
+        b = self.bag
+        if b is None or not b.exists():
+            return ""
+        if (b / "metadata.yaml").is_file():
+            from .bagio import BagError, open_reader
+            try:
+                r = open_reader(b)
+            except BagError:
+                return ""
+            try:
+                n = sum(c.msgcount for c in r.connections)
+            finally:
+                r.close()
+            if n == 0:
+                shutil.rmtree(b)
+                self.bag = None
+                return "; nothing was recorded (no bag kept)"
+            return ""
+        if not any(b.glob("*.mcap")) or all(f.stat().st_size == 0 for f in b.glob("*.mcap")):
+            shutil.rmtree(b)
+            self.bag = None
+            return "; nothing was recorded (no bag kept)"
+        return (f"; the recorder did not close {b}: `ros2 run sanm_bringup bag reindex {b}` "
+                "rebuilds it from the .mcap")
 
 
 def parse_sets(items) -> dict:
@@ -167,8 +248,8 @@ def main(argv=None) -> int:
     ap.add_argument("--layout", choices=LAYOUTS, default=DEFAULT_LAYOUT,
                     help=f"process layout (default {DEFAULT_LAYOUT}; see sanm_bringup.layouts)")
     ap.add_argument("--rt-priority", type=int, default=DEFAULT_RT_PRIORITY, metavar="P",
-                    help=f"SCHED_FIFO priority of the run's processes (default {DEFAULT_RT_PRIORITY}; "
-                         "0 = the default scheduler; used where permitted, e.g. as root)")
+                    help=f"SCHED_FIFO priority of the run's processes once their nodes are built "
+                         f"(default {DEFAULT_RT_PRIORITY} = the default scheduler; needs root or CAP_SYS_NICE)")
     ap.add_argument("--set", action="append", default=[], metavar="NAME:=VALUE",
                     help="one more parameter for every node, as ros2's -p (repeatable), "
                          "e.g. --set sim.mode:=realtime")
@@ -186,7 +267,8 @@ def main(argv=None) -> int:
     except ConfigError as exc:
         print(f"sanm-run: {exc}", file=sys.stderr)
         return 2
-    print(f"\n{'completed' if res.ok else 'FAILED'}: {res.message} (wall {res.wall_s:.1f} s); bag: {res.bag}")
+    bag_txt = f"; bag: {res.bag}" if res.bag is not None else ""
+    print(f"\n{'completed' if res.ok else 'FAILED'}: {res.message} (wall {res.wall_s:.1f} s){bag_txt}")
     return 0 if res.ok else 1
 
 

@@ -128,6 +128,63 @@ def init(args=None) -> None:
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
 
 
+#: environment variable: SCHED_FIFO priority this process switches to once its
+#: nodes are built (unset or 0: the default scheduler)
+RT_PRIORITY_ENV = "SANM_RT_PRIORITY"
+
+
+def apply_rt_priority(prog: str) -> None:
+    """Switch every thread of this process (the Python one, DDS's, the executor's)
+    to SCHED_FIFO ``$SANM_RT_PRIORITY``, all at the one priority: each then runs to
+    its next wait instead of being time-sliced against the other processes
+    (docs/performance.md; DDS threads one step above the Python one were slower,
+    2.2 against 1.5 ms a step). Done after the nodes are built, not at exec
+    (``chrt``): under FIFO a cold start's compiles and imports had a Fast DDS
+    thread spinning and starving the machine's kernel workers. Not permitted
+    (no root / CAP_SYS_NICE): one line, and the default scheduler."""
+    try:
+        prio = int(os.environ.get(RT_PRIORITY_ENV, "0") or 0)
+    except ValueError:
+        print(f"{prog}: {RT_PRIORITY_ENV} must be an integer, got {os.environ[RT_PRIORITY_ENV]!r}; "
+              "default scheduler", file=sys.stderr)
+        return
+    if prio <= 0:
+        return
+    prio = min(prio, os.sched_get_priority_max(os.SCHED_FIFO))
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(prio))
+    except OSError as exc:
+        print(f"{prog}: SCHED_FIFO {prio} not permitted ({exc.strerror}); default scheduler", file=sys.stderr)
+        return
+    for t in os.listdir("/proc/self/task"):
+        try:
+            os.sched_setscheduler(int(t), os.SCHED_FIFO, os.sched_param(prio))
+        except OSError:
+            pass
+
+
+#: [s wall] longest a process may take to tear down DDS after its nodes closed
+TEARDOWN_LIMIT = 5.0
+
+
+def _guard_teardown(prog: str, code: int) -> None:
+    """Shutdown never hangs: from here on a second SIGINT/SIGTERM, or TEARDOWN_LIMIT s
+    (Fast DDS participant teardown has been seen to spin for minutes), end the process
+    at once. What had to be saved (the recorder's bag) was closed before."""
+    import threading
+
+    def hard_exit(why: str) -> None:
+        print(f"{prog}: {why}; exiting without finishing the ROS teardown", file=sys.stderr, flush=True)
+        sys.stdout.flush()
+        os._exit(code or 3)
+
+    signal.signal(signal.SIGINT, lambda *_: hard_exit("interrupted again during shutdown"))
+    signal.signal(signal.SIGTERM, lambda *_: hard_exit("terminated during shutdown"))
+    t = threading.Timer(TEARDOWN_LIMIT, hard_exit, (f"shutdown took longer than {TEARDOWN_LIMIT:.0f} s",))
+    t.daemon = True
+    t.start()
+
+
 def settle_heap() -> None:
     """Collect once, then freeze what is alive (module docstring)."""
     gc.collect()
@@ -153,6 +210,7 @@ def run_nodes(factories: Iterable[Callable[[], object]], prog: str) -> int:
             print(f"{prog}: {exc}", file=sys.stderr)
             return 2
         settle_heap()
+        apply_rt_priority(prog)
         spin(nodes)
     finally:
         for node in nodes:
@@ -162,6 +220,7 @@ def run_nodes(factories: Iterable[Callable[[], object]], prog: str) -> int:
             except Exception as exc:   # one line, and the other nodes still close
                 print(f"{prog}: closing {node.get_name()} failed: {exc}", file=sys.stderr)
                 code = max(code, 1)
+        _guard_teardown(prog, code)
         for node in nodes:
             try:
                 node.destroy_node()

@@ -19,6 +19,7 @@ from sanm_common.errors import ConfigError, InputRejected
 from sanm_common.lockstep import StepJoin
 from sanm_common.ros_params import data_qos, node_params
 from sanm_common.ros_spin import run
+from sanm_common.run_end import RunEnd
 from sanm_common.wire import stamp_of
 
 
@@ -41,9 +42,19 @@ class LockstepControllerNode(Node):
         self.realtime = str(sim.get("mode", "lockstep")) == "realtime"
         self.in_qos = data_qos(1) if self.realtime else self.qos
         self.join = StepJoin(inputs, self._complete, self._publish_all)
+        # the run's end (the plant's final status, or its silence) ends this node too
+        self.run_end = RunEnd(self, sim)
         self.t_prev: float | None = None
         self.held = None          # last valid output
         self.rejects = 0
+
+    def finished(self) -> bool:
+        """The run this node served has ended (sanm_common.ros_spin ends the process)."""
+        return self.run_end.finished()
+
+    def close(self) -> int:
+        """Exit code: 0 when the run completed, 1 when it failed (or did not end)."""
+        return self.run_end.exit_code() if self.run_end.ended else 0
 
     def step_of(self, msg) -> int:
         """Control step of an input's stamp (for inputs without a step field)."""

@@ -1,0 +1,68 @@
+"""The end of a run, as every node other than the plant sees it.
+
+A run ends when the plant says so on /run_status (DONE or FAILED, with its
+reason), or when the plant goes silent (its process died: DDS liveliness,
+:mod:`sanm_common.liveliness`). :class:`RunEnd` follows both; with
+``sim.exit_on_done`` (default true) the node is then ``finished()`` after a
+short linger (its last outputs still go out and get recorded), and its exit
+code says how the run ended: 0 completed, 1 failed. So a node started by hand
+ends with the run it served, and nothing of a run outlives it.
+"""
+from __future__ import annotations
+
+import time
+from typing import Mapping
+
+from . import liveliness
+
+LINGER = 0.3      # [s wall] after the end, before finished()
+
+
+class RunEnd:
+    def __init__(self, node, sim: Mapping) -> None:
+        from sanm_msgs.msg import RunStatus
+
+        from .topics import RUN_STATUS
+        self.node = node
+        self.exit_on_done = bool(sim.get("exit_on_done", True))
+        self.lease = float(sim.get("liveliness_lease", 1.0))
+        self.failed = False
+        self.reason = ""
+        self.t_end: float | None = None
+        self._done_states = (RunStatus.STATE_DONE, RunStatus.STATE_FAILED)
+        self._failed_state = RunStatus.STATE_FAILED
+        node.create_subscription(RunStatus, RUN_STATUS, self._on_status, 10)
+        self._beacon = liveliness.beacon(node, self.lease) if self.lease > 0 else None
+        self._stepping = False      # the plant's first state arrived: the run grace applies
+        self._watch = (liveliness.watch(node, [liveliness.PLANT], self.lease, self._on_lost,
+                                        grace=lambda: liveliness.RUN_GRACE if self._stepping
+                                        else liveliness.START_GRACE)
+                       if self.lease > 0 else [])
+
+    def _on_status(self, m) -> None:
+        if m.state != 0:                 # RUNNING (or ended): the plant is stepping
+            self._stepping = True
+        if m.state in self._done_states and self.t_end is None:
+            failed = m.state == self._failed_state
+            if failed:
+                self.node.get_logger().error(f"the run failed: {m.message}; ending")
+            self._end(failed, m.message)
+
+    def _on_lost(self, name: str) -> None:
+        if self.t_end is None:
+            self.node.get_logger().error(f"{name} went silent (its process ended or hangs); the run is over")
+            self._end(True, f"{name} went silent")
+
+    def _end(self, failed: bool, reason: str) -> None:
+        self.failed, self.reason, self.t_end = failed, reason, time.monotonic()
+
+    @property
+    def ended(self) -> bool:
+        return self.t_end is not None
+
+    def finished(self) -> bool:
+        """The run ended at least LINGER s ago and this node should exit."""
+        return self.exit_on_done and self.t_end is not None and time.monotonic() - self.t_end >= LINGER
+
+    def exit_code(self) -> int:
+        return 1 if self.failed else 0
