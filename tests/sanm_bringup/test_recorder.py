@@ -112,3 +112,61 @@ def test_recorder_process_finalizes_on_sigterm(ros_processes, tmp_path):
     with AnyReader([bag], default_typestore=typestore()) as r:
         steps = [r.deserialize(raw, c.msgtype).step for c, t, raw in r.messages()]
     assert steps == list(range(50))
+
+
+def test_recorder_records_the_graphs_type_not_a_strangers(ros_graph, tmp_path, caplog):
+    """A publisher of another type on a graph topic, there before the graph: the
+    recorder warns naming the topic and both types, and records the graph's messages."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rosbags.highlevel import AnyReader
+    from sanm_bringup.recorder_node import RecorderNode
+    from sanm_common.conversions import stamp
+    from sanm_msgs.msg import SystemState
+    from std_msgs.msg import String
+
+    from sanm_bringup.graph import InProcessGraph
+    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    bag = tmp_path / "bag"
+    other = InProcessGraph(domain=ros_graph.domain)     # a process of its own (DDS: one type a topic each)
+    stranger = other.add(Node, "stranger")
+    bad = stranger.create_publisher(String, "/disturbances", qos)
+    rec = ros_graph.add(RecorderNode, parameter_overrides=overrides(
+        {"recorder": {"output": str(bag), "qos_depth": 1000, "discovery_period": 0.05, "expect_topics": [""]},
+         "scenario": {"name": "unit"}, "plant": {"n": 3}}))
+    ros_graph.start()
+    time.sleep(0.5)                                   # the recorder has seen only the stranger
+    src = ros_graph.add(Node, "source")
+    from sanm_msgs.msg import Disturbances
+    good = src.create_publisher(Disturbances, "/disturbances", qos)
+    assert ros_graph.spin_until(lambda: good.get_subscription_count() >= 1, 10.0)
+    for k in range(20):
+        m = Disturbances(step=k)
+        m.header.stamp = stamp(k * 0.0025)
+        good.publish(m)
+        bad.publish(String(data="not a Disturbances"))
+    assert ros_graph.spin_until(lambda: rec.counts.get("/disturbances", 0) == 20, 10.0), rec.counts
+    rec.finish()
+    other.close()
+    with AnyReader([bag]) as r:
+        (conn,) = [c for c in r.connections if c.topic == "/disturbances"]
+        assert conn.msgtype == "sanm_msgs/msg/Disturbances"
+        steps = [r.deserialize(raw, conn.msgtype).step for _c, _t, raw in r.messages(connections=[conn])]
+    assert steps == list(range(20))
+    assert rec._warned == {("/disturbances", "std_msgs/msg/String")}
+
+
+def test_marker_arrays_are_logged_at_their_stamp():
+    """MarkerArray has no header of its own: the log time is its first marker's stamp."""
+    from rclpy.serialization import serialize_message
+    from sanm_bringup.recorder_node import stamp_reader
+    from sanm_common.typestore import typestore
+    from visualization_msgs.msg import Marker, MarkerArray
+    m = MarkerArray(markers=[Marker(), Marker()])
+    m.markers[0].header.stamp.sec, m.markers[0].header.stamp.nanosec = 3, 250_000_000
+    read = stamp_reader(typestore(), "visualization_msgs/msg/MarkerArray")
+    assert read(serialize_message(m)) == 3_250_000_000
+    assert read(serialize_message(MarkerArray())) is None          # empty: no stamp
+    from sanm_msgs.msg import SystemState
+    s = SystemState()
+    s.header.stamp.sec, s.header.stamp.nanosec = 7, 5
+    assert stamp_reader(typestore(), "sanm_msgs/msg/SystemState")(serialize_message(s)) == 7_000_000_005

@@ -234,29 +234,10 @@ def make_floor(kind: str, vid: int | None, params: dict, **kwargs):
     # recorder: every topic, raw, plus its own /run_status subscription (as the recorder has)
     node = FloorNode("recorder", params, [], lambda node: [], **kwargs)
     from rosbags.typesys import Stores  # noqa: F401  (the recorder imports rosbags too)
-    types = _topic_types(n)
-    for topic, cls in types.items():
-        node.create_subscription(cls, topic, lambda raw: None, data_qos(10000), raw=True)
+    for topic, type_name in topics.graph_topic_types(n).items():
+        node.create_subscription(topics.msg_class(type_name), topic, lambda raw: None, data_qos(10000), raw=True)
     node.create_subscription(RunStatus, topics.RUN_STATUS, lambda m: None, 100)
     return node
-
-
-def _topic_types(n: int) -> dict:
-    from geometry_msgs.msg import WrenchStamped
-    from nav_msgs.msg import Odometry
-    from rosgraph_msgs.msg import Clock
-    from visualization_msgs.msg import MarkerArray
-    from sanm_msgs.msg import (CableSetpoint, CableSetpoints, Disturbances, PayloadWrenchCommand,
-                               QuadrotorCommand, RunStatus, SanmDiagnostics, SystemState)
-    t = {topics.CLOCK: Clock, topics.SYSTEM_STATE: SystemState, topics.DISTURBANCES: Disturbances,
-         topics.RUN_STATUS: RunStatus, topics.PAYLOAD_ODOM: Odometry, topics.MARKERS: MarkerArray,
-         topics.WRENCH_COMMAND: PayloadWrenchCommand, topics.DIAGNOSTICS: SanmDiagnostics,
-         topics.PAYLOAD_WRENCH: WrenchStamped, topics.CABLE_SETPOINTS: CableSetpoints}
-    for i in range(1, n + 1):
-        t.update({topics.quad_odom(i): Odometry, topics.quad_cable_setpoint(i): CableSetpoint,
-                  topics.quad_command(i): QuadrotorCommand})
-    assert set(t) == set(topics.graph_topics(n))
-    return t
 
 
 def commands(layout: str, n: int, common: list[str], plant_args: list[str], recorder: bool):

@@ -46,7 +46,7 @@ from sanm_common.ros_spin import run
 from sanm_msgs.msg import RunStatus
 
 from sanm_common.liveliness import PREFIX as ALIVE_PREFIX
-from sanm_common.topics import graph_topics
+from sanm_common.topics import graph_topic_types, graph_topics
 
 from .reindex import CUSTOM_DATA_SIDECAR
 from sanm_common.typestore import typestore
@@ -129,8 +129,12 @@ class RecorderNode(Node):
         self.only = [t for t in (rec.get("topics", []) or []) if t]
         self.gate = str(rec.get("gate_topic", "/system_state"))
         expect = rec.get("expect_topics")
-        if expect is None and "n" in self.params.get("plant", {}):
-            expect = graph_topics(int(self.params["plant"]["n"]))
+        n = self.params.get("plant", {}).get("n")
+        # the graph's own types: a publisher of another type on one of its topics is a stranger
+        self.graph_types = graph_topic_types(int(n)) if isinstance(n, int) else {}
+        self._warned: set[tuple[str, str]] = set()
+        if expect is None and n is not None:
+            expect = graph_topics(int(n))
         self.expect = [t for t in (expect or []) if t and t != self.gate]
         self._waiting_since = time.monotonic()
         self._last_scan = 0.0
@@ -189,7 +193,14 @@ class RecorderNode(Node):
                 continue
             if (topic in ("/rosout", "/parameter_events") or topic.startswith(ALIVE_PREFIX + "/")) and not self.only:
                 continue      # ROS' own, and the liveliness beacons (they carry no data)
-            ros_type = types[0]
+            ros_type = self.graph_types.get(topic, types[0])
+            for other in types:
+                if other != ros_type and (topic, other) not in self._warned:
+                    self._warned.add((topic, other))
+                    self.get_logger().warning(f"{topic}: a publisher of type {other} on a topic of the graph's "
+                                              f"type {ros_type}; recording {ros_type} only")
+            if ros_type not in types:
+                continue        # only a stranger's publisher so far: wait for the graph's own
             if ros_type not in self.ts.types:
                 self.get_logger().warning(f"not recording {topic}: unknown type {ros_type}")
                 self.conns[topic] = None
@@ -197,9 +208,8 @@ class RecorderNode(Node):
             self._subscribe(topic, ros_type)
 
     def _subscribe(self, topic: str, ros_type: str) -> None:
-        import importlib
-        pkg, _, name = ros_type.split("/")
-        cls = getattr(importlib.import_module(f"{pkg}.msg"), name)
+        from sanm_common.topics import msg_class
+        cls = msg_class(ros_type)
         qos = QoSProfile(depth=self.depth, history=HistoryPolicy.KEEP_LAST,
                          reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
         offered = offered_qos(self.depth)

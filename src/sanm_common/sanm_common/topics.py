@@ -71,3 +71,25 @@ def graph_topics(n: int) -> list[str]:
     for i in range(1, n + 1):
         per_vehicle += [quad_odom(i), quad_cable_setpoint(i), quad_command(i)]
     return plant + payload + cable + per_vehicle
+
+
+def graph_topic_types(n: int) -> dict[str, str]:
+    """Every topic of an n-quadrotor run -> its message type (``pkg/msg/Name``): the
+    types the graph defines (the recorder subscribes with these, never with a
+    stranger's type seen on the same topic)."""
+    t = {CLOCK: "rosgraph_msgs/msg/Clock", SYSTEM_STATE: "sanm_msgs/msg/SystemState",
+         DISTURBANCES: "sanm_msgs/msg/Disturbances", RUN_STATUS: "sanm_msgs/msg/RunStatus",
+         PAYLOAD_ODOM: "nav_msgs/msg/Odometry", MARKERS: "visualization_msgs/msg/MarkerArray",
+         WRENCH_COMMAND: "sanm_msgs/msg/PayloadWrenchCommand", DIAGNOSTICS: "sanm_msgs/msg/SanmDiagnostics",
+         PAYLOAD_WRENCH: "geometry_msgs/msg/WrenchStamped", CABLE_SETPOINTS: "sanm_msgs/msg/CableSetpoints"}
+    for i in range(1, n + 1):
+        t.update({quad_odom(i): "nav_msgs/msg/Odometry", quad_cable_setpoint(i): "sanm_msgs/msg/CableSetpoint",
+                  quad_command(i): "sanm_msgs/msg/QuadrotorCommand"})
+    return t
+
+
+def msg_class(type_name: str):
+    """``pkg/msg/Name`` -> the rclpy message class."""
+    import importlib
+    pkg, _, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{pkg}.msg"), name)
