@@ -63,3 +63,4 @@
       qos_depth: 10000
       discovery_period: 0.1      # [s wall]
       stop_on_done: true
+      flush_period: 0.25         # [s wall] chunks go to disk this often: a killed recorder loses at most that

@@ -44,6 +44,7 @@ def test_sigkill_of_one_node_ends_the_run_with_its_name(victim, tmp_path):
         while (run.mon.last is None or run.mon.last.sim_time < 0.5) and time.monotonic() - t_start < 120:
             time.sleep(0.05)
         assert run.mon.last is not None and run.mon.last.sim_time >= 0.5, "the run never got going"
+        step_at_kill = int(run.mon.last.step)
         t_kill_epoch = time.time()
         t_kill = time.monotonic()
         run.kill(victim, signal.SIGKILL)
@@ -56,7 +57,7 @@ def test_sigkill_of_one_node_ends_the_run_with_its_name(victim, tmp_path):
         logs = {name: p.output() for name, p in run.procs.items()}
         res = run.wait(timeout=30)
     finally:
-        run.graph.close()
+        run.close()
     others = [n for n in run.procs if n != victim]
     assert sorted(ended) == sorted(others), f"still running 30 s after the kill: {set(others) - set(ended)}"
     slow = {n: round(t, 2) for n, t in ended.items() if t > EXIT_S}
@@ -78,10 +79,13 @@ def test_sigkill_of_one_node_ends_the_run_with_its_name(victim, tmp_path):
         for c, _t, raw in r.messages():
             if c.topic in ("/system_state", "/payload/wrench_command", "/cable_setpoints", "/quad1/command"):
                 steps.setdefault(c.topic, []).append(r.deserialize(raw, c.msgtype).step)
-    kill_step = int(run.mon.last.step) if victim == "cable_sim" else None
     for topic, ks in steps.items():
         # (the lockstep plant resends its last state while nobody answers: repeats are fine)
         assert sorted(set(ks)) == list(range(max(ks) + 1)), f"{topic}: steps missing before the fault"
-        assert len(set(ks)) > 100, f"{topic}: only {len(set(ks))} steps recorded"
-    if kill_step is not None:
-        assert max(steps["/system_state"]) >= kill_step - 40
+    if victim == "recorder":
+        # what reached the disk: the recorder puts its chunks there every recorder.flush_period
+        # (0.25 s of wall time, a few hundred steps at most)
+        assert max(steps["/system_state"]) >= step_at_kill - 400, (max(steps["/system_state"]), step_at_kill)
+    else:
+        # every step up to the fault (the run's last status came at most 40 steps before it)
+        assert max(steps["/system_state"]) >= step_at_kill, (max(steps["/system_state"]), step_at_kill)

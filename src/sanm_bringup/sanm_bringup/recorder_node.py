@@ -155,8 +155,8 @@ class RecorderNode(Node):
         # so a recorder killed mid-run leaves this for `bag reindex` (removed at a clean close)
         self._sidecar = self.out / CUSTOM_DATA_SIDECAR
         self._sidecar.write_text(yaml.safe_dump(dict(self.writer.writer.custom_data), sort_keys=True))
-        # chunks on disk at least every second: a killed recorder loses at most that
-        self.create_timer(float(rec.get("flush_period", 1.0)), self._flush)
+        # chunks on disk every flush_period: a killed recorder loses at most that
+        self.create_timer(float(rec.get("flush_period", 0.25)), self._flush)
         self.conns: dict[str, object] = {}
         self.subs: dict[str, object] = {}
         self.total = 0                        # messages written

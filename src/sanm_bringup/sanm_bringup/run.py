@@ -143,6 +143,13 @@ class GraphRun:
         import os
         os.killpg(self.procs[name].popen.pid, sig)
 
+    def close(self) -> None:
+        """Reap every process and the monitor (idempotent; :meth:`wait` does it)."""
+        if self.mon is not None:
+            self.mon.close()
+            self.mon_last, self.mon = self.mon.last, None
+        self.graph.close()
+
     def _last_line(self, name: str) -> str:
         """The process's own last word: its one-line error, else its last log line."""
         lines = [ln.strip() for ln in self.procs[name].output().splitlines() if ln.strip()]
@@ -189,8 +196,7 @@ class GraphRun:
             while rec is not None and rec.poll() is None and time.monotonic() < t_rec:
                 time.sleep(0.1)
         finally:
-            self.mon.close()
-            self.graph.close()
+            self.close()
         message += self._bag_note()
         sim = last.sim_time if last is not None else 0.0
         return RunResult(self.scenario, self.controller, self.bag, ok, message, wall, sim)

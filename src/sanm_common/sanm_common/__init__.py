@@ -10,3 +10,7 @@ import os as _os
 for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     _os.environ.setdefault(_v, "1")
 
+# DDS discovery stays on this host unless the user opens it (README, "Exposure"):
+# a run's graph is not announced to the network by default
+_os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+
