@@ -1,7 +1,10 @@
 """Slow end-to-end: the same scenario in every process layout (one process
-per node, vehicles / ground station / recorder, everything in one process)
-records the same data. How nodes are grouped into processes is a deployment
-choice; results must not depend on it."""
+per node, vehicles / ground station / recorder, everything in one process),
+and twice in the same layout, records the same data: a lockstep run is
+deterministic, and how nodes are grouped into processes is a deployment
+choice that results must not depend on. Only /run_status carries wall-clock
+figures (real-time factor, step timing in its final message); every data
+topic must match byte for byte (docs/reliability.md)."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -37,11 +40,12 @@ def bags(tmp_path_factory):
     from sanm_bringup.run import run_scenario
     tmp = tmp_path_factory.mktemp("layouts")
     out = {}
-    for layout in LAYOUTS:
-        res = run_scenario("group_b", "sanm", tmp / layout / "bag", tmp / layout / "logs", layout=layout,
+    for name in (*LAYOUTS, "processes#2"):       # the first layout again: a second, independent run
+        layout = name.split("#")[0]
+        res = run_scenario("group_b", "sanm", tmp / name / "bag", tmp / name / "logs", layout=layout,
                            extra={"sim.duration": DURATION}, timeout=600.0)
-        assert res.ok, (layout, res.message)
-        out[layout] = canonical(res.bag)
+        assert res.ok, (name, res.message)
+        out[name] = canonical(res.bag)
     return out
 
 

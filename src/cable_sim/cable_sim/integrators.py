@@ -154,6 +154,26 @@ def integrate_kernel(y, h, nsteps, tabA, tabB, f, M, Dx0, DR0, Dxi, DRi, phx, ph
     return tmin
 
 
+@njit(cache=True)
+def invariant_errors(y, n):
+    """(max over i of | |q_i| - 1 |, max over R0, R_i of max |R^T R - I|) of the flat
+    state y: how far the re-projection lets the state drift off S^2 and SO(3)."""
+    eq = 0.0
+    for i in range(n):
+        a = 18 + 3 * i
+        eq = max(eq, abs(np.sqrt(y[a] ** 2 + y[a + 1] ** 2 + y[a + 2] ** 2) - 1.0))
+    eR = 0.0
+    for k in range(n + 1):
+        base = 6 if k == 0 else 18 + 6 * n + 9 * (k - 1)
+        for r in range(3):
+            for c in range(3):
+                s = 0.0
+                for j in range(3):
+                    s += y[base + 3 * j + r] * y[base + 3 * j + c]
+                eR = max(eR, abs(s - (1.0 if r == c else 0.0)))
+    return eq, eR
+
+
 def zero_tables(rows: int, n: int) -> tuple[np.ndarray, ...]:
     """Disturbance tables of zeros: (Dx0, DR0, Dxi, DRi, phi_x, phi_R)."""
     z3 = np.zeros((rows, 3))

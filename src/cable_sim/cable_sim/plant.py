@@ -22,7 +22,7 @@ from sanm_common.errors import ConfigError, InputRejected
 from .disturbances import Disturbances, DisturbanceModel, DisturbanceSchedule
 from .dynamics import eval_kernel, quad_kinematics_kernel
 from .initial import state_on_reference
-from .integrators import integrate_kernel, stage_times, zero_tables, TABLEAUS
+from .integrators import integrate_kernel, invariant_errors, stage_times, zero_tables, TABLEAUS
 from .params import PlantParams
 from .state import PlantState
 
@@ -89,6 +89,8 @@ class Plant:
         self._tmin_step = np.inf
         self._tmin_run = np.inf
         self._slack_ever = False
+        #: the largest | |q_i| - 1 | and max |R^T R - I| (R0, R_i) after any step since reset
+        self.max_q_error, self.max_R_error = invariant_errors(self._y, self.params.n)
         self._schedule = None if self.disturbances.is_zero else DisturbanceSchedule(
             self.disturbances, self.t, self.params.physics_dt, self._nsub, self._tab[2])
         self._on_grid = True         # t is t_k of the schedule's grid
@@ -165,6 +167,8 @@ class Plant:
         if not np.isfinite(y).all():
             raise PlantDiverged(f"plant state became non-finite in the step from t = {t} s")
         self._y = y
+        eq, eR = invariant_errors(y, self.params.n)
+        self.max_q_error, self.max_R_error = max(self.max_q_error, eq), max(self.max_R_error, eR)
         self._f, self._M = f, M
         self.t = t + nsub * self.params.physics_dt
         if on_grid:

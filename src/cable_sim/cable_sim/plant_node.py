@@ -290,7 +290,9 @@ class PlantNode(Node):
         if self.k >= self.n_steps:
             self._publish_step()
             self._finish(failed=False, message=f"completed {self.k} steps ({self.plant.t:.3f} s)"
-                         + self._age_summary() + self._step_summary())
+                         + self._age_summary() + self._step_summary()
+                         + f"; invariants: max ||q_i|-1| {self.plant.max_q_error:.1e}, "
+                           f"max |R^T R - I| {self.plant.max_R_error:.1e}")
             return
         self._publish_step()
 
