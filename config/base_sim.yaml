@@ -29,6 +29,11 @@
       qos_depth: 1000            # [-] KEEP_LAST depth of data topics (recorder never falls off)
       liveliness_lease: 0.8      # [s] a node whose process died is noticed within ~1.5 leases (0 = off)
       exit_on_done: true         # every node ends with the run (the plant's final status or silence)
+      # [N], [N m] per vehicle: commands (and cable setpoints |u_i|) beyond these are rejected like
+      # NaN ones. Input checks, not an actuator model: well above anything groups A-F command
+      # (36 N, 186 N m at Group B's start; bags/demo)
+      max_thrust: 200.0
+      max_moment: 500.0
       linger: 0.5                # [s wall] keep publishing the final status before exiting
       realtime:
         latency: [0.0]           # [s] injected command latency per vehicle (one value = all)

@@ -88,9 +88,8 @@ def test_realtime_mode_multi_process_graph_answers_and_reports_command_age(tmp_p
     uses the latest cable errors instead of joining on step k-1. The chain must keep
     answering from the first steps on (before this mode was handled it answered step 0
     only), and the plant reports how old the commands it held were. Not asserted:
-    tracking. On this 2-core VM the graph needs ~4.7 ms per step against the 2.5 ms
-    period, held commands are a median 2 and up to ~20 steps old, and that delay can
-    destabilise the stiff vertical loop (docs/performance.md §5)."""
+    tracking, which depends on the machine (bench/bench_realtime.py measures it;
+    docs/performance.md §5)."""
     from rosbags.highlevel import AnyReader
     from sanm_bringup.run import run_scenario
     from sanm_common.typestore import typestore

@@ -189,3 +189,34 @@ def test_realtime_starts_armed_once_every_vehicle_answered_step_0(ros_graph):
     assert not plant.failed and plant.k == 30, plant.message
     # the first tick integrated step 0 with step 0's commands: age 0, no open-loop ticks
     assert plant.cmd_age[0] == 0 and len(plant.cmd_age) == 30, plant.cmd_age[:5]
+
+
+def test_absurd_finite_commands_are_rejected_naming_vehicle_and_field(ros_graph, caplog):
+    """1e6 N of thrust on one vehicle for four steps (and an absurd moment on another):
+    rejected like NaN, each with a line naming the vehicle and the field, the last
+    valid command held, the state finite."""
+    from cable_sim.plant_node import PlantNode
+
+    class Absurd(FakeVehicles):
+        def on_state(self, m):
+            for i in range(self.n):
+                c = self.Cmd(step=m.step, vehicle_id=i + 1, thrust=5.0)
+                if 3 <= m.step <= 6 and i == 1:
+                    c.thrust = 1e6
+                if m.step == 5 and i == 2:
+                    c.moment.y = -1e4
+                self.pubs[i].publish(c)
+
+    ros_graph.add(Absurd, 3)
+    p = plant_params(3)
+    p["sim"]["duration"] = 10 / 400.0
+    plant = ros_graph.add(PlantNode, parameter_overrides=overrides(p))
+    lines = []
+    orig = plant.get_logger().warning
+    plant.get_logger().warning = lambda msg, *a, **k: (lines.append(msg), orig(msg, *a, **k))
+    assert ros_graph.spin_until(lambda: plant.done, 20.0)
+    assert not plant.failed and plant.k == 10, plant.message
+    assert plant.rejected == 5
+    assert sum("quad2" in ln and "thrust 1e+06 N beyond sim.max_thrust" in ln for ln in lines) == 4, lines
+    assert sum("quad3" in ln and "moment" in ln and "sim.max_moment" in ln for ln in lines) == 1, lines
+    assert np.all(plant.held_f == 5.0) and np.all(np.isfinite(plant.plant.state_vector))

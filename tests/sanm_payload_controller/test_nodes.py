@@ -612,3 +612,64 @@ def test_cable_controller_accepts_the_payload_controllers_initial_hold(ros_graph
     assert [c.status for c in out.cables] == [CableSetpoint.STATUS_OK] * len(out.cables), \
         f"cable controller rejected the held command ({cn.rejects} reject)"
     assert_finite(out)
+
+
+# --------------------------------------------------------------------------- finite but out of bounds
+def _scaled_quaternion(q, s: float) -> None:
+    q.x, q.y, q.z, q.w = s * q.x, s * q.y, s * q.z, s * q.w
+
+
+@pytest.mark.parametrize("which", ["payload", "cable"])
+def test_controllers_hold_on_a_non_unit_state_quaternion(ros_graph, params, trace, which):
+    """A state whose payload quaternion has norm 1.2 is corrupt, not an attitude: HOLD
+    with the field named (normalising it would have hidden it)."""
+    rig = payload_rig(ros_graph, params) if which == "payload" else cable_rig(ros_graph, params)
+    lines = []
+    orig = rig.node.get_logger().warning
+    rig.node.get_logger().warning = lambda msg, *a, **k: (lines.append(msg), orig(msg, *a, **k))
+    state = copy.deepcopy(trace[0].state)
+    _scaled_quaternion(state.payload_pose.orientation, 1.2)
+    inputs = payload_inputs(trace, 0, state) if which == "payload" else cable_inputs(trace, 0, state)
+    out = rig.send(inputs)
+    statuses = [c.status for c in out.cables] if which == "cable" else [out.status]
+    assert set(statuses) == {1}, statuses                       # STATUS_HOLD
+    assert rig.node.rejects == 1
+    assert any("payload_pose.orientation has norm 1.2" in ln for ln in lines), lines
+
+
+def test_attitude_controller_holds_on_non_unit_odometry_and_absurd_setpoint(ros_graph, params, trace):
+    """Odometry with a quaternion of norm 0.5, and a cable setpoint |u| of 1e5 N
+    beyond sim.max_thrust: both HOLD, each with the field named."""
+    from sanm_msgs.msg import QuadrotorCommand as QC
+    rig = attitude_rig(ros_graph, params)
+    lines = []
+    orig = rig.node.get_logger().warning
+    rig.node.get_logger().warning = lambda msg, *a, **k: (lines.append(msg), orig(msg, *a, **k))
+    i = VEHICLE - 1
+    outs = []
+    for k in range(3):
+        od, sp = odom_msg(trace[k], i), setpoint_msg(trace[k], i)
+        if k == 1:
+            od.pose.pose.orientation = copy.deepcopy(od.pose.pose.orientation)   # (shared with the trace)
+            _scaled_quaternion(od.pose.pose.orientation, 0.5)
+        if k == 2:
+            sp.u.z = 1e5
+        outs.append(rig.send([("setpoint", sp), ("odom", od)]))
+    assert [o.status for o in outs] == [QC.STATUS_OK, QC.STATUS_HOLD, QC.STATUS_HOLD]
+    assert_same_numbers(outs[1], outs[0]) and assert_same_numbers(outs[2], outs[0])
+    assert any("odom pose.pose.orientation has norm 0.5" in ln for ln in lines), lines
+    assert any("|u| = 1e+05 N beyond sim.max_thrust" in ln for ln in lines), lines
+
+
+def test_cable_controller_holds_on_a_wrench_no_team_can_pull(ros_graph, params, trace):
+    """A wrench command of 1e5 N, beyond n * sim.max_thrust: HOLD, the field named."""
+    rig = cable_rig(ros_graph, params)
+    lines = []
+    orig = rig.node.get_logger().warning
+    rig.node.get_logger().warning = lambda msg, *a, **k: (lines.append(msg), orig(msg, *a, **k))
+    wrench = wrench_command_msg(trace[0])
+    wrench.wrench.force.z = 1e5
+    out = rig.send([("wrench", wrench), ("state", trace[0].state)])
+    assert {c.status for c in out.cables} == {1}                  # STATUS_HOLD
+    assert rig.node.rejects == 1
+    assert any("|F_d| = 1e+05 N beyond n * sim.max_thrust" in ln for ln in lines), lines

@@ -276,7 +276,10 @@ def _build(spec: Any, where: str, channel: str, vehicle: int) -> list[Signal]:
         if (isinstance(n_sines, bool) or not isinstance(n_sines, (int, np.integer))
                 or n_sines < 1):
             raise ConfigError(f"{where}.n_sines must be an integer >= 1, got {n_sines!r}")
-        return [_Noise(std, bw, _integer(spec, "seed", where) + vehicle, int(n_sines))]
+        seed = _integer(spec, "seed", where)
+        if seed < 0:
+            raise ConfigError(f"{where}.seed must be an integer >= 0, got {seed}")
+        return [_Noise(std, bw, seed + vehicle, int(n_sines))]
     if kind == "paper_group_b":
         _check_keys(spec, set(), where)
         return [_group_b]

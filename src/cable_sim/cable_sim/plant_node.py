@@ -247,6 +247,11 @@ class PlantNode(Node):
             why = f"vehicle_id {m['vehicle_id']} on {topics.quad_command(i + 1)}"
         elif not (np.isfinite(m["thrust"]) and np.isfinite(m["moment"]).all()):
             why = "non-finite thrust/moment"
+        elif abs(float(m["thrust"])) > self.cfg.max_thrust:
+            why = f"thrust {float(m['thrust']):.4g} N beyond sim.max_thrust {self.cfg.max_thrust:g} N"
+        elif float(np.abs(m["moment"]).max()) > self.cfg.max_moment:
+            why = (f"moment {np.round(m['moment'], 4).tolist()} N m beyond sim.max_moment "
+                   f"{self.cfg.max_moment:g} N m")
         else:
             return True
         self.rejected += 1

@@ -9,6 +9,8 @@ config/base.yaml; every value lives in config/):
   marker_decimation [steps, 0 = off], clock_decimation [steps, 0 = off],
   wrench_decimation [steps, 0 = off] (read by the payload controller: /payload/wrench),
   liveliness_lease [s] (sanm_common.liveliness; 0 = off), exit_on_done (read by the other nodes),
+  max_thrust [N], max_moment [N m]: commands beyond these (per vehicle, |f_i|, max |M_i|) are
+  rejected like NaN ones (the attitude controllers reject setpoints |u_i| > max_thrust),
   status_decimation [steps], qos_depth [-], linger [s wall],
   realtime.latency (n) [s], realtime.loss (n) [-], realtime.seed,
   realtime.arm_timeout [s wall] (real time starts when every vehicle answered
@@ -33,12 +35,20 @@ from .params import PlantParams
 
 def _positive(d: Mapping, key: str, where: str) -> float:
     v = require(d, key, where)
+    if isinstance(v, bool):
+        raise ConfigError(f"{where}.{key} must be a number, got {v!r}")
     try:
         v = float(v)
     except (TypeError, ValueError):
         raise ConfigError(f"{where}.{key} must be a number, got {v!r}") from None
     if not np.isfinite(v) or v <= 0:
         raise ConfigError(f"{where}.{key} must be > 0, got {v}")
+    return v
+
+
+def _seed(v, name: str) -> int:
+    if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+        raise ConfigError(f"{name} must be an integer >= 0, got {v!r}")
     return v
 
 
@@ -81,6 +91,8 @@ class PlantRunConfig:
     status_decimation: int
     liveliness_lease: float
     exit_on_done: bool
+    max_thrust: float
+    max_moment: float
     qos_depth: int
     linger: float
     rt_latency: np.ndarray
@@ -126,9 +138,11 @@ class PlantRunConfig:
             status_decimation=status_dec,
             liveliness_lease=_nonneg(sim, "liveliness_lease", "sim"),
             exit_on_done=_bool(sim, "exit_on_done", "sim"),
+            max_thrust=_positive(sim, "max_thrust", "sim"),
+            max_moment=_positive(sim, "max_moment", "sim"),
             qos_depth=max(1, _nonneg_int(sim, "qos_depth", "sim")),
             linger=float(sim.get("linger", 0.5)),
-            rt_latency=lat, rt_loss=loss, rt_seed=int(rt.get("seed", 0)),
+            rt_latency=lat, rt_loss=loss, rt_seed=_seed(rt.get("seed", 0), "sim.realtime.seed"),
             rt_arm_timeout=_positive(rt, "arm_timeout", "sim.realtime") if "arm_timeout" in rt else 2.0,
         )
         sim.check_all_read("sim")

@@ -48,9 +48,17 @@ def cmd_play(a) -> int:
     from rclpy.node import Node
     from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-    if a.rate <= 0:
-        raise BagError(f"--rate must be > 0, got {a.rate}")
+    import math
+    if not (math.isfinite(a.rate) and a.rate > 0):
+        raise BagError(f"--rate must be a finite number > 0, got {a.rate}")
+    if not (math.isfinite(a.wait) and a.wait >= 0):
+        raise BagError(f"--wait must be a finite number >= 0 [s], got {a.wait}")
     reader = open_reader(a.bag)
+    have = {c.topic for c in reader.connections}
+    unknown = [t for t in a.topics if t not in have]
+    if unknown:
+        reader.close()
+        raise BagError(f"{a.bag} has no topic {', '.join(unknown)} (it has: {', '.join(sorted(have))})")
     rclpy.init()
     node = Node("sanm_bag_play")
     qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
@@ -95,9 +103,15 @@ def cmd_report(a) -> int:
             bags.append(p)
     if not bags:
         raise BagError(f"no bags found in {' '.join(a.bags)}")
-    rows = build_report(bags, Path(a.out))
-    print(f"report of {len(rows)} run(s) written to {a.out}/summary.md")
-    return 0
+    skipped: list = []
+    rows = build_report(bags, Path(a.out), skipped=skipped)
+    if not rows:            # nothing to report: the reasons are the one line
+        raise BagError("; ".join(why for _, why in skipped) or f"no runs in {' '.join(a.bags)}")
+    for bag, why in skipped:
+        print(f"bag report: left out {why}", file=sys.stderr)
+    print(f"report of {len(rows)} run(s) written to {a.out}/summary.md"
+          + (f" ({len(skipped)} bag(s) left out)" if skipped else ""))
+    return 1 if skipped else 0
 
 
 def cmd_reindex(a) -> int:

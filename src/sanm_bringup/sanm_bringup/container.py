@@ -32,6 +32,7 @@ completed). The layouts that ``run``/``demo --layout`` start are in
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 from typing import Callable
 
 from sanm_common.errors import ConfigError
@@ -122,7 +123,12 @@ def main(argv=None) -> int:
     if any(p in ("-h", "--help") for p in parts):
         print(__doc__)
         return 0
-    init(args=argv)
+    try:
+        init(args=argv)
+    except Exception as exc:      # rcl's RCLError: a --params-file missing or not YAML
+        from sanm_common.ros_spin import init_error
+        print(f"{Path(argv[0]).stem if argv else 'container'}: {init_error(exc)}", file=sys.stderr)
+        return 2
     try:
         needs_n = any(p.startswith("attitude_controller") or "attitude_controller" in GROUPS.get(p, ())
                       for p in parts)

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import struct
 import sys
+from pathlib import Path
 import time
 
 import numpy as np
@@ -300,7 +301,12 @@ def main(argv=None) -> int:
 
     argv = list(sys.argv if argv is None else argv)
     parts = remove_ros_args(argv)[1:]
-    init(args=argv)
+    try:
+        init(args=argv)
+    except Exception as exc:      # rcl's RCLError: a --params-file missing or not YAML
+        from sanm_common.ros_spin import init_error
+        print(f"{Path(argv[0]).stem if argv else 'container'}: {init_error(exc)}", file=sys.stderr)
+        return 2
     probe = Node("sanm_floor_probe", automatically_declare_parameters_from_overrides=True,
                  allow_undeclared_parameters=True, start_parameter_services=False)
     params = node_params(probe)

@@ -31,15 +31,25 @@ def _fmt(v) -> str:
     return str(v)
 
 
-def build_report(bags: list[Path], outdir: Path) -> list[dict]:
+def build_report(bags: list[Path], outdir: Path, skipped: list | None = None) -> list[dict]:
+    """The report of ``bags`` in ``outdir``. With a ``skipped`` list, a bag that cannot
+    be read is left out and (bag, reason) appended to it (the report of the others is
+    written); without one, the first such bag raises BagError."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from .bagio import BagError
     outdir.mkdir(parents=True, exist_ok=True)
     runs, rows = {}, []
     for bag in bags:
-        run = load_run(bag)
+        try:
+            run = load_run(bag)
+        except BagError as exc:
+            if skipped is None:
+                raise
+            skipped.append((bag, str(exc)))
+            continue
         meta = run["meta"]
         key = (meta.get("sanm.scenario", Path(bag).name), meta.get("sanm.controller", "?"))
         runs[key] = run

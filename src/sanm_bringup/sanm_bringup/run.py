@@ -150,6 +150,12 @@ class GraphRun:
             self.mon_last, self.mon = self.mon.last, None
         self.graph.close()
 
+    def _plant_final_line(self) -> str:
+        """The plant's own last log line (its final message), without the log prefix."""
+        import re
+        lines = re.findall(r"\[(?:INFO|ERROR)\] \[[0-9.]+\] \[cable_sim\]: (.*)", self.procs[self.plant_name].output())
+        return lines[-1].strip() if lines else ""
+
     def _last_line(self, name: str) -> str:
         """The process's own last word: its one-line error, else its last log line."""
         lines = [ln.strip() for ln in self.procs[name].output().splitlines() if ln.strip()]
@@ -188,6 +194,8 @@ class GraphRun:
                 message = f"{self.plant_name} ended by {_signal_name(code)}{at}"
             elif final and code in (0, 1):
                 message = last.message
+            elif code in (0, 1) and self._plant_final_line():
+                message = self._plant_final_line()      # the monitor missed the final status
             else:
                 message = f"{self.plant_name} exited with code {code}: {self._last_line(self.plant_name)}"
             # the recorder closes the bag itself at the run's end; give it time

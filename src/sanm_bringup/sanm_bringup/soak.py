@@ -1,6 +1,6 @@
 """Soak: one long lockstep run, watched for what only time shows.
 
-    python -m sanm_bringup.soak [--duration 600] [--scenario group_b] [--layout processes] [--out FILE]
+    python -m sanm_bringup.soak [--duration 600] [--scenario group_a] [--layout processes] [--out FILE]
 
 Runs the scenario (SANM) through the node graph with the recorder, samples
 every process's resident memory every ``--sample`` s of wall time, and then
@@ -14,6 +14,11 @@ checks, one line each (exit code 1 if any fails):
   view at its rate;
 * every process's memory flat: RSS at the end within 5 % of its value after
   the first minute of simulated time.
+
+The default scenario is Group A: its closed loop stays on the reference for
+600 s with both controllers, whereas Group B's chirp-like disturbance makes
+both diverge after 80-112 s (docs/results/long_run.txt), which would end a
+soak for a reason that is not the graph's.
 
 ``scripts/soak.sh`` runs the 10-minute version and commits its output under
 docs/results/; tests/integration/test_soak.py the 60 s one.
@@ -162,7 +167,7 @@ def _bag_checks(bag: Path, steps: int) -> list[tuple[bool, str]]:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="sanm-soak", description=__doc__.split("\n\n")[0])
     ap.add_argument("--duration", type=float, default=600.0, help="[s] simulated")
-    ap.add_argument("--scenario", default="group_b")
+    ap.add_argument("--scenario", default="group_a")
     ap.add_argument("--layout", default="processes")
     ap.add_argument("--out", type=Path, default=None, help="also write the lines to this file")
     a = ap.parse_args(argv)

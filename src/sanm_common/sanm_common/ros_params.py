@@ -13,6 +13,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from .config import flatten, nest
+from .errors import ConfigError
 
 
 def overrides(nested: Mapping) -> list[Parameter]:
@@ -28,8 +29,64 @@ def overrides(nested: Mapping) -> list[Parameter]:
     return out
 
 
+def command_line_overrides(argv=None) -> dict[str, str]:
+    """The ``-p name:=value`` / ``--param name:=value`` items of the ROS arguments of
+    ``argv`` (default sys.argv), as given (values unparsed)."""
+    import sys
+    argv = list(sys.argv if argv is None else argv)
+    out, in_ros = {}, False
+    for i, a in enumerate(argv):
+        if a == "--ros-args":
+            in_ros = True
+        elif a == "--":
+            in_ros = False
+        elif in_ros and a in ("-p", "--param") and i + 1 < len(argv):
+            name, sep, value = argv[i + 1].partition(":=")
+            if sep and name and ":" not in name:      # (node-qualified overrides are not ours to check)
+                out[name] = value
+    return out
+
+
+def _yaml_value(text: str):
+    import yaml
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError:
+        return text
+
+
+def _same(given, got) -> bool:
+    """Did the parameter take the command line's value (``given``, YAML-parsed)?"""
+    if isinstance(given, str) and not isinstance(got, str):
+        try:                          # PyYAML reads '1e-3' as text, rcl as a number
+            given = float(given)
+        except ValueError:
+            return False
+    if isinstance(given, bool) or isinstance(got, bool):
+        return type(given) is type(got) and given == got
+    if isinstance(given, (int, float)) and isinstance(got, (int, float)):
+        return given == got
+    if isinstance(given, (list, tuple)) and isinstance(got, (list, tuple)):
+        return len(given) == len(got) and all(_same(x, y) for x, y in zip(given, got))
+    return given == got
+
+
+def check_command_line(flat: Mapping, argv=None) -> None:
+    """A ``-p`` override that the parameter did not take is a ConfigError naming it.
+
+    rcl drops a string given with -p for a parameter a params file gave a number
+    (``-p controller.kOmega0:=abc``) without a word, and the node would run with the
+    file's value."""
+    for name, text in command_line_overrides(argv).items():
+        if name in flat and not _same(_yaml_value(text), flat[name]):
+            got = flat[name]
+            raise ConfigError(f"-p {name}:={text}: not taken, the parameter is still {got!r} "
+                              f"({type(got).__name__}); give a value of that type")
+
+
 def node_params(node) -> dict:
-    """Every parameter of ``node`` as a nested dict (arrays as lists)."""
+    """Every parameter of ``node`` as a nested dict (arrays as lists); a ``-p``
+    override the parameter did not take is a ConfigError (:func:`check_command_line`)."""
     flat = {}
     for name, p in node.get_parameters_by_prefix("").items():
         if name == "use_sim_time":
@@ -40,6 +97,7 @@ def node_params(node) -> dict:
         elif isinstance(v, (list, tuple)):
             v = list(v)
         flat[name] = v
+    check_command_line(flat)
     return nest(flat)
 
 

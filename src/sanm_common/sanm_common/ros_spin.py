@@ -185,6 +185,16 @@ def _guard_teardown(prog: str, code: int) -> None:
     t.start()
 
 
+def init_error(exc: BaseException) -> str:
+    """One line for rclpy.init's failure (rcl's messages run over several lines and
+    name C sources)."""
+    text = " ".join(str(exc).split())
+    for cut in (", at /", " at /"):
+        if cut in text:
+            text = text.split(cut)[0]
+    return f"cannot start ROS with these arguments: {text[:300]}"
+
+
 def settle_heap() -> None:
     """Collect once, then freeze what is alive (module docstring)."""
     gc.collect()
@@ -199,7 +209,11 @@ def run_nodes(factories: Iterable[Callable[[], object]], prog: str) -> int:
     from .errors import ConfigError
 
     if not rclpy.ok():       # (a caller may have initialised already, e.g. to read parameters)
-        init()
+        try:
+            init()
+        except Exception as exc:   # rcl's RCLError: a --params-file missing or not YAML, bad --ros-args
+            print(f"{prog}: {init_error(exc)}", file=sys.stderr)
+            return 2
     nodes: list = []
     code = 0
     try:

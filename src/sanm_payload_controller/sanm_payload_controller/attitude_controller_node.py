@@ -18,7 +18,7 @@ from nav_msgs.msg import Odometry
 
 from sanm_common import prototypes as proto
 from sanm_common import topics
-from sanm_common.errors import ConfigError
+from sanm_common.errors import ConfigError, InputRejected
 from sanm_common.so3 import quat_to_rot_to, rots_to_quats
 from sanm_common.wire import STAMP, Outgoing, subscribe
 from sanm_msgs.msg import CableSetpoint, QuadrotorCommand
@@ -56,6 +56,10 @@ class AttitudeControllerNode(LockstepControllerNode):
 
     def compute(self, step, t, dt, inputs):
         m, sp = inputs["state"], inputs["setpoint"]
+        self.unit_quaternion(m["quat"], "odom pose.pose.orientation")
+        u = float(np.sqrt(np.dot(sp["u"], sp["u"])))
+        if u > self.max_thrust:
+            raise InputRejected(f"cable setpoint |u| = {u:.4g} N beyond sim.max_thrust {self.max_thrust:g} N")
         quat_to_rot_to(m["quat"], self._R)
         self.ctrl.step(t, dt, self._R, m["W"], sp["u"])
         b = self.ctrl.packed

@@ -15,6 +15,7 @@ import numpy as np
 
 from sanm_common import prototypes as proto
 from sanm_common import topics
+from sanm_common.errors import InputRejected
 from sanm_common.so3 import quat_to_rot_to
 from sanm_common.wire import STAMP, Outgoing, subscribe
 from sanm_msgs.msg import CableSetpoint, CableSetpoints, PayloadWrenchCommand, SystemState
@@ -62,6 +63,12 @@ class CableControllerNode(LockstepControllerNode):
 
     def compute(self, step, t, dt, inputs):
         m, w = inputs["state"], inputs["wrench"]
+        self.unit_quaternion(m["quat0"], "state payload_pose.orientation")
+        # n cables cannot pull harder than n vehicles can lift: such a wrench is corrupt
+        f = float(np.sqrt(np.dot(w["F_d"], w["F_d"])))
+        if f > self.n * self.max_thrust:
+            raise InputRejected(f"wrench command |F_d| = {f:.4g} N beyond n * sim.max_thrust "
+                                f"= {self.n * self.max_thrust:g} N")
         quat_to_rot_to(m["quat0"], self._R0)
         s = {"v0": m["v0"], "R0": self._R0, "W0": m["W0"], "q": m["q"], "w": m["w"]}
         # U_x, U_R and the SANM estimates feed the a_i acceleration estimate

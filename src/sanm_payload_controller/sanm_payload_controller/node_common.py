@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from typing import Callable
 
+import numpy as np
 from rclpy.node import Node
 
 from sanm_common.config import require, section
@@ -21,6 +22,8 @@ from sanm_common.ros_params import data_qos, node_params
 from sanm_common.ros_spin import run
 from sanm_common.run_end import RunEnd
 from sanm_common.wire import stamp_of
+
+QUAT_TOL = 1e-6    # [-] | |q| - 1 | accepted in a quaternion input (a double round trip is ~1e-16)
 
 
 class LockstepControllerNode(Node):
@@ -40,6 +43,7 @@ class LockstepControllerNode(Node):
         # wait, so inputs are taken latest-first (depth 1) instead of queueing a backlog
         # that would make every command older than the last
         self.realtime = str(sim.get("mode", "lockstep")) == "realtime"
+        self.max_thrust = float(sim.get("max_thrust", float("inf")))
         self.in_qos = data_qos(1) if self.realtime else self.qos
         self.join = StepJoin(inputs, self._complete, self._publish_all)
         # the run's end (the plant's final status, or its silence) ends this node too
@@ -55,6 +59,14 @@ class LockstepControllerNode(Node):
     def close(self) -> int:
         """Exit code: 0 when the run completed, 1 when it failed (or did not end)."""
         return self.run_end.exit_code() if self.run_end.ended else 0
+
+    @staticmethod
+    def unit_quaternion(q, field: str) -> None:
+        """A quaternion input must be unit to QUAT_TOL: one that is not is a corrupt
+        input, not an attitude (normalising it would hide that)."""
+        nrm = float(np.sqrt(np.dot(q, q)))
+        if not abs(nrm - 1.0) <= QUAT_TOL:
+            raise InputRejected(f"{field} has norm {nrm:.6g}, not 1 (tolerance {QUAT_TOL:g})")
 
     def step_of(self, msg) -> int:
         """Control step of an input's stamp (for inputs without a step field)."""

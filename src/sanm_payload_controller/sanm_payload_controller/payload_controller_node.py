@@ -100,6 +100,7 @@ class PayloadControllerNode(LockstepControllerNode):
 
     def compute(self, step, t, dt, inputs):
         m = inputs["state"]
+        self.unit_quaternion(m["quat0"], "state payload_pose.orientation")
         quat_to_rot_to(m["quat0"], self._R0)
         s = {"x0": m["x0"], "v0": m["v0"], "R0": self._R0, "W0": m["W0"], "q": m["q"]}
         cab = self.latest_cables if self.realtime else inputs["cables"]

@@ -1,0 +1,50 @@
+#!/usr/bin/env python3
+"""How long each controller keeps the payload on its reference (ROS-free loop).
+
+    python scripts/check_long_run.py [--duration 600] [--groups group_a group_b]
+
+Runs sanm_bringup.numpy_loop (which the node graph reproduces) for each group
+and controller until --duration or the state diverges / the position error
+passes 50 m; one line each: completed or the time it ended, and the largest
+|e_x| before. The paper's runs are 30 s long; docs/closed_loop.md quotes this.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+import numpy as np
+
+
+def main(argv=None) -> int:
+    from sanm_bringup.numpy_loop import NumpyLoop
+    from sanm_bringup.scenarios import scenario_params
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--duration", type=float, default=600.0)
+    ap.add_argument("--groups", nargs="+", default=["group_a", "group_b"])
+    a = ap.parse_args(argv)
+    for g in a.groups:
+        for sanm in (False, True):
+            loop = NumpyLoop(scenario_params(g, {"sanm": {"enabled": sanm}}))
+            worst, ended = 0.0, None
+            for _ in range(int(round(a.duration / loop.dt))):
+                try:
+                    loop.step()
+                except Exception as exc:            # PlantDiverged: the state went non-finite
+                    ended = f"diverged at t = {loop.k * loop.dt:.2f} s ({type(exc).__name__})"
+                    break
+                e = float(np.linalg.norm(loop.trace.e_x[-1]))
+                worst = max(worst, e)
+                if e > 50.0:
+                    ended = f"|e_x| > 50 m at t = {loop.k * loop.dt:.2f} s"
+                    break
+                if len(loop.trace.t) > 1000:       # keep memory flat over long runs
+                    for v in loop.trace.__dict__.values():
+                        del v[:-10]
+            print(f"{g:8s} {'sanm' if sanm else 'baseline':9s} {ended or f'completed {a.duration:.0f} s':40s} "
+                  f"max |e_x| {worst:.4f} m", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
