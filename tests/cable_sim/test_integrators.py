@@ -224,3 +224,59 @@ def test_reset_reprojects_and_state_round_trips():
     assert max(manifold_errors(plant.state)) < 1e-14
     y = plant.state_vector
     np.testing.assert_array_equal(PlantState.unpack(y, 3).pack(), y)
+
+
+# --------------------------------------------------------------------------- readable reference
+def reference_period(p, s0, f, M, h, nsteps, dist):
+    """The plant step written from the model and the method, independent of the
+    kernels: the constrained Newton-Euler accelerations of test_dynamics, the
+    Bogacki-Shampine tableau in vector form on PlantState fields, then the
+    projection onto SO(3) x S^2 by SVD (sanm_common.so3.project_so3)."""
+    from cable_sim.disturbances import Disturbances
+    from sanm_common.so3 import hat
+    from tests.cable_sim.test_dynamics import newton_euler
+
+    def rate(s):
+        a = newton_euler(p, s, f, M, dist)
+        return PlantState(s.v0, a["x0_ddot"], s.R0 @ hat(s.W0), a["W0_dot"], np.cross(s.w, s.q),
+                          a["w_dot"], np.array([R @ hat(W) for R, W in zip(s.R, s.W)]), a["W_dot"])
+
+    def plus(s, *terms):
+        y = s.pack().copy()
+        for c, k in terms:
+            y += c * k.pack()
+        return PlantState.unpack(y, p.n)
+
+    A, b = (np.array([[0, 0, 0], [1 / 2, 0, 0], [0, 3 / 4, 0]]), np.array([2 / 9, 1 / 3, 4 / 9]))
+    assert isinstance(dist, Disturbances)
+    s = s0
+    for _ in range(nsteps):
+        k = []
+        for j in range(3):
+            k.append(rate(plus(s, *[(h * A[j, i], k[i]) for i in range(j)])))
+        s = plus(s, *[(h * b[j], k[j]) for j in range(3)])
+        q = s.q / np.linalg.norm(s.q, axis=1)[:, None]
+        w = s.w - np.einsum("ij,ij->i", s.w, q)[:, None] * q
+        s = PlantState(s.x0, s.v0, project_so3(s.R0), s.W0, q, w,
+                       np.array([project_so3(R) for R in s.R]), s.W)
+    return s
+
+
+def test_plant_step_equals_the_readable_reference():
+    """One control period (5 physics steps of 0.5 ms) of the paper's geometry, cables
+    swinging and vehicles tumbling, with constant disturbances."""
+    from cable_sim.disturbances import Disturbances
+    rng = np.random.default_rng(4)
+    p = paper_params(dt=5e-4)
+    for seed in range(5):
+        s0 = tumbling_state(3, 1.0, seed=seed)
+        f, M = rng.uniform(5.0, 25.0, 3), rng.normal(scale=0.05, size=(3, 3))
+        d = Disturbances(rng.normal(size=3), rng.normal(size=3) * 0.2, rng.normal(size=(3, 3)),
+                         rng.normal(size=(3, 3)) * 0.01, rng.normal(size=3) * 0.1, rng.normal(size=3) * 0.1)
+        # one row per stage evaluation (5 steps x 3 stages), all equal: constant disturbances
+        tables = tuple(np.tile(v, (15,) + (1,) * v.ndim) for v in
+                       (d.payload_force, d.payload_moment, d.quad_force, d.quad_moment, d.phi_x, d.phi_r))
+        y = s0.pack().copy()
+        integrate(y, 5e-4, 5, f, M, tables, p)
+        want = reference_period(p, s0, f, M, 5e-4, 5, d).pack()
+        np.testing.assert_allclose(y, want, rtol=0, atol=1e-12 * max(1.0, np.abs(want).max()))

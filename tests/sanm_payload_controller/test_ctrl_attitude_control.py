@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from sanm_common.errors import ConfigError, InputRejected
-from sanm_common.so3 import attitude_error, expm_so3, hat, project_so3
+from sanm_common.so3 import attitude_error, expm_so3, hat, project_so3, vee
 from sanm_payload_controller import AttitudeController
 
 from spc_testkit import base_params, random_rotation
@@ -144,3 +144,54 @@ def test_rejects_and_config_errors():
             assert np.array_equal(v, ac.__dict__[k]), k
     with pytest.raises(ConfigError, match="vehicle_id"):
         AttitudeController(d, 3)
+
+
+# --------------------------------------------------------------------------- readable reference
+def expected_run(c, vid, inputs, dt=DT):
+    """Vector-form numpy of Sec. 3.7 over a sequence of periods, written from the
+    equations and independent of the kernels: R_ic from the projection of b_1d,
+    Omega_ic, Omega_ic' from the SO(3) log (scipy's Rotation) of consecutive R_ic
+    through the 2nd-order low-pass discretised by scipy (cont2discrete, ZOH)."""
+    from scipy.signal import cont2discrete
+    from scipy.spatial.transform import Rotation
+
+    wn = 2 * np.pi * c.attitude_ff_hz
+    A = np.array([[0.0, 1.0], [-wn * wn, -2 * c.attitude_ff_zeta * wn]])
+    Ad, Bd, *_ = cont2discrete((A, np.array([[0.0], [wn * wn]]), np.eye(2), np.zeros((2, 1))), dt, "zoh")
+    J = np.diag(c.J_ref[vid])
+    x = np.zeros((2, 3))                     # filter state (Omega_ic, Omega_ic') per axis
+    Rc_prev, out = None, []
+    for R, W, u in inputs:
+        b3 = u / np.linalg.norm(u)
+        b1 = -hat(b3) @ hat(b3) @ c.b1d      # b_1d projected on the plane normal to b_3
+        b1 = b1 / np.linalg.norm(b1)
+        Rc = np.column_stack([b1, np.cross(b3, b1), b3])
+        raw = np.zeros(3) if Rc_prev is None else Rotation.from_matrix(Rc_prev.T @ Rc).as_rotvec() / dt
+        x = Ad @ x + Bd @ raw[None, :]
+        Wc, Wcd = x[0], x[1]
+        e_R = 0.5 * vee(Rc.T @ R - R.T @ Rc)
+        e_W = W - R.T @ Rc @ Wc
+        M = (-c.kR * e_R - c.kOmega * e_W + np.cross(W, J @ W)
+             - J @ (hat(W) @ R.T @ Rc @ Wc - R.T @ Rc @ Wcd))
+        out.append(dict(f=u @ R[:, 2], M=M, R_c=Rc, W_c=Wc, W_c_dot=Wcd, e_R=e_R, e_W=e_W))
+        Rc_prev = Rc
+    return out
+
+
+def test_kernels_equal_the_readable_reference():
+    """30 periods of a smoothly turning command (the feedforward filter active)."""
+    rng = np.random.default_rng(9)
+    d = base_params()
+    d["controller"]["kR"], d["controller"]["kOmega"] = 2.0, 0.7
+    ac = AttitudeController(d, 1)
+    c = ac.params
+    assert c.attitude_feedforward == "filtered"
+    axis = rng.normal(size=3)
+    inputs = [(random_rotation(rng), rng.normal(size=3),
+               expm_so3(0.02 * k * axis) @ np.array([1.0, 0.5, 12.0])) for k in range(30)]
+    want = expected_run(c, 1, inputs)
+    for k, ((R, W, u), w) in enumerate(zip(inputs, want)):
+        got = ac.update(k * DT, DT, R, W, u)
+        for key, v in w.items():
+            np.testing.assert_allclose(got[key], v, rtol=1e-12, atol=1e-12 * max(1.0, np.abs(v).max()),
+                                       err_msg=f"{key} at period {k}")

@@ -185,3 +185,66 @@ def test_feedforward_off_gives_zero_and_filtered_tracks_rotation():
     for qd, wd in zip(c["q_d"], c["w_d"]):
         true = Om * (np.array([0, 0, 1.0]) - qd[2] * qd)
         np.testing.assert_allclose(wd, true, atol=0.05 * np.linalg.norm(true))
+
+
+# --------------------------------------------------------------------------- readable reference
+def expected(c, s, F_d, M_d, d_xi, payload=None):
+    """Vector-form numpy of Secs. 3.5-3.6 for one period without history (the first
+    step, or cable_feedforward 'none': w_id = w_id' = 0), written from the paper's
+    equations (Eq. (14) with the corrected sign, docs/equations.md §2) and
+    independent of the kernels: the tension planner as lstsq's minimum-norm
+    solution, cross products and [.]x matrices instead of unrolled loops."""
+    n, e3 = c.n, np.array([0.0, 0.0, 1.0])
+    R0, W0, q, w = s["R0"], s["W0"], s["q"], s["w"]
+    # Sec. 3.5: sum mu_id = F_d, sum [rho_i]x R0^T mu_id = M_d, minimum norm
+    A = np.vstack([np.hstack([np.eye(3)] * n), np.hstack([hat(r) @ R0.T for r in c.rho])])
+    mu_d = np.linalg.lstsq(A, np.concatenate([F_d, M_d]), rcond=None)[0].reshape(n, 3)
+    q_d = -mu_d / np.linalg.norm(mu_d, axis=1)[:, None]
+    w_d = w_d_dot = np.zeros((n, 3))
+    if c.accel_estimate == "command":   # x0'' = U_x / m_bar - g e3, Omega0' = U_R / J_bar
+        a0, Wd0 = payload["U_x"] / payload["m0_hat"] - c.g * e3, payload["U_R"] / payload["J0_hat"]
+    else:                               # the reference model m0', J0'
+        J0 = np.diag(c.J0_ref)
+        a0 = F_d / c.m0_ref - c.g * e3
+        Wd0 = np.linalg.solve(J0, M_d - np.cross(W0, J0 @ W0))
+    out = {k: np.zeros((n, 3)) for k in ("mu", "u_par", "u_perp", "e_q", "e_w", "a")}
+    for i in range(n):
+        qi, Qx = q[i], hat(q[i])
+        wi = w[i] - (w[i] @ qi) * qi                      # the part that moves q_i
+        a = a0 + c.g * e3 + R0 @ hat(W0) @ hat(W0) @ c.rho[i] - R0 @ hat(c.rho[i]) @ Wd0   # Eq. a_i
+        mu = np.outer(qi, qi) @ mu_d[i]
+        u_par = mu + c.m_ref[i] * c.l[i] * (wi @ wi) * qi + c.m_ref[i] * np.outer(qi, qi) @ a
+        e_q = np.cross(q_d[i], qi)
+        e_w = wi + Qx @ Qx @ w_d[i]
+        q_dot = np.cross(wi, qi)
+        u_perp = (c.m_ref[i] * c.l[i] * Qx @ (-c.kq * e_q - c.kw * e_w - (qi @ w_d[i]) * q_dot
+                                               - Qx @ Qx @ w_d_dot[i])
+                  - c.m_ref[i] * Qx @ Qx @ a - (-Qx @ Qx @ d_xi[i]))
+        for k, v in (("mu", mu), ("u_par", u_par), ("u_perp", u_perp), ("e_q", e_q), ("e_w", e_w),
+                     ("a", a)):
+            out[k][i] = v
+    out.update(mu_d=mu_d, q_d=q_d, u=out["u_par"] + out["u_perp"])
+    return out
+
+
+@pytest.mark.parametrize("accel", ["command", "model"])
+def test_kernels_equal_the_readable_reference(accel):
+    rng = np.random.default_rng(7)
+    p = base_params()
+    p["controller"]["accel_estimate"] = accel
+    p["controller"]["cable_feedforward"] = "none"
+    for _ in range(20):
+        cc = CableController(p)
+        c = cc.params
+        s = _random_case(rng)[0]
+        s["w"] = s["w"] + rng.normal(size=(c.n, 1)) * s["q"]     # a part along q_i: does not move it
+        F_d = np.array([0.0, 0.0, c.m0_ref * c.g]) + rng.normal(scale=5.0, size=3)
+        M_d = rng.normal(scale=2.0, size=3)
+        d_xi = rng.normal(scale=0.5, size=(c.n, 3))
+        payload = {"U_x": F_d + rng.normal(size=3), "U_R": M_d + rng.normal(size=3),
+                   "m0_hat": 1.0 + rng.uniform(size=3), "J0_hat": 0.1 + rng.uniform(size=3)}
+        got = cc.update(0.0, DT, s, F_d, M_d, d_xi, payload=payload)
+        want = expected(c, s, F_d, M_d, d_xi, payload)
+        for k, v in want.items():
+            np.testing.assert_allclose(got[k], v, rtol=1e-12, atol=1e-12 * max(1.0, np.abs(v).max()),
+                                       err_msg=k)

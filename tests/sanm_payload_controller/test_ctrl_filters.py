@@ -53,6 +53,18 @@ def test_so3_log_inverts_exp_including_near_pi():
             np.testing.assert_allclose(so3_log(expm_so3(w)), w, atol=1e-6 if th > 3 else 1e-12)
 
 
+def test_so3_log_is_accurate_relative_to_small_angles():
+    """The per-period rotations of the feedforward are small (1e-7..1e-2 rad): the
+    rate must come out to the last digits, not to acos's half of them (an angle of
+    1e-6 rad from acos((tr R - 1)/2) is 1e-4 wrong relative)."""
+    rng = np.random.default_rng(3)
+    for th in [2e-7, 1e-6, 3e-6, 1e-5, 1e-4, 1e-3, 1e-2]:
+        for _ in range(5):
+            a = rng.normal(size=3)
+            w = th * a / np.linalg.norm(a)
+            np.testing.assert_allclose(so3_log(expm_so3(w)), w, rtol=1e-9, atol=0)
+
+
 def test_so3_and_s2_rates_exact_for_constant_rate():
     rng = np.random.default_rng(1)
     for _ in range(20):

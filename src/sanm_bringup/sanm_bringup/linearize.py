@@ -78,7 +78,7 @@ import numpy as np
 import scipy.linalg
 
 from cable_sim.state import PlantState, offsets
-from sanm_common.so3 import expm_so3
+from sanm_common.so3 import expm_so3, so3_log
 from sanm_bringup.numpy_loop import NumpyLoop
 
 #: finite-difference step [units of each coordinate, see module doc]
@@ -105,16 +105,6 @@ def jacobian(fun: Callable[[np.ndarray], np.ndarray], x: np.ndarray, h: float | 
 
 
 # ============================================================================ SO(3) / S^2 charts
-def so3_log(R: np.ndarray) -> np.ndarray:
-    """log(R)^vee [rad] (angles < pi - 1e-6; the charts here only see small ones)."""
-    c = min(1.0, max(-1.0, 0.5 * (np.trace(R) - 1.0)))
-    th = math.acos(c)
-    v = 0.5 * np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    if th < 1e-7:
-        return v
-    return v * (th / math.sin(th))
-
-
 def tangent_basis(q: np.ndarray) -> np.ndarray:
     """(3,2) orthonormal basis of the plane normal to the unit vector q: columns a, b with
     a the unit projection of e1 (e2 if q ~ e1), b = q x a."""

@@ -6,6 +6,8 @@ inertial ENU frame. Quaternions are (x, y, z, w) as in geometry_msgs.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .jit import njit
@@ -116,3 +118,36 @@ def rotate_t_to(Rs, vs, out):
     for k in range(Rs.shape[0]):
         for i in range(3):
             out[k, i] = Rs[k, 0, i] * vs[k, 0] + Rs[k, 1, i] * vs[k, 1] + Rs[k, 2, i] * vs[k, 2]
+
+
+@njit
+def so3_log(R):
+    """log(R)^vee: the rotation vector [rad] of R in SO(3), for every angle in [0, pi].
+
+    The angle is atan2(sin, cos) with sin = ||(R - R^T)^vee / 2|| and cos =
+    (tr R - 1) / 2, not acos(cos): acos loses half the digits at small angles
+    (at 1e-6 rad the angle came out 1e-4 wrong relative, and the axis part,
+    which is exact, was then scaled by that error). Near pi the axis comes
+    from the symmetric part, R + I = 2 a a^T."""
+    v = np.empty(3)
+    v[0] = 0.5 * (R[2, 1] - R[1, 2])
+    v[1] = 0.5 * (R[0, 2] - R[2, 0])
+    v[2] = 0.5 * (R[1, 0] - R[0, 1])
+    s = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])        # sin(th)
+    th = math.atan2(s, 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0))
+    if th < 1e-6:
+        return v * (1.0 + th * th / 6.0)
+    if th < math.pi - 1e-4:
+        return v * (th / s)
+    a = np.empty(3)
+    k = 0
+    if R[1, 1] > R[k, k]:
+        k = 1
+    if R[2, 2] > R[k, k]:
+        k = 2
+    for r in range(3):
+        a[r] = 0.5 * (R[r, k] + R[k, r]) + (1.0 if r == k else 0.0)
+    a /= math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
+    if a[0] * v[0] + a[1] * v[1] + a[2] * v[2] < 0.0:
+        a = -a
+    return a * th

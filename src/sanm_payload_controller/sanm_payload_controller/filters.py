@@ -34,6 +34,8 @@ import math
 
 import numpy as np
 
+from sanm_common.so3 import so3_log  # noqa: F401  (re-exported: the rate helpers' log)
+
 from ._jit import njit
 from ._vec import cross, dot, norm
 
@@ -104,37 +106,6 @@ def lowpass_step(Ad, Bd, y, yd, u):
         b = ydf[k]
         yf[k] = Ad[0, 0] * a + Ad[0, 1] * b + Bd[0] * uf[k]
         ydf[k] = Ad[1, 0] * a + Ad[1, 1] * b + Bd[1] * uf[k]
-
-
-@njit
-def so3_log(R):
-    """log(R)^vee: rotation vector [rad] of R in SO(3) (robust near 0 and pi)."""
-    tr = R[0, 0] + R[1, 1] + R[2, 2]
-    c = 0.5 * (tr - 1.0)
-    c = min(1.0, max(-1.0, c))
-    th = math.acos(c)
-    v = np.empty(3)
-    v[0] = 0.5 * (R[2, 1] - R[1, 2])
-    v[1] = 0.5 * (R[0, 2] - R[2, 0])
-    v[2] = 0.5 * (R[1, 0] - R[0, 1])
-    s = norm(v)                       # = sin(th)
-    if th < 1e-6:
-        return v * (1.0 + th * th / 6.0)
-    if th < math.pi - 1e-4:
-        return v * (th / s)
-    # near pi: axis from the symmetric part, R + I = 2 a a^T (+ O(pi - th))
-    a = np.empty(3)
-    k = 0
-    if R[1, 1] > R[k, k]:
-        k = 1
-    if R[2, 2] > R[k, k]:
-        k = 2
-    for r in range(3):
-        a[r] = 0.5 * (R[r, k] + R[k, r]) + (1.0 if r == k else 0.0)
-    a /= norm(a)
-    if dot(a, v) < 0.0:
-        a = -a
-    return a * th
 
 
 @njit
