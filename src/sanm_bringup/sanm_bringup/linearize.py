@@ -140,16 +140,18 @@ class StudyLoop(NumpyLoop):
 
 # ============================================================================ snapshots
 _PC_ATTRS = ("_m_bar", "_J_bar", "_Wx", "_WR", "_dx0", "_dR0", "_dxi")
-_CC_ATTRS = ("_qd_prev", "_wf", "_wfd", "_v0_prev", "_W0_prev", "_af", "_afd", "_Wdf", "_Wdfd")
+#: the cable controller's memory (CableController.state()) that is linearised; its
+#: has_prev flag is carried, not perturbed
+_CC_ATTRS = ("qd_prev", "wf", "wfd", "v0_prev", "W0_prev", "af", "afd", "Wdf", "Wdfd")
 _AC_ATTRS = ("_Rc_prev", "_Wc_f", "_Wc_fd")
 #: human-readable group of each controller attribute (eigenvector participation)
 GROUP_OF = {
     "_m_bar": "SANM m0_bar", "_J_bar": "SANM J0_bar", "_Wx": "SANM W_x", "_WR": "SANM W_R",
     "_dx0": "integral D_x0", "_dR0": "integral D_R0", "_dxi": "integral D_xi",
     "e_q_prev": "cable-error memory", "e_w_prev": "cable-error memory",
-    "_qd_prev": "q_d previous", "_wf": "cable ff filter", "_wfd": "cable ff filter",
-    "_v0_prev": "v0/W0 previous", "_W0_prev": "v0/W0 previous",
-    "_af": "accel filter", "_afd": "accel filter", "_Wdf": "accel filter", "_Wdfd": "accel filter",
+    "qd_prev": "q_d previous", "wf": "cable ff filter", "wfd": "cable ff filter",
+    "v0_prev": "v0/W0 previous", "W0_prev": "v0/W0 previous",
+    "af": "accel filter", "afd": "accel filter", "Wdf": "accel filter", "Wdfd": "accel filter",
     "_Rc_prev": "R_ic previous", "_Wc_f": "attitude ff filter", "_Wc_fd": "attitude ff filter",
 }
 
@@ -179,23 +181,21 @@ class Snapshot:
     def take(cls, L: StudyLoop) -> "Snapshot":
         return cls(L.plant.state_vector, L.k,
                    {a: getattr(L.pc, a).copy() for a in _PC_ATTRS},
-                   {a: getattr(L.cc, a).copy() for a in _CC_ATTRS},
+                   L.cc.state(),
                    [{a: getattr(c, a).copy() for a in _AC_ATTRS} for c in L.ac],
                    None if L.cable_errors is None else tuple(np.array(e) for e in L.cable_errors),
-                   (L.cc._flags.copy(), [c._flags.copy() for c in L.ac]))
+                   (None, [c._flags.copy() for c in L.ac]))
 
     def put(self, L: StudyLoop) -> None:
         L.plant.reset(PlantState.unpack(self.y, L.n), self.k * L.dt)
         L.k = self.k
         for a, v in self.pc.items():
             getattr(L.pc, a)[...] = v
-        for a, v in self.cc.items():
-            getattr(L.cc, a)[...] = v
+        L.cc.set_state(self.cc)
         for c, d in zip(L.ac, self.ac):
             for a, v in d.items():
                 getattr(c, a)[...] = v
         L.cable_errors = None if self.cable_errors is None else tuple(e.copy() for e in self.cable_errors)
-        L.cc._flags[...] = self.flags[0]
         for c, fl in zip(L.ac, self.flags[1]):
             c._flags[...] = fl
 
@@ -238,7 +238,7 @@ class Chart:
         for a, sz in (("e_q_prev", 3 * n), ("e_w_prev", 3 * n)):
             add(a, GROUP_OF[a], [str(j) for j in range(sz)])
         for a in _CC_ATTRS:
-            add(a.lstrip("_"), GROUP_OF[a], [str(j) for j in range(base.cc[a].size)])
+            add(a, GROUP_OF[a], [str(j) for j in range(base.cc[a].size)])
         for i in range(n):
             add(f"ac{i+1}.Rc_prev", GROUP_OF["_Rc_prev"], xyz)
             add(f"ac{i+1}.Wc_f", GROUP_OF["_Wc_f"], xyz)
@@ -305,7 +305,7 @@ class Chart:
             e = b.cable_errors[j]
             ce.append(e + z[p:p + e.size].reshape(e.shape))
             p += e.size
-        cc = {}
+        cc = {"has_prev": b.cc["has_prev"]}
         for a in _CC_ATTRS:
             sz = b.cc[a].size
             cc[a] = b.cc[a] + z[p:p + sz].reshape(b.cc[a].shape)
@@ -375,7 +375,8 @@ def linearize(L: StudyLoop, h: float = FD_STEP, s_slow: float = S_SLOW,
     its eigenvalues and the dominant modes. ``L`` is left at its current state."""
     base = Snapshot.take(L)
     notes = []
-    for obj, known in ((L.pc, _PC_ATTRS), (L.cc, _CC_ATTRS)) + tuple((a, _AC_ATTRS) for a in L.ac):
+    # (the cable controller's memory is its state(), complete by construction)
+    for obj, known in ((L.pc, _PC_ATTRS),) + tuple((a, _AC_ATTRS) for a in L.ac):
         extra = _ndarray_attrs(obj, known)
         if extra:
             notes.append(f"{type(obj).__name__} has float-array attributes not linearised: {extra}")

@@ -27,6 +27,18 @@ _COMMON = Path(__file__).resolve().parent
 _purged: set[Path] = set()
 
 
+def _compiled() -> bool:
+    try:
+        import numba
+    except ImportError:  # pragma: no cover - numba is pinned
+        return False
+    return not numba.config.DISABLE_JIT
+
+
+#: True when kernels are compiled (numba present and NUMBA_DISABLE_JIT unset)
+COMPILED = _compiled()
+
+
 def _sources_digest(pkg: Path) -> str:
     h = hashlib.sha1()
     for d in dict.fromkeys([pkg, _COMMON]):

@@ -50,13 +50,14 @@ Quantities no sensor gives (documented choices, docs/equations.md §6F):
 from __future__ import annotations
 
 import math
-from typing import Any, Mapping
+from typing import Any, Mapping, NamedTuple
 
 import numpy as np
 
 from sanm_common.errors import InputRejected
 
 from . import _inputs as _in
+from . import _records as _rec
 from ._jit import njit
 from ._vec import check_finite, check_rotation, check_unit_rows
 from .filters import LowPassCoefficients, lowpass_step, s2_rate
@@ -150,125 +151,203 @@ def normal_component_to(q, w_perp, e_q, e_w, w_d, w_d_dot, a, d_xi, m, l, kq, kw
         u_perp[i, 2] = ml * (qx * n1 - qy * n0) + m[i] * (a[i, 2] - pa * qz) - (d_xi[i, 2] - pd * qz)
 
 
-# ============================================================================ fused step
+# ============================================================================ kernel contract
 ACC_COMMAND, ACC_MODEL, ACC_FILTERED = 0, 1, 2
 
 
+class CableInputs(NamedTuple):
+    """One period's inputs of :func:`_cable_step` (frames and units as in
+    :class:`CableController`); the order names the inputs in reject messages."""
+    v0: np.ndarray        # (3,) [m/s, I]
+    R0: np.ndarray        # (3,3) payload attitude
+    W0: np.ndarray        # (3,) Omega0 [rad/s, body]
+    q: np.ndarray         # (n,3) cable directions, unit [I]
+    w: np.ndarray         # (n,3) cable rates [rad/s, I]
+    F_d: np.ndarray       # (3,) [N, I]
+    M_d: np.ndarray       # (3,) [N m, body]
+    d_xi: np.ndarray      # (n,3) Delta_bar_xi [N, I]
+    U_x: np.ndarray       # (3,) [N]     (accel_estimate 'command')
+    U_R: np.ndarray       # (3,) [N m]   (accel_estimate 'command')
+    m_hat: np.ndarray     # (3,) m0_bar [kg]
+    J_hat: np.ndarray     # (3,) J0_bar [kg m^2]
+
+
+INPUT_NAMES = ("state.v0", "state.R0", "state.W0", "state.q", "state.w", "F_d", "M_d", "delta_xi",
+               "payload.U_x", "payload.U_R", "payload.m0_hat", "payload.J0_hat")
+
+
+def _code(name: str, reason: int) -> int:
+    """Kernel status of input ``name`` (a CableInputs field) for ``reason`` (_inputs.REASONS)."""
+    return 10 * (CableInputs._fields.index(name) + 1) + reason
+
+
+NOT_FINITE, NOT_UNIT, NOT_ROTATION, OUT_OF_RANGE = 1, 2, 3, 4
+BAD_M_HAT, BAD_J_HAT = _code("m_hat", OUT_OF_RANGE), _code("J_hat", OUT_OF_RANGE)
+
+
+def constants_dtype(n: int) -> np.dtype:
+    """What stays fixed over a run: geometry, gains, modes."""
+    return np.dtype([("pinv", "f8", (3 * n, 6)),    # A^+ of the tension planner
+                     ("rho", "f8", (n, 3)),         # [m, body]
+                     ("m", "f8", (n,)),             # m_i [kg]
+                     ("l", "f8", (n,)),             # l_i [m]
+                     ("kq", "f8"), ("kw", "f8"),    # [1/s^2], [1/s]
+                     ("g", "f8"),                   # [m/s^2]
+                     ("ff_on", "i8"),               # cable_feedforward == 'filtered'
+                     ("acc_mode", "i8"),            # ACC_COMMAND | ACC_MODEL | ACC_FILTERED
+                     ("m0_ref", "f8"),              # m0' [kg]
+                     ("J0_ref", "f8", (3,)),        # J0' [kg m^2]
+                     ("mu_min", "f8"),              # [N]
+                     # the low-passes at the current dt (filters.lowpass_matrices; set by step())
+                     ("Ad_ff", "f8", (2, 2)), ("Bd_ff", "f8", (2,)),     # cable feedforward
+                     ("Ad_acc", "f8", (2, 2)), ("Bd_acc", "f8", (2,))])  # acceleration estimate
+
+
+def memory_dtype(n: int) -> np.dtype:
+    """What one period leaves for the next (CableController.state())."""
+    return np.dtype([("has_prev", "i8"),
+                     ("qd_prev", "f8", (n, 3)),      # q_id of the last period
+                     ("wf", "f8", (n, 3)), ("wfd", "f8", (n, 3)),   # cable ff filter (y, y')
+                     ("v0_prev", "f8", (3,)), ("W0_prev", "f8", (3,)),
+                     ("af", "f8", (3,)), ("afd", "f8", (3,)),        # accel filter of v0
+                     ("Wdf", "f8", (3,)), ("Wdfd", "f8", (3,))])     # accel filter of Omega0
+
+
+#: the (n, 3) outputs, in this order first (nodes gather rows of them)
+PACKED = ("mu_d", "mu", "q_d", "w_d", "w_d_dot", "u_par", "u_perp", "u", "e_q", "e_w", "a")
+
+
+def outputs_dtype(n: int) -> np.dtype:
+    """The outputs of a period, float64 only (see CableController for units)."""
+    return np.dtype([(k, "f8", (n, 3)) for k in PACKED]
+                    + [("x0_ddot_hat", "f8", (3,)), ("W0_dot_hat", "f8", (3,)),
+                       ("mu_d_norm", "f8", (n,)), ("q_d_hold", "f8", (n,))])
+
+
+# ============================================================================ fused step
 @njit
-def _cable_step(dt, v0, R0, W0, q, w, F_d, M_d, d_xi, U_x, U_R, m_hat, J_hat,
-                pinv, rho, m, l, kq, kw, g, ff_on, acc_mode, m0_ref, J0_ref, mu_min,
-                Ad_ff, Bd_ff, Ad_acc, Bd_acc,
-                qd_prev, wf, wfd, v0_prev, W0_prev, af, afd, Wdf, Wdfd, flags,
-                mu_d, mu, q_d, w_d, w_d_dot, u_par, u_perp, u, e_q, e_w, a, mu_norm,
-                a0_hat, W0_dot_hat, hold):
-    """Tension planner + all cables, one period. Returns 0 or a status code (nothing mutated)."""
-    st = check_finite(v0, 1)
+def _check_inputs(i, acc_mode):
+    st = check_finite(i.v0, 1)
     if st == 0:
-        st = check_rotation(R0, 2)
+        st = check_rotation(i.R0, 2)
     if st == 0:
-        st = check_finite(W0, 3)
+        st = check_finite(i.W0, 3)
     if st == 0:
-        st = check_unit_rows(q, 4)
+        st = check_unit_rows(i.q, 4)
     if st == 0:
-        st = check_finite(w, 5)
+        st = check_finite(i.w, 5)
     if st == 0:
-        st = check_finite(F_d, 6)
+        st = check_finite(i.F_d, 6)
     if st == 0:
-        st = check_finite(M_d, 7)
+        st = check_finite(i.M_d, 7)
     if st == 0:
-        st = check_finite(d_xi, 8)
+        st = check_finite(i.d_xi, 8)
     if st == 0 and acc_mode == ACC_COMMAND:
-        st = check_finite(U_x, 9) or check_finite(U_R, 10)
+        st = check_finite(i.U_x, 9) or check_finite(i.U_R, 10)
         if st == 0:
             for r in range(3):
-                if not (m_hat[r] > 0.0 and J_hat[r] > 0.0):
-                    st = 114 if not m_hat[r] > 0.0 else 124
-                    break
+                if not i.m_hat[r] > 0.0:
+                    return BAD_M_HAT
+                if not i.J_hat[r] > 0.0:
+                    return BAD_J_HAT
+    return st
+
+
+@njit
+def _cable_step(dt, i, constants, memory, outputs):
+    """Tension planner + all cables, one period [dt s]: ``i`` a CableInputs, the rest
+    records of constants_dtype / memory_dtype / outputs_dtype. Returns 0, or a status
+    code (_inputs.reject) with nothing written."""
+    c, m, o = constants[0], memory[0], outputs[0]
+    st = _check_inputs(i, c.acc_mode)
     if st != 0:
         return st
-    n = q.shape[0]
-    has_prev = flags[0] != 0
+    n = i.q.shape[0]
+    q, mu_d, q_d, w_d, w_d_dot, a = i.q, o.mu_d, o.q_d, o.w_d, o.w_d_dot, o.a
     # ---- Sec. 3.5 tension planner
-    plan_tensions_to(pinv, R0, F_d, M_d, mu_d)
+    plan_tensions_to(c.pinv, i.R0, i.F_d, i.M_d, mu_d)
     # ---- q_id = -mu_id/||mu_id|| (held when ||mu_id|| < mu_min)
-    for i in range(n):
-        nm = math.sqrt(mu_d[i, 0] ** 2 + mu_d[i, 1] ** 2 + mu_d[i, 2] ** 2)
-        mu_norm[i] = nm
-        if nm >= mu_min:
-            hold[i] = 0
+    for k in range(n):
+        nm = math.sqrt(mu_d[k, 0] ** 2 + mu_d[k, 1] ** 2 + mu_d[k, 2] ** 2)
+        o.mu_d_norm[k] = nm
+        if nm >= c.mu_min:
+            o.q_d_hold[k] = 0.0
             for r in range(3):
-                q_d[i, r] = -mu_d[i, r] / nm
+                q_d[k, r] = -mu_d[k, r] / nm
         else:
-            hold[i] = 1
+            o.q_d_hold[k] = 1.0
             for r in range(3):
-                q_d[i, r] = qd_prev[i, r] if has_prev else q[i, r]
+                q_d[k, r] = m.qd_prev[k, r] if m.has_prev else q[k, r]
     # ---- feedforward w_id, w_id' (filtered S^2 difference of q_id)
-    if ff_on:
+    if c.ff_on:
         raw = np.zeros((n, 3))
-        if has_prev:
-            for i in range(n):
-                raw[i] = s2_rate(qd_prev[i], q_d[i], dt)
-        lowpass_step(Ad_ff, Bd_ff, wf, wfd, raw)
-        for i in range(n):
-            p = wf[i, 0] * q_d[i, 0] + wf[i, 1] * q_d[i, 1] + wf[i, 2] * q_d[i, 2]
+        if m.has_prev:
+            for k in range(n):
+                raw[k] = s2_rate(m.qd_prev[k], q_d[k], dt)
+        lowpass_step(c.Ad_ff, c.Bd_ff, m.wf, m.wfd, raw)
+        for k in range(n):
+            p = m.wf[k, 0] * q_d[k, 0] + m.wf[k, 1] * q_d[k, 1] + m.wf[k, 2] * q_d[k, 2]
             for r in range(3):
-                w_d[i, r] = wf[i, r] - p * q_d[i, r]
-                w_d_dot[i, r] = wfd[i, r]
+                w_d[k, r] = m.wf[k, r] - p * q_d[k, r]
+                w_d_dot[k, r] = m.wfd[k, r]
     else:
-        for i in range(n):
+        for k in range(n):
             for r in range(3):
-                w_d[i, r] = 0.0
-                w_d_dot[i, r] = 0.0
+                w_d[k, r] = 0.0
+                w_d_dot[k, r] = 0.0
     # ---- payload accelerations for a_i
-    if acc_mode == ACC_COMMAND:
+    a0_hat, W0_dot_hat, W0 = o.x0_ddot_hat, o.W0_dot_hat, i.W0
+    if c.acc_mode == ACC_COMMAND:
         # commanded accelerations: U_x/m_bar - g e3 = x0d'' - kp e_x - kd e_v - phi_x,
         # U_R/J_bar = commanded Omega0' (exact for the reference model)
         for r in range(3):
-            a0_hat[r] = U_x[r] / m_hat[r]
-            W0_dot_hat[r] = U_R[r] / J_hat[r]
-        a0_hat[2] -= g
-    elif acc_mode == ACC_FILTERED:
+            a0_hat[r] = i.U_x[r] / i.m_hat[r]
+            W0_dot_hat[r] = i.U_R[r] / i.J_hat[r]
+        a0_hat[2] -= c.g
+    elif c.acc_mode == ACC_FILTERED:
         ra = np.zeros(3)
         rW = np.zeros(3)
-        if has_prev:
+        if m.has_prev:
             for r in range(3):
-                ra[r] = (v0[r] - v0_prev[r]) / dt
-                rW[r] = (W0[r] - W0_prev[r]) / dt
-        lowpass_step(Ad_acc, Bd_acc, af, afd, ra)
-        lowpass_step(Ad_acc, Bd_acc, Wdf, Wdfd, rW)
+                ra[r] = (i.v0[r] - m.v0_prev[r]) / dt
+                rW[r] = (W0[r] - m.W0_prev[r]) / dt
+        lowpass_step(c.Ad_acc, c.Bd_acc, m.af, m.afd, ra)
+        lowpass_step(c.Ad_acc, c.Bd_acc, m.Wdf, m.Wdfd, rW)
         for r in range(3):
-            a0_hat[r] = af[r]
-            W0_dot_hat[r] = Wdf[r]
+            a0_hat[r] = m.af[r]
+            W0_dot_hat[r] = m.Wdf[r]
     else:
         for r in range(3):
-            a0_hat[r] = F_d[r] / m0_ref
-        a0_hat[2] -= g
+            a0_hat[r] = i.F_d[r] / c.m0_ref
+        a0_hat[2] -= c.g
         # Omega0' = J0'^-1 (M_d - Omega0 x J0' Omega0)
-        h0, h1, h2 = J0_ref[0] * W0[0], J0_ref[1] * W0[1], J0_ref[2] * W0[2]
-        W0_dot_hat[0] = (M_d[0] - (W0[1] * h2 - W0[2] * h1)) / J0_ref[0]
-        W0_dot_hat[1] = (M_d[1] - (W0[2] * h0 - W0[0] * h2)) / J0_ref[1]
-        W0_dot_hat[2] = (M_d[2] - (W0[0] * h1 - W0[1] * h0)) / J0_ref[2]
-    attachment_acceleration_to(R0, W0, a0_hat, W0_dot_hat, rho, g, a)
+        J0 = c.J0_ref
+        h0, h1, h2 = J0[0] * W0[0], J0[1] * W0[1], J0[2] * W0[2]
+        W0_dot_hat[0] = (i.M_d[0] - (W0[1] * h2 - W0[2] * h1)) / J0[0]
+        W0_dot_hat[1] = (i.M_d[1] - (W0[2] * h0 - W0[0] * h2)) / J0[1]
+        W0_dot_hat[2] = (i.M_d[2] - (W0[0] * h1 - W0[1] * h0)) / J0[2]
+    attachment_acceleration_to(i.R0, W0, a0_hat, W0_dot_hat, c.rho, c.g, a)
     # ---- cable rates perpendicular to q (the parallel part does not move q)
     w_perp = np.empty((n, 3))
-    for i in range(n):
-        p = w[i, 0] * q[i, 0] + w[i, 1] * q[i, 1] + w[i, 2] * q[i, 2]
+    for k in range(n):
+        p = i.w[k, 0] * q[k, 0] + i.w[k, 1] * q[k, 1] + i.w[k, 2] * q[k, 2]
         for r in range(3):
-            w_perp[i, r] = w[i, r] - p * q[i, r]
-    parallel_component_to(mu_d, q, w_perp, a, m, l, mu, u_par)
-    cable_errors_to(q, q_d, w_perp, w_d, e_q, e_w)
-    normal_component_to(q, w_perp, e_q, e_w, w_d, w_d_dot, a, d_xi, m, l, kq, kw, u_perp)
-    for i in range(n):
+            w_perp[k, r] = i.w[k, r] - p * q[k, r]
+    parallel_component_to(mu_d, q, w_perp, a, c.m, c.l, o.mu, o.u_par)
+    cable_errors_to(q, q_d, w_perp, w_d, o.e_q, o.e_w)
+    normal_component_to(q, w_perp, o.e_q, o.e_w, w_d, w_d_dot, a, i.d_xi, c.m, c.l, c.kq, c.kw,
+                        o.u_perp)
+    for k in range(n):
         for r in range(3):
-            u[i, r] = u_par[i, r] + u_perp[i, r]
+            o.u[k, r] = o.u_par[k, r] + o.u_perp[k, r]
     # ---- memory for the next period
-    for i in range(n):
+    for k in range(n):
         for r in range(3):
-            qd_prev[i, r] = q_d[i, r]
+            m.qd_prev[k, r] = q_d[k, r]
     for r in range(3):
-        v0_prev[r] = v0[r]
-        W0_prev[r] = W0[r]
-    flags[0] = 1
+        m.v0_prev[r] = i.v0[r]
+        m.W0_prev[r] = W0[r]
+    m.has_prev = 1
     return 0
 
 
@@ -301,58 +380,52 @@ class CableController:
     Raises InputRejected (state untouched) for missing keys, wrong shapes,
     NaN/inf, non-unit q_i, non-rotation R0, missing ``payload`` in 'command'
     mode or m0_hat / J0_hat <= 0.
+
+    The memory between periods is :meth:`state` / :meth:`set_state` (a dict of
+    the fields of :func:`memory_dtype`).
     """
 
-    _NAMES = ("state.v0", "state.R0", "state.W0", "state.q", "state.w", "F_d", "M_d", "delta_xi",
-              "payload.U_x", "payload.U_R", "payload.m0_hat", "payload.J0_hat")
+    PACKED = PACKED
 
     def __init__(self, params: ControllerParams | Mapping) -> None:
         c = as_controller_params(params)
         self.params = c
-        self.n = c.n
+        n = self.n = c.n
         self.pinv = tension_pinv(c.rho)
-        f = np.ascontiguousarray
         self._ff = LowPassCoefficients(c.cable_ff_hz, c.cable_ff_zeta)
         self._acc = LowPassCoefficients(c.accel_filter_hz, c.accel_filter_zeta)
-        self._const = (self.pinv, f(c.rho), f(c.m_ref), f(c.l), c.kq, c.kw, c.g,
-                       c.cable_feedforward == "filtered",
-                       {"command": ACC_COMMAND, "model": ACC_MODEL,
-                        "filtered": ACC_FILTERED}[c.accel_estimate],
-                       c.m0_ref, f(c.J0_ref), c.mu_min)
-        self._zeros = np.zeros((self.n, 3))
+        k = self.constants = _rec.record(constants_dtype(n))
+        k["pinv"], k["rho"], k["m"], k["l"] = self.pinv, c.rho, c.m_ref, c.l
+        k["kq"], k["kw"], k["g"] = c.kq, c.kw, c.g
+        k["ff_on"] = c.cable_feedforward == "filtered"
+        k["acc_mode"] = {"command": ACC_COMMAND, "model": ACC_MODEL, "filtered": ACC_FILTERED}[c.accel_estimate]
+        k["m0_ref"], k["J0_ref"], k["mu_min"] = c.m0_ref, c.J0_ref, c.mu_min
+        self._out_dtype = outputs_dtype(n)
+        self._coef_of = (None, None)      # the (Ad_ff, Ad_acc) objects the constants hold
+        self._zeros = np.zeros((n, 3))
         self._ones3 = np.ones(3)
         self._accel_command = c.accel_estimate == "command"
         self.reset()
 
     def reset(self) -> None:
         """Forget filter states and the previous q_id / v0 / Omega0."""
-        n = self.n
-        self._qd_prev = np.zeros((n, 3))
-        self._wf = np.zeros((n, 3))
-        self._wfd = np.zeros((n, 3))
-        self._v0_prev = np.zeros(3)
-        self._W0_prev = np.zeros(3)
-        self._af = np.zeros(3)
-        self._afd = np.zeros(3)
-        self._Wdf = np.zeros(3)
-        self._Wdfd = np.zeros(3)
-        self._flags = np.zeros(1, dtype=np.int64)
+        self.memory = _rec.record(memory_dtype(self.n))
         self.steps = 0
 
-    #: the (n, 3) outputs in the order of the packed buffer's row blocks
-    PACKED = ("mu_d", "mu", "q_d", "w_d", "w_d_dot", "u_par", "u_perp", "u", "e_q", "e_w", "a")
+    def state(self) -> dict:
+        """A copy of the memory between periods ({field of memory_dtype: array})."""
+        return _rec.copy_fields(self.memory)
+
+    def set_state(self, state: Mapping) -> None:
+        """Restore a :meth:`state` (every field)."""
+        for k in self.memory.dtype.names:
+            self.memory[k][0] = state[k]
 
     def packed_index(self, names, vehicle: int | None = None) -> np.ndarray:
-        """Flat indices into ``self.packed.ravel()`` (the last update's output buffer) of
-        the named (n, 3) outputs, concatenated (each (n, 3) in C order), or only row
-        ``vehicle`` (0-based) of each."""
-        n = self.n
-        parts = []
-        for name in names:
-            r0 = self.PACKED.index(name) * n
-            rows = np.arange(r0, r0 + n) if vehicle is None else np.array([r0 + vehicle])
-            parts.append((rows[:, None] * 3 + np.arange(3)[None, :]).ravel())
-        return np.concatenate(parts).astype(np.intp)
+        """Flat indices into ``self.packed`` (the last update's outputs) of the named
+        outputs, concatenated (each in C order), or only row ``vehicle`` (0-based) of
+        each (n, 3) one."""
+        return _rec.flat_index(self._out_dtype, names, vehicle)
 
     def warm_up(self) -> None:
         """Compile / load the kernel with a dummy hover step, then :meth:`reset`
@@ -371,16 +444,13 @@ class CableController:
                payload: Any = None) -> dict:
         """One control period (see the class docstring); returns the output dict."""
         self.step(t, dt, state, F_d, M_d, delta_xi, payload)
-        n, buf = self.n, self.packed
-        o = [buf[k * n:(k + 1) * n] for k in range(11)]
-        return {"mu_d": o[0], "mu": o[1], "q_d": o[2], "w_d": o[3], "w_d_dot": o[4],
-                "u_par": o[5], "u_perp": o[6], "u": o[7], "e_q": o[8], "e_w": o[9], "a": o[10],
-                "mu_d_norm": self.mu_norm, "x0_ddot_hat": buf[11 * n], "W0_dot_hat": buf[11 * n + 1],
-                "q_d_hold": self.hold}
+        out = _rec.views(self.outputs)
+        out["q_d_hold"] = out["q_d_hold"] != 0.0
+        return out
 
     def step(self, t: float, dt: float, state: Any, F_d, M_d, delta_xi=None, payload: Any = None) -> None:
         """:meth:`update` without building the output dict: the outputs are in
-        ``self.packed`` (:meth:`packed_index`), ``self.mu_norm`` and ``self.hold``."""
+        ``self.outputs`` (a record of outputs_dtype) and flat in ``self.packed``."""
         _in.scalar(t, "t")
         dt = _in.scalar(dt, "dt", positive=True)
         n = self.n
@@ -406,20 +476,24 @@ class CableController:
             U_x = U_R = m_hat = J_hat = self._ones3
         Ad_ff, Bd_ff = self._ff.get(dt)
         Ad_acc, Bd_acc = self._acc.get(dt)
-        buf = np.empty((11 * n + 2, 3))   # one fresh buffer, one view per output
-        o = [buf[k * n:(k + 1) * n] for k in range(11)]
-        a0_hat = buf[11 * n]
-        W0_dot_hat = buf[11 * n + 1]
-        mu_norm = np.empty(n)
-        hold = np.zeros(n, dtype=np.bool_)
-        st = _cable_step(dt, v0, R0, W0, q, w, F_d, M_d, d_xi, U_x, U_R, m_hat, J_hat,
-                         *self._const,
-                         Ad_ff, Bd_ff, Ad_acc, Bd_acc,
-                         self._qd_prev, self._wf, self._wfd, self._v0_prev, self._W0_prev,
-                         self._af, self._afd, self._Wdf, self._Wdfd, self._flags,
-                         *o, mu_norm, a0_hat, W0_dot_hat, hold)
+        if Ad_ff is not self._coef_of[0] or Ad_acc is not self._coef_of[1]:   # dt changed
+            k = self.constants
+            k["Ad_ff"], k["Bd_ff"], k["Ad_acc"], k["Bd_acc"] = Ad_ff, Bd_ff, Ad_acc, Bd_acc
+            self._coef_of = (Ad_ff, Ad_acc)
+        out = _rec.record(self._out_dtype, empty=True)   # fresh each period: update()'s arrays stay valid
+        st = _cable_step(dt, CableInputs(v0, R0, W0, q, w, F_d, M_d, d_xi, U_x, U_R, m_hat, J_hat),
+                         self.constants, self.memory, out)
         if st:
-            raise _in.reject(st, self._NAMES)
-        self.packed, self.mu_norm, self.hold = buf, mu_norm, hold   # the last valid outputs
+            raise _in.reject(st, INPUT_NAMES)
+        self.outputs, self.packed = out, _rec.flat(out)     # the last valid outputs
         self.steps += 1
 
+    @property
+    def mu_norm(self) -> np.ndarray:
+        """||mu_id|| (n,) [N] of the last update."""
+        return self.outputs["mu_d_norm"][0]
+
+    @property
+    def hold(self) -> np.ndarray:
+        """q_id held (n,) bool of the last update."""
+        return self.outputs["q_d_hold"][0] != 0.0

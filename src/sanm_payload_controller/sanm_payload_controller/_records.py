@@ -1,0 +1,61 @@
+"""The kernel contract: named structures instead of long argument lists.
+
+A fused kernel takes its inputs as a ``NamedTuple`` of arrays (one period's
+data, built per call) and its constants, memory and outputs as numpy
+*records* (1-element structured arrays), each defined once by a dtype:
+
+    status = _kernel(dt, inputs, constants, memory, outputs)
+
+numba compiles record fields to fixed offsets, so ``c.kq`` or ``o.u[i, r]``
+in a kernel costs what a positional argument did, and a record passes to a
+kernel in ~0.2 us (a namedtuple of 12 arrays: ~1.6 us, 12 positional arrays:
+~0.7 us, measured here). Outputs records hold float64 fields only, so their
+memory is one flat float64 buffer too: nodes gather a message's floats from
+it by :func:`flat_index`, readers take :func:`views` - both from the dtype.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from sanm_common.jit import COMPILED
+
+
+def record(dtype: np.dtype, empty: bool = False) -> np.ndarray:
+    """A zeroed record (1-element structured array) of ``dtype`` (``empty``: not
+    zeroed, for outputs a kernel writes entirely).
+
+    Compiled kernels take a plain structured array (numba's fast dispatch path;
+    a recarray costs ~2 us more per call); kernels running as plain Python
+    (NUMBA_DISABLE_JIT=1) get a recarray view of it, whose element allows the
+    same ``c.kq`` / ``o.u[i, r] = x`` attribute syntax the compiled code uses."""
+    rec = (np.empty if empty else np.zeros)(1, dtype=dtype)
+    return rec if COMPILED else rec.view(np.recarray)
+
+
+def views(rec: np.ndarray) -> dict[str, np.ndarray]:
+    """{field: view of that field of the record} (no copies)."""
+    r = rec[0]
+    return {name: r[name] for name in rec.dtype.names}
+
+
+def copy_fields(rec: np.ndarray) -> dict[str, np.ndarray]:
+    """{field: copy} of a record (a snapshot that later steps do not change)."""
+    return {k: np.array(v) for k, v in views(rec).items()}
+
+
+def flat(rec: np.ndarray) -> np.ndarray:
+    """The record's memory as one flat float64 array (float64-only dtypes)."""
+    return rec.view(np.float64).reshape(-1)
+
+
+def flat_index(dtype: np.dtype, names, row: int | None = None) -> np.ndarray:
+    """Indices into :func:`flat` of the named fields, each in its C order, concatenated;
+    with ``row``, only row ``row`` of each (n, 3) field (a vehicle's part)."""
+    parts = []
+    for name in names:
+        sub, offset = dtype.fields[name][:2]
+        shape = sub.shape or ()
+        start = offset // 8
+        idx = start + np.arange(int(np.prod(shape, dtype=int))).reshape(shape or (1,))
+        parts.append((idx if row is None else idx[row]).ravel())
+    return np.concatenate(parts).astype(np.intp) if parts else np.empty(0, np.intp)
