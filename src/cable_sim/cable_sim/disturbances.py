@@ -2,12 +2,15 @@
 
 Channels (key in the ``disturbances`` section -> symbol, units, frame):
 
-* ``payload_force``  -> Delta_x0  (3,)   [N, inertial ENU], on the payload CoM
-* ``payload_moment`` -> Delta_R0  (3,)   [N m, payload body]
-* ``quad_force``     -> Delta_xi  (n,3)  [N, inertial], on quadrotor i's CoM
-* ``quad_moment``    -> Delta_Ri  (n,3)  [N m, quadrotor i body]
-* ``phi_x``          -> phi_x     (3,)   [m/s^2, inertial], paper Eq. 1
-* ``phi_r``          -> phi_R     (3,)   [rad/s^2, payload body], paper Eq. 2
+* ``payload_force``  -> Delta_x0  (3,)   [N, inertial ENU], on the payload CoM, paper Eq. (1)
+* ``payload_moment`` -> Delta_R0  (3,)   [N m, payload body], paper Eq. (2)
+* ``quad_force``     -> Delta_xi  (n,3)  [N, inertial], on quadrotor i's CoM, paper Eqs. (4)-(5)
+                                          (its part along q_i in Eqs. (1)-(2))
+* ``quad_moment``    -> Delta_Ri  (n,3)  [N m, quadrotor i body], paper Eq. (6)
+* ``phi_x``          -> phi_x     (3,)   [m/s^2, inertial], paper Eq. (1)
+* ``phi_r``          -> phi_R     (3,)   [rad/s^2, payload body], paper Eq. (2)
+
+(Printed equation numbers: docs/equations.md, "Printed equation numbers".)
 
 (:mod:`cable_sim.dynamics` says how each enters the equations.) A missing
 channel is ``none``. Each channel is a mapping with a ``type``:
@@ -25,11 +28,13 @@ channel is ``none``. Each channel is a mapping with a ``type``:
   ``std sqrt(2 / n_sines)`` so that the time-averaged standard deviation
   is ``std``. It is a smooth function of t (RK stages stay consistent),
   deterministic for a seed, and |d/dt| <= 2 pi bandwidth sqrt(2 n_sines) std.
-* ``paper_group_b`` (``payload_force`` only) the Group B force of Sec. 5:
+* ``paper_group_b`` (``payload_force`` only) the Group B force of Sec. 5
+  (an unnumbered display):
   Delta_x0 = (15 sin(sin(0.02 t) t) + cos(0.5 t),
               15 sin(cos(0.04 t + pi) t) + 5 cos(0.5 t),
               -25 sin(1.5 t) + cos(0.5 t)) N
-* ``paper_group_c`` (``payload_moment`` only) the Group C moment of Sec. 5:
+* ``paper_group_c`` (``payload_moment`` only) the Group C moment of Sec. 5
+  (an unnumbered display):
   Delta_R0 = (10 sin(t - 5), 0, 0) N m for t >= 5 s, zero before.
 
 Instead of ``type`` a channel may hold ``components``: a list of channel

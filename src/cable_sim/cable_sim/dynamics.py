@@ -4,10 +4,13 @@ Source: T. Lee, "Geometric Control of Quadrotor UAVs Transporting a
 Cable-Suspended Rigid Body", IEEE TCST 26(1), 2018, Sec. II (equations of
 motion) and Sec. III (the form with the attachment-point accelerations
 a_i); written here in ENU (z up, gravity -g e3) like the seed paper
-(sanm-centralized-transport.tex, Sec. 2.1). Unlike the paper's Eqs. 1-7
+(sanm-centralized-transport.tex, Sec. 2.1). Unlike the paper's Eqs. (1)-(7)
+("Payload Translational Dynamics" .. "quadrotor rotational kinematics")
 this is the plant, not the controller-reduced model: the inputs are the
 quadrotor thrusts and moments, and the cable tensions follow from the
-constraints. Disturbances are the paper's (Sec. 2.1, Eqs. 1-2 and 6).
+constraints. Disturbances are the paper's (Sec. 2.1, Eqs. (1)-(2), (4)-(6)).
+Equation numbers are the printed ones (docs/equations.md, "Printed equation
+numbers").
 
 Symbols (frames: inertial ENU ``I``, payload body ``B0``, quadrotor body ``Bi``)
 -----------------------------------------------------------------------------
@@ -34,7 +37,7 @@ Derivation
 ----------
 Kinematics: x_i = x0 + R0 rho_i - l_i q_i, R0_dot = R0 [Omega0]x,
 R_i_dot = R_i [Omega_i]x, q_i_dot = omega_i x q_i. The acceleration of C_i
-plus gravity (Lee's a_i, paper Sec. 2.1) is
+plus gravity (Lee's a_i, paper Sec. 2.1, Eq. (15), no label) is
 
     a_i = x0_ddot + g e3 + R0 [Omega0]x^2 rho_i - R0 [rho_i]x Omega0_dot.
 
@@ -50,11 +53,12 @@ Its component along q_i (q_i . q_i_ddot = -|q_i_dot|^2) gives the tension
     T_i = m_i q_i . a_i + m_i l_i |q_i_dot|^2 - q_i . u_i,              (T)
 
 and its component normal to q_i (q_i x q_i_ddot = omega_i_dot) gives the
-cable dynamics (paper Eq. 5 with the thrust written out)
+cable dynamics (paper Eq. (5) Cable Angular Velocity Dynamics with the
+thrust written out)
 
     omega_i_dot = (1/l_i) q_i x a_i - 1/(m_i l_i) q_i x u_i.           (W)
 
-Payload (Newton-Euler; phi_x, phi_R enter as the paper's Eqs. 1-2 write
+Payload (Newton-Euler; phi_x, phi_R enter as the paper's Eqs. (1)-(2) write
 them, i.e. as an equivalent force m0 phi_x and moment J0 phi_R, so the
 cables react to them)::
 
@@ -75,7 +79,8 @@ definite 6x6 solve (Lee 2018's coupled payload equations)::
           - sum_i b_i G_i,
 
 then T_i from (T), omega_i_dot from (W), and the quadrotor attitude
-(paper Eqs. 6-7): J_i Omega_i_dot = M_i - Omega_i x J_i Omega_i + DRi.
+(paper Eqs. (6)-(7) quadrotor rotational dynamics / kinematics):
+J_i Omega_i_dot = M_i - Omega_i x J_i Omega_i + DRi.
 The model is two-sided: T_i < 0 means a real cable would be slack.
 
 Implementation

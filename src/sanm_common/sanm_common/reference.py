@@ -13,12 +13,14 @@ a scenario::
 
     x (3,) [m], v (3,) [m/s], a (3,) [m/s^2], j (3,) [m/s^3], s (3,) [m/s^4]  (inertial ENU)
     R (3,3) R0d (body -> inertial), W (3,) Omega0d [rad/s], W_dot (3,) [rad/s^2]
-    (both in the R0d body frame, Omega0d = (R0d^T R0d')^vee, Eq. Omega0)
+    (both in the R0d body frame, Omega0d = (R0d^T R0d')^vee, Eq. (20) Omega0;
+    printed equation numbers, docs/equations.md)
 
 Trajectories
     paper_circle     paper Sec. 5, Groups A-C: x0d = (cx + r cos(w t + phase),
-                     cy + r sin(w t + phase), height), w = 2 pi / period; R0d faces
-                     the direction of motion, R0d = [x'/|x'|, e3 x x'/|e3 x x'|, e3]
+                     cy + r sin(w t + phase), height), w = 2 pi / period (Eq. (84));
+                     R0d faces the direction of motion,
+                     R0d = [x'/|x'|, e3 x x'/|e3 x x'|, e3] (Eq. (85))
                      = Rz(psi), psi = atan2(y', x'), so Omega0d = (0, 0, psi'),
                      Omega0d' = (0, 0, psi'') with psi' = (x'y'' - y'x'')/(x'^2 + y'^2)
                      and psi'' from its quotient rule (analytic, any planar path).
@@ -159,7 +161,7 @@ class Reference:
 
 
 class PaperCircle(Reference):
-    """Sec. 5 circle, attitude facing the direction of motion."""
+    """Sec. 5 circle (Eq. (84)), attitude facing the direction of motion (Eq. (85))."""
 
     kind = "paper_circle"
 

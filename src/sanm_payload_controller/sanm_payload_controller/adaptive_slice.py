@@ -1,7 +1,8 @@
 """Adaptive-law "slices" of SANM: m0_bar^[j], J0_bar^[j] (paper Sec. 3.3).
 
-Continuous-time laws (Eqs. "Adaptive Law of mass" / "Adaptive Law of
-Inertia Tensor"), with the scalar drive chi_j of slice j:
+Continuous-time laws (Eqs. (31) "Adaptive Law of mass" / (32) "Adaptive Law
+of Inertia Tensor"; printed numbers, docs/equations.md), with the scalar drive
+chi_j of slice j:
 
     mass:    chi_j = (E_xj^T P_j B) U_x^[j]                  (E_xj^T P_j B [m/s], U_x [N])
     inertia: chi_j = (e_Omega0^[j] + c_R e_R0^[j]) U_R^[j]   ([rad/s], U_R [N m])
@@ -15,7 +16,7 @@ scaling factor s_mj / s_Jj, m_max for m0_max / J0_max^[j].)
 
 Discretisation (documented choice). All three cases are linear in the
 reciprocal theta = 1/m (the paper's own estimation-error coordinate
-m~_j = 1/m0 - 1/m_bar, Eq. "Estimation errors of mass and inertia
+m~_j = 1/m0 - 1/m_bar, Eq. (33) "Estimation errors of mass and inertia
 features"):  theta' = -m'/m^2 = chi/eta (cases 1, 2) or s/eta (case 3).
 Explicit Euler on theta at the control period,
 
@@ -67,7 +68,7 @@ def switching_law_step(est, chi, eta, s, est_max, est_min, dt):
 
 @njit
 def mass_law_step(m_bar, y, U_x, eta_m, s_m, m0_max, m0_min, dt):
-    """Eq. "Adaptive Law of mass", slice j, one control period.
+    """Eq. (31) "Adaptive Law of mass", slice j, one control period.
 
     m_bar : m0_bar^[j] estimated payload mass along e_j [kg]
     y     : E_xj^T P_j B [m/s]; U_x : U_x^[j] [N, inertial axis e_j]
@@ -78,7 +79,7 @@ def mass_law_step(m_bar, y, U_x, eta_m, s_m, m0_max, m0_min, dt):
 
 @njit
 def inertia_law_step(J_bar, s_R, U_R, eta_J, s_J, J0_max, J0_min, dt):
-    """Eq. "Adaptive Law of Inertia Tensor", slice j, one control period.
+    """Eq. (32) "Adaptive Law of Inertia Tensor", slice j, one control period.
 
     J_bar : J0_bar^[j] estimated principal inertia about b_0j [kg m^2]
     s_R   : e_Omega0^[j] + c_R e_R0^[j] [rad/s, payload body]; U_R : U_R^[j] [N m, body]

@@ -1,12 +1,16 @@
 """Quadrotor geometric attitude control {f_i, M_i} (paper Sec. 3.7; Lee 2010/2011).
 
-    b_i3  = u_i / ||u_i||                                          [-, inertial]
-    R_ic  = [ -[b_i3]x^2 b_i1d / ||.||,  [b_i3]x b_i1d / ||.||,  b_i3 ]
-    Omega_ic = (R_ic^T R_ic')^vee                                   (Eq. Omega_ic) [rad/s, R_ic body]
+    b_i3  = u_i / ||u_i||                                          [-, inertial]   (Eq. (50))
+    R_ic  = [ -[b_i3]x^2 b_i1d / ||.||,  [b_i3]x b_i1d / ||.||,  b_i3 ]               (Eq. (51))
+    Omega_ic = (R_ic^T R_ic')^vee                  [rad/s, R_ic body]   (Eq. (52) Omega_ic)
     e_Ri  = 1/2 (R_ic^T R_i - R_i^T R_ic)^vee,  e_Omegai = Omega_i - R_i^T R_ic Omega_ic
-    f_i   = u_i . R_i e3                                            [N]
+                                                                                   (Eq. (53))
+    f_i   = u_i . R_i e3                                            [N]            (Eq. (54))
     M_i   = -kR e_Ri - kOmega e_Omegai + Omega_i x J_i Omega_i
             - J_i ([Omega_i]x R_i^T R_ic Omega_ic - R_i^T R_ic Omega_ic')   [N m, quad body]
+                                                                                   (Eq. (55))
+
+(Printed equation numbers; only Omega_ic has a LaTeX label: docs/equations.md.)
 
 Omega_ic, Omega_ic' (``controller.attitude_feedforward``): ``'filtered'``
 (default) takes the SO(3) log-map difference log(R_ic,prev^T R_ic)^vee/dt
@@ -100,7 +104,7 @@ def commanded_attitude_to(u, b1d, u_min, R_i, Rc_prev, has_prev, R_c):
 
 @njit
 def attitude_moment_to(R, W, R_c, W_c, W_c_dot, J, kR, kW, e_R, e_W, M):
-    """e_Ri, e_Omegai and M_i (Sec. 3.7), written in place.
+    """e_Ri, e_Omegai and M_i (Sec. 3.7, Eqs. (53), (55)), written in place.
 
     R (3,3), W = Omega_i (3,) [rad/s, body]; R_c (3,3); W_c, W_c_dot (3,) Omega_ic [rad/s],
     Omega_ic' [rad/s^2] in the R_c frame; J (3,) diagonal J_i [kg m^2]; kR [N m], kW [N m s].

@@ -1,5 +1,8 @@
 """Derivative estimation for the feedforward terms (no sensor gives them).
 
+They stand in for rates the paper defines analytically: w_id = q_id x q_id'
+(Eq. (47) omega_id) and Omega_ic = (R_ic^T R_ic')^vee (Eq. (52) Omega_ic),
+with their derivatives (printed equation numbers, docs/equations.md).
 Two ingredients, used by the cable, attitude and (optionally) acceleration
 estimators:
 

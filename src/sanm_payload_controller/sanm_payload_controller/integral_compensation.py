@@ -1,9 +1,11 @@
 """Integral compensation Delta_bar_x0, Delta_bar_R0, Delta_bar_xi (paper Sec. 3.1).
 
 Re-derived from the paper's Lyapunov function (docs/equations.md §3.1.4);
-the printed Eq. "integral compensations" has three defects, corrected here:
+the printed Eqs. (26) "integral compensations0" / (27) "integral
+compensations" (printed numbers, docs/equations.md) have three defects,
+corrected here:
 
-* translational payload term, as printed (Eq. integral compensations0):
+* translational payload term, as printed (Eq. (26) integral compensations0):
 
       Delta_bar_x0'^[j] = (h_x0 / m0') E_xj^T P_j B
 
@@ -37,7 +39,7 @@ from ._jit import njit
 
 @njit
 def delta_x0_rate_to(y_x, h_x0, m0_ref, out):
-    """Eq. integral compensations0 (translational): d/dt Delta_bar_x0 [N/s, inertial].
+    """Eq. (26) integral compensations0 (translational): d/dt Delta_bar_x0 [N/s, inertial].
 
     y_x    : (3,) E_xj^T P_j B per inertial axis [m/s]
     h_x0   : gain [-];  m0_ref : m0' reference payload mass [kg]
@@ -49,7 +51,7 @@ def delta_x0_rate_to(y_x, h_x0, m0_ref, out):
 
 @njit
 def delta_R0_rate_to(s_R, h_R0, J0_ref, out):
-    """Eq. integral compensations0 (rotational, corrected): d/dt Delta_bar_R0 [N m/s, body].
+    """Eq. (26) integral compensations0 (rotational, corrected): d/dt Delta_bar_R0 [N m/s, body].
 
     s_R    : (3,) e_Omega0 + c_R e_R0 [rad/s, payload body]
     h_R0   : gain [-];  J0_ref : (3,) J0' diagonal [kg m^2]
@@ -61,7 +63,7 @@ def delta_R0_rate_to(s_R, h_R0, J0_ref, out):
 @njit
 def delta_xi_rate_to(q, y_x, s_R, R0, rho, J0_ref, m0_ref, m_ref, l, h_xi, cq,
                      e_q, e_w, use_cable, out):
-    """Eq. integral compensations (re-derived): d/dt Delta_bar_xi [N/s, inertial], all i.
+    """Eq. (27) integral compensations (re-derived): d/dt Delta_bar_xi [N/s, inertial], all i.
 
     q      : (n,3) cable directions q_i [-, inertial]
     y_x    : (3,) E_xj^T P_j B [m/s];  s_R : (3,) e_Omega0 + c_R e_R0 [rad/s, body]

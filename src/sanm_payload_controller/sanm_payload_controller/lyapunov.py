@@ -1,18 +1,19 @@
 """Lyapunov matrices P_j of the translational error slices (paper Sec. 4.2).
 
 For each inertial axis j the translational error E_xj = (e_x0^[j], e_v0^[j])
-obeys E_xj' = Lambda_xj E_xj + B {...} with (Eq. Lambda_xj)
+obeys E_xj' = Lambda_xj E_xj + B {...} (Eq. (61)) with (Eq. (62) Lambda_xj)
 
     Lambda_xj = [[0, 1], [-kp_j, -kd_j]],     B = (0, 1)^T,
 
-and P_j is the symmetric positive-definite solution of (Eq. Lyapunov equations)
+and P_j is the symmetric positive-definite solution of (Eq. (72) Lyapunov equations)
 
     Lambda_xj^T P_j + P_j Lambda_xj = -Q_j.
 
 The paper solves it with MATLAB ``lyap(A, Q)``, which solves
 ``A X + X A^T + Q = 0``, i.e. it must be called with ``A = Lambda^T``.
 scipy's ``solve_continuous_lyapunov(a, q)`` solves ``a X + X a^H = q``, so
-here ``a = Lambda^T`` and ``q = -Q``.
+here ``a = Lambda^T`` and ``q = -Q``. (Equation numbers: the printed ones,
+docs/equations.md, "Printed equation numbers".)
 
 The control laws only ever need the scalar ``E_xj^T P_j B`` (the "sliding"
 combination driving the integral, mass and weight laws):
@@ -27,14 +28,14 @@ from sanm_common.errors import ConfigError
 
 
 def lambda_x(kp_j: float, kd_j: float) -> np.ndarray:
-    """Lambda_xj (Eq. Lambda_xj): (2,2) closed-loop PD matrix of axis j.
+    """Lambda_xj (Eq. (62) Lambda_xj): (2,2) closed-loop PD matrix of axis j.
 
     kp_j : position gain [1/s^2];  kd_j : velocity gain [1/s]."""
     return np.array([[0.0, 1.0], [-float(kp_j), -float(kd_j)]])
 
 
 def lyapunov_matrix(kp_j: float, kd_j: float, Q_j) -> np.ndarray:
-    """P_j solving Lambda_xj^T P + P Lambda_xj = -Q_j (Eq. Lyapunov equations).
+    """P_j solving Lambda_xj^T P + P Lambda_xj = -Q_j (Eq. (72) Lyapunov equations).
 
     kp_j, kd_j : PD gains of axis j [1/s^2], [1/s]
     Q_j        : (2,) diagonal or (2,2) symmetric positive-definite matrix [-]

@@ -2,17 +2,18 @@
 
 Each slice is a 2-input, l-neuron, 1-output Gaussian RBF network:
 
-    h_k(x) = exp(-||x - c_k||^2 / (2 b_k^2))              (Eq. Gaussian activation function)
-    phi_bar = W^T h(x)                                     (Eq. Phi_hat)
+    h_k(x) = exp(-||x - c_k||^2 / (2 b_k^2))              (Eq. (35) Gaussian activation function)
+    phi_bar = W^T h(x)                                     (Eq. (36) Phi_hat)
 
 with inputs x_xj = (e_x0^[j], e_v0^[j]) [m, m/s] (inertial axis e_j) for the
 translational slices and x_Rj = (e_R0^[j], e_Omega0^[j]) [-, rad/s] (body
 axis b_0j) for the rotational ones. Weights follow the Lyapunov adaptation
 
-    W_xj' = gamma_xj (E_xj^T P_j B) h(x_xj)               (Eq. Estimated Weights_x)
-    W_Rj' = gamma_Rj (e_Omega0^[j] + c_R e_R0^[j]) h(x_Rj) (Eq. Estimated Weights_R)
+    W_xj' = gamma_xj (E_xj^T P_j B) h(x_xj)               (Eq. (37) Estimated Weights_x)
+    W_Rj' = gamma_Rj (e_Omega0^[j] + c_R e_R0^[j]) h(x_Rj) (Eq. (38) Estimated Weights_R)
 
-and are kept in the ball ||W|| <= r (the set W_oj of Sec. 3.4).
+and are kept in the ball ||W|| <= r (the set W_oj of Sec. 3.4). Equation
+numbers: the printed ones (docs/equations.md, "Printed equation numbers").
 
 Discretisation: explicit Euler at the control period followed by the
 Euclidean projection onto the ball, W <- W r/||W|| when ||W|| > r. The
@@ -32,7 +33,7 @@ from ._jit import njit
 
 @njit
 def rbf_activation_to(x1, x2, centres, widths, out):
-    """h(x) (Eq. Gaussian activation function) for one slice, written into ``out``.
+    """h(x) (Eq. (35) Gaussian activation function) for one slice, written into ``out``.
 
     x1, x2  : the two inputs of the slice (e.g. e_x0^[j] [m], e_v0^[j] [m/s])
     centres : (2, l) centre vectors c_k (column k) [units of x]
@@ -46,7 +47,7 @@ def rbf_activation_to(x1, x2, centres, widths, out):
 
 @njit
 def rbf_output(W, h):
-    """phi_bar = W^T h (Eq. Phi_hat)."""
+    """phi_bar = W^T h (Eq. (36) Phi_hat)."""
     acc = 0.0
     for k in range(h.size):
         acc += W[k] * h[k]
@@ -55,7 +56,7 @@ def rbf_output(W, h):
 
 @njit
 def weight_step(W, drive, h, gamma, r, dt):
-    """One projected explicit-Euler step of Eqs. Estimated Weights_x / _R, in place.
+    """One projected explicit-Euler step of Eqs. (37)/(38) Estimated Weights_x / _R, in place.
 
     W     : (l,) weights of the slice (updated in place)
     drive : E_xj^T P_j B [m/s]  or  e_Omega0^[j] + c_R e_R0^[j] [rad/s]

@@ -1,11 +1,11 @@
 """Tension planner: desired cable tensions mu_id (paper Sec. 3.5).
 
-Constraints (Eqs. tension equation1/2):
+Constraints (Eqs. (43)/(44) tension equation1/2):
 
     sum_i mu_id = F_d                              [N, inertial]
     sum_i [rho_i]x R0^T mu_id = M_d                [N m, payload body]
 
-Minimum-norm solution (paper's pseudo-inverse formula):
+Minimum-norm solution (paper's pseudo-inverse formula, Eq. (45), no label):
 
     [mu_1d; ...; mu_nd] = diag(R0, ..., R0) A^+ [R0^T F_d; M_d],
     A = [[I, ..., I], [[rho_1]x, ..., [rho_n]x]]   (6 x 3n, body frame)
@@ -64,7 +64,7 @@ def tension_pinv(rho: np.ndarray, where: str = "controller.rho") -> np.ndarray:
 
 @njit
 def plan_tensions_to(pinv, R0, F_d, M_d, mu_d):
-    """Sec. 3.5 min-norm tensions, written into mu_d (n,3) [N, inertial].
+    """Sec. 3.5 min-norm tensions (Eq. (45)), written into mu_d (n,3) [N, inertial].
 
     pinv : (3n,6) A^+;  R0 : (3,3) payload attitude (body -> inertial)
     F_d  : (3,) [N, inertial];  M_d : (3,) [N m, payload body]"""
