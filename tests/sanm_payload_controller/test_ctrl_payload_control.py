@@ -185,4 +185,4 @@ def test_warm_up_leaves_no_trace():
     cc, ac = CableController(d), AttitudeController(d, 1)
     cc.warm_up()
     ac.warm_up()
-    assert cc.steps == 0 and ac.steps == 0 and not cc.state()["has_prev"] and not ac._flags[0]
+    assert cc.steps == 0 and ac.steps == 0 and not cc.state()["has_prev"] and not ac.state()["has_prev"]

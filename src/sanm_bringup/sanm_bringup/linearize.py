@@ -72,7 +72,7 @@ from __future__ import annotations
 import copy
 import math
 from dataclasses import dataclass, field
-from typing import Callable, Sequence
+from typing import Callable
 
 import numpy as np
 import scipy.linalg
@@ -139,32 +139,23 @@ class StudyLoop(NumpyLoop):
 
 
 # ============================================================================ snapshots
-_PC_ATTRS = ("_m_bar", "_J_bar", "_Wx", "_WR", "_dx0", "_dR0", "_dxi")
+#: the payload controller's memory (PayloadController.state()), every field linearised
+_PC_ATTRS = ("m_bar", "J_bar", "W_x", "W_R", "delta_x0", "delta_R0", "delta_xi")
 #: the cable controller's memory (CableController.state()) that is linearised; its
 #: has_prev flag is carried, not perturbed
 _CC_ATTRS = ("qd_prev", "wf", "wfd", "v0_prev", "W0_prev", "af", "afd", "Wdf", "Wdfd")
-_AC_ATTRS = ("_Rc_prev", "_Wc_f", "_Wc_fd")
+#: each attitude controller's memory (AttitudeController.state()); has_prev carried
+_AC_ATTRS = ("Rc_prev", "Wc_f", "Wc_fd")
 #: human-readable group of each controller attribute (eigenvector participation)
 GROUP_OF = {
-    "_m_bar": "SANM m0_bar", "_J_bar": "SANM J0_bar", "_Wx": "SANM W_x", "_WR": "SANM W_R",
-    "_dx0": "integral D_x0", "_dR0": "integral D_R0", "_dxi": "integral D_xi",
+    "m_bar": "SANM m0_bar", "J_bar": "SANM J0_bar", "W_x": "SANM W_x", "W_R": "SANM W_R",
+    "delta_x0": "integral D_x0", "delta_R0": "integral D_R0", "delta_xi": "integral D_xi",
     "e_q_prev": "cable-error memory", "e_w_prev": "cable-error memory",
     "qd_prev": "q_d previous", "wf": "cable ff filter", "wfd": "cable ff filter",
     "v0_prev": "v0/W0 previous", "W0_prev": "v0/W0 previous",
     "af": "accel filter", "afd": "accel filter", "Wdf": "accel filter", "Wdfd": "accel filter",
-    "_Rc_prev": "R_ic previous", "_Wc_f": "attitude ff filter", "_Wc_fd": "attitude ff filter",
+    "Rc_prev": "R_ic previous", "Wc_f": "attitude ff filter", "Wc_fd": "attitude ff filter",
 }
-
-
-def _ndarray_attrs(obj, known: Sequence[str]) -> list[str]:
-    """Float-array attributes of a controller that are not in ``known`` nor constants: a
-    guard against new internal states that this module would silently freeze."""
-    const = {"_zeros", "_zeros_n3", "_ones3", "pinv", "P", "J"}
-    out = []
-    for k, v in vars(obj).items():
-        if isinstance(v, np.ndarray) and v.dtype.kind == "f" and k not in known and k not in const:
-            out.append(k)
-    return out
 
 
 @dataclass
@@ -175,29 +166,20 @@ class Snapshot:
     cc: dict
     ac: list
     cable_errors: tuple | None
-    flags: tuple
 
     @classmethod
     def take(cls, L: StudyLoop) -> "Snapshot":
-        return cls(L.plant.state_vector, L.k,
-                   {a: getattr(L.pc, a).copy() for a in _PC_ATTRS},
-                   L.cc.state(),
-                   [{a: getattr(c, a).copy() for a in _AC_ATTRS} for c in L.ac],
-                   None if L.cable_errors is None else tuple(np.array(e) for e in L.cable_errors),
-                   (None, [c._flags.copy() for c in L.ac]))
+        return cls(L.plant.state_vector, L.k, L.pc.state(), L.cc.state(), [c.state() for c in L.ac],
+                   None if L.cable_errors is None else tuple(np.array(e) for e in L.cable_errors))
 
     def put(self, L: StudyLoop) -> None:
         L.plant.reset(PlantState.unpack(self.y, L.n), self.k * L.dt)
         L.k = self.k
-        for a, v in self.pc.items():
-            getattr(L.pc, a)[...] = v
+        L.pc.set_state(self.pc)
         L.cc.set_state(self.cc)
         for c, d in zip(L.ac, self.ac):
-            for a, v in d.items():
-                getattr(c, a)[...] = v
+            c.set_state(d)
         L.cable_errors = None if self.cable_errors is None else tuple(e.copy() for e in self.cable_errors)
-        for c, fl in zip(L.ac, self.flags[1]):
-            c._flags[...] = fl
 
 
 class Chart:
@@ -234,15 +216,14 @@ class Chart:
         self.n_plant = len(names)
         for a in _PC_ATTRS:
             sz = base.pc[a].size
-            add(a.lstrip("_"), GROUP_OF[a], [str(j) for j in range(sz)])
+            add(a, GROUP_OF[a], [str(j) for j in range(sz)])
         for a, sz in (("e_q_prev", 3 * n), ("e_w_prev", 3 * n)):
             add(a, GROUP_OF[a], [str(j) for j in range(sz)])
         for a in _CC_ATTRS:
             add(a, GROUP_OF[a], [str(j) for j in range(base.cc[a].size)])
         for i in range(n):
-            add(f"ac{i+1}.Rc_prev", GROUP_OF["_Rc_prev"], xyz)
-            add(f"ac{i+1}.Wc_f", GROUP_OF["_Wc_f"], xyz)
-            add(f"ac{i+1}.Wc_fd", GROUP_OF["_Wc_fd"], xyz)
+            for a in _AC_ATTRS:
+                add(f"ac{i+1}.{a}", GROUP_OF[a], xyz)
         self.names, self.groups = names, groups
         self.size = len(names)
 
@@ -287,8 +268,8 @@ class Chart:
         parts += [(s.cable_errors[j] - b.cable_errors[j]).ravel() for j in (0, 1)]
         parts += [(s.cc[a] - b.cc[a]).ravel() for a in _CC_ATTRS]
         for d, db in zip(s.ac, b.ac):
-            parts += [so3_log(db["_Rc_prev"].T @ d["_Rc_prev"]), d["_Wc_f"] - db["_Wc_f"],
-                      d["_Wc_fd"] - db["_Wc_fd"]]
+            parts += [so3_log(db["Rc_prev"].T @ d["Rc_prev"]), d["Wc_f"] - db["Wc_f"],
+                      d["Wc_fd"] - db["Wc_fd"]]
         return np.concatenate([np.ravel(p) for p in parts])
 
     def decode(self, z: np.ndarray) -> Snapshot:
@@ -312,11 +293,10 @@ class Chart:
             p += sz
         ac = []
         for db in b.ac:
-            ac.append({"_Rc_prev": db["_Rc_prev"] @ expm_so3(z[p:p + 3]),
-                       "_Wc_f": db["_Wc_f"] + z[p + 3:p + 6],
-                       "_Wc_fd": db["_Wc_fd"] + z[p + 6:p + 9]})
+            ac.append({"has_prev": db["has_prev"], "Rc_prev": db["Rc_prev"] @ expm_so3(z[p:p + 3]),
+                       "Wc_f": db["Wc_f"] + z[p + 3:p + 6], "Wc_fd": db["Wc_fd"] + z[p + 6:p + 9]})
             p += 9
-        return Snapshot(y, b.k, pc, cc, ac, tuple(ce), b.flags)
+        return Snapshot(y, b.k, pc, cc, ac, tuple(ce))
 
 
 # ============================================================================ linearisation
@@ -374,13 +354,8 @@ def linearize(L: StudyLoop, h: float = FD_STEP, s_slow: float = S_SLOW,
     """Jacobian of the one-period map of loop ``L`` at its current state (after >= 1 step),
     its eigenvalues and the dominant modes. ``L`` is left at its current state."""
     base = Snapshot.take(L)
-    notes = []
-    # (the cable controller's memory is its state(), complete by construction)
-    for obj, known in ((L.pc, _PC_ATTRS),) + tuple((a, _AC_ATTRS) for a in L.ac):
-        extra = _ndarray_attrs(obj, known)
-        if extra:
-            notes.append(f"{type(obj).__name__} has float-array attributes not linearised: {extra}")
-    notes += bound_notes(L)
+    # every controller's memory is its state() (the kernels' memory records): nothing is frozen
+    notes = bound_notes(L)
     ch = Chart(L, base)
 
     def phi(z):
@@ -449,13 +424,14 @@ def bound_notes(L: StudyLoop, rtol: float = 1e-6) -> list:
     out = []
     if not s.enabled:
         return out
+    est = L.pc.state()
     for j in range(3):
-        m, J = L.pc._m_bar[j], L.pc._J_bar[j]
+        m, J = est["m_bar"][j], est["J_bar"][j]
         if abs(m - s.m0_max) <= rtol * s.m0_max or abs(m - s.m0_min) <= rtol * s.m0_min:
             out.append(f"m0_bar[{j}] = {m:.4g} on its bound")
         if abs(J - s.J0_max[j]) <= rtol * s.J0_max[j] or abs(J - s.J0_min[j]) <= rtol * s.J0_min[j]:
             out.append(f"J0_bar[{j}] = {J:.4g} on its bound")
-        for name, W, r in (("W_x", L.pc._Wx[j], s.r_x[j]), ("W_R", L.pc._WR[j], s.r_R[j])):
+        for name, W, r in (("W_x", est["W_x"][j], s.r_x[j]), ("W_R", est["W_R"][j], s.r_R[j])):
             if np.linalg.norm(W) >= r * (1 - rtol):
                 out.append(f"||{name}[{j}]|| on the ball radius {r:g}")
     return out

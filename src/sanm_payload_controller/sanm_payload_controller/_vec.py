@@ -97,24 +97,25 @@ def all_finite(a):
 
 
 # ----------------------------------------------------------------------------- input checks
-# status codes: 0 = ok, 10 * idx + 1 = not finite, + 2 = not unit, + 3 = not a rotation
-# (``idx`` is the 1-based position in the caller's tuple of input names; see _inputs.reject)
+# status codes: 0 = ok, else 10 * idx + reason, ``idx`` the 1-based position of the input in
+# the kernel's inputs NamedTuple (its ``*Arg`` IntEnum), reason one of these (_inputs.reject)
+NOT_FINITE, NOT_UNIT, NOT_ROTATION, OUT_OF_RANGE = 1, 2, 3, 4
 UNIT_TOL = 1e-5
 
 
 @njit
 def check_finite(a, idx):
-    return 0 if all_finite(a) else 10 * idx + 1
+    return 0 if all_finite(a) else 10 * idx + NOT_FINITE
 
 
 @njit
 def check_unit_rows(q, idx):
     """(n,3) rows must be finite unit vectors."""
     if not all_finite(q):
-        return 10 * idx + 1
+        return 10 * idx + NOT_FINITE
     for i in range(q.shape[0]):
         if abs(q[i, 0] * q[i, 0] + q[i, 1] * q[i, 1] + q[i, 2] * q[i, 2] - 1.0) > 2.0 * UNIT_TOL:
-            return 10 * idx + 2
+            return 10 * idx + NOT_UNIT
     return 0
 
 
@@ -122,15 +123,15 @@ def check_unit_rows(q, idx):
 def check_rotation(R, idx):
     """(3,3) finite, R^T R = I within UNIT_TOL, det > 0."""
     if not all_finite(R):
-        return 10 * idx + 1
+        return 10 * idx + NOT_FINITE
     for r in range(3):
         for c in range(3):
             s = R[0, r] * R[0, c] + R[1, r] * R[1, c] + R[2, r] * R[2, c]
             if abs(s - (1.0 if r == c else 0.0)) > UNIT_TOL:
-                return 10 * idx + 3
+                return 10 * idx + NOT_ROTATION
     det = (R[0, 0] * (R[1, 1] * R[2, 2] - R[1, 2] * R[2, 1])
            - R[0, 1] * (R[1, 0] * R[2, 2] - R[1, 2] * R[2, 0])
            + R[0, 2] * (R[1, 0] * R[2, 1] - R[1, 1] * R[2, 0]))
     if det <= 0.0:
-        return 10 * idx + 3
+        return 10 * idx + NOT_ROTATION
     return 0

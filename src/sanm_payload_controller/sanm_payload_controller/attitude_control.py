@@ -33,13 +33,15 @@ Degenerate inputs (documented safe fallbacks, never NaN):
 from __future__ import annotations
 
 import math
-from typing import Mapping
+from enum import IntEnum
+from typing import Mapping, NamedTuple
 
 import numpy as np
 
 from sanm_common.errors import ConfigError
 
 from . import _inputs as _in
+from . import _records as _rec
 from ._jit import njit
 from ._vec import attitude_error_to, check_finite, check_rotation
 from .filters import LowPassCoefficients, lowpass_step, so3_rate
@@ -134,56 +136,63 @@ def attitude_moment_to(R, W, R_c, W_c, W_c_dot, J, kR, kW, e_R, e_W, M):
     M[2] = -kR * e_R[2] - kW * e_W[2] + g2 - J[2] * x2
 
 
+# ============================================================================ kernel contract
+class AttitudeInputs(NamedTuple):
+    """One period's inputs of :func:`_attitude_step`; the order names them in rejects."""
+    R: np.ndarray      # (3,3) R_i, body -> inertial
+    W: np.ndarray      # (3,) Omega_i [rad/s, body]
+    u: np.ndarray      # (3,) u_i [N, inertial]
+
+
+#: input numbers of the kernel's status codes (1 + the field's position)
+AttitudeArg = IntEnum("AttitudeArg", AttitudeInputs._fields)
+INPUT_NAMES = ("R_i", "W_i", "u_i")
+
+CONSTANTS = np.dtype([("J", "f8", (3,)),                        # J_i (principal) [kg m^2]
+                      ("kR", "f8"), ("kW", "f8"),               # kR [N m], kOmega [N m s]
+                      ("b1d", "f8", (3,)),                      # desired heading [-, inertial]
+                      ("ff_on", "i8"),                          # attitude_feedforward == 'filtered'
+                      ("u_min", "f8"),                          # [N]
+                      ("Ad", "f8", (2, 2)), ("Bd", "f8", (2,))])  # the low-pass at the current dt
+MEMORY = np.dtype([("has_prev", "i8"),
+                   ("Rc_prev", "f8", (3, 3)),                   # R_ic of the last period
+                   ("Wc_f", "f8", (3,)), ("Wc_fd", "f8", (3,))])  # feedforward filter (y, y')
+OUTPUTS = np.dtype([("f", "f8"), ("M", "f8", (3,)), ("R_c", "f8", (3, 3)), ("W_c", "f8", (3,)),
+                    ("W_c_dot", "f8", (3,)), ("e_R", "f8", (3,)), ("e_W", "f8", (3,)),
+                    ("b3_hold", "f8"), ("heading_fallback", "f8")])
+
+
 @njit
-def _attitude_step(dt, R, W, u, J, kR, kW, b1d, ff_on, Ad, Bd, u_min,
-                   Rc_prev, Wc_f, Wc_fd, flags, out):
-    """One period for one vehicle. Returns 0 or a status code (nothing mutated)."""
-    st = check_rotation(R, 1)
-    if st == 0:
-        st = check_finite(W, 2)
-    if st == 0:
-        st = check_finite(u, 3)
+def _attitude_step(dt, i, constants, memory, outputs):
+    """One period [dt s] for one vehicle: ``i`` an AttitudeInputs, the rest records of
+    CONSTANTS / MEMORY / OUTPUTS. Returns 0, or a status code with nothing written."""
+    A = AttitudeArg
+    st = check_rotation(i.R, A.R) or check_finite(i.W, A.W) or check_finite(i.u, A.u)
     if st != 0:
         return st
-    has_prev = flags[0] != 0
-    R_c = np.empty((3, 3))
-    held, fb = commanded_attitude_to(u, b1d, u_min, R, Rc_prev, has_prev, R_c)
-    W_c = np.zeros(3)
-    W_cd = np.zeros(3)
-    if ff_on:
-        raw = so3_rate(Rc_prev, R_c, dt) if has_prev else np.zeros(3)
-        lowpass_step(Ad, Bd, Wc_f, Wc_fd, raw)
+    c, m, o = constants[0], memory[0], outputs[0]
+    R_c, W_c, W_cd = o.R_c, o.W_c, o.W_c_dot
+    held, fb = commanded_attitude_to(i.u, c.b1d, c.u_min, i.R, m.Rc_prev, m.has_prev, R_c)
+    if c.ff_on:
+        raw = so3_rate(m.Rc_prev, R_c, dt) if m.has_prev else np.zeros(3)
+        lowpass_step(c.Ad, c.Bd, m.Wc_f, m.Wc_fd, raw)
         for r in range(3):
-            W_c[r] = Wc_f[r]
-            W_cd[r] = Wc_fd[r]
-    e_R = np.empty(3)
-    e_W = np.empty(3)
-    M = np.empty(3)
-    attitude_moment_to(R, W, R_c, W_c, W_cd, J, kR, kW, e_R, e_W, M)
+            W_c[r] = m.Wc_f[r]
+            W_cd[r] = m.Wc_fd[r]
+    else:
+        for r in range(3):
+            W_c[r] = 0.0
+            W_cd[r] = 0.0
+    attitude_moment_to(i.R, i.W, R_c, W_c, W_cd, c.J, c.kR, c.kW, o.e_R, o.e_W, o.M)
     # f = u . R e3
-    out[0] = u[0] * R[0, 2] + u[1] * R[1, 2] + u[2] * R[2, 2]
+    o.f = i.u[0] * i.R[0, 2] + i.u[1] * i.R[1, 2] + i.u[2] * i.R[2, 2]
+    o.b3_hold = 1.0 if held else 0.0
+    o.heading_fallback = 1.0 if fb else 0.0
     for r in range(3):
-        out[1 + r] = M[r]
-        out[4 + 3 * r] = R_c[r, 0]
-        out[5 + 3 * r] = R_c[r, 1]
-        out[6 + 3 * r] = R_c[r, 2]
-        out[13 + r] = W_c[r]
-        out[16 + r] = W_cd[r]
-        out[19 + r] = e_R[r]
-        out[22 + r] = e_W[r]
-    out[25] = 1.0 if held else 0.0
-    out[26] = 1.0 if fb else 0.0
-    for r in range(3):
-        for c in range(3):
-            Rc_prev[r, c] = R_c[r, c]
-    flags[0] = 1
+        for k in range(3):
+            m.Rc_prev[r, k] = R_c[r, k]
+    m.has_prev = 1
     return 0
-
-
-#: where each output lies in ``AttitudeController.packed`` (27,): f, M_i, R_ic (row-major),
-#: Omega_ic, Omega_ic', e_Ri, e_Omegai, then the two flags
-PACKED = {"f": slice(0, 1), "M": slice(1, 4), "R_c": slice(4, 13), "W_c": slice(13, 16),
-          "W_c_dot": slice(16, 19), "e_R": slice(19, 22), "e_W": slice(22, 25)}
 
 
 class AttitudeController:
@@ -201,8 +210,6 @@ class AttitudeController:
     Raises InputRejected (state untouched) for NaN/inf, wrong shapes, non-rotation R_i.
     """
 
-    _NAMES = ("R_i", "W_i", "u_i")
-
     def __init__(self, params: ControllerParams | Mapping, vehicle_id: int) -> None:
         c = as_controller_params(params)
         if isinstance(vehicle_id, bool) or not isinstance(vehicle_id, (int, np.integer)) \
@@ -212,16 +219,30 @@ class AttitudeController:
         self.vehicle_id = int(vehicle_id)
         self.J = np.ascontiguousarray(c.J_ref[self.vehicle_id])
         self._lp = LowPassCoefficients(c.attitude_ff_hz, c.attitude_ff_zeta)
-        self._const = (self.J, c.kR, c.kOmega, np.ascontiguousarray(c.b1d),
-                       c.attitude_feedforward == "filtered")
+        k = self.constants = _rec.record(CONSTANTS)
+        k["J"], k["kR"], k["kW"], k["b1d"] = self.J, c.kR, c.kOmega, c.b1d
+        k["ff_on"], k["u_min"] = c.attitude_feedforward == "filtered", c.u_min
+        self._coef_of = None          # the Ad object the constants hold
         self.reset()
 
     def reset(self) -> None:
-        self._Rc_prev = np.eye(3)
-        self._Wc_f = np.zeros(3)
-        self._Wc_fd = np.zeros(3)
-        self._flags = np.zeros(1, dtype=np.int64)
+        """Forget the previous R_ic and the feedforward filter."""
+        self.memory = _rec.record(MEMORY)
+        self.memory["Rc_prev"] = np.eye(3)
         self.steps = 0
+
+    def state(self) -> dict:
+        """A copy of the memory between periods ({field of MEMORY: array})."""
+        return _rec.copy_fields(self.memory)
+
+    def set_state(self, state: Mapping) -> None:
+        """Restore a :meth:`state` (every field)."""
+        for k in self.memory.dtype.names:
+            self.memory[k][0] = state[k]
+
+    def packed_index(self, names) -> np.ndarray:
+        """Flat indices into ``self.packed`` of the named outputs (each in C order), concatenated."""
+        return _rec.flat_index(OUTPUTS, names)
 
     def warm_up(self) -> None:
         """Compile / load the kernel with two dummy steps, then :meth:`reset`."""
@@ -232,24 +253,26 @@ class AttitudeController:
     def update(self, t: float, dt: float, R_i, W_i, u_i) -> dict:
         """One control period (see the class docstring); returns the output dict."""
         self.step(t, dt, R_i, W_i, u_i)
-        buf = self.packed
-        return {"f": float(buf[0]), "M": buf[1:4], "R_c": buf[4:13].reshape(3, 3),
-                "W_c": buf[13:16], "W_c_dot": buf[16:19], "e_R": buf[19:22], "e_W": buf[22:25],
-                "b3_hold": bool(buf[25]), "heading_fallback": bool(buf[26])}
+        out = _rec.views(self.outputs)
+        out["f"] = float(out["f"])
+        out["b3_hold"], out["heading_fallback"] = bool(out["b3_hold"]), bool(out["heading_fallback"])
+        return out
 
     def step(self, t: float, dt: float, R_i, W_i, u_i) -> None:
         """:meth:`update` without building the output dict: the outputs are in
-        ``self.packed`` (layout :data:`PACKED`)."""
+        ``self.outputs`` (a record of OUTPUTS), flat in ``self.packed`` (:meth:`packed_index`)."""
         _in.scalar(t, "t")
         dt = _in.scalar(dt, "dt", positive=True)
         R = _in.array(R_i, (3, 3), "R_i")
         W = _in.array(W_i, (3,), "W_i")
         u = _in.array(u_i, (3,), "u_i")
         Ad, Bd = self._lp.get(dt)
-        buf = np.empty(27)
-        st = _attitude_step(dt, R, W, u, *self._const, Ad, Bd, self.params.u_min,
-                            self._Rc_prev, self._Wc_f, self._Wc_fd, self._flags, buf)
+        if Ad is not self._coef_of:                   # dt changed
+            self.constants["Ad"], self.constants["Bd"] = Ad, Bd
+            self._coef_of = Ad
+        out = _rec.record(OUTPUTS, empty=True)        # fresh each period: update()'s arrays stay valid
+        st = _attitude_step(dt, AttitudeInputs(R, W, u), self.constants, self.memory, out)
         if st:
-            raise _in.reject(st, self._NAMES)
-        self.packed = buf      # the last valid outputs
+            raise _in.reject(st, INPUT_NAMES)
+        self.outputs, self.packed = out, _rec.flat(out)      # the last valid outputs
         self.steps += 1

@@ -23,7 +23,6 @@ from sanm_common.so3 import quat_to_rot_to, rots_to_quats
 from sanm_common.wire import STAMP, Outgoing, subscribe
 from sanm_msgs.msg import CableSetpoint, QuadrotorCommand
 
-from .attitude_control import PACKED as _P
 from .attitude_control import AttitudeController
 from .node_common import LockstepControllerNode, run_node
 from .params import as_controller_params
@@ -49,6 +48,10 @@ class AttitudeControllerNode(LockstepControllerNode):
         self._R = np.empty((3, 3))
         self._Rc = np.empty((1, 3, 3))
         self._qc = np.empty((1, 4))
+        # the command's floats from the controller's flat outputs: f, M | q_c | W_c, e_R, e_W
+        self._ix_fM = self.ctrl.packed_index(["f", "M"])
+        self._ix_Rc = self.ctrl.packed_index(["R_c"])
+        self._ix_rest = self.ctrl.packed_index(["W_c", "e_R", "e_W"])
         subscribe(self, Odometry, topics.ODOM, lambda m: self.offer("state", self.step_of(m), m), self.in_qos,
                   floats={"quat": "pose.pose.orientation", "W": "twist.twist.angular"}, scalars=STAMP)
         subscribe(self, CableSetpoint, topics.CABLE_SETPOINT, lambda m: self.offer("setpoint", m["step"], m),
@@ -63,10 +66,9 @@ class AttitudeControllerNode(LockstepControllerNode):
         quat_to_rot_to(m["quat"], self._R)
         self.ctrl.step(t, dt, self._R, m["W"], sp["u"])
         b = self.ctrl.packed
-        self._Rc[0] = b[_P["R_c"]].reshape(3, 3)
+        self._Rc[0] = b[self._ix_Rc].reshape(3, 3)
         rots_to_quats(self._Rc, self._qc)
-        self.w_cmd.write_flat(self.o_cmd.buf, np.concatenate(
-            (b[_P["f"]], b[_P["M"]], self._qc[0], b[_P["W_c"]], b[_P["e_R"]], b[_P["e_W"]])))
+        self.w_cmd.write_flat(self.o_cmd.buf, np.concatenate((b[self._ix_fM], self._qc[0], b[self._ix_rest])))
         return self._stamp(step, m, QuadrotorCommand.STATUS_OK)
 
     def hold(self, step, t, inputs):

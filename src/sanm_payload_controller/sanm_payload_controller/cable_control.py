@@ -50,6 +50,7 @@ Quantities no sensor gives (documented choices, docs/equations.md §6F):
 from __future__ import annotations
 
 import math
+from enum import IntEnum
 from typing import Any, Mapping, NamedTuple
 
 import numpy as np
@@ -59,7 +60,7 @@ from sanm_common.errors import InputRejected
 from . import _inputs as _in
 from . import _records as _rec
 from ._jit import njit
-from ._vec import check_finite, check_rotation, check_unit_rows
+from ._vec import OUT_OF_RANGE, check_finite, check_rotation, check_unit_rows
 from .filters import LowPassCoefficients, lowpass_step, s2_rate
 from .params import ControllerParams, as_controller_params
 from .tension_planner import plan_tensions_to, tension_pinv
@@ -176,13 +177,8 @@ INPUT_NAMES = ("state.v0", "state.R0", "state.W0", "state.q", "state.w", "F_d", 
                "payload.U_x", "payload.U_R", "payload.m0_hat", "payload.J0_hat")
 
 
-def _code(name: str, reason: int) -> int:
-    """Kernel status of input ``name`` (a CableInputs field) for ``reason`` (_inputs.REASONS)."""
-    return 10 * (CableInputs._fields.index(name) + 1) + reason
-
-
-NOT_FINITE, NOT_UNIT, NOT_ROTATION, OUT_OF_RANGE = 1, 2, 3, 4
-BAD_M_HAT, BAD_J_HAT = _code("m_hat", OUT_OF_RANGE), _code("J_hat", OUT_OF_RANGE)
+#: input numbers of the kernel's status codes (1 + the field's position)
+CableArg = IntEnum("CableArg", CableInputs._fields)
 
 
 def constants_dtype(n: int) -> np.dtype:
@@ -227,29 +223,18 @@ def outputs_dtype(n: int) -> np.dtype:
 # ============================================================================ fused step
 @njit
 def _check_inputs(i, acc_mode):
-    st = check_finite(i.v0, 1)
-    if st == 0:
-        st = check_rotation(i.R0, 2)
-    if st == 0:
-        st = check_finite(i.W0, 3)
-    if st == 0:
-        st = check_unit_rows(i.q, 4)
-    if st == 0:
-        st = check_finite(i.w, 5)
-    if st == 0:
-        st = check_finite(i.F_d, 6)
-    if st == 0:
-        st = check_finite(i.M_d, 7)
-    if st == 0:
-        st = check_finite(i.d_xi, 8)
+    A = CableArg
+    st = check_finite(i.v0, A.v0) or check_rotation(i.R0, A.R0) or check_finite(i.W0, A.W0) \
+        or check_unit_rows(i.q, A.q) or check_finite(i.w, A.w) or check_finite(i.F_d, A.F_d) \
+        or check_finite(i.M_d, A.M_d) or check_finite(i.d_xi, A.d_xi)
     if st == 0 and acc_mode == ACC_COMMAND:
-        st = check_finite(i.U_x, 9) or check_finite(i.U_R, 10)
+        st = check_finite(i.U_x, A.U_x) or check_finite(i.U_R, A.U_R)
         if st == 0:
             for r in range(3):
                 if not i.m_hat[r] > 0.0:
-                    return BAD_M_HAT
+                    return 10 * A.m_hat + OUT_OF_RANGE
                 if not i.J_hat[r] > 0.0:
-                    return BAD_J_HAT
+                    return 10 * A.J_hat + OUT_OF_RANGE
     return st
 
 

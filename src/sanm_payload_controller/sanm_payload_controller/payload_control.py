@@ -25,13 +25,15 @@ U_R += Omega0 x (J_bar Omega0).
 """
 from __future__ import annotations
 
-from typing import Any, Mapping
+from enum import IntEnum
+from typing import Any, Mapping, NamedTuple
 
 import numpy as np
 
 from sanm_common.errors import InputRejected
 
 from . import _inputs as _in
+from . import _records as _rec
 from ._jit import njit
 from ._vec import attitude_error_to, check_finite, check_rotation, check_unit_rows, matTmat
 from .adaptive_slice import inertia_law_step, mass_law_step
@@ -121,139 +123,155 @@ def payload_wrench_to(U_x, U_R, d_x0, d_R0, d_xi, q, rho, R0, F_d, M_d):
         M_d[2] -= rho[i, 0] * b1 - rho[i, 1] * b0
 
 
+# ============================================================================ kernel contract
+class PayloadInputs(NamedTuple):
+    """One period's inputs of :func:`_payload_step` (frames and units as in
+    :class:`PayloadController`); the order names the inputs in reject messages."""
+    x0: np.ndarray         # (3,) [m, I]
+    v0: np.ndarray         # (3,) [m/s, I]
+    R0: np.ndarray         # (3,3) payload attitude
+    W0: np.ndarray         # (3,) Omega0 [rad/s, body]
+    q: np.ndarray          # (n,3) cable directions, unit [I]
+    xd: np.ndarray         # (3,) x0d [m, I]
+    vd: np.ndarray         # (3,) [m/s, I]
+    ad: np.ndarray         # (3,) [m/s^2, I]
+    Rd: np.ndarray         # (3,3) R0d
+    Wd: np.ndarray         # (3,) Omega0d [rad/s, R0d body]
+    Wd_dot: np.ndarray     # (3,) [rad/s^2, R0d body]
+    e_q_prev: np.ndarray   # (n,3) the cable controller's e_qi of the last period [-]
+    e_w_prev: np.ndarray   # (n,3) e_omegai [rad/s]
+    has_cable: bool        # e_q_prev / e_w_prev given (False on the first step)
+
+
+#: input numbers of the kernel's status codes (1 + the field's position)
+PayloadArg = IntEnum("PayloadArg", PayloadInputs._fields)
+INPUT_NAMES = ("state.x0", "state.v0", "state.R0", "state.W0", "state.q", "ref.x", "ref.v", "ref.a",
+               "ref.R", "ref.W", "ref.W_dot", "cable_errors.e_q", "cable_errors.e_w")
+
+
+def constants_dtype(n: int, l: int) -> np.dtype:
+    """What stays fixed over a run (``l`` RBF nodes per slice); units as in params.py."""
+    v3 = ("f8", (3,))
+    return np.dtype([("g", "f8"), ("kp", *v3), ("kd", *v3), ("kR0", "f8"), ("kW0", "f8"),
+                     ("p12", *v3), ("p22", *v3),          # E_xj^T P_j B = p12 e_x + p22 e_v
+                     ("c_R", "f8"), ("m0_ref", "f8"), ("J0_ref", *v3),
+                     ("m_ref", "f8", (n,)), ("l", "f8", (n,)), ("rho", "f8", (n, 3)),
+                     ("h_x0", "f8"), ("h_R0", "f8"), ("h_xi", "f8"), ("cq", "f8"),
+                     ("gyro", "i8"), ("enabled", "i8"),   # gyro feedforward; SANM on
+                     ("eta_m", *v3), ("eta_J", *v3), ("s_m", *v3), ("s_J", *v3),
+                     ("m0_max", "f8"), ("J0_max", *v3), ("m0_min", "f8"), ("J0_min", *v3),
+                     ("x_centres", "f8", (3, 2, l)), ("x_widths", "f8", (3, l)),
+                     ("R_centres", "f8", (3, 2, l)), ("R_widths", "f8", (3, l)),
+                     ("gamma_x", *v3), ("gamma_R", *v3), ("r_x", *v3), ("r_R", *v3)])
+
+
+def memory_dtype(n: int, l: int) -> np.dtype:
+    """The estimates one period leaves for the next (PayloadController.state())."""
+    return np.dtype([("m_bar", "f8", (3,)), ("J_bar", "f8", (3,)),      # adaptive-law slices
+                     ("W_x", "f8", (3, l)), ("W_R", "f8", (3, l)),      # RBF weights
+                     ("delta_x0", "f8", (3,)), ("delta_R0", "f8", (3,)),
+                     ("delta_xi", "f8", (n, 3))])                       # integral estimates
+
+
+def outputs_dtype(n: int, l: int) -> np.dtype:
+    """The outputs of a period, float64 only (see PayloadController for units)."""
+    v3 = ("f8", (3,))
+    return np.dtype([("F_d", *v3), ("M_d", *v3), ("U_x", *v3), ("U_R", *v3),
+                     ("delta_x0", *v3), ("delta_R0", *v3), ("delta_xi", "f8", (n, 3)),
+                     ("m0_hat", *v3), ("J0_hat", *v3), ("phi_x", *v3), ("phi_R", *v3),
+                     ("e_x", *v3), ("e_v", *v3), ("e_R", *v3), ("e_W", *v3),
+                     ("W_x", "f8", (3, l)), ("W_R", "f8", (3, l)), ("W_x_norm", *v3), ("W_R_norm", *v3),
+                     ("h_x", "f8", (3, l)), ("h_R", "f8", (3, l)), ("y_x", *v3), ("s_R", *v3),
+                     ("m_case", *v3), ("J_case", *v3)])   # switching case 1/2/3 (0: SANM off)
+
+
 # ============================================================================ fused step
 @njit
-def _put(out, pos, a):
-    """Copy a (3,) or (k,3) array into rows pos.. of the (rows,3) buffer; returns next row."""
-    f = a.ravel()
-    o = out.ravel()
-    for k in range(f.size):
-        o[3 * pos + k] = f[k]
-    return pos + f.size // 3
+def _check_inputs(i):
+    A = PayloadArg
+    st = check_finite(i.x0, A.x0) or check_finite(i.v0, A.v0) or check_rotation(i.R0, A.R0) \
+        or check_finite(i.W0, A.W0) or check_unit_rows(i.q, A.q) or check_finite(i.xd, A.xd) \
+        or check_finite(i.vd, A.vd) or check_finite(i.ad, A.ad) or check_rotation(i.Rd, A.Rd) \
+        or check_finite(i.Wd, A.Wd) or check_finite(i.Wd_dot, A.Wd_dot)
+    if st == 0 and i.has_cable:
+        st = check_finite(i.e_q_prev, A.e_q_prev) or check_finite(i.e_w_prev, A.e_w_prev)
+    return st
 
 
 @njit
-def _put_T(out, pos, a):
-    """Copy a (3,k) array transposed into rows pos..pos+k-1 of the (rows,3) buffer."""
-    for k in range(a.shape[1]):
-        for j in range(3):
-            out[pos + k, j] = a[j, k]
-    return pos + a.shape[1]
-
-
-@njit
-def _payload_step(dt, x0, v0, R0, W0, q, xd, vd, ad, Rd, Wd, Wd_dot, e_q_prev, e_w_prev,
-                  has_cable,
-                  g, kp, kd, kR0, kW0, p12, p22, c_R, m0_ref, J0_ref, m_ref, l, rho,
-                  h_x0, h_R0, h_xi, cq, gyro, enabled,
-                  eta_m, eta_J, s_m, s_J, m0_max, J0_max, m0_min, J0_min,
-                  xc, xb, Rc, Rb, gamma_x, gamma_R, r_x, r_R,
-                  m_bar, J_bar, Wx, WR, dx0, dR0, dxi, out, cases):
-    """One payload-controller period. Returns 0, or a status code (nothing mutated)."""
-    # ---- validation first: nothing below runs on bad input
-    st = check_finite(x0, 1) or check_finite(v0, 2) or check_rotation(R0, 3) \
-        or check_finite(W0, 4) or check_unit_rows(q, 5) or check_finite(xd, 6) \
-        or check_finite(vd, 7) or check_finite(ad, 8) or check_rotation(Rd, 9) \
-        or check_finite(Wd, 10) or check_finite(Wd_dot, 11)
-    if st == 0 and has_cable:
-        st = check_finite(e_q_prev, 12) or check_finite(e_w_prev, 13)
+def _payload_step(dt, i, constants, memory, outputs):
+    """One payload-controller period [dt s]: ``i`` a PayloadInputs, the rest records of
+    constants_dtype / memory_dtype / outputs_dtype. Returns 0, or a status code
+    (_inputs.reject) with nothing written."""
+    st = _check_inputs(i)
     if st != 0:
         return st
-    n = q.shape[0]
-    L = Wx.shape[1]
+    c, m, o = constants[0], memory[0], outputs[0]
+    n = i.q.shape[0]
+    e_x, e_v, e_R, e_W = o.e_x, o.e_v, o.e_R, o.e_W
     # ---- errors (Eqs. e_x0 .. e_Omega0) and the slice drives
-    e_x = np.empty(3)
-    e_v = np.empty(3)
-    e_R = np.empty(3)
-    e_W = np.empty(3)
     Wd_b = np.empty(3)
     Wdd_b = np.empty(3)
-    payload_errors_to(x0, v0, R0, W0, xd, vd, Rd, Wd, Wd_dot, e_x, e_v, e_R, e_W, Wd_b, Wdd_b)
-    y_x = np.empty(3)        # E_xj^T P_j B [m/s]
-    s_R = np.empty(3)        # e_Omega0 + c_R e_R0 [rad/s]
+    payload_errors_to(i.x0, i.v0, i.R0, i.W0, i.xd, i.vd, i.Rd, i.Wd, i.Wd_dot, e_x, e_v, e_R, e_W,
+                      Wd_b, Wdd_b)
+    y_x, s_R = o.y_x, o.s_R      # E_xj^T P_j B [m/s];  e_Omega0 + c_R e_R0 [rad/s]
     for j in range(3):
-        y_x[j] = p12[j] * e_x[j] + p22[j] * e_v[j]
-        s_R[j] = e_W[j] + c_R * e_R[j]
-    # ---- SANM outputs with the estimates of this step
-    hx = np.empty((3, L))
-    hR = np.empty((3, L))
-    phi_x = np.zeros(3)
-    phi_R = np.zeros(3)
-    m_hat = np.empty(3)
-    J_hat = np.empty(3)
+        y_x[j] = c.p12[j] * e_x[j] + c.p22[j] * e_v[j]
+        s_R[j] = e_W[j] + c.c_R * e_R[j]
+    # ---- SANM outputs with the estimates of this step (the outputs record what was used)
+    hx, hR, phi_x, phi_R, m_hat, J_hat = o.h_x, o.h_R, o.phi_x, o.phi_R, o.m0_hat, o.J0_hat
     for j in range(3):
-        rbf_activation_to(e_x[j], e_v[j], xc[j], xb[j], hx[j])
-        rbf_activation_to(e_R[j], e_W[j], Rc[j], Rb[j], hR[j])
-        if enabled:
-            phi_x[j] = rbf_output(Wx[j], hx[j])
-            phi_R[j] = rbf_output(WR[j], hR[j])
-            m_hat[j] = m_bar[j]
-            J_hat[j] = J_bar[j]
+        rbf_activation_to(e_x[j], e_v[j], c.x_centres[j], c.x_widths[j], hx[j])
+        rbf_activation_to(e_R[j], e_W[j], c.R_centres[j], c.R_widths[j], hR[j])
+        if c.enabled:
+            phi_x[j] = rbf_output(m.W_x[j], hx[j])
+            phi_R[j] = rbf_output(m.W_R[j], hR[j])
+            m_hat[j] = m.m_bar[j]
+            J_hat[j] = m.J_bar[j]
         else:
-            m_hat[j] = m0_ref
-            J_hat[j] = J0_ref[j]
+            phi_x[j] = 0.0
+            phi_R[j] = 0.0
+            m_hat[j] = c.m0_ref
+            J_hat[j] = c.J0_ref[j]
     # ---- control laws
-    U_x = np.empty(3)
-    U_R = np.empty(3)
-    translational_control_to(m_hat, kp, kd, e_x, e_v, ad, g, phi_x, U_x)
-    rotational_control_to(J_hat, kR0, kW0, e_R, e_W, W0, Wd_b, Wdd_b, phi_R, gyro, U_R)
-    F_d = np.empty(3)
-    M_d = np.empty(3)
-    payload_wrench_to(U_x, U_R, dx0, dR0, dxi, q, rho, R0, F_d, M_d)
-    # ---- outputs (estimates *used* at this step); order == PayloadController._SPEC
-    Wxn = np.empty(3)
-    WRn = np.empty(3)
+    translational_control_to(m_hat, c.kp, c.kd, e_x, e_v, i.ad, c.g, phi_x, o.U_x)
+    rotational_control_to(J_hat, c.kR0, c.kW0, e_R, e_W, i.W0, Wd_b, Wdd_b, phi_R, c.gyro, o.U_R)
+    payload_wrench_to(o.U_x, o.U_R, m.delta_x0, m.delta_R0, m.delta_xi, i.q, c.rho, i.R0, o.F_d, o.M_d)
+    # ---- the estimates used at this step
     for j in range(3):
-        Wxn[j] = np.sqrt(np.sum(Wx[j] * Wx[j]))
-        WRn[j] = np.sqrt(np.sum(WR[j] * WR[j]))
-    pos = 0
-    pos = _put(out, pos, F_d)
-    pos = _put(out, pos, M_d)
-    pos = _put(out, pos, U_x)
-    pos = _put(out, pos, U_R)
-    pos = _put(out, pos, dx0)
-    pos = _put(out, pos, dR0)
-    pos = _put(out, pos, dxi)
-    pos = _put(out, pos, m_hat)
-    pos = _put(out, pos, J_hat)
-    pos = _put(out, pos, phi_x)
-    pos = _put(out, pos, phi_R)
-    pos = _put(out, pos, e_x)
-    pos = _put(out, pos, e_v)
-    pos = _put(out, pos, e_R)
-    pos = _put(out, pos, e_W)
-    pos = _put_T(out, pos, Wx)
-    pos = _put_T(out, pos, WR)
-    pos = _put(out, pos, Wxn)
-    pos = _put(out, pos, WRn)
-    pos = _put_T(out, pos, hx)
-    pos = _put_T(out, pos, hR)
-    pos = _put(out, pos, y_x)
-    pos = _put(out, pos, s_R)
+        o.delta_x0[j] = m.delta_x0[j]
+        o.delta_R0[j] = m.delta_R0[j]
+        o.W_x_norm[j] = np.sqrt(np.sum(m.W_x[j] * m.W_x[j]))
+        o.W_R_norm[j] = np.sqrt(np.sum(m.W_R[j] * m.W_R[j]))
+        o.m_case[j] = 0.0
+        o.J_case[j] = 0.0
+    o.delta_xi[:, :] = m.delta_xi
+    o.W_x[:, :] = m.W_x
+    o.W_R[:, :] = m.W_R
     # ---- explicit-Euler updates to step k+1
     r3 = np.empty(3)
-    delta_x0_rate_to(y_x, h_x0, m0_ref, r3)
+    delta_x0_rate_to(y_x, c.h_x0, c.m0_ref, r3)
     for j in range(3):
-        dx0[j] += dt * r3[j]
-    delta_R0_rate_to(s_R, h_R0, J0_ref, r3)
+        m.delta_x0[j] += dt * r3[j]
+    delta_R0_rate_to(s_R, c.h_R0, c.J0_ref, r3)
     for j in range(3):
-        dR0[j] += dt * r3[j]
+        m.delta_R0[j] += dt * r3[j]
     rxi = np.empty((n, 3))
-    delta_xi_rate_to(q, y_x, s_R, R0, rho, J0_ref, m0_ref, m_ref, l, h_xi, cq,
-                     e_q_prev, e_w_prev, has_cable, rxi)
-    for i in range(n):
+    delta_xi_rate_to(i.q, y_x, s_R, i.R0, c.rho, c.J0_ref, c.m0_ref, c.m_ref, c.l, c.h_xi, c.cq,
+                     i.e_q_prev, i.e_w_prev, i.has_cable, rxi)
+    for k in range(n):
         for j in range(3):
-            dxi[i, j] += dt * rxi[i, j]
-    for j in range(6):
-        cases[j] = 0
-    if enabled:
+            m.delta_xi[k, j] += dt * rxi[k, j]
+    if c.enabled:
         for j in range(3):
-            m_bar[j], cases[j] = mass_law_step(m_bar[j], y_x[j], U_x[j], eta_m[j], s_m[j],
-                                               m0_max, m0_min, dt)
-            J_bar[j], cases[3 + j] = inertia_law_step(J_bar[j], s_R[j], U_R[j], eta_J[j], s_J[j],
-                                                      J0_max[j], J0_min[j], dt)
-            weight_step(Wx[j], y_x[j], hx[j], gamma_x[j], r_x[j], dt)
-            weight_step(WR[j], s_R[j], hR[j], gamma_R[j], r_R[j], dt)
+            m.m_bar[j], case_m = mass_law_step(m.m_bar[j], y_x[j], o.U_x[j], c.eta_m[j], c.s_m[j],
+                                               c.m0_max, c.m0_min, dt)
+            m.J_bar[j], case_J = inertia_law_step(m.J_bar[j], s_R[j], o.U_R[j], c.eta_J[j], c.s_J[j],
+                                                  c.J0_max[j], c.J0_min[j], dt)
+            o.m_case[j] = case_m
+            o.J_case[j] = case_J
+            weight_step(m.W_x[j], y_x[j], hx[j], c.gamma_x[j], c.r_x[j], dt)
+            weight_step(m.W_R[j], s_R[j], hR[j], c.gamma_R[j], c.r_R[j], dt)
     return 0
 
 
@@ -301,10 +319,6 @@ class PayloadController:
     NaN/inf, non-unit q_i or non-rotation R0 / R0d.
     """
 
-    _STATE_NAMES = ("state.x0", "state.v0", "state.R0", "state.W0", "state.q", "ref.x",
-                    "ref.v", "ref.a", "ref.R", "ref.W", "ref.W_dot", "cable_errors.e_q",
-                    "cable_errors.e_w")
-
     def __init__(self, params: Params | Mapping) -> None:
         p = as_params(params)
         self.params = p
@@ -313,42 +327,45 @@ class PayloadController:
         #: (3,2,2) Lyapunov matrices P_j (Eq. Lyapunov equations)
         self.P = lyapunov_matrices(c.kp, c.kd, s.Q)
         p12, p22 = pb_coefficients(self.P)
-        f = np.ascontiguousarray
-        self._const = (
-            c.g, f(c.kp), f(c.kd), c.kR0, c.kOmega0, p12, p22, s.c_R, c.m0_ref, f(c.J0_ref),
-            f(c.m_ref), f(c.l), f(c.rho), c.h_x0, c.h_R0, c.h_xi, c.cq, bool(c.gyro_feedforward),
-            bool(s.enabled), f(s.eta_m), f(s.eta_J), f(s.s_m), f(s.s_J), s.m0_max, f(s.J0_max),
-            s.m0_min, f(s.J0_min), f(s.x_centres), f(s.x_widths), f(s.R_centres),
-            f(s.R_widths), f(s.gamma_x), f(s.gamma_R), f(s.r_x), f(s.r_R))
         n, l = self.n, self.l
-        spec = [("F_d", (3,)), ("M_d", (3,)), ("U_x", (3,)), ("U_R", (3,)),
-                ("delta_x0", (3,)), ("delta_R0", (3,)), ("delta_xi", (n, 3)),
-                ("m0_hat", (3,)), ("J0_hat", (3,)), ("phi_x", (3,)), ("phi_R", (3,)),
-                ("e_x", (3,)), ("e_v", (3,)), ("e_R", (3,)), ("e_W", (3,)),
-                ("W_x", (3, l)), ("W_R", (3, l)), ("W_x_norm", (3,)), ("W_R_norm", (3,)),
-                ("h_x", (3, l)), ("h_R", (3, l)), ("y_x", (3,)), ("s_R", (3,))]
-        self._layout, self._size = _in.layout(spec)
+        k = self.constants = _rec.record(constants_dtype(n, l))
+        for name, v in (("g", c.g), ("kp", c.kp), ("kd", c.kd), ("kR0", c.kR0), ("kW0", c.kOmega0),
+                        ("p12", p12), ("p22", p22), ("c_R", s.c_R), ("m0_ref", c.m0_ref),
+                        ("J0_ref", c.J0_ref), ("m_ref", c.m_ref), ("l", c.l), ("rho", c.rho),
+                        ("h_x0", c.h_x0), ("h_R0", c.h_R0), ("h_xi", c.h_xi), ("cq", c.cq),
+                        ("gyro", bool(c.gyro_feedforward)), ("enabled", bool(s.enabled)),
+                        ("eta_m", s.eta_m), ("eta_J", s.eta_J), ("s_m", s.s_m), ("s_J", s.s_J),
+                        ("m0_max", s.m0_max), ("J0_max", s.J0_max), ("m0_min", s.m0_min),
+                        ("J0_min", s.J0_min), ("x_centres", s.x_centres), ("x_widths", s.x_widths),
+                        ("R_centres", s.R_centres), ("R_widths", s.R_widths), ("gamma_x", s.gamma_x),
+                        ("gamma_R", s.gamma_R), ("r_x", s.r_x), ("r_R", s.r_R)):
+            k[name] = v
+        self._out_dtype = outputs_dtype(n, l)
         self._zeros_n3 = np.zeros((n, 3))
         self.reset()
 
     def packed_index(self, names) -> np.ndarray:
-        """Flat indices into ``self.packed.ravel()`` (the last update's output buffer, of
-        which the output dict's arrays are views) of the named outputs, concatenated in
-        the C order of their documented shapes (``m_case``/``J_case`` are in ``self.cases``)."""
-        return _in.packed_index(self._layout, names)
+        """Flat indices into ``self.packed`` (the last update's outputs, of which the
+        output dict's arrays are views) of the named outputs, concatenated in the C
+        order of their documented shapes."""
+        return _rec.flat_index(self._out_dtype, names)
 
     # ------------------------------------------------------------------ state
     def reset(self) -> None:
         """Back to the initial estimates: m_bar = m0', J_bar = J0', W = W_init, Delta_bar = 0."""
         c, s = self.params.controller, self.params.sanm
-        self._m_bar = np.full(3, c.m0_ref)
-        self._J_bar = np.array(c.J0_ref, dtype=float)
-        self._Wx = np.array(s.W_x_init, dtype=float)
-        self._WR = np.array(s.W_R_init, dtype=float)
-        self._dx0 = np.zeros(3)
-        self._dR0 = np.zeros(3)
-        self._dxi = np.zeros((self.n, 3))
+        m = self.memory = _rec.record(memory_dtype(self.n, self.l))
+        m["m_bar"], m["J_bar"], m["W_x"], m["W_R"] = c.m0_ref, c.J0_ref, s.W_x_init, s.W_R_init
         self.steps = 0
+
+    def state(self) -> dict:
+        """A copy of the estimates the next update will use ({field of memory_dtype: array})."""
+        return _rec.copy_fields(self.memory)
+
+    def set_state(self, state: Mapping) -> None:
+        """Restore a :meth:`state` (every field)."""
+        for k in self.memory.dtype.names:
+            self.memory[k][0] = state[k]
 
     def warm_up(self) -> None:
         """Compile / load the kernel (first call: ~10 s cold, ~0.2 s from the numba
@@ -365,23 +382,24 @@ class PayloadController:
     @property
     def estimates(self) -> dict:
         """Copies of the internal states that the *next* update will use."""
-        return {"m0_bar": self._m_bar.copy(), "J0_bar": self._J_bar.copy(),
-                "W_x": self._Wx.copy(), "W_R": self._WR.copy(), "delta_x0": self._dx0.copy(),
-                "delta_R0": self._dR0.copy(), "delta_xi": self._dxi.copy()}
+        s = self.state()
+        return {"m0_bar": s["m_bar"], "J0_bar": s["J_bar"], "W_x": s["W_x"], "W_R": s["W_R"],
+                "delta_x0": s["delta_x0"], "delta_R0": s["delta_R0"], "delta_xi": s["delta_xi"]}
 
     # ------------------------------------------------------------------ step
     def update(self, t: float, dt: float, state: Any, ref: Any,
                cable_errors: tuple | None = None) -> dict:
         """One control period (see the class docstring); returns the output dict."""
         self.step(t, dt, state, ref, cable_errors)
-        out = _in.unpack(self.packed, self._layout)
-        out["m_case"] = self.cases[:3]
-        out["J_case"] = self.cases[3:]
+        out = _rec.views(self.outputs)
+        out["m_case"] = out["m_case"].astype(np.int64)
+        out["J_case"] = out["J_case"].astype(np.int64)
         return out
 
     def step(self, t: float, dt: float, state: Any, ref: Any, cable_errors: tuple | None = None) -> None:
         """:meth:`update` without building the output dict: the outputs are in
-        ``self.packed`` (:meth:`packed_index`) and ``self.cases`` (what a node reads)."""
+        ``self.outputs`` (a record of outputs_dtype), flat in ``self.packed``
+        (:meth:`packed_index`), the switching cases in ``self.cases``."""
         _in.scalar(t, "t")
         dt = _in.scalar(dt, "dt", positive=True)
         n = self.n
@@ -409,12 +427,17 @@ class PayloadController:
             e_q = A(e_q_raw, (n, 3), "cable_errors.e_q")
             e_w = A(e_w_raw, (n, 3), "cable_errors.e_w")
             has_cable = True
-        buf = np.empty((self._size, 3))
-        cases = np.zeros(6, dtype=np.int64)
-        st = _payload_step(dt, x0, v0, R0, W0, q, xd, vd, ad, Rd, Wd, Wdd, e_q, e_w, has_cable,
-                           *self._const, self._m_bar, self._J_bar, self._Wx, self._WR,
-                           self._dx0, self._dR0, self._dxi, buf, cases)
+        out = _rec.record(self._out_dtype, empty=True)   # fresh each period: update()'s arrays stay valid
+        st = _payload_step(dt, PayloadInputs(x0, v0, R0, W0, q, xd, vd, ad, Rd, Wd, Wdd, e_q, e_w,
+                                             has_cable),
+                           self.constants, self.memory, out)
         if st:
-            raise _in.reject(st, self._STATE_NAMES)
-        self.packed, self.cases = buf, cases      # the last valid outputs
+            raise _in.reject(st, INPUT_NAMES)
+        self.outputs, self.packed = out, _rec.flat(out)      # the last valid outputs
         self.steps += 1
+
+    @property
+    def cases(self) -> np.ndarray:
+        """(6,) int64: m_case then J_case of the last update (0 when SANM is off)."""
+        o = self.outputs[0]
+        return np.concatenate([o["m_case"], o["J_case"]]).astype(np.int64)
