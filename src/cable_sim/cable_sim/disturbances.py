@@ -46,8 +46,7 @@ naming the key.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, Mapping, NamedTuple
 
 import numpy as np
 
@@ -72,14 +71,17 @@ _GC_T0 = 5.0                       # [s]
 Signal = Callable[[np.ndarray], np.ndarray]   # times (K,) -> values (K,3)
 
 
-@dataclass
-class Disturbances:
+class Disturbances(NamedTuple):
     """Disturbance values at one time (see module docstring for frames/units).
 
     payload_force (3,) [N, inertial]; payload_moment (3,) [N m, payload
     body]; quad_force (n,3) [N, inertial]; quad_moment (n,3) [N m,
     quadrotor body]; phi_x (3,) [m/s^2, inertial]; phi_r (3,) [rad/s^2,
-    payload body]."""
+    payload body].
+
+    The same NamedTuple with a leading axis of K rows in every array is a
+    disturbance *table* (one row per stage evaluation, :meth:`DisturbanceModel.tables`):
+    the plant's kernels take both (cable_sim.dynamics, cable_sim.integrators)."""
 
     payload_force: np.ndarray
     payload_moment: np.ndarray
@@ -355,7 +357,7 @@ class DisturbanceModel:
                 out.append(arr)
             else:
                 out.append(self._sum(sigs, t) if sigs else z3)
-        return tuple(out)
+        return Disturbances(*out)
 
     def block_tables(self, t_base: np.ndarray, offsets: np.ndarray) -> tuple[np.ndarray, ...]:
         """:meth:`tables` at the times t_base[b] + offsets[s] (row b*S + s) of
@@ -436,13 +438,13 @@ class DisturbanceSchedule:
         """Rows of control period k (see :meth:`DisturbanceModel.tables`)."""
         self._ensure(k)
         a = (k - self._first) * self.rows
-        return tuple(x[a:a + self.rows] for x in self._tabs)
+        return Disturbances(*(x[a:a + self.rows] for x in self._tabs))
 
     def now(self, k: int) -> tuple[np.ndarray, ...]:
         """The row at t_k (stage 0 of period k); k may be one past the cached block."""
         if k - self._first == self.block:
             a = self.block * self.rows
-            return tuple(x[a] for x in self._tabs)
+            return Disturbances(*(x[a] for x in self._tabs))
         self._ensure(k)
         a = (k - self._first) * self.rows
-        return tuple(x[a] for x in self._tabs)
+        return Disturbances(*(x[a] for x in self._tabs))

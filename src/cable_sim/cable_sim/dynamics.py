@@ -98,6 +98,9 @@ from typing import Any
 
 import numpy as np
 
+from sanm_common import records
+
+from .disturbances import Disturbances
 from .params import PlantParams
 from .state import PlantState, state_size
 
@@ -130,18 +133,53 @@ def _chol_solve6(A, b):
         b[i] = s / A[i, i]
 
 
+# ---------------------------------------------------------------------------
+# The kernel contract (as the controllers': sanm_common.records)
+# ---------------------------------------------------------------------------
+
+def constants_dtype(n: int, stages: int) -> np.dtype:
+    """The plant's parameters as the kernels read them (units as in PlantParams), and
+    the Butcher tableau of its integrator (``stages`` stages; cable_sim.integrators)."""
+    return np.dtype([("g", "f8"), ("m0", "f8"), ("J0", "f8", (3, 3)), ("rho", "f8", (n, 3)),
+                     ("l", "f8", (n,)), ("m", "f8", (n,)), ("J", "f8", (n, 3, 3)),
+                     ("Jinv", "f8", (n, 3, 3)),
+                     ("tab_A", "f8", (stages, stages)), ("tab_b", "f8", (stages,))])
+
+
+def plant_constants(params: PlantParams, tableau) -> np.ndarray:
+    """The record of :func:`constants_dtype` for ``params`` and the method ``tableau``
+    (an integrators.Tableau)."""
+    c = records.record(constants_dtype(params.n, tableau.b.size))
+    for k, v in (("g", params.g), ("m0", params.m0), ("J0", params.J0), ("rho", params.rho),
+                 ("l", params.l), ("m", params.m), ("J", params.J), ("Jinv", params.J_inv),
+                 ("tab_A", tableau.A), ("tab_b", tableau.b)):
+        c[k] = v
+    return c
+
+
+def derivative_dtype(n: int) -> np.dtype:
+    """What :func:`eval_kernel` writes (a caller-allocated record)."""
+    return np.dtype([("dy", "f8", (18 + 18 * n,)),   # the state derivative
+                     ("tension", "f8", (n,)),        # cable tensions T_i [N]
+                     ("acc", "f8", (6,)),            # x0_ddot [m/s^2, I], Omega0_dot [rad/s^2, B0]
+                     ("xdd", "f8", (n, 3))])         # quadrotor accelerations [m/s^2, I]
+
+
 @njit(cache=True)
-def eval_kernel(y, f, M, Dx0, DR0, Dxi, DRi, phx, phr,
-                g, m0, J0, rho, l, m, J, Jinv, dy, T, acc, xdd):
+def eval_kernel(y, f, M, d, constants, out):
     """State derivative and tensions (see module docstring).
 
-    In: y (18+18n,) state; f (n,) [N]; M (n,3) [N m, Bi]; Dx0 (3,) [N, I];
-    DR0 (3,) [N m, B0]; Dxi (n,3) [N, I]; DRi (n,3) [N m, Bi]; phx (3,)
-    [m/s^2, I]; phr (3,) [rad/s^2, B0]; params as in :class:`PlantParams`.
-    Out (written in place): dy (18+18n,) derivative; T (n,) tensions [N];
-    acc (6,) = (x0_ddot [m/s^2, I], Omega0_dot [rad/s^2, B0]);
-    xdd (n,3) quadrotor accelerations [m/s^2, I].
+    In: y (18+18n,) state; f (n,) [N]; M (n,3) [N m, Bi]; d a
+    :class:`~cable_sim.disturbances.Disturbances` of this instant; constants the
+    record of :func:`constants_dtype`. Out: ``out`` a record of
+    :func:`derivative_dtype`, written in place.
     """
+    c = constants[0]
+    g, m0, J0, rho, l, m, J, Jinv = c.g, c.m0, c.J0, c.rho, c.l, c.m, c.J, c.Jinv
+    Dx0, DR0, Dxi, DRi, phx, phr = d.payload_force, d.payload_moment, d.quad_force, d.quad_moment, \
+        d.phi_x, d.phi_r
+    o = out[0]
+    dy, T, acc, xdd = o.dy, o.tension, o.acc, o.xdd
     n = l.shape[0]
     oq = 18
     ow = oq + 3 * n
@@ -298,15 +336,13 @@ def _f64(a: Any, shape: tuple[int, ...]) -> np.ndarray:
     return a if a.flags.c_contiguous else np.ascontiguousarray(a)
 
 
-def _dist_arrays(dist: Any, n: int) -> tuple[np.ndarray, ...]:
-    """(Dx0, DR0, Dxi, DRi, phi_x, phi_R) as float64 arrays; None -> zeros."""
+def _dist_arrays(dist: Any, n: int) -> Disturbances:
+    """Disturbances of float64 arrays; None -> zeros."""
     if dist is None:
-        z3 = np.zeros(3)
-        zn = np.zeros((n, 3))
-        return z3, z3, zn, zn, z3, z3
-    return (_f64(dist.payload_force, (3,)), _f64(dist.payload_moment, (3,)),
-            _f64(dist.quad_force, (n, 3)), _f64(dist.quad_moment, (n, 3)),
-            _f64(dist.phi_x, (3,)), _f64(dist.phi_r, (3,)))
+        return Disturbances.zeros(n)
+    return Disturbances(_f64(dist.payload_force, (3,)), _f64(dist.payload_moment, (3,)),
+                        _f64(dist.quad_force, (n, 3)), _f64(dist.quad_moment, (n, 3)),
+                        _f64(dist.phi_x, (3,)), _f64(dist.phi_r, (3,)))
 
 
 def _run(y, f, M, dist, params: PlantParams):
@@ -314,14 +350,12 @@ def _run(y, f, M, dist, params: PlantParams):
     y = y.pack() if isinstance(y, PlantState) else _f64(y, np.shape(y))
     if y.shape != (state_size(n),):
         raise ValueError(f"state vector must have shape ({state_size(n)},), got {y.shape}")
-    dy = np.empty_like(y)
-    T = np.empty(n)
-    acc = np.empty(6)
-    xdd = np.empty((n, 3))
-    eval_kernel(y, _f64(f, (n,)), _f64(M, (n, 3)), *_dist_arrays(dist, n), params.g, params.m0,
-                params.J0, params.rho, params.l, params.m, params.J, params.J_inv,
-                dy, T, acc, xdd)
-    return dy, T, acc, xdd
+    from .integrators import TABLEAUS
+    out = records.record(derivative_dtype(n))
+    eval_kernel(y, _f64(f, (n,)), _f64(M, (n, 3)), _dist_arrays(dist, n),
+                plant_constants(params, TABLEAUS[params.integrator]), out)
+    o = out[0]
+    return o["dy"], o["tension"], o["acc"], o["xdd"]
 
 
 @njit(cache=True)

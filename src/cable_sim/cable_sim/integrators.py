@@ -24,18 +24,29 @@ Numba: kernels are ``@njit(cache=True)`` (see :mod:`cable_sim.dynamics`).
 """
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
-from .dynamics import eval_kernel, njit
+from .disturbances import Disturbances
+from .dynamics import derivative_dtype, eval_kernel, njit, plant_constants
+from sanm_common import records
 from .params import PlantParams
 
-# Butcher tableaus (A strictly lower triangular, b weights, c nodes)
-_BS3 = (np.array([[0.0, 0.0, 0.0],
+
+class Tableau(NamedTuple):
+    """A Butcher tableau: A (S,S) strictly lower triangular, b (S,) weights, c (S,) nodes."""
+    A: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+
+
+_BS3 = Tableau(np.array([[0.0, 0.0, 0.0],
                   [1.0 / 2.0, 0.0, 0.0],
                   [0.0, 3.0 / 4.0, 0.0]]),
         np.array([2.0 / 9.0, 1.0 / 3.0, 4.0 / 9.0]),
         np.array([0.0, 1.0 / 2.0, 3.0 / 4.0]))
-_RK4 = (np.array([[0.0, 0.0, 0.0, 0.0],
+_RK4 = Tableau(np.array([[0.0, 0.0, 0.0, 0.0],
                   [1.0 / 2.0, 0.0, 0.0, 0.0],
                   [0.0, 1.0 / 2.0, 0.0, 0.0],
                   [0.0, 0.0, 1.0, 0.0]]),
@@ -115,22 +126,22 @@ def reproject_kernel(y, n):
 
 
 @njit(cache=True)
-def integrate_kernel(y, h, nsteps, tabA, tabB, f, M, Dx0, DR0, Dxi, DRi, phx, phr,
-                     g, m0, J0, rho, l, m, J, Jinv):
-    """Advance y (in place) by nsteps fixed steps of size h [s].
+def integrate_kernel(y, h, nsteps, f, M, tables, constants, work):
+    """Advance y (in place) by nsteps fixed steps of size h [s] with f (n,) [N],
+    M (n,3) [N m] held, by the method whose tableau the plant record ``constants``
+    holds (cable_sim.dynamics.constants_dtype).
 
-    Disturbance tables have one row per stage evaluation (row k*S + j is
-    stage j of step k, S = len(tabB)). Returns the minimum cable tension
-    [N] over the first-stage evaluations, i.e. over the states at the
-    start of every step."""
+    ``tables``: a Disturbances whose arrays have one row per stage evaluation
+    (row k*S + j is stage j of step k, S stages). Returns the minimum cable
+    tension [N] over the first-stage evaluations, i.e. over the states at the
+    start of every step. ``work``: a record of dynamics.derivative_dtype (scratch)."""
+    tabA, tabB = constants[0].tab_A, constants[0].tab_b
     S = tabB.shape[0]
     N = y.shape[0]
-    n = l.shape[0]
+    n = f.shape[0]
     K = np.empty((S, N))
     ys = np.empty(N)
-    T = np.empty(n)
-    acc = np.empty(6)
-    xdd = np.empty((n, 3))
+    T = work[0].tension
     tmin = np.inf
     for k in range(nsteps):
         for j in range(S):
@@ -140,8 +151,13 @@ def integrate_kernel(y, h, nsteps, tabA, tabB, f, M, Dx0, DR0, Dxi, DRi, phx, ph
                     s += h * tabA[j, q] * K[q, p]
                 ys[p] = s
             row = k * S + j
-            eval_kernel(ys, f, M, Dx0[row], DR0[row], Dxi[row], DRi[row], phx[row], phr[row],
-                        g, m0, J0, rho, l, m, J, Jinv, K[j], T, acc, xdd)
+            d = Disturbances(tables.payload_force[row], tables.payload_moment[row],
+                             tables.quad_force[row], tables.quad_moment[row], tables.phi_x[row],
+                             tables.phi_r[row])
+            eval_kernel(ys, f, M, d, constants, work)
+            dy = work[0].dy
+            for p in range(N):
+                K[j, p] = dy[p]
             if j == 0:
                 for i in range(n):
                     tmin = min(tmin, T[i])
@@ -174,15 +190,15 @@ def invariant_errors(y, n):
     return eq, eR
 
 
-def zero_tables(rows: int, n: int) -> tuple[np.ndarray, ...]:
-    """Disturbance tables of zeros: (Dx0, DR0, Dxi, DRi, phi_x, phi_R)."""
+def zero_tables(rows: int, n: int) -> Disturbances:
+    """Disturbance tables of zeros (``rows`` stage evaluations)."""
     z3 = np.zeros((rows, 3))
     zn = np.zeros((rows, n, 3))
-    return z3, z3, zn, zn, z3, z3
+    return Disturbances(z3, z3, zn, zn, z3, z3)
 
 
 def integrate(y: np.ndarray, h: float, nsteps: int, f: np.ndarray, M: np.ndarray,
-              tables: tuple[np.ndarray, ...] | None, params: PlantParams,
+              tables: Disturbances | None, params: PlantParams,
               method: str | None = None) -> float:
     """Advance the flat state y IN PLACE by nsteps steps of h [s] with f (n,),
     M (n,3) held. tables: disturbance tables as from
@@ -190,9 +206,8 @@ def integrate(y: np.ndarray, h: float, nsteps: int, f: np.ndarray, M: np.ndarray
     method defaults to ``params.integrator``. Returns the minimum tension
     over the step-start states [N]. Inputs are trusted (see Plant.step)."""
     method = params.integrator if method is None else method
-    A, b, _ = TABLEAUS[method]
+    tab = TABLEAUS[method]
     if tables is None:
-        tables = zero_tables(nsteps * b.size, params.n)
-    return integrate_kernel(y, float(h), int(nsteps), A, b, f, M, *tables,
-                            params.g, params.m0, params.J0, params.rho, params.l,
-                            params.m, params.J, params.J_inv)
+        tables = zero_tables(nsteps * tab.b.size, params.n)
+    return integrate_kernel(y, float(h), int(nsteps), f, M, Disturbances(*tables),
+                            plant_constants(params, tab), records.record(derivative_dtype(params.n)))

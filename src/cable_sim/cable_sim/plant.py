@@ -20,7 +20,9 @@ from sanm_common.config import section
 from sanm_common.errors import ConfigError, InputRejected
 
 from .disturbances import Disturbances, DisturbanceModel, DisturbanceSchedule
-from .dynamics import eval_kernel, quad_kinematics_kernel
+from sanm_common import records
+
+from .dynamics import derivative_dtype, eval_kernel, plant_constants, quad_kinematics_kernel
 from .initial import state_on_reference
 from .integrators import integrate_kernel, invariant_errors, stage_times, zero_tables, TABLEAUS
 from .params import PlantParams
@@ -56,13 +58,12 @@ class Plant:
         self._zero_tabs: dict[int, tuple] = {}
         self._f = np.zeros(n)
         self._M = np.zeros((n, 3))
-        # the kernels' constant arguments and output buffers, once
-        self._kparams = (params.g, params.m0, params.J0, params.rho, params.l, params.m, params.J,
-                         params.J_inv)
-        self._dy = np.empty(18 + 18 * n)
-        self._T = np.empty(n)
-        self._acc = np.empty(6)
-        self._xdd = np.empty((n, 3))
+        # the kernels' constants record and output buffers, once
+        self._constants = plant_constants(params, self._tab)
+        self._deriv = records.record(derivative_dtype(n))            # outputs_view's
+        self._work = records.record(derivative_dtype(n))             # the integrator's scratch
+        d = self._deriv[0]
+        self._dy, self._T, self._acc, self._xdd = d["dy"], d["tension"], d["acc"], d["xdd"]
         self._xq = np.empty((n, 3))
         self._vq = np.empty((n, 3))
         if state is None:   # payload at rest at the origin, cables as planned
@@ -92,7 +93,7 @@ class Plant:
         #: the largest | |q_i| - 1 | and max |R^T R - I| (R0, R_i) after any step since reset
         self.max_q_error, self.max_R_error = invariant_errors(self._y, self.params.n)
         self._schedule = None if self.disturbances.is_zero else DisturbanceSchedule(
-            self.disturbances, self.t, self.params.physics_dt, self._nsub, self._tab[2])
+            self.disturbances, self.t, self.params.physics_dt, self._nsub, self._tab.c)
         self._on_grid = True         # t is t_k of the schedule's grid
 
     @property
@@ -138,8 +139,8 @@ class Plant:
             raise InputRejected("command contains NaN or inf")
         return f, M
 
-    def _tables(self, t: float, nsub: int, on_grid: bool) -> tuple[np.ndarray, ...]:
-        rows = nsub * self._tab[1].size
+    def _tables(self, t: float, nsub: int, on_grid: bool) -> Disturbances:
+        rows = nsub * self._tab.b.size
         if self.disturbances.is_zero:
             if rows not in self._zero_tabs:
                 self._zero_tabs[rows] = zero_tables(rows, self.params.n)
@@ -161,9 +162,8 @@ class Plant:
         # on the control grid (the normal case) the disturbances come from the schedule
         on_grid = self._on_grid and nsub == self._nsub and t == self.t
         y = self._y.copy()
-        A, b, _ = self._tab
-        tmin = integrate_kernel(y, self.params.physics_dt, nsub, A, b, f, M,
-                                *self._tables(t, nsub, on_grid), *self._kparams)
+        tmin = integrate_kernel(y, self.params.physics_dt, nsub, f, M, self._tables(t, nsub, on_grid),
+                                self._constants, self._work)
         if not np.isfinite(y).all():
             raise PlantDiverged(f"plant state became non-finite in the step from t = {t} s")
         self._y = y
@@ -185,13 +185,13 @@ class Plant:
         self._f, self._M = self._check_command(f, M)
 
     # -- outputs -------------------------------------------------------------
-    def _dist_now(self) -> tuple[np.ndarray, ...]:
-        """(Dx0, DR0, Dxi, DRi, phi_x, phi_R) at the current time (views: read only)."""
+    def _dist_now(self) -> Disturbances:
+        """The disturbances at the current time (views: read only)."""
         if self.disturbances.is_zero:
-            return tuple(a[0] for a in self._tables(self.t, 1, False))
+            return Disturbances(*(a[0] for a in self._tables(self.t, 1, False)))
         if self._on_grid:
             return self._schedule.now(self.k)
-        return tuple(a[0] for a in self.disturbances.tables(np.array([self.t])))
+        return Disturbances(*(a[0] for a in self.disturbances.tables(np.array([self.t]))))
 
     def disturbance_now(self) -> Disturbances:
         """Ground-truth disturbances at the current time."""
@@ -222,7 +222,7 @@ class Plant:
         tuple (Dx0, DR0, Dxi, DRi, phi_x, phi_R) and there is no ``command``. What a
         node that publishes at once takes."""
         d = self._dist_now()
-        eval_kernel(self._y, self._f, self._M, *d, *self._kparams, self._dy, self._T, self._acc, self._xdd)
+        eval_kernel(self._y, self._f, self._M, d, self._constants, self._deriv)
         quad_kinematics_kernel(self._y, self.params.rho, self.params.l, self._xq, self._vq)
         tmin_now = float(self._T.min())
         tmin_step = min(self._tmin_step, tmin_now)

@@ -41,7 +41,7 @@ import numpy as np
 from sanm_common.errors import ConfigError
 
 from . import _inputs as _in
-from . import _records as _rec
+from sanm_common import records as _rec
 from ._jit import njit
 from ._vec import attitude_error_to, check_finite, check_rotation
 from .filters import LowPassCoefficients, lowpass_step, so3_rate

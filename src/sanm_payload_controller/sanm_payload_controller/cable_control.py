@@ -58,7 +58,7 @@ import numpy as np
 from sanm_common.errors import InputRejected
 
 from . import _inputs as _in
-from . import _records as _rec
+from sanm_common import records as _rec
 from ._jit import njit
 from ._vec import OUT_OF_RANGE, check_finite, check_rotation, check_unit_rows
 from .filters import LowPassCoefficients, lowpass_step, s2_rate

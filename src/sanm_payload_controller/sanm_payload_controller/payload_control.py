@@ -33,7 +33,7 @@ import numpy as np
 from sanm_common.errors import InputRejected
 
 from . import _inputs as _in
-from . import _records as _rec
+from sanm_common import records as _rec
 from ._jit import njit
 from ._vec import attitude_error_to, check_finite, check_rotation, check_unit_rows, matTmat
 from .adaptive_slice import inertia_law_step, mass_law_step

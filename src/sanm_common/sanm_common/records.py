@@ -20,6 +20,10 @@ import numpy as np
 from sanm_common.jit import COMPILED
 
 
+#: attributes of a numpy record that would hide a field of the same name in plain Python
+_RESERVED = frozenset(n for n in dir(np.zeros(1, [("x", "f8")]).view(np.recarray)[0]) if not n.startswith("_"))
+
+
 def record(dtype: np.dtype, empty: bool = False) -> np.ndarray:
     """A zeroed record (1-element structured array) of ``dtype`` (``empty``: not
     zeroed, for outputs a kernel writes entirely).
@@ -28,6 +32,9 @@ def record(dtype: np.dtype, empty: bool = False) -> np.ndarray:
     a recarray costs ~2 us more per call); kernels running as plain Python
     (NUMBA_DISABLE_JIT=1) get a recarray view of it, whose element allows the
     same ``c.kq`` / ``o.u[i, r] = x`` attribute syntax the compiled code uses."""
+    clash = _RESERVED.intersection(dtype.names)
+    if clash:      # compiled kernels would read the field, plain Python the attribute
+        raise ValueError(f"record fields {sorted(clash)} are numpy attribute names; rename them")
     rec = (np.empty if empty else np.zeros)(1, dtype=dtype)
     return rec if COMPILED else rec.view(np.recarray)
 
