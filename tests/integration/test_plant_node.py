@@ -220,3 +220,50 @@ def test_absurd_finite_commands_are_rejected_naming_vehicle_and_field(ros_graph,
     assert sum("quad2" in ln and "thrust 1e+06 N beyond sim.max_thrust" in ln for ln in lines) == 4, lines
     assert sum("quad3" in ln and "moment" in ln and "sim.max_moment" in ln for ln in lines) == 1, lines
     assert np.all(plant.held_f == 5.0) and np.all(np.isfinite(plant.plant.state_vector))
+
+
+def test_odometry_is_the_readable_conversion_of_the_state(ros_graph):
+    """The plant fills /quad<i>/odom through its fixed-layout fast path; each must equal
+    sanm_common.conversions.fill_odometry of the same step's /system_state entry."""
+    from nav_msgs.msg import Odometry
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from cable_sim.plant_node import PlantNode
+    from sanm_common import conversions as cv
+    from sanm_msgs.msg import SystemState
+
+    class Spy(FakeVehicles):
+        def __init__(self, n, **kw):
+            super().__init__(n, **kw)
+            qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+            self.states, self.odoms = {}, {}
+            self.create_subscription(SystemState, "/system_state", lambda m: self.states.setdefault(m.step, m), qos)
+            for i in range(n):
+                self.create_subscription(Odometry, f"/quad{i + 1}/odom",
+                                         lambda m, i=i: self.odoms.setdefault((i, cv.to_sec(m.header.stamp)), m), qos)
+
+        def on_state(self, m):
+            for i in range(self.n):       # a tumbling thrust so that the twist is not zero
+                c = self.Cmd(step=m.step, vehicle_id=i + 1, thrust=8.0 + i)
+                c.moment.x = 0.01 * (i + 1)
+                self.pubs[i].publish(c)
+
+    spy = ros_graph.add(Spy, 3)
+    p = plant_params(3)
+    p["sim"]["duration"] = 5 / 400.0
+    plant = ros_graph.add(PlantNode, parameter_overrides=overrides(p))
+    assert ros_graph.spin_until(lambda: plant.done and len(spy.odoms) >= 3 * 6, 20.0)
+    checked = 0
+    for (i, t), od in spy.odoms.items():
+        st = next(s for s in spy.states.values() if cv.to_sec(s.header.stamp) == t)
+        q = st.quadrotors[i]
+        want = Odometry()
+        cv.fill_odometry(want, cv.arr(q.position), cv.rot(q.orientation), cv.arr(q.velocity),
+                         cv.arr(q.angular_velocity))
+        for got_v, want_v in ((od.pose.pose.position, want.pose.pose.position),
+                              (od.twist.twist.linear, want.twist.twist.linear),
+                              (od.twist.twist.angular, want.twist.twist.angular)):
+            np.testing.assert_allclose(cv.arr(got_v), cv.arr(want_v), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(cv.rot(od.pose.pose.orientation), cv.rot(want.pose.pose.orientation),
+                                   rtol=0, atol=1e-12)
+        checked += 1
+    assert checked >= 18 and np.linalg.norm(cv.arr(od.twist.twist.angular)) > 0

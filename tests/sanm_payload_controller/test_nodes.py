@@ -159,9 +159,7 @@ def odom_msg(p: Period, i: int, nan_omega: bool = False):
     q = p.state.quadrotors[i]
     m = Odometry(child_frame_id=f"quad{i + 1}")
     m.header = p.state.header
-    m.pose.pose.position, m.pose.pose.orientation = q.position, q.orientation
-    m.twist.twist.linear = cv.vec(cv.rot(q.orientation).T @ cv.arr(q.velocity))
-    m.twist.twist.angular = copy.deepcopy(q.angular_velocity)
+    cv.fill_odometry(m, cv.arr(q.position), cv.rot(q.orientation), cv.arr(q.velocity), cv.arr(q.angular_velocity))
     if nan_omega:
         m.twist.twist.angular.z = math.nan
     return m

@@ -26,7 +26,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from sanm_common.config import check_known, readonly, require
+from sanm_common.config import check_known, floats, readonly, require
 from sanm_common.errors import ConfigError
 
 INTEGRATORS = ("ode3", "rk4")
@@ -44,16 +44,7 @@ def _name(key: str, index: int | None = None) -> str:
 
 def _floats(key: str, value: Any, sizes: tuple[int, ...]) -> np.ndarray:
     """Flat float64 array from a scalar/list, length one of ``sizes``."""
-    try:
-        arr = np.asarray(value, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        raise ConfigError(f"{_name(key)} must be numeric, got {value!r}") from None
-    if arr.size not in sizes:
-        want = " or ".join(str(s) for s in sizes)
-        raise ConfigError(f"{_name(key)} must have {want} values, got {arr.size}")
-    if not np.all(np.isfinite(arr)):
-        raise ConfigError(f"{_name(key)} must be finite, got {arr.tolist()}")
-    return arr
+    return floats(value, _name(key), sizes)
 
 
 def _inertia(key: str, value: Any, count: int) -> np.ndarray:

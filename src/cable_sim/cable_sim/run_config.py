@@ -26,7 +26,7 @@ from typing import Mapping
 
 import numpy as np
 
-from sanm_common.config import Tracked, check_known, require, section
+from sanm_common.config import Tracked, check_known, number, positive, require, section
 from sanm_common.errors import ConfigError
 
 from .initial import hover_thrusts, inputs_on_reference, state_on_reference
@@ -34,15 +34,9 @@ from .params import PlantParams
 
 
 def _positive(d: Mapping, key: str, where: str) -> float:
-    v = require(d, key, where)
-    if isinstance(v, bool):
-        raise ConfigError(f"{where}.{key} must be a number, got {v!r}")
-    try:
-        v = float(v)
-    except (TypeError, ValueError):
-        raise ConfigError(f"{where}.{key} must be a number, got {v!r}") from None
-    if not np.isfinite(v) or v <= 0:
-        raise ConfigError(f"{where}.{key} must be > 0, got {v}")
+    name = f"{where}.{key}"
+    v = number(require(d, key, where), name)
+    positive(v, name)
     return v
 
 

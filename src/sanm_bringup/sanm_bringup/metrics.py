@@ -7,13 +7,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from sanm_common.so3 import attitude_error
+
 
 def attitude_error_norms(R: np.ndarray, Rd: np.ndarray) -> np.ndarray:
     """||e_R0|| for stacks (K,3,3)."""
-    A = np.einsum("kji,kjl->kil", Rd, R)          # Rd^T R
-    S = A - np.transpose(A, (0, 2, 1))
-    e = 0.5 * np.stack([S[:, 2, 1], S[:, 0, 2], S[:, 1, 0]], axis=1)
-    return np.linalg.norm(e, axis=1)
+    return np.linalg.norm(attitude_error(R, Rd), axis=-1)
 
 
 def rms(x: np.ndarray) -> float:

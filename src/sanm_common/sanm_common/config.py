@@ -137,3 +137,51 @@ def readonly(a) -> np.ndarray:
     out = np.ascontiguousarray(a, dtype=np.float64).copy()
     out.flags.writeable = False
     return out
+
+
+# ---------------------------------------------------------------------------- value parsers
+# (one home for every package's parameter checks: the message names the parameter)
+
+def floats(value: Any, name: str, sizes: tuple[int, ...], broadcast: int | None = None) -> np.ndarray:
+    """Flat float64 array of ``value`` with one of ``sizes`` elements, all finite; a
+    scalar is repeated ``broadcast`` times when given. Booleans and strings are refused
+    (YAML ``true`` or ``"1"`` is not a number). ConfigError naming ``name`` otherwise."""
+    if isinstance(value, (bool, str)) or (isinstance(value, (list, tuple))
+                                          and any(isinstance(v, (bool, str)) for v in value)):
+        raise ConfigError(f"{name} must be numeric, got {value!r}")
+    try:
+        arr = np.asarray(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{name} must be numeric, got {value!r}") from None
+    if arr.size == 1 and broadcast is not None:
+        arr = np.full(broadcast, arr[0])
+    if arr.size not in sizes:
+        want = " or ".join(str(s) for s in sizes)
+        raise ConfigError(f"{name} must have {want} values, got {arr.size}")
+    if not np.all(np.isfinite(arr)):
+        raise ConfigError(f"{name} must be finite, got {arr.tolist()}")
+    return arr
+
+
+def number(value: Any, name: str) -> float:
+    """A finite number (not a bool); ConfigError naming ``name`` otherwise."""
+    if isinstance(value, bool):
+        raise ConfigError(f"{name} must be a number, got {value!r}")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{name} must be a number, got {value!r}") from None
+    if not np.isfinite(v):
+        raise ConfigError(f"{name} must be finite, got {v}")
+    return v
+
+
+def positive(value: Any, name: str, strict: bool = True) -> None:
+    """Every element of ``value`` > 0 (``strict``) or >= 0; ConfigError naming the
+    parameter (and the first offending index of an array) otherwise."""
+    a = np.atleast_1d(np.asarray(value, dtype=float))
+    bad = np.flatnonzero(~(a > 0.0)) if strict else np.flatnonzero(~(a >= 0.0))
+    if bad.size:
+        idx = f"[{bad[0]}]" if a.size > 1 else ""
+        op = ">" if strict else ">="
+        raise ConfigError(f"{name}{idx} must be {op} 0, got {float(a[bad[0]])!r}")

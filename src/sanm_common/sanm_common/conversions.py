@@ -69,6 +69,16 @@ def pose(x, R) -> Pose:
     return Pose(position=point(x), orientation=quat(R))
 
 
+def fill_odometry(m, x, R, v, W) -> None:
+    """Fill a nav_msgs/Odometry in place as the plant publishes it (REP 103/105):
+    pose in the world frame (x [m, ENU], R body->ENU), twist in the body frame
+    (linear R^T v [m/s, body] from the ENU velocity v, angular W [rad/s, body])."""
+    set_vec(m.pose.pose.position, x)
+    set_quat(m.pose.pose.orientation, R)
+    set_vec(m.twist.twist.linear, np.asarray(R).T @ np.asarray(v, dtype=float))
+    set_vec(m.twist.twist.angular, W)
+
+
 def set_stamp(tm, t: float) -> None:
     """Fill a builtin_interfaces/Time in place from simulation time [s]."""
     ns = int(round(t * 1e9))

@@ -73,8 +73,11 @@ def quat_to_rot(q: np.ndarray) -> np.ndarray:
 
 
 def attitude_error(R: np.ndarray, Rd: np.ndarray) -> np.ndarray:
-    """e_R = 1/2 (Rd^T R - R^T Rd)^vee  (paper Eq. e_R0; Lee 2010). [-]"""
-    return 0.5 * vee(Rd.T @ R - R.T @ Rd)
+    """e_R = 1/2 (Rd^T R - R^T Rd)^vee  (paper Eq. e_R0; Lee 2010) [-]; R, Rd (3,3)
+    or stacks (..., 3, 3) (then (..., 3))."""
+    A = np.swapaxes(Rd, -1, -2) @ R                # Rd^T R; R^T Rd is its transpose
+    S = A - np.swapaxes(A, -1, -2)
+    return 0.5 * np.stack([S[..., 2, 1], S[..., 0, 2], S[..., 1, 0]], axis=-1)
 
 
 # -- compiled twins for the per-step message path (tests hold them to the functions above) --

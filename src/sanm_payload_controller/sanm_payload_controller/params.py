@@ -68,7 +68,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from sanm_common.config import Tracked, load_params_file, readonly, section
+from sanm_common.config import Tracked, floats, load_params_file, positive, readonly, section
 from sanm_common.errors import ConfigError
 
 CABLE_FF_MODES = ("filtered", "none")
@@ -88,36 +88,14 @@ def _get(d: Mapping, key: str, where: str, default: Any = ...) -> Any:
 def _floats(d: Mapping, key: str, where: str, sizes: tuple[int, ...],
             default: Any = ..., broadcast: int | None = None) -> np.ndarray:
     """Flat float array of one of ``sizes``; a scalar is broadcast to ``broadcast``."""
-    name = f"{where}.{key}"
-    value = _get(d, key, where, default)
-    if isinstance(value, (bool, str)) or (isinstance(value, (list, tuple))
-                                          and any(isinstance(v, (bool, str)) for v in value)):
-        raise ConfigError(f"{name} must be numeric, got {value!r}")
-    try:
-        arr = np.asarray(value, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        raise ConfigError(f"{name} must be numeric, got {value!r}") from None
-    if arr.size == 1 and broadcast is not None:
-        arr = np.full(broadcast, arr[0])
-    if arr.size not in sizes:
-        want = " or ".join(str(s) for s in sizes)
-        raise ConfigError(f"{name} must have {want} values, got {arr.size}")
-    if not np.all(np.isfinite(arr)):
-        raise ConfigError(f"{name} must be finite, got {arr.tolist()}")
-    return arr
+    return floats(_get(d, key, where, default), f"{where}.{key}", sizes, broadcast)
 
 
 def _scalar(d: Mapping, key: str, where: str, default: Any = ...) -> float:
     return float(_floats(d, key, where, (1,), default)[0])
 
 
-def _positive(arr: np.ndarray | float, name: str, strict: bool = True) -> None:
-    a = np.atleast_1d(arr)
-    bad = np.flatnonzero(a <= 0.0) if strict else np.flatnonzero(a < 0.0)
-    if bad.size:
-        idx = f"[{bad[0]}]" if a.size > 1 else ""
-        op = ">" if strict else ">="
-        raise ConfigError(f"{name}{idx} must be {op} 0, got {float(a[bad[0]])!r}")
+_positive = positive
 
 
 def _bool(d: Mapping, key: str, where: str, default: Any = ...) -> bool:
