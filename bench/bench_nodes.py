@@ -54,6 +54,7 @@ def main() -> int:
     from cable_sim.plant_node import PlantNode
     from sanm_bringup.graph import InProcessGraph
     from sanm_bringup.scenarios import scenario_params
+    from sanm_common import topics
     from sanm_common.ros_params import overrides
     from sanm_payload_controller.attitude_controller_node import AttitudeControllerNode
     from sanm_payload_controller.cable_controller_node import CableControllerNode
@@ -63,20 +64,22 @@ def main() -> int:
         m = recorded_inputs(Path(tmp))
     p = scenario_params("group_b", {"sanm": {"enabled": True}, "sim": {"duration": 100.0}})
     ov = overrides(p)
+    T = topics
     cases = {
-        "plant": (PlantNode, {}, [(f"/quad{i}/command", m[f"/quad{i}/command"]) for i in (1, 2, 3)]),
-        "payload_controller": (PayloadControllerNode, {}, [("/system_state", m["/system_state"]),
-                                                           ("/cable_setpoints", [None] + m["/cable_setpoints"])]),
-        "cable_controller": (CableControllerNode, {}, [("/system_state", m["/system_state"]),
-                                                       ("/payload/wrench_command", m["/payload/wrench_command"])]),
+        "plant": (PlantNode, {}, [(T.quad_command(i), m[T.quad_command(i)]) for i in (1, 2, 3)]),
+        "payload_controller": (PayloadControllerNode, {}, [(T.SYSTEM_STATE, m[T.SYSTEM_STATE]),
+                                                           (T.CABLE_SETPOINTS, [None] + m[T.CABLE_SETPOINTS])]),
+        "cable_controller": (CableControllerNode, {}, [(T.SYSTEM_STATE, m[T.SYSTEM_STATE]),
+                                                       (T.WRENCH_COMMAND, m[T.WRENCH_COMMAND])]),
         "attitude_controller": (AttitudeControllerNode, {"vehicle_id": 1},
-                                [("/quad1/odom", m["/quad1/odom"]), ("/quad1/cable_setpoint", m["/quad1/cable_setpoint"])]),
+                                [(T.quad_odom(1), m[T.quad_odom(1)]),
+                                 (T.quad_cable_setpoint(1), m[T.quad_cable_setpoint(1)])]),
     }
     out = {}
     for name, (cls, extra, feeds) in cases.items():
         # each node alone on its own context: nothing else in the process takes its outputs
         with InProcessGraph(executor="events") as g:
-            kw = {"namespace": "/quad1"} if extra else {}
+            kw = {"namespace": T.vehicle_ns(1)} if extra else {}
             node = g.add(cls, parameter_overrides=ov + overrides(extra), **kw)
             out[name] = per_step_us(node, feeds)
     for name, us in out.items():

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from sanm_common import topics
 from sanm_common.typestore import typestore
 
 PROJECT_KEY = "sanm.project"
@@ -90,13 +91,13 @@ def load_run(path: str | Path) -> dict:
         meta = custom_data(reader)
         counts = {c.topic: c.msgcount for c in reader.connections}
         states, wrenches, cables, status = {}, {}, {}, None
-        for topic, _t, m in read_messages(reader, ["/system_state", "/payload/wrench_command",
-                                                   "/cable_setpoints", "/run_status"]):
-            if topic == "/system_state":
+        for topic, _t, m in read_messages(reader, [topics.SYSTEM_STATE, topics.WRENCH_COMMAND,
+                                                   topics.CABLE_SETPOINTS, topics.RUN_STATUS]):
+            if topic == topics.SYSTEM_STATE:
                 states[m.step] = m
-            elif topic == "/payload/wrench_command":
+            elif topic == topics.WRENCH_COMMAND:
                 wrenches[m.step] = m
-            elif topic == "/cable_setpoints":
+            elif topic == topics.CABLE_SETPOINTS:
                 cables[m.step] = m
             else:
                 status = m

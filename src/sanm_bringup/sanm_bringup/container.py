@@ -35,6 +35,7 @@ import sys
 from pathlib import Path
 from typing import Callable
 
+from sanm_common import topics
 from sanm_common.errors import ConfigError
 
 NODES = ("plant", "payload_controller", "cable_controller", "attitude_controller", "recorder")
@@ -92,7 +93,7 @@ def factory(kind: str, vid: int | None, **kwargs) -> Callable[[], object]:
         if kind == "attitude_controller":
             from sanm_payload_controller.attitude_controller_node import AttitudeControllerNode
             ov = list(kwargs.pop("parameter_overrides", [])) + [Parameter("vehicle_id", value=int(vid))]
-            return AttitudeControllerNode(namespace=f"/quad{vid}", parameter_overrides=ov, **kwargs)
+            return AttitudeControllerNode(namespace=topics.vehicle_ns(vid), parameter_overrides=ov, **kwargs)
         from .recorder_node import RecorderNode
         return RecorderNode(**kwargs)
     return make

@@ -10,6 +10,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+from sanm_common import topics
 from sanm_common.ros_params import overrides
 
 from .graph import InProcessGraph
@@ -35,7 +36,7 @@ def add_graph(graph: InProcessGraph, params: dict, bag: Path | None = None) -> d
     nodes["payload"] = graph.add(PayloadControllerNode, parameter_overrides=ov)
     nodes["cable"] = graph.add(CableControllerNode, parameter_overrides=ov)
     for i in range(1, n + 1):
-        nodes[f"att{i}"] = graph.add(AttitudeControllerNode, namespace=f"/quad{i}",
+        nodes[f"att{i}"] = graph.add(AttitudeControllerNode, namespace=topics.vehicle_ns(i),
                                      parameter_overrides=ov + overrides({"vehicle_id": i}))
     nodes["plant"] = graph.add(PlantNode, parameter_overrides=ov)
     return nodes

@@ -40,6 +40,7 @@ import yaml
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy, DurabilityPolicy
 
+from sanm_common import topics
 from sanm_common.errors import ConfigError
 from sanm_common.ros_params import node_params
 from sanm_common.ros_spin import run
@@ -127,7 +128,7 @@ class RecorderNode(Node):
             raise ConfigError(f"recorder.output: {self.out} exists already (bags are never overwritten)")
         self.out.parent.mkdir(parents=True, exist_ok=True)
         self.only = [t for t in (rec.get("topics", []) or []) if t]
-        self.gate = str(rec.get("gate_topic", "/system_state"))
+        self.gate = str(rec.get("gate_topic", topics.SYSTEM_STATE))
         expect = rec.get("expect_topics")
         n = self.params.get("plant", {}).get("n")
         # the graph's own types: a publisher of another type on one of its topics is a stranger

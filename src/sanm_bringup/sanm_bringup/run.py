@@ -17,6 +17,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from sanm_common import topics
 from sanm_common.errors import ConfigError
 
 from .layouts import DEFAULT_RT_PRIORITY, LAYOUTS, Proc, processes, rt_env
@@ -82,7 +83,7 @@ class Monitor:
         self.graph = InProcessGraph(domain=domain, executor="events")
         self.last = None
         node = self.node = self.graph.add(Node, f"sanm_run_monitor_{domain.domain_id}")
-        node.create_subscription(RunStatus, "/run_status", self._on, 50)
+        node.create_subscription(RunStatus, topics.RUN_STATUS, self._on, 50)
         self.graph.start()
 
     def _on(self, msg) -> None:

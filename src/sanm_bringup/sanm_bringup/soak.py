@@ -35,6 +35,8 @@ from pathlib import Path
 
 import numpy as np
 
+from sanm_common import topics
+
 INVARIANT_LIMIT = 1e-9
 RSS_GROWTH_LIMIT = 0.05
 WARMUP_SIM_S = 60.0        # memory is compared from here on (a minute of simulated time)
@@ -153,7 +155,7 @@ def _bag_checks(bag: Path, steps: int) -> list[tuple[bool, str]]:
                 seen.setdefault(c.topic, set()).add(int(msg.step))
     out = [(not bad, "no NaN/inf in any message" if not bad else f"NaN/inf in {bad}")]
     missing = {t: steps + 1 - len(s) for t, s in seen.items()
-               if t != "/run_status" and set(range(steps + 1)) - s}
+               if t != topics.RUN_STATUS and set(range(steps + 1)) - s}
     out.append((not missing, f"no message lost: every step 0..{steps} on {len(seen) - 1} per-step topics"
                 if not missing else f"steps missing: {missing}"))
     short = {t: c for t, c in counts.items() if t.endswith("/odom") and t != "/payload/odom" and c < steps + 1}
