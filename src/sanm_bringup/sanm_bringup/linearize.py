@@ -72,36 +72,14 @@ from __future__ import annotations
 import copy
 import math
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
-import scipy.linalg
 
 from cable_sim.state import PlantState, offsets
 from sanm_common.so3 import expm_so3, so3_log
 from sanm_bringup.numpy_loop import NumpyLoop
 
-#: finite-difference step [units of each coordinate, see module doc]
-FD_STEP = 1e-6
-#: |s| [1/s] below which a mode is "slow" (see module doc)
-S_SLOW = 0.01
-
-
-# ============================================================================ generic Jacobian
-def jacobian(fun: Callable[[np.ndarray], np.ndarray], x: np.ndarray, h: float | np.ndarray = FD_STEP
-             ) -> np.ndarray:
-    """Central-difference Jacobian dfun/dx at x: column j = (f(x + h_j e_j) - f(x - h_j e_j)) / 2 h_j.
-
-    fun : R^n -> R^m;  x : (n,);  h : scalar or (n,) steps (> 0). Exact for affine fun
-    up to round-off."""
-    x = np.asarray(x, dtype=float)
-    hh = np.broadcast_to(np.asarray(h, dtype=float), x.shape)
-    cols = []
-    for j in range(x.size):
-        e = np.zeros_like(x)
-        e[j] = hh[j]
-        cols.append((np.asarray(fun(x + e), float) - np.asarray(fun(x - e), float)) / (2 * hh[j]))
-    return np.column_stack(cols)
+from .jacobian import FD_STEP, S_SLOW, Mode, disconnected, jacobian, modes_of  # noqa: F401 (re-exported)
 
 
 # ============================================================================ SO(3) / S^2 charts
@@ -301,14 +279,6 @@ class Chart:
 
 # ============================================================================ linearisation
 @dataclass
-class Mode:
-    z: complex            # eigenvalue of the one-period map
-    s: complex            # ln(z)/dt [1/s]
-    groups: dict          # participation factor per group (sums to 1), largest first
-    top: list             # [(coordinate name, participation)] of the 5 largest
-
-
-@dataclass
 class LinearResult:
     J: np.ndarray                 # full Jacobian (size x size)
     names: list
@@ -334,21 +304,6 @@ class LinearResult:
         return np.log(z.astype(complex)) / self.dt
 
 
-def _participation(v: np.ndarray, wl: np.ndarray, groups: list, names: list
-                   ) -> tuple[dict, list]:
-    """Participation factors p_j = |wl_j v_j| / sum |wl v| of a mode (right eigenvector v,
-    left eigenvector wl): dimensionless and independent of the units (diagonal scaling)
-    of the coordinates, unlike |v_j|^2."""
-    p = np.abs(np.conj(wl) * v)
-    p = p / p.sum()
-    g: dict = {}
-    for pj, gj in zip(p, groups):
-        g[gj] = g.get(gj, 0.0) + float(pj)
-    g = dict(sorted(g.items(), key=lambda kv: -kv[1]))
-    idx = np.argsort(-p)[:5]
-    return g, [(names[j], float(p[j])) for j in idx]
-
-
 def linearize(L: StudyLoop, h: float = FD_STEP, s_slow: float = S_SLOW,
               n_modes: int = 6) -> LinearResult:
     """Jacobian of the one-period map of loop ``L`` at its current state (after >= 1 step),
@@ -367,52 +322,12 @@ def linearize(L: StudyLoop, h: float = FD_STEP, s_slow: float = S_SLOW,
     f0 = phi(z0)
     J = jacobian(phi, z0, h)
     base.put(L)
-    # remove disconnected coordinates: J row and column = unit vector, J_jj = 1
-    size = ch.size
-    active, inactive = [], []
-    for j in range(size):
-        col = J[:, j].copy()
-        row = J[j, :].copy()
-        col[j] = row[j] = 0.0
-        if abs(J[j, j] - 1.0) < 1e-9 and np.max(np.abs(col)) < 1e-9 and np.max(np.abs(row)) < 1e-9:
-            inactive.append(ch.names[j])
-        else:
-            active.append(j)
-    active = np.array(active)
-    A = J[np.ix_(active, active)]
-    w, Wl, V = scipy.linalg.eig(A, left=True, right=True)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s_all = np.log(w.astype(complex)) / L.dt
-    neutral = np.abs(s_all) < s_slow
-    order = np.argsort(-np.abs(w))
-    rho = float(np.max(np.abs(w[~neutral]))) if np.any(~neutral) else 0.0
-    slow_max_re = float(np.max(s_all[neutral].real)) if np.any(neutral) else float("nan")
-    names_a = [ch.names[j] for j in active]
-    groups_a = [ch.groups[j] for j in active]
-    ADAPT = ("SANM m0_bar", "SANM J0_bar")
-    adapt_cols = np.array([g in ADAPT for g in groups_a])
-    rho_loop = 0.0
-    for j in range(w.size):
-        if neutral[j]:
-            continue
-        pj = np.abs(np.conj(Wl[:, j]) * V[:, j])
-        share = float(pj[adapt_cols].sum() / pj.sum()) if adapt_cols.any() else 0.0
-        if share < 0.5:
-            rho_loop = max(rho_loop, float(abs(w[j])))
-    modes = []
-    for j in order:
-        if neutral[j]:
-            continue
-        if w[j].imag < -1e-12:          # one of each conjugate pair
-            continue
-        g, top = _participation(V[:, j], Wl[:, j], groups_a, names_a)
-        modes.append(Mode(complex(w[j]), complex(np.log(complex(w[j])) / L.dt), g, top))
-        if len(modes) >= n_modes:
-            break
-    max_re = math.log(rho) / L.dt if rho > 0 else -math.inf
-    return LinearResult(J, ch.names, ch.groups, active, inactive, w, int(neutral.sum()),
-                        slow_max_re, rho, max_re, modes, L.dt, base.k * L.dt,
-                        float(np.linalg.norm(f0)), notes, rho_loop)
+    active, inactive = disconnected(J)
+    m = modes_of(J[np.ix_(active, active)], L.dt, [ch.names[j] for j in active],
+                 [ch.groups[j] for j in active], s_slow, n_modes, exclude=("SANM m0_bar", "SANM J0_bar"))
+    return LinearResult(J, ch.names, ch.groups, active, [ch.names[j] for j in inactive], m.eig, m.n_slow,
+                        m.slow_max_re, m.rho, m.max_re, m.modes, L.dt, base.k * L.dt,
+                        float(np.linalg.norm(f0)), notes, m.rho_without)
 
 
 def bound_notes(L: StudyLoop, rtol: float = 1e-6) -> list:
