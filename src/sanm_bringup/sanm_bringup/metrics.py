@@ -1,7 +1,7 @@
 """Tracking metrics of one run (pure numpy; the report's numbers).
 
 e_x0 = x0 - x0d [m, ENU]; e_R0 = 1/2 (R0d^T R0 - R0^T R0d)^vee [-] (paper
-Eqs. e_x0, e_R0); cable direction error e_qi = q_id x q_i [-] (Eq. e_qi).
+Eqs. (16) e_x0, (18) e_R0); cable direction error e_qi = q_id x q_i [-] (Eq. (49) e_qi).
 """
 from __future__ import annotations
 

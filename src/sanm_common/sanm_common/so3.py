@@ -73,7 +73,7 @@ def quat_to_rot(q: np.ndarray) -> np.ndarray:
 
 
 def attitude_error(R: np.ndarray, Rd: np.ndarray) -> np.ndarray:
-    """e_R = 1/2 (Rd^T R - R^T Rd)^vee  (paper Eq. e_R0; Lee 2010) [-]; R, Rd (3,3)
+    """e_R = 1/2 (Rd^T R - R^T Rd)^vee  (paper Eq. (18) e_R0; Lee 2010) [-]; R, Rd (3,3)
     or stacks (..., 3, 3) (then (..., 3))."""
     A = np.swapaxes(Rd, -1, -2) @ R                # Rd^T R; R^T Rd is its transpose
     S = A - np.swapaxes(A, -1, -2)

@@ -3,7 +3,7 @@
 One paper section per module (Gao, Tomita, Kamimura: SANM):
 
 * :mod:`.params`               ``controller`` / ``sanm`` parameter sections (validated)
-* :mod:`.lyapunov`             P_j of Eq. (Lyapunov equations)                 - Sec. 4.2
+* :mod:`.lyapunov`             P_j of Eq. (72) (Lyapunov equations)            - Sec. 4.2
 * :mod:`.adaptive_slice`       bounded switching laws m0_bar, J0_bar          - Sec. 3.3
 * :mod:`.rbf_slice`            Gaussian RBF slices phi_bar, weight laws        - Sec. 3.4
 * :mod:`.integral_compensation`  Delta_bar_x0, Delta_bar_R0, Delta_bar_xi (re-derived) - Sec. 3.1

@@ -80,7 +80,7 @@ def matTmat(A, B):
 
 @njit
 def attitude_error_to(R, Rd, out):
-    """out = 1/2 (Rd^T R - R^T Rd)^vee  (paper Eq. e_R0; == so3.attitude_error)."""
+    """out = 1/2 (Rd^T R - R^T Rd)^vee  (paper Eq. (18) e_R0; == so3.attitude_error)."""
     E = matTmat(Rd, R)   # Rd^T R ; (R^T Rd) = E^T
     out[0] = 0.5 * (E[2, 1] - E[1, 2])
     out[1] = 0.5 * (E[0, 2] - E[2, 0])

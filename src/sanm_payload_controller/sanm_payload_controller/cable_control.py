@@ -4,11 +4,11 @@ Per cable i (all vectors inertial ENU unless noted):
 
     mu_i  = (q_i q_i^T) mu_id                                  (Sec. 2.1)         [N]
     q_id  = -mu_id / ||mu_id||                                 (Sec. 3.6)         [-]
-    e_qi  = q_id x q_i,   e_wi = w_i + [q_i]x^2 w_id           (Eq. e_qi and e_omegai)
-    a_i   = x0'' + g e3 + R0 [Omega0]x^2 rho_i - R0 [rho_i]x Omega0'   (Eq. a_i)   [m/s^2]
+    e_qi  = q_id x q_i,   e_wi = w_i + [q_i]x^2 w_id           (Eq. (49) e_qi and e_omegai)
+    a_i   = x0'' + g e3 + R0 [Omega0]x^2 rho_i - R0 [rho_i]x Omega0'   (Eq. (15) a_i) [m/s^2]
     u_i^par  = mu_i + m_i l_i ||w_i||^2 q_i + m_i (q_i q_i^T) a_i      (Eq. (14), CORRECTED sign)
     u_i^perp = m_i l_i [q_i]x {-kq e_qi - kw e_wi - (q_i . w_id) q_i' - [q_i]x^2 w_id'}
-               - m_i [q_i]x^2 a_i - Delta_bar_xi^perp                  (Eq. ui_normal)
+               - m_i [q_i]x^2 a_i - Delta_bar_xi^perp                  (Eq. (46) ui_normal)
     u_i   = u_i^par + u_i^perp                                         [N]
 
 with Delta_bar_xi^perp = -[q_i]x^2 Delta_bar_xi (normal part of the integral
@@ -69,7 +69,7 @@ from .tension_planner import plan_tensions_to, tension_pinv
 # ============================================================================ equation kernels
 @njit
 def cable_errors_to(q, q_d, w_perp, w_d, e_q, e_w):
-    """Eq. e_qi and e_omegai for all cables (n,3), inertial.
+    """Eq. (49) e_qi and e_omegai for all cables (n,3), inertial.
 
     q, q_d : (n,3) actual / desired directions [-];  w_perp : (n,3) cable rate [rad/s]
     (component perpendicular to q_i);  w_d : (n,3) w_id [rad/s]
@@ -85,7 +85,7 @@ def cable_errors_to(q, q_d, w_perp, w_d, e_q, e_w):
 
 @njit
 def attachment_acceleration_to(R0, W0, a0, W0_dot, rho, g, a):
-    """Eq. a_i: a_i = x0'' + g e3 + R0 [Omega0]x^2 rho_i - R0 [rho_i]x Omega0'  (n,3) [m/s^2, I].
+    """Eq. (15) a_i: a_i = x0'' + g e3 + R0 [Omega0]x^2 rho_i - R0 [rho_i]x Omega0'  (n,3) [m/s^2, I].
 
     R0 (3,3); W0 = Omega0 (3,) [rad/s, body]; a0 = x0'' (3,) [m/s^2, inertial];
     W0_dot = Omega0' (3,) [rad/s^2, body]; rho (n,3) [m, body]; g [m/s^2]."""
@@ -125,7 +125,7 @@ def parallel_component_to(mu_d, q, w_perp, a, m, l, mu, u_par):
 
 @njit
 def normal_component_to(q, w_perp, e_q, e_w, w_d, w_d_dot, a, d_xi, m, l, kq, kw, u_perp):
-    """Eq. ui_normal, all cables (n,3) [N, inertial].
+    """Eq. (46) ui_normal, all cables (n,3) [N, inertial].
 
     u_perp = m l [q]x {-kq e_q - kw e_w - (q . w_d) q' - [q]x^2 w_d'} - m [q]x^2 a - Delta^perp
     with q' = w x q, [q]x^2 v = (q . v) q - v, Delta^perp = d_xi - (q . d_xi) q.

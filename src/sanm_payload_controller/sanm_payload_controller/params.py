@@ -20,7 +20,7 @@ Symbols (paper Sec. 3 / Sec. 5; ``'`` = reference-model value):
     rho         rho_i attachment points C_i, flat 3n [m, payload body]
     l           l_i cable lengths (n) [m]
     kp, kd      translational PD gains per inertial axis (3) [1/s^2], [1/s]
-    kR0, kOmega0  payload attitude gains [1/s^2], [1/s] (Eq. U_R acts on accelerations)
+    kR0, kOmega0  payload attitude gains [1/s^2], [1/s] (Eq. (23): U_R acts on accelerations)
     kq, kw      cable direction / angular-velocity gains [1/s^2], [1/s]
     kR, kOmega  quadrotor attitude gains [N m], [N m s]
     cq          cable cross-term constant c_q of V_q [1/s]
@@ -268,7 +268,7 @@ class SanmParams:
         bound = min(kR0 * kW0 / (kW0 ** 2 + kR0), kW0)
         if c_R >= bound:
             raise ConfigError(f"{w}.c_R = {c_R} must be < min(kR0 kOmega0/(kOmega0^2 + kR0), "
-                              f"kOmega0) = {bound:g} (paper Eq. cR bound)")
+                              f"kOmega0) = {bound:g} (paper Eq. (83) cR bound)")
         m0_max = _scalar(d, "m0_max", w)
         J0_max = _floats(d, "J0_max", w, (3,))
         m0_min = _scalar(d, "m0_min", w, 0.1 * controller.m0_ref)

@@ -6,17 +6,17 @@ to k+1 with the drives of step k.
 
 Equations (paper names; frames: inertial ENU ``I``, payload body ``B0``):
 
-    e_x0 = x0 - x0d,  e_v0 = v0 - x0d'                          (Eqs. e_x0, e_v0)  [m], [m/s], I
-    e_R0 = 1/2 (R0d^T R0 - R0^T R0d)^vee                       (Eq. e_R0)         [-], B0
-    e_Omega0 = Omega0 - R0^T R0d Omega0d                        (Eq. e_Omega0)     [rad/s], B0
+    e_x0 = x0 - x0d,  e_v0 = v0 - x0d'                          (Eqs. (16), (17) e_x0, e_v0)  [m], [m/s], I
+    e_R0 = 1/2 (R0d^T R0 - R0^T R0d)^vee                       (Eq. (18) e_R0)    [-], B0
+    e_Omega0 = Omega0 - R0^T R0d Omega0d                        (Eq. (19) e_Omega0) [rad/s], B0
     U_x^[j] = m_bar^[j] (-kp_j e_x^[j] - kd_j e_v^[j] + x0d''^[j] + g delta_j3 - phi_x_bar^[j])
-                                                   (Eq. Translational Adaptive-Neuro Control) [N], I
+                                                   (Eq. (22) Translational Adaptive-Neuro Control) [N], I
     U_R^[j] = J_bar^[j] {-kR0 e_R^[j] - kOmega0 e_Omega^[j] - ([Omega0]x R0^T R0d Omega0d)^[j]
                          + (R0^T R0d Omega0d')^[j] - phi_R_bar^[j]}
-                                                   (Eq. Rotational Adaptive-Neuro Control) [N m], B0
-    F_d = U_x - Delta_bar_x0 - sum_i Delta_bar_xi^par           (Eq. Payload Translational Control) [N], I
+                                                   (Eq. (23) Rotational Adaptive-Neuro Control) [N m], B0
+    F_d = U_x - Delta_bar_x0 - sum_i Delta_bar_xi^par           (Eq. (24) Payload Translational Control) [N], I
     M_d = U_R - Delta_bar_R0 - sum_i [rho_i]x R0^T Delta_bar_xi^par
-                                                   (Eq. Payload Rotational Control) [N m], B0
+                                                   (Eq. (25) Payload Rotational Control) [N m], B0
 
 ``sanm.enabled = false`` is the paper's baseline: m_bar = m0', J_bar = J0',
 phi_bar = 0 (no weight or estimate updates), the integral terms are kept.
@@ -46,7 +46,7 @@ from .rbf_slice import rbf_activation_to, rbf_output, weight_step
 # ============================================================================ equation kernels
 @njit
 def payload_errors_to(x0, v0, R0, W0, xd, vd, Rd, Wd, Wd_dot, e_x, e_v, e_R, e_W, Wd_b, Wdd_b):
-    """Eqs. e_x0, e_v0, e_R0, e_Omega0 (all outputs written in place).
+    """Eqs. (16)-(19) e_x0, e_v0, e_R0, e_Omega0 (all outputs written in place).
 
     x0, v0 : (3,) payload position [m] / velocity [m/s], inertial
     R0     : (3,3) payload attitude, body -> inertial;  W0 : (3,) Omega0 [rad/s, body]
@@ -68,7 +68,7 @@ def payload_errors_to(x0, v0, R0, W0, xd, vd, Rd, Wd, Wd_dot, e_x, e_v, e_R, e_W
 
 @njit
 def translational_control_to(m_bar, kp, kd, e_x, e_v, ad, g, phi_x, out):
-    """Eq. Translational Adaptive-Neuro Control: U_x (3,) [N, inertial].
+    """Eq. (22) Translational Adaptive-Neuro Control: U_x (3,) [N, inertial].
 
     m_bar : (3,) m0_bar^[j] [kg];  kp [1/s^2], kd [1/s] : (3,)
     e_x [m], e_v [m/s], ad = x0d'' [m/s^2] : (3,) inertial;  g [m/s^2]
@@ -80,7 +80,7 @@ def translational_control_to(m_bar, kp, kd, e_x, e_v, ad, g, phi_x, out):
 
 @njit
 def rotational_control_to(J_bar, kR0, kW0, e_R, e_W, W0, Wd_b, Wdd_b, phi_R, gyro, out):
-    """Eq. Rotational Adaptive-Neuro Control: U_R (3,) [N m, payload body].
+    """Eq. (23) Rotational Adaptive-Neuro Control: U_R (3,) [N m, payload body].
 
     J_bar : (3,) J0_bar^[j] [kg m^2];  kR0 [1/s^2], kW0 [1/s]
     e_R [-], e_W [rad/s], W0 = Omega0 [rad/s] : (3,) body
@@ -101,7 +101,7 @@ def rotational_control_to(J_bar, kR0, kW0, e_R, e_W, W0, Wd_b, Wdd_b, phi_R, gyr
 
 @njit
 def payload_wrench_to(U_x, U_R, d_x0, d_R0, d_xi, q, rho, R0, F_d, M_d):
-    """Eqs. Payload Translational / Rotational Control: F_d [N, inertial], M_d [N m, body].
+    """Eqs. (24), (25) Payload Translational / Rotational Control: F_d [N, inertial], M_d [N m, body].
 
     U_x [N, I], U_R [N m, B0], d_x0 = Delta_bar_x0 [N, I], d_R0 = Delta_bar_R0 [N m, B0] : (3,)
     d_xi : (n,3) Delta_bar_xi [N, inertial]; only its parallel part (q_i q_i^T) d_xi enters
@@ -209,7 +209,7 @@ def _payload_step(dt, i, constants, memory, outputs):
     c, m, o = constants[0], memory[0], outputs[0]
     n = i.q.shape[0]
     e_x, e_v, e_R, e_W = o.e_x, o.e_v, o.e_R, o.e_W
-    # ---- errors (Eqs. e_x0 .. e_Omega0) and the slice drives
+    # ---- errors (Eqs. (16)-(19) e_x0 .. e_Omega0) and the slice drives
     Wd_b = np.empty(3)
     Wdd_b = np.empty(3)
     payload_errors_to(i.x0, i.v0, i.R0, i.W0, i.xd, i.vd, i.Rd, i.Wd, i.Wd_dot, e_x, e_v, e_R, e_W,
@@ -324,7 +324,7 @@ class PayloadController:
         self.params = p
         c, s = p.controller, p.sanm
         self.n, self.l = c.n, s.l
-        #: (3,2,2) Lyapunov matrices P_j (Eq. Lyapunov equations)
+        #: (3,2,2) Lyapunov matrices P_j (Eq. (72) Lyapunov equations)
         self.P = lyapunov_matrices(c.kp, c.kd, s.Q)
         p12, p22 = pb_coefficients(self.P)
         n, l = self.n, self.l
