@@ -21,64 +21,54 @@ WORLD = "world"       # header.frame_id of the graph's messages: the inertial EN
 PAYLOAD = "payload"   # the payload body frame (/payload/wrench, child of /payload/odom)
 
 
+def _framed(m, frame_id: str = WORLD):
+    """``m`` with header.frame_id set (every stamped message of the graph has one)."""
+    m.header.frame_id = frame_id
+    return m
+
+
 def clock() -> Clock:
     return Clock()
 
 
 def system_state(n: int) -> SystemState:
-    m = SystemState(cables=[CableState() for _ in range(n)],
-                    quadrotors=[QuadrotorState(vehicle_id=i + 1) for i in range(n)])
-    m.header.frame_id = WORLD
-    return m
+    return _framed(SystemState(cables=[CableState() for _ in range(n)],
+                               quadrotors=[QuadrotorState(vehicle_id=i + 1) for i in range(n)]))
 
 
 def disturbances(n: int) -> Disturbances:
-    m = Disturbances(quad_force=[Vector3() for _ in range(n)], quad_moment=[Vector3() for _ in range(n)])
-    m.header.frame_id = WORLD
-    return m
+    return _framed(Disturbances(quad_force=[Vector3() for _ in range(n)],
+                                quad_moment=[Vector3() for _ in range(n)]))
 
 
 def odometry(child_frame_id: str) -> Odometry:
     """/payload/odom (child ``payload``) or /quad<i>/odom (child ``quad<i>``)."""
-    m = Odometry(child_frame_id=child_frame_id)
-    m.header.frame_id = WORLD
-    return m
+    return _framed(Odometry(child_frame_id=child_frame_id))
 
 
 def wrench_command(n: int, sanm_enabled: bool) -> PayloadWrenchCommand:
-    m = PayloadWrenchCommand(delta_xi=[Vector3() for _ in range(n)], sanm_enabled=bool(sanm_enabled))
-    m.header.frame_id = WORLD
-    return m
+    return _framed(PayloadWrenchCommand(delta_xi=[Vector3() for _ in range(n)],
+                                        sanm_enabled=bool(sanm_enabled)))
 
 
 def diagnostics(l: int, r_x=(0.0, 0.0, 0.0), r_r=(0.0, 0.0, 0.0)) -> SanmDiagnostics:
     """l neurons per slice: w_x, w_r, h_x, h_r hold 3 l values (row-major (3, l))."""
     z = [0.0] * (3 * l)
-    m = SanmDiagnostics(w_x=z, w_r=z, h_x=z, h_r=z, neurons=int(l),
-                        r_x=np.asarray(r_x, dtype=float), r_r=np.asarray(r_r, dtype=float))
-    m.header.frame_id = WORLD
-    return m
+    return _framed(SanmDiagnostics(w_x=z, w_r=z, h_x=z, h_r=z, neurons=int(l),
+                                   r_x=np.asarray(r_x, dtype=float), r_r=np.asarray(r_r, dtype=float)))
 
 
 def payload_wrench() -> WrenchStamped:
-    m = WrenchStamped()
-    m.header.frame_id = PAYLOAD
-    return m
+    return _framed(WrenchStamped(), PAYLOAD)
 
 
 def cable_setpoint(vehicle_id: int) -> CableSetpoint:
-    m = CableSetpoint(vehicle_id=int(vehicle_id))
-    m.header.frame_id = WORLD
-    return m
+    return _framed(CableSetpoint(vehicle_id=int(vehicle_id)))
 
 
 def cable_setpoints(n: int) -> CableSetpoints:
-    m = CableSetpoints(cables=[cable_setpoint(i + 1) for i in range(n)])
-    m.header.frame_id = WORLD
-    return m
+    return _framed(CableSetpoints(cables=[cable_setpoint(i + 1) for i in range(n)]))
 
 
 def command(vehicle_id: int) -> QuadrotorCommand:
-    m = QuadrotorCommand(vehicle_id=int(vehicle_id))
-    m.header.frame_id = WORLD
-    return m
+    return _framed(QuadrotorCommand(vehicle_id=int(vehicle_id)))

@@ -66,3 +66,20 @@ def flat_index(dtype: np.dtype, names, row: int | None = None) -> np.ndarray:
         idx = start + np.arange(int(np.prod(shape, dtype=int))).reshape(shape or (1,))
         parts.append((idx if row is None else idx[row]).ravel())
     return np.concatenate(parts).astype(np.intp) if parts else np.empty(0, np.intp)
+
+
+class Memory:
+    """Mixin of a kernel's owner whose between-period memory is the record
+    ``self.memory``: :meth:`state` / :meth:`set_state` (snapshots for analysis,
+    e.g. sanm_bringup.linearize)."""
+
+    memory: np.ndarray
+
+    def state(self) -> dict:
+        """A copy of the memory ({field of its dtype: array})."""
+        return copy_fields(self.memory)
+
+    def set_state(self, state) -> None:
+        """Restore a :meth:`state` (every field)."""
+        for k in self.memory.dtype.names:
+            self.memory[k][0] = state[k]

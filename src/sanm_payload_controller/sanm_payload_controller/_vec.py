@@ -26,45 +26,12 @@ def norm(a):
 
 
 @njit
-def cross_to(a, b, out):
-    """out = a x b = [a]x b (out must not alias a or b)."""
+def cross(a, b):
+    """a x b = [a]x b, a new (3,)."""
+    out = np.empty(3)
     out[0] = a[1] * b[2] - a[2] * b[1]
     out[1] = a[2] * b[0] - a[0] * b[2]
     out[2] = a[0] * b[1] - a[1] * b[0]
-
-
-@njit
-def cross(a, b):
-    out = np.empty(3)
-    cross_to(a, b, out)
-    return out
-
-
-@njit
-def matvec_to(M, v, out):
-    """out = M v"""
-    for r in range(3):
-        out[r] = M[r, 0] * v[0] + M[r, 1] * v[1] + M[r, 2] * v[2]
-
-
-@njit
-def matvec(M, v):
-    out = np.empty(3)
-    matvec_to(M, v, out)
-    return out
-
-
-@njit
-def matTvec_to(M, v, out):
-    """out = M^T v"""
-    for r in range(3):
-        out[r] = M[0, r] * v[0] + M[1, r] * v[1] + M[2, r] * v[2]
-
-
-@njit
-def matTvec(M, v):
-    out = np.empty(3)
-    matTvec_to(M, v, out)
     return out
 
 

@@ -43,6 +43,7 @@ from sanm_common.errors import ConfigError
 from . import _inputs as _in
 from sanm_common import records as _rec
 from ._jit import njit
+from ._kernel import KernelController
 from ._vec import attitude_error_to, check_finite, check_rotation
 from .filters import LowPassCoefficients, lowpass_step, so3_rate
 from .params import ControllerParams, as_controller_params
@@ -176,13 +177,11 @@ def _attitude_step(dt, i, constants, memory, outputs):
     if c.ff_on:
         raw = so3_rate(m.Rc_prev, R_c, dt) if m.has_prev else np.zeros(3)
         lowpass_step(c.Ad, c.Bd, m.Wc_f, m.Wc_fd, raw)
-        for r in range(3):
-            W_c[r] = m.Wc_f[r]
-            W_cd[r] = m.Wc_fd[r]
+        W_c[:] = m.Wc_f
+        W_cd[:] = m.Wc_fd
     else:
-        for r in range(3):
-            W_c[r] = 0.0
-            W_cd[r] = 0.0
+        W_c[:] = 0.0
+        W_cd[:] = 0.0
     attitude_moment_to(i.R, i.W, R_c, W_c, W_cd, c.J, c.kR, c.kW, o.e_R, o.e_W, o.M)
     # f = u . R e3
     o.f = i.u[0] * i.R[0, 2] + i.u[1] * i.R[1, 2] + i.u[2] * i.R[2, 2]
@@ -195,7 +194,7 @@ def _attitude_step(dt, i, constants, memory, outputs):
     return 0
 
 
-class AttitudeController:
+class AttitudeController(KernelController):
     """Geometric attitude controller of quadrotor ``vehicle_id`` (paper Sec. 3.7).
 
     ``AttitudeController(params, vehicle_id)``; params: ControllerParams, Params or
@@ -223,6 +222,7 @@ class AttitudeController:
         k["J"], k["kR"], k["kW"], k["b1d"] = self.J, c.kR, c.kOmega, c.b1d
         k["ff_on"], k["u_min"] = c.attitude_feedforward == "filtered", c.u_min
         self._coef_of = None          # the Ad object the constants hold
+        self._out_dtype = OUTPUTS
         self.reset()
 
     def reset(self) -> None:
@@ -231,18 +231,7 @@ class AttitudeController:
         self.memory["Rc_prev"] = np.eye(3)
         self.steps = 0
 
-    def state(self) -> dict:
-        """A copy of the memory between periods ({field of MEMORY: array})."""
-        return _rec.copy_fields(self.memory)
 
-    def set_state(self, state: Mapping) -> None:
-        """Restore a :meth:`state` (every field)."""
-        for k in self.memory.dtype.names:
-            self.memory[k][0] = state[k]
-
-    def packed_index(self, names) -> np.ndarray:
-        """Flat indices into ``self.packed`` of the named outputs (each in C order), concatenated."""
-        return _rec.flat_index(OUTPUTS, names)
 
     def warm_up(self) -> None:
         """Compile / load the kernel with two dummy steps, then :meth:`reset`."""
@@ -270,9 +259,4 @@ class AttitudeController:
         if Ad is not self._coef_of:                   # dt changed
             self.constants["Ad"], self.constants["Bd"] = Ad, Bd
             self._coef_of = Ad
-        out = _rec.record(OUTPUTS, empty=True)        # fresh each period: update()'s arrays stay valid
-        st = _attitude_step(dt, AttitudeInputs(R, W, u), self.constants, self.memory, out)
-        if st:
-            raise _in.reject(st, INPUT_NAMES)
-        self.outputs, self.packed = out, _rec.flat(out)      # the last valid outputs
-        self.steps += 1
+        self._run(_attitude_step, dt, AttitudeInputs(R, W, u), INPUT_NAMES)

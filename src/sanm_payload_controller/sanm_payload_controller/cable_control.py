@@ -60,6 +60,7 @@ from sanm_common.errors import InputRejected
 from . import _inputs as _in
 from sanm_common import records as _rec
 from ._jit import njit
+from ._kernel import KernelController
 from ._vec import OUT_OF_RANGE, check_finite, check_rotation, check_unit_rows
 from .filters import LowPassCoefficients, lowpass_step, s2_rate
 from .params import ControllerParams, as_controller_params
@@ -298,9 +299,8 @@ def _cable_step(dt, i, constants, memory, outputs):
                 rW[r] = (W0[r] - m.W0_prev[r]) / dt
         lowpass_step(c.Ad_acc, c.Bd_acc, m.af, m.afd, ra)
         lowpass_step(c.Ad_acc, c.Bd_acc, m.Wdf, m.Wdfd, rW)
-        for r in range(3):
-            a0_hat[r] = m.af[r]
-            W0_dot_hat[r] = m.Wdf[r]
+        a0_hat[:] = m.af
+        W0_dot_hat[:] = m.Wdf
     else:
         for r in range(3):
             a0_hat[r] = i.F_d[r] / c.m0_ref
@@ -337,7 +337,7 @@ def _cable_step(dt, i, constants, memory, outputs):
 
 
 # ============================================================================ controller class
-class CableController:
+class CableController(KernelController):
     """Tension planner + cable controllers of all n cables (paper Secs. 3.5, 3.6).
 
     ``CableController(params)`` with :class:`ControllerParams`, ``Params`` or the
@@ -397,20 +397,7 @@ class CableController:
         self.memory = _rec.record(memory_dtype(self.n))
         self.steps = 0
 
-    def state(self) -> dict:
-        """A copy of the memory between periods ({field of memory_dtype: array})."""
-        return _rec.copy_fields(self.memory)
 
-    def set_state(self, state: Mapping) -> None:
-        """Restore a :meth:`state` (every field)."""
-        for k in self.memory.dtype.names:
-            self.memory[k][0] = state[k]
-
-    def packed_index(self, names, vehicle: int | None = None) -> np.ndarray:
-        """Flat indices into ``self.packed`` (the last update's outputs) of the named
-        outputs, concatenated (each in C order), or only row ``vehicle`` (0-based) of
-        each (n, 3) one."""
-        return _rec.flat_index(self._out_dtype, names, vehicle)
 
     def warm_up(self) -> None:
         """Compile / load the kernel with a dummy hover step, then :meth:`reset`
@@ -465,13 +452,8 @@ class CableController:
             k = self.constants
             k["Ad_ff"], k["Bd_ff"], k["Ad_acc"], k["Bd_acc"] = Ad_ff, Bd_ff, Ad_acc, Bd_acc
             self._coef_of = (Ad_ff, Ad_acc)
-        out = _rec.record(self._out_dtype, empty=True)   # fresh each period: update()'s arrays stay valid
-        st = _cable_step(dt, CableInputs(v0, R0, W0, q, w, F_d, M_d, d_xi, U_x, U_R, m_hat, J_hat),
-                         self.constants, self.memory, out)
-        if st:
-            raise _in.reject(st, INPUT_NAMES)
-        self.outputs, self.packed = out, _rec.flat(out)     # the last valid outputs
-        self.steps += 1
+        self._run(_cable_step, dt, CableInputs(v0, R0, W0, q, w, F_d, M_d, d_xi, U_x, U_R, m_hat, J_hat),
+                  INPUT_NAMES)
 
     @property
     def mu_norm(self) -> np.ndarray:

@@ -35,6 +35,7 @@ from sanm_common.errors import InputRejected
 from . import _inputs as _in
 from sanm_common import records as _rec
 from ._jit import njit
+from ._kernel import KernelController
 from ._vec import attitude_error_to, check_finite, check_rotation, check_unit_rows, matTmat
 from .adaptive_slice import inertia_law_step, mass_law_step
 from .integral_compensation import delta_R0_rate_to, delta_x0_rate_to, delta_xi_rate_to
@@ -276,7 +277,7 @@ def _payload_step(dt, i, constants, memory, outputs):
 
 
 # ============================================================================ controller class
-class PayloadController:
+class PayloadController(KernelController):
     """Ground-station payload controller: {F_d, M_d} with SANM (paper Secs. 3.1-3.4).
 
     ``PayloadController(params)`` with a :class:`~sanm_payload_controller.params.Params`
@@ -344,11 +345,6 @@ class PayloadController:
         self._zeros_n3 = np.zeros((n, 3))
         self.reset()
 
-    def packed_index(self, names) -> np.ndarray:
-        """Flat indices into ``self.packed`` (the last update's outputs, of which the
-        output dict's arrays are views) of the named outputs, concatenated in the C
-        order of their documented shapes."""
-        return _rec.flat_index(self._out_dtype, names)
 
     # ------------------------------------------------------------------ state
     def reset(self) -> None:
@@ -358,14 +354,6 @@ class PayloadController:
         m["m_bar"], m["J_bar"], m["W_x"], m["W_R"] = c.m0_ref, c.J0_ref, s.W_x_init, s.W_R_init
         self.steps = 0
 
-    def state(self) -> dict:
-        """A copy of the estimates the next update will use ({field of memory_dtype: array})."""
-        return _rec.copy_fields(self.memory)
-
-    def set_state(self, state: Mapping) -> None:
-        """Restore a :meth:`state` (every field)."""
-        for k in self.memory.dtype.names:
-            self.memory[k][0] = state[k]
 
     def warm_up(self) -> None:
         """Compile / load the kernel (first call: ~10 s cold, ~0.2 s from the numba
@@ -427,14 +415,8 @@ class PayloadController:
             e_q = A(e_q_raw, (n, 3), "cable_errors.e_q")
             e_w = A(e_w_raw, (n, 3), "cable_errors.e_w")
             has_cable = True
-        out = _rec.record(self._out_dtype, empty=True)   # fresh each period: update()'s arrays stay valid
-        st = _payload_step(dt, PayloadInputs(x0, v0, R0, W0, q, xd, vd, ad, Rd, Wd, Wdd, e_q, e_w,
-                                             has_cable),
-                           self.constants, self.memory, out)
-        if st:
-            raise _in.reject(st, INPUT_NAMES)
-        self.outputs, self.packed = out, _rec.flat(out)      # the last valid outputs
-        self.steps += 1
+        self._run(_payload_step, dt, PayloadInputs(x0, v0, R0, W0, q, xd, vd, ad, Rd, Wd, Wdd, e_q, e_w,
+                                                   has_cable), INPUT_NAMES)
 
     @property
     def cases(self) -> np.ndarray:

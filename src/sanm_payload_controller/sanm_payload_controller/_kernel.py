@@ -1,0 +1,35 @@
+"""What the three controller classes share around their fused kernel.
+
+A controller owns ``self.constants`` and ``self.memory`` (records,
+sanm_common.records) and ``self._out_dtype``; :meth:`KernelController._run`
+calls its kernel ``status = kernel(dt, inputs, constants, memory, outputs)``
+into a fresh outputs record and keeps it as the last valid output, or raises
+InputRejected naming the input (nothing changed).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from sanm_common import records
+
+from . import _inputs as _in
+
+
+class KernelController(records.Memory):
+    constants: np.ndarray
+    _out_dtype: np.dtype
+
+    def _run(self, kernel, dt: float, inputs, names: tuple[str, ...]) -> None:
+        out = records.record(self._out_dtype, empty=True)   # fresh each period: update()'s arrays stay valid
+        st = kernel(dt, inputs, self.constants, self.memory, out)
+        if st:
+            raise _in.reject(st, names)
+        self.outputs, self.packed = out, records.flat(out)  # the last valid outputs
+        self.steps += 1
+
+    def packed_index(self, names, vehicle: int | None = None) -> np.ndarray:
+        """Flat indices into ``self.packed`` (the last update's outputs, of which the
+        output dict's arrays are views) of the named outputs, each in the C order of its
+        documented shape, concatenated; with ``vehicle`` (0-based) only that row of each
+        (n, 3) output."""
+        return records.flat_index(self._out_dtype, names, vehicle)
