@@ -1,0 +1,292 @@
+"""When the plant steps, and with which commands: the plant node's scheduler.
+Plain Python/numpy, no rclpy: every wall time is an argument ([s wall],
+``time.monotonic()`` in the node), so the logic is tested without sleeping
+(tests/cable_sim/test_scheduler.py). The node (:mod:`cable_sim.plant_node`)
+converts messages to command dicts, calls this, steps the plant and publishes.
+
+Modes (``sim.mode``, parameters of :class:`cable_sim.run_config.PlantRunConfig`):
+
+* ``lockstep``: step k is integrated once a command stamped k arrived from
+  every vehicle (:meth:`Scheduler.offer`); a repeat of an answered step or a
+  stale one is ignored. While the graph discovers itself the node resends
+  the state of step k every ``sim.resend_period`` (the controllers answer
+  repeats idempotently); a vehicle silent for ``sim.lockstep_timeout`` stops
+  the run with one line naming the silent vehicles and the step.
+* ``realtime``: a step per wall-clock tick of ``1 / sim.control_rate`` with a
+  zero-order hold on each vehicle's latest delivered command. Commands pass
+  a :class:`Link` with per-vehicle latency ``sim.realtime.latency`` [s] and
+  loss probability ``sim.realtime.loss`` (seeded, ``sim.realtime.seed``).
+  Real time starts armed: once every vehicle answered step 0, or after
+  ``sim.realtime.arm_timeout``.
+
+Both modes start when the node reports its graph complete and
+``sim.start_delay`` has passed. Every command is checked
+(:class:`CommandHold`): NaN/inf, a vehicle_id not matching its topic, |thrust|
+beyond ``sim.max_thrust`` [N] or a moment component beyond ``sim.max_moment``
+[N m] is rejected with a line naming the vehicle and the field, and the
+vehicle's last valid command is held.
+"""
+from __future__ import annotations
+
+from collections import deque
+from typing import Callable, Iterator, Mapping
+
+import numpy as np
+
+from sanm_common import topics
+
+from .run_config import PlantRunConfig
+
+#: what the node does after :meth:`Scheduler.start_up` / :meth:`Scheduler.tick`
+WAIT, PUBLISH, STEP, STALLED, INCOMPLETE = range(5)
+
+
+def _ignore(line: str) -> None:
+    pass
+
+
+class CommandHold:
+    """The last valid command of each vehicle: thrust ``f`` (n) [N], moment
+    ``M`` (n, 3) [N m], and ``step`` (n) the newest step held (-1: none yet).
+
+    A command is a dict ``thrust``, ``moment``, ``step``, ``vehicle_id`` (as
+    :func:`sanm_common.wire.subscribe` reads QuadrotorCommand)."""
+
+    def __init__(self, f0: np.ndarray, M0: np.ndarray, max_thrust: float, max_moment: float,
+                 warn: Callable[[str], None] = _ignore):
+        self.f, self.M = np.array(f0, dtype=float), np.array(M0, dtype=float)
+        self.step = np.full(self.f.size, -1, dtype=np.int64)
+        self.max_thrust, self.max_moment = max_thrust, max_moment
+        self.warn = warn
+        self.rejected = 0
+
+    def reason(self, i: int, m: Mapping) -> str | None:
+        """Why vehicle ``i``'s (0-based) command is unfit to hold, or None."""
+        if m["vehicle_id"] != i + 1:
+            return f"vehicle_id {m['vehicle_id']} on {topics.quad_command(i + 1)}"
+        if not (np.isfinite(m["thrust"]) and np.isfinite(m["moment"]).all()):
+            return "non-finite thrust/moment"
+        if abs(float(m["thrust"])) > self.max_thrust:
+            return f"thrust {float(m['thrust']):.4g} N beyond sim.max_thrust {self.max_thrust:g} N"
+        if float(np.abs(m["moment"]).max()) > self.max_moment:
+            return (f"moment {np.round(m['moment'], 4).tolist()} N m beyond sim.max_moment "
+                    f"{self.max_moment:g} N m")
+        return None
+
+    def accept(self, i: int, m: Mapping) -> bool:
+        """Hold the command if it is valid; else count it, warn, keep the old one."""
+        why = self.reason(i, m)
+        if why is not None:
+            self.rejected += 1
+            self.warn(f"rejected command for quad{i + 1} at step {m['step']}: {why}; "
+                      "holding its last valid command")
+            return False
+        self.f[i] = m["thrust"]
+        self.M[i] = m["moment"]
+        self.step[i] = max(self.step[i], int(m["step"]))
+        return True
+
+
+class Link:
+    """Injected per-vehicle latency ``latency`` (n) [s] and loss probability
+    ``loss`` (n) [-] (realtime mode); draws from ``np.random.default_rng(seed)``.
+
+    One FIFO for all vehicles: a command is delivered no earlier than its
+    latency, and never before a command sent ahead of it."""
+
+    def __init__(self, latency: np.ndarray, loss: np.ndarray, seed: int):
+        self.latency, self.loss = latency, loss
+        self.rng = np.random.default_rng(seed)
+        self.queue: deque = deque()          # (due [s wall], vehicle, command)
+
+    def send(self, i: int, m: Mapping, now: float) -> bool:
+        """Vehicle ``i``'s command sent at ``now`` [s wall]; False when it was lost."""
+        if self.rng.random() < self.loss[i]:
+            return False
+        self.queue.append((now + self.latency[i], i, m))
+        return True
+
+    def due(self, now: float) -> Iterator[tuple[int, Mapping]]:
+        """Pop the (vehicle, command) pairs due by ``now`` [s wall]."""
+        q = self.queue
+        while q and q[0][0] <= now:
+            _, i, m = q.popleft()
+            yield i, m
+
+
+def command_age_clause(ages) -> str:
+    """Held command ages [steps] (0: the current step's) as one clause of the run's last line."""
+    if len(ages) == 0:
+        return "; no command from every vehicle arrived"
+    a = np.asarray(ages)
+    return (f"; held command age median {np.median(a):.0f}, p99 {np.percentile(a, 99):.0f}, "
+            f"max {a.max()} steps ({np.mean(a <= 1):.0%} of steps within 1)")
+
+
+def step_time_clause(walls, period: float) -> str:
+    """Wall time of a step [ms] after the first fifth (start-up), median and p99, and
+    the real-time factor over those steps; ``walls`` [s wall] when each step was taken,
+    ``period`` [s] simulated per step. Empty under 20 steps."""
+    w = np.asarray(walls)
+    if w.size < 20:
+        return ""
+    d = np.diff(w[w.size // 5:])
+    rtf = period * d.size / max(1e-9, float(w[-1] - w[w.size // 5]))
+    return (f"; step wall median {1e3 * np.median(d):.3f} ms, p99 {1e3 * np.percentile(d, 99):.3f} ms, "
+            f"real-time factor {rtf:.2f}")
+
+
+class Scheduler:
+    """The run of one plant: start-up, the step k to integrate next, the held
+    commands (``hold``), the realtime link, the run's end and its statistics.
+
+    ``f0`` (n) [N], ``M0`` (n, 3) [N m]: the initial hold; ``now`` [s wall]:
+    construction (the start-up timeout counts from it); ``warn``: takes the
+    rejected-command and arm-timeout lines."""
+
+    def __init__(self, cfg: PlantRunConfig, f0: np.ndarray, M0: np.ndarray, now: float,
+                 warn: Callable[[str], None] = _ignore):
+        self.cfg, self.warn = cfg, warn
+        self.hold = CommandHold(f0, M0, cfg.max_thrust, cfg.max_moment, warn)
+        self.n = self.hold.f.size
+        self.lockstep = cfg.mode == "lockstep"
+        self.link = Link(cfg.rt_latency, cfg.rt_loss, cfg.rt_seed)
+        self.k = 0
+        self.n_steps = int(round(cfg.duration / cfg.period))
+        self.got: dict[int, Mapping] = {}      # lockstep: the commands of step k so far
+        self.started = self.armed = False      # armed (realtime): real time has begun
+        self.done = self.failed = False
+        self.message = ""
+        self.t_progress = now                  # [s wall] start-up, then the last step taken
+        self.t_sent = 0.0                      # [s wall] the state of step k last published
+        self.t_wall0: float | None = None      # [s wall] simulated time 0
+        self.t_done: float | None = None
+        self._ready_at: float | None = None    # [s wall] the graph was first complete
+        self.step_walls: list[float] = []      # [s wall] each step taken (perf_counter)
+        self.cmd_age: list[int] = []           # realtime: age of the oldest held command [steps]
+
+    # -- start-up ------------------------------------------------------------
+    def start_up(self, now: float, ready: bool) -> int:
+        """Before step 0 (``ready``: the node's graph is complete): PUBLISH step 0 once
+        ``sim.start_delay`` passed since it first was, INCOMPLETE after
+        ``sim.startup_timeout`` (lockstep), else WAIT."""
+        if ready:
+            if self._ready_at is None:
+                self._ready_at = now
+            if now - self._ready_at < self.cfg.start_delay:
+                return WAIT
+            self.started = True
+            self.t_wall0 = self.t_progress = now
+            return PUBLISH
+        if self.lockstep and now - self.t_progress > self.cfg.startup_timeout:
+            return INCOMPLETE
+        return WAIT
+
+    # -- commands ------------------------------------------------------------
+    def offer(self, i: int, m: Mapping) -> bool:
+        """Lockstep: vehicle ``i``'s command; True when it completed step k (every
+        command of the step is then checked and held: integrate it)."""
+        if self.done or m["step"] != self.k or i in self.got:
+            return False        # a repeat of an answered step, or a stale one
+        got = self.got
+        got[i] = m
+        if len(got) < self.n:
+            return False
+        accept = self.hold.accept
+        for j, cmd in got.items():
+            accept(j, cmd)
+        got.clear()
+        return True
+
+    def send(self, i: int, m: Mapping, now: float) -> None:
+        """Realtime: vehicle ``i``'s command received at ``now`` [s wall], into the link."""
+        if not self.done:
+            self.link.send(i, m, now)
+
+    # -- the timer -----------------------------------------------------------
+    def tick(self, now: float) -> int:
+        """After start-up, the node's timer at ``now`` [s wall]. Lockstep (every
+        ``sim.resend_period / 4``): STALLED after ``sim.lockstep_timeout`` without a
+        step, PUBLISH (resend) after ``sim.resend_period`` without a publication.
+        Realtime (every period): deliver the due commands, then STEP, or while not
+        yet armed PUBLISH (resend step 0) / WAIT."""
+        cfg = self.cfg
+        if self.lockstep:
+            if now - self.t_progress > cfg.lockstep_timeout:
+                return STALLED
+            return PUBLISH if now - self.t_sent > cfg.resend_period else WAIT
+        accept = self.hold.accept
+        for i, m in self.link.due(now):
+            accept(i, m)
+        held = self.hold.step
+        if not self.armed:
+            # real time starts once every vehicle answered step 0 (through the link's
+            # latency): the loop closes from its first step, as in lockstep, instead
+            # of running open-loop while the chain's first messages are under way
+            if held.min() < 0 and now - self.t_progress <= cfg.rt_arm_timeout:
+                return PUBLISH if now - self.t_sent > cfg.resend_period else WAIT
+            if held.min() < 0:
+                silent = ", ".join(self._quads(lambda i: held[i] < 0))
+                self.warn(f"realtime start: no command for step 0 from {silent} "
+                          f"within sim.realtime.arm_timeout = {cfg.rt_arm_timeout} s; "
+                          "starting with their initial hold")
+            self.armed = True
+            self.t_wall0 = self.t_progress = now
+        oldest = int(held.min())
+        if oldest >= 0:
+            self.cmd_age.append(self.k - oldest)
+        return STEP
+
+    def stepped(self, now: float, perf: float) -> bool:
+        """The plant integrated step k at ``now`` [s wall] (``perf``: perf_counter [s]);
+        True when that was the run's last step."""
+        self.k += 1
+        self.t_progress = now
+        self.step_walls.append(perf)
+        return self.k >= self.n_steps
+
+    # -- the run's end -------------------------------------------------------
+    def finish(self, failed: bool, message: str) -> None:
+        self.done, self.failed, self.message = True, failed, message
+
+    def finished(self, now: float) -> bool:
+        """Done, and ``sim.linger`` [s wall] passed since it was first asked at ``now``."""
+        if not self.done:
+            return False
+        if self.t_done is None:
+            self.t_done = now
+        return now - self.t_done >= self.cfg.linger
+
+    def exit_code(self) -> int:
+        """0 when the run completed."""
+        return 1 if self.failed or not self.done else 0
+
+    def real_time_factor(self, now: float, t: float) -> float:
+        """Simulated ``t`` [s] over the wall time since it began (0 before)."""
+        if self.t_wall0 is None or now <= self.t_wall0:
+            return 0.0
+        return t / (now - self.t_wall0)
+
+    def _quads(self, pick: Callable[[int], bool]) -> list[str]:
+        return [f"quad{i + 1}" for i in range(self.n) if pick(i)]
+
+    def silent(self) -> list[str]:
+        """Lockstep: the vehicles whose command of step k has not arrived."""
+        return self._quads(lambda i: i not in self.got)
+
+    def timeout_message(self, t: float) -> str:
+        """The STALLED line; ``t`` [s] the plant's time."""
+        return (f"lockstep timeout at step {self.k} (t = {t:.4f} s): "
+                f"no command from {', '.join(self.silent())} within {self.cfg.lockstep_timeout} s")
+
+    def lost_message(self, name: str, t: float) -> str:
+        """Node ``name`` lost its liveliness; ``t`` [s] the plant's time."""
+        where = f"at step {self.k} (t = {t:.4f} s)" if self.started else "during start-up"
+        return f"{name} went silent {where}: its process ended or hangs"
+
+    def end_clause(self, completed: bool) -> str:
+        """The statistics clause of the run's last line: the held commands' ages
+        (realtime), the step wall times (lockstep, when the run ``completed``)."""
+        if not self.lockstep:
+            return command_age_clause(self.cmd_age)
+        return step_time_clause(self.step_walls, self.cfg.period) if completed else ""

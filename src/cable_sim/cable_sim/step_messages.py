@@ -1,0 +1,165 @@
+"""The plant node's outputs: every per-step message as one fixed-shape buffer
+(:class:`sanm_common.wire.Outgoing`) built at start-up and refilled from the
+plant each step, and /run_status. Used by :mod:`cable_sim.plant_node`.
+
+Every float of the per-step messages is gathered from one source vector
+``src = [y | T | xq | vq | quaternions of R0, R_1..n | body velocities of
+payload, 1..n | T_min]`` with index arrays made once.
+"""
+from __future__ import annotations
+
+import numpy as np
+from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Clock
+from visualization_msgs.msg import MarkerArray
+
+from sanm_common import conversions as cv
+from sanm_common import prototypes as proto
+from sanm_common import topics
+from sanm_common.so3 import rotate_t_to, rots_to_quats
+from sanm_common.wire import Outgoing
+from sanm_msgs.msg import Disturbances as DisturbancesMsg
+from sanm_msgs.msg import RunStatus, SystemState
+
+from .markers import MarkerWriter
+from .markers import prototype as markers_prototype
+from .plant import Plant
+from .run_config import PlantRunConfig
+from .state import offsets
+
+
+class StepMessages:
+    """The publishers of the plant node ``node`` and the buffers that feed them;
+    ``params`` the run's parameters (the scenario's name and controller for /run_status)."""
+
+    def __init__(self, node, plant: Plant, cfg: PlantRunConfig, qos, params: dict):
+        self.plant, self.cfg = plant, cfg
+        self.scenario = str(params.get("scenario", {}).get("name", "unnamed"))
+        self.controller = "sanm" if params.get("sanm", {}).get("enabled", False) else "baseline"
+        n = self.n = plant.params.n
+        hdr = {"sec": "header.stamp.sec", "nsec": "header.stamp.nanosec"}
+        self.o_clock = Outgoing(node, Clock, topics.CLOCK, qos, proto.clock())
+        self.w_clock = self.o_clock.scalars("clock.sec", "clock.nanosec")
+        st = Outgoing(node, SystemState, topics.SYSTEM_STATE, qos, proto.system_state(n))
+        self.o_state = st
+        # the order of the float vector assembled in publish
+        self.w_state = st.floats(x0="payload_pose.position", quat0="payload_pose.orientation",
+                                 v0="payload_twist.linear", W0="payload_twist.angular",
+                                 q="cables[*].q", w="cables[*].omega", T="cables[*].tension",
+                                 xq="quadrotors[*].position", vq="quadrotors[*].velocity",
+                                 quat="quadrotors[*].orientation", W="quadrotors[*].angular_velocity",
+                                 min_tension="min_tension")
+        self.w_state_s = st.scalars(hdr["sec"], hdr["nsec"], "step", "slack")
+        self.o_dist = Outgoing(node, DisturbancesMsg, topics.DISTURBANCES, qos, proto.disturbances(n))
+        self.w_dist = self.o_dist.floats(payload_force="payload_force", payload_moment="payload_moment",
+                                         quad_force="quad_force[*]", quad_moment="quad_moment[*]",
+                                         phi_x="phi_x", phi_r="phi_r")
+        self.w_dist_s = self.o_dist.scalars(hdr["sec"], hdr["nsec"], "step")
+        self.pub_status = node.create_publisher(RunStatus, topics.RUN_STATUS, qos)
+
+        def odom(topic, child):
+            return Outgoing(node, Odometry, topic, qos, proto.odometry(child))
+        odom_fields = {"pose": "pose.pose", "lin": "twist.twist.linear", "ang": "twist.twist.angular"}
+        self.o_odom0 = odom(topics.PAYLOAD_ODOM, "payload")
+        self.o_odom = [odom(topics.quad_odom(i + 1), f"quad{i + 1}") for i in range(n)]
+        self.w_odom = self.o_odom0.floats(**odom_fields)
+        self.w_odom_s = self.o_odom0.scalars(hdr["sec"], hdr["nsec"])
+        self.w_odoms = [o.floats(**odom_fields) for o in self.o_odom]
+        self.w_odoms_s = [o.scalars(hdr["sec"], hdr["nsec"]) for o in self.o_odom]
+        self.o_markers = Outgoing(node, MarkerArray, topics.MARKERS, qos, markers_prototype(plant.params.rho))
+        self.w_markers = MarkerWriter(self.o_markers, plant.params.rho)
+        S = 18 + 18 * n                                  # the flat state (cable_sim.state)
+        off = offsets(n)
+        ix = {"y": np.arange(S)}
+        pos = S
+        for name, size in (("T", n), ("xq", 3 * n), ("vq", 3 * n), ("quat", 4 * (n + 1)),
+                           ("vb", 3 * (n + 1)), ("tmin", 1)):
+            ix[name] = np.arange(pos, pos + size)
+            pos += size
+        yr = lambda key: np.arange(S)[off[key]]          # noqa: E731
+        quat = ix["quat"].reshape(n + 1, 4)
+        vb = ix["vb"].reshape(n + 1, 3)
+        xq, vq = ix["xq"].reshape(n, 3), ix["vq"].reshape(n, 3)
+        W = yr("W").reshape(n, 3)
+        self._ix_state = np.concatenate((yr("x0"), quat[0], yr("v0"), yr("W0"), yr("q"), yr("w"), ix["T"],
+                                         ix["xq"], ix["vq"], quat[1:].ravel(), yr("W"), ix["tmin"]))
+        self._ix_odom0 = np.concatenate((yr("x0"), quat[0], vb[0], yr("W0")))
+        self._ix_odom = [np.concatenate((xq[i], quat[1 + i], vb[1 + i], W[i])) for i in range(n)]
+        self._oR = off["R"]
+        self._quats = np.empty((n + 1, 4))
+        self._vb = np.empty((n + 1, 3))
+        self._rots = np.empty((n + 1, 3, 3))
+        self._vel = np.empty((n + 1, 3))
+
+    def ready(self) -> bool:
+        """Every expected consumer is there: ``sim.min_state_subscribers`` on
+        /system_state and, with ``sim.wait_for_vehicles``, one on each /quad<i>/odom."""
+        if self.o_state.get_subscription_count() < self.cfg.min_state_subscribers:
+            return False
+        return not self.cfg.wait_for_vehicles or all(p.get_subscription_count() >= 1 for p in self.o_odom)
+
+    def incomplete(self) -> str:
+        """Who is missing, for the start-up timeout line."""
+        cfg = self.cfg
+        missing = [f"/quad{i + 1}/odom" for i, p in enumerate(self.o_odom)
+                   if cfg.wait_for_vehicles and p.get_subscription_count() < 1]
+        return (f"graph incomplete after {cfg.startup_timeout} s: "
+                f"{self.o_state.get_subscription_count()} of "
+                f"{cfg.min_state_subscribers} subscribers of /system_state"
+                + (f"; nobody on {', '.join(missing)}" if missing else ""))
+
+    def publish(self, k: int) -> dict:
+        """Publish the state of step ``k`` (and the decimated views); the plant's
+        :meth:`~cable_sim.plant.Plant.outputs_view` it was made of."""
+        pl, n, cfg = self.plant, self.n, self.cfg
+        out = pl.outputs_view()
+        y = pl.state_view
+        rots, vel = self._rots, self._vel
+        rots[0] = y[6:15].reshape(3, 3)
+        rots[1:] = y[self._oR].reshape(n, 3, 3)
+        vel[0] = y[3:6]
+        vel[1:] = out["quad_velocities"]
+        rots_to_quats(rots, self._quats)
+        rotate_t_to(rots, vel, self._vb)          # twist of nav_msgs/Odometry: child (body) frame
+        src = np.concatenate((y, out["tensions"], out["quad_positions"].ravel(), vel[1:].ravel(),
+                              self._quats.ravel(), self._vb.ravel(), (out["min_tension_step"],)))
+        ns = int(round(pl.t * 1e9))
+        sec, nsec = ns // 1_000_000_000, ns % 1_000_000_000
+        st = self.o_state
+        self.w_state.write_flat(st.buf, src[self._ix_state])
+        self.w_state_s.write(st.buf, sec, nsec, k, bool(out["slack"]))
+        st.publish()
+        # the controllers' inputs first, then what only the recorder takes
+        for o, w, ws, ix in zip(self.o_odom, self.w_odoms, self.w_odoms_s, self._ix_odom):
+            w.write_flat(o.buf, src[ix])
+            ws.write(o.buf, sec, nsec)
+            o.publish()
+        Dx0, DR0, Dxi, DRi, phx, phr = out["disturbances"]
+        dm = self.o_dist
+        self.w_dist.write_flat(dm.buf, np.concatenate((Dx0, DR0, Dxi.ravel(), DRi.ravel(), phx, phr)))
+        self.w_dist_s.write(dm.buf, sec, nsec, k)
+        dm.publish()
+        if cfg.clock_decimation and k % cfg.clock_decimation == 0:
+            self.w_clock.write(self.o_clock.buf, sec, nsec)
+            self.o_clock.publish()
+        if cfg.odometry_decimation and k % cfg.odometry_decimation == 0:
+            o = self.o_odom0
+            self.w_odom.write_flat(o.buf, src[self._ix_odom0])
+            self.w_odom_s.write(o.buf, sec, nsec)
+            o.publish()
+        if cfg.marker_decimation and k % cfg.marker_decimation == 0:
+            self.w_markers.fill(sec, nsec, y[0:3], self._quats[0], rots[0], out["quad_positions"], self._quats[1:])
+            self.o_markers.publish()
+        return out
+
+    def status(self, k: int, state: int, rtf: float, rejected: int, message: str, out: dict | None = None) -> None:
+        """/run_status at step ``k``: ``state`` (RunStatus.STATE_*), ``rtf`` the real-time
+        factor, ``out`` the plant's outputs (fresh ones when None)."""
+        out = out or self.plant.outputs()
+        t = self.plant.t
+        m = RunStatus(step=k, state=state, scenario=self.scenario, controller=self.controller,
+                      sim_time=t, duration=self.cfg.duration, real_time_factor=rtf,
+                      min_tension=float(out["min_tension_run"]), slack_seen=bool(out["slack_ever"]),
+                      rejected_commands=rejected, message=message)
+        m.header.stamp = cv.stamp(t)
+        self.pub_status.publish(m)
