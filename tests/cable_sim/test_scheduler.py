@@ -145,12 +145,12 @@ def test_realtime_starts_armed_once_every_vehicle_answered_step_0():
     s.t_sent = 10.3
     s.send(2, cmd(2, 0), 10.31)
     assert s.tick(10.32) == sch.STEP and s.armed
-    assert s.t_wall0 == s.t_progress == 10.32 and s.cmd_age == [0] and not lines
+    assert s.t_wall0 == s.t_progress == 10.32 and s.cmd_age.tolist() == [0] and not lines
     # armed: every tick is a step, whether commands come or not; ages grow without them
     for j in range(1, 4):
         s.stepped(10.32 + 0.01 * j, 0.0)
         assert s.tick(10.33 + 0.01 * j) == sch.STEP
-    assert s.cmd_age == [0, 1, 2, 3]
+    assert s.cmd_age.tolist() == [0, 1, 2, 3]
     assert s.real_time_factor(10.42, 0.1) == pytest.approx(1.0)
 
 
@@ -163,7 +163,7 @@ def test_realtime_arm_timeout_starts_with_the_initial_hold_of_the_silent():
     assert lines == ["realtime start: no command for step 0 from quad1, quad3 within "
                      "sim.realtime.arm_timeout = 2.0 s; starting with their initial hold"]
     np.testing.assert_array_equal(s.hold.f, [F0[0], 7.0, F0[2]])
-    assert s.cmd_age == []                           # no age while a vehicle never answered
+    assert s.cmd_age.tolist() == []                           # no age while a vehicle never answered
     assert s.end_clause(True) == "; no command from every vehicle arrived"
 
 
@@ -296,3 +296,17 @@ def test_run_end_lingers_and_sets_the_exit_code():
     assert s.n_steps == int(round(30.0 * 400))
     last = sch.Scheduler(config(duration=2 / 400), F0, M0, 0.0)
     assert [last.stepped(0.0, 0.0) for _ in range(2)] == [False, True]
+
+
+def test_per_step_statistics_have_bounded_memory():
+    """The step times and command ages of a run live in buffers allocated at the start;
+    a run longer than the cap keeps the first values and counts the others."""
+    from cable_sim.scheduler import Series
+    s = Series(5)
+    s.extend([1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0])
+    assert s.tolist() == [1.0, 2.0, 3.0, 4.0, 5.0] and s.dropped == 2 and len(s) == 5
+    np.testing.assert_array_equal(np.asarray(s), [1, 2, 3, 4, 5])
+    buf = s._buf
+    s.append(8.0)
+    assert s._buf is buf                         # never reallocated
+    assert Series(10 ** 12)._buf.size == Series.MAX

@@ -114,6 +114,49 @@ class Link:
             yield i, m
 
 
+class Series:
+    """A per-step statistic of bounded memory: values in a buffer allocated (and
+    touched, so the process's memory does not grow while it fills) at the start for
+    ``capacity`` values; beyond that the rest are not kept (``dropped`` counts them).
+    Reads as the array of the values kept (``len``, indexing, ``np.asarray``)."""
+
+    #: the most values kept: 2**22 steps (2.9 h at 400 Hz; 32 MB of float64)
+    MAX = 1 << 22
+
+    def __init__(self, capacity: int, dtype=np.float64):
+        self._buf = np.zeros(max(1, min(int(capacity), self.MAX)), dtype=dtype)
+        self._buf.fill(0)
+        self._n = 0
+        self.dropped = 0
+
+    def append(self, v) -> None:
+        if self._n < self._buf.size:
+            self._buf[self._n] = v
+            self._n += 1
+        else:
+            self.dropped += 1
+
+    def extend(self, vs) -> None:
+        for v in vs:
+            self.append(v)
+
+    def values(self) -> np.ndarray:
+        return self._buf[:self._n]
+
+    def __array__(self, dtype=None, copy=None):
+        v = self.values()
+        return v if dtype is None else v.astype(dtype)
+
+    def __len__(self) -> int:
+        return self._n
+
+    def __getitem__(self, i):
+        return self.values()[i]
+
+    def tolist(self) -> list:
+        return self.values().tolist()
+
+
 def command_age_clause(ages) -> str:
     """Held command ages [steps] (0: the current step's) as one clause of the run's last line."""
     if len(ages) == 0:
@@ -162,8 +205,9 @@ class Scheduler:
         self.t_wall0: float | None = None      # [s wall] simulated time 0
         self.t_done: float | None = None
         self._ready_at: float | None = None    # [s wall] the graph was first complete
-        self.step_walls: list[float] = []      # [s wall] each step taken (perf_counter)
-        self.cmd_age: list[int] = []           # realtime: age of the oldest held command [steps]
+        # bounded and allocated now: a long run's statistics must not grow its memory (the soak)
+        self.step_walls = Series(self.n_steps + 1)               # [s wall] each step taken (perf_counter)
+        self.cmd_age = Series(self.n_steps + 1, np.int64)        # realtime: age of the oldest held command [steps]
 
     # -- start-up ------------------------------------------------------------
     def start_up(self, now: float, ready: bool) -> int:
