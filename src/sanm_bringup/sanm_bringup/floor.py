@@ -91,19 +91,24 @@ class FloorNode(Node):
         self.qos = data_qos(int(sim["qos_depth"]))
         self.outputs = make_outputs(self)
         self.out_shift = out_shift
-        self.pending: dict[int, int] = {}
+        self.pending: dict[int, set] = {}
         self.need = len(inputs)
+        self.last_fired = -1      # outputs of steps up to this one went out: later copies are stale
         for j, (cls, topic, prototype, shift) in enumerate(inputs):
             read = _step_reader(cls, prototype, self.dt)
-            self.create_subscription(cls, topic, lambda raw, r=read, s=shift: self._on(r(raw) + s), self.qos,
-                                     raw=True)
+            self.create_subscription(cls, topic, lambda raw, r=read, s=shift, j=j: self._on(j, r(raw) + s),
+                                     self.qos, raw=True)
 
-    def _on(self, step: int) -> None:
-        c = self.pending.get(step, 0) + 1
-        if c < self.need:
-            self.pending[step] = c
+    def _on(self, j: int, step: int) -> None:
+        # as the real nodes join by step: a repeated input (the plant's start-up resend) counts once
+        if step + self.out_shift <= self.last_fired:
             return
-        self.pending.pop(step, None)
+        got = self.pending.setdefault(step, set())
+        got.add(j)
+        if len(got) < self.need:
+            return
+        del self.pending[step]
+        self.last_fired = step + self.out_shift
         self.fire(step + self.out_shift)
 
     def fire(self, k: int) -> None:
@@ -147,6 +152,7 @@ class FloorPlant(FloorNode):
         self.min_subs = int(sim["min_state_subscribers"])
         self.wait_vehicles = bool(sim["wait_for_vehicles"])
         self.start_delay = float(sim["start_delay"])
+        self.resend_period = float(sim["resend_period"])
         self.linger = float(sim.get("linger", 0.5))
         self.walls: list[float] = []
         self.started = False
@@ -156,6 +162,11 @@ class FloorPlant(FloorNode):
 
     def _watch(self) -> None:
         if self.started:
+            # as the real plant: until step 1 begins, resend step 0 (a command publisher that
+            # had not matched the plant's subscription yet lost the first answer)
+            if self.last_fired < 1 and time.monotonic() - self.sent_at >= self.resend_period:
+                self.sent_at = time.monotonic()
+                super().fire(0)
             return
         ok = self.o_state.pub.get_subscription_count() >= self.min_subs and (
             not self.wait_vehicles or all(o.pub.get_subscription_count() >= 1 for o in self.o_odoms))
@@ -165,6 +176,7 @@ class FloorPlant(FloorNode):
         self.ready_at = self.ready_at or now
         if now - self.ready_at >= self.start_delay:
             self.started = True
+            self.sent_at = now
             self.fire(0)
 
     def fire(self, k: int) -> None:
@@ -214,7 +226,7 @@ def make_floor(kind: str, vid: int | None, params: dict, **kwargs):
         node = FloorNode("payload_controller", params,
                          [(SystemState, topics.SYSTEM_STATE, proto.system_state(n), 0),
                           (CableSetpoints, topics.CABLE_SETPOINTS, proto.cable_setpoints(n), 1)], outs, **kwargs)
-        node.pending[0] = 1       # step 0 has no previous cable errors
+        node.pending[0] = {1}     # step 0 has no previous cable errors (input 1: /cable_setpoints)
         return node
     if kind == "cable_controller":
         def outs(node):
