@@ -110,3 +110,18 @@ def test_realtime_mode_multi_process_graph_answers_and_reports_command_age(tmp_p
     early = [k for k in answered if k < steps // 4]
     assert len(answered) > steps // 4, f"only {len(answered)} of {steps} steps answered"
     assert len(early) > steps // 16, f"only {len(early)} of the first {steps // 4} steps answered"
+
+
+@pytest.mark.slow
+def test_bag_duration_is_the_simulated_time(recorded_run):
+    """Every message is logged at its header stamp (simulation time), so the bag spans
+    exactly the run: steps 0..N, N = duration * rate (markers included: issue 9)."""
+    res, _ = recorded_run
+    from rosbags.highlevel import AnyReader
+    from sanm_common.typestore import typestore
+    with AnyReader([res.bag], default_typestore=typestore()) as r:
+        start, end = r.start_time, r.end_time
+        late = [(c.topic, t) for c, t, _ in r.messages() if t > int(round(DURATION * 1e9))]
+    assert start == 0, start
+    assert abs((end - start) * 1e-9 - DURATION) <= 1.0 / RATE, (start, end)
+    assert not late, late[:5]
