@@ -45,6 +45,48 @@ def views(rec: np.ndarray) -> dict[str, np.ndarray]:
     return {name: r[name] for name in rec.dtype.names}
 
 
+class FieldViews:
+    """``FieldViews(dtype)(flat)`` = {field: view} of a float64-only record's flat
+    memory (:func:`flat`), as :func:`views` but ~3x cheaper: a field of whole rows of
+    three is a row slice of one (rows, 3) view, a 1-D field a slice; only the rest
+    (e.g. (3, l) blocks) is reshaped. Built once per dtype (the output dict of every
+    controller update is made this way)."""
+
+    def __init__(self, dtype: np.dtype):
+        self.plan = []
+        for name in dtype.names:
+            sub, offset = dtype.fields[name][:2]
+            shape = sub.shape
+            a = offset // 8
+            size = int(np.prod(shape, dtype=int)) if shape else 1
+            if not shape:
+                self.plan.append((name, 0, a, None))                      # a scalar
+            elif shape[-1] == 3 and a % 3 == 0 and len(shape) <= 2:
+                r = a // 3
+                self.plan.append((name, 1, r, None) if len(shape) == 1 else (name, 2, r, r + shape[0]))
+            elif len(shape) == 1:
+                self.plan.append((name, 3, a, a + size))
+            else:
+                self.plan.append((name, 4, a, (a + size, shape)))
+        self.rows = (dtype.itemsize // 8) // 3
+
+    def __call__(self, flat: np.ndarray) -> dict[str, np.ndarray]:
+        rows = flat[:3 * self.rows].reshape(self.rows, 3)
+        out = {}
+        for name, kind, a, b in self.plan:
+            if kind == 1:
+                out[name] = rows[a]
+            elif kind == 2:
+                out[name] = rows[a:b]
+            elif kind == 3:
+                out[name] = flat[a:b]
+            elif kind == 0:
+                out[name] = flat[a]
+            else:
+                out[name] = flat[a:b[0]].reshape(b[1])
+        return out
+
+
 def copy_fields(rec: np.ndarray) -> dict[str, np.ndarray]:
     """{field: copy} of a record (a snapshot that later steps do not change)."""
     return {k: np.array(v) for k, v in views(rec).items()}

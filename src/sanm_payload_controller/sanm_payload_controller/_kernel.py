@@ -27,6 +27,13 @@ class KernelController(records.Memory):
         self.outputs, self.packed = out, records.flat(out)  # the last valid outputs
         self.steps += 1
 
+    def output_views(self) -> dict[str, np.ndarray]:
+        """{output: view into the last update's outputs} (what update() returns)."""
+        fv = getattr(self, "_fv", None)
+        if fv is None:
+            fv = self._fv = records.FieldViews(self._out_dtype)
+        return fv(self.packed)
+
     def packed_index(self, names, vehicle: int | None = None) -> np.ndarray:
         """Flat indices into ``self.packed`` (the last update's outputs, of which the
         output dict's arrays are views) of the named outputs, each in the C order of its

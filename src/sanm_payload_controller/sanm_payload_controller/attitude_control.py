@@ -242,7 +242,7 @@ class AttitudeController(KernelController):
     def update(self, t: float, dt: float, R_i, W_i, u_i) -> dict:
         """One control period (see the class docstring); returns the output dict."""
         self.step(t, dt, R_i, W_i, u_i)
-        out = _rec.views(self.outputs)
+        out = self.output_views()
         out["f"] = float(out["f"])
         out["b3_hold"], out["heading_fallback"] = bool(out["b3_hold"]), bool(out["heading_fallback"])
         return out

@@ -416,7 +416,7 @@ class CableController(KernelController):
                payload: Any = None) -> dict:
         """One control period (see the class docstring); returns the output dict."""
         self.step(t, dt, state, F_d, M_d, delta_xi, payload)
-        out = _rec.views(self.outputs)
+        out = self.output_views()
         out["q_d_hold"] = out["q_d_hold"] != 0.0
         return out
 

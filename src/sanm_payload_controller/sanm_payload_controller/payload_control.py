@@ -379,7 +379,7 @@ class PayloadController(KernelController):
                cable_errors: tuple | None = None) -> dict:
         """One control period (see the class docstring); returns the output dict."""
         self.step(t, dt, state, ref, cable_errors)
-        out = _rec.views(self.outputs)
+        out = self.output_views()
         out["m_case"] = out["m_case"].astype(np.int64)
         out["J_case"] = out["J_case"].astype(np.int64)
         return out
