@@ -24,6 +24,9 @@ from sanm_common.jit import COMPILED
 _RESERVED = frozenset(n for n in dir(np.zeros(1, [("x", "f8")]).view(np.recarray)[0]) if not n.startswith("_"))
 
 
+_CHECKED: set = set()       # dtypes whose field names passed the check
+
+
 def record(dtype: np.dtype, empty: bool = False) -> np.ndarray:
     """A zeroed record (1-element structured array) of ``dtype`` (``empty``: not
     zeroed, for outputs a kernel writes entirely).
@@ -32,9 +35,11 @@ def record(dtype: np.dtype, empty: bool = False) -> np.ndarray:
     a recarray costs ~2 us more per call); kernels running as plain Python
     (NUMBA_DISABLE_JIT=1) get a recarray view of it, whose element allows the
     same ``c.kq`` / ``o.u[i, r] = x`` attribute syntax the compiled code uses."""
-    clash = _RESERVED.intersection(dtype.names)
-    if clash:      # compiled kernels would read the field, plain Python the attribute
-        raise ValueError(f"record fields {sorted(clash)} are numpy attribute names; rename them")
+    if dtype not in _CHECKED:
+        clash = _RESERVED.intersection(dtype.names)
+        if clash:      # compiled kernels would read the field, plain Python the attribute
+            raise ValueError(f"record fields {sorted(clash)} are numpy attribute names; rename them")
+        _CHECKED.add(dtype)
     rec = (np.empty if empty else np.zeros)(1, dtype=dtype)
     return rec if COMPILED else rec.view(np.recarray)
 
@@ -94,7 +99,8 @@ def copy_fields(rec: np.ndarray) -> dict[str, np.ndarray]:
 
 def flat(rec: np.ndarray) -> np.ndarray:
     """The record's memory as one flat float64 array (float64-only dtypes)."""
-    return rec.view(np.float64).reshape(-1)
+    f = rec.view(np.float64)          # 1-D already for a 1-element record
+    return f if f.ndim == 1 else f.reshape(-1)
 
 
 def flat_index(dtype: np.dtype, names, row: int | None = None) -> np.ndarray:
