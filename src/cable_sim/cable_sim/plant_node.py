@@ -28,6 +28,9 @@ from .run_config import PlantRunConfig, initial_condition
 from .step_messages import StepMessages
 
 
+FINAL_REPEAT = 0.1      # [s wall] the final status is repeated this often until the exit
+
+
 class PlantNode(Node):
     def __init__(self, **kwargs):
         super().__init__("cable_sim", automatically_declare_parameters_from_overrides=True,
@@ -109,9 +112,13 @@ class PlantNode(Node):
 
     def _on_timer(self) -> None:
         s = self.sched
-        if s.done:
-            return
         now = time.monotonic()
+        if s.done:
+            # repeat the final status while lingering: a node that missed it would see only silence
+            if now - self._t_final >= FINAL_REPEAT:
+                self._t_final = now
+                self._publish_status(self._final_state)
+            return
         act = s.tick(now) if s.started else s.start_up(now, self.msgs.ready())
         if act == sch.PUBLISH:
             self._publish_step()      # step 0, or a resend: lost during discovery? the graph answers repeats
@@ -129,7 +136,9 @@ class PlantNode(Node):
     def _finish(self, failed: bool, message: str) -> None:
         self.sched.finish(failed, message)
         (self.get_logger().error if failed else self.get_logger().info)(message)
-        self._publish_status(RunStatus.STATE_FAILED if failed else RunStatus.STATE_DONE)
+        self._final_state = RunStatus.STATE_FAILED if failed else RunStatus.STATE_DONE
+        self._t_final = time.monotonic()
+        self._publish_status(self._final_state)
 
     # -- end of the process (sanm_common.ros_spin) ---------------------------
     def finished(self) -> bool:
