@@ -39,10 +39,7 @@ def test_a_graph_killed_with_sigkill_does_not_break_the_next_run(tmp_path):
     run = GraphRun("group_a", "baseline", tmp_path / "bag1", tmp_path / "logs1", layout="processes",
                    extra={"sim.duration": 60.0}).start()
     try:
-        t0 = time.monotonic()
-        while (run.mon.last is None or run.mon.last.sim_time < 0.3) and time.monotonic() - t0 < 120:
-            time.sleep(0.05)
-        assert run.mon.last is not None, "the first run never got going"
+        assert run.wait_until(0.3) is not None, "the first run never got going"
         for name in run.procs:                       # every process at once: nothing cleans up
             run.kill(name, signal.SIGKILL)
         time.sleep(0.5)

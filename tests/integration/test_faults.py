@@ -40,10 +40,8 @@ def test_sigkill_of_one_node_ends_the_run_with_its_name(victim, tmp_path):
     run = GraphRun("group_a", "baseline", tmp_path / "bag", tmp_path / "logs", layout="processes",
                    extra={"sim.duration": 60.0}).start()
     try:
-        t_start = time.monotonic()
-        while (run.mon.last is None or run.mon.last.sim_time < 0.5) and time.monotonic() - t_start < 120:
-            time.sleep(0.05)
-        assert run.mon.last is not None and run.mon.last.sim_time >= 0.5, "the run never got going"
+        last = run.wait_until(0.5)
+        assert last is not None and last.sim_time >= 0.5, "the run never got going"
         step_at_kill = int(run.mon.last.step)
         t_kill_epoch = time.time()
         t_kill = time.monotonic()

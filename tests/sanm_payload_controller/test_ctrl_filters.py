@@ -3,9 +3,9 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from sanm_common.so3 import expm_so3
+from sanm_common.so3 import expm_so3, so3_log
 from sanm_payload_controller.filters import (LowPassCoefficients, lowpass_matrices, lowpass_step,
-                                             s2_rate, so3_log, so3_rate)
+                                             s2_rate, so3_rate)
 
 from spc_testkit import random_rotation
 

@@ -139,6 +139,14 @@ class GraphRun:
                                              name=c.name) for c in self.cmds}
         return self
 
+    def wait_until(self, sim_time: float, timeout: float = 120.0):
+        """Block until the plant's status reports ``sim_time`` [s] simulated (or ``timeout``
+        [s wall] passes); returns the last status seen (None if none)."""
+        t0 = time.monotonic()
+        while (self.mon.last is None or self.mon.last.sim_time < sim_time) and time.monotonic() - t0 < timeout:
+            time.sleep(0.05)
+        return self.mon.last
+
     def kill(self, name: str, sig: int = 9) -> None:
         """Send ``sig`` to one process (its whole group: the ``ros2 run`` wrapper and the node)."""
         import os

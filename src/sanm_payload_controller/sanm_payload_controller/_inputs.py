@@ -14,7 +14,7 @@ import numpy as np
 
 from sanm_common.errors import InputRejected
 
-from ._vec import NOT_FINITE, NOT_ROTATION, NOT_UNIT, OUT_OF_RANGE, UNIT_TOL  # noqa: F401
+from ._vec import NOT_FINITE, NOT_ROTATION, NOT_UNIT, OUT_OF_RANGE
 
 
 #: kernel status codes -> reason (the name of the input is added by the caller)

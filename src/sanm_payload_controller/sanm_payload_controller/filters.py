@@ -37,7 +37,7 @@ import math
 
 import numpy as np
 
-from sanm_common.so3 import so3_log  # noqa: F401  (re-exported: the rate helpers' log)
+from sanm_common.so3 import so3_log
 
 from ._jit import njit
 from ._vec import cross, dot, norm
