@@ -69,3 +69,4 @@
       discovery_period: 0.1      # [s wall]
       stop_on_done: true
       flush_period: 0.25         # [s wall] chunks go to disk this often: a killed recorder loses at most that
+      drain_timeout: 5.0         # [s wall] longest wait after the run's end for every per-step topic to reach the last state

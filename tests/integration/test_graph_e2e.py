@@ -73,6 +73,7 @@ def test_bag_info_and_report_from_the_bag(recorded_run, tmp_path):
     assert r.returncode == 0, r.stderr
     assert "scenario:   group_b   controller: sanm" in r.stdout
     assert "/system_state" in r.stdout and "sanm_msgs/msg/SystemState" in r.stdout
+    assert "recording:  complete" in r.stdout and "run end:    completed: completed " in r.stdout
     out = tmp_path / "rep"
     r = subprocess.run(["ros2", "run", "sanm_bringup", "bag", "report", str(res.bag), "--out", str(out)],
                        capture_output=True, text=True, timeout=300)

@@ -158,7 +158,7 @@ def test_recorder_records_the_graphs_type_not_a_strangers(ros_graph, tmp_path, c
 def test_marker_arrays_are_logged_at_their_stamp():
     """MarkerArray has no header of its own: the log time is its first marker's stamp."""
     from rclpy.serialization import serialize_message
-    from sanm_bringup.recorder_node import stamp_reader
+    from sanm_bringup.recording import stamp_reader
     from sanm_common.typestore import typestore
     from visualization_msgs.msg import Marker, MarkerArray
     m = MarkerArray(markers=[Marker(), Marker()])
@@ -170,3 +170,73 @@ def test_marker_arrays_are_logged_at_their_stamp():
     s = SystemState()
     s.header.stamp.sec, s.header.stamp.nanosec = 7, 5
     assert stamp_reader(typestore(), "sanm_msgs/msg/SystemState")(serialize_message(s)) == 7_000_000_005
+
+
+def _late_topic_run(ros_graph, tmp_path, publish_late: bool):
+    """A stand-in plant publishes /system_state and /cable_setpoints for steps 0..N
+    and its DONE status at step N, but the cable setpoints after step K only
+    LATE s after DONE (as when the recorder's copy of a sample is repaired by
+    DDS seconds later, or a process is starved), or never. Returns the
+    recorder and the wall time from DONE until it was finished."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from sanm_bringup.recorder_node import RecorderNode
+    from sanm_common.conversions import stamp
+    from sanm_msgs.msg import CableSetpoints, RunStatus, SystemState
+
+    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    src = ros_graph.add(Node, "stand_in_plant")
+    pubs = {"/system_state": src.create_publisher(SystemState, "/system_state", qos),
+            "/cable_setpoints": src.create_publisher(CableSetpoints, "/cable_setpoints", qos),
+            "/run_status": src.create_publisher(RunStatus, "/run_status", 10)}
+    rec = ros_graph.add(RecorderNode, parameter_overrides=overrides(
+        {"recorder": {"output": str(tmp_path / "bag"), "discovery_period": 0.05, "expect_topics": [""],
+                      "drain_timeout": 2.0},
+         "scenario": {"name": "unit"}, "plant": {"n": 1}, "sim": {"liveliness_lease": 0.0}}))
+    ros_graph.start()
+    assert ros_graph.spin_until(lambda: all(p.get_subscription_count() >= 1 for p in pubs.values()), 10.0)
+    N, K, LATE, dt = 40, 20, 1.0, 0.0025
+
+    def msg(cls, k):
+        m = cls(step=k)
+        m.header.stamp = stamp(k * dt)
+        return m
+    for k in range(N + 1):
+        pubs["/system_state"].publish(msg(SystemState, k))
+        if k <= K:
+            pubs["/cable_setpoints"].publish(msg(CableSetpoints, k))
+    done = msg(RunStatus, N)
+    done.state = RunStatus.STATE_DONE
+    pubs["/run_status"].publish(done)
+    t_done = time.monotonic()
+    assert ros_graph.spin_until(lambda: rec.run_end.ended, 5.0)
+    if publish_late:
+        assert not ros_graph.spin_until(rec.finished, LATE), "finished with steps of /cable_setpoints missing"
+        for k in range(K + 1, N + 1):
+            pubs["/cable_setpoints"].publish(msg(CableSetpoints, k))
+    assert ros_graph.spin_until(rec.finished, 10.0)
+    waited = time.monotonic() - t_done
+    rec.finish()
+    return rec, waited
+
+
+def _recording_verdict(bag):
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    return meta["custom_data"]["sanm.recording"]
+
+
+def test_recorder_waits_at_the_end_for_per_step_topics_that_lag(ros_graph, tmp_path):
+    """The end of the run is not the end of the bag: a per-step topic whose last
+    steps arrive after the plant's DONE is recorded to the last step."""
+    rec, _ = _late_topic_run(ros_graph, tmp_path, publish_late=True)
+    assert rec.counts["/cable_setpoints"] == 41 and rec.counts["/system_state"] == 41
+    assert _recording_verdict(tmp_path / "bag") == "complete"
+
+
+def test_recorder_names_the_topics_a_bag_lacks_after_the_drain_timeout(ros_graph, tmp_path):
+    """Steps that never come: the recorder ends after recorder.drain_timeout and the
+    bag (metadata.yaml) and the log name the topic and where it ends."""
+    rec, waited = _late_topic_run(ros_graph, tmp_path, publish_late=False)
+    assert waited >= 2.0
+    assert rec.counts["/cable_setpoints"] == 21
+    assert _recording_verdict(tmp_path / "bag") == (
+        "incomplete: the last state is at 0.1000 s; /cable_setpoints ends at 0.0500 s")

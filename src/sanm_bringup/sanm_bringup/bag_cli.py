@@ -28,6 +28,10 @@ def cmd_info(a) -> int:
         print(f"scenario:   {meta.get('sanm.scenario', '?')}   controller: {meta.get('sanm.controller', '?')}")
         print(f"revision:   {meta.get('sanm.git_revision', '?')}")
         print(f"duration:   {dur:.3f} s (simulation time)   messages: {reader.message_count}")
+        if "sanm.run_end" in meta:
+            print(f"run end:    {meta['sanm.run_end']}")
+        if "sanm.recording" in meta:       # (bags of earlier revisions lack it)
+            print(f"recording:  {meta['sanm.recording']}")
         print("topics:")
         w = max((len(c.topic) for c in reader.connections), default=10)
         for c in sorted(reader.connections, key=lambda c: c.topic):

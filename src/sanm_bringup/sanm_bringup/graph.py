@@ -65,7 +65,7 @@ class InProcessGraph:
     def _spin(self) -> None:
         from sanm_common.ros_spin import drive
         try:
-            drive(self.executor, self._stop.is_set, period=0.02, ok=self.context.ok)
+            drive(self.executor, self._stop.is_set, period=0.02, ok=self.context.ok, nodes=self.nodes)
         except Exception as exc:  # keep it for the test to see, stop spinning
             self.errors.append(exc)
 
@@ -90,7 +90,7 @@ class InProcessGraph:
             raise RuntimeError("already spinning in the background; use spin_until")
         deadline = time.monotonic() + timeout
         drive(self.executor, lambda: predicate() or time.monotonic() > deadline, period=0.02,
-              ok=self.context.ok)
+              ok=self.context.ok, nodes=self.nodes)
         return bool(predicate())
 
     def close(self) -> None:

@@ -5,14 +5,21 @@ version 9 + one .mcap file, profile ros2, ros2msg schemas, cdr).
   (serialized) subscriptions: nothing is deserialized on the hot path.
 * Log time of each message = its stamp (simulation time), read straight
   from the CDR bytes where the type's definition in the typestore puts it
-  (:func:`stamp_reader`: a leading Header or Time, or that of a sequence's
+  (:func:`sanm_bringup.recording.stamp_reader`: a leading Header or Time, or that of a sequence's
   first element as in MarkerArray), so a bag's timeline is the simulation's;
   a type without one takes the latest stamp seen.
 * Messages go to the bag through :class:`sanm_bringup.fast_bag.BagWriter`
   (rosbags' writer with a faster per-message path, byte-identical files).
 * The scenario's parameters, its name, the controller and the git revision
   go into metadata.yaml ``custom_data``.
-* Finalized on the plant's DONE/FAILED status, on SIGINT and on SIGTERM.
+* Finalized once the run ended (the plant's DONE/FAILED status, or its
+  silence) and the bag is complete: every per-step topic
+  (sanm_common.topics.per_step_topics) recorded up to the stamp of the
+  plant's last state, or its publisher is gone, and the graph went quiet
+  for 0.3 s; or after ``recorder.drain_timeout`` s, and then the topics
+  that fall short are named in the log and in metadata.yaml
+  (``custom_data`` ``sanm.recording``: ``complete`` or ``incomplete: ...``).
+  Also finalized on SIGINT and SIGTERM (then with the same check).
   Complete MCAP chunks (1 MiB) are on disk as the run goes, so a crash of
   the recorder itself loses at most the last chunk.
 * It subscribes to ``recorder.gate_topic`` (/system_state) only once each
@@ -26,12 +33,12 @@ Parameters: ``recorder.output`` (bag directory, must not exist),
 ``recorder.topics`` (list; empty = all), ``recorder.expect_topics`` (list),
 ``recorder.gate_topic``, ``recorder.qos_depth``,
 ``recorder.discovery_period`` [s wall], ``recorder.stop_on_done``,
-``recorder.flush_period`` [s wall] (chunks go to disk at least this often).
+``recorder.flush_period`` [s wall] (chunks go to disk at least this often),
+``recorder.drain_timeout`` [s wall] (longest wait for a complete bag after the run's end;
+longer than Fast DDS's 3 s heartbeat period, so a lost sample has time to be repaired).
 """
 from __future__ import annotations
 
-import struct
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -46,72 +53,13 @@ from sanm_common.ros_params import node_params
 from sanm_common.ros_spin import run
 from sanm_msgs.msg import RunStatus
 
+from sanm_common import liveliness
 from sanm_common.liveliness import PREFIX as ALIVE_PREFIX
-from sanm_common.topics import graph_topic_types, graph_topics
-
-from .reindex import CUSTOM_DATA_SIDECAR
+from sanm_common.topics import graph_topic_types, graph_topics, per_step_topics
 from sanm_common.typestore import typestore
 
-_STAMP = struct.Struct("<iI")
-
-
-def offered_qos(depth: int = 10000) -> list:
-    """The QoS the recorder subscribes with, as rosbags records it in metadata.yaml."""
-    from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
-    return [Qos(history=QosHistory.KEEP_LAST, depth=depth, reliability=QosReliability.RELIABLE,
-                durability=QosDurability.VOLATILE, deadline=QosTime(0, 0), lifespan=QosTime(0, 0),
-                liveliness=QosLiveliness.AUTOMATIC, liveliness_lease_duration=QosTime(0, 0),
-                avoid_ros_namespace_conventions=False)]
-_COUNT = struct.Struct("<I")
-
-
-def stamp_reader(ts, type_name: str):
-    """``reader(raw) -> stamp [ns] or None`` for CDR bytes of ``type_name``,
-    derived from the typestore's field definitions: the first field is a
-    std_msgs/Header or builtin_interfaces/Time (its sec, nanosec sit right
-    after the 4-byte CDR header), or a sequence whose elements start with one
-    (the first element's, after the uint32 count). None: the type has no
-    leading stamp (or the sequence is empty)."""
-    from rosbags.interfaces import Nodetype
-
-    def leading_time(name: str) -> bool:
-        fields = ts.fielddefs[name][1]
-        if not fields:
-            return False
-        kind, arg = fields[0][1]
-        return kind == Nodetype.NAME and (arg == "builtin_interfaces/msg/Time"
-                                          or (arg == "std_msgs/msg/Header" or leading_time(arg)))
-
-    fields = ts.fielddefs[type_name][1]
-    if leading_time(type_name):
-        def at4(raw):
-            sec, nsec = _STAMP.unpack_from(raw, 4)
-            return sec * 1_000_000_000 + nsec
-        return at4
-    if fields and fields[0][1][0] == Nodetype.SEQUENCE:
-        elem = fields[0][1][1][0]
-        if elem[0] == Nodetype.NAME and leading_time(elem[1]):
-            def first_element(raw):
-                if len(raw) < 16 or _COUNT.unpack_from(raw, 4)[0] == 0:
-                    return None
-                sec, nsec = _STAMP.unpack_from(raw, 8)
-                return sec * 1_000_000_000 + nsec
-            return first_element
-    return lambda raw: None
-
-
-def _git_revision() -> str:
-    try:
-        here = Path(__file__).resolve().parent
-        out = subprocess.run(["git", "-C", str(here), "rev-parse", "HEAD"], capture_output=True,
-                             text=True, timeout=5)
-        rev = out.stdout.strip()
-        dirty = subprocess.run(["git", "-C", str(here), "status", "--porcelain", "--untracked-files=no"],
-                               capture_output=True, text=True, timeout=5).stdout.strip()
-        return (rev + ("-dirty" if dirty else "")) if rev else "unknown"
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
-
+from .recording import Completeness, git_revision, offered_qos, stamp_reader
+from .reindex import CUSTOM_DATA_SIDECAR
 
 class RecorderNode(Node):
     def __init__(self, **kwargs):
@@ -142,13 +90,15 @@ class RecorderNode(Node):
         self.gate_open = not self.expect
         self.depth = int(rec.get("qos_depth", 10000))
         self.stop_on_done = bool(rec.get("stop_on_done", True))
+        self.drain_timeout = float(rec.get("drain_timeout", 5.0))
+        self.complete = Completeness(per_step_topics(int(n)) if isinstance(n, int) else (), topics.SYSTEM_STATE)
         self.ts = typestore()
         self.writer = BagWriter(self.out)
         scen = self.params.get("scenario", {})
         self.writer.set_custom_data("sanm.scenario", str(scen.get("name", "unknown")))
         self.writer.set_custom_data("sanm.controller",
                                     "sanm" if self.params.get("sanm", {}).get("enabled", False) else "baseline")
-        self.writer.set_custom_data("sanm.git_revision", _git_revision())
+        self.writer.set_custom_data("sanm.git_revision", git_revision())
         self.writer.set_custom_data("sanm.parameters", yaml.safe_dump(self.params, sort_keys=True))
         self.writer.set_custom_data("sanm.project", "sanm-transport")
         self.writer.open()
@@ -166,7 +116,16 @@ class RecorderNode(Node):
         self.last_t = 0
         from sanm_common.run_end import RunEnd
         # the run's end: the plant's final status, or its silence (then the bag ends there)
-        self.run_end = RunEnd(self, self.params.get("sim", {}))
+        sim = self.params.get("sim", {})
+        self.run_end = RunEnd(self, sim)
+        # who went silent: a killed node's publishers outlive it in DDS's view for its
+        # participant lease (20 s), so the bag's end must not wait for them
+        self.lost: set[str] = set()
+        lease = float(sim.get("liveliness_lease", 1.0))
+        if lease > 0 and isinstance(n, int):
+            self._watch = liveliness.watch(self, [liveliness.PLANT] + liveliness.run_nodes(int(n), recorder=False),
+                                           lease, lambda name: self.lost.add("/" + name),
+                                           grace=lambda: liveliness.RUN_GRACE)
         self.create_timer(float(rec.get("discovery_period", 0.1)), self._discover)
         self._discover()
 
@@ -217,13 +176,15 @@ class RecorderNode(Node):
         conn = self.writer.add_connection(topic, ros_type, typestore=self.ts, serialization_format="cdr",
                                           offered_qos_profiles=offered)
         self.conns[topic] = conn
-        self.subs[topic] = self.create_subscription(cls, topic, self._writer_for(conn, ros_type), qos, raw=True)
+        self.subs[topic] = self.create_subscription(cls, topic, self._writer_for(topic, conn, ros_type), qos,
+                                                    raw=True)
 
-    def _writer_for(self, conn, ros_type: str):
+    def _writer_for(self, topic: str, conn, ros_type: str):
         """The raw subscription's callback for one connection: stamp, write, count
         (one closure: this runs for every message of the graph)."""
         stamp = stamp_reader(self.ts, ros_type)
         write = self.writer.write
+        last_stamp = self.complete.last
 
         def on_message(data: bytes) -> None:
             if self.closed:
@@ -234,6 +195,7 @@ class RecorderNode(Node):
             else:
                 self.last_t = t
             write(conn, t, data)
+            last_stamp[topic] = t
             self.total += 1
         return on_message
 
@@ -245,10 +207,28 @@ class RecorderNode(Node):
     def done_seen(self) -> bool:
         return self.run_end.ended
 
-    def settled(self, quiet: float = 0.3, limit: float = 10.0) -> bool:
-        """True once the plant reported DONE/FAILED and no message arrived for
-        ``quiet`` s (wall), or ``limit`` s after DONE: the stop condition of the
-        one spin loop (a second executor would drop the first one's queued events)."""
+    def _alive(self, topic: str) -> bool:
+        """Some publisher of ``topic`` may still send: one is matched and not all of
+        them belong to nodes that went silent."""
+        if self.subs[topic].get_publisher_count() == 0:
+            return False
+        if not self.lost:
+            return True
+        for info in self.get_publishers_info_by_topic(topic):
+            fq = (info.node_namespace.rstrip("/") + "/" + info.node_name)
+            if fq not in self.lost:
+                return True
+        return False
+
+    def shortfall(self) -> dict[str, int | None]:
+        """Per-step topics that may still complete (:class:`Completeness`)."""
+        return self.complete.shortfall(self.run_end.final_stamp, self.subs, self._alive)
+
+    def settled(self, quiet: float = 0.3) -> bool:
+        """True once the run ended, every per-step topic is complete (or its publisher
+        gone) and no message arrived for ``quiet`` s (wall); or ``drain_timeout`` s
+        after the end. The stop condition of the one spin loop (a second executor
+        would drop the first one's queued events)."""
         now = time.monotonic()
         total = self.total
         if self._drain is None:
@@ -256,7 +236,9 @@ class RecorderNode(Node):
         d = self._drain
         if total != d["last"]:
             d["last"], d["t"] = total, now
-        return now - d["t"] > quiet or now - d["since"] > limit
+        if now - d["t"] > quiet and not self.shortfall():
+            return True
+        return now - d["since"] > self.drain_timeout
 
     @property
     def counts(self) -> dict[str, int]:
@@ -279,6 +261,14 @@ class RecorderNode(Node):
             if self.run_end.ended:
                 self.writer.set_custom_data("sanm.run_end", ("failed: " if self.run_end.failed else "completed: ")
                                             + self.run_end.reason)
+            verdict = self.complete.verdict(self.run_end.final_stamp, self.subs)
+            if verdict != "complete":
+                self.get_logger().warning(f"bag {verdict}")
+            self.writer.set_custom_data("sanm.recording", verdict)
+            swept = getattr(self, "swept", {})
+            if swept:
+                self.get_logger().info("taken by the drive loop's sweep, not by an event: " + ", ".join(
+                    f"{t} {k}" for t, k in sorted(swept.items())))
             self.writer.close()
             self._sidecar.unlink(missing_ok=True)
             self.get_logger().info(f"bag closed: {self.out} ({self.total} messages)")

@@ -48,7 +48,7 @@ def reindex(bag: str | Path) -> dict:
     from sanm_common.typestore import typestore
 
     from .fast_bag import BagWriter
-    from .recorder_node import offered_qos
+    from .recording import offered_qos
 
     bag = Path(bag)
     if not bag.is_dir():

@@ -214,30 +214,38 @@ class GraphRun:
                 time.sleep(0.1)
         finally:
             self.close()
-        message += self._bag_note()
+        note = self._bag_note(completed=ok)
+        if note.startswith("; the bag is incomplete"):
+            ok = False          # recorded data was lost: the run's result cannot stand on it
+        message += note
         sim = last.sim_time if last is not None else 0.0
         return RunResult(self.scenario, self.controller, self.bag, ok, message, wall, sim)
 
-    def _bag_note(self) -> str:
-        """What became of the bag, when it is not a complete one."""
+    def _bag_note(self, completed: bool = False) -> str:
+        """What became of the bag, when it is not a complete one (for a ``completed``
+        run also a bag that lacks steps: metadata's ``sanm.recording``; a failed
+        run's nodes end at different steps by nature)."""
         import shutil
         b = self.bag
         if b is None or not b.exists():
             return ""
         if (b / "metadata.yaml").is_file():
-            from .bagio import BagError, open_reader
+            from .bagio import BagError, custom_data, open_reader
             try:
                 r = open_reader(b)
             except BagError:
                 return ""
             try:
                 n = sum(c.msgcount for c in r.connections)
+                recording = custom_data(r).get("sanm.recording", "complete")
             finally:
                 r.close()
             if n == 0:
                 shutil.rmtree(b)
                 self.bag = None
                 return "; nothing was recorded (no bag kept)"
+            if recording.startswith("incomplete") and completed:
+                return f"; the bag is {recording}"
             return ""
         if not any(b.glob("*.mcap")) or all(f.stat().st_size == 0 for f in b.glob("*.mcap")):
             shutil.rmtree(b)

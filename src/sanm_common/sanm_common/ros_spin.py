@@ -57,23 +57,69 @@ def make_executor(context=None):
 
 
 def drive(executor, stop: Callable[[], bool], period: float = PERIOD,
-          ok: Callable[[], bool] = rclpy.ok) -> None:
+          ok: Callable[[], bool] = rclpy.ok, nodes: Sequence = ()) -> None:
     """Run ``executor`` until ``stop()`` (checked every ``period`` s), a signal,
     ``not ok()`` (the context's) or external shutdown: the one drive loop of
-    the project (module docstring)."""
+    the project (module docstring). Every ``period`` the subscriptions of
+    ``nodes`` are swept (:class:`Sweep`)."""
     from rclpy.executors import Executor
     from rclpy.task import Future
 
     never = Future()
     events = not isinstance(executor, Executor)      # EventsExecutor is a C++ object
+    sweep = Sweep(nodes) if events else None
     try:
         while ok() and not _signalled and not stop():
             if events:
                 executor.spin_until_future_complete(never, timeout_sec=period)
+                sweep()
             else:
                 executor.spin_once(timeout_sec=period)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+
+
+class Sweep:
+    """The level-triggered safety net under the EventsExecutor.
+
+    The EventsExecutor takes a subscription's messages only when the
+    middleware announces them (``on_new_message`` with a count); a message
+    whose announcement is lost would sit in the reader's cache for ever, and
+    every later one behind it. Once per drive period each subscription of the
+    process's nodes is taken from until it is empty, through the
+    subscription's own callback (in order: a take is FIFO), as the wait-set
+    executors do every time. A message the sweep took first is simply not
+    there when the executor comes to its announcement (the take returns
+    nothing and it moves on). Most of what a sweep finds is only announced
+    and not yet run when the period ended; what it found is counted per topic
+    in ``node.swept`` (the recorder logs it at the end). Cost: one empty take
+    per subscription and period (a few microseconds)."""
+
+    def __init__(self, nodes: Sequence) -> None:
+        self.nodes = nodes          # (a live list: the in-process graph adds nodes to it)
+
+    def __call__(self) -> None:
+        from rclpy.exceptions import InvalidHandle
+        from rclpy.subscription import Subscription
+        for node in self.nodes:
+            for sub in list(node.subscriptions):
+                n = 0
+                try:
+                    with sub.handle:
+                        while True:
+                            info = sub.handle.take_message(sub.msg_type, sub.raw)
+                            if info is None:
+                                break
+                            n += 1
+                            if sub._callback_type is Subscription.CallbackType.MessageOnly:
+                                sub.callback(info[0])
+                            else:
+                                sub.callback(*info)
+                except InvalidHandle:
+                    continue            # destroyed meanwhile
+                if n:
+                    swept = node.__dict__.setdefault("swept", {})
+                    swept[sub.topic_name] = swept.get(sub.topic_name, 0) + n
 
 
 _signalled: list[int] = []
@@ -112,7 +158,7 @@ def spin(nodes, stop: Callable[[], bool] | None = None, period: float = PERIOD) 
     for node in nodes:
         ex.add_node(node)
     try:
-        drive(ex, stop, period)
+        drive(ex, stop, period, nodes=nodes)
     finally:
         try:
             for node in nodes:

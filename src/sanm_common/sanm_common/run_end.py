@@ -29,6 +29,9 @@ class RunEnd:
         self.failed = False
         self.reason = ""
         self.t_end: float | None = None
+        #: the stamp [ns, sim time] of the plant's final status (that of its last published
+        #: state); None when the run ended by the plant's silence
+        self.final_stamp: int | None = None
         self._done_states = (RunStatus.STATE_DONE, RunStatus.STATE_FAILED)
         self._failed_state = RunStatus.STATE_FAILED
         node.create_subscription(RunStatus, RUN_STATUS, self._on_status, 10)
@@ -44,6 +47,7 @@ class RunEnd:
             self._stepping = True
         if m.state in self._done_states and self.t_end is None:
             failed = m.state == self._failed_state
+            self.final_stamp = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
             if failed:
                 self.node.get_logger().error(f"the run failed: {m.message}; ending")
             self._end(failed, m.message)

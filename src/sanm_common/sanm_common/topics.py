@@ -61,16 +61,25 @@ def quad_command(i: int) -> str:
     return f"{vehicle_ns(i)}/{COMMAND}"
 
 
+def _vehicle_topics(n: int) -> list[str]:
+    """Each vehicle's odometry, cable setpoint and command, vehicle by vehicle."""
+    return [t for i in range(1, n + 1) for t in (quad_odom(i), quad_cable_setpoint(i), quad_command(i))]
+
+
 def graph_topics(n: int) -> list[str]:
     """Every topic of an n-quadrotor run: what a complete bag of it holds
     (the recorder waits for each before it lets the lockstep plant start)."""
     plant = [CLOCK, SYSTEM_STATE, DISTURBANCES, RUN_STATUS, PAYLOAD_ODOM, MARKERS]
     payload = [WRENCH_COMMAND, DIAGNOSTICS, PAYLOAD_WRENCH]
     cable = [CABLE_SETPOINTS]
-    per_vehicle = []
-    for i in range(1, n + 1):
-        per_vehicle += [quad_odom(i), quad_cable_setpoint(i), quad_command(i)]
-    return plant + payload + cable + per_vehicle
+    return plant + payload + cable + _vehicle_topics(n)
+
+
+def per_step_topics(n: int) -> list[str]:
+    """The topics that carry one message per control step, stamped with the
+    step's simulated time: a complete bag has each of them up to the stamp of
+    the plant's last published state (the recorder waits for that at the end)."""
+    return [SYSTEM_STATE, DISTURBANCES, WRENCH_COMMAND, DIAGNOSTICS, CABLE_SETPOINTS] + _vehicle_topics(n)
 
 
 def graph_topic_types(n: int) -> dict[str, str]:
