@@ -5,18 +5,23 @@ import pytest
 from sanm_common import records
 
 
-def test_field_views_equal_the_record_fields_and_share_memory():
+def test_fresh_records_are_never_handed_out_twice_and_their_views_are_the_fields():
     dt = np.dtype([("f", "f8"), ("M", "f8", (3,)), ("R", "f8", (3, 3)), ("a", "f8", (4, 3)),
                    ("v", "f8", (3,)), ("W", "f8", (3, 5)), ("n", "f8", (4,)), ("g", "f8")])
-    rec = records.record(dt)
-    flat = records.flat(rec)
-    flat[:] = np.arange(flat.size)
-    fv = records.FieldViews(dt)(flat)
-    assert list(fv) == list(dt.names)
-    for name in dt.names:
-        np.testing.assert_array_equal(fv[name], rec[0][name], err_msg=name)
-        assert np.shape(fv[name]) == dt.fields[name][0].shape
-    fv["a"][2, 1] = -1.0                       # a view, not a copy
+    fresh = records.FreshRecords(dt, rows=4)
+    taken = [fresh.take() for _ in range(10)]          # across three blocks
+    for k, (rec, flat, _key) in enumerate(taken):
+        assert rec.shape == (1,) and rec.dtype == dt and flat.shape == (dt.itemsize // 8,)
+        flat[:] = k + np.arange(flat.size)               # the flat memory is the record's
+    for k, (rec, flat, key) in enumerate(taken):       # none was overwritten by a later take
+        np.testing.assert_array_equal(flat, k + np.arange(flat.size))
+        views = records.FreshRecords.views(key)
+        assert list(views) == list(dt.names)
+        for name in dt.names:
+            np.testing.assert_array_equal(views[name], rec[0][name], err_msg=name)
+            assert np.shape(views[name]) == dt.fields[name][0].shape
+    rec, _flat, key = taken[5]
+    records.FreshRecords.views(key)["a"][2, 1] = -1.0   # a view, not a copy
     assert rec[0]["a"][2, 1] == -1.0
 
 

@@ -50,46 +50,47 @@ def views(rec: np.ndarray) -> dict[str, np.ndarray]:
     return {name: r[name] for name in rec.dtype.names}
 
 
-class FieldViews:
-    """``FieldViews(dtype)(flat)`` = {field: view} of a float64-only record's flat
-    memory (:func:`flat`), as :func:`views` but ~3x cheaper: a field of whole rows of
-    three is a row slice of one (rows, 3) view, a 1-D field a slice; only the rest
-    (e.g. (3, l) blocks) is reshaped. Built once per dtype (the output dict of every
-    controller update is made this way)."""
+class FreshRecords:
+    """Fresh records of one float64-only ``dtype`` for a kernel's outputs, one per
+    :meth:`take`, carved from blocks of ``rows`` records allocated at once.
 
-    def __init__(self, dtype: np.dtype):
-        self.plan = []
-        for name in dtype.names:
-            sub, offset = dtype.fields[name][:2]
-            shape = sub.shape
-            a = offset // 8
-            size = int(np.prod(shape, dtype=int)) if shape else 1
-            if not shape:
-                self.plan.append((name, 0, a, None))                      # a scalar
-            elif shape[-1] == 3 and a % 3 == 0 and len(shape) <= 2:
-                r = a // 3
-                self.plan.append((name, 1, r, None) if len(shape) == 1 else (name, 2, r, r + shape[0]))
-            elif len(shape) == 1:
-                self.plan.append((name, 3, a, a + size))
-            else:
-                self.plan.append((name, 4, a, (a + size, shape)))
-        self.rows = (dtype.itemsize // 8) // 3
+    No record is handed out twice, so the arrays of an ``update()``'s output
+    dict stay valid for as long as anyone holds them (they keep their block
+    alive); but a period pays for two slices instead of a structured
+    allocation and its flat view (1.7 us here), and :meth:`views` indexes
+    whole-block field views made once per block instead of building views
+    of the record's memory (2.9 us for the attitude controller's 9 fields)."""
 
-    def __call__(self, flat: np.ndarray) -> dict[str, np.ndarray]:
-        rows = flat[:3 * self.rows].reshape(self.rows, 3)
-        out = {}
-        for name, kind, a, b in self.plan:
-            if kind == 1:
-                out[name] = rows[a]
-            elif kind == 2:
-                out[name] = rows[a:b]
-            elif kind == 3:
-                out[name] = flat[a:b]
-            elif kind == 0:
-                out[name] = flat[a]
-            else:
-                out[name] = flat[a:b[0]].reshape(b[1])
-        return out
+    def __init__(self, dtype: np.dtype, rows: int = 256):
+        self.dtype, self.rows = np.dtype(dtype), int(rows)
+        self._i = self.rows               # (the first take allocates)
+
+    def _new_block(self) -> None:
+        block = np.empty(self.rows, dtype=self.dtype)
+        if not COMPILED:
+            block = block.view(np.recarray)
+        self._block = block
+        self._flat = block.view(np.float64).reshape(self.rows, -1)
+        self._fields = [(name, block[name] if COMPILED else block.view(np.ndarray)[name])
+                        for name in self.dtype.names]
+        self._i = 0
+
+    def take(self) -> tuple[np.ndarray, np.ndarray, tuple]:
+        """(record, its flat float64 memory, a key for :meth:`views`) of a record not
+        handed out before (its contents undefined: the kernel writes them all)."""
+        if self._i == self.rows:
+            if self.dtype not in _CHECKED:
+                record(self.dtype)            # (the field-name check, once per dtype)
+            self._new_block()
+        i = self._i
+        self._i = i + 1
+        return self._block[i:i + 1], self._flat[i], (self._fields, i)
+
+    @staticmethod
+    def views(key: tuple) -> dict[str, np.ndarray]:
+        """{field: view} of the record ``key`` names (a 0-d field: its value)."""
+        fields, i = key
+        return {name: a[i] for name, a in fields}
 
 
 def copy_fields(rec: np.ndarray) -> dict[str, np.ndarray]:

@@ -16,6 +16,11 @@ from typing import Mapping
 from . import liveliness
 
 LINGER = 0.3      # [s wall] after the end, before finished()
+#: [s wall] the same after the plant's silence: a plant that is alive may still say how the run
+#: ended. Seen: after a vehicle's SIGKILL every node lost the plant's liveliness for about a
+#: second (most likely its DDS sends to the dead process stalled), and the plant then ended the run FAILED
+#: naming the vehicle; that reason is the run's.
+SILENCE_LINGER = 1.5
 
 
 class RunEnd:
@@ -32,6 +37,7 @@ class RunEnd:
         #: the stamp [ns, sim time] of the plant's final status (that of its last published
         #: state); None when the run ended by the plant's silence
         self.final_stamp: int | None = None
+        self.by_silence = False     # the run ended by the plant's silence (so far: it may still speak)
         self._done_states = (RunStatus.STATE_DONE, RunStatus.STATE_FAILED)
         self._failed_state = RunStatus.STATE_FAILED
         node.create_subscription(RunStatus, RUN_STATUS, self._on_status, 10)
@@ -45,28 +51,30 @@ class RunEnd:
     def _on_status(self, m) -> None:
         if m.state != 0:                 # RUNNING (or ended): the plant is stepping
             self._stepping = True
-        if m.state in self._done_states and self.t_end is None:
+        # the plant's own final word counts, also when its silence ended the run a moment ago
+        if m.state in self._done_states and (self.t_end is None or self.by_silence):
             failed = m.state == self._failed_state
             self.final_stamp = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
             if failed:
                 self.node.get_logger().error(f"the run failed: {m.message}; ending")
-            self._end(failed, m.message)
+            self.failed, self.reason, self.by_silence = failed, m.message, False
+            if self.t_end is None:
+                self.t_end = time.monotonic()
 
     def _on_lost(self, name: str) -> None:
         if self.t_end is None:
             self.node.get_logger().error(f"{name} went silent (its process ended or hangs); the run is over")
-            self._end(True, f"{name} went silent")
-
-    def _end(self, failed: bool, reason: str) -> None:
-        self.failed, self.reason, self.t_end = failed, reason, time.monotonic()
+            self.failed, self.reason, self.t_end, self.by_silence = True, f"{name} went silent", time.monotonic(), True
 
     @property
     def ended(self) -> bool:
         return self.t_end is not None
 
     def finished(self) -> bool:
-        """The run ended at least LINGER s ago and this node should exit."""
-        return self.exit_on_done and self.t_end is not None and time.monotonic() - self.t_end >= LINGER
+        """The run ended at least LINGER s ago (SILENCE_LINGER when by the plant's
+        silence) and this node should exit."""
+        linger = SILENCE_LINGER if self.by_silence else LINGER
+        return self.exit_on_done and self.t_end is not None and time.monotonic() - self.t_end >= linger
 
     def exit_code(self) -> int:
         return 1 if self.failed else 0

@@ -8,6 +8,7 @@ output.
 """
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -66,7 +67,7 @@ def scalar(x: Any, name: str, positive: bool = False) -> float:
         v = float(x)
     except (TypeError, ValueError):
         raise InputRejected(f"{name} is not a number: {x!r}") from None
-    if not np.isfinite(v):
+    if not math.isfinite(v):         # (math's: np.isfinite on a float costs ~0.5 us)
         raise InputRejected(f"{name} is not finite: {v!r}")
     if positive and v <= 0.0:
         raise InputRejected(f"{name} must be > 0, got {v!r}")

@@ -3,8 +3,9 @@
 A controller owns ``self.constants`` and ``self.memory`` (records,
 sanm_common.records) and ``self._out_dtype``; :meth:`KernelController._run`
 calls its kernel ``status = kernel(dt, inputs, constants, memory, outputs)``
-into a fresh outputs record and keeps it as the last valid output, or raises
-InputRejected naming the input (nothing changed).
+into a fresh outputs record (:class:`sanm_common.records.FreshRecords`) and
+keeps it as the last valid output, or raises InputRejected naming the input
+(nothing changed).
 """
 from __future__ import annotations
 
@@ -20,19 +21,19 @@ class KernelController(records.Memory):
     _out_dtype: np.dtype
 
     def _run(self, kernel, dt: float, inputs, names: tuple[str, ...]) -> None:
-        out = records.record(self._out_dtype, empty=True)   # fresh each period: update()'s arrays stay valid
+        fresh = self.__dict__.get("_fresh")
+        if fresh is None:
+            fresh = self._fresh = records.FreshRecords(self._out_dtype)
+        out, packed, key = fresh.take()     # never handed out before: update()'s arrays stay valid
         st = kernel(dt, inputs, self.constants, self.memory, out)
         if st:
             raise _in.reject(st, names)
-        self.outputs, self.packed = out, records.flat(out)  # the last valid outputs
+        self.outputs, self.packed, self._out_key = out, packed, key    # the last valid outputs
         self.steps += 1
 
     def output_views(self) -> dict[str, np.ndarray]:
         """{output: view into the last update's outputs} (what update() returns)."""
-        fv = getattr(self, "_fv", None)
-        if fv is None:
-            fv = self._fv = records.FieldViews(self._out_dtype)
-        return fv(self.packed)
+        return records.FreshRecords.views(self._out_key)
 
     def packed_index(self, names, vehicle: int | None = None) -> np.ndarray:
         """Flat indices into ``self.packed`` (the last update's outputs, of which the
