@@ -66,16 +66,18 @@ def step_us(n: int) -> float:
 
 
 def rtf_1khz(n: int) -> float:
+    # each step from the plant's own time, as the node steps it: on the control grid, so
+    # the disturbances come from the plant's schedule (a time off the grid by a rounding,
+    # e.g. t0 + k * dt, would have them evaluated afresh every step)
     plant, f, M = make_plant(n, {"payload_force": {"type": "paper_group_b"}})
     for k in range(50):
-        plant.step(k * PHYSICS_DT, f, M)
+        plant.step(plant.t, f, M)
         plant.outputs()
     rates = []
     for _ in range(REPEATS):
-        t = plant.t
         t0 = time.perf_counter()
         for k in range(STEPS):
-            plant.step(t + k * PHYSICS_DT, f, M)
+            plant.step(plant.t, f, M)
             plant.outputs()
         rates.append(STEPS * PHYSICS_DT / (time.perf_counter() - t0))
     return statistics.median(rates)

@@ -82,10 +82,10 @@ def test_repeat_is_idempotent_and_stale_step_is_ignored():
 
 def test_no_step_after_the_run_ended():
     s, _ = started()
-    s.finish(True, "x")
+    s.finish(True, "x", 0.0)
     assert [s.offer(i, cmd(i, 0)) for i in range(N)] == [False] * N
     s2, _ = started(mode="realtime")
-    s2.finish(False, "y")
+    s2.finish(False, "y", 0.0)
     s2.send(0, cmd(0, 0), 0.0)
     assert not s2.link.queue
 
@@ -288,10 +288,12 @@ def test_run_end_lingers_and_sets_the_exit_code():
     s.stepped(2.1, 0.0)
     assert s.lost_message("/recorder", 0.0025) == (
         "/recorder went silent at step 1 (t = 0.0025 s): its process ended or hangs")
-    s.finish(False, "completed")
+    s.finish(False, "completed", 3.0)
     assert s.done and not s.failed and s.message == "completed" and s.exit_code() == 0
     assert not s.finished(3.0) and not s.finished(3.49) and s.finished(3.5)
-    s.finish(True, "broken")
+    # the final status is repeated every 0.1 s while the plant lingers
+    assert [s.repeat_final(t) for t in (3.05, 3.1, 3.15, 3.21, 3.25)] == [False, True, False, True, False]
+    s.finish(True, "broken", 3.5)
     assert s.exit_code() == 1
     assert s.n_steps == int(round(30.0 * 400))
     last = sch.Scheduler(config(duration=2 / 400), F0, M0, 0.0)

@@ -91,8 +91,8 @@ def test_rejects_nan_and_wrong_id_and_holds(ros_graph):
     plant = ros_graph.add(PlantNode, parameter_overrides=overrides(p))
     assert ros_graph.spin_until(lambda: plant.done, 20.0)
     assert not plant.failed and plant.k == 10
-    assert plant.rejected == 2
-    assert np.all(plant.held_f == 5.0)       # the held commands were the last valid ones
+    assert plant.sched.hold.rejected == 2
+    assert np.all(plant.sched.hold.f == 5.0)       # the held commands were the last valid ones
     assert np.all(np.isfinite(plant.plant.state_vector))
 
 
@@ -128,10 +128,10 @@ def test_realtime_mode_paced_by_wall_clock_with_latency_and_loss(ros_graph):
     wall = time.monotonic() - t0
     assert not plant.failed and plant.k == 50
     assert wall > 0.4                      # paced by the wall clock, not by the commands
-    assert plant.held_f[0] == 7.0 and plant.held_f[1] == 7.0
+    assert plant.sched.hold.f[0] == 7.0 and plant.sched.hold.f[1] == 7.0
     from cable_sim.run_config import initial_condition
     f0 = initial_condition(p)[1]
-    assert plant.held_f[2] == f0[2] != 7.0  # every command of vehicle 3 was lost: initial hold
+    assert plant.sched.hold.f[2] == f0[2] != 7.0  # every command of vehicle 3 was lost: initial hold
 
 
 def test_markers_show_the_bodies_where_the_state_has_them(ros_graph):
@@ -188,7 +188,7 @@ def test_realtime_starts_armed_once_every_vehicle_answered_step_0(ros_graph):
     assert ros_graph.spin_until(lambda: plant.done, 20.0)
     assert not plant.failed and plant.k == 30, plant.message
     # the first tick integrated step 0 with step 0's commands: age 0, no open-loop ticks
-    assert plant.cmd_age[0] == 0 and len(plant.cmd_age) == 30, plant.cmd_age[:5]
+    assert plant.sched.cmd_age[0] == 0 and len(plant.sched.cmd_age) == 30, plant.sched.cmd_age[:5]
 
 
 def test_absurd_finite_commands_are_rejected_naming_vehicle_and_field(ros_graph, caplog):
@@ -216,10 +216,10 @@ def test_absurd_finite_commands_are_rejected_naming_vehicle_and_field(ros_graph,
     plant.get_logger().warning = lambda msg, *a, **k: (lines.append(msg), orig(msg, *a, **k))
     assert ros_graph.spin_until(lambda: plant.done, 20.0)
     assert not plant.failed and plant.k == 10, plant.message
-    assert plant.rejected == 5
+    assert plant.sched.hold.rejected == 5
     assert sum("quad2" in ln and "thrust 1e+06 N beyond sim.max_thrust" in ln for ln in lines) == 4, lines
     assert sum("quad3" in ln and "moment" in ln and "sim.max_moment" in ln for ln in lines) == 1, lines
-    assert np.all(plant.held_f == 5.0) and np.all(np.isfinite(plant.plant.state_vector))
+    assert np.all(plant.sched.hold.f == 5.0) and np.all(np.isfinite(plant.plant.state_vector))
 
 
 def test_odometry_is_the_readable_conversion_of_the_state(ros_graph):

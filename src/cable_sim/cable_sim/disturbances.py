@@ -46,10 +46,12 @@ naming the key.
 """
 from __future__ import annotations
 
+import functools
 from typing import Any, Callable, Mapping, NamedTuple
 
 import numpy as np
 
+from sanm_common import records
 from sanm_common.config import check_known, require
 from sanm_common.errors import ConfigError
 
@@ -79,9 +81,10 @@ class Disturbances(NamedTuple):
     quadrotor body]; phi_x (3,) [m/s^2, inertial]; phi_r (3,) [rad/s^2,
     payload body].
 
-    The same NamedTuple with a leading axis of K rows in every array is a
-    disturbance *table* (one row per stage evaluation, :meth:`DisturbanceModel.tables`):
-    the plant's kernels take both (cable_sim.dynamics, cable_sim.integrators)."""
+    The same NamedTuple with a leading axis of K rows in every array holds the
+    values at K times (:meth:`DisturbanceModel.tables`); the plant's kernels take
+    them as a *table* (:func:`as_table`: one record of :func:`table_dtype` per
+    time, the fields named as here)."""
 
     payload_force: np.ndarray
     payload_moment: np.ndarray
@@ -94,6 +97,29 @@ class Disturbances(NamedTuple):
     def zeros(cls, n: int) -> "Disturbances":
         return cls(np.zeros(3), np.zeros(3), np.zeros((n, 3)), np.zeros((n, 3)),
                    np.zeros(3), np.zeros(3))
+
+
+@functools.lru_cache(maxsize=None)
+def table_dtype(n: int) -> np.dtype:
+    """One instant's disturbances as a record: the fields of :class:`Disturbances`,
+    (3,) each, the per-vehicle ones (n, 3) (units and frames as there)."""
+    return np.dtype([(name, "f8", (n, 3) if name in _PER_VEHICLE else (3,)) for name in Disturbances._fields])
+
+
+def as_table(d: Disturbances, n: int) -> np.ndarray:
+    """A :class:`Disturbances` at K times (a leading row axis in every array) or at
+    one instant, as a table: K (or 1) records of :func:`table_dtype`, what the
+    plant's kernels take (cable_sim.dynamics.eval_kernel: ``table`` and ``row``)."""
+    rows = 1 if np.ndim(d[0]) == 1 else len(d[0])
+    tab = records.table(table_dtype(n), rows, empty=True)
+    for name, values in zip(Disturbances._fields, d):
+        tab[name] = values
+    return tab
+
+
+def row_of(tab: np.ndarray, k: int) -> Disturbances:
+    """Row ``k`` of a table as a :class:`Disturbances` of views (read only)."""
+    return Disturbances(*(tab[name][k] for name in Disturbances._fields))
 
 
 # -- parsing helpers ---------------------------------------------------------
@@ -306,8 +332,9 @@ class DisturbanceModel:
         # payload channels: list of Signals; quad channels: per-vehicle lists
         self._sig = {ch: signals.get(ch, [] if ch not in _PER_VEHICLE else [[]] * self.n)
                      for ch in CHANNELS}
-        self.is_zero = all(
-            not (any(s) if ch in _PER_VEHICLE else s) for ch, s in self._sig.items())
+        #: the channels with a signal (the others stay zero in a table)
+        self._active = [(ch, s) for ch, s in self._sig.items() if (any(s) if ch in _PER_VEHICLE else s)]
+        self.is_zero = not self._active
 
     @classmethod
     def none(cls, n: int) -> "DisturbanceModel":
@@ -337,46 +364,48 @@ class DisturbanceModel:
             out += s(t)
         return out
 
-    def tables(self, times: np.ndarray) -> tuple[np.ndarray, ...]:
-        """Values at many times: (Dx0 (K,3), DR0 (K,3), Dxi (K,n,3),
-        DRi (K,n,3), phi_x (K,3), phi_R (K,3)), contiguous float64.
-        Channels without signals share one zero array: treat as read-only."""
+    def table(self, times: np.ndarray) -> np.ndarray:
+        """Values at many times as a table (:func:`as_table`: one record per time,
+        what the plant's kernels take); channels without signals stay zero."""
         t = np.asarray(times, dtype=float).reshape(-1)
-        z3, zn = np.zeros((t.size, 3)), np.zeros((t.size, self.n, 3))
-        out = []
-        for ch in CHANNELS:
-            sigs = self._sig[ch]
+        tab = records.table(table_dtype(self.n), t.size)
+        for ch, sigs in self._active:
             if ch in _PER_VEHICLE:
-                if not any(sigs):
-                    out.append(zn)
-                    continue
-                arr = np.zeros((t.size, self.n, 3))
+                col = tab[ch]                          # (K, n, 3) view
                 for i, si in enumerate(sigs):
                     if si:
-                        arr[:, i, :] = self._sum(si, t)
-                out.append(arr)
+                        col[:, i, :] = self._sum(si, t)
             else:
-                out.append(self._sum(sigs, t) if sigs else z3)
-        return Disturbances(*out)
+                tab[ch] = self._sum(sigs, t)
+        return tab
 
-    def block_tables(self, t_base: np.ndarray, offsets: np.ndarray) -> tuple[np.ndarray, ...]:
-        """:meth:`tables` at the times t_base[b] + offsets[s] (row b*S + s) of
+    def tables(self, times: np.ndarray) -> Disturbances:
+        """Values at many times: (Dx0 (K,3), DR0 (K,3), Dxi (K,n,3), DRi (K,n,3),
+        phi_x (K,3), phi_R (K,3)) float64, views of one :meth:`table`."""
+        tab = self.table(times)
+        return Disturbances(*(tab[ch] for ch in CHANNELS))
+
+    def block_table(self, t_base: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+        """:meth:`table` at the times t_base[b] + offsets[s] (row b*S + s) of
         B control periods at once; t_base (B,) evenly spaced [s], offsets (S,) [s].
         Signals with a block form (noise) use it; the others are evaluated at
-        the same flattened times as :meth:`tables` would be."""
+        the same flattened times as :meth:`table` would be."""
         t_base = np.asarray(t_base, dtype=float).reshape(-1)
         offsets = np.asarray(offsets, dtype=float).reshape(-1)
         t = (t_base[:, None] + offsets[None, :]).reshape(-1)
-        out = []
+        tab = records.table(table_dtype(self.n), t.size)
         for ch in CHANNELS:
             sigs = self._sig[ch]
             per = sigs if ch in _PER_VEHICLE else [sigs]
-            arr = np.zeros((len(per), t.size, 3))
+            col = tab[ch]
             for i, si in enumerate(per):
                 for sg in si:
-                    arr[i] += sg.block(t_base, offsets) if hasattr(sg, "block") else sg(t)
-            out.append(np.ascontiguousarray(arr.transpose(1, 0, 2)) if ch in _PER_VEHICLE else arr[0])
-        return tuple(out)
+                    v = sg.block(t_base, offsets) if hasattr(sg, "block") else sg(t)
+                    if ch in _PER_VEHICLE:
+                        col[:, i, :] += v
+                    else:
+                        col += v
+        return tab
 
     def evaluate(self, t: float) -> Disturbances:
         """All disturbances at time t [s]."""
@@ -394,8 +423,8 @@ class DisturbanceSchedule:
     (the same float additions as :meth:`cable_sim.plant.Plant.step`, so the
     times are the plant's to the bit); period k has ``nsub`` physics steps of
     ``len(nodes)`` stages at t_k + (j + c) h, as :func:`cable_sim.integrators.stage_times`.
-    ``tables(k)`` gives views of rows k*R .. (k+1)*R - 1 (R = nsub * stages);
-    ``now(k)`` the single row at t_k. Values equal :meth:`DisturbanceModel.tables`
+    ``tables(k)`` gives rows k*R .. (k+1)*R - 1 of the cached table (R = nsub *
+    stages, :func:`as_table`); ``now(k)`` the one-row table at t_k. Values equal :meth:`DisturbanceModel.tables`
     to rounding (1e-14 relative for noise, bit-identical for the others)."""
 
     def __init__(self, model: DisturbanceModel, t0: float, h: float, nsub: int,
@@ -405,7 +434,7 @@ class DisturbanceSchedule:
         self.offsets = ((np.arange(self.nsub)[:, None] + np.asarray(nodes)[None, :]) * self.h).reshape(-1)
         self.rows = self.offsets.size
         self._first = -10 ** 12      # index of the first period of the cached block (none yet)
-        self._tabs: tuple[np.ndarray, ...] = ()
+        self._table = np.empty(0)
         self._times = np.empty(0)
         self._t_next = self.t0       # accumulated grid time after the cached block
         self._k_next = 0
@@ -430,21 +459,21 @@ class DisturbanceSchedule:
             times[b] = t
             t = t + step             # the plant's accumulation, float for float
         # one period more than the block: now(k) of the block's last period + 1
-        self._tabs = self.model.block_tables(times, self.offsets)
+        self._table = self.model.block_table(times, self.offsets)
         self._times, self._first = times, k
         self._t_next, self._k_next = float(times[self.block]), k + self.block
 
-    def tables(self, k: int) -> tuple[np.ndarray, ...]:
-        """Rows of control period k (see :meth:`DisturbanceModel.tables`)."""
+    def tables(self, k: int) -> np.ndarray:
+        """The table (:func:`as_table`) of control period k's stage evaluations (a view)."""
         self._ensure(k)
         a = (k - self._first) * self.rows
-        return Disturbances(*(x[a:a + self.rows] for x in self._tabs))
+        return self._table[a:a + self.rows]
 
-    def now(self, k: int) -> tuple[np.ndarray, ...]:
-        """The row at t_k (stage 0 of period k); k may be one past the cached block."""
+    def now(self, k: int) -> np.ndarray:
+        """The one-row table at t_k (stage 0 of period k); k may be one past the cached block."""
         if k - self._first == self.block:
             a = self.block * self.rows
-            return Disturbances(*(x[a] for x in self._tabs))
+            return self._table[a:a + 1]
         self._ensure(k)
         a = (k - self._first) * self.rows
-        return Disturbances(*(x[a] for x in self._tabs))
+        return self._table[a:a + 1]

@@ -100,7 +100,7 @@ import numpy as np
 
 from sanm_common import records
 
-from .disturbances import Disturbances
+from .disturbances import Disturbances, as_table
 from .params import PlantParams
 from .state import PlantState, state_size
 
@@ -166,14 +166,16 @@ def derivative_dtype(n: int) -> np.dtype:
 
 
 @njit(cache=True)
-def eval_kernel(y, f, M, d, constants, out):
+def eval_kernel(y, f, M, table, row, constants, out):
     """State derivative and tensions (see module docstring).
 
-    In: y (18+18n,) state; f (n,) [N]; M (n,3) [N m, Bi]; d a
-    :class:`~cable_sim.disturbances.Disturbances` of this instant; constants the
+    In: y (18+18n,) state; f (n,) [N]; M (n,3) [N m, Bi]; the disturbances of
+    this instant are record ``row`` of ``table`` (cable_sim.disturbances.as_table:
+    the fields of :class:`~cable_sim.disturbances.Disturbances`); constants the
     record of :func:`constants_dtype`. Out: ``out`` a record of
     :func:`derivative_dtype`, written in place.
     """
+    d = table[row]
     c = constants[0]
     g, m0, J0, rho, l, m, J, Jinv = c.g, c.m0, c.J0, c.rho, c.l, c.m, c.J, c.Jinv
     Dx0, DR0, Dxi, DRi, phx, phr = d.payload_force, d.payload_moment, d.quad_force, d.quad_moment, \
@@ -352,7 +354,7 @@ def _run(y, f, M, dist, params: PlantParams):
         raise ValueError(f"state vector must have shape ({state_size(n)},), got {y.shape}")
     from .integrators import TABLEAUS
     out = records.record(derivative_dtype(n))
-    eval_kernel(y, _f64(f, (n,)), _f64(M, (n, 3)), _dist_arrays(dist, n),
+    eval_kernel(y, _f64(f, (n,)), _f64(M, (n, 3)), as_table(_dist_arrays(dist, n), n), 0,
                 plant_constants(params, TABLEAUS[params.integrator]), out)
     o = out[0]
     return o["dy"], o["tension"], o["acc"], o["xdd"]

@@ -28,7 +28,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .disturbances import Disturbances
+from .disturbances import Disturbances, as_table, table_dtype
 from .dynamics import derivative_dtype, eval_kernel, njit, plant_constants
 from sanm_common import records
 from .params import PlantParams
@@ -131,8 +131,8 @@ def integrate_kernel(y, h, nsteps, f, M, tables, constants, work):
     M (n,3) [N m] held, by the method whose tableau the plant record ``constants``
     holds (cable_sim.dynamics.constants_dtype).
 
-    ``tables``: a Disturbances whose arrays have one row per stage evaluation
-    (row k*S + j is stage j of step k, S stages). Returns the minimum cable
+    ``tables``: a disturbance table (cable_sim.disturbances.as_table), one record
+    per stage evaluation (row k*S + j is stage j of step k, S stages). Returns the minimum cable
     tension [N] over the first-stage evaluations, i.e. over the states at the
     start of every step. ``work``: a record of dynamics.derivative_dtype (scratch)."""
     tabA, tabB = constants[0].tab_A, constants[0].tab_b
@@ -150,11 +150,7 @@ def integrate_kernel(y, h, nsteps, f, M, tables, constants, work):
                 for q in range(j):
                     s += h * tabA[j, q] * K[q, p]
                 ys[p] = s
-            row = k * S + j
-            d = Disturbances(tables.payload_force[row], tables.payload_moment[row],
-                             tables.quad_force[row], tables.quad_moment[row], tables.phi_x[row],
-                             tables.phi_r[row])
-            eval_kernel(ys, f, M, d, constants, work)
+            eval_kernel(ys, f, M, tables, k * S + j, constants, work)
             dy = work[0].dy
             for p in range(N):
                 K[j, p] = dy[p]
@@ -190,11 +186,9 @@ def invariant_errors(y, n):
     return eq, eR
 
 
-def zero_tables(rows: int, n: int) -> Disturbances:
-    """Disturbance tables of zeros (``rows`` stage evaluations)."""
-    z3 = np.zeros((rows, 3))
-    zn = np.zeros((rows, n, 3))
-    return Disturbances(z3, z3, zn, zn, z3, z3)
+def zero_tables(rows: int, n: int) -> np.ndarray:
+    """A disturbance table of zeros (``rows`` stage evaluations)."""
+    return records.table(table_dtype(n), rows)
 
 
 def integrate(y: np.ndarray, h: float, nsteps: int, f: np.ndarray, M: np.ndarray,
@@ -207,7 +201,7 @@ def integrate(y: np.ndarray, h: float, nsteps: int, f: np.ndarray, M: np.ndarray
     over the step-start states [N]. Inputs are trusted (see Plant.step)."""
     method = params.integrator if method is None else method
     tab = TABLEAUS[method]
-    if tables is None:
-        tables = zero_tables(nsteps * tab.b.size, params.n)
-    return integrate_kernel(y, float(h), int(nsteps), f, M, Disturbances(*tables),
+    tables = (zero_tables(nsteps * tab.b.size, params.n) if tables is None
+              else as_table(Disturbances(*tables), params.n))
+    return integrate_kernel(y, float(h), int(nsteps), f, M, tables,
                             plant_constants(params, tab), records.record(derivative_dtype(params.n)))

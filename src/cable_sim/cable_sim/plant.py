@@ -19,7 +19,7 @@ import numpy as np
 from sanm_common.config import section
 from sanm_common.errors import ConfigError, InputRejected
 
-from .disturbances import Disturbances, DisturbanceModel, DisturbanceSchedule
+from .disturbances import Disturbances, DisturbanceModel, DisturbanceSchedule, row_of
 from sanm_common import records
 
 from .dynamics import derivative_dtype, eval_kernel, plant_constants, quad_kinematics_kernel
@@ -139,7 +139,8 @@ class Plant:
             raise InputRejected("command contains NaN or inf")
         return f, M
 
-    def _tables(self, t: float, nsub: int, on_grid: bool) -> Disturbances:
+    def _tables(self, t: float, nsub: int, on_grid: bool) -> np.ndarray:
+        """The disturbance table (disturbances.as_table) of a period's stage evaluations."""
         rows = nsub * self._tab.b.size
         if self.disturbances.is_zero:
             if rows not in self._zero_tabs:
@@ -147,8 +148,7 @@ class Plant:
             return self._zero_tabs[rows]
         if on_grid:
             return self._schedule.tables(self.k)
-        return self.disturbances.tables(
-            stage_times(t, self.params.physics_dt, nsub, self.params.integrator))
+        return self.disturbances.table(stage_times(t, self.params.physics_dt, nsub, self.params.integrator))
 
     def step(self, t: float, f, M, period: float | None = None) -> None:
         """Integrate one control period [s] (default ``control_period``)
@@ -185,17 +185,17 @@ class Plant:
         self._f, self._M = self._check_command(f, M)
 
     # -- outputs -------------------------------------------------------------
-    def _dist_now(self) -> Disturbances:
-        """The disturbances at the current time (views: read only)."""
+    def _table_now(self) -> np.ndarray:
+        """The one-row disturbance table of the current time (a view: read only)."""
         if self.disturbances.is_zero:
-            return Disturbances(*(a[0] for a in self._tables(self.t, 1, False)))
+            return self._tables(self.t, 1, False)[:1]
         if self._on_grid:
             return self._schedule.now(self.k)
-        return Disturbances(*(a[0] for a in self.disturbances.tables(np.array([self.t]))))
+        return self.disturbances.table(np.array([self.t]))
 
     def disturbance_now(self) -> Disturbances:
         """Ground-truth disturbances at the current time."""
-        return Disturbances(*(a.copy() for a in self._dist_now()))
+        return Disturbances(*(a.copy() for a in row_of(self._table_now(), 0)))
 
     def outputs(self) -> dict:
         """What a node publishes, at the current state and time, with the
@@ -209,10 +209,10 @@ class Plant:
         ``x0_ddot`` [m/s^2, inertial]; ``W0_dot`` [rad/s^2, payload body];
         ``x_ddot`` (n,3) [m/s^2, inertial]; ``disturbances`` (Disturbances);
         ``command`` (f, M) held. Arrays are fresh copies."""
-        out = self.outputs_view()
+        out, tab = self._evaluate()
         for k in ("tensions", "quad_positions", "quad_velocities", "x0_ddot", "W0_dot", "x_ddot"):
             out[k] = out[k].copy()
-        out["disturbances"] = Disturbances(*(a.copy() for a in out["disturbances"]))
+        out["disturbances"] = row_of(tab.copy(), 0)      # (one copy of the row, then views of it)
         out["command"] = (self._f.copy(), self._M.copy())
         return out
 
@@ -220,9 +220,17 @@ class Plant:
         """:meth:`outputs` without the copies: the arrays are the plant's own buffers
         (valid until the next step or outputs call; read only), ``disturbances`` is the
         tuple (Dx0, DR0, Dxi, DRi, phi_x, phi_R) and there is no ``command``. What a
-        node that publishes at once takes."""
-        d = self._dist_now()
-        eval_kernel(self._y, self._f, self._M, d, self._constants, self._deriv)
+        node that publishes at once takes; ``disturbances_flat`` is the same values as
+        one float64 view in that order (what /disturbances carries)."""
+        out, tab = self._evaluate()
+        out["disturbances"], out["disturbances_flat"] = row_of(tab, 0), tab.view(np.float64)
+        return out
+
+    def _evaluate(self) -> tuple[dict, np.ndarray]:
+        """The outputs but the disturbances (views of the plant's buffers), and the
+        one-row disturbance table of now."""
+        tab = self._table_now()
+        eval_kernel(self._y, self._f, self._M, tab, 0, self._constants, self._deriv)
         quad_kinematics_kernel(self._y, self.params.rho, self.params.l, self._xq, self._vq)
         tmin_now = float(self._T.min())
         tmin_step = min(self._tmin_step, tmin_now)
@@ -233,5 +241,5 @@ class Plant:
             "min_tension_step": tmin_step, "min_tension_run": self._tmin_run,
             "slack": bool(tmin_step < 0.0), "slack_ever": bool(self._slack_ever),
             "quad_positions": self._xq, "quad_velocities": self._vq,
-            "x0_ddot": self._acc[:3], "W0_dot": self._acc[3:], "x_ddot": self._xdd, "disturbances": d,
-        }
+            "x0_ddot": self._acc[:3], "W0_dot": self._acc[3:], "x_ddot": self._xdd,
+        }, tab

@@ -28,8 +28,6 @@ from .run_config import PlantRunConfig, initial_condition
 from .step_messages import StepMessages
 
 
-FINAL_REPEAT = 0.1      # [s wall] the final status is repeated this often until the exit
-
 
 class PlantNode(Node):
     def __init__(self, **kwargs):
@@ -67,15 +65,11 @@ class PlantNode(Node):
         self.get_logger().info(f"scenario '{msgs.scenario}' ({msgs.controller}), n = {n}, "
                                f"{cfg.mode} at {1.0 / cfg.period:.0f} Hz, {self.sched.n_steps} steps")
 
-    # the scheduler's state, as the tests and sanm_bringup read it
+    # the scheduler's state, as the tests and sanm_bringup read it (the rest: self.sched)
     k = property(lambda self: self.sched.k)
     done = property(lambda self: self.sched.done)
     failed = property(lambda self: self.sched.failed)
     message = property(lambda self: self.sched.message)
-    rejected = property(lambda self: self.sched.hold.rejected)
-    held_f = property(lambda self: self.sched.hold.f)
-    held_M = property(lambda self: self.sched.hold.M)
-    cmd_age = property(lambda self: self.sched.cmd_age)
 
     def _publish_step(self) -> None:
         s = self.sched
@@ -114,10 +108,8 @@ class PlantNode(Node):
         s = self.sched
         now = time.monotonic()
         if s.done:
-            # repeat the final status while lingering: a node that missed it would see only silence
-            if now - self._t_final >= FINAL_REPEAT:
-                self._t_final = now
-                self._publish_status(self._final_state)
+            if s.repeat_final(now):
+                self._publish_status(RunStatus.STATE_FAILED if s.failed else RunStatus.STATE_DONE)
             return
         act = s.tick(now) if s.started else s.start_up(now, self.msgs.ready())
         if act == sch.PUBLISH:
@@ -134,11 +126,9 @@ class PlantNode(Node):
             self._finish(True, self.sched.lost_message(name, self.plant.t))
 
     def _finish(self, failed: bool, message: str) -> None:
-        self.sched.finish(failed, message)
+        self.sched.finish(failed, message, time.monotonic())
         (self.get_logger().error if failed else self.get_logger().info)(message)
-        self._final_state = RunStatus.STATE_FAILED if failed else RunStatus.STATE_DONE
-        self._t_final = time.monotonic()
-        self._publish_status(self._final_state)
+        self._publish_status(RunStatus.STATE_FAILED if failed else RunStatus.STATE_DONE)
 
     # -- end of the process (sanm_common.ros_spin) ---------------------------
     def finished(self) -> bool:

@@ -26,7 +26,7 @@ from typing import Mapping
 
 import numpy as np
 
-from sanm_common.config import Tracked, check_known, number, positive, require, section
+from sanm_common.config import Tracked, check_known, count, number, positive, require, section
 from sanm_common.errors import ConfigError
 
 from .initial import hover_thrusts, inputs_on_reference, state_on_reference
@@ -61,10 +61,7 @@ def _bool(d: Mapping, key: str, where: str) -> bool:
 
 
 def _nonneg_int(d: Mapping, key: str, where: str) -> int:
-    v = require(d, key, where)
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or v < 0 or int(v) != v:
-        raise ConfigError(f"{where}.{key} must be a non-negative integer, got {v!r}")
-    return int(v)
+    return count(require(d, key, where), f"{where}.{key}")
 
 
 @dataclass(frozen=True)

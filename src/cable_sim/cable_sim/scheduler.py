@@ -290,8 +290,17 @@ class Scheduler:
         return self.k >= self.n_steps
 
     # -- the run's end -------------------------------------------------------
-    def finish(self, failed: bool, message: str) -> None:
+    def finish(self, failed: bool, message: str, now: float) -> None:
         self.done, self.failed, self.message = True, failed, message
+        self._t_final = now
+
+    def repeat_final(self, now: float, every: float = 0.1) -> bool:
+        """True every ``every`` s [wall] after :meth:`finish`: while the plant lingers it
+        repeats its final status (a node that missed it would see only silence)."""
+        if now - self._t_final < every:
+            return False
+        self._t_final = now
+        return True
 
     def finished(self, now: float) -> bool:
         """Done, and ``sim.linger`` [s wall] passed since it was first asked at ``now``."""

@@ -134,9 +134,8 @@ class StepMessages:
             w.write_flat(o.buf, src[ix])
             ws.write(o.buf, sec, nsec)
             o.publish()
-        Dx0, DR0, Dxi, DRi, phx, phr = out["disturbances"]
         dm = self.o_dist
-        self.w_dist.write_flat(dm.buf, np.concatenate((Dx0, DR0, Dxi.ravel(), DRi.ravel(), phx, phr)))
+        self.w_dist.write_flat(dm.buf, out["disturbances_flat"])    # Dx0, DR0, Dxi, DRi, phi_x, phi_R
         self.w_dist_s.write(dm.buf, sec, nsec, k)
         dm.publish()
         if cfg.clock_decimation and k % cfg.clock_decimation == 0:

@@ -176,6 +176,14 @@ def number(value: Any, name: str) -> float:
     return v
 
 
+def count(value: Any, name: str) -> int:
+    """A non-negative integer (a whole float counts, a bool does not), e.g. a
+    decimation [steps]; ConfigError naming ``name`` otherwise."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= 0 or int(value) != value:
+        raise ConfigError(f"{name} must be a non-negative integer, got {value!r}")
+    return int(value)
+
+
 def positive(value: Any, name: str, strict: bool = True) -> None:
     """Every element of ``value`` > 0 (``strict``) or >= 0; ConfigError naming the
     parameter (and the first offending index of an array) otherwise."""

@@ -35,13 +35,20 @@ def record(dtype: np.dtype, empty: bool = False) -> np.ndarray:
     a recarray costs ~2 us more per call); kernels running as plain Python
     (NUMBA_DISABLE_JIT=1) get a recarray view of it, whose element allows the
     same ``c.kq`` / ``o.u[i, r] = x`` attribute syntax the compiled code uses."""
+    return table(dtype, 1, empty)
+
+
+def table(dtype: np.dtype, rows: int, empty: bool = False) -> np.ndarray:
+    """A zeroed (``empty``: not zeroed) array of ``rows`` records of ``dtype``: a
+    kernel takes it whole and reads row ``k`` as ``tab[k].field`` (a recarray
+    when kernels run as plain Python, as :func:`record`)."""
     if dtype not in _CHECKED:
         clash = _RESERVED.intersection(dtype.names)
         if clash:      # compiled kernels would read the field, plain Python the attribute
             raise ValueError(f"record fields {sorted(clash)} are numpy attribute names; rename them")
         _CHECKED.add(dtype)
-    rec = (np.empty if empty else np.zeros)(1, dtype=dtype)
-    return rec if COMPILED else rec.view(np.recarray)
+    tab = (np.empty if empty else np.zeros)(rows, dtype=dtype)
+    return tab if COMPILED else tab.view(np.recarray)
 
 
 def views(rec: np.ndarray) -> dict[str, np.ndarray]:

@@ -21,7 +21,7 @@ from geometry_msgs.msg import WrenchStamped
 
 from sanm_common import prototypes as proto
 from sanm_common import topics
-from sanm_common.config import section
+from sanm_common.config import count, section
 from sanm_common.reference import Reference
 from sanm_common.so3 import quat_to_rot_to, rots_to_quats
 from sanm_common.wire import STAMP, Outgoing, subscribe
@@ -50,7 +50,8 @@ class PayloadControllerNode(LockstepControllerNode):
         self.sanm_enabled = bool(self.ctrl.params.sanm.enabled)
         c, sp = self.ctrl.params.controller, self.ctrl.params.sanm
         n, l = self.ctrl.n, self.ctrl.l
-        self.wrench_decimation = _decimation(section(self.params, "sim"), "wrench_decimation")
+        self.wrench_decimation = count(section(self.params, "sim").get("wrench_decimation", 1),
+                                       "sim.wrench_decimation")
         # -- outgoing messages
         self.o_cmd = Outgoing(self, PayloadWrenchCommand, topics.WRENCH_COMMAND, self.qos,
                               proto.wrench_command(n, self.sanm_enabled))
@@ -139,14 +140,6 @@ class PayloadControllerNode(LockstepControllerNode):
             self.o_diag.publish()
         if wrench:
             self.o_wrench.publish()
-
-
-def _decimation(sim, key: str) -> int:
-    from sanm_common.errors import ConfigError
-    v = sim.get(key, 1)
-    if isinstance(v, bool) or not isinstance(v, int) or v < 0:
-        raise ConfigError(f"sim.{key} must be a non-negative integer, got {v!r}")
-    return v
 
 
 def main(args=None) -> int:
