@@ -67,8 +67,9 @@ def descendants_cpu_s() -> dict[int, float]:
     return out
 
 
-def graph_run(layout: str, measure: bool = False) -> dict:
-    """One recorded lockstep run; with ``measure`` also CPU per step and message counts."""
+def graph_run(layout: str, measure: bool = False, scenario: str = SCENARIO, sim_s: float = SIM_S) -> dict:
+    """One recorded lockstep run (baseline) of ``scenario`` for ``sim_s`` simulated s; with
+    ``measure`` also CPU per step and message counts."""
     from rosbags.highlevel import AnyReader
     from sanm_bringup.run import run_scenario
     mons: list = []
@@ -85,8 +86,8 @@ def graph_run(layout: str, measure: bool = False) -> dict:
                              for t, _ in node.get_topic_names_and_types()})
 
     with tempfile.TemporaryDirectory() as tmp:
-        res = run_scenario(SCENARIO, "baseline", Path(tmp) / "bag", Path(tmp) / "logs", layout=layout,
-                           extra={"sim.duration": SIM_S}, monitor=mons, progress=progress,
+        res = run_scenario(scenario, "baseline", Path(tmp) / "bag", Path(tmp) / "logs", layout=layout,
+                           extra={"sim.duration": sim_s}, monitor=mons, progress=progress,
                            rt_priority=RT_PRIORITY)
         if not res.ok:
             raise RuntimeError(f"graph run failed ({layout}): {res.message}")
@@ -97,7 +98,7 @@ def graph_run(layout: str, measure: bool = False) -> dict:
         if measure:
             with AnyReader([res.bag]) as r:
                 counts = {c.topic: c.msgcount for c in r.connections}
-            n_steps = SIM_S * RATE
+            n_steps = sim_s * RATE
             out["msgs_per_step"] = sum(counts.values()) / n_steps
             out["deliveries_per_step"] = sum(v * subs.get(t, 0) for t, v in counts.items()) / n_steps
             (k0, c0), (k1, c1) = snaps[len(snaps) // 5], snaps[-1]   # skip the first fifth (start-up)

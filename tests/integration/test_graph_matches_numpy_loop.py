@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 
-@pytest.mark.parametrize("group, sanm", [("group_a", False), ("group_c", True)])
+@pytest.mark.parametrize("group, sanm", [("group_a", False), ("group_c", True), ("team_n6", True)])
 def test_node_graph_reproduces_numpy_loop(group, sanm):
     from sanm_bringup.inprocess import run_inprocess
     from sanm_bringup.numpy_loop import NumpyLoop

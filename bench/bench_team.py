@@ -1,0 +1,71 @@
+"""What the centralized graph costs as the team grows (issue #11). One figure a line:
+
+graph_cpu_ms_per_step_n<k>_<L>   CPU time of all processes of layout L (all threads,
+                                 recorder on) per lockstep step, steady state
+graph_step_ms_n<k>_<L>           median lockstep step as the plant measures it
+ground_station_us_n<k>           payload + cable controller math per step (no ROS):
+                                 PayloadController.update + CableController.update,
+                                 SANM on, median over CALLS calls
+graph_cpu_growth_ms_per_vehicle_<L>   (cpu n12 - cpu n3) / 9
+graph_step_ratio_n12_n3_<L>      graph_step_ms_n12_<L> / graph_step_ms_n3_<L>
+
+k in 3, 6, 12: group_b (n = 3), team_n6, team_n12 (config/scenarios,
+sanm_bringup.team_scenarios), the baseline controller, L in processes, split
+(sanm_bringup.layouts). Graph runs as bench_graph.py's (SCHED_FIFO, the same
+measurement), SIM_S simulated seconds each; the machine is shared and noisy,
+so compare the figures of one run.
+"""
+from __future__ import annotations
+
+import statistics
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from bench_graph import graph_run  # noqa: E402
+
+TEAMS = ((3, "group_b"), (6, "team_n6"), (12, "team_n12"))
+LAYOUTS = ("processes", "split")
+SIM_S = 5.0
+CALLS = 2000
+
+
+def ground_station_us(scenario: str) -> float:
+    """Median wall time [us] of the ground station's math for one step (payload + cable)."""
+    from sanm_bringup.numpy_loop import NumpyLoop
+    from sanm_bringup.scenarios import scenario_params
+    loop = NumpyLoop(scenario_params(scenario, {"sanm": {"enabled": True}}))
+    s = loop.state_dict()
+    times = []
+    for k in range(CALLS + 200):
+        t = k * loop.dt
+        ref = loop.ref.evaluate(t)
+        t0 = time.perf_counter_ns()
+        po = loop.pc.update(t, loop.dt, s, ref, loop.cable_errors)
+        co = loop.cc.update(t, loop.dt, s, po["F_d"], po["M_d"], po["delta_xi"], payload=po)
+        t1 = time.perf_counter_ns()
+        loop.cable_errors = (co["e_q"], co["e_w"])
+        if k >= 200:                       # warm-up: compilation / cache load, filter transients
+            times.append(t1 - t0)
+    return statistics.median(times) / 1e3
+
+
+def main() -> int:
+    for k, scen in TEAMS:
+        print(f"ground_station_us_n{k}: {ground_station_us(scen):.1f} us", flush=True)
+    cpu, step = {}, {}
+    for L in LAYOUTS:
+        for k, scen in TEAMS:
+            r = graph_run(L, measure=True, scenario=scen, sim_s=SIM_S)
+            cpu[k, L], step[k, L] = r["cpu_ms_per_step"], r["step_ms"]
+            print(f"graph_cpu_ms_per_step_n{k}_{L}: {cpu[k, L]:.3f} ms", flush=True)
+            print(f"graph_step_ms_n{k}_{L}: {step[k, L]:.3f} ms", flush=True)
+        print(f"graph_cpu_growth_ms_per_vehicle_{L}: {(cpu[12, L] - cpu[3, L]) / 9:.3f} ms", flush=True)
+        print(f"graph_step_ratio_n12_n3_{L}: {step[12, L] / step[3, L]:.2f} x", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

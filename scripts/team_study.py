@@ -1,0 +1,67 @@
+#!/usr/bin/env python3
+"""SANM against the baseline as the team grows: Group B with n = 3, 6, 12.
+
+    python scripts/team_study.py [--duration S] [--out docs/results/team_rms.txt]
+
+Runs the ROS-free closed loop (sanm_bringup.numpy_loop, which the tests hold
+equal to the node graph, tests/integration/test_graph_matches_numpy_loop.py,
+n = 6 included) for group_b (n = 3) and team_n6 / team_n12
+(config/scenarios, sanm_bringup.team_scenarios), each controller, and
+writes one table: RMS and max payload position error [m], RMS attitude error
+||e_R0|| [-] (paper Eqs. (16), (18), as the demo report's), the smallest
+cable tension [N], and the wall time per control step [ms]. A run whose
+position error passes 50 m stops there and is marked diverged.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+TEAMS = (("group_b", 3), ("team_n6", 6), ("team_n12", 12))
+
+
+def main(argv=None) -> int:
+    from sanm_bringup.metrics import rms
+    from sanm_bringup.numpy_loop import NumpyLoop
+    from sanm_bringup.scenarios import scenario_params
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--duration", type=float, default=None, help="simulated s (default: the scenario's)")
+    ap.add_argument("--out", type=Path, default=ROOT / "docs" / "results" / "team_rms.txt")
+    a = ap.parse_args(argv)
+    lines = ["# SANM vs baseline as the team grows (Group B family): `python scripts/team_study.py`",
+             f"# {'scenario':<10} {'n':>3} {'controller':<9} {'sim s':>6} {'rms e_x m':>10} {'max e_x m':>10} "
+             f"{'rms e_R':>9} {'min T N':>8} {'ms/step':>8}  note"]
+    for name, n in TEAMS:
+        for sanm in (False, True):
+            p = scenario_params(name, {"sanm": {"enabled": sanm}})
+            duration = a.duration or float(p["sim"]["duration"])
+            loop = NumpyLoop(p)
+            assert loop.n == n, (name, loop.n)
+            loop.control()                       # compile / load the kernels outside the timing
+            loop = NumpyLoop(p)
+            t0 = time.perf_counter()
+            tr = loop.run(duration)
+            wall = time.perf_counter() - t0
+            ex = np.linalg.norm(tr["e_x"], axis=1)
+            eR = np.linalg.norm(tr["e_R"], axis=1)
+            steps = len(ex)
+            diverged = steps < int(round(duration / loop.dt))
+            note = f"diverged at t = {tr['t'][-1]:.2f} s" if diverged else ""
+            lines.append(f"  {name:<10} {n:>3} {'sanm' if sanm else 'baseline':<9} {steps * loop.dt:>6.1f} "
+                         f"{rms(ex):>10.4f} {ex.max():>10.4f} {rms(eR):>9.4f} {np.min(tr['min_T']):>8.2f} "
+                         f"{wall / steps * 1e3:>8.3f}  {note}")
+            print(lines[-1], flush=True)
+    a.out.parent.mkdir(parents=True, exist_ok=True)
+    a.out.write_text("\n".join(lines) + "\n")
+    print(a.out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
