@@ -146,6 +146,11 @@ class RecorderNode(Node):
             self._waiting_since = time.monotonic()
             missing = [t for t in self.expect if t not in self.subs or self.subs[t].get_publisher_count() < 1]
             self.get_logger().info(f"waiting for publishers on {', '.join(missing)} before subscribing {self.gate}")
+        # the run's own topics by name and type, discovered or not: under a Fast DDS discovery
+        # server a client learns only of the endpoints it matches (docs/deployment.md)
+        for topic in self.expect + ([self.gate] if self.gate_open else []):
+            if topic not in self.conns and topic in self.graph_types and (not self.only or topic in self.only):
+                self._subscribe(topic, self.graph_types[topic])
         for topic, types in self.get_topic_names_and_types():
             if topic in self.conns or (self.only and topic not in self.only):
                 continue

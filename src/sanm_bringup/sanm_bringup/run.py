@@ -284,12 +284,21 @@ def main(argv=None) -> int:
     ap.add_argument("--set", action="append", default=[], metavar="NAME:=VALUE",
                     help="one more parameter for every node, as ros2's -p (repeatable), "
                          "e.g. --set sim.mode:=realtime")
+    ap.add_argument("--print", action="store_true",
+                    help="print the run's commands (one process a line, as `ros2 run`) and exit: "
+                         "to start them by hand, e.g. on two machines (docs/deployment.md)")
     a = ap.parse_args(argv)
     try:
         extra = parse_sets(a.set)
         if a.duration is not None:
             extra["sim.duration"] = a.duration
         bag = a.bag or Path("bags") / f"{Path(a.scenario).stem}_{a.controller}_{time.strftime('%Y%m%d-%H%M%S')}"
+        if a.print:
+            import shlex
+            for c in node_commands(a.scenario, a.controller, bag, extra, a.overlay, a.layout):
+                cmd = ["ros2", "run", c.package, c.executable, *c.args, "--ros-args", *c.ros_args]
+                print(f"# {c.name}\n{shlex.join(cmd)}")
+            return 0
         res = run_scenario(a.scenario, a.controller, bag, a.logs / bag.name, overlays=a.overlay, layout=a.layout,
                            rt_priority=a.rt_priority,
                            extra=extra,
