@@ -11,12 +11,26 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from cable_sim.plant import Plant
+from cable_sim.plant import Plant, PlantDiverged
 from cable_sim.run_config import initial_state
+from sanm_common.errors import InputRejected
 from sanm_common.reference import Reference
 from sanm_payload_controller.attitude_control import AttitudeController
 from sanm_payload_controller.cable_control import CableController
 from sanm_payload_controller.payload_control import PayloadController
+
+
+@dataclass(frozen=True)
+class Ending:
+    """Why :meth:`NumpyLoop.run` stopped before its duration, at ``t`` [s] (the
+    control step's time; for ``slack`` the end of the period it happened in): ``diverged`` (||e_x|| passed the bound), ``non_finite``
+    (the plant's state), ``rejected`` (a controller refused its input, e.g. R0 no
+    longer a rotation) or ``slack`` (a cable's tension went below zero: the
+    plant's cables are two-sided, so what followed would be unphysical)."""
+
+    kind: str
+    t: float
+    detail: str = ""
 
 
 @dataclass
@@ -46,6 +60,7 @@ class NumpyLoop:
         self.k = 0
         self.cable_errors = None
         self.trace = Trace()
+        self.ending: Ending | None = None
 
     def state_dict(self) -> dict:
         st = self.plant.state
@@ -88,10 +103,28 @@ class NumpyLoop:
         self.record(t, po, co)
         self.k += 1
 
-    def run(self, duration: float, stop_err: float = 50.0) -> dict:
-        steps = int(round(duration / self.dt))
-        for _ in range(steps):
-            self.step()
-            if np.linalg.norm(self.trace.e_x[-1]) > stop_err:
+    def run(self, duration: float, stop_err: float = 50.0, stop_on_slack: bool = False) -> dict:
+        """Run ``duration`` [s]; returns the trace's arrays. Stops early, with
+        ``self.ending`` (:class:`Ending`) saying why and when, when ||e_x|| passes
+        ``stop_err`` [m] or is not finite, the plant's state stops being finite, a
+        controller rejects its input, or (``stop_on_slack``) a tension goes below zero;
+        ``self.ending`` is None when the run completed."""
+        self.ending = None
+        for _ in range(int(round(duration / self.dt))):
+            t = self.k * self.dt
+            try:
+                self.step()
+            except PlantDiverged as exc:
+                self.ending = Ending("non_finite", t, str(exc))
+                break
+            except InputRejected as exc:
+                self.ending = Ending("rejected", t, str(exc))
+                break
+            e = float(np.linalg.norm(self.trace.e_x[-1]))
+            if not e <= stop_err:
+                self.ending = Ending("diverged", t, f"||e_x|| = {e:.3g} m > {stop_err:g} m")
+                break
+            if stop_on_slack and self.trace.min_T[-1] < 0.0:     # (within the period just integrated)
+                self.ending = Ending("slack", self.plant.t, f"min tension {self.trace.min_T[-1]:.3g} N")
                 break
         return self.trace.arrays()

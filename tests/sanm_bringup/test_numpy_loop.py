@@ -1,0 +1,41 @@
+"""sanm_bringup.numpy_loop.NumpyLoop.run: how a run ends, and when (the marks a
+sweep keeps: docs/status.md, issue 12)."""
+from __future__ import annotations
+
+import pytest
+
+
+def _loop(name, overrides=None, overlays=None):
+    from sanm_bringup.numpy_loop import NumpyLoop
+    from sanm_bringup.scenarios import DEFAULT_OVERLAYS, scenario_params
+    return NumpyLoop(scenario_params(name, overrides or {}, overlays or DEFAULT_OVERLAYS))
+
+
+def test_a_completed_run_has_no_ending():
+    loop = _loop("group_a", {"sanm": {"enabled": True}})
+    tr = loop.run(0.25)
+    assert loop.ending is None and len(tr["t"]) == 100
+
+
+def test_the_printed_rates_end_group_a_when_the_loop_breaks():
+    """The paper's printed SANM rates break Group A at t ~ 3.7 s (README); the run
+    ends there with the reason, not with an exception."""
+    loop = _loop("group_a", {"sanm": {"enabled": True}}, ("stable", "paper_printed"))
+    tr = loop.run(6.0)
+    assert loop.ending is not None and loop.ending.kind in ("non_finite", "rejected", "diverged")
+    assert 3.0 < loop.ending.t < 4.5, loop.ending
+    assert len(tr["t"]) == pytest.approx(loop.ending.t / loop.dt, abs=1)
+
+
+def test_a_cable_that_goes_slack_ends_the_run_when_asked():
+    """An upward push on the payload of 200 N from t = 0.1 s (Group A's payload weighs
+    9.8 N) unloads the cables: with stop_on_slack the run ends at the first negative
+    tension, without it the run goes on."""
+    push = {"disturbances": {"payload_force": {"type": "step", "value": [0.0, 0.0, 200.0], "t_start": 0.1}}}
+    loop = _loop("group_a", push)
+    tr = loop.run(0.5, stop_on_slack=True)
+    assert loop.ending is not None and loop.ending.kind == "slack", loop.ending
+    assert 0.1 <= loop.ending.t < 0.3 and tr["min_T"][-1] < 0.0 and (tr["min_T"][:-1] >= 0.0).all()
+    free = _loop("group_a", push)
+    free.run(0.3)
+    assert free.ending is None or free.ending.kind != "slack"
