@@ -23,5 +23,6 @@ setup(
         "bag = sanm_bringup.bag_cli:main",
         "run = sanm_bringup.run:main",
         "demo = sanm_bringup.demo:main",
+        "sweep = sanm_bringup.sweep:main",
     ]},
 )

@@ -141,8 +141,8 @@ def test_noise_std_and_band_limit():
     ({"payload_force": {"type": "constant", "value": [1, 2]}}, "disturbances.payload_force.value"),
     ({"payload_force": {"type": "constant", "value": [1, 2, float("nan")]}},
      "disturbances.payload_force.value"),
-    ({"payload_force": {"type": "constant", "value": [1, 2, 3], "scale": 2}},
-     "disturbances.payload_force.scale"),
+    ({"payload_force": {"type": "constant", "value": [1, 2, 3], "gain": 2}},
+     "disturbances.payload_force.gain"),
     ({"payload_moment": {"type": "step", "value": [1, 2, 3]}}, "disturbances.payload_moment.t_start"),
     ({"quad_moment": {"type": "sinusoid", "amplitude": [1, 2, 3]}},
      "disturbances.quad_moment.frequency_hz"),
@@ -165,3 +165,32 @@ def test_bad_configs_name_the_key(cfg, name):
     with pytest.raises(ConfigError) as exc:
         DisturbanceModel.from_dict(cfg, 3)
     assert name in str(exc.value)
+
+
+def test_scale_multiplies_a_channels_signals_and_keeps_the_noise_block_form():
+    import numpy as np
+    from cable_sim.disturbances import DisturbanceModel
+    t = np.linspace(0.0, 12.0, 97)
+    base = DisturbanceModel.from_dict({"payload_force": {"type": "paper_group_b"},
+                                       "quad_force": {"type": "noise", "std": [0.3, 0.3, 0.3],
+                                                      "bandwidth_hz": 2.0, "seed": 11}}, 3)
+    twice = DisturbanceModel.from_dict({"payload_force": {"type": "paper_group_b", "scale": 2.0},
+                                        "quad_force": {"type": "noise", "std": [0.3, 0.3, 0.3],
+                                                       "bandwidth_hz": 2.0, "seed": 11, "scale": -0.5}}, 3)
+    a, b = base.tables(t), twice.tables(t)
+    np.testing.assert_array_equal(b.payload_force, 2.0 * a.payload_force)
+    np.testing.assert_allclose(b.quad_force, -0.5 * a.quad_force, rtol=1e-15)
+    tb, off = np.arange(5) * 0.0025, np.array([0.0, 0.00125])
+    np.testing.assert_allclose(twice.block_table(tb, off)["quad_force"], -0.5 * base.block_table(tb, off)["quad_force"],
+                               rtol=1e-15)
+    assert hasattr(twice._sig["quad_force"][0][0], "block")
+    same = DisturbanceModel.from_dict({"payload_force": {"type": "paper_group_b", "scale": 1.0}}, 3)
+    np.testing.assert_array_equal(same.tables(t).payload_force, a.payload_force)
+
+
+def test_a_bad_scale_names_the_key():
+    import pytest
+    from cable_sim.disturbances import DisturbanceModel
+    from sanm_common.errors import ConfigError
+    with pytest.raises(ConfigError, match=r"disturbances.payload_force.scale must be a finite number"):
+        DisturbanceModel.from_dict({"payload_force": {"type": "paper_group_b", "scale": "big"}}, 3)

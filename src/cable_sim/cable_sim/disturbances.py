@@ -39,7 +39,9 @@ channel is ``none``. Each channel is a mapping with a ``type``:
 
 Instead of ``type`` a channel may hold ``components``: a list of channel
 mappings, or a mapping of named ones (ROS 2 parameter files cannot hold a
-list of mappings), summed. Quadrotor channels apply the same signal to
+list of mappings), summed. Any channel mapping may add ``scale`` [-]: its
+signal(s) times that number (``{type: paper_group_b, scale: 2.0}`` is twice
+the printed force; the robustness sweeps vary it). Quadrotor channels apply the same signal to
 every vehicle, except ``noise``, which vehicle i draws with ``seed + i``.
 Time ``t`` is simulation time [s]. Bad configurations raise ConfigError
 naming the key.
@@ -169,6 +171,19 @@ def _sinusoid(amp, freq, phase, offset, t0) -> Signal:
     return lambda t: (t >= t0)[:, None] * (offset + amp * np.sin(np.outer(t - t0, w) + phase))
 
 
+class _Scaled:
+    """A signal times a constant ``scale`` (a channel's ``scale`` key: sweeps vary a
+    printed disturbance's amplitude); keeps the block form of a noise signal."""
+
+    def __init__(self, signal: Signal, scale: float):
+        self.signal, self.scale = signal, scale
+        if hasattr(signal, "block"):
+            self.block = lambda t_base, offsets: self.scale * signal.block(t_base, offsets)
+
+    def __call__(self, t: np.ndarray) -> np.ndarray:
+        return self.scale * self.signal(t)
+
+
 class _Noise:
     """Seeded band-limited noise (module docstring): sum over k of
     amp_k sin(w_k t + phase_k) per axis. Called with times (K,) it
@@ -266,6 +281,10 @@ def _build(spec: Any, where: str, channel: str, vehicle: int) -> list[Signal]:
     """Signals of one channel mapping (a list: components are summed)."""
     if not isinstance(spec, Mapping):
         raise ConfigError(f"{where} must be a mapping with a 'type', got {spec!r}")
+    if "scale" in spec:      # [-] every signal of this mapping times the scale
+        scale = _scalar(spec, "scale", where)
+        sigs = _build({k: v for k, v in spec.items() if k != "scale"}, where, channel, vehicle)
+        return sigs if scale == 1.0 else [_Scaled(sg, scale) for sg in sigs]
     if "components" in spec:
         if "type" in spec:
             raise ConfigError(f"{where}: give either 'type' or 'components', not both")

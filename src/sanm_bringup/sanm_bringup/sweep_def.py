@@ -1,0 +1,231 @@
+"""Sweep definitions (config/sweeps/<name>.yaml): what a robustness map varies.
+
+A definition names a base scenario, the controllers to compare, the run
+length, a divergence bound, the metrics to keep and the axes. An axis is a
+parameter by its dotted name in the scenario's parameter tree (e.g.
+``plant.m0``, ``disturbances.payload_force.scale``) with one of
+
+* ``grid: [v0, v1, ...]``       the values (grid sweeps: every combination);
+* ``uniform: [low, high]``      random draws (``draws`` points, seeded by ``seed``);
+* ``normal: [mean, std]``       random draws;
+
+and optionally ``scale: true``: the value multiplies the base scenario's value
+(a vector parameter such as ``plant.J0`` is scaled as a whole). Two names are
+not parameters but the team's geometry (sanm_bringup.team_scenarios):
+``team.radius`` [m] (attachment points on a regular n-gon of that radius, plant
+and controller alike) and ``team.cable_length`` [m].
+
+``fixed`` (a mapping of dotted name -> value) changes the base scenario at
+every point (e.g. a disturbance the base lacks, whose ``scale`` an axis varies).
+
+Everything here is ROS- and Dask-free: :func:`load`, :func:`points` and
+:func:`overrides` are what the runner (:mod:`sanm_bringup.sweep`) and the
+tests use.
+"""
+from __future__ import annotations
+
+import copy
+import hashlib
+import itertools
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+import yaml
+
+from sanm_common.errors import ConfigError
+
+ROOT = Path(__file__).resolve().parents[3]
+SWEEPS = ROOT / "config" / "sweeps"
+#: every metric a run reports (sanm_bringup.sweep.run_one); a definition keeps a subset
+METRICS = ("rms_pos_err_m", "max_pos_err_m", "rms_att_err", "max_att_err", "rms_cable_dir_err",
+           "min_tension_n", "final_m0_hat", "final_j0_hat", "sim_s")
+CONTROLLERS = ("baseline", "sanm")
+GEOMETRY = ("team.radius", "team.cable_length")
+_KINDS = ("grid", "uniform", "normal")
+
+
+@dataclass(frozen=True)
+class Axis:
+    name: str            # dotted parameter name (or a GEOMETRY name)
+    kind: str            # grid | uniform | normal
+    args: tuple          # the grid's values, or the distribution's two parameters
+    scale: bool = False  # the value multiplies the base scenario's value
+
+
+@dataclass(frozen=True)
+class Sweep:
+    name: str
+    description: str
+    base: str
+    controllers: tuple[str, ...]
+    duration: float      # [s] simulated per run
+    stop_err: float      # [m] position error that marks a run diverged
+    axes: tuple[Axis, ...]
+    draws: int           # random sweeps: the number of points
+    seed: int
+    metrics: tuple[str, ...]
+    text: str            # the definition's YAML, as read (its hash identifies the sweep)
+    fixed: tuple = ()    # (dotted name, value): changes to the base scenario at every point
+
+    @property
+    def random(self) -> bool:
+        return any(a.kind != "grid" for a in self.axes)
+
+    @property
+    def digest(self) -> str:
+        return hashlib.sha256(self.text.encode()).hexdigest()[:16]
+
+
+def path_of(name_or_path: str) -> Path:
+    p = Path(name_or_path)
+    if p.suffix in (".yaml", ".yml") or p.exists():
+        return p
+    return SWEEPS / f"{name_or_path}.yaml"
+
+
+def load(name_or_path: str) -> Sweep:
+    """The definition of ``config/sweeps/<name>.yaml`` or of a path; ConfigError
+    naming the key for anything wrong."""
+    path = path_of(name_or_path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ConfigError(f"sweep definition {path}: {exc.strerror}") from None
+    try:
+        d = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"sweep definition {path}: not YAML ({str(exc).splitlines()[0]})") from None
+    return parse(d, text, where=str(path))
+
+
+def parse(d: Any, text: str = "", where: str = "sweep") -> Sweep:
+    if not isinstance(d, Mapping):
+        raise ConfigError(f"{where}: a sweep definition is a mapping")
+    known = {"name", "description", "base", "controllers", "duration", "stop_err", "axes", "draws", "seed",
+             "metrics", "fixed"}
+    extra = sorted(set(d) - known)
+    if extra:
+        raise ConfigError(f"{where}: unknown key '{extra[0]}' (keys: {', '.join(sorted(known))})")
+    for key in ("name", "base", "axes"):
+        if key not in d:
+            raise ConfigError(f"{where}: missing '{key}'")
+    controllers = tuple(d.get("controllers", CONTROLLERS))
+    bad = [c for c in controllers if c not in CONTROLLERS]
+    if bad or not controllers:
+        raise ConfigError(f"{where}.controllers: {bad or controllers!r} (expected some of {', '.join(CONTROLLERS)})")
+    duration = _positive(d.get("duration", 30.0), f"{where}.duration")
+    stop_err = _positive(d.get("stop_err", 3.0), f"{where}.stop_err")
+    if not isinstance(d["axes"], Mapping) or not d["axes"]:
+        raise ConfigError(f"{where}.axes: a mapping of parameter name -> values")
+    axes = tuple(_axis(name, spec, f"{where}.axes.{name}") for name, spec in d["axes"].items())
+    random = any(a.kind != "grid" for a in axes)
+    if random and any(a.kind == "grid" for a in axes):
+        raise ConfigError(f"{where}.axes: give every axis a grid, or every axis a distribution")
+    draws = d.get("draws", 0)
+    if random and (isinstance(draws, bool) or not isinstance(draws, int) or draws < 1):
+        raise ConfigError(f"{where}.draws: a positive integer (random axes), got {draws!r}")
+    seed = d.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ConfigError(f"{where}.seed: a non-negative integer, got {seed!r}")
+    fixed = d.get("fixed", {}) or {}
+    if not isinstance(fixed, Mapping) or not all(isinstance(k, str) for k in fixed):
+        raise ConfigError(f"{where}.fixed: a mapping of dotted parameter name -> value")
+    metrics = tuple(d.get("metrics", METRICS))
+    unknown = [m for m in metrics if m not in METRICS]
+    if unknown:
+        raise ConfigError(f"{where}.metrics: unknown '{unknown[0]}' (metrics: {', '.join(METRICS)})")
+    return Sweep(str(d["name"]), str(d.get("description", "")), str(d["base"]), controllers, duration,
+                 stop_err, axes, int(draws) if random else 0, seed, metrics, text,
+                 tuple((k, copy.deepcopy(v)) for k, v in fixed.items()))
+
+
+def _positive(v: Any, where: str) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v) or v <= 0:
+        raise ConfigError(f"{where}: a positive number, got {v!r}")
+    return float(v)
+
+
+def _axis(name: str, spec: Any, where: str) -> Axis:
+    if not isinstance(spec, Mapping):
+        raise ConfigError(f"{where}: a mapping with one of {', '.join(_KINDS)}")
+    kinds = [k for k in _KINDS if k in spec]
+    extra = sorted(set(spec) - set(_KINDS) - {"scale"})
+    if len(kinds) != 1 or extra:
+        raise ConfigError(f"{where}: exactly one of {', '.join(_KINDS)} (and optionally scale), got {sorted(spec)}")
+    kind = kinds[0]
+    args = spec[kind]
+    if not isinstance(args, (list, tuple)) or not args or not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v) for v in args):
+        raise ConfigError(f"{where}.{kind}: a list of finite numbers, got {args!r}")
+    if kind != "grid" and len(args) != 2:
+        raise ConfigError(f"{where}.{kind}: two numbers ({'low, high' if kind == 'uniform' else 'mean, std'})")
+    if kind == "uniform" and not args[0] < args[1]:
+        raise ConfigError(f"{where}.uniform: low < high, got {list(args)}")
+    if kind == "normal" and not args[1] > 0:
+        raise ConfigError(f"{where}.normal: std > 0, got {args[1]}")
+    scale = spec.get("scale", False)
+    if not isinstance(scale, bool):
+        raise ConfigError(f"{where}.scale: true or false, got {scale!r}")
+    if name in GEOMETRY and scale:
+        raise ConfigError(f"{where}: {name} is set, not scaled")
+    return Axis(name, kind, tuple(float(v) for v in args), scale)
+
+
+def points(sw: Sweep) -> list[dict[str, float]]:
+    """The sweep's points in a fixed order: {axis name: value}."""
+    names = [a.name for a in sw.axes]
+    if not sw.random:
+        return [dict(zip(names, combo)) for combo in itertools.product(*(a.args for a in sw.axes))]
+    rng = np.random.default_rng(sw.seed)
+    cols = []
+    for a in sw.axes:        # one axis after the other: adding an axis leaves the others' draws
+        cols.append(rng.uniform(*a.args, size=sw.draws) if a.kind == "uniform"
+                    else rng.normal(*a.args, size=sw.draws))
+    return [{n: float(c[i]) for n, c in zip(names, cols)} for i in range(sw.draws)]
+
+
+def overrides(sw: Sweep, point: Mapping[str, float], base_params: Mapping) -> dict:
+    """The nested parameter overrides of one point for the base scenario's parameters
+    ``base_params`` (scaled axes multiply the base value; the geometry names set the
+    attachment circle and cable lengths of plant and controller)."""
+    from .team_scenarios import attachments
+    out: dict = {}
+    for name, value in sw.fixed:
+        _put(out, name, value)
+    n = int(base_params["plant"]["n"])
+    for a in sw.axes:
+        v = float(point[a.name])
+        if a.name == "team.radius":
+            rho = attachments(n, v).ravel().tolist()
+            _put(out, "plant.rho", rho)
+            _put(out, "controller.rho", rho)
+        elif a.name == "team.cable_length":
+            _put(out, "plant.l", [v] * n)
+            _put(out, "controller.l", [v] * n)
+        elif a.scale:
+            base = _get(base_params, a.name)
+            scaled = (np.asarray(base, dtype=float) * v).tolist() if isinstance(base, (list, tuple)) \
+                else (1.0 if base is None else float(base)) * v
+            _put(out, a.name, scaled)
+        else:
+            _put(out, a.name, v)
+    return out
+
+
+def _get(tree: Mapping, dotted: str):
+    node: Any = tree
+    for part in dotted.split("."):
+        if not isinstance(node, Mapping) or part not in node:
+            return None
+        node = node[part]
+    return node
+
+
+def _put(tree: dict, dotted: str, value) -> None:
+    parts = dotted.split(".")
+    node = tree
+    for part in parts[:-1]:
+        node = node.setdefault(part, {})
+    node[parts[-1]] = copy.deepcopy(value)

@@ -1,0 +1,115 @@
+"""Slow-ish: the sweep engine on a Dask LocalCluster - results, resume, a worker
+that dies, the report, and one point through the node graph."""
+from __future__ import annotations
+
+import os
+import signal
+import threading
+import time
+
+import numpy as np
+import pytest
+import yaml
+
+from sanm_bringup import sweep as sweep_mod
+from sanm_bringup import sweep_def as sd
+
+AXES = {"disturbances.payload_force.scale": {"grid": [0.0, 1.0]}, "plant.m0": {"grid": [1.0, 5.0]}}
+
+
+def _def(duration=0.25, **more):
+    d = {"name": "unit", "base": "group_b", "duration": duration, "axes": AXES, **more}
+    return sd.parse(d, yaml.safe_dump(d))
+
+
+@pytest.fixture(scope="module")
+def client():
+    from distributed import Client, LocalCluster
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+    c = Client(cluster)
+    yield c
+    c.close()
+    cluster.close()
+
+
+def test_every_run_once_into_parquet_and_a_restart_does_only_what_is_missing(client, tmp_path):
+    sw = _def()
+    out = tmp_path / "runs.parquet"
+    rows = sweep_mod.run_sweep(sw, out, client=client, limit=3, quiet=True)
+    assert len(rows) == 3 and len(sweep_mod.read_rows(out)[0]) == 3
+    rows = sweep_mod.run_sweep(sw, out, client=client, quiet=True)       # a restart: the 5 missing
+    assert len(rows) == 8
+    assert sorted((r["point"], r["controller"]) for r in rows) == sorted(
+        (i, c) for i in range(4) for c in ("baseline", "sanm"))
+    assert len({r["run_key"] for r in rows}) == 8
+    again = sweep_mod.run_sweep(sw, out, client=client, quiet=True)       # nothing left to do
+    assert [(r["run_key"], r["rms_pos_err_m"]) for r in again] == [(r["run_key"], r["rms_pos_err_m"]) for r in rows]
+    r = next(r for r in rows if r["point"] == 3 and r["controller"] == "sanm")
+    assert r["disturbances.payload_force.scale"] == 1.0 and r["plant.m0"] == 5.0
+    assert r["completed"] and r["ending"] == "" and r["sweep_hash"] == sw.digest and r["wall_s"] > 0
+    # the same run directly: the engine adds nothing to the numbers
+    ov = sd.overrides(sw, sd.points(sw)[3], __import__("sanm_bringup.scenarios").scenarios.scenario_params("group_b"))
+    assert sweep_mod.run_one("group_b", ov, "sanm", 0.25, 3.0)["rms_pos_err_m"] == r["rms_pos_err_m"]
+    other = _def(duration=0.5)
+    with pytest.raises(Exception, match="another definition"):
+        sweep_mod.run_sweep(other, out, client=client, quiet=True)
+
+
+def test_a_worker_that_dies_has_its_runs_redone(client, tmp_path):
+    """SIGKILL of a worker process mid-sweep: its nanny starts a new one and Dask
+    reschedules the runs it held; the sweep ends with every run."""
+    sw = _def(duration=3.0)
+    out = tmp_path / "runs.parquet"
+    done: list = []
+    th = threading.Thread(target=lambda: done.append(sweep_mod.run_sweep(sw, out, client=client, quiet=True)))
+    th.start()
+    deadline = time.monotonic() + 120
+    busy = {}
+    while time.monotonic() < deadline and not busy:
+        busy = {w: p for w, p in client.processing().items() if p}
+        time.sleep(0.05)
+    assert busy, "no run started"
+    pids = client.run(os.getpid)
+    victim = next(iter(busy))
+    os.kill(pids[victim], signal.SIGKILL)
+    th.join(timeout=300)
+    assert done, "the sweep did not finish"
+    rows = done[0]
+    assert len(rows) == 8 and len({r["run_key"] for r in rows}) == 8
+
+
+def test_report_draws_the_maps_from_the_parquet_alone(client, tmp_path):
+    from sanm_bringup import sweep_report
+    sw = _def()
+    out = tmp_path / "runs.parquet"
+    rows = sweep_mod.run_sweep(sw, out, client=client, quiet=True)
+    summary = sweep_report.report(out, tmp_path / "maps")
+    text = summary.read_text()
+    for c in ("baseline", "sanm"):
+        mine = [r for r in rows if r["controller"] == c]
+        assert f"{c}: {sum(r['completed'] for r in mine)} of 4 runs completed" in text
+    # the printed Group B force on a 1 kg payload (it is made for 5 kg) lifts it off its cables
+    slack = [r for r in rows if r["ending"] == "slack"]
+    assert slack and all(r["plant.m0"] == 1.0 and r["disturbances.payload_force.scale"] == 1.0 for r in slack)
+    pngs = sorted(p.name for p in (tmp_path / "maps").glob("*.png"))
+    assert pngs == ["disturbances_payload_force_scale__plant_m0__rms_att_err.png",
+                    "disturbances_payload_force_scale__plant_m0__rms_pos_err_m.png"]
+    assert sweep_report.main([str(tmp_path / "nothing.parquet")]) == 2
+
+
+def test_a_point_through_the_node_graph_gives_the_same_metrics():
+    """The sweep's engine is the ROS-free loop; the node graph (in-process) at one
+    point of force_x_mass gives the same closed loop (state to 1e-8)."""
+    from sanm_bringup.inprocess import run_inprocess
+    from sanm_bringup.numpy_loop import NumpyLoop
+    from sanm_bringup.scenarios import scenario_params
+    from sanm_common.config import _deep_merge
+    sw = sd.load("force_x_mass")
+    point = {"disturbances.payload_force.scale": 2.0, "plant.m0": 3.0}
+    ov = sd.overrides(sw, point, scenario_params(sw.base))
+    p = scenario_params(sw.base, _deep_merge(ov, {"sim": {"duration": 0.5}, "sanm": {"enabled": True}}))
+    r = run_inprocess(p)
+    assert r["done"] and not r["failed"], r["message"]
+    loop = NumpyLoop(p)
+    loop.run(0.5)
+    np.testing.assert_allclose(r["nodes"]["plant"].plant.state_vector, loop.plant.state_vector, rtol=0, atol=1e-8)

@@ -1,0 +1,72 @@
+"""sanm_bringup.sweep_def: sweep definitions, their points and overrides."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import yaml
+
+from sanm_bringup import sweep_def as sd
+from sanm_common.errors import ConfigError
+
+
+@pytest.mark.parametrize("name", ["force_x_mass", "moment_x_inertia", "radius_x_length", "monte_carlo"])
+def test_the_shipped_definitions_load_and_expand(name):
+    from sanm_bringup.scenarios import scenario_params
+    sw = sd.load(name)
+    pts = sd.points(sw)
+    assert len(pts) == (sw.draws if sw.random else int(np.prod([len(a.args) for a in sw.axes])))
+    base = scenario_params(sw.base)
+    ov = sd.overrides(sw, pts[0], base)
+    assert ov                                    # every point changes something
+    assert sd.points(sw) == pts                  # deterministic (seeded)
+
+
+def _sweep(axes, **more):
+    d = {"name": "t", "base": "group_b", "axes": axes, **more}
+    return sd.parse(d, yaml.safe_dump(d))
+
+
+def test_grid_points_are_every_combination_and_scaled_axes_multiply_the_base():
+    from sanm_bringup.scenarios import scenario_params
+    sw = _sweep({"plant.m0": {"grid": [1.0, 2.0]}, "plant.J0": {"grid": [0.5, 2.0], "scale": True}})
+    pts = sd.points(sw)
+    assert pts == [{"plant.m0": 1.0, "plant.J0": 0.5}, {"plant.m0": 1.0, "plant.J0": 2.0},
+                   {"plant.m0": 2.0, "plant.J0": 0.5}, {"plant.m0": 2.0, "plant.J0": 2.0}]
+    base = scenario_params("group_b")
+    ov = sd.overrides(sw, pts[1], base)
+    assert ov["plant"]["m0"] == 1.0
+    np.testing.assert_allclose(ov["plant"]["J0"], 2.0 * np.asarray(base["plant"]["J0"]))
+
+
+def test_geometry_axes_set_plant_and_controller_alike():
+    from sanm_bringup.scenarios import scenario_params
+    sw = _sweep({"team.radius": {"grid": [0.5]}, "team.cable_length": {"grid": [2.0]}})
+    ov = sd.overrides(sw, sd.points(sw)[0], scenario_params("group_b"))
+    assert ov["plant"]["rho"] == ov["controller"]["rho"]
+    np.testing.assert_allclose(np.linalg.norm(np.reshape(ov["plant"]["rho"], (3, 3)), axis=1), 0.5)
+    assert ov["plant"]["l"] == ov["controller"]["l"] == [2.0] * 3
+
+
+def test_random_points_are_seeded_draws_in_their_bounds():
+    sw = _sweep({"plant.m0": {"uniform": [1.0, 9.0]}, "team.radius": {"normal": [1.0, 0.1]}}, draws=50, seed=3)
+    pts = sd.points(sw)
+    m0 = np.array([p["plant.m0"] for p in pts])
+    assert len(pts) == 50 and m0.min() >= 1.0 and m0.max() < 9.0
+    other = _sweep({"plant.m0": {"uniform": [1.0, 9.0]}, "team.radius": {"normal": [1.0, 0.1]}}, draws=50, seed=4)
+    assert sd.points(other) != pts
+    assert sw.digest != other.digest
+
+
+@pytest.mark.parametrize("bad, message", [
+    ({"axes": {"plant.m0": {"grid": []}}}, "plant.m0.grid: a list of finite numbers"),
+    ({"axes": {"plant.m0": {"uniform": [2.0, 1.0]}}, "draws": 5}, "low < high"),
+    ({"axes": {"plant.m0": {"uniform": [1.0, 2.0]}}}, "draws: a positive integer"),
+    ({"axes": {"plant.m0": {"grid": [1.0]}, "plant.J0": {"uniform": [1.0, 2.0]}}, "draws": 3}, "every axis a grid"),
+    ({"axes": {"plant.m0": {"grid": [1.0]}}, "controllers": ["pid"]}, "controllers"),
+    ({"axes": {"plant.m0": {"grid": [1.0]}}, "metrics": ["speed"]}, "unknown 'speed'"),
+    ({"axes": {"plant.m0": {"grid": [1.0]}}, "colour": 1}, "unknown key 'colour'"),
+    ({"axes": {"team.radius": {"grid": [1.0], "scale": True}}}, "is set, not scaled"),
+])
+def test_a_bad_definition_is_one_line_naming_the_key(bad, message):
+    with pytest.raises(ConfigError, match=message):
+        _sweep(**{"axes": {"plant.m0": {"grid": [1.0]}}, **bad})
