@@ -70,3 +70,40 @@ def test_random_points_are_seeded_draws_in_their_bounds():
 def test_a_bad_definition_is_one_line_naming_the_key(bad, message):
     with pytest.raises(ConfigError, match=message):
         _sweep(**{"axes": {"plant.m0": {"grid": [1.0]}}, **bad})
+
+
+@pytest.mark.parametrize("axes, fixed, message", [
+    ({"plant.mass": {"grid": [1.0]}}, {}, "axes.plant.mass: no such parameter in scenario 'group_b'"),
+    ({"controler.kq": {"grid": [1.0]}}, {}, "axes.controler.kq: no such parameter"),
+    ({"disturbances.payload_moment.scale": {"grid": [1.0]}}, {}, "needs the channel in the base or in fixed"),
+    ({"plant.m0": {"grid": [1.0]}}, {"plant.nope.x": 1}, "fixed.plant.nope.x: no such parameter"),
+])
+def test_a_name_that_is_no_parameter_of_the_base_is_refused(axes, fixed, message):
+    from sanm_bringup.scenarios import scenario_params
+    sw = _sweep(axes, fixed=fixed)
+    with pytest.raises(ConfigError, match=message):
+        sd.check_names(sw, scenario_params("group_b"))
+
+
+def test_names_the_base_has_pass():
+    from sanm_bringup.scenarios import scenario_params
+    for name in ("force_x_mass", "moment_x_inertia", "radius_x_length", "monte_carlo"):
+        sw = sd.load(name)
+        sd.check_names(sw, scenario_params(sw.base))
+
+
+@pytest.mark.parametrize("text, message", [
+    ("name: x\nbase: group_b\naxes: {plant.mass: {grid: [1.0]}}\n", "axes.plant.mass: no such parameter"),
+    ("name: x\nbase: group_b\naxes: {plant.m0: {grid: []}}\n", "plant.m0.grid: a list of finite numbers"),
+    ("name: x\nbase: group_b\ndraws: 3\naxes: {plant.m0: {normal: [1.0, -1.0]}}\n", "std > 0"),
+    ("name: x\nbase: group_b\ndraws: 3\naxes: {plant.m0: {gamma: [1.0, 1.0]}}\n", "exactly one of grid, uniform, normal"),
+    ("name: [x\n", "not YAML"),
+])
+def test_the_sweep_command_refuses_a_bad_file_in_one_line(tmp_path, capsys, text, message):
+    from sanm_bringup.sweep import main
+    f = tmp_path / "bad.yaml"
+    f.write_text(text)
+    assert main([str(f), "--out", str(tmp_path / "runs.parquet")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("sweep: ") and message in err[0], err
+    assert not (tmp_path / "runs.parquet").exists()

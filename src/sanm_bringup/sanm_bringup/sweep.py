@@ -123,6 +123,7 @@ def run_sweep(sw: sd.Sweep, out: Path, client=None, workers: int | None = None, 
                           f"{sw.digest}); choose another --out")
     have = {r["run_key"] for r in rows}
     base_params = scenario_params(sw.base)
+    sd.check_names(sw, base_params)
     pts = sd.points(sw)
     todo = []
     for i, p in enumerate(pts):

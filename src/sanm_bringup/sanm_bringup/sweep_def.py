@@ -214,6 +214,33 @@ def overrides(sw: Sweep, point: Mapping[str, float], base_params: Mapping) -> di
     return out
 
 
+def check_names(sw: Sweep, base_params: Mapping) -> None:
+    """Every axis and ``fixed`` name is a parameter of the base scenario (or the
+    geometry, or a disturbance channel's ``scale``/``type``); ConfigError naming the
+    first that is not (a misspelt name would otherwise vary nothing)."""
+    tree = copy.deepcopy(dict(base_params))
+    for name, value in sw.fixed:
+        parent = name.rsplit(".", 1)[0]
+        if "." not in name or (_get(tree, parent) is None and not name.startswith("disturbances.")):
+            raise ConfigError(f"{sw.name}: fixed.{name}: no such parameter in scenario '{sw.base}'")
+        _put(tree, name, value)
+    for a in sw.axes:
+        if a.name in GEOMETRY:
+            continue
+        parts = a.name.split(".")
+        ch = _get(tree, ".".join(parts[:2])) if parts[0] == "disturbances" else None
+        live = isinstance(ch, Mapping) and ("components" in ch or ch.get("type", "none") != "none")
+        if len(parts) == 3 and parts[2] == "scale" and ch is not None:
+            if not live:
+                raise ConfigError(f"{sw.name}: axes.{a.name}: the channel has no signal in scenario "
+                                  f"'{sw.base}' (a disturbance's scale needs the channel in the base or in fixed)")
+            continue
+        if _get(tree, a.name) is None:
+            raise ConfigError(f"{sw.name}: axes.{a.name}: no such parameter in scenario '{sw.base}'"
+                              + (" (a disturbance's scale needs the channel in the base or in fixed)"
+                                 if parts[0] == "disturbances" else ""))
+
+
 def _get(tree: Mapping, dotted: str):
     node: Any = tree
     for part in dotted.split("."):
