@@ -36,43 +36,18 @@ BOUND = 50.0     # [m] position error at which a run counts as diverged
 
 
 def run(group: str, sanm: bool, delay: int, loss: float, duration: float, seed: int) -> dict:
-    from cable_sim.plant import PlantDiverged
     from cable_sim.run_config import initial_condition
-    from sanm_common.errors import InputRejected
-    from cable_sim.scheduler import Link
-    from sanm_bringup.numpy_loop import NumpyLoop
+    from sanm_bringup.metrics import trace_metrics
+    from sanm_bringup.numpy_loop import CommandLink, NumpyLoop
     from sanm_bringup.scenarios import scenario_params
     params = scenario_params(group, {"sanm": {"enabled": sanm}})
-    loop = NumpyLoop(params)
-    n = loop.n
-    link = Link(np.full(n, float(delay)), np.full(n, float(loss)), seed)
-    _state0, f_held, M_held = initial_condition(params)       # the plant node's initial hold
-    f_held, M_held = np.array(f_held, dtype=float), np.array(M_held, dtype=float)
-    err, lost, sent = [], 0, 0
-    steps = int(round(duration / loop.dt))
-    for k in range(steps):
-        t = k * loop.dt
-        try:
-            t, po, _co, f, M = loop.control()
-            for i in range(n):
-                sent += 1
-                lost += not link.send(i, (f[i], M[i].copy()), k)
-            for i, (fi, Mi) in link.due(k):
-                f_held[i], M_held[i] = fi, Mi
-            loop.plant.step(loop.plant.t, f_held, M_held)
-        except (InputRejected, PlantDiverged) as exc:   # a controller's input or the plant's state broke
-            return {"diverged_at": t, "rms": _rms(err), "why": f"{type(exc).__name__}: {exc}"[:80],
-                    "lost": lost / max(sent, 1)}
-        loop.k += 1
-        e = float(np.linalg.norm(po["e_x"]))
-        err.append(e)
-        if not np.isfinite(e) or e > BOUND:
-            return {"diverged_at": t, "rms": _rms(err), "why": f"|e_x| > {BOUND:.0f} m", "lost": lost / sent}
-    return {"diverged_at": None, "rms": _rms(err), "max": float(np.max(err)), "why": "", "lost": lost / sent}
-
-
-def _rms(e) -> float:
-    return float(np.sqrt(np.mean(np.square(e)))) if e else float("nan")
+    _state0, f0, M0 = initial_condition(params)       # the plant node's initial hold
+    link = CommandLink(int(params["plant"]["n"]), delay, loss, seed, f0, M0)
+    loop = NumpyLoop(params, link=link)
+    m = trace_metrics(loop.run(duration, stop_err=BOUND), loop.dt)
+    end = loop.ending
+    return {"diverged_at": None if end is None else end.t, "rms": m["rms_pos_err_m"], "max": m["max_pos_err_m"],
+            "why": "" if end is None else f"{end.kind}: {end.detail}"[:80], "lost": link.lost / max(link.sent, 1)}
 
 
 def figure(rows, latencies, losses, path: Path) -> None:
@@ -142,7 +117,7 @@ def main(argv=None) -> int:
                 rows[ctrl, L, p] = r
                 res = (f"completed {a.duration:g} s" if r["diverged_at"] is None
                        else f"diverged at t = {r['diverged_at']:.2f} s ({r['why']})")
-                mx = f"{r['max']:>10.4f}" if "max" in r else f"{'-':>10}"
+                mx = f"{r['max']:>10.4f}" if r["diverged_at"] is None else f"{'-':>10}"
                 lines.append(f"  {ctrl:<9} {L:>10.1f} {p:>5.2f} {r['lost']:>6.3f} {r['rms']:>10.4f} {mx}  {res}")
                 print(lines[-1], flush=True)
     a.out.parent.mkdir(parents=True, exist_ok=True)

@@ -10,7 +10,8 @@ n = 6 included) for group_b (n = 3) and team_n6 / team_n12
 writes one table: RMS and max payload position error [m], RMS attitude error
 ||e_R0|| [-] (paper Eqs. (16), (18), as the demo report's), the smallest
 cable tension [N], and the wall time per control step [ms]. A run whose
-position error passes 50 m stops there and is marked diverged.
+position error passes 50 m, or whose state or input breaks, stops there and is
+marked (NumpyLoop.run's ending).
 """
 from __future__ import annotations
 
@@ -19,14 +20,12 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 ROOT = Path(__file__).resolve().parents[1]
 TEAMS = (("group_b", 3), ("team_n6", 6), ("team_n12", 12))
 
 
 def main(argv=None) -> int:
-    from sanm_bringup.metrics import rms
+    from sanm_bringup.metrics import trace_metrics
     from sanm_bringup.numpy_loop import NumpyLoop
     from sanm_bringup.scenarios import scenario_params
 
@@ -48,14 +47,12 @@ def main(argv=None) -> int:
             t0 = time.perf_counter()
             tr = loop.run(duration)
             wall = time.perf_counter() - t0
-            ex = np.linalg.norm(tr["e_x"], axis=1)
-            eR = np.linalg.norm(tr["e_R"], axis=1)
-            steps = len(ex)
-            diverged = steps < int(round(duration / loop.dt))
-            note = f"diverged at t = {tr['t'][-1]:.2f} s" if diverged else ""
-            lines.append(f"  {name:<10} {n:>3} {'sanm' if sanm else 'baseline':<9} {steps * loop.dt:>6.1f} "
-                         f"{rms(ex):>10.4f} {ex.max():>10.4f} {rms(eR):>9.4f} {np.min(tr['min_T']):>8.2f} "
-                         f"{wall / steps * 1e3:>8.3f}  {note}")
+            m = trace_metrics(tr, loop.dt)
+            steps = len(tr["t"])
+            note = "" if loop.ending is None else f"{loop.ending.kind} at t = {loop.ending.t:.2f} s"
+            lines.append(f"  {name:<10} {n:>3} {'sanm' if sanm else 'baseline':<9} {m['sim_s']:>6.1f} "
+                         f"{m['rms_pos_err_m']:>10.4f} {m['max_pos_err_m']:>10.4f} {m['rms_att_err']:>9.4f} "
+                         f"{m['min_tension_n']:>8.2f} {wall / steps * 1e3:>8.3f}  {note}")
             print(lines[-1], flush=True)
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.write_text("\n".join(lines) + "\n")

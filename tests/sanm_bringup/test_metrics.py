@@ -225,3 +225,19 @@ def test_empty_run_is_refused():
     empty["e_q"] = np.zeros((0, 0, 3))
     with pytest.raises((ValueError, IndexError)):
         run_metrics(empty)
+
+
+def test_trace_metrics_of_a_hand_made_trace():
+    import numpy as np
+    from sanm_bringup.metrics import trace_metrics
+    tr = {"t": np.array([0.0, 0.5]), "e_x": np.array([[3.0, 4.0, 0.0], [0.0, 0.0, 1.0]]),
+          "e_R": np.array([[0.0, 0.0, 2.0], [0.0, 0.0, 0.0]]), "e_q": np.array([[1.0, 1.0], [1.0, 1.0]]),
+          "min_T": np.array([5.0, -1.0]), "m0_hat": np.array([[1.0, 1.0, 1.0], [2.0, 3.0, 4.0]]),
+          "J0_hat": np.array([[0.1, 0.2, 0.3], [0.4, 0.5, 0.6]])}
+    m = trace_metrics(tr, 0.5)
+    assert m["rms_pos_err_m"] == np.sqrt((25.0 + 1.0) / 2) and m["max_pos_err_m"] == 5.0
+    assert m["rms_att_err"] == np.sqrt(2.0) and m["max_att_err"] == 2.0 and m["rms_cable_dir_err"] == 1.0
+    assert m["min_tension_n"] == -1.0 and m["final_m0_hat"] == [2.0, 3.0, 4.0]
+    assert m["final_j0_hat"] == [0.4, 0.5, 0.6] and m["sim_s"] == 1.0
+    empty = trace_metrics({k: np.zeros((0,)) for k in tr}, 0.5)
+    assert np.isnan(empty["rms_pos_err_m"]) and empty["final_m0_hat"] == [] and empty["sim_s"] == 0.0

@@ -39,3 +39,24 @@ def test_a_cable_that_goes_slack_ends_the_run_when_asked():
     free = _loop("group_a", push)
     free.run(0.3)
     assert free.ending is None or free.ending.kind != "slack"
+
+
+def test_a_command_link_without_latency_or_loss_is_the_lockstep_loop():
+    """CommandLink(delay 0, loss 0) hands the plant each step's own commands: the
+    loop is bit-identical to the one without a link; with one step of delay it is not."""
+    import numpy as np
+    from cable_sim.run_config import initial_condition
+    from sanm_bringup.numpy_loop import CommandLink, NumpyLoop
+    from sanm_bringup.scenarios import scenario_params
+    p = scenario_params("group_b", {"sanm": {"enabled": True}})
+    _s, f0, M0 = initial_condition(p)
+    plain = NumpyLoop(p)
+    plain.run(0.25)
+    linked = NumpyLoop(p, link=CommandLink(3, 0, 0.0, 1, f0, M0))
+    linked.run(0.25)
+    np.testing.assert_array_equal(linked.plant.state_vector, plain.plant.state_vector)
+    late = CommandLink(3, 1, 0.2, 1, f0, M0)
+    delayed = NumpyLoop(p, link=late)
+    delayed.run(0.25)
+    assert not np.array_equal(delayed.plant.state_vector, plain.plant.state_vector)
+    assert late.sent == 300 and 0 < late.lost < 300

@@ -121,6 +121,11 @@ class InProcessGraph:
         self.close()
 
 
+def ros2_run_cmd(package: str, executable: str, args: Sequence[str] = (), ros_args: Sequence[str] = ()) -> list[str]:
+    """The argv of ``ros2 run package executable [args] --ros-args [ros_args]``."""
+    return ["ros2", "run", package, executable, *args] + (["--ros-args", *ros_args] if ros_args else [])
+
+
 class ManagedProcess:
     """One started process with its log file."""
 
@@ -156,10 +161,7 @@ class ProcessGraph:
     def run(self, package: str, executable: str, ros_args: Sequence[str] = (),
             args: Sequence[str] = (), name: str | None = None) -> ManagedProcess:
         """``ros2 run package executable [args] --ros-args [ros_args]``."""
-        cmd = ["ros2", "run", package, executable, *args]
-        if ros_args:
-            cmd += ["--ros-args", *ros_args]
-        return self.popen(cmd, name or executable)
+        return self.popen(ros2_run_cmd(package, executable, args, ros_args), name or executable)
 
     def popen(self, cmd: Iterable[str], name: str) -> ManagedProcess:
         log = self.logdir / f"{name}.log"

@@ -36,3 +36,20 @@ def run_metrics(run: dict) -> dict:
         "completed": st.get("state") == 2, "status_message": st.get("message", ""),
         "steps": int(len(run["step"])),
     }
+
+
+def trace_metrics(trace: dict, dt: float) -> dict:
+    """The run metrics of a ROS-free loop's trace (sanm_bringup.numpy_loop: ``e_x``
+    (K,3) [m], ``e_R`` (K,3) [-], ``e_q`` (K,n) norms [-], ``min_T`` (K,) [N],
+    ``m0_hat``, ``J0_hat`` (K,3)), as :func:`run_metrics` names them for a bag;
+    NaN / empty for an empty trace."""
+    k = len(trace["t"])
+    ex = np.linalg.norm(trace["e_x"], axis=1) if k else np.array([np.nan])
+    eR = np.linalg.norm(trace["e_R"], axis=1) if k else np.array([np.nan])
+    eq = trace["e_q"].ravel() if k else np.array([np.nan])
+    return {"rms_pos_err_m": rms(ex), "max_pos_err_m": float(np.max(ex)),
+            "rms_att_err": rms(eR), "max_att_err": float(np.max(eR)), "rms_cable_dir_err": rms(eq),
+            "min_tension_n": float(np.min(trace["min_T"])) if k else float("nan"),
+            "final_m0_hat": [float(v) for v in trace["m0_hat"][-1]] if k else [],
+            "final_j0_hat": [float(v) for v in trace["J0_hat"][-1]] if k else [],
+            "sim_s": k * dt}

@@ -33,6 +33,29 @@ class Ending:
     detail: str = ""
 
 
+class CommandLink:
+    """The plant's link model (cable_sim.scheduler.Link, as the plant applies it in
+    real-time mode) between the chain and the vehicles, on the loop's step clock:
+    the commands of step k leave at k; each vehicle's is lost with probability
+    ``loss`` or arrives ``delay`` steps later; the plant integrates step k with each
+    vehicle's latest delivered command (before the first, ``f0``, ``M0``: the plant
+    node's initial hold). ``lost`` / ``sent`` count the commands."""
+
+    def __init__(self, n: int, delay: int, loss: float, seed: int, f0, M0):
+        from cable_sim.scheduler import Link
+        self.link = Link(np.full(n, float(delay)), np.full(n, float(loss)), seed)
+        self.f, self.M = np.array(f0, dtype=float), np.array(M0, dtype=float)
+        self.lost = self.sent = 0
+
+    def __call__(self, k: int, f: np.ndarray, M: np.ndarray):
+        for i in range(len(f)):
+            self.sent += 1
+            self.lost += not self.link.send(i, (f[i], M[i].copy()), k)
+        for i, (fi, Mi) in self.link.due(k):
+            self.f[i], self.M[i] = fi, Mi
+        return self.f, self.M
+
+
 @dataclass
 class Trace:
     t: list = field(default_factory=list)
@@ -48,8 +71,12 @@ class Trace:
 
 
 class NumpyLoop:
-    def __init__(self, params: dict):
+    def __init__(self, params: dict, link=None):
+        """``link``: None (the commands of step k reach the plant in step k, as in
+        lockstep), or ``link(k, f, M) -> (f, M)``: what the plant applies in step k
+        given the commands computed in it (e.g. :class:`CommandLink`)."""
         self.params = params
+        self.link = link
         self.dt = 1.0 / float(params["sim"]["control_rate"])
         self.plant = Plant.from_config(params, state=initial_state(params), control_period=self.dt)
         self.n = self.plant.params.n
@@ -99,6 +126,8 @@ class NumpyLoop:
 
     def step(self) -> None:
         t, po, co, f, M = self.control()
+        if self.link is not None:
+            f, M = self.link(self.k, f, M)
         self.plant.step(self.plant.t, f, M)
         self.record(t, po, co)
         self.k += 1

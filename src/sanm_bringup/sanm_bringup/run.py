@@ -295,9 +295,9 @@ def main(argv=None) -> int:
         bag = a.bag or Path("bags") / f"{Path(a.scenario).stem}_{a.controller}_{time.strftime('%Y%m%d-%H%M%S')}"
         if a.print:
             import shlex
+            from .graph import ros2_run_cmd
             for c in node_commands(a.scenario, a.controller, bag, extra, a.overlay, a.layout):
-                cmd = ["ros2", "run", c.package, c.executable, *c.args, "--ros-args", *c.ros_args]
-                print(f"# {c.name}\n{shlex.join(cmd)}")
+                print(f"# {c.name}\n{shlex.join(ros2_run_cmd(c.package, c.executable, c.args, c.ros_args))}")
             return 0
         res = run_scenario(a.scenario, a.controller, bag, a.logs / bag.name, overlays=a.overlay, layout=a.layout,
                            rt_priority=a.rt_priority,

@@ -44,30 +44,17 @@ RETRIES = 2                  # Dask retries of a run whose task failed (a dead w
 def run_one(base: str, overrides: dict, controller: str, duration: float, stop_err: float) -> dict:
     """One run (on a worker): the metrics of the closed loop of ``base`` with
     ``overrides`` and ``controller`` for ``duration`` [s]."""
-    import numpy as np
-
+    from .metrics import trace_metrics
     from .numpy_loop import NumpyLoop
     from .scenarios import scenario_params
     params = scenario_params(base, _with_controller(overrides, controller))
     t0 = time.perf_counter()
     loop = NumpyLoop(params)
     tr = loop.run(duration, stop_err=stop_err, stop_on_slack=True)
-    wall = time.perf_counter() - t0
-    ex = np.linalg.norm(tr["e_x"], axis=1) if len(tr["t"]) else np.array([np.nan])
-    eR = np.linalg.norm(tr["e_R"], axis=1) if len(tr["t"]) else np.array([np.nan])
-    eq = tr["e_q"].ravel() if len(tr["t"]) else np.array([np.nan])
-
-    def rms(x):
-        return float(np.sqrt(np.mean(np.square(x))))
     end = loop.ending
-    return {"rms_pos_err_m": rms(ex), "max_pos_err_m": float(np.max(ex)), "rms_att_err": rms(eR),
-            "max_att_err": float(np.max(eR)), "rms_cable_dir_err": rms(eq),
-            "min_tension_n": float(np.min(tr["min_T"])) if len(tr["t"]) else float("nan"),
-            "final_m0_hat": [float(v) for v in tr["m0_hat"][-1]] if len(tr["t"]) else [],
-            "final_j0_hat": [float(v) for v in tr["J0_hat"][-1]] if len(tr["t"]) else [],
-            "sim_s": len(tr["t"]) * loop.dt, "completed": end is None,
+    return {**trace_metrics(tr, loop.dt), "completed": end is None,
             "ending": "" if end is None else end.kind, "ending_t": float("nan") if end is None else end.t,
-            "ending_detail": "" if end is None else end.detail, "wall_s": wall}
+            "ending_detail": "" if end is None else end.detail, "wall_s": time.perf_counter() - t0}
 
 
 def _with_controller(overrides: dict, controller: str) -> dict:

@@ -34,6 +34,7 @@ from typing import Any, Mapping
 import numpy as np
 import yaml
 
+from sanm_common.config import _deep_merge, nest
 from sanm_common.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parents[3]
@@ -191,27 +192,21 @@ def overrides(sw: Sweep, point: Mapping[str, float], base_params: Mapping) -> di
     ``base_params`` (scaled axes multiply the base value; the geometry names set the
     attachment circle and cable lengths of plant and controller)."""
     from .team_scenarios import attachments
-    out: dict = {}
-    for name, value in sw.fixed:
-        _put(out, name, value)
+    flat: dict = dict(sw.fixed)
     n = int(base_params["plant"]["n"])
     for a in sw.axes:
         v = float(point[a.name])
         if a.name == "team.radius":
-            rho = attachments(n, v).ravel().tolist()
-            _put(out, "plant.rho", rho)
-            _put(out, "controller.rho", rho)
+            flat["plant.rho"] = flat["controller.rho"] = attachments(n, v).ravel().tolist()
         elif a.name == "team.cable_length":
-            _put(out, "plant.l", [v] * n)
-            _put(out, "controller.l", [v] * n)
+            flat["plant.l"] = flat["controller.l"] = [v] * n
         elif a.scale:
             base = _get(base_params, a.name)
-            scaled = (np.asarray(base, dtype=float) * v).tolist() if isinstance(base, (list, tuple)) \
-                else (1.0 if base is None else float(base)) * v
-            _put(out, a.name, scaled)
+            flat[a.name] = ((np.asarray(base, dtype=float) * v).tolist() if isinstance(base, (list, tuple))
+                            else (1.0 if base is None else float(base)) * v)
         else:
-            _put(out, a.name, v)
-    return out
+            flat[a.name] = v
+    return copy.deepcopy(nest(flat))
 
 
 def check_names(sw: Sweep, base_params: Mapping) -> None:
@@ -223,7 +218,7 @@ def check_names(sw: Sweep, base_params: Mapping) -> None:
         parent = name.rsplit(".", 1)[0]
         if "." not in name or (_get(tree, parent) is None and not name.startswith("disturbances.")):
             raise ConfigError(f"{sw.name}: fixed.{name}: no such parameter in scenario '{sw.base}'")
-        _put(tree, name, value)
+        _deep_merge(tree, nest({name: value}))
     for a in sw.axes:
         if a.name in GEOMETRY:
             continue
@@ -248,11 +243,3 @@ def _get(tree: Mapping, dotted: str):
             return None
         node = node[part]
     return node
-
-
-def _put(tree: dict, dotted: str, value) -> None:
-    parts = dotted.split(".")
-    node = tree
-    for part in parts[:-1]:
-        node = node.setdefault(part, {})
-    node[parts[-1]] = copy.deepcopy(value)

@@ -73,21 +73,16 @@ class FreshRecords:
         self._i = self.rows               # (the first take allocates)
 
     def _new_block(self) -> None:
-        block = np.empty(self.rows, dtype=self.dtype)
-        if not COMPILED:
-            block = block.view(np.recarray)
-        self._block = block
+        block = self._block = table(self.dtype, self.rows, empty=True)
         self._flat = block.view(np.float64).reshape(self.rows, -1)
-        self._fields = [(name, block[name] if COMPILED else block.view(np.ndarray)[name])
-                        for name in self.dtype.names]
+        plain = block.view(np.ndarray)
+        self._fields = [(name, plain[name]) for name in self.dtype.names]
         self._i = 0
 
     def take(self) -> tuple[np.ndarray, np.ndarray, tuple]:
         """(record, its flat float64 memory, a key for :meth:`views`) of a record not
         handed out before (its contents undefined: the kernel writes them all)."""
         if self._i == self.rows:
-            if self.dtype not in _CHECKED:
-                record(self.dtype)            # (the field-name check, once per dtype)
             self._new_block()
         i = self._i
         self._i = i + 1
