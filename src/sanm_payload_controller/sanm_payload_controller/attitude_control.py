@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import math
 from enum import IntEnum
-from typing import Mapping, NamedTuple
+from typing import Mapping
 
 import numpy as np
 
@@ -138,15 +138,11 @@ def attitude_moment_to(R, W, R_c, W_c, W_c_dot, J, kR, kW, e_R, e_W, M):
 
 
 # ============================================================================ kernel contract
-class AttitudeInputs(NamedTuple):
-    """One period's inputs of :func:`_attitude_step`; the order names them in rejects."""
-    R: np.ndarray      # (3,3) R_i, body -> inertial
-    W: np.ndarray      # (3,) Omega_i [rad/s, body]
-    u: np.ndarray      # (3,) u_i [N, inertial]
-
-
-#: input numbers of the kernel's status codes (1 + the field's position)
-AttitudeArg = IntEnum("AttitudeArg", AttitudeInputs._fields)
+#: the kernel's inputs, in the order that numbers them in its status codes (1 + position).
+#: Three arrays, so they are the kernel's own named arguments rather than a NamedTuple:
+#: numba types a NamedTuple on its slow path (~0.45 us a call more than three arrays,
+#: docs/performance.md section 7), a fifth of this small kernel's call
+AttitudeArg = IntEnum("AttitudeArg", ("R", "W", "u"))
 INPUT_NAMES = ("R_i", "W_i", "u_i")
 
 CONSTANTS = np.dtype([("J", "f8", (3,)),                        # J_i (principal) [kg m^2]
@@ -164,16 +160,17 @@ OUTPUTS = np.dtype([("f", "f8"), ("M", "f8", (3,)), ("R_c", "f8", (3, 3)), ("W_c
 
 
 @njit
-def _attitude_step(dt, i, constants, memory, outputs):
-    """One period [dt s] for one vehicle: ``i`` an AttitudeInputs, the rest records of
-    CONSTANTS / MEMORY / OUTPUTS. Returns 0, or a status code with nothing written."""
+def _attitude_step(dt, R, W, u, constants, memory, outputs):
+    """One period [dt s] for one vehicle: R (3,3) R_i body -> inertial, W (3,) Omega_i
+    [rad/s, body], u (3,) u_i [N, inertial]; the rest records of CONSTANTS / MEMORY /
+    OUTPUTS. Returns 0, or a status code (AttitudeArg) with nothing written."""
     A = AttitudeArg
-    st = check_rotation(i.R, A.R) or check_finite(i.W, A.W) or check_finite(i.u, A.u)
+    st = check_rotation(R, A.R) or check_finite(W, A.W) or check_finite(u, A.u)
     if st != 0:
         return st
     c, m, o = constants[0], memory[0], outputs[0]
     R_c, W_c, W_cd = o.R_c, o.W_c, o.W_c_dot
-    held, fb = commanded_attitude_to(i.u, c.b1d, c.u_min, i.R, m.Rc_prev, m.has_prev, R_c)
+    held, fb = commanded_attitude_to(u, c.b1d, c.u_min, R, m.Rc_prev, m.has_prev, R_c)
     if c.ff_on:
         raw = so3_rate(m.Rc_prev, R_c, dt) if m.has_prev else np.zeros(3)
         lowpass_step(c.Ad, c.Bd, m.Wc_f, m.Wc_fd, raw)
@@ -182,9 +179,9 @@ def _attitude_step(dt, i, constants, memory, outputs):
     else:
         W_c[:] = 0.0
         W_cd[:] = 0.0
-    attitude_moment_to(i.R, i.W, R_c, W_c, W_cd, c.J, c.kR, c.kW, o.e_R, o.e_W, o.M)
+    attitude_moment_to(R, W, R_c, W_c, W_cd, c.J, c.kR, c.kW, o.e_R, o.e_W, o.M)
     # f = u . R e3
-    o.f = i.u[0] * i.R[0, 2] + i.u[1] * i.R[1, 2] + i.u[2] * i.R[2, 2]
+    o.f = u[0] * R[0, 2] + u[1] * R[1, 2] + u[2] * R[2, 2]
     o.b3_hold = 1.0 if held else 0.0
     o.heading_fallback = 1.0 if fb else 0.0
     for r in range(3):
@@ -259,4 +256,4 @@ class AttitudeController(KernelController):
         if Ad is not self._coef_of:                   # dt changed
             self.constants["Ad"], self.constants["Bd"] = Ad, Bd
             self._coef_of = Ad
-        self._run(_attitude_step, dt, AttitudeInputs(R, W, u), INPUT_NAMES)
+        self._run(_attitude_step, (dt, R, W, u), INPUT_NAMES)

@@ -452,7 +452,7 @@ class CableController(KernelController):
             k = self.constants
             k["Ad_ff"], k["Bd_ff"], k["Ad_acc"], k["Bd_acc"] = Ad_ff, Bd_ff, Ad_acc, Bd_acc
             self._coef_of = (Ad_ff, Ad_acc)
-        self._run(_cable_step, dt, CableInputs(v0, R0, W0, q, w, F_d, M_d, d_xi, U_x, U_R, m_hat, J_hat),
+        self._run(_cable_step, (dt, CableInputs(v0, R0, W0, q, w, F_d, M_d, d_xi, U_x, U_R, m_hat, J_hat)),
                   INPUT_NAMES)
 
     @property

@@ -415,8 +415,8 @@ class PayloadController(KernelController):
             e_q = A(e_q_raw, (n, 3), "cable_errors.e_q")
             e_w = A(e_w_raw, (n, 3), "cable_errors.e_w")
             has_cable = True
-        self._run(_payload_step, dt, PayloadInputs(x0, v0, R0, W0, q, xd, vd, ad, Rd, Wd, Wdd, e_q, e_w,
-                                                   has_cable), INPUT_NAMES)
+        self._run(_payload_step, (dt, PayloadInputs(x0, v0, R0, W0, q, xd, vd, ad, Rd, Wd, Wdd, e_q, e_w,
+                                                    has_cable)), INPUT_NAMES)
 
     @property
     def cases(self) -> np.ndarray:
