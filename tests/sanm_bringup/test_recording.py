@@ -1,7 +1,13 @@
-"""sanm_bringup.recording.Completeness: when is a bag complete at the end of a run."""
+"""sanm_bringup.recording: when is a bag complete at the end of a run
+(Completeness) and when may it close (Drain), the recorder's settings, which
+topics it takes (TopicChoice) and its gate (Gate); all without ROS."""
 from __future__ import annotations
 
-from sanm_bringup.recording import Completeness
+import pytest
+
+from sanm_bringup.recording import Completeness, Drain, Gate, RecorderSettings, TopicChoice
+from sanm_common import topics
+from sanm_common.errors import ConfigError
 
 MS = 1_000_000
 
@@ -40,3 +46,74 @@ def test_without_a_final_status_the_last_recorded_state_is_the_end():
     assert c.end(None) == 500 * MS
     assert c.shortfall(None, ["/cable_setpoints"]) == {"/cable_setpoints": 250 * MS}
     assert Completeness(["/a"], "/system_state").shortfall(None, ["/a"]) == {}     # nothing known yet
+
+
+def test_drain_closes_once_complete_and_quiet_or_at_the_timeout():
+    d = Drain(timeout=5.0, quiet=0.3)
+    done = [False]
+    assert not d.settled(0.0, 10, lambda: done[0])
+    assert not d.settled(0.2, 12, lambda: done[0])        # messages still coming
+    assert not d.settled(0.6, 12, lambda: done[0])        # quiet 0.4 s but not complete
+    done[0] = True
+    assert not d.settled(0.4, 13, lambda: done[0])        # a message came: quiet starts again
+    assert d.settled(0.8, 13, lambda: done[0])            # quiet 0.4 s and complete
+    late = Drain(timeout=5.0)
+    assert not late.settled(100.0, 0, lambda: False)
+    assert not late.settled(104.9, 0, lambda: False)
+    assert late.settled(105.1, 0, lambda: False)          # never complete: the timeout
+
+
+def test_settings_name_a_missing_or_existing_output(tmp_path):
+    with pytest.raises(ConfigError, match="recorder.output"):
+        RecorderSettings.from_params({"recorder": {}})
+    with pytest.raises(ConfigError, match="exists already"):
+        RecorderSettings.from_params({"recorder": {"output": str(tmp_path)}})
+
+
+def test_settings_expect_the_run_s_topics_but_the_gate(tmp_path):
+    s = RecorderSettings.from_params({"recorder": {"output": str(tmp_path / "bag")}, "plant": {"n": 4}})
+    assert s.n == 4 and s.gate == topics.SYSTEM_STATE
+    assert set(s.expect) == set(topics.graph_topics(4)) - {topics.SYSTEM_STATE}
+    bare = RecorderSettings.from_params({"recorder": {"output": str(tmp_path / "b2")}})
+    assert bare.n is None and bare.expect == []
+
+
+def _choice(tmp_path, **rec):
+    s = RecorderSettings.from_params({"recorder": {"output": str(tmp_path / "bag"), **rec}, "plant": {"n": 3}})
+    return TopicChoice(s, known_types={"sanm_msgs/msg/SystemState", "std_msgs/msg/String",
+                                       "sanm_msgs/msg/Disturbances"})
+
+
+def test_topic_choice_takes_the_graph_s_type_and_warns_once_of_a_stranger(tmp_path):
+    c = _choice(tmp_path)
+    assert c.discovered(topics.DISTURBANCES, ["std_msgs/msg/String"], True) is None     # only the stranger
+    assert c.discovered(topics.DISTURBANCES, ["std_msgs/msg/String", "sanm_msgs/msg/Disturbances"],
+                        True) == "sanm_msgs/msg/Disturbances"
+    assert len(c.warnings) == 1 and "std_msgs/msg/String" in c.warnings[0]
+    assert c.discovered("/chatter", ["std_msgs/msg/String"], True) == "std_msgs/msg/String"
+    assert c.discovered("/rosout", ["std_msgs/msg/String"], True) is None
+    assert c.discovered(topics.ALIVE_PREFIX + "/cable_sim", ["std_msgs/msg/String"], True) is None
+    assert c.discovered("/odd", ["pkg/msg/Unknown"], True) is None
+    assert c.discovered("/odd", ["pkg/msg/Unknown"], True) is None
+    assert sum("unknown type" in w for w in c.warnings) == 1
+
+
+def test_topic_choice_holds_the_gate_until_it_opens(tmp_path):
+    c = _choice(tmp_path)
+    assert c.discovered(topics.SYSTEM_STATE, ["sanm_msgs/msg/SystemState"], False) is None
+    assert c.discovered(topics.SYSTEM_STATE, ["sanm_msgs/msg/SystemState"], True) == "sanm_msgs/msg/SystemState"
+    assert topics.SYSTEM_STATE not in dict(c.named(False))
+    assert dict(c.named(True))[topics.SYSTEM_STATE] == "sanm_msgs/msg/SystemState"
+    only = _choice(tmp_path, topics=[topics.DISTURBANCES])
+    assert [t for t, _ in only.named(True)] == [topics.DISTURBANCES]
+    assert only.discovered("/chatter", ["std_msgs/msg/String"], True) is None
+
+
+def test_gate_opens_when_every_expected_topic_is_connected_and_reminds_meanwhile():
+    g = Gate(["/a", "/b"], "/system_state", remind=10.0)
+    up = {"/a"}
+    assert g.update(0.0, up.__contains__) is None and not g.open
+    assert "/b" in g.update(10.5, up.__contains__)        # the reminder names what is missing
+    up.add("/b")
+    assert "subscribing /system_state" in g.update(11.0, up.__contains__) and g.open
+    assert Gate([], "/system_state").open

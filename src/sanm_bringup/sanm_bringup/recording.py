@@ -1,6 +1,10 @@
-"""What the recorder knows about a bag, without ROS: where a message's stamp
-is, the QoS a bag states, the revision it was made from, and whether it is
-complete at the end of a run (:class:`Completeness`).
+"""What the recorder knows about a bag, without ROS: its settings
+(:class:`RecorderSettings`, the ``recorder.*`` parameters), which discovered
+topics it records and as which type (:class:`TopicChoice`), when it
+subscribes the gate topic (:class:`Gate`), where a
+message's stamp is, the QoS and custom data a bag states, the revision it
+was made from, whether it is complete at the end of a run
+(:class:`Completeness`) and when it may close (:class:`Drain`).
 
 The recorder node (:mod:`sanm_bringup.recorder_node`) wires these to its
 subscriptions; ``bag reindex`` uses :func:`offered_qos` too.
@@ -9,8 +13,12 @@ from __future__ import annotations
 
 import struct
 import subprocess
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Iterable
+
+from sanm_common import topics
+from sanm_common.errors import ConfigError
 
 _STAMP = struct.Struct("<iI")
 _COUNT = struct.Struct("<I")
@@ -123,3 +131,160 @@ class Completeness:
         what = ", ".join(f"{t} ends at {'nothing' if v is None else f'{v / 1e9:.4f} s'}"
                          for t, v in short.items())
         return f"incomplete: the last state is at {self.end(final_stamp) / 1e9:.4f} s; {what}"
+
+
+@dataclass
+class RecorderSettings:
+    """The recorder's parameters (``recorder.*``; ``plant.n`` gives the run's topics).
+
+    ``output``: bag directory, must not exist; ``topics``: record only these
+    (empty: all); ``expect_topics`` (``expect``): subscribe ``gate_topic``
+    (``gate``, /system_state) only once each of these has a matched publisher
+    (default: the run's topics, sanm_common.topics.graph_topics; none without a
+    scenario); ``qos_depth``; ``stop_on_done``; ``flush_period`` [s wall]
+    (chunks go to disk at least this often); ``discovery_period`` [s wall];
+    ``drain_timeout`` [s wall] (longest wait for a complete bag after the run's
+    end; longer than Fast DDS's 3 s heartbeat period, so that a lost sample has
+    time to be repaired)."""
+    output: Path
+    only: list
+    gate: str
+    expect: list
+    depth: int
+    stop_on_done: bool
+    flush_period: float
+    discovery_period: float
+    drain_timeout: float
+    n: int | None
+
+    @classmethod
+    def from_params(cls, params: dict) -> "RecorderSettings":
+        """Raises ConfigError naming the parameter (a missing or existing output)."""
+        rec = params.get("recorder", {}) or {}
+        if "output" not in rec:
+            raise ConfigError("missing parameter recorder.output (bag directory to create)")
+        out = Path(rec["output"])
+        if out.exists():
+            raise ConfigError(f"recorder.output: {out} exists already (bags are never overwritten)")
+        n = params.get("plant", {}).get("n")
+        n = n if isinstance(n, int) and not isinstance(n, bool) else None
+        gate = str(rec.get("gate_topic", topics.SYSTEM_STATE))
+        expect = rec.get("expect_topics")
+        if expect is None and n is not None:
+            expect = topics.graph_topics(n)
+        return cls(output=out, only=[t for t in (rec.get("topics", []) or []) if t], gate=gate,
+                   expect=[t for t in (expect or []) if t and t != gate],
+                   depth=int(rec.get("qos_depth", 10000)), stop_on_done=bool(rec.get("stop_on_done", True)),
+                   flush_period=float(rec.get("flush_period", 0.25)),
+                   discovery_period=float(rec.get("discovery_period", 0.1)),
+                   drain_timeout=float(rec.get("drain_timeout", 5.0)), n=n)
+
+
+def custom_data(params: dict) -> dict[str, str]:
+    """metadata.yaml ``custom_data`` of a run's bag: scenario, controller, git
+    revision, every parameter (YAML), project."""
+    import yaml
+    return {"sanm.scenario": str(params.get("scenario", {}).get("name", "unknown")),
+            "sanm.controller": "sanm" if params.get("sanm", {}).get("enabled", False) else "baseline",
+            "sanm.git_revision": git_revision(),
+            "sanm.parameters": yaml.safe_dump(params, sort_keys=True),
+            "sanm.project": "sanm-transport"}
+
+
+class TopicChoice:
+    """Which topics the recorder subscribes, and as which type.
+
+    The run's own topics by name and type, discovered or not (:meth:`named`:
+    under a Fast DDS discovery server a client learns only of the endpoints
+    it matches, docs/deployment.md); any other discovered topic
+    (:meth:`discovered`) as its first type, except ROS' own and the
+    liveliness beacons (they carry no data), the gate before it opens, and
+    types the typestore does not know. A graph topic is recorded as the
+    graph's type only: a publisher of another type there is a stranger (one
+    warning per topic and type). ``warnings`` collects the lines to log."""
+
+    def __init__(self, s: RecorderSettings, known_types) -> None:
+        self.s = s
+        self.graph_types = topics.graph_topic_types(s.n) if s.n is not None else {}
+        self.known = known_types
+        self.warned: set[tuple[str, str]] = set()
+        self.unknown: set[str] = set()
+        self.warnings: list[str] = []
+
+    def _wanted(self, topic: str) -> bool:
+        return not self.s.only or topic in self.s.only
+
+    def named(self, gate_open: bool) -> list[tuple[str, str]]:
+        """[(topic, type)] of the run's own topics to subscribe now."""
+        names = self.s.expect + ([self.s.gate] if gate_open else [])
+        return [(t, self.graph_types[t]) for t in names if t in self.graph_types and self._wanted(t)]
+
+    def discovered(self, topic: str, types: list[str], gate_open: bool) -> str | None:
+        """The type to record a discovered ``topic`` (publishers' ``types``) as, or None (not now)."""
+        if not self._wanted(topic) or topic in self.unknown or (topic == self.s.gate and not gate_open):
+            return None
+        if (topic in ("/rosout", "/parameter_events") or topic.startswith(topics.ALIVE_PREFIX + "/")) and not self.s.only:
+            return None
+        ros_type = self.graph_types.get(topic, types[0])
+        for other in types:
+            if other != ros_type and (topic, other) not in self.warned:
+                self.warned.add((topic, other))
+                self.warnings.append(f"{topic}: a publisher of type {other} on a topic of the graph's "
+                                     f"type {ros_type}; recording {ros_type} only")
+        if ros_type not in types:
+            return None        # only a stranger's publisher so far: wait for the graph's own
+        if ros_type not in self.known:
+            self.unknown.add(topic)
+            self.warnings.append(f"not recording {topic}: unknown type {ros_type}")
+            return None
+        return ros_type
+
+
+class Gate:
+    """The gate topic (/system_state) is subscribed only once each expected
+    topic has a matched publisher: the lockstep plant counts the recorder among
+    the subscribers it waits for, so step 0 is not published before every topic
+    of the graph is recorded (without the gate a slow discovery lost the first
+    steps of a controller's topic)."""
+
+    def __init__(self, expect: list, topic: str, remind: float = 10.0) -> None:
+        self.expect, self.topic, self.remind = expect, topic, remind
+        self.open = not expect
+        self._since: float | None = None
+
+    def update(self, now: float, connected: Callable[[str], bool]) -> str | None:
+        """Open if every expected topic is ``connected``; returns a line to log (it
+        opened, or every ``remind`` s what it still waits for) or None."""
+        if self.open:
+            return None
+        if self._since is None:
+            self._since = now
+        missing = [t for t in self.expect if not connected(t)]
+        if not missing:
+            self.open = True
+            return f"all {len(self.expect)} expected topics connected; subscribing {self.topic}"
+        if now - self._since > self.remind:
+            self._since = now
+            return f"waiting for publishers on {', '.join(missing)} before subscribing {self.topic}"
+        return None
+
+
+class Drain:
+    """When the bag may close after the run's end: once it is complete and no
+    message arrived for ``quiet`` s, or ``timeout`` s after the first look
+    (times [s] from one monotonic clock, ``total`` the messages written so far)."""
+
+    def __init__(self, timeout: float, quiet: float = 0.3) -> None:
+        self.timeout, self.quiet = timeout, quiet
+        self.since: float | None = None
+        self.last_total = 0
+        self.last_change = 0.0
+
+    def settled(self, now: float, total: int, complete: Callable[[], bool]) -> bool:
+        if self.since is None:
+            self.since, self.last_total, self.last_change = now, total, now
+        if total != self.last_total:
+            self.last_total, self.last_change = total, now
+        if now - self.last_change > self.quiet and complete():
+            return True
+        return now - self.since > self.timeout

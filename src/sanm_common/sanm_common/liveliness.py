@@ -25,7 +25,7 @@ from typing import Callable
 from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy
 
-PREFIX = "/sanm/alive"
+from .topics import ALIVE_PREFIX as PREFIX
 
 
 def alive_topic(fq_name: str) -> str:

@@ -39,6 +39,8 @@ WRENCH_COMMAND = "/payload/wrench_command"
 DIAGNOSTICS = "/sanm/diagnostics"
 PAYLOAD_WRENCH = "/payload/wrench"
 CABLE_SETPOINTS = "/cable_setpoints"
+#: prefix of the liveliness beacons (sanm_common.liveliness: one topic per node, no data)
+ALIVE_PREFIX = "/sanm/alive"
 
 #: relative names inside a vehicle's namespace /quad<i> (the attitude controller's view)
 ODOM, CABLE_SETPOINT, COMMAND = "odom", "cable_setpoint", "command"
