@@ -40,6 +40,7 @@ SCENARIO = "group_a"
 SIM_S = 10.0
 RATE = 400.0       # [Hz] Group A control rate
 REPEATS = 3
+START_TIMEOUT = 60.0   # [s wall] a floor whose graph has not come together by then is run again
 LAYOUTS = ("processes", "split", "composed")
 _STEP = re.compile(r"step wall median ([0-9.]+) ms")
 
@@ -67,18 +68,33 @@ def descendants_cpu_s() -> dict[int, float]:
     return out
 
 
+class CpuPerStep:
+    """CPU of this process's descendants per step, from (step, CPU) snapshots taken
+    while the plant runs, skipping the first fifth (start-up)."""
+
+    def __init__(self) -> None:
+        self.snaps: list[tuple[int, dict]] = []
+
+    def sample(self, step: int) -> None:
+        self.snaps.append((step, descendants_cpu_s()))
+
+    def ms(self) -> float:
+        (k0, c0), (k1, c1) = self.snaps[len(self.snaps) // 5], self.snaps[-1]
+        return 1e3 * sum(c1[p] - c0[p] for p in c1 if p in c0) / max(1, k1 - k0)
+
+
 def graph_run(layout: str, measure: bool = False, scenario: str = SCENARIO, sim_s: float = SIM_S) -> dict:
     """One recorded lockstep run (baseline) of ``scenario`` for ``sim_s`` simulated s; with
     ``measure`` also CPU per step and message counts."""
     from rosbags.highlevel import AnyReader
     from sanm_bringup.run import run_scenario
     mons: list = []
-    snaps: list[tuple[int, dict]] = []      # (step, CPU per process) while the plant runs
+    cpu = CpuPerStep()
     subs: dict[str, int] = {}                # subscribers per topic (graph + recorder), seen mid-run
 
     def progress(status, _wall):
         if measure and status.state == status.STATE_RUNNING:
-            snaps.append((int(status.step), descendants_cpu_s()))
+            cpu.sample(int(status.step))
             if not subs and mons:
                 node = mons[0].node
                 own = {"/run_status"}     # the monitor's own subscription
@@ -101,15 +117,31 @@ def graph_run(layout: str, measure: bool = False, scenario: str = SCENARIO, sim_
             n_steps = sim_s * RATE
             out["msgs_per_step"] = sum(counts.values()) / n_steps
             out["deliveries_per_step"] = sum(v * subs.get(t, 0) for t, v in counts.items()) / n_steps
-            (k0, c0), (k1, c1) = snaps[len(snaps) // 5], snaps[-1]   # skip the first fifth (start-up)
-            out["cpu_ms_per_step"] = 1e3 * sum(c1[p] - c0[p] for p in c1 if p in c0) / max(1, k1 - k0)
+            out["cpu_ms_per_step"] = cpu.ms()
     return out
 
 
-def floor_run(layout: str) -> float:
-    from sanm_bringup.floor import run_floor
-    with tempfile.TemporaryDirectory() as tmp:
-        return run_floor(SCENARIO, layout, Path(tmp) / "logs", SIM_S, rt_priority=RT_PRIORITY)["step_ms"]
+def floor_run(layout: str, measure: bool = False, scenario: str = SCENARIO, sim_s: float = SIM_S) -> dict:
+    """One run of the floor (sanm_bringup.floor) of ``scenario``: {"step_ms"}, with
+    ``measure`` also "cpu_ms_per_step" (as graph_run's)."""
+    from sanm_bringup.floor import FloorFailed, run_floor
+    for attempt in (1, 2):
+        cpu = CpuPerStep()
+        try:
+            with tempfile.TemporaryDirectory() as tmp:
+                r = run_floor(scenario, layout, Path(tmp) / "logs", sim_s, rt_priority=RT_PRIORITY,
+                              progress=cpu.sample if measure else None, start_timeout=START_TIMEOUT)
+            break
+        except FloorFailed as exc:
+            # seen on this machine: one participant of a fresh graph left undiscovered for
+            # minutes (issue 8 note); a benchmark then says so and runs the floor once more
+            print(f"bench: floor run {attempt} failed: {str(exc).splitlines()[0][:300]}", file=sys.stderr)
+            if attempt == 2:
+                raise
+    out = {"step_ms": r["step_ms"]}
+    if measure:
+        out["cpu_ms_per_step"] = cpu.ms()
+    return out
 
 
 def inprocess_rtf() -> float:
@@ -134,7 +166,7 @@ def main() -> int:
     measured = None
     for rep in range(REPEATS):
         for L in LAYOUTS:
-            floors[L].append(floor_run(L))
+            floors[L].append(floor_run(L)["step_ms"])
             g = graph_run(L, measure=(L == "processes" and rep == 0))
             steps[L].append(g["step_ms"])
             if "cpu_ms_per_step" in g:

@@ -7,6 +7,11 @@ ground_station_us_n<k>           payload + cable controller math per step (no RO
                                  PayloadController.update + CableController.update,
                                  SANM on, median over CALLS calls
 graph_cpu_growth_ms_per_vehicle_<L>   (cpu n12 - cpu n3) / 9
+floor_cpu_ms_per_step_n<k>_<L>   the same CPU figure of the graph's floor (bench_graph.py,
+                                 sanm_bringup.floor: the same processes, topics and
+                                 payloads, callbacks that only forward bytes)
+floor_cpu_growth_ms_per_vehicle_<L>   (floor cpu n12 - floor cpu n3) / 9: what an added
+                                 vehicle costs the transport alone
 graph_step_ratio_n12_n3_<L>      graph_step_ms_n12_<L> / graph_step_ms_n3_<L>
 
 k in 3, 6, 12: group_b (n = 3), team_n6, team_n12 (config/scenarios,
@@ -24,7 +29,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from bench_graph import graph_run  # noqa: E402
+from bench_graph import floor_run, graph_run  # noqa: E402
 
 TEAMS = ((3, "group_b"), (6, "team_n6"), (12, "team_n12"))
 LAYOUTS = ("processes", "split")
@@ -55,14 +60,17 @@ def ground_station_us(scenario: str) -> float:
 def main() -> int:
     for k, scen in TEAMS:
         print(f"ground_station_us_n{k}: {ground_station_us(scen):.1f} us", flush=True)
-    cpu, step = {}, {}
+    cpu, step, fcpu = {}, {}, {}
     for L in LAYOUTS:
         for k, scen in TEAMS:
             r = graph_run(L, measure=True, scenario=scen, sim_s=SIM_S)
+            fcpu[k, L] = floor_run(L, measure=True, scenario=scen, sim_s=SIM_S)["cpu_ms_per_step"]
             cpu[k, L], step[k, L] = r["cpu_ms_per_step"], r["step_ms"]
             print(f"graph_cpu_ms_per_step_n{k}_{L}: {cpu[k, L]:.3f} ms", flush=True)
             print(f"graph_step_ms_n{k}_{L}: {step[k, L]:.3f} ms", flush=True)
+            print(f"floor_cpu_ms_per_step_n{k}_{L}: {fcpu[k, L]:.3f} ms", flush=True)
         print(f"graph_cpu_growth_ms_per_vehicle_{L}: {(cpu[12, L] - cpu[3, L]) / 9:.3f} ms", flush=True)
+        print(f"floor_cpu_growth_ms_per_vehicle_{L}: {(fcpu[12, L] - fcpu[3, L]) / 9:.3f} ms", flush=True)
         print(f"graph_step_ratio_n12_n3_{L}: {step[12, L] / step[3, L]:.2f} x", flush=True)
     return 0
 

@@ -154,6 +154,9 @@ class FloorPlant(FloorNode):
         self.start_delay = float(sim["start_delay"])
         self.resend_period = float(sim["resend_period"])
         self.linger = float(sim.get("linger", 0.5))
+        # as the real plant: a graph that never comes together ends the run (run_floor raises)
+        self.startup_timeout = float(sim.get("startup_timeout", 120.0))
+        self.built_at = time.monotonic()
         self.walls: list[float] = []
         self.started = False
         self.ready_at = None
@@ -170,9 +173,15 @@ class FloorPlant(FloorNode):
             return
         ok = self.o_state.pub.get_subscription_count() >= self.min_subs and (
             not self.wait_vehicles or all(o.pub.get_subscription_count() >= 1 for o in self.o_odoms))
-        if not ok:
-            return
         now = time.monotonic()
+        if not ok:
+            if now - self.built_at > self.startup_timeout and self.done_at is None:
+                subs = {o.pub.topic_name: o.pub.get_subscription_count() for o in [self.o_state, *self.o_odoms]}
+                msg = f"floor did not start: subscribers after {self.startup_timeout:g} s: {subs}"
+                self.get_logger().error(msg)
+                print(msg, flush=True)
+                self.done_at = now
+            return
         self.ready_at = self.ready_at or now
         if now - self.ready_at >= self.start_delay:
             self.started = True
@@ -272,16 +281,28 @@ def commands(layout: str, n: int, common: list[str], plant_args: list[str], reco
     return out
 
 
+class FloorFailed(RuntimeError):
+    """A floor run that did not complete (it did not start, or timed out)."""
+
+
 def run_floor(scenario: str, layout: str, logdir, duration: float, recorder: bool = True,
-              extra: dict | None = None, timeout: float = 600.0, rt_priority: int | None = None) -> dict:
+              extra: dict | None = None, timeout: float = 600.0, rt_priority: int | None = None,
+              progress=None, start_timeout: float | None = None) -> dict:
     """Run the floor of ``scenario`` in ``layout`` for ``duration`` s of steps; returns
-    {"step_ms": median, "p99_ms": ..., "cpu_s": {process: CPU s}}."""
+    {"step_ms": median, "p99_ms": ...}. ``progress(step)`` is called every 0.1 s
+    while the stand-in plant runs, with the last step its /run_status reported
+    (benchmarks sample the processes' CPU with it, as with run_scenario's ``progress``).
+    Raises :class:`FloorFailed` when it did not complete (``start_timeout`` [s wall]: the
+    stand-in plant's startup_timeout)."""
     import re
     from .graph import ProcessGraph
     from .layouts import DEFAULT_RT_PRIORITY, rt_env
     from .run import Monitor, scenario_args
 
-    common, plant, n = scenario_args(scenario, "baseline", recorder, {**(extra or {}), "sim.duration": duration})
+    extra = {**(extra or {}), "sim.duration": duration}
+    if start_timeout is not None:
+        extra["sim.startup_timeout"] = start_timeout       # (the stand-in plant's, as the plant's)
+    common, plant, n = scenario_args(scenario, "baseline", recorder, extra)
     prio = DEFAULT_RT_PRIORITY if rt_priority is None else rt_priority   # as run_scenario's
     with ProcessGraph(logdir, env=rt_env(prio)) as g:       # as run_scenario starts the graph
         mon = Monitor(g.domain)
@@ -291,6 +312,9 @@ def run_floor(scenario: str, layout: str, logdir, duration: float, recorder: boo
             t0 = time.monotonic()
             while plant_p.poll() is None and time.monotonic() - t0 < timeout:
                 time.sleep(0.1)
+                st = mon.last
+                if progress is not None and st is not None and st.state == st.STATE_RUNNING:
+                    progress(int(st.step))
             pat = re.compile(r"floor step wall median ([0-9.]+) ms, p99 ([0-9.]+) ms")
             for _ in range(20):          # the log may trail the process's exit by a moment
                 text = plant_p.output()
@@ -301,7 +325,7 @@ def run_floor(scenario: str, layout: str, logdir, duration: float, recorder: boo
             mon.close()
     m = pat.search(text)
     if not m:
-        raise RuntimeError(f"floor run failed ({layout}): {text[-800:]}")
+        raise FloorFailed(f"floor run failed ({layout}): {text[-800:]}")
     return {"step_ms": float(m.group(1)), "p99_ms": float(m.group(2))}
 
 
