@@ -68,6 +68,13 @@ def descendants_cpu_s() -> dict[int, float]:
     return out
 
 
+class Unseen(RuntimeError):
+    """The run's /run_status never reached this process's monitor while the plant ran."""
+
+
+ATTEMPTS = 3      # runs of a measurement before giving up (see floor_run)
+
+
 class CpuPerStep:
     """CPU of this process's descendants per step, from (step, CPU) snapshots taken
     while the plant runs, skipping the first fifth (start-up)."""
@@ -79,13 +86,26 @@ class CpuPerStep:
         self.snaps.append((step, descendants_cpu_s()))
 
     def ms(self) -> float:
+        if len(self.snaps) < 2:
+            raise Unseen(f"{len(self.snaps)} CPU samples while the plant ran: its /run_status was not seen")
         (k0, c0), (k1, c1) = self.snaps[len(self.snaps) // 5], self.snaps[-1]
         return 1e3 * sum(c1[p] - c0[p] for p in c1 if p in c0) / max(1, k1 - k0)
 
 
 def graph_run(layout: str, measure: bool = False, scenario: str = SCENARIO, sim_s: float = SIM_S) -> dict:
     """One recorded lockstep run (baseline) of ``scenario`` for ``sim_s`` simulated s; with
-    ``measure`` also CPU per step and message counts."""
+    ``measure`` also CPU per step and message counts (run again when the monitor saw
+    none of the plant's progress, see floor_run)."""
+    for attempt in range(1, ATTEMPTS + 1):
+        try:
+            return _graph_run(layout, measure, scenario, sim_s)
+        except Unseen as exc:
+            print(f"bench: graph run {attempt} not measured: {exc}", file=sys.stderr)
+            if attempt == ATTEMPTS:
+                raise
+
+
+def _graph_run(layout: str, measure: bool, scenario: str, sim_s: float) -> dict:
     from rosbags.highlevel import AnyReader
     from sanm_bringup.run import run_scenario
     mons: list = []
@@ -125,23 +145,23 @@ def floor_run(layout: str, measure: bool = False, scenario: str = SCENARIO, sim_
     """One run of the floor (sanm_bringup.floor) of ``scenario``: {"step_ms"}, with
     ``measure`` also "cpu_ms_per_step" (as graph_run's)."""
     from sanm_bringup.floor import FloorFailed, run_floor
-    for attempt in (1, 2):
+    for attempt in range(1, ATTEMPTS + 1):
         cpu = CpuPerStep()
         try:
             with tempfile.TemporaryDirectory() as tmp:
                 r = run_floor(scenario, layout, Path(tmp) / "logs", sim_s, rt_priority=RT_PRIORITY,
                               progress=cpu.sample if measure else None, start_timeout=START_TIMEOUT)
-            break
-        except FloorFailed as exc:
-            # seen on this machine: one participant of a fresh graph left undiscovered for
-            # minutes (issue 8 note); a benchmark then says so and runs the floor once more
+            out = {"step_ms": r["step_ms"]}
+            if measure:
+                out["cpu_ms_per_step"] = cpu.ms()
+            return out
+        except (FloorFailed, Unseen) as exc:
+            # seen on this machine: the domain's first participants (this process's monitor,
+            # the recorder) left undiscovered for seconds to minutes (docs/status.md, session 6);
+            # a benchmark then says so and runs again
             print(f"bench: floor run {attempt} failed: {str(exc).splitlines()[0][:300]}", file=sys.stderr)
-            if attempt == 2:
+            if attempt == ATTEMPTS:
                 raise
-    out = {"step_ms": r["step_ms"]}
-    if measure:
-        out["cpu_ms_per_step"] = cpu.ms()
-    return out
 
 
 def inprocess_rtf() -> float:

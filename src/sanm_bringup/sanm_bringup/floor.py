@@ -156,6 +156,7 @@ class FloorPlant(FloorNode):
         self.linger = float(sim.get("linger", 0.5))
         # as the real plant: a graph that never comes together ends the run (run_floor raises)
         self.startup_timeout = float(sim.get("startup_timeout", 120.0))
+        self.lockstep_timeout = float(sim.get("lockstep_timeout", 10.0))
         self.built_at = time.monotonic()
         self.walls: list[float] = []
         self.started = False
@@ -164,6 +165,14 @@ class FloorPlant(FloorNode):
         self.create_timer(0.01, self._watch)
 
     def _watch(self) -> None:
+        if self.started and self.done_at is None and self.last_fired >= 1 \
+                and time.perf_counter() - self.walls[-1] > self.lockstep_timeout:
+            # as the real plant: a step nobody answers ends the run (run_floor raises)
+            msg = f"floor stalled: no step after {self.last_fired} for {self.lockstep_timeout:g} s"
+            self.get_logger().error(msg)
+            print(msg, flush=True)
+            self.done_at = time.monotonic()
+            return
         if self.started:
             # as the real plant: until step 1 begins, resend step 0 (a command publisher that
             # had not matched the plant's subscription yet lost the first answer)
