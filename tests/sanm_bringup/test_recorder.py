@@ -79,7 +79,7 @@ def test_recorder_subscribes_the_gate_topic_only_when_every_expected_topic_is_co
     pub_a = src.create_publisher(RunStatus, "/late_a", qos)
     assert ros_graph.spin_until(lambda: pub_a.get_subscription_count() >= 1, 10.0)
     ros_graph.spin_until(lambda: False, 1.0)
-    assert pub_state.get_subscription_count() == 0 and not rec.gate_open   # /late_b still missing
+    assert pub_state.get_subscription_count() == 0 and not rec.gate.open   # /late_b still missing
     pub_b = src.create_publisher(RunStatus, "/late_b", qos)
     assert ros_graph.spin_until(lambda: pub_state.get_subscription_count() >= 1, 10.0)
     assert pub_b.get_subscription_count() >= 1
@@ -152,7 +152,7 @@ def test_recorder_records_the_graphs_type_not_a_strangers(ros_graph, tmp_path, c
         assert conn.msgtype == "sanm_msgs/msg/Disturbances"
         steps = [r.deserialize(raw, conn.msgtype).step for _c, _t, raw in r.messages(connections=[conn])]
     assert steps == list(range(20))
-    assert rec._warned == {("/disturbances", "std_msgs/msg/String")}
+    assert rec.choice.warned == {("/disturbances", "std_msgs/msg/String")}
 
 
 def test_marker_arrays_are_logged_at_their_stamp():

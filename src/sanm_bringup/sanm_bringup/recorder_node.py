@@ -62,14 +62,6 @@ class RecorderNode(Node):
         self._discover()
 
     @property
-    def _warned(self) -> set:
-        return self.choice.warned
-
-    @property
-    def gate_open(self) -> bool:
-        return self.gate.open
-
-    @property
     def counts(self) -> dict[str, int]:
         """Messages written so far, per topic."""
         return self.bag.counts
