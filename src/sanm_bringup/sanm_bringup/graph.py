@@ -155,6 +155,9 @@ class ProcessGraph:
         self.env = dict(os.environ if env is None else env)
         self.env["ROS_DOMAIN_ID"] = str(self.domain.domain_id)
         self.env.setdefault("PYTHONUNBUFFERED", "1")
+        # a node whose launcher died (killed before close() ran) ends itself (sanm_common.ros_spin)
+        from sanm_common.ros_spin import LAUNCHER_ENV
+        self.env[LAUNCHER_ENV] = str(os.getpid())
         self.procs: list[ManagedProcess] = []
         self.prefix = list(prefix)
 

@@ -56,12 +56,34 @@ def make_executor(context=None):
     return EventsExecutor(context=context)
 
 
+#: environment variable: the PID of the process that started this one
+#: (sanm_bringup.graph.ProcessGraph sets it). When that process is gone - killed
+#: before it could stop its graph - the drive loop ends as on SIGTERM, so the node
+#: winds down (the recorder closes its bag) instead of running on as an orphan.
+LAUNCHER_ENV = "SANM_LAUNCHER_PID"
+
+
+def launcher_gone() -> bool:
+    """True when ``$SANM_LAUNCHER_PID`` names a process that no longer exists."""
+    pid = os.environ.get(LAUNCHER_ENV)
+    if not pid:
+        return False
+    try:
+        os.kill(int(pid), 0)
+    except ProcessLookupError:
+        return True
+    except (PermissionError, ValueError, OverflowError):
+        return False
+    return False
+
+
 def drive(executor, stop: Callable[[], bool], period: float = PERIOD,
           ok: Callable[[], bool] = rclpy.ok, nodes: Sequence = ()) -> None:
     """Run ``executor`` until ``stop()`` (checked every ``period`` s), a signal,
     ``not ok()`` (the context's) or external shutdown: the one drive loop of
     the project (module docstring). Every ``period`` the subscriptions of
-    ``nodes`` are swept (:class:`Sweep`)."""
+    ``nodes`` are swept (:class:`Sweep`) and the launcher is looked for
+    (:func:`launcher_gone`)."""
     from rclpy.executors import Executor
     from rclpy.task import Future
 
@@ -75,6 +97,10 @@ def drive(executor, stop: Callable[[], bool], period: float = PERIOD,
                 sweep()
             else:
                 executor.spin_once(timeout_sec=period)
+            if launcher_gone():
+                print(f"the process that started this one ({os.environ[LAUNCHER_ENV]}) is gone: ending",
+                      file=sys.stderr, flush=True)
+                break
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
 

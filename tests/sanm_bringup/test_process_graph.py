@@ -1,0 +1,65 @@
+"""sanm_bringup.graph.ProcessGraph: a node process whose launcher was killed
+(so that ProcessGraph.close never ran) ends itself instead of running on."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+_LAUNCHER = """
+import sys, time
+from sanm_bringup.graph import ProcessGraph
+g = ProcessGraph(sys.argv[1])
+p = g.popen([sys.executable, "-m", "sanm_bringup.floor", "attitude_controller:1", "--ros-args",
+             "--params-file", sys.argv[2] + "/config/base_sim.yaml",
+             "--params-file", sys.argv[2] + "/config/base_controller.yaml",
+             "-p", "vehicle_id:=1", "-r", "__ns:=/quad1"], "node")
+print(p.popen.pid, flush=True)
+time.sleep(600)
+"""
+
+
+def _threads(pid: int) -> int:
+    try:
+        return len(os.listdir(f"/proc/{pid}/task"))
+    except OSError:
+        return 0
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def test_a_node_ends_when_its_launcher_is_killed(tmp_path):
+    launcher = subprocess.Popen([sys.executable, "-c", _LAUNCHER, str(tmp_path), str(ROOT)],
+                                stdout=subprocess.PIPE, text=True)
+    try:
+        child = int(launcher.stdout.readline())
+        log = tmp_path / "node.log"
+        t0 = time.monotonic()
+        while _threads(child) < 4 and time.monotonic() - t0 < 60:
+            time.sleep(0.2)      # until rclpy is up (DDS's threads run)
+        time.sleep(1.0)
+        assert _alive(child)
+        launcher.send_signal(signal.SIGKILL)
+        launcher.wait(10)
+        t1 = time.monotonic()
+        while _alive(child) and time.monotonic() - t1 < 10:
+            time.sleep(0.1)
+        assert not _alive(child), log.read_text()[-2000:]
+        assert "is gone: ending" in log.read_text()
+    finally:
+        launcher.kill()
+        try:
+            os.kill(child, signal.SIGKILL)
+        except (ProcessLookupError, UnboundLocalError):
+            pass
