@@ -148,71 +148,60 @@ class FloorPlant(FloorNode):
         inputs = [(QuadrotorCommand, topics.quad_command(i + 1), proto.command(i + 1), 0) for i in range(n)]
         super().__init__("cable_sim", params, inputs, outputs, out_shift=1, **kwargs)
         self.RunStatus = RunStatus
-        self.n_steps = int(round(float(sim["duration"]) * float(sim["control_rate"])))
-        self.min_subs = int(sim["min_state_subscribers"])
-        self.wait_vehicles = bool(sim["wait_for_vehicles"])
-        self.start_delay = float(sim["start_delay"])
-        self.resend_period = float(sim["resend_period"])
-        self.linger = float(sim.get("linger", 0.5))
-        # as the real plant: a graph that never comes together ends the run (run_floor raises)
-        self.startup_timeout = float(sim.get("startup_timeout", 120.0))
-        self.lockstep_timeout = float(sim.get("lockstep_timeout", 10.0))
-        self.built_at = time.monotonic()
-        self.walls: list[float] = []
-        self.started = False
-        self.ready_at = None
-        self.done_at = None
-        self.create_timer(0.01, self._watch)
+        # the plant's own start-up, resend and timeout rules (cable_sim.scheduler), on a timer
+        # of the plant's period; the commands are only counted (FloorNode joins them)
+        from cable_sim.run_config import PlantRunConfig
+        from cable_sim import scheduler as sch
+        self.sch = sch
+        cfg = PlantRunConfig.from_params(params)
+        self.sched = sch.Scheduler(cfg, np.zeros(n), np.zeros((n, 3)), time.monotonic())
+        self.create_timer(cfg.resend_period / 4.0, self._watch)
+
+    def _ready(self) -> bool:
+        cfg = self.sched.cfg
+        return self.o_state.pub.get_subscription_count() >= cfg.min_state_subscribers and (
+            not cfg.wait_for_vehicles or all(o.pub.get_subscription_count() >= 1 for o in self.o_odoms))
 
     def _watch(self) -> None:
-        if self.started and self.done_at is None and self.last_fired >= 1 \
-                and time.perf_counter() - self.walls[-1] > self.lockstep_timeout:
-            # as the real plant: a step nobody answers ends the run (run_floor raises)
-            msg = f"floor stalled: no step after {self.last_fired} for {self.lockstep_timeout:g} s"
-            self.get_logger().error(msg)
-            print(msg, flush=True)
-            self.done_at = time.monotonic()
+        s, sch, now = self.sched, self.sch, time.monotonic()
+        if s.done:
             return
-        if self.started:
-            # as the real plant: until step 1 begins, resend step 0 (a command publisher that
-            # had not matched the plant's subscription yet lost the first answer)
-            if self.last_fired < 1 and time.monotonic() - self.sent_at >= self.resend_period:
-                self.sent_at = time.monotonic()
-                super().fire(0)
-            return
-        ok = self.o_state.pub.get_subscription_count() >= self.min_subs and (
-            not self.wait_vehicles or all(o.pub.get_subscription_count() >= 1 for o in self.o_odoms))
-        now = time.monotonic()
-        if not ok:
-            if now - self.built_at > self.startup_timeout and self.done_at is None:
-                subs = {o.pub.topic_name: o.pub.get_subscription_count() for o in [self.o_state, *self.o_odoms]}
-                msg = f"floor did not start: subscribers after {self.startup_timeout:g} s: {subs}"
-                self.get_logger().error(msg)
-                print(msg, flush=True)
-                self.done_at = now
-            return
-        self.ready_at = self.ready_at or now
-        if now - self.ready_at >= self.start_delay:
-            self.started = True
-            self.sent_at = now
-            self.fire(0)
+        act = s.tick(now) if s.started else s.start_up(now, self._ready())
+        if act == sch.PUBLISH:        # step 0, or a resend of step k (the stand-ins answer repeats)
+            self._send(s.k)
+        elif act == sch.STALLED:
+            self._end(f"floor stalled: no step after {s.k} for {s.cfg.lockstep_timeout:g} s")
+        elif act == sch.INCOMPLETE:
+            subs = {o.pub.topic_name: o.pub.get_subscription_count() for o in [self.o_state, *self.o_odoms]}
+            self._end(f"floor did not start: subscribers after {s.cfg.startup_timeout:g} s: {subs}")
+
+    def _send(self, k: int) -> None:
+        super().fire(k)
+        self.sched.t_sent = time.monotonic()
+
+    def _end(self, msg: str, state: int | None = None) -> None:
+        """The run's end: completed with its final ``state`` published, or (None) failed."""
+        (self.get_logger().error if state is None else self.get_logger().info)(msg)
+        print(msg, flush=True)
+        self.sched.finish(state is None, msg, time.monotonic())
+        if state is not None:
+            self.o_status.pub.publish(self.RunStatus(step=self.sched.k, state=state, message=msg))
 
     def fire(self, k: int) -> None:
-        if self.done_at is not None:
+        """All commands of step k - 1 arrived: step k."""
+        s = self.sched
+        if s.done:
             return
-        self.walls.append(time.perf_counter())
-        super().fire(k)
-        if k >= self.n_steps:
-            d = np.diff(np.asarray(self.walls)[len(self.walls) // 5:])
-            msg = f"floor step wall median {1e3 * np.median(d):.4f} ms, p99 {1e3 * np.percentile(d, 99):.4f} ms"
-            self.get_logger().info(msg)
-            print(msg, flush=True)
-            st = self.RunStatus(step=k, state=self.RunStatus.STATE_DONE, message=msg)
-            self.o_status.pub.publish(st)
-            self.done_at = time.monotonic()
+        last = s.stepped(time.monotonic(), time.perf_counter())
+        self._send(k)
+        if last:
+            w = s.step_walls.values()
+            d = np.diff(w[len(w) // 5:])
+            self._end(f"floor step wall median {1e3 * np.median(d):.4f} ms, p99 {1e3 * np.percentile(d, 99):.4f} ms",
+                      self.RunStatus.STATE_DONE)
 
     def finished(self) -> bool:
-        return self.done_at is not None and time.monotonic() - self.done_at >= self.linger
+        return self.sched.finished(time.monotonic())
 
 
 def _status_prototype():
