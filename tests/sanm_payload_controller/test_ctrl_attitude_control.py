@@ -1,12 +1,15 @@
-"""attitude_control.py (Sec. 3.7): convergence on a lone rigid body, R_ic, degenerate input."""
+"""attitude_control.py (Sec. 3.7): convergence on a lone rigid body, R_ic, degenerate input,
+the readable reference, the node's one-call step (command)."""
 import copy
 
 import numpy as np
 import pytest
 
 from sanm_common.errors import ConfigError, InputRejected
-from sanm_common.so3 import attitude_error, expm_so3, hat, project_so3, vee
+from sanm_common.so3 import (attitude_error, expm_so3, hat, project_so3, quat_to_rot, quat_to_rot_to, rot_to_quat,
+                             rots_to_quats, vee)
 from sanm_payload_controller import AttitudeController
+from sanm_payload_controller.attitude_control import COMMAND, COMMAND_SIZE
 
 from spc_testkit import base_params, random_rotation
 
@@ -195,3 +198,56 @@ def test_kernels_equal_the_readable_reference():
         for key, v in w.items():
             np.testing.assert_allclose(got[key], v, rtol=1e-12, atol=1e-12 * max(1.0, np.abs(v).max()),
                                        err_msg=f"{key} at period {k}")
+
+
+# --------------------------------------------------------------------------- the node's step
+def _command_inputs(rng, k_max=30):
+    axis = rng.normal(size=3)
+    return [(rot_to_quat(random_rotation(rng)), rng.normal(size=3),
+             expm_so3(0.02 * k * axis) @ np.array([1.0, 0.5, 12.0])) for k in range(k_max)]
+
+
+def test_command_is_quat_to_rot_then_update_then_rot_to_quat():
+    """command() (one compiled call) against its readable twin: the numpy quaternion
+    conversions around update(), each period of a turning command; and bit for bit
+    against the compiled pieces the node called before (quat_to_rot_to, step,
+    rots_to_quats), which the demo's numbers come from."""
+    rng = np.random.default_rng(4)
+    d = base_params()
+    fused, pieces, readable = (AttitudeController(d, 2) for _ in range(3))
+    cmd, R, qc = np.zeros(COMMAND_SIZE), np.empty((3, 3)), np.empty((1, 4))
+    names = [name for name, _k in COMMAND]
+    for k, (q, W, u) in enumerate(_command_inputs(rng)):
+        fused.command(k * DT, DT, q, W, u, cmd, 1e-6, 200.0)
+        quat_to_rot_to(q, R)
+        pieces.step(k * DT, DT, R, W, u)
+        out = pieces.output_views()
+        rots_to_quats(out["R_c"][None], qc)
+        old = np.concatenate([np.atleast_1d(out["f"]), out["M"], qc[0], out["W_c"], out["e_R"], out["e_W"]])
+        assert np.array_equal(cmd, old), k
+        r = readable.update(k * DT, DT, quat_to_rot(q), W, u)
+        want = np.concatenate([[r["f"]], r["M"], rot_to_quat(r["R_c"]), r["W_c"], r["e_R"], r["e_W"]])
+        np.testing.assert_allclose(cmd, want, rtol=1e-12, atol=1e-12, err_msg=f"period {k}")
+    assert len(names) == 6 and COMMAND_SIZE == 17
+
+
+@pytest.mark.parametrize("q,u,match", [
+    ([0.0, 0.0, 0.0, 0.5], [0.0, 0.0, 10.0], "odom q has norm 0.5, not 1 \\(tolerance 1e-06\\)"),
+    ([0.0, 0.0, np.nan, 1.0], [0.0, 0.0, 10.0], "odom q has norm nan"),
+    ([0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 1e5], "setpoint \\|u\\| = 1e\\+05 N beyond bound 200 N"),
+    ([0.0, 0.0, 0.0, 1.0], [0.0, np.inf, 10.0], "setpoint \\|u\\| = inf N beyond bound"),
+    ([0.0, 0.0, 0.0, 1.0], [0.0, np.nan, 10.0], "u_i is not finite"),
+    ([0.0, 0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 10.0], "odom q must have shape \\(4,\\)"),
+])
+def test_command_rejects_leave_everything_untouched(q, u, match):
+    ac = AttitudeController(base_params(), 0)
+    cmd = np.zeros(COMMAND_SIZE)
+    ac.command(0.0, DT, np.array([0.0, 0.0, 0.0, 1.0]), np.zeros(3), np.array([0.0, 0.0, 10.0]), cmd, 1e-6, 200.0)
+    before, cmd0 = copy.deepcopy(ac.__dict__), cmd.copy()
+    with pytest.raises(InputRejected, match=match):
+        ac.command(DT, DT, np.array(q), np.zeros(3), np.array(u), cmd, 1e-6, 200.0,
+                   ("odom q", "setpoint", "bound"))
+    assert np.array_equal(cmd, cmd0)
+    for k, v in before.items():
+        if isinstance(v, np.ndarray):
+            assert np.array_equal(v, ac.__dict__[k]), k

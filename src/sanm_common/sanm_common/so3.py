@@ -83,26 +83,31 @@ def attitude_error(R: np.ndarray, Rd: np.ndarray) -> np.ndarray:
 # -- compiled twins for the per-step message path (tests hold them to the functions above) --
 
 @njit
+def rot_to_quat_of(R):
+    """:func:`rot_to_quat` of one R (3,3): the tuple (x, y, z, w), w >= 0."""
+    t = R[0, 0] + R[1, 1] + R[2, 2]
+    if t > 0.0:
+        s = 2.0 * np.sqrt(t + 1.0)
+        x, y, z, w = (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s, 0.25 * s
+    elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
+        s = 2.0 * np.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
+        x, y, z, w = 0.25 * s, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s, (R[2, 1] - R[1, 2]) / s
+    elif R[1, 1] > R[2, 2]:
+        s = 2.0 * np.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2])
+        x, y, z, w = (R[0, 1] + R[1, 0]) / s, 0.25 * s, (R[1, 2] + R[2, 1]) / s, (R[0, 2] - R[2, 0]) / s
+    else:
+        s = 2.0 * np.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
+        x, y, z, w = (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s, (R[1, 0] - R[0, 1]) / s
+    nrm = np.sqrt(x * x + y * y + z * z + w * w)
+    sg = 1.0 if w >= 0.0 else -1.0
+    return sg * x / nrm, sg * y / nrm, sg * z / nrm, sg * w / nrm
+
+
+@njit
 def rots_to_quats(Rs, out):
     """:func:`rot_to_quat` of each of Rs (m,3,3) into out (m,4) [x, y, z, w], w >= 0."""
     for k in range(Rs.shape[0]):
-        R = Rs[k]
-        t = R[0, 0] + R[1, 1] + R[2, 2]
-        if t > 0.0:
-            s = 2.0 * np.sqrt(t + 1.0)
-            x, y, z, w = (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s, 0.25 * s
-        elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
-            s = 2.0 * np.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
-            x, y, z, w = 0.25 * s, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s, (R[2, 1] - R[1, 2]) / s
-        elif R[1, 1] > R[2, 2]:
-            s = 2.0 * np.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2])
-            x, y, z, w = (R[0, 1] + R[1, 0]) / s, 0.25 * s, (R[1, 2] + R[2, 1]) / s, (R[0, 2] - R[2, 0]) / s
-        else:
-            s = 2.0 * np.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
-            x, y, z, w = (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s, (R[1, 0] - R[0, 1]) / s
-        nrm = np.sqrt(x * x + y * y + z * z + w * w)
-        sg = 1.0 if w >= 0.0 else -1.0
-        out[k, 0], out[k, 1], out[k, 2], out[k, 3] = sg * x / nrm, sg * y / nrm, sg * z / nrm, sg * w / nrm
+        out[k, 0], out[k, 1], out[k, 2], out[k, 3] = rot_to_quat_of(Rs[k])
 
 
 @njit

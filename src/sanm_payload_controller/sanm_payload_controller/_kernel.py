@@ -6,7 +6,7 @@ calls its kernel ``status = kernel(*args, constants, memory, outputs)`` (``args`
 ``(dt, inputs)``, the inputs a NamedTuple, or for a kernel of few inputs
 ``(dt, R, W, u)``, each its own named argument) into a fresh outputs record (:class:`sanm_common.records.FreshRecords`) and
 keeps it as the last valid output, or raises InputRejected naming the input
-(nothing changed).
+(nothing changed; ``reject(status, names)`` makes the exception).
 """
 from __future__ import annotations
 
@@ -21,14 +21,14 @@ class KernelController(records.Memory):
     constants: np.ndarray
     _out_dtype: np.dtype
 
-    def _run(self, kernel, args: tuple, names: tuple[str, ...]) -> None:
+    def _run(self, kernel, args: tuple, names: tuple[str, ...], reject=_in.reject) -> None:
         fresh = self.__dict__.get("_fresh")
         if fresh is None:
             fresh = self._fresh = records.FreshRecords(self._out_dtype)
         out, packed, key = fresh.take()     # never handed out before: update()'s arrays stay valid
         st = kernel(*args, self.constants, self.memory, out)
         if st:
-            raise _in.reject(st, names)
+            raise reject(st, names)
         self.outputs, self.packed, self._out_key = out, packed, key    # the last valid outputs
         self.steps += 1
 

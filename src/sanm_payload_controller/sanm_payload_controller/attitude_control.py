@@ -38,7 +38,8 @@ from typing import Mapping
 
 import numpy as np
 
-from sanm_common.errors import ConfigError
+from sanm_common.errors import ConfigError, InputRejected
+from sanm_common.so3 import quat_to_rot_to, rot_to_quat_of
 
 from . import _inputs as _in
 from sanm_common import records as _rec
@@ -191,6 +192,52 @@ def _attitude_step(dt, R, W, u, constants, memory, outputs):
     return 0
 
 
+
+# ============================================================================ the node's step
+#: the command floats of one step, in sanm_msgs/QuadrotorCommand's order (thrust, moment,
+#: attitude_command, omega_command, e_r, e_omega): f [N], M (3,) [N m, body], q_c (4,)
+#: R_ic as [x, y, z, w], W_c (3,) [rad/s], e_R (3,) [-], e_W (3,) [rad/s, body]
+COMMAND = (("f", 1), ("M", 3), ("q_c", 4), ("W_c", 3), ("e_R", 3), ("e_W", 3))
+COMMAND_SIZE = sum(k for _, k in COMMAND)
+#: status codes of the node's input policy, checked before anything else (negative: they
+#: are not an input's ``10 * (index + 1) + reason``)
+Q_NOT_UNIT, U_BEYOND_MAX = -1, -2
+#: who is named in a reject: the quaternion, the cable setpoint, the thrust bound
+LABELS = ("q_i", "u_i", "max_thrust")
+
+
+@njit
+def _command_step(dt, q, W, u, quat_tol, max_thrust, cmd, constants, memory, outputs):
+    """The attitude node's whole step in one call (the fast path of
+    :meth:`AttitudeController.command`; its readable twin is quat_to_rot -> update ->
+    rot_to_quat, tests/sanm_payload_controller/test_ctrl_attitude_control.py).
+
+    q (4,) R_i as a quaternion [x, y, z, w] (unit to quat_tol), W (3,) Omega_i [rad/s,
+    body], u (3,) u_i [N, inertial] (||u|| <= max_thrust [N]); writes the COMMAND floats
+    into cmd (COMMAND_SIZE,). Returns 0, Q_NOT_UNIT, U_BEYOND_MAX or _attitude_step's
+    status, with nothing written unless 0."""
+    nq = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    if not abs(nq - 1.0) <= quat_tol:              # (NaN fails too)
+        return Q_NOT_UNIT
+    if math.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]) > max_thrust:
+        return U_BEYOND_MAX
+    R = np.empty((3, 3))
+    quat_to_rot_to(q, R)
+    st = _attitude_step(dt, R, W, u, constants, memory, outputs)
+    if st != 0:
+        return st
+    o = outputs[0]
+    cmd[0] = o.f
+    x, y, z, w = rot_to_quat_of(o.R_c)
+    cmd[4], cmd[5], cmd[6], cmd[7] = x, y, z, w
+    for k in range(3):
+        cmd[1 + k] = o.M[k]
+        cmd[8 + k] = o.W_c[k]
+        cmd[11 + k] = o.e_R[k]
+        cmd[14 + k] = o.e_W[k]
+    return 0
+
+
 class AttitudeController(KernelController):
     """Geometric attitude controller of quadrotor ``vehicle_id`` (paper Sec. 3.7).
 
@@ -234,6 +281,8 @@ class AttitudeController(KernelController):
         """Compile / load the kernel with two dummy steps, then :meth:`reset`."""
         for k in range(2):
             self.update(k * 0.0025, 0.0025, np.eye(3), np.zeros(3), np.array([0.0, 0.0, 10.0]))
+            self.command(k * 0.0025, 0.0025, np.array([0.0, 0.0, 0.0, 1.0]), np.zeros(3),
+                         np.array([0.0, 0.0, 10.0]), np.zeros(COMMAND_SIZE), 1e-6, 100.0)
         self.reset()
 
     def update(self, t: float, dt: float, R_i, W_i, u_i) -> dict:
@@ -252,8 +301,38 @@ class AttitudeController(KernelController):
         R = _in.array(R_i, (3, 3), "R_i")
         W = _in.array(W_i, (3,), "W_i")
         u = _in.array(u_i, (3,), "u_i")
+        self._filter_at(dt)
+        self._run(_attitude_step, (dt, R, W, u), INPUT_NAMES)
+
+    def _filter_at(self, dt: float) -> None:
         Ad, Bd = self._lp.get(dt)
         if Ad is not self._coef_of:                   # dt changed
             self.constants["Ad"], self.constants["Bd"] = Ad, Bd
             self._coef_of = Ad
-        self._run(_attitude_step, (dt, R, W, u), INPUT_NAMES)
+
+    def command(self, t: float, dt: float, q_i, W_i, u_i, cmd: np.ndarray,
+                quat_tol: float, max_thrust: float = math.inf, labels: tuple = LABELS) -> None:
+        """The attitude node's step, one compiled call: the attitude as a quaternion
+        q_i (4,) [x, y, z, w], required unit to ``quat_tol``, and ||u_i|| <= ``max_thrust``
+        [N] (the node's input policy), then :meth:`step`; the command's floats go into
+        ``cmd`` (COMMAND_SIZE,) in COMMAND order. Raises InputRejected (state untouched)
+        as :meth:`step` does, or naming ``labels`` (quaternion, setpoint, bound)."""
+        _in.scalar(t, "t")
+        dt = _in.scalar(dt, "dt", positive=True)
+        q = _in.array(q_i, (4,), labels[0])
+        W = _in.array(W_i, (3,), "W_i")
+        u = _in.array(u_i, (3,), labels[1])
+        self._filter_at(dt)
+        self._run(_command_step, (dt, q, W, u, quat_tol, max_thrust, cmd), INPUT_NAMES,
+                  lambda st, names: _command_reject(st, names, q, u, quat_tol, max_thrust, labels))
+
+
+def _command_reject(st: int, names: tuple, q, u, quat_tol: float, max_thrust: float,
+                    labels: tuple) -> InputRejected:
+    if st == Q_NOT_UNIT:
+        return InputRejected(f"{labels[0]} has norm {float(np.sqrt(np.dot(q, q))):.6g}, not 1 "
+                             f"(tolerance {quat_tol:g})")
+    if st == U_BEYOND_MAX:
+        return InputRejected(f"{labels[1]} |u| = {float(np.sqrt(np.dot(u, u))):.4g} N beyond "
+                             f"{labels[2]} {max_thrust:g} N")
+    return _in.reject(st, names)

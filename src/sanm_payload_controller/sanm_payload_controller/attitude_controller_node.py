@@ -7,7 +7,9 @@ plant: R_i and Omega_i [rad/s, body]) and ``cable_setpoint`` (u_i of the same
 step; steps are matched by stamp); publishes ``command`` (sanm_msgs/QuadrotorCommand:
 f_i, M_i, and R_ic, Omega_ic, e_Ri, e_Omegai for diagnostics). Fixed-layout
 message path (:mod:`sanm_common.wire`): the command is one buffer refilled
-every step.
+every step; the step from the decoded odometry and setpoint to the command's
+floats (checks, R_i from its quaternion, the controller, R_ic to a
+quaternion) is one compiled call, ``AttitudeController.command``.
 """
 from __future__ import annotations
 
@@ -18,14 +20,16 @@ from nav_msgs.msg import Odometry
 
 from sanm_common import prototypes as proto
 from sanm_common import topics
-from sanm_common.errors import ConfigError, InputRejected
-from sanm_common.so3 import quat_to_rot_to, rots_to_quats
+from sanm_common.errors import ConfigError
 from sanm_common.wire import STAMP, Outgoing, subscribe
 from sanm_msgs.msg import CableSetpoint, QuadrotorCommand
 
-from .attitude_control import AttitudeController
-from .node_common import LockstepControllerNode, run_node
+from .attitude_control import COMMAND_SIZE, AttitudeController
+from .node_common import QUAT_TOL, LockstepControllerNode, run_node
 from .params import as_controller_params
+
+#: who a reject names: the odometry's quaternion, the cable setpoint, the thrust bound
+LABELS = ("odom pose.pose.orientation", "cable setpoint", "sim.max_thrust")
 
 
 class AttitudeControllerNode(LockstepControllerNode):
@@ -45,13 +49,8 @@ class AttitudeControllerNode(LockstepControllerNode):
         self.w_cmd = self.o_cmd.floats(f="thrust", M="moment", q_c="attitude_command", W_c="omega_command",
                                        e_R="e_r", e_W="e_omega")
         self.w_cmd_s = self.o_cmd.scalars("header.stamp.sec", "header.stamp.nanosec", "step", "status")
-        self._R = np.empty((3, 3))
-        self._Rc = np.empty((1, 3, 3))
-        self._qc = np.empty((1, 4))
-        # the command's floats from the controller's flat outputs: f, M | q_c | W_c, e_R, e_W
-        self._ix_fM = self.ctrl.packed_index(["f", "M"])
-        self._ix_Rc = self.ctrl.packed_index(["R_c"])
-        self._ix_rest = self.ctrl.packed_index(["W_c", "e_R", "e_W"])
+        # the command's floats, in the order of w_cmd's fields (AttitudeController.command)
+        self._cmd = np.zeros(COMMAND_SIZE)
         subscribe(self, Odometry, topics.ODOM, lambda m: self.offer("state", self.step_of(m), m), self.in_qos,
                   floats={"quat": "pose.pose.orientation", "W": "twist.twist.angular"}, scalars=STAMP)
         subscribe(self, CableSetpoint, topics.CABLE_SETPOINT, lambda m: self.offer("setpoint", m["step"], m),
@@ -59,16 +58,8 @@ class AttitudeControllerNode(LockstepControllerNode):
 
     def compute(self, step, t, dt, inputs):
         m, sp = inputs["state"], inputs["setpoint"]
-        self.unit_quaternion(m["quat"], "odom pose.pose.orientation")
-        u = float(np.sqrt(np.dot(sp["u"], sp["u"])))
-        if u > self.max_thrust:
-            raise InputRejected(f"cable setpoint |u| = {u:.4g} N beyond sim.max_thrust {self.max_thrust:g} N")
-        quat_to_rot_to(m["quat"], self._R)
-        self.ctrl.step(t, dt, self._R, m["W"], sp["u"])
-        b = self.ctrl.packed
-        self._Rc[0] = b[self._ix_Rc].reshape(3, 3)
-        rots_to_quats(self._Rc, self._qc)
-        self.w_cmd.write_flat(self.o_cmd.buf, np.concatenate((b[self._ix_fM], self._qc[0], b[self._ix_rest])))
+        self.ctrl.command(t, dt, m["quat"], m["W"], sp["u"], self._cmd, QUAT_TOL, self.max_thrust, LABELS)
+        self.w_cmd.write_flat(self.o_cmd.buf, self._cmd)
         return self._stamp(step, m, QuadrotorCommand.STATUS_OK)
 
     def hold(self, step, t, inputs):
