@@ -75,21 +75,58 @@ class Unseen(RuntimeError):
 ATTEMPTS = 3      # runs of a measurement before giving up (see floor_run)
 
 
+def process_role(pid: int) -> str:
+    """What a node process is, from its command line: the executable (a graph's node,
+    ``container`` with its groups) or the floor's stand-in part; attitude controllers
+    (and their stand-ins) are one role, ``attitude_controller``."""
+    try:
+        argv = open(f"/proc/{pid}/cmdline").read().split("\0")
+    except OSError:
+        return "?"
+    if "sanm_bringup.floor" in argv:
+        parts = argv[argv.index("sanm_bringup.floor") + 1:]
+        parts = parts[:parts.index("--ros-args")] if "--ros-args" in parts else parts
+        return "floor:" + "+".join(q.split(":")[0] for q in parts)
+    exe = next((os.path.basename(a) for a in argv[:2] if a and not a.endswith(("python", "python3"))), "?")
+    if exe == "container":
+        groups = argv[argv.index(next(a for a in argv if os.path.basename(a) == "container")) + 1:]
+        return "container:" + "+".join(groups[:groups.index("--ros-args")] if "--ros-args" in groups else groups)
+    return exe
+
+
 class CpuPerStep:
     """CPU of this process's descendants per step, from (step, CPU) snapshots taken
     while the plant runs, skipping the first fifth (start-up)."""
 
     def __init__(self) -> None:
         self.snaps: list[tuple[int, dict]] = []
+        self.roles: dict[int, str] = {}
 
     def sample(self, step: int) -> None:
         self.snaps.append((step, descendants_cpu_s()))
+        for pid in self.snaps[-1][1]:
+            if pid not in self.roles:
+                self.roles[pid] = process_role(pid)
 
-    def ms(self) -> float:
+    def _window(self):
         if len(self.snaps) < 2:
             raise Unseen(f"{len(self.snaps)} CPU samples while the plant ran: its /run_status was not seen")
         (k0, c0), (k1, c1) = self.snaps[len(self.snaps) // 5], self.snaps[-1]
-        return 1e3 * sum(c1[p] - c0[p] for p in c1 if p in c0) / max(1, k1 - k0)
+        return c0, c1, max(1, k1 - k0)
+
+    def ms(self) -> float:
+        c0, c1, steps = self._window()
+        return 1e3 * sum(c1[p] - c0[p] for p in c1 if p in c0) / steps
+
+    def ms_by_role(self) -> dict[str, float]:
+        """{process_role: CPU ms per step}, the processes of one role summed."""
+        c0, c1, steps = self._window()
+        out: dict[str, float] = {}
+        for p in c1:
+            if p in c0:
+                role = self.roles.get(p, "?")
+                out[role] = out.get(role, 0.0) + 1e3 * (c1[p] - c0[p]) / steps
+        return out
 
 
 def graph_run(layout: str, measure: bool = False, scenario: str = SCENARIO, sim_s: float = SIM_S) -> dict:
@@ -138,12 +175,13 @@ def _graph_run(layout: str, measure: bool, scenario: str, sim_s: float) -> dict:
             out["msgs_per_step"] = sum(counts.values()) / n_steps
             out["deliveries_per_step"] = sum(v * subs.get(t, 0) for t, v in counts.items()) / n_steps
             out["cpu_ms_per_step"] = cpu.ms()
+            out["cpu_ms_by_role"] = cpu.ms_by_role()
     return out
 
 
 def floor_run(layout: str, measure: bool = False, scenario: str = SCENARIO, sim_s: float = SIM_S) -> dict:
     """One run of the floor (sanm_bringup.floor) of ``scenario``: {"step_ms"}, with
-    ``measure`` also "cpu_ms_per_step" (as graph_run's)."""
+    ``measure`` also "cpu_ms_per_step" and "cpu_ms_by_role" (as graph_run's)."""
     from sanm_bringup.floor import FloorFailed, run_floor
     for attempt in range(1, ATTEMPTS + 1):
         cpu = CpuPerStep()
@@ -154,6 +192,7 @@ def floor_run(layout: str, measure: bool = False, scenario: str = SCENARIO, sim_
             out = {"step_ms": r["step_ms"]}
             if measure:
                 out["cpu_ms_per_step"] = cpu.ms()
+                out["cpu_ms_by_role"] = cpu.ms_by_role()
             return out
         except (FloorFailed, Unseen) as exc:
             # seen on this machine: the domain's first participants (this process's monitor,
