@@ -94,14 +94,20 @@ class FloorNode(Node):
         self.pending: dict[int, set] = {}
         self.need = len(inputs)
         self.last_fired = -1      # outputs of steps up to this one went out: later copies are stale
+        self.answer_repeats = True
         for j, (cls, topic, prototype, shift) in enumerate(inputs):
             read = _step_reader(cls, prototype, self.dt)
             self.create_subscription(cls, topic, lambda raw, r=read, s=shift, j=j: self._on(j, r(raw) + s),
                                      self.qos, raw=True)
 
     def _on(self, j: int, step: int) -> None:
-        # as the real nodes join by step: a repeated input (the plant's start-up resend) counts once
+        # as the real nodes join by step (sanm_common.lockstep.StepJoin): an input of the step
+        # last answered (the plant's resend while the graph discovers itself: the first answer
+        # may have gone out before its subscriber was matched) is answered again; older ones
+        # are dropped
         if step + self.out_shift <= self.last_fired:
+            if step + self.out_shift == self.last_fired and self.answer_repeats:
+                self.fire(self.last_fired)
             return
         got = self.pending.setdefault(step, set())
         got.add(j)
@@ -147,6 +153,7 @@ class FloorPlant(FloorNode):
             return outs
         inputs = [(QuadrotorCommand, topics.quad_command(i + 1), proto.command(i + 1), 0) for i in range(n)]
         super().__init__("cable_sim", params, inputs, outputs, out_shift=1, **kwargs)
+        self.answer_repeats = False     # (a repeated command does not step the plant again)
         self.RunStatus = RunStatus
         # the plant's own start-up, resend and timeout rules (cable_sim.scheduler), on a timer
         # of the plant's period; the commands are only counted (FloorNode joins them)
@@ -167,7 +174,7 @@ class FloorPlant(FloorNode):
         if s.done:
             return
         act = s.tick(now) if s.started else s.start_up(now, self._ready())
-        if act == sch.PUBLISH:        # step 0, or a resend of step k (the stand-ins answer repeats)
+        if act == sch.PUBLISH:        # step 0, or a resend of step k (the stand-ins answer it again)
             self._send(s.k)
         elif act == sch.STALLED:
             self._end(f"floor stalled: no step after {s.k} for {s.cfg.lockstep_timeout:g} s")
