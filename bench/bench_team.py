@@ -17,8 +17,10 @@ graph_step_ratio_n12_n3_<L>      graph_step_ms_n12_<L> / graph_step_ms_n3_<L>
 k in 3, 6, 12: group_b (n = 3), team_n6, team_n12 (config/scenarios,
 sanm_bringup.team_scenarios), the baseline controller, L in processes, split
 (sanm_bringup.layouts). Graph runs as bench_graph.py's (SCHED_FIFO, the same
-measurement), SIM_S simulated seconds each; the machine is shared and noisy,
-so compare the figures of one run.
+measurement), SIM_S simulated seconds each; the graph figures of n = 3 and 12
+are medians of REPEATS runs taken in rounds over both layouts (n = 6 and the
+floor: one run each). The machine is shared and noisy, so compare the figures
+of one run.
 """
 from __future__ import annotations
 
@@ -35,6 +37,11 @@ TEAMS = ((3, "group_b"), (6, "team_n6"), (12, "team_n12"))
 LAYOUTS = ("processes", "split")
 SIM_S = 5.0
 CALLS = 2000
+#: rounds of the graph runs at the growth's two ends (n = 3 and 12), interleaved with the other
+#: layout's: this machine's speed drifts by up to 1.5x within minutes, and one n = 12 run in a slow
+#: minute moved the growth by 0.3 ms (docs/results/ab_team_growth.txt); the figures are medians
+REPEATS = 3
+ENDS = (3, 12)
 
 
 def ground_station_us(scenario: str) -> float:
@@ -60,18 +67,26 @@ def ground_station_us(scenario: str) -> float:
 def main() -> int:
     for k, scen in TEAMS:
         print(f"ground_station_us_n{k}: {ground_station_us(scen):.1f} us", flush=True)
-    cpu, step, fcpu = {}, {}, {}
+    runs: dict[tuple[int, str], list[dict]] = {}
+    fcpu = {}
+    for rep in range(REPEATS):
+        for L in LAYOUTS:
+            for k, scen in TEAMS:
+                if rep and k not in ENDS:
+                    continue
+                runs.setdefault((k, L), []).append(graph_run(L, measure=True, scenario=scen, sim_s=SIM_S))
+                if not rep:
+                    fcpu[k, L] = floor_run(L, measure=True, scenario=scen, sim_s=SIM_S)["cpu_ms_per_step"]
     for L in LAYOUTS:
-        for k, scen in TEAMS:
-            r = graph_run(L, measure=True, scenario=scen, sim_s=SIM_S)
-            fcpu[k, L] = floor_run(L, measure=True, scenario=scen, sim_s=SIM_S)["cpu_ms_per_step"]
-            cpu[k, L], step[k, L] = r["cpu_ms_per_step"], r["step_ms"]
-            print(f"graph_cpu_ms_per_step_n{k}_{L}: {cpu[k, L]:.3f} ms", flush=True)
-            print(f"graph_step_ms_n{k}_{L}: {step[k, L]:.3f} ms", flush=True)
+        cpu = {k: statistics.median(r["cpu_ms_per_step"] for r in runs[k, L]) for k, _ in TEAMS}
+        step = {k: statistics.median(r["step_ms"] for r in runs[k, L]) for k, _ in TEAMS}
+        for k, _ in TEAMS:
+            print(f"graph_cpu_ms_per_step_n{k}_{L}: {cpu[k]:.3f} ms", flush=True)
+            print(f"graph_step_ms_n{k}_{L}: {step[k]:.3f} ms", flush=True)
             print(f"floor_cpu_ms_per_step_n{k}_{L}: {fcpu[k, L]:.3f} ms", flush=True)
-        print(f"graph_cpu_growth_ms_per_vehicle_{L}: {(cpu[12, L] - cpu[3, L]) / 9:.3f} ms", flush=True)
+        print(f"graph_cpu_growth_ms_per_vehicle_{L}: {(cpu[12] - cpu[3]) / 9:.3f} ms", flush=True)
         print(f"floor_cpu_growth_ms_per_vehicle_{L}: {(fcpu[12, L] - fcpu[3, L]) / 9:.3f} ms", flush=True)
-        print(f"graph_step_ratio_n12_n3_{L}: {step[12, L] / step[3, L]:.2f} x", flush=True)
+        print(f"graph_step_ratio_n12_n3_{L}: {step[12] / step[3]:.2f} x", flush=True)
     return 0
 
 
