@@ -41,7 +41,11 @@ def main() -> int:
     for k in range(1, a.rounds + 1):
         for n, scen in TEAMS:
             for kind, fn in (("graph", graph_run), ("floor", floor_run)):
-                r = fn(a.layout, measure=True, scenario=scen, sim_s=a.seconds)
+                try:
+                    r = fn(a.layout, measure=True, scenario=scen, sim_s=a.seconds)
+                except RuntimeError as exc:     # (bench_graph's retries spent: said, and left out)
+                    print(f"round {k} {kind} n{n}: failed ({str(exc).splitlines()[0][:200]})", flush=True)
+                    continue
                 by = {role_of(name): v for name, v in r["cpu_ms_by_role"].items()}
                 runs.setdefault((kind, n), []).append(by)
                 print(f"round {k} {kind} n{n}: total {sum(by.values()):.3f} ms step {r['step_ms']:.3f} ms "
@@ -51,7 +55,8 @@ def main() -> int:
         for name in roles + ["total"]:
             med = {}
             for n, _ in TEAMS:
-                vals = [sum(by.values()) if name == "total" else by.get(name, 0.0) for by in runs[(kind, n)]]
+                vals = [sum(by.values()) if name == "total" else by.get(name, 0.0)
+                        for by in runs.get((kind, n), [])] or [float("nan")]
                 med[n] = statistics.median(vals)
                 print(f"{kind}_{name}_n{n}_{a.layout}: {med[n]:.3f} ms")
             print(f"{kind}_{name}_growth_per_vehicle_{a.layout}: {(med[12] - med[3]) / 9:.3f} ms")

@@ -6,6 +6,9 @@
 * ``ros_processes`` - a :class:`sanm_bringup.graph.ProcessGraph`: nodes as
   separate OS processes (``ros2 run``), always reaped; their logs are in the
   test's tmp_path and are printed when the test fails.
+
+At the end of a session `fastdds shm clean` removes what killed participants left in
+/dev/shm (pytest_sessionfinish).
 """
 from __future__ import annotations
 
@@ -48,3 +51,20 @@ def pytest_runtest_makereport(item, call):
     outcome = yield
     rep = outcome.get_result()
     setattr(item, "rep_" + rep.when, rep)
+
+
+def pytest_sessionfinish(session, exitstatus):
+    """Remove the shared-memory files of the Fast DDS participants this session's
+    tests killed (the fault tests SIGKILL nodes, and a killed participant leaves its
+    segments in /dev/shm: 250 MB had gathered here by session 7). ``fastdds shm clean``
+    (Fast DDS's own tool, in the wheel) removes only those no live process holds."""
+    import shutil
+    import subprocess
+
+    tool = shutil.which("fastdds")
+    if tool is None:
+        return
+    try:
+        subprocess.run([tool, "shm", "clean"], capture_output=True, timeout=60)
+    except (OSError, subprocess.SubprocessError):
+        pass
