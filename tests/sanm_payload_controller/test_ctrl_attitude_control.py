@@ -9,7 +9,7 @@ from sanm_common.errors import ConfigError, InputRejected
 from sanm_common.so3 import (attitude_error, expm_so3, hat, project_so3, quat_to_rot, quat_to_rot_to, rot_to_quat,
                              rots_to_quats, vee)
 from sanm_payload_controller import AttitudeController
-from sanm_payload_controller.attitude_control import COMMAND, COMMAND_SIZE
+from sanm_payload_controller.attitude_control import COMMAND_SIZE
 
 from spc_testkit import base_params, random_rotation
 
@@ -216,7 +216,6 @@ def test_command_is_quat_to_rot_then_update_then_rot_to_quat():
     d = base_params()
     fused, pieces, readable = (AttitudeController(d, 2) for _ in range(3))
     cmd, R, qc = np.zeros(COMMAND_SIZE), np.empty((3, 3)), np.empty((1, 4))
-    names = [name for name, _k in COMMAND]
     for k, (q, W, u) in enumerate(_command_inputs(rng)):
         fused.command(k * DT, DT, q, W, u, cmd, 1e-6, 200.0)
         quat_to_rot_to(q, R)
@@ -228,7 +227,6 @@ def test_command_is_quat_to_rot_then_update_then_rot_to_quat():
         r = readable.update(k * DT, DT, quat_to_rot(q), W, u)
         want = np.concatenate([[r["f"]], r["M"], rot_to_quat(r["R_c"]), r["W_c"], r["e_R"], r["e_W"]])
         np.testing.assert_allclose(cmd, want, rtol=1e-12, atol=1e-12, err_msg=f"period {k}")
-    assert len(names) == 6 and COMMAND_SIZE == 17
 
 
 @pytest.mark.parametrize("q,u,match", [

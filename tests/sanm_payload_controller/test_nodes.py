@@ -671,3 +671,12 @@ def test_cable_controller_holds_on_a_wrench_no_team_can_pull(ros_graph, params, 
     assert {c.status for c in out.cables} == {1}                  # STATUS_HOLD
     assert rig.node.rejects == 1
     assert any("|F_d| = 1e+05 N beyond n * sim.max_thrust" in ln for ln in lines), lines
+
+
+def test_attitude_node_writes_the_controllers_command_floats_in_their_documented_order(ros_graph, params):
+    """AttitudeController.command fills its floats in attitude_control.COMMAND's order and
+    sizes; the node scatters them with its own accessor, which must have the same."""
+    import numpy as np
+    from sanm_payload_controller.attitude_control import COMMAND
+    node = attitude_rig(ros_graph, params).node
+    assert [(name, int(np.prod(node.w_cmd.shapes[name]))) for name in node.w_cmd.names] == list(COMMAND)

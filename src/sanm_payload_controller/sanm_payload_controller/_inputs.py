@@ -74,6 +74,15 @@ def scalar(x: Any, name: str, positive: bool = False) -> float:
     return v
 
 
+def not_unit_quaternion(q, field: str, tol: float) -> InputRejected | None:
+    """InputRejected naming ``field`` when quaternion ``q`` is not unit to ``tol`` (a
+    corrupt input, not an attitude: normalising it would hide that), else None."""
+    nrm = float(np.sqrt(np.dot(q, q)))
+    if abs(nrm - 1.0) <= tol:
+        return None
+    return InputRejected(f"{field} has norm {nrm:.6g}, not 1 (tolerance {tol:g})")
+
+
 def reject(code: int, names: tuple[str, ...]) -> InputRejected:
     """InputRejected for a kernel status ``code = 10 * (index + 1) + reason``."""
     idx, reason = divmod(int(code), 10)

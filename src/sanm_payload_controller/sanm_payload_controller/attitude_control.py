@@ -330,8 +330,7 @@ class AttitudeController(KernelController):
 def _command_reject(st: int, names: tuple, q, u, quat_tol: float, max_thrust: float,
                     labels: tuple) -> InputRejected:
     if st == Q_NOT_UNIT:
-        return InputRejected(f"{labels[0]} has norm {float(np.sqrt(np.dot(q, q))):.6g}, not 1 "
-                             f"(tolerance {quat_tol:g})")
+        return _in.not_unit_quaternion(q, labels[0], quat_tol)
     if st == U_BEYOND_MAX:
         return InputRejected(f"{labels[1]} |u| = {float(np.sqrt(np.dot(u, u))):.4g} N beyond "
                              f"{labels[2]} {max_thrust:g} N")

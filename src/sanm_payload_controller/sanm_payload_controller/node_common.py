@@ -12,7 +12,6 @@ from __future__ import annotations
 
 from typing import Callable
 
-import numpy as np
 from rclpy.node import Node
 
 from sanm_common.config import require, section
@@ -22,6 +21,8 @@ from sanm_common.ros_params import data_qos, node_params
 from sanm_common.ros_spin import run
 from sanm_common.run_end import RunEnd
 from sanm_common.wire import stamp_of
+
+from . import _inputs as _in
 
 QUAT_TOL = 1e-6    # [-] | |q| - 1 | accepted in a quaternion input (a double round trip is ~1e-16)
 
@@ -64,9 +65,9 @@ class LockstepControllerNode(Node):
     def unit_quaternion(q, field: str) -> None:
         """A quaternion input must be unit to QUAT_TOL: one that is not is a corrupt
         input, not an attitude (normalising it would hide that)."""
-        nrm = float(np.sqrt(np.dot(q, q)))
-        if not abs(nrm - 1.0) <= QUAT_TOL:
-            raise InputRejected(f"{field} has norm {nrm:.6g}, not 1 (tolerance {QUAT_TOL:g})")
+        exc = _in.not_unit_quaternion(q, field, QUAT_TOL)
+        if exc is not None:
+            raise exc
 
     def step_of(self, msg) -> int:
         """Control step of an input's stamp (for inputs without a step field)."""
