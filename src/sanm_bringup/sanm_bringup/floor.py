@@ -80,9 +80,11 @@ def _step_reader(cls, prototype, dt: float):
 class FloorNode(Node):
     """Stand-in of one node (module docstring). ``inputs``: [(cls, topic, prototype, shift)]
     - a message of step s counts for step s + shift; ``outputs``: [_Out] sent for step
-    k + ``out_shift`` once every input of step k arrived."""
+    k + ``out_shift`` once every input of step k arrived; with ``answer_repeats`` an input
+    of the step last answered sends its outputs again (as StepJoin)."""
 
-    def __init__(self, name: str, params: dict, inputs, make_outputs, out_shift: int = 0, **kwargs):
+    def __init__(self, name: str, params: dict, inputs, make_outputs, out_shift: int = 0,
+                 answer_repeats: bool = True, **kwargs):
         super().__init__(name, automatically_declare_parameters_from_overrides=True,
                          allow_undeclared_parameters=True, **kwargs)
         self.p = params or node_params(self)
@@ -94,7 +96,7 @@ class FloorNode(Node):
         self.pending: dict[int, set] = {}
         self.need = len(inputs)
         self.last_fired = -1      # outputs of steps up to this one went out: later copies are stale
-        self.answer_repeats = True
+        self.answer_repeats = answer_repeats
         for j, (cls, topic, prototype, shift) in enumerate(inputs):
             read = _step_reader(cls, prototype, self.dt)
             self.create_subscription(cls, topic, lambda raw, r=read, s=shift, j=j: self._on(j, r(raw) + s),
@@ -152,8 +154,8 @@ class FloorPlant(FloorNode):
             node.o_status = outs[-1]
             return outs
         inputs = [(QuadrotorCommand, topics.quad_command(i + 1), proto.command(i + 1), 0) for i in range(n)]
-        super().__init__("cable_sim", params, inputs, outputs, out_shift=1, **kwargs)
-        self.answer_repeats = False     # (a repeated command does not step the plant again)
+        # (a repeated command does not step the plant again)
+        super().__init__("cable_sim", params, inputs, outputs, out_shift=1, answer_repeats=False, **kwargs)
         self.RunStatus = RunStatus
         # the plant's own start-up, resend and timeout rules (cable_sim.scheduler), on a timer
         # of the plant's period; the commands are only counted (FloorNode joins them)
