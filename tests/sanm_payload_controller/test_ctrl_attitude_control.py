@@ -249,3 +249,78 @@ def test_command_rejects_leave_everything_untouched(q, u, match):
     for k, v in before.items():
         if isinstance(v, np.ndarray):
             assert np.array_equal(v, ac.__dict__[k]), k
+
+
+# ------------------------------------------------------------- the node's step on the wire
+def _wire(vid=3):
+    """Odometry, CableSetpoint and QuadrotorCommand buffers of the node's shapes, their
+    float accessors (as the node makes them) and the command's float view and indices."""
+    from nav_msgs.msg import Odometry
+    from sanm_common import prototypes as proto
+    from sanm_common.cdr import Layout
+    from sanm_common.wire import type_name
+    from sanm_msgs.msg import CableSetpoint, QuadrotorCommand
+    lo = Layout.of(type_name(Odometry), proto.odometry(f"quad{vid}"))
+    ls = Layout.of(type_name(CableSetpoint), proto.cable_setpoint(vid))
+    lc = Layout.of(type_name(QuadrotorCommand), proto.command(vid))
+    fo = lo.floats(quat="pose.pose.orientation", W="twist.twist.angular")
+    fs = ls.floats(u="u")
+    fc = lc.floats(f="thrust", M="moment", q_c="attitude_command", W_c="omega_command", e_R="e_r",
+                   e_W="e_omega")
+    return lo, ls, lc, fo, fs, fc
+
+
+def _received(layout, floats, **values) -> bytes:
+    buf = layout.new_buffer()
+    floats.write(buf, **values)
+    return bytes(buf)                               # (read-only views, as received)
+
+
+def test_command_wire_is_command_on_the_messages_bytes():
+    """command_wire() (gather from the inputs' bytes, the step, scatter into the
+    command's buffer) writes, bit for bit, the bytes that command() + the command's
+    write_flat wrote, each period of a turning command."""
+    lo, ls, lc, fo, fs, fc = _wire()
+    rng = np.random.default_rng(5)
+    d = base_params()
+    wire, arrays = AttitudeController(d, 2), AttitudeController(d, 2)
+    buf_w, buf_a, cmd = lc.new_buffer(), lc.new_buffer(), np.zeros(COMMAND_SIZE)
+    view_w = fc.view(buf_w)
+    for k, (q, W, u) in enumerate(_command_inputs(rng)):
+        odom, sp = _received(lo, fo, quat=q, W=W), _received(ls, fs, u=u)
+        wire.command_wire(k * DT, DT, fo.view(odom), fo.index, fs.view(sp), fs.index, view_w, fc.index, 1e-6, 200.0)
+        arrays.command(k * DT, DT, q, W, u, cmd, 1e-6, 200.0)
+        fc.write_flat(buf_a, cmd)
+        assert bytes(buf_w) == bytes(buf_a), k
+    assert not np.array_equal(fc.read_flat(bytes(buf_w)), np.zeros(COMMAND_SIZE))
+
+
+@pytest.mark.parametrize("q,u,match", [
+    ([0.0, 0.0, 0.0, 0.5], [0.0, 0.0, 10.0], "odom q has norm 0.5, not 1 \\(tolerance 1e-06\\)"),
+    ([0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 1e5], "setpoint \\|u\\| = 1e\\+05 N beyond bound 200 N"),
+    ([0.0, 0.0, 0.0, 1.0], [0.0, np.nan, 10.0], "u_i is not finite"),
+])
+def test_command_wire_rejects_leave_everything_untouched(q, u, match):
+    lo, ls, lc, fo, fs, fc = _wire()
+    ac = AttitudeController(base_params(), 2)
+    buf = lc.new_buffer()
+    ok = _received(lo, fo, quat=[0.0, 0.0, 0.0, 1.0], W=np.zeros(3)), _received(ls, fs, u=[0.0, 0.0, 10.0])
+    ac.command_wire(0.0, DT, fo.view(ok[0]), fo.index, fs.view(ok[1]), fs.index, fc.view(buf), fc.index, 1e-6, 200.0)
+    before, buf0 = copy.deepcopy(ac.__dict__), bytes(buf)
+    odom, sp = _received(lo, fo, quat=q, W=np.zeros(3)), _received(ls, fs, u=u)
+    with pytest.raises(InputRejected, match=match):
+        ac.command_wire(DT, DT, fo.view(odom), fo.index, fs.view(sp), fs.index, fc.view(buf), fc.index, 1e-6, 200.0,
+                        ("odom q", "setpoint", "bound"))
+    assert bytes(buf) == buf0
+    for k, v in before.items():
+        if isinstance(v, np.ndarray):
+            assert np.array_equal(v, ac.__dict__[k]), k
+
+
+def test_command_wire_refuses_indices_of_another_shape():
+    lo, ls, lc, fo, fs, fc = _wire()
+    ac = AttitudeController(base_params(), 2)
+    odom, sp = _received(lo, fo, quat=[0.0, 0.0, 0.0, 1.0], W=np.zeros(3)), _received(ls, fs, u=[0.0, 0.0, 10.0])
+    with pytest.raises(ValueError, match="index shapes"):
+        ac.command_wire(0.0, DT, fo.view(odom), fo.index[:4], fs.view(sp), fs.index, fc.view(lc.new_buffer()),
+                        fc.index, 1e-6, 200.0)

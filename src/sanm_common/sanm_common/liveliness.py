@@ -63,18 +63,28 @@ def watch(node, fq_names, lease: float, on_lost: Callable[[str], None],
             if now - t >= grace():
                 del lost[name]
                 on_lost(name.lstrip("/"))
+        if not lost:
+            timer.cancel()
 
+    # the grace is counted by a timer that runs only while a loss is pending: an idle
+    # timer fire costs its process ~0.1-0.2 ms of CPU in the EventsExecutor (timer and
+    # events threads, the callback's signature looked up per call), 20 times a second
+    # in every node of a run (docs/performance.md section 8, session 8)
+    timer = node.create_timer(CHECK_PERIOD, check)
+    timer.cancel()
     subs = []
     for name in fq_names:
         def on_event(ev, name=name):
             if ev.not_alive_count_change > 0 and ev.alive_count == 0:
-                lost.setdefault(name, time.monotonic())
+                if name not in lost:
+                    lost[name] = time.monotonic()
+                    timer.reset()
             elif ev.alive_count > 0:
                 lost.pop(name, None)
         subs.append(node.create_subscription(
             Empty, alive_topic(name), lambda _m: None, qos(lease),
             event_callbacks=SubscriptionEventCallbacks(liveliness=on_event)))
-    subs.append(node.create_timer(0.05, check))
+    subs.append(timer)
     return subs
 
 
@@ -85,5 +95,6 @@ def run_nodes(n: int, recorder: bool = True) -> list[str]:
 
 
 PLANT = "/cable_sim"
+CHECK_PERIOD = 0.05   # [s] how often a pending loss is looked at against its grace
 RUN_GRACE = 0.3       # [s] a node silent this long after its lease ran out is gone
 START_GRACE = 10.0    # [s] the same before the first step (JIT compiles, imports)

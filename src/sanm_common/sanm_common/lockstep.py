@@ -22,6 +22,7 @@ class StepJoin:
     def __init__(self, keys: list[Hashable], on_complete: Callable[[int, dict], Any],
                  publish: Callable[[Any], None], keep: int = 4):
         self.keys = list(keys)
+        self._keyset = frozenset(self.keys)
         self.on_complete = on_complete
         self.publish = publish
         self.keep = keep
@@ -36,10 +37,11 @@ class StepJoin:
             return
         slot = self.pending.setdefault(step, {})
         slot[key] = msg
-        if all(k in slot for k in self.keys):
+        if slot.keys() >= self._keyset:
             del self.pending[step]
-            for old in [s for s in self.pending if s < step]:
-                del self.pending[old]
+            if self.pending:          # (usually empty: one step in flight)
+                for old in [s for s in self.pending if s < step]:
+                    del self.pending[old]
             out = self.on_complete(step, slot)
             self.last_step, self.last_output = step, out
             if out is not None:

@@ -94,22 +94,37 @@ class Incoming:
         return (layout.floats(**self.float_spec) if self.float_spec else None,
                 layout.scalars(*self.scalar_paths) if self.scalar_paths else None)
 
-    def read(self, raw) -> dict[str, Any]:
+    def _for(self, raw) -> tuple:
         lay = self._layout
         if lay is None or not lay.matches(raw):
             lay = Layout.for_bytes(self.name, raw)
             self._acc = self._accessors(lay)
             self._layout = lay
-        fl, sc = self._acc
+        return self._acc
+
+    def read(self, raw) -> dict[str, Any]:
+        fl, sc = self._for(raw)
         out = fl.read(raw) if fl is not None else {}
         if sc is not None:
             out.update(zip(self.scalar_names, sc.read(raw)))
         return out
 
+    def view(self, raw) -> tuple[np.ndarray, np.ndarray, tuple]:
+        """``(values, index, scalars)`` of ``raw``, for compiled code that gathers the
+        fields itself: every float64 of ``raw`` as one read-only array (element m is the
+        float64 at byte 4 + 8m), the elements of the ``floats`` fields' leaves in it (the
+        fields in their given order, each in C order: :attr:`sanm_common.cdr.Floats.index`)
+        and the ``scalars`` values in their given order. ``raw``'s own layout, as
+        :meth:`read`; the same errors."""
+        fl, sc = self._for(raw)
+        return fl.view(raw), fl.index, (sc.read(raw) if sc is not None else ())
 
-def subscribe(node, cls, topic: str, callback: Callable[[dict], None], qos,
-              floats: Mapping[str, str] | None = None, scalars: Mapping[str, str] | None = None):
-    """A raw subscription whose ``callback`` gets the :class:`Incoming` dict of each message.
+
+def subscribe(node, cls, topic: str, callback: Callable[[Any], None], qos,
+              floats: Mapping[str, str] | None = None, scalars: Mapping[str, str] | None = None,
+              view: bool = False):
+    """A raw subscription whose ``callback`` gets the :class:`Incoming` dict of each message
+    (with ``view``: its :meth:`Incoming.view` tuple instead).
 
     Bytes that do not read (a publisher of another layout: DDS matches on the
     type name, it does not check payloads) are dropped with one logged line."""
@@ -118,9 +133,11 @@ def subscribe(node, cls, topic: str, callback: Callable[[dict], None], qos,
     reader = Incoming(cls, floats, scalars)
     log = node.get_logger()
 
+    read = reader.view if view else reader.read
+
     def on_raw(raw: bytes) -> None:
         try:
-            msg = reader.read(raw)
+            msg = read(raw)
         except (SerdeError, ValueError, IndexError, KeyError, RuntimeError) as exc:
             log.warning(f"dropped an unreadable {reader.name} on {topic} ({len(raw)} bytes): {exc}")
             return

@@ -238,6 +238,33 @@ def _command_step(dt, q, W, u, quat_tol, max_thrust, cmd, constants, memory, out
     return 0
 
 
+@njit
+def _command_wire(dt, odom, odom_at, setpoint, setpoint_at, command, command_at, quat_tol, max_thrust,
+                  constants, memory, outputs):
+    """:func:`_command_step` on the messages' bytes (the attitude node's step from its two
+    inputs to its command, :meth:`AttitudeController.command_wire`).
+
+    odom, setpoint, command: the float64 views of the three CDR buffers (element m at byte
+    4 + 8m, sanm_common.wire.Incoming.view); odom_at (7,) the elements of q_i [x, y, z, w]
+    then Omega_i [rad/s, body] in odom, setpoint_at (3,) those of u_i [N, inertial],
+    command_at (COMMAND_SIZE,) those of the command's floats in COMMAND order. Returns
+    _command_step's status; the command is written only on 0."""
+    q = np.empty(4)
+    W = np.empty(3)
+    u = np.empty(3)
+    cmd = np.empty(COMMAND_SIZE)
+    for k in range(4):
+        q[k] = odom[odom_at[k]]
+    for k in range(3):
+        W[k] = odom[odom_at[4 + k]]
+        u[k] = setpoint[setpoint_at[k]]
+    st = _command_step(dt, q, W, u, quat_tol, max_thrust, cmd, constants, memory, outputs)
+    if st == 0:
+        for k in range(COMMAND_SIZE):
+            command[command_at[k]] = cmd[k]
+    return st
+
+
 class AttitudeController(KernelController):
     """Geometric attitude controller of quadrotor ``vehicle_id`` (paper Sec. 3.7).
 
@@ -283,6 +310,11 @@ class AttitudeController(KernelController):
             self.update(k * 0.0025, 0.0025, np.eye(3), np.zeros(3), np.array([0.0, 0.0, 10.0]))
             self.command(k * 0.0025, 0.0025, np.array([0.0, 0.0, 0.0, 1.0]), np.zeros(3),
                          np.array([0.0, 0.0, 10.0]), np.zeros(COMMAND_SIZE), 1e-6, 100.0)
+            # (read-only inputs and indices, as views of received bytes are: numba types them apart)
+            odom, sp, at7, at3, at_c = (_readonly(np.array(a, dtype=d)) for a, d in (
+                ([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0], np.float64), ([0.0, 0.0, 10.0], np.float64),
+                (range(7), np.intp), (range(3), np.intp), (range(COMMAND_SIZE), np.intp)))
+            self.command_wire(k * 0.0025, 0.0025, odom, at7, sp, at3, np.zeros(COMMAND_SIZE), at_c, 1e-6, 100.0)
         self.reset()
 
     def update(self, t: float, dt: float, R_i, W_i, u_i) -> dict:
@@ -325,6 +357,29 @@ class AttitudeController(KernelController):
         self._filter_at(dt)
         self._run(_command_step, (dt, q, W, u, quat_tol, max_thrust, cmd), INPUT_NAMES,
                   lambda st, names: _command_reject(st, names, q, u, quat_tol, max_thrust, labels))
+
+    def command_wire(self, t: float, dt: float, odom, odom_at, setpoint, setpoint_at, command, command_at,
+                     quat_tol: float, max_thrust: float = math.inf, labels: tuple = LABELS) -> None:
+        """:meth:`command` on the messages' bytes, one compiled call (:func:`_command_wire`,
+        which documents the arguments): q_i and Omega_i are read from the odometry's float64
+        view, u_i from the setpoint's, and the command's floats are written into
+        ``command``, the float64 view of the outgoing buffer. The same checks and rejects
+        as :meth:`command` (nothing written on a reject)."""
+        _in.scalar(t, "t")
+        dt = _in.scalar(dt, "dt", positive=True)
+        if odom_at.shape != (7,) or setpoint_at.shape != (3,) or command_at.shape != (COMMAND_SIZE,):
+            raise ValueError(f"command_wire: index shapes {odom_at.shape}, {setpoint_at.shape}, "
+                             f"{command_at.shape}; expected (7,), (3,), ({COMMAND_SIZE},)")
+        self._filter_at(dt)
+        self._run(_command_wire, (dt, odom, odom_at, setpoint, setpoint_at, command, command_at, quat_tol,
+                                  max_thrust), INPUT_NAMES,
+                  lambda st, names: _command_reject(st, names, odom[odom_at[:4]], setpoint[setpoint_at],
+                                                    quat_tol, max_thrust, labels))
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
+    return a
 
 
 def _command_reject(st: int, names: tuple, q, u, quat_tol: float, max_thrust: float,

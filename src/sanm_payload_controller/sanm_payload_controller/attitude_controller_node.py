@@ -7,15 +7,15 @@ plant: R_i and Omega_i [rad/s, body]) and ``cable_setpoint`` (u_i of the same
 step; steps are matched by stamp); publishes ``command`` (sanm_msgs/QuadrotorCommand:
 f_i, M_i, and R_ic, Omega_ic, e_Ri, e_Omegai for diagnostics). Fixed-layout
 message path (:mod:`sanm_common.wire`): the command is one buffer refilled
-every step; the step from the decoded odometry and setpoint to the command's
-floats (checks, R_i from its quaternion, the controller, R_ic to a
-quaternion) is one compiled call, ``AttitudeController.command``.
+every step; the step from the two inputs' bytes to the command's floats
+(gathering q_i, Omega_i and u_i, the checks, R_i from its quaternion, the
+controller, R_ic to a quaternion, scattering the floats into the command's
+buffer) is one compiled call, ``AttitudeController.command_wire``.
 """
 from __future__ import annotations
 
 import sys
 
-import numpy as np
 from nav_msgs.msg import Odometry
 
 from sanm_common import prototypes as proto
@@ -24,7 +24,7 @@ from sanm_common.errors import ConfigError
 from sanm_common.wire import STAMP, Outgoing, subscribe
 from sanm_msgs.msg import CableSetpoint, QuadrotorCommand
 
-from .attitude_control import COMMAND_SIZE, AttitudeController
+from .attitude_control import AttitudeController
 from .node_common import QUAT_TOL, LockstepControllerNode, run_node
 from .params import as_controller_params
 
@@ -49,25 +49,34 @@ class AttitudeControllerNode(LockstepControllerNode):
         self.w_cmd = self.o_cmd.floats(f="thrust", M="moment", q_c="attitude_command", W_c="omega_command",
                                        e_R="e_r", e_W="e_omega")
         self.w_cmd_s = self.o_cmd.scalars("header.stamp.sec", "header.stamp.nanosec", "step", "status")
-        # the command's floats, in the order of w_cmd's fields (AttitudeController.command)
-        self._cmd = np.zeros(COMMAND_SIZE)
-        subscribe(self, Odometry, topics.ODOM, lambda m: self.offer("state", self.step_of(m), m), self.in_qos,
-                  floats={"quat": "pose.pose.orientation", "W": "twist.twist.angular"}, scalars=STAMP)
-        subscribe(self, CableSetpoint, topics.CABLE_SETPOINT, lambda m: self.offer("setpoint", m["step"], m),
-                  self.in_qos, floats={"u": "u"}, scalars={"step": "step"})
+        # the command's floats in its buffer, in COMMAND order (AttitudeController.command_wire)
+        self._cmd_view, self._cmd_at = self.w_cmd.view(self.o_cmd.buf), self.w_cmd.index
+        # inputs as (float64 view, field elements, scalars) of their bytes (wire.Incoming.view)
+        subscribe(self, Odometry, topics.ODOM, lambda v: self.offer("state", self.step_at(v[2]), v), self.in_qos,
+                  floats={"quat": "pose.pose.orientation", "W": "twist.twist.angular"}, scalars=STAMP, view=True)
+        subscribe(self, CableSetpoint, topics.CABLE_SETPOINT, lambda v: self.offer("setpoint", v[2][0], v),
+                  self.in_qos, floats={"u": "u"}, scalars={"step": "step"}, view=True)
+
+    def step_at(self, stamp) -> int:
+        """Control step of a (sec, nanosec) stamp."""
+        return int(round((stamp[0] + stamp[1] * 1e-9) / self.nominal_dt))
+
+    def input_time(self, inputs) -> float:
+        sec, nsec = inputs["state"][2]
+        return sec + nsec * 1e-9
 
     def compute(self, step, t, dt, inputs):
-        m, sp = inputs["state"], inputs["setpoint"]
-        self.ctrl.command(t, dt, m["quat"], m["W"], sp["u"], self._cmd, QUAT_TOL, self.max_thrust, LABELS)
-        self.w_cmd.write_flat(self.o_cmd.buf, self._cmd)
-        return self._stamp(step, m, QuadrotorCommand.STATUS_OK)
+        (odom, odom_at, stamp), (sp, sp_at, _) = inputs["state"], inputs["setpoint"]
+        self.ctrl.command_wire(t, dt, odom, odom_at, sp, sp_at, self._cmd_view, self._cmd_at, QUAT_TOL,
+                               self.max_thrust, LABELS)
+        return self._stamp(step, stamp, QuadrotorCommand.STATUS_OK)
 
     def hold(self, step, t, inputs):
         # the command buffer still holds the last valid f_i, M_i (zero thrust before any)
-        return self._stamp(step, inputs["state"], QuadrotorCommand.STATUS_HOLD)
+        return self._stamp(step, inputs["state"][2], QuadrotorCommand.STATUS_HOLD)
 
-    def _stamp(self, step, m, status) -> bool:
-        self.w_cmd_s.write(self.o_cmd.buf, m["sec"], m["nsec"], step, status)
+    def _stamp(self, step, stamp, status) -> bool:
+        self.w_cmd_s.write(self.o_cmd.buf, stamp[0], stamp[1], step, status)
         return True
 
     def _publish_all(self, _out) -> None:
