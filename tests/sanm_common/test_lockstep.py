@@ -25,3 +25,13 @@ def test_incomplete_old_steps_are_discarded():
     assert len(j.pending) <= 3
     j.offer("b", 4, 0)
     assert published == [4] and j.pending == {}
+
+
+def test_the_inputs_a_step_needs_can_be_changed():
+    """(The payload node needs only the state in real time: join.keys = ["state"].)"""
+    published = []
+    j = StepJoin(["state", "cables"], lambda k, ins: sorted(ins), published.append)
+    j.keys = ["state"]
+    assert j.keys == ["state"]
+    j.offer("state", 0, 1)
+    assert published == [["state"]]

@@ -21,14 +21,22 @@ class StepJoin:
 
     def __init__(self, keys: list[Hashable], on_complete: Callable[[int, dict], Any],
                  publish: Callable[[Any], None], keep: int = 4):
-        self.keys = list(keys)
-        self._keyset = frozenset(self.keys)
+        self.keys = keys
         self.on_complete = on_complete
         self.publish = publish
         self.keep = keep
         self.pending: dict[int, dict] = {}
         self.last_step: int | None = None
         self.last_output: Any = None
+
+    @property
+    def keys(self) -> list:
+        """The inputs a step needs (settable: the payload node needs fewer in real time)."""
+        return list(self._keys)
+
+    @keys.setter
+    def keys(self, keys) -> None:
+        self._keys = frozenset(keys)
 
     def offer(self, key: Hashable, step: int, msg: Any) -> None:
         if self.last_step is not None and step <= self.last_step:
@@ -37,7 +45,7 @@ class StepJoin:
             return
         slot = self.pending.setdefault(step, {})
         slot[key] = msg
-        if slot.keys() >= self._keyset:
+        if slot.keys() >= self._keys:
             del self.pending[step]
             if self.pending:          # (usually empty: one step in flight)
                 for old in [s for s in self.pending if s < step]:
