@@ -183,3 +183,32 @@ def test_raw_subscription_drops_undecodable_bytes_and_keeps_going(ros_graph):
     pub.publish(serialize_message(cls(step=42)))
     assert ros_graph.spin_until(lambda: bool(got), 10.0)
     assert [m["step"] for m in got] == [42]
+
+
+def test_a_view_subscription_gathers_what_a_dict_subscription_reads(ros_graph):
+    """subscribe(view=True) hands (float64 view, field elements, scalars) of the bytes an
+    ordinary rclpy publisher sent: gathering the elements gives the dict reader's fields.
+    A view of no float fields is refused when the subscription is made."""
+    import numpy as np
+    from rclpy.node import Node
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from sanm_common.wire import subscribe
+
+    qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    cls = msg_class("SystemState")
+    sent = fill(cls(), random.Random("wireview"))
+    a, b = ros_graph.add(Node, "view_a"), ros_graph.add(Node, "view_b")
+    pub = a.create_publisher(cls, "/wire/view", qos)
+    spec = {"floats": {"q": "cables[*].q", "x0": "payload_pose.position"}, "scalars": {"step": "step"}}
+    got_view, got_dict = [], []
+    subscribe(b, cls, "/wire/view", got_view.append, qos, view=True, **spec)
+    subscribe(b, cls, "/wire/view", got_dict.append, qos, **spec)
+    assert ros_graph.spin_until(lambda: pub.get_subscription_count() == 2, 10.0)
+    pub.publish(sent)
+    assert ros_graph.spin_until(lambda: bool(got_view and got_dict), 10.0)
+    values, index, scalars = got_view[0]
+    d = got_dict[0]
+    assert np.array_equal(values[index], np.concatenate([d["q"].ravel(), d["x0"]]))
+    assert scalars == (sent.step,)
+    with pytest.raises(ValueError, match="view=True needs float fields"):
+        subscribe(b, cls, "/wire/view", got_view.append, qos, scalars={"step": "step"}, view=True)

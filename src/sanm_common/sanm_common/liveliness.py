@@ -67,9 +67,8 @@ def watch(node, fq_names, lease: float, on_lost: Callable[[str], None],
             timer.cancel()
 
     # the grace is counted by a timer that runs only while a loss is pending: an idle
-    # timer fire costs its process ~0.1-0.2 ms of CPU in the EventsExecutor (timer and
-    # events threads, the callback's signature looked up per call), 20 times a second
-    # in every node of a run (docs/performance.md section 8, session 8)
+    # timer fire costs its process ~0.2 ms of CPU on the EventsExecutor
+    # (scripts/executor_idle_cost.py), and this one ran 20 times a second in every node
     timer = node.create_timer(CHECK_PERIOD, check)
     timer.cancel()
     subs = []

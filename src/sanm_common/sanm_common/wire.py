@@ -130,6 +130,8 @@ def subscribe(node, cls, topic: str, callback: Callable[[Any], None], qos,
     type name, it does not check payloads) are dropped with one logged line."""
     from rosbags.serde import SerdeError
 
+    if view and not floats:
+        raise ValueError(f"subscribe({topic}): view=True needs float fields to view")
     reader = Incoming(cls, floats, scalars)
     log = node.get_logger()
 
@@ -146,9 +148,14 @@ def subscribe(node, cls, topic: str, callback: Callable[[Any], None], qos,
     return node.create_subscription(cls, topic, on_raw, qos, raw=True)
 
 
+def seconds(sec: int, nsec: int) -> float:
+    """[s] of a header stamp's ``sec``, ``nanosec``."""
+    return sec + nsec * 1e-9
+
+
 def stamp_of(msg: Mapping) -> float:
     """[s] of the ``sec``/``nsec`` scalars of an :class:`Incoming` dict."""
-    return msg["sec"] + msg["nsec"] * 1e-9
+    return seconds(msg["sec"], msg["nsec"])
 
 
 #: the scalar fields every stamped input reads (header stamp; copied to the outputs)

@@ -199,6 +199,8 @@ def _attitude_step(dt, R, W, u, constants, memory, outputs):
 #: R_ic as [x, y, z, w], W_c (3,) [rad/s], e_R (3,) [-], e_W (3,) [rad/s, body]
 COMMAND = (("f", 1), ("M", 3), ("q_c", 4), ("W_c", 3), ("e_R", 3), ("e_W", 3))
 COMMAND_SIZE = sum(k for _, k in COMMAND)
+#: where each of them starts in the command's floats (compile-time constants of the kernel)
+_AT_F, _AT_M, _AT_QC, _AT_WC, _AT_ER, _AT_EW = (sum(k for _, k in COMMAND[:j]) for j in range(len(COMMAND)))
 #: status codes of the node's input policy, checked before anything else (negative: they
 #: are not an input's ``10 * (index + 1) + reason``)
 Q_NOT_UNIT, U_BEYOND_MAX = -1, -2
@@ -227,14 +229,14 @@ def _command_step(dt, q, W, u, quat_tol, max_thrust, cmd, constants, memory, out
     if st != 0:
         return st
     o = outputs[0]
-    cmd[0] = o.f
+    cmd[_AT_F] = o.f
     x, y, z, w = rot_to_quat_of(o.R_c)
-    cmd[4], cmd[5], cmd[6], cmd[7] = x, y, z, w
+    cmd[_AT_QC], cmd[_AT_QC + 1], cmd[_AT_QC + 2], cmd[_AT_QC + 3] = x, y, z, w
     for k in range(3):
-        cmd[1 + k] = o.M[k]
-        cmd[8 + k] = o.W_c[k]
-        cmd[11 + k] = o.e_R[k]
-        cmd[14 + k] = o.e_W[k]
+        cmd[_AT_M + k] = o.M[k]
+        cmd[_AT_WC + k] = o.W_c[k]
+        cmd[_AT_ER + k] = o.e_R[k]
+        cmd[_AT_EW + k] = o.e_W[k]
     return 0
 
 

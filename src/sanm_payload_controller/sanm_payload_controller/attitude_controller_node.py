@@ -21,7 +21,7 @@ from nav_msgs.msg import Odometry
 from sanm_common import prototypes as proto
 from sanm_common import topics
 from sanm_common.errors import ConfigError
-from sanm_common.wire import STAMP, Outgoing, subscribe
+from sanm_common.wire import STAMP, Outgoing, seconds, subscribe
 from sanm_msgs.msg import CableSetpoint, QuadrotorCommand
 
 from .attitude_control import AttitudeController
@@ -52,18 +52,13 @@ class AttitudeControllerNode(LockstepControllerNode):
         # the command's floats in its buffer, in COMMAND order (AttitudeController.command_wire)
         self._cmd_view, self._cmd_at = self.w_cmd.view(self.o_cmd.buf), self.w_cmd.index
         # inputs as (float64 view, field elements, scalars) of their bytes (wire.Incoming.view)
-        subscribe(self, Odometry, topics.ODOM, lambda v: self.offer("state", self.step_at(v[2]), v), self.in_qos,
+        subscribe(self, Odometry, topics.ODOM, lambda v: self.offer("state", self.step_at(*v[2]), v), self.in_qos,
                   floats={"quat": "pose.pose.orientation", "W": "twist.twist.angular"}, scalars=STAMP, view=True)
         subscribe(self, CableSetpoint, topics.CABLE_SETPOINT, lambda v: self.offer("setpoint", v[2][0], v),
                   self.in_qos, floats={"u": "u"}, scalars={"step": "step"}, view=True)
 
-    def step_at(self, stamp) -> int:
-        """Control step of a (sec, nanosec) stamp."""
-        return int(round((stamp[0] + stamp[1] * 1e-9) / self.nominal_dt))
-
     def input_time(self, inputs) -> float:
-        sec, nsec = inputs["state"][2]
-        return sec + nsec * 1e-9
+        return seconds(*inputs["state"][2])
 
     def compute(self, step, t, dt, inputs):
         (odom, odom_at, stamp), (sp, sp_at, _) = inputs["state"], inputs["setpoint"]

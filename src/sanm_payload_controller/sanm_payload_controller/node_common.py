@@ -20,7 +20,7 @@ from sanm_common.lockstep import StepJoin
 from sanm_common.ros_params import data_qos, node_params
 from sanm_common.ros_spin import run
 from sanm_common.run_end import RunEnd
-from sanm_common.wire import stamp_of
+from sanm_common.wire import seconds, stamp_of
 
 from . import _inputs as _in
 
@@ -71,7 +71,11 @@ class LockstepControllerNode(Node):
 
     def step_of(self, msg) -> int:
         """Control step of an input's stamp (for inputs without a step field)."""
-        return int(round(stamp_of(msg) / self.nominal_dt))
+        return self.step_at(msg["sec"], msg["nsec"])
+
+    def step_at(self, sec: int, nsec: int) -> int:
+        """Control step of a header stamp."""
+        return int(round(seconds(sec, nsec) / self.nominal_dt))
 
     def offer(self, key: str, step: int, msg) -> None:
         self.join.offer(key, step, msg)
