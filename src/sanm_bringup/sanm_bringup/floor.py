@@ -33,6 +33,7 @@ from rclpy.node import Node
 from sanm_common import prototypes as proto
 from sanm_common import topics
 from sanm_common.cdr import Layout
+from sanm_common.lockstep import StepJoin
 from sanm_common.ros_params import data_qos, node_params
 from sanm_common.wire import type_name
 
@@ -80,8 +81,11 @@ def _step_reader(cls, prototype, dt: float):
 class FloorNode(Node):
     """Stand-in of one node (module docstring). ``inputs``: [(cls, topic, prototype, shift)]
     - a message of step s counts for step s + shift; ``outputs``: [_Out] sent for step
-    k + ``out_shift`` once every input of step k arrived; with ``answer_repeats`` an input
-    of the step last answered sends its outputs again (as StepJoin)."""
+    k + ``out_shift`` once every input of step k arrived, joined by the real nodes'
+    :class:`sanm_common.lockstep.StepJoin`: with ``answer_repeats`` an input of the step
+    last answered (the plant's resend while the graph discovers itself: the first answer
+    may have gone out before its subscriber was matched) sends its outputs again; older
+    steps are dropped."""
 
     def __init__(self, name: str, params: dict, inputs, make_outputs, out_shift: int = 0,
                  answer_repeats: bool = True, **kwargs):
@@ -92,32 +96,18 @@ class FloorNode(Node):
         self.dt = 1.0 / float(sim["control_rate"])
         self.qos = data_qos(int(sim["qos_depth"]))
         self.outputs = make_outputs(self)
-        self.out_shift = out_shift
-        self.pending: dict[int, set] = {}
-        self.need = len(inputs)
-        self.last_fired = -1      # outputs of steps up to this one went out: later copies are stale
-        self.answer_repeats = answer_repeats
+        keys = range(len(inputs))
+        if answer_repeats:      # the answer (the step to send) is cached and sent again on a repeat
+            self.join = StepJoin(keys, lambda step, _in: step + out_shift, self.fire)
+        else:                   # sent once: nothing cached to answer a repeat with
+            self.join = StepJoin(keys, lambda step, _in: self.fire(step + out_shift), None)
         for j, (cls, topic, prototype, shift) in enumerate(inputs):
             read = _step_reader(cls, prototype, self.dt)
             self.create_subscription(cls, topic, lambda raw, r=read, s=shift, j=j: self._on(j, r(raw) + s),
                                      self.qos, raw=True)
 
     def _on(self, j: int, step: int) -> None:
-        # as the real nodes join by step (sanm_common.lockstep.StepJoin): an input of the step
-        # last answered (the plant's resend while the graph discovers itself: the first answer
-        # may have gone out before its subscriber was matched) is answered again; older ones
-        # are dropped
-        if step + self.out_shift <= self.last_fired:
-            if step + self.out_shift == self.last_fired and self.answer_repeats:
-                self.fire(self.last_fired)
-            return
-        got = self.pending.setdefault(step, set())
-        got.add(j)
-        if len(got) < self.need:
-            return
-        del self.pending[step]
-        self.last_fired = step + self.out_shift
-        self.fire(step + self.out_shift)
+        self.join.offer(j, step, None)
 
     def fire(self, k: int) -> None:
         for o in self.outputs:
@@ -242,7 +232,7 @@ def make_floor(kind: str, vid: int | None, params: dict, **kwargs):
         node = FloorNode("payload_controller", params,
                          [(SystemState, topics.SYSTEM_STATE, proto.system_state(n), 0),
                           (CableSetpoints, topics.CABLE_SETPOINTS, proto.cable_setpoints(n), 1)], outs, **kwargs)
-        node.pending[0] = {1}     # step 0 has no previous cable errors (input 1: /cable_setpoints)
+        node.join.offer(1, 0, None)   # step 0 has no previous cable errors (input 1: /cable_setpoints)
         return node
     if kind == "cable_controller":
         def outs(node):
