@@ -307,11 +307,10 @@ class AttitudeController(KernelController):
 
 
     def warm_up(self) -> None:
-        """Compile / load the kernel with two dummy steps, then :meth:`reset`."""
+        """Compile / load the kernels the ROS-free loop (update) and the node (command_wire)
+        call, with two dummy steps each, then :meth:`reset`."""
         for k in range(2):
             self.update(k * 0.0025, 0.0025, np.eye(3), np.zeros(3), np.array([0.0, 0.0, 10.0]))
-            self.command(k * 0.0025, 0.0025, np.array([0.0, 0.0, 0.0, 1.0]), np.zeros(3),
-                         np.array([0.0, 0.0, 10.0]), np.zeros(COMMAND_SIZE), 1e-6, 100.0)
             # (read-only inputs and indices, as views of received bytes are: numba types them apart)
             odom, sp, at7, at3, at_c = (_readonly(np.array(a, dtype=d)) for a, d in (
                 ([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0], np.float64), ([0.0, 0.0, 10.0], np.float64),
