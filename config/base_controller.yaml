@@ -79,6 +79,26 @@
       r_R: [10.0, 10.0, 10.0]          # weight-ball radius, project, equations.md §7
       W_x_init: 0.0                    # paper: weights start at 0
       W_R_init: 0.0                    # paper
+      # ---- bounded adaptation (not in the paper: robust_adaptation.py, docs/equations.md §3.6)
+      robust:
+        kind: "none"                   # none (as printed) | projection | sigma | e_mod
+        integral: false                # also bound the integral terms Delta_bar (SANM only)
+        epsilon: 0.1                   # [-] projection boundary layer (relative width)
+        sigma:                         # leak rates [1/s] of kind sigma, towards the prior
+          m: 0.0                       # (3) mass slices, prior 1/m0'
+          J: 0.0                       # (3) inertia slices, prior 1/J0'
+          W_x: 0.0                     # (3) translational RBF weights, prior 0
+          W_R: 0.0                     # (3) rotational RBF weights, prior 0
+          delta: 0.0                   # integral terms, prior 0 (with integral: true)
+        e_mod:                         # leak per unit learning error of kind e_mod
+          m: 0.0                       # [1/s per m/s of E^T P B]
+          J: 0.0                       # [1/s per rad/s of e_Omega0 + c_R e_R0]
+          W_x: 0.0
+          W_R: 0.0
+          delta: 0.0
+        delta_x0_max: 200.0            # [N] projection ball of Delta_bar_x0
+        delta_R0_max: 100.0            # [N m] projection ball of Delta_bar_R0
+        delta_xi_max: 100.0            # [N] projection ball of each Delta_bar_xi
     reference:
       type: "paper_circle"             # paper_circle | climbing_circle | figure_eight | smooth_box | hover
       paper_circle:                    # paper Sec. 5 (Groups A-C)

@@ -38,7 +38,7 @@ from ._jit import njit
 
 
 @njit
-def switching_law_step(est, chi, eta, s, est_max, est_min, dt):
+def switching_law_step(est, chi, eta, s, est_max, est_min, dt, leak=0.0, est0=1.0):
     """One explicit-Euler step (in 1/est) of the bounded switching law.
 
     est     : current estimate m0_bar^[j] [kg] or J0_bar^[j] [kg m^2] (> 0)
@@ -48,19 +48,22 @@ def switching_law_step(est, chi, eta, s, est_max, est_min, dt):
     est_max : m0_max or J0_max^[j] (case switch and clamp)
     est_min : project floor (> 0)
     dt      : control period [s]
+    leak    : sanm.robust's leak rate [1/s] towards the prior est0 (robust_adaptation.py:
+              kinds sigma and e_mod; 0 = the printed law, bit for bit)
     returns (est_next, case) with case in {1, 2, 3} as in the paper."""
     theta = 1.0 / est
     if chi > 0.0:
         case = 1
-        theta = theta + dt * chi / eta
+        rate = chi / eta
     elif est < est_max:
         case = 2
-        theta = theta + dt * chi / eta
-        if theta < 1.0 / est_max:      # would pass the maximum: the law switches there
-            theta = 1.0 / est_max
+        rate = chi / eta
     else:
         case = 3
-        theta = theta + dt * s / eta
+        rate = s / eta
+    theta = theta + dt * rate - dt * leak * (theta - 1.0 / est0)
+    if case == 2 and theta < 1.0 / est_max:      # would pass the maximum: the law switches there
+        theta = 1.0 / est_max
     if theta > 1.0 / est_min:          # project floor, est stays > 0
         theta = 1.0 / est_min
     return 1.0 / theta, case

@@ -57,6 +57,16 @@ Symbols (paper Sec. 3 / Sec. 5; ``'`` = reference-model value):
     gamma_x, gamma_R  NN learning rates (3 each)
     r_x, r_R    weight-ball radii (3 each): ||W_j|| <= r_j (paper: not given)
     W_x_init, W_R_init  initial weights, scalar fill or 3*l values (paper: 0)
+    robust      bounded adaptation (not in the paper; robust_adaptation.py,
+                docs/equations.md §3.6) -> :class:`RobustParams`:
+        kind        none (as printed) | projection | sigma | e_mod
+        integral    also apply the remedy to the integral terms Delta_bar (SANM only) [bool]
+        epsilon     projection boundary layer [-] (relative width; 0 < eps <= 1)
+        sigma.m, sigma.J, sigma.W_x, sigma.W_R (3 each), sigma.delta   leak rates [1/s]
+        e_mod.m, ... (as sigma)   leak per unit learning error [1/s per (m/s) for m, W_x,
+                    delta; per (rad/s) for J, W_R]
+        delta_x0_max [N], delta_R0_max [N m], delta_xi_max [N]   projection balls of the
+                    integral terms
 
 Every failure raises :class:`sanm_common.errors.ConfigError` naming the key,
 e.g. ``"controller.kq must be > 0, got -1.0"``.
@@ -251,6 +261,7 @@ class SanmParams:
     r_R: np.ndarray          # (3,)
     W_x_init: np.ndarray     # (3, l)
     W_R_init: np.ndarray     # (3, l)
+    robust: RobustParams
 
     @classmethod
     def from_dict(cls, d: Mapping, controller: ControllerParams) -> "SanmParams":
@@ -307,6 +318,7 @@ class SanmParams:
         W_x0, W_R0 = winit("W_x_init"), winit("W_R_init")
         enabled = _bool(d, "enabled", w)
         x_widths, R_widths = widths("rbf_x_widths"), widths("rbf_R_widths")
+        robust = RobustParams.from_dict(d["robust"] if "robust" in d else None)
         d.check_all_read(w)
         for key, W0, r in (("W_x_init", W_x0, v3["r_x"]), ("W_R_init", W_R0, v3["r_R"])):
             norms = np.linalg.norm(W0, axis=1)
@@ -318,7 +330,75 @@ class SanmParams:
                    m0_min=m0_min, J0_min=readonly(J0_min), Q=readonly(Q), l=int(l), x_centres=readonly(xc),
                    x_widths=readonly(x_widths), R_centres=readonly(Rc),
                    R_widths=readonly(R_widths), W_x_init=readonly(W_x0), W_R_init=readonly(W_R0),
-                   **{k: readonly(v) for k, v in v3.items()})
+                   robust=robust, **{k: readonly(v) for k, v in v3.items()})
+
+
+# --------------------------------------------------------------------------- robust
+from .robust_adaptation import KINDS as ROBUST_KINDS  # noqa: E402 (one list of the kinds)
+_LEAK_KEYS = ("m", "J", "W_x", "W_R")
+
+
+@dataclass(frozen=True, eq=False)
+class RobustParams:
+    """``sanm.robust``: the remedy against drift of every adaptive quantity
+    (sanm_payload_controller.robust_adaptation). ``sigma`` and ``e_mod`` map m, J, W_x,
+    W_R to (3,) per-slice gains and ``delta`` to one gain."""
+
+    kind: str
+    integral: bool
+    epsilon: float
+    sigma: dict
+    e_mod: dict
+    delta_x0_max: float
+    delta_R0_max: float
+    delta_xi_max: float
+
+    @property
+    def code(self) -> int:
+        return ROBUST_KINDS.index(self.kind)
+
+    def leak(self, key: str):
+        """The leak gains of ``key`` (m, J, W_x, W_R: (3,); delta: float) that the kind
+        uses (sigma's or e_mod's; zeros for none / projection)."""
+        src = {"sigma": self.sigma, "e_mod": self.e_mod}.get(self.kind)
+        if src is None:
+            return 0.0 if key == "delta" else np.zeros(3)
+        return src[key]
+
+    @classmethod
+    def from_dict(cls, d: Any) -> "RobustParams":
+        w = "sanm.robust"
+        d = {} if d is None else d
+        if not isinstance(d, Mapping):
+            raise ConfigError(f"parameter section '{w}' must be a mapping")
+        d = Tracked(d)
+        kind = _choice(d, "kind", w, ROBUST_KINDS, "none")
+        integral = _bool(d, "integral", w, False)
+        eps = _scalar(d, "epsilon", w, 0.1)
+        if not 0.0 < eps <= 1.0:
+            raise ConfigError(f"{w}.epsilon must be in (0, 1], got {eps}")
+        gains = {}
+        for fam in ("sigma", "e_mod"):
+            sub = d[fam] if fam in d else {}
+            if not isinstance(sub, Mapping):
+                raise ConfigError(f"parameter section '{w}.{fam}' must be a mapping")
+            sub = Tracked(sub)
+            g = {k: _floats(sub, k, f"{w}.{fam}", (3,), 0.0, broadcast=3) for k in _LEAK_KEYS}
+            g["delta"] = _scalar(sub, "delta", f"{w}.{fam}", 0.0)
+            for k, v in g.items():
+                _positive(v, f"{w}.{fam}.{k}", strict=False)
+                if fam == "sigma" and np.any(np.asarray(v) >= 100.0):
+                    raise ConfigError(f"{w}.{fam}.{k} must be < 100 1/s (explicit Euler at the "
+                                      f"control period), got {np.asarray(v).tolist()}")
+            sub.check_all_read(f"{w}.{fam}")
+            gains[fam] = {k: (readonly(v) if k != "delta" else v) for k, v in g.items()}
+        dmax = {}
+        for key, default in (("delta_x0_max", 200.0), ("delta_R0_max", 100.0), ("delta_xi_max", 100.0)):
+            dmax[key] = _scalar(d, key, w, default)
+            _positive(dmax[key], f"{w}.{key}")
+        d.check_all_read(w)
+        return cls(kind=kind, integral=integral, epsilon=eps, sigma=gains["sigma"],
+                   e_mod=gains["e_mod"], **dmax)
 
 
 # --------------------------------------------------------------------------- bundle
@@ -357,5 +437,5 @@ def as_controller_params(p: Any) -> ControllerParams:
     return ControllerParams.from_dict(p)
 
 
-__all__ = ["ControllerParams", "SanmParams", "Params", "as_params", "as_controller_params",
+__all__ = ["ControllerParams", "SanmParams", "RobustParams", "ROBUST_KINDS", "Params", "as_params", "as_controller_params",
            "CABLE_FF_MODES", "ATTITUDE_FF_MODES", "ACCEL_MODES"]

@@ -37,11 +37,11 @@ from sanm_common import records as _rec
 from ._jit import njit
 from ._kernel import KernelController
 from ._vec import attitude_error_to, check_finite, check_rotation, check_unit_rows, matTmat
-from .adaptive_slice import inertia_law_step, mass_law_step
+from . import robust_adaptation as _rb
 from .integral_compensation import delta_R0_rate_to, delta_x0_rate_to, delta_xi_rate_to
 from .lyapunov import lyapunov_matrices, pb_coefficients
 from .params import Params, as_params
-from .rbf_slice import rbf_activation_to, rbf_output, weight_step
+from .rbf_slice import rbf_activation_to, rbf_output
 
 
 # ============================================================================ equation kernels
@@ -163,7 +163,12 @@ def constants_dtype(n: int, l: int) -> np.dtype:
                      ("m0_max", "f8"), ("J0_max", *v3), ("m0_min", "f8"), ("J0_min", *v3),
                      ("x_centres", "f8", (3, 2, l)), ("x_widths", "f8", (3, l)),
                      ("R_centres", "f8", (3, 2, l)), ("R_widths", "f8", (3, l)),
-                     ("gamma_x", *v3), ("gamma_R", *v3), ("r_x", *v3), ("r_R", *v3)])
+                     ("gamma_x", *v3), ("gamma_R", *v3), ("r_x", *v3), ("r_R", *v3),
+                     # sanm.robust (robust_adaptation.py): kind code, remedy on the integral
+                     # terms, projection layer, the kind's leak gains, integral-term balls
+                     ("rb_kind", "i8"), ("rb_integral", "i8"), ("rb_eps", "f8"),
+                     ("lk_m", *v3), ("lk_J", *v3), ("lk_Wx", *v3), ("lk_WR", *v3), ("lk_d", "f8"),
+                     ("d_x0_max", "f8"), ("d_R0_max", "f8"), ("d_xi_max", "f8")])
 
 
 def memory_dtype(n: int, l: int) -> np.dtype:
@@ -249,30 +254,50 @@ def _payload_step(dt, i, constants, memory, outputs):
     o.delta_xi[:, :] = m.delta_xi
     o.W_x[:, :] = m.W_x
     o.W_R[:, :] = m.W_R
-    # ---- explicit-Euler updates to step k+1
+    # ---- explicit-Euler updates to step k+1 (the remedy of sanm.robust where chosen)
+    kind = c.rb_kind if c.enabled else _rb.NONE
+    ikind = kind if c.rb_integral else _rb.NONE       # the integral terms: only if asked
     r3 = np.empty(3)
     delta_x0_rate_to(y_x, c.h_x0, c.m0_ref, r3)
-    for j in range(3):
-        m.delta_x0[j] += dt * r3[j]
+    if ikind == _rb.NONE:
+        for j in range(3):
+            m.delta_x0[j] += dt * r3[j]
+    else:
+        _rb.robust_vector_step(m.delta_x0, r3, dt, ikind,
+                               _rb.leak_rate(ikind, c.lk_d, np.sqrt(np.sum(y_x * y_x))), c.d_x0_max, c.rb_eps)
     delta_R0_rate_to(s_R, c.h_R0, c.J0_ref, r3)
-    for j in range(3):
-        m.delta_R0[j] += dt * r3[j]
+    if ikind == _rb.NONE:
+        for j in range(3):
+            m.delta_R0[j] += dt * r3[j]
+    else:
+        _rb.robust_vector_step(m.delta_R0, r3, dt, ikind,
+                               _rb.leak_rate(ikind, c.lk_d, np.sqrt(np.sum(s_R * s_R))), c.d_R0_max, c.rb_eps)
     rxi = np.empty((n, 3))
     delta_xi_rate_to(i.q, y_x, s_R, i.R0, c.rho, c.J0_ref, c.m0_ref, c.m_ref, c.l, c.h_xi, c.cq,
                      i.e_q_prev, i.e_w_prev, i.has_cable, rxi)
-    for k in range(n):
-        for j in range(3):
-            m.delta_xi[k, j] += dt * rxi[k, j]
+    if ikind == _rb.NONE:
+        for k in range(n):
+            for j in range(3):
+                m.delta_xi[k, j] += dt * rxi[k, j]
+    else:
+        for k in range(n):
+            sig = np.sqrt(np.sum(rxi[k] * rxi[k])) / c.h_xi      # the cable's learning signal
+            _rb.robust_vector_step(m.delta_xi[k], rxi[k], dt, ikind, _rb.leak_rate(ikind, c.lk_d, sig),
+                                   c.d_xi_max, c.rb_eps)
     if c.enabled:
         for j in range(3):
-            m.m_bar[j], case_m = mass_law_step(m.m_bar[j], y_x[j], o.U_x[j], c.eta_m[j], c.s_m[j],
-                                               c.m0_max, c.m0_min, dt)
-            m.J_bar[j], case_J = inertia_law_step(m.J_bar[j], s_R[j], o.U_R[j], c.eta_J[j], c.s_J[j],
-                                                  c.J0_max[j], c.J0_min[j], dt)
+            m.m_bar[j], case_m = _rb.robust_law_step(
+                m.m_bar[j], y_x[j] * o.U_x[j], c.eta_m[j], c.s_m[j], c.m0_max, c.m0_min, dt, kind,
+                _rb.leak_rate(kind, c.lk_m[j], y_x[j]), c.m0_ref, c.rb_eps)
+            m.J_bar[j], case_J = _rb.robust_law_step(
+                m.J_bar[j], s_R[j] * o.U_R[j], c.eta_J[j], c.s_J[j], c.J0_max[j], c.J0_min[j], dt, kind,
+                _rb.leak_rate(kind, c.lk_J[j], s_R[j]), c.J0_ref[j], c.rb_eps)
             o.m_case[j] = case_m
             o.J_case[j] = case_J
-            weight_step(m.W_x[j], y_x[j], hx[j], c.gamma_x[j], c.r_x[j], dt)
-            weight_step(m.W_R[j], s_R[j], hR[j], c.gamma_R[j], c.r_R[j], dt)
+            _rb.robust_weight_step(m.W_x[j], y_x[j], hx[j], c.gamma_x[j], c.r_x[j], dt, kind,
+                                   _rb.leak_rate(kind, c.lk_Wx[j], y_x[j]), c.rb_eps)
+            _rb.robust_weight_step(m.W_R[j], s_R[j], hR[j], c.gamma_R[j], c.r_R[j], dt, kind,
+                                   _rb.leak_rate(kind, c.lk_WR[j], s_R[j]), c.rb_eps)
     return 0
 
 
@@ -339,7 +364,13 @@ class PayloadController(KernelController):
                         ("m0_max", s.m0_max), ("J0_max", s.J0_max), ("m0_min", s.m0_min),
                         ("J0_min", s.J0_min), ("x_centres", s.x_centres), ("x_widths", s.x_widths),
                         ("R_centres", s.R_centres), ("R_widths", s.R_widths), ("gamma_x", s.gamma_x),
-                        ("gamma_R", s.gamma_R), ("r_x", s.r_x), ("r_R", s.r_R)):
+                        ("gamma_R", s.gamma_R), ("r_x", s.r_x), ("r_R", s.r_R),
+                        ("rb_kind", s.robust.code), ("rb_integral", bool(s.robust.integral)),
+                        ("rb_eps", s.robust.epsilon), ("lk_m", s.robust.leak("m")),
+                        ("lk_J", s.robust.leak("J")), ("lk_Wx", s.robust.leak("W_x")),
+                        ("lk_WR", s.robust.leak("W_R")), ("lk_d", s.robust.leak("delta")),
+                        ("d_x0_max", s.robust.delta_x0_max), ("d_R0_max", s.robust.delta_R0_max),
+                        ("d_xi_max", s.robust.delta_xi_max)):
             k[name] = v
         self._out_dtype = outputs_dtype(n, l)
         self._zeros_n3 = np.zeros((n, 3))
