@@ -194,3 +194,56 @@ def test_a_bad_scale_names_the_key():
     from sanm_common.errors import ConfigError
     with pytest.raises(ConfigError, match=r"disturbances.payload_force.scale must be a finite number"):
         DisturbanceModel.from_dict({"payload_force": {"type": "paper_group_b", "scale": "big"}}, 3)
+
+
+# ---------------------------------------------------------------- Dryden turbulence
+DRYDEN = {"type": "dryden", "sigma": [3.0, 3.0, 1.5], "length": [23.0, 23.0, 3.05], "airspeed": 5.0,
+          "gain": [2.0, 2.0, 2.0], "seed": 3}
+
+
+def test_dryden_has_the_spectrum_and_intensity_it_is_given():
+    """Band powers of a long sample against the integral of MIL-HDBK-1797's Dryden PSD
+    over the same band (3x bands from 0.03 to 30 V/L), and the standard deviation:
+    sigma times the synthesised band's share of the variance (98 %), times the gain."""
+    from scipy.integrate import quad
+    from scipy.signal import periodogram
+    from cable_sim.disturbances import DisturbanceModel, dryden_psd
+    m = DisturbanceModel.from_dict({"payload_force": DRYDEN}, 3)
+    t = np.arange(0.0, 20000.0, 0.05)
+    x = m.tables(t)[0] / 2.0                          # the gust velocity [m/s]
+    for a in range(3):
+        L, s = DRYDEN["length"][a], DRYDEN["sigma"][a]
+        w0 = DRYDEN["airspeed"] / L
+        band = quad(lambda w: dryden_psd(w, s, L, 5.0, a), 0.01 * w0, 100 * w0, limit=200)[0]
+        assert np.std(x[:, a]) == pytest.approx(np.sqrt(band), rel=0.03), a
+        assert band / s ** 2 == pytest.approx(0.98, abs=0.01)
+        f, P = periodogram(x[:, a], fs=20.0)
+        w, Pw = 2 * np.pi * f, P / (2 * np.pi)
+        for lo in w0 * np.array([0.03, 0.1, 0.3, 1.0, 3.0, 10.0]):      # (below Nyquist, 63 rad/s)
+            sel = (w >= lo) & (w < 3 * lo)
+            got = np.sum(Pw[sel]) * (w[1] - w[0])
+            exp = quad(lambda ww: dryden_psd(ww, s, L, 5.0, a), lo, 3 * lo)[0]
+            assert got == pytest.approx(exp, rel=0.15), (a, lo)
+
+
+def test_dryden_psd_integrates_to_sigma_squared():
+    from scipy.integrate import quad
+    from cable_sim.disturbances import dryden_psd
+    for axis in (0, 1, 2):
+        v = quad(lambda w: dryden_psd(w, 2.0, 10.0, 4.0, axis), 0, np.inf, limit=400)[0]
+        assert v == pytest.approx(4.0, rel=1e-6)
+
+
+def test_dryden_is_seeded_per_vehicle_and_refuses_bad_values():
+    from cable_sim.disturbances import DisturbanceModel
+    m = DisturbanceModel.from_dict({"quad_force": DRYDEN}, 3)
+    again = DisturbanceModel.from_dict({"quad_force": DRYDEN}, 3)
+    t = np.linspace(0.0, 50.0, 501)
+    q, q2 = m.tables(t)[2], again.tables(t)[2]
+    assert np.array_equal(q, q2)
+    assert not np.allclose(q[:, 0], q[:, 1])
+    for bad, msg in (({"sigma": [-1.0, 1, 1]}, "dryden needs sigma >= 0"),
+                     ({"airspeed": 0.0}, "airspeed > 0"), ({"seed": 1.5}, "seed must be an integer"),
+                     ({"wind": 3}, "unknown parameter")):
+        with pytest.raises(ConfigError, match=msg):
+            DisturbanceModel.from_dict({"payload_force": {**DRYDEN, **bad}}, 3)

@@ -84,3 +84,32 @@ def test_printed_sanm_rates_are_unstable_at_group_a(group_a_point):
     top = r.modes[0]
     assert top.s.real > 1.0 and abs(top.s.imag) > 1.0       # an oscillatory mode, s = +4.6 + 12j
     assert "SANM W_R" in list(top.groups)[:4]
+
+
+def test_a_downlink_delay_is_a_pure_lag_of_the_linearised_loop():
+    """The commands in flight on a delayed downlink are coordinates of the map (3 per vehicle
+    and period); the linearised baseline at hover is stable with 2 periods (5 ms) and not with
+    3 (the vertical channel: kd_z = 200 1/s, docs/closed_loop.md §10), and the ROS-free loop
+    agrees: Group A completes with 5 ms and diverges with 7.5 ms."""
+    hover = {"reference": {"type": "hover"}, "initial": {"mode": "hover"}, "sanm": {"enabled": False}}
+    res = {}
+    for d in (0, 2, 3):
+        p = scenario_params("group_a", {**hover, "link": {"downlink": {"latency": 0.0025 * d}}})
+        L = StudyLoop(p)
+        for _ in range(200):
+            L.advance(False)
+        r = linearize(L, n_modes=1)
+        n_link = sum(1 for g in r.groups if g == "downlink")
+        assert n_link == (3 * 3 * (d + 1) if d else 0)       # held + d in flight, per vehicle
+        res[d] = r.max_re
+        if d:
+            ch = Chart(L, Snapshot.take(L))
+            np.testing.assert_allclose(ch.encode(ch.decode(np.full(ch.size, 1e-4))), 1e-4, atol=1e-12)
+    assert res[0] < 0 and res[2] < 0 and res[3] > 0, res
+    ends = {}
+    for lat in (0.005, 0.0075):
+        loop = NumpyLoop(scenario_params("group_a", {"sanm": {"enabled": False},
+                                                     "link": {"downlink": {"latency": lat}}}))
+        loop.run(5.0)
+        ends[lat] = loop.ending
+    assert ends[0.005] is None and ends[0.0075] is not None, ends

@@ -60,3 +60,27 @@ def test_a_command_link_without_latency_or_loss_is_the_lockstep_loop():
     delayed.run(0.25)
     assert not np.array_equal(delayed.plant.state_vector, plain.plant.state_vector)
     assert late.sent == 300 and 0 < late.lost < 300
+
+
+def test_the_radio_link_sits_between_ground_station_and_vehicles():
+    """link.* (sanm_common.link) in the ROS-free loop: an ideal link is the loop without one,
+    bit for bit; a delay of d periods on the uplink or on the downlink gives the same loop
+    once both ends hold real samples (the ground station acts on state k - d with the
+    reference of k - d either way); the plant node refuses a link it does not apply yet."""
+    import numpy as np
+    from cable_sim.run_config import PlantRunConfig
+    from sanm_common.errors import ConfigError
+    plain = _loop("group_b", {"sanm": {"enabled": True}})
+    plain.run(0.5)
+    ideal = _loop("group_b", {"sanm": {"enabled": True}, "link": {"downlink": {"latency": 0.0}}})
+    ideal.run(0.5)
+    np.testing.assert_array_equal(ideal.plant.state_vector, plain.plant.state_vector)
+    up = _loop("group_b", {"sanm": {"enabled": False}, "link": {"uplink": {"latency": 0.005}}})
+    down = _loop("group_b", {"sanm": {"enabled": False}, "link": {"downlink": {"latency": 0.005}}})
+    a, b = up.run(0.5), down.run(0.5)
+    assert up.up.age(3, up.k - 1) == 2 and down.down.age(0, down.k - 1) == 2     # 5 ms = 2 periods
+    assert not np.array_equal(up.plant.state_vector, plain.plant.state_vector)
+    # the true errors are recorded, not the ground station's delayed view
+    np.testing.assert_allclose(a["e_x"][1:], b["e_x"][1:], rtol=0, atol=2e-3)
+    with pytest.raises(ConfigError, match="does not apply the radio link yet"):
+        PlantRunConfig.from_params(down.params)

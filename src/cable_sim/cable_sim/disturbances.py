@@ -28,6 +28,14 @@ channel is ``none``. Each channel is a mapping with a ``type``:
   ``std sqrt(2 / n_sines)`` so that the time-averaged standard deviation
   is ``std``. It is a smooth function of t (RK stages stay consistent),
   deterministic for a seed, and |d/dt| <= 2 pi bandwidth sqrt(2 n_sines) std.
+* ``dryden``     ``sigma`` (3) [m/s], ``length`` (3) [m], ``airspeed`` [m/s], ``gain`` (3)
+  [channel units per m/s, e.g. N s/m], ``seed`` (int), optional ``n_sines`` (default
+  :data:`DEFAULT_DRYDEN_SINES`): stationary turbulence, the Dryden spectra of
+  MIL-HDBK-1797 (axis x: the longitudinal u form, y and z: the lateral/vertical v, w
+  form, :func:`dryden_psd`) with intensities ``sigma`` and scale lengths ``length``
+  at ``airspeed`` (Taylor's frozen turbulence), synthesised as a sum of sinusoids
+  (:class:`_Dryden`), times ``gain`` (a linearised drag: the force of a gust). Smooth
+  and deterministic for a seed, like ``noise``; vehicle i draws with ``seed + i``.
 * ``paper_group_b`` (``payload_force`` only) the Group B force of Sec. 5
   (an unnumbered display):
   Delta_x0 = (15 sin(sin(0.02 t) t) + cos(0.5 t),
@@ -60,6 +68,7 @@ from sanm_common.errors import ConfigError
 from ._jit import njit
 
 DEFAULT_NOISE_SINES = 64   # enough sinusoids for a noise-like, near-Gaussian signal
+DEFAULT_DRYDEN_SINES = 96  # bands of the Dryden synthesis (six decades: 16 a decade)
 
 CHANNELS = ("payload_force", "payload_moment", "quad_force", "quad_moment", "phi_x", "phi_r")
 _PER_VEHICLE = ("quad_force", "quad_moment")
@@ -184,18 +193,15 @@ class _Scaled:
         return self.scale * self.signal(t)
 
 
-class _Noise:
-    """Seeded band-limited noise (module docstring): sum over k of
-    amp_k sin(w_k t + phase_k) per axis. Called with times (K,) it
-    evaluates exactly those times; :meth:`block` evaluates a uniform grid of
-    control periods at once (the plant's :class:`Schedule`)."""
+class _SumOfSines:
+    """A smooth, seeded random signal: per axis a sum over k of amp_k sin(w_k t + phase_k)
+    (``w``, ``phase``, ``amp``: (3, K) [rad/s], [rad], [units of the channel]). Called with
+    times (K,) it evaluates exactly those times; :meth:`block` evaluates a uniform grid of
+    control periods at once (the plant's :class:`Schedule`). The ``noise`` and ``dryden``
+    types are two ways of choosing the sinusoids."""
 
-    def __init__(self, std: np.ndarray, bandwidth: float, seed: int, n_sines: int) -> None:
-        rng = np.random.default_rng(seed)
-        freq = rng.uniform(0.0, bandwidth, size=(3, n_sines))       # [Hz]
-        self.phase = rng.uniform(0.0, 2.0 * np.pi, size=(3, n_sines))    # [rad]
-        self.amp = std[:, None] * np.sqrt(2.0 / n_sines) * np.ones((3, n_sines))
-        self.w = 2.0 * np.pi * freq                                  # [rad/s]
+    def __init__(self, w: np.ndarray, phase: np.ndarray, amp: np.ndarray) -> None:
+        self.w, self.phase, self.amp = w, phase, amp
         # The plant asks for the same stage offsets t - t[0] every control period:
         # sin(w t0 + phase + w d) = sin(w t0 + phase) cos(w d) + cos(w t0 + phase) sin(w d),
         # with cos(w d), sin(w d) cached per offset set, costs 2 * 3 * n_sines sines per
@@ -261,6 +267,59 @@ def _noise_phasors(t_base, w, phase, amp, anchor, ps, pc):
                 ca[a, k] = c
                 ps[a, b, k] = amp[a, k] * s
                 pc[a, b, k] = amp[a, k] * c
+
+
+class _Noise(_SumOfSines):
+    """Seeded band-limited noise (module docstring): n_sines sinusoids per axis, random
+    frequencies uniform in (0, bandwidth], random phases, amplitudes std sqrt(2/n_sines)."""
+
+    def __init__(self, std: np.ndarray, bandwidth: float, seed: int, n_sines: int) -> None:
+        rng = np.random.default_rng(seed)
+        freq = rng.uniform(0.0, bandwidth, size=(3, n_sines))       # [Hz]
+        phase = rng.uniform(0.0, 2.0 * np.pi, size=(3, n_sines))    # [rad]
+        amp = std[:, None] * np.sqrt(2.0 / n_sines) * np.ones((3, n_sines))
+        super().__init__(2.0 * np.pi * freq, phase, amp)
+
+
+def dryden_psd(omega: np.ndarray, sigma: float, length: float, airspeed: float, axis: int) -> np.ndarray:
+    """One-sided Dryden power spectral density [(m/s)^2 / (rad/s)] of the gust velocity
+    at temporal frequency omega [rad/s] (MIL-HDBK-1797, MIL-F-8785C form; Taylor's frozen
+    turbulence, omega = Omega V): axis 0 (u, longitudinal)
+        Phi_u = sigma^2 (2 L / (pi V)) / (1 + (L omega / V)^2),
+    axes 1, 2 (v lateral, w vertical)
+        Phi = sigma^2 (L / (pi V)) (1 + 3 (L omega / V)^2) / (1 + (L omega / V)^2)^2.
+    Each integrates to sigma^2 over omega in [0, inf)."""
+    x = length * np.asarray(omega, dtype=float) / airspeed
+    if axis == 0:
+        return sigma ** 2 * (2.0 * length / (np.pi * airspeed)) / (1.0 + x * x)
+    return sigma ** 2 * (length / (np.pi * airspeed)) * (1.0 + 3.0 * x * x) / (1.0 + x * x) ** 2
+
+
+class _Dryden(_SumOfSines):
+    """Stationary Dryden turbulence as a force (module docstring, type ``dryden``): per
+    axis the gust velocity is synthesised as a sum of n_sines sinusoids (Shinozuka's
+    spectral representation): frequencies one per band of a logarithmic grid over
+    [1e-2, 1e2] V / L (a seeded random point in each band), amplitude sqrt(2 Phi(w) dw)
+    of the band, random phase; the channel's value is gain * gust [N] (a linearised drag,
+    gain = rho C_D A V [N s/m]). The band holds 98 % of each axis's variance (the rest is
+    slower than 100 L/V or faster than 100 V/L)."""
+
+    LO, HI = 1e-2, 1e2        # [V/L] the synthesised band
+
+    def __init__(self, sigma: np.ndarray, length: np.ndarray, airspeed: float, gain: np.ndarray,
+                 seed: int, n_sines: int) -> None:
+        rng = np.random.default_rng(seed)
+        w = np.empty((3, n_sines))
+        amp = np.empty((3, n_sines))
+        for a in range(3):
+            w0 = airspeed / length[a]
+            edges = w0 * np.logspace(np.log10(self.LO), np.log10(self.HI), n_sines + 1)
+            u = rng.uniform(size=n_sines)
+            w[a] = np.exp(np.log(edges[:-1]) + u * (np.log(edges[1:]) - np.log(edges[:-1])))
+            amp[a] = gain[a] * np.sqrt(2.0 * dryden_psd(w[a], sigma[a], length[a], airspeed, a)
+                                       * np.diff(edges))
+        phase = rng.uniform(0.0, 2.0 * np.pi, size=(3, n_sines))
+        super().__init__(w, phase, amp)
 
 
 def _group_b(t: np.ndarray) -> np.ndarray:
@@ -332,6 +391,22 @@ def _build(spec: Any, where: str, channel: str, vehicle: int) -> list[Signal]:
         if seed < 0:
             raise ConfigError(f"{where}.seed must be an integer >= 0, got {seed}")
         return [_Noise(std, bw, seed + vehicle, int(n_sines))]
+    if kind == "dryden":
+        _check_keys(spec, {"sigma", "length", "airspeed", "gain", "seed", "n_sines"}, where)
+        sigma, length = _vec3(spec, "sigma", where), _vec3(spec, "length", where)
+        gain = _vec3(spec, "gain", where)
+        V = _scalar(spec, "airspeed", where)
+        if np.any(sigma < 0.0) or np.any(length <= 0.0) or V <= 0.0:
+            raise ConfigError(f"{where}: dryden needs sigma >= 0, length > 0 and airspeed > 0 "
+                              f"(got sigma {sigma.tolist()}, length {length.tolist()}, airspeed {V})")
+        n_sines = spec.get("n_sines", DEFAULT_DRYDEN_SINES)
+        if (isinstance(n_sines, bool) or not isinstance(n_sines, (int, np.integer))
+                or n_sines < 1):
+            raise ConfigError(f"{where}.n_sines must be an integer >= 1, got {n_sines!r}")
+        seed = _integer(spec, "seed", where)
+        if seed < 0:
+            raise ConfigError(f"{where}.seed must be an integer >= 0, got {seed}")
+        return [_Dryden(sigma, length, V, gain, seed + vehicle, int(n_sines))]
     if kind == "paper_group_b":
         _check_keys(spec, set(), where)
         return [_group_b]
@@ -340,7 +415,7 @@ def _build(spec: Any, where: str, channel: str, vehicle: int) -> list[Signal]:
         return [_group_c]
     raise ConfigError(
         f"{where}.type: unknown disturbance type {kind!r} (expected one of "
-        "none, constant, step, sinusoid, noise, paper_group_b, paper_group_c)")
+        "none, constant, step, sinusoid, noise, dryden, paper_group_b, paper_group_c)")
 
 
 class DisturbanceModel:

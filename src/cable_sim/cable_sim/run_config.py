@@ -138,6 +138,13 @@ class PlantRunConfig:
         )
         sim.check_all_read("sim")
         rt.check_all_read("sim.realtime")
+        from sanm_common.link import LinkSpec
+        if not LinkSpec.from_params(params, n).is_ideal:
+            # the ground-station <-> vehicle link runs in the ROS-free loop only so far; a graph
+            # that ignored it would record a run that is not the one asked for
+            raise ConfigError("link.uplink / link.downlink: the node graph does not apply the "
+                              "radio link yet (the ROS-free loop does: sanm_bringup.numpy_loop); "
+                              "use sim.realtime.latency / loss for the graph")
         return cfg
 
 

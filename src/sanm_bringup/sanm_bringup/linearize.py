@@ -134,6 +134,26 @@ GROUP_OF = {
     "af": "accel filter", "afd": "accel filter", "Wdf": "accel filter", "Wdfd": "accel filter",
     "Rc_prev": "R_ic previous", "Wc_f": "attitude ff filter", "Wc_fd": "attitude ff filter",
 }
+#: the commands in flight on a delayed downlink (Chart coordinates "link.u<i>.q<j>")
+GROUP_OF_LINK = "downlink"
+
+
+def _downlink(L: StudyLoop) -> tuple | None:
+    """The downlink's memory (sanm_common.link.Channel): (held u per vehicle, the queue
+    per vehicle as [(due, t_sent, seq, u)]), copied; None over an ideal link. Only a
+    downlink delay is linearised: an uplink delay gives the same loop (the ground station
+    acts on state k - d with the reference of k - d, docs/closed_loop.md §9)."""
+    if L.up is not None and (np.any(L.link_spec.uplink.jitter) or np.any(L.link_spec.uplink.latency)
+                             or np.any(L.link_spec.uplink.mean_loss())):
+        raise ValueError("linearize: put the delay on the downlink (link.downlink.latency)")
+    if L.down is None:
+        return None
+    d = L.down
+    if np.any(d.spec.jitter) or np.any(d.spec.mean_loss()):
+        raise ValueError("linearize: a pure downlink delay only (no jitter, no loss)")
+    held = [None if h is None else (h[0], np.array(h[1])) for h in d.held]
+    queue = [[(e[0], e[1], e[2], np.array(e[3])) for e in q] for q in d._queue]
+    return held, queue
 
 
 @dataclass
@@ -144,11 +164,13 @@ class Snapshot:
     cc: dict
     ac: list
     cable_errors: tuple | None
+    down: tuple | None = None       # _downlink(L)
 
     @classmethod
     def take(cls, L: StudyLoop) -> "Snapshot":
         return cls(L.plant.state_vector, L.k, L.pc.state(), L.cc.state(), [c.state() for c in L.ac],
-                   None if L.cable_errors is None else tuple(np.array(e) for e in L.cable_errors))
+                   None if L.cable_errors is None else tuple(np.array(e) for e in L.cable_errors),
+                   _downlink(L))
 
     def put(self, L: StudyLoop) -> None:
         L.plant.reset(PlantState.unpack(self.y, L.n), self.k * L.dt)
@@ -158,6 +180,11 @@ class Snapshot:
         for c, d in zip(L.ac, self.ac):
             c.set_state(d)
         L.cable_errors = None if self.cable_errors is None else tuple(e.copy() for e in self.cable_errors)
+        if self.down is not None:
+            from collections import deque
+            held, queue = self.down
+            L.down.held = [None if h is None else (h[0], h[1].copy()) for h in held]
+            L.down._queue = [deque((e[0], e[1], e[2], e[3].copy()) for e in q) for q in queue]
 
 
 class Chart:
@@ -202,6 +229,13 @@ class Chart:
         for i in range(n):
             for a in _AC_ATTRS:
                 add(f"ac{i+1}.{a}", GROUP_OF[a], xyz)
+        if base.down is not None:           # the commands in flight on the downlink (a pure lag)
+            held, queue = base.down
+            for i in range(n):
+                if held[i] is not None:
+                    add(f"link.u{i+1}.held", "downlink", xyz)
+                for j in range(len(queue[i])):
+                    add(f"link.u{i+1}.q{j}", "downlink", xyz)
         self.names, self.groups = names, groups
         self.size = len(names)
 
@@ -248,6 +282,13 @@ class Chart:
         for d, db in zip(s.ac, b.ac):
             parts += [so3_log(db["Rc_prev"].T @ d["Rc_prev"]), d["Wc_f"] - db["Wc_f"],
                       d["Wc_fd"] - db["Wc_fd"]]
+        if b.down is not None:
+            for i in range(self.n):
+                if b.down[0][i] is not None:
+                    parts.append(s.down[0][i][1] - b.down[0][i][1])
+                if len(s.down[1][i]) != len(b.down[1][i]):
+                    raise ValueError("the downlink's queue changed length: not a pure delay")
+                parts += [e[3] - eb[3] for e, eb in zip(s.down[1][i], b.down[1][i])]
         return np.concatenate([np.ravel(p) for p in parts])
 
     def decode(self, z: np.ndarray) -> Snapshot:
@@ -274,7 +315,22 @@ class Chart:
             ac.append({"has_prev": db["has_prev"], "Rc_prev": db["Rc_prev"] @ expm_so3(z[p:p + 3]),
                        "Wc_f": db["Wc_f"] + z[p + 3:p + 6], "Wc_fd": db["Wc_fd"] + z[p + 6:p + 9]})
             p += 9
-        return Snapshot(y, b.k, pc, cc, ac, tuple(ce))
+        down = None
+        if b.down is not None:
+            held, queue = [], []
+            for i in range(self.n):
+                h = b.down[0][i]
+                if h is not None:
+                    h = (h[0], h[1] + z[p:p + 3])
+                    p += 3
+                held.append(h)
+                q = []
+                for e in b.down[1][i]:
+                    q.append((e[0], e[1], e[2], e[3] + z[p:p + 3]))
+                    p += 3
+                queue.append(q)
+            down = (held, queue)
+        return Snapshot(y, b.k, pc, cc, ac, tuple(ce), down)
 
 
 # ============================================================================ linearisation

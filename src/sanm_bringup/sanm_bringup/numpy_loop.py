@@ -4,6 +4,18 @@ the same order and with the same data the nodes exchange (lockstep: state k
 controller sees the cable errors of step k-1). For analysis and tuning
 (microseconds per step instead of a DDS round trip); the node graph must
 reproduce its numbers (tests/integration compare them).
+
+The radio link (``link`` section, sanm_common.link) sits where it is in the
+centralized scheme: the *uplink* carries vehicle i's cable state (q_i, omega_i)
+and the payload's (x0, v0, R0, Omega0) to the ground station (payload and cable
+controllers), the *downlink* vehicle i's command u_i to its onboard attitude
+controller, which acts on its own current R_i, Omega_i at full rate. On the
+loop's step clock (delays in whole control periods, deterministic from
+``link.seed``). The ground station evaluates the reference at the time its
+payload sample describes. Before anything arrived the ground station holds the
+initial state and each vehicle the command computed from it (the start's trim,
+known before the run). An ideal link (the default) is the loop without one, bit
+for bit.
 """
 from __future__ import annotations
 
@@ -14,7 +26,9 @@ import numpy as np
 from cable_sim.plant import Plant, PlantDiverged
 from cable_sim.run_config import initial_state
 from sanm_common.errors import InputRejected
+from sanm_common.link import LinkSpec
 from sanm_common.reference import Reference
+from sanm_common.so3 import attitude_error
 from sanm_payload_controller.attitude_control import AttitudeController
 from sanm_payload_controller.cable_control import CableController
 from sanm_payload_controller.payload_control import PayloadController
@@ -88,35 +102,84 @@ class NumpyLoop:
         self.cable_errors = None
         self.trace = Trace()
         self.ending: Ending | None = None
+        self.link_spec = LinkSpec.from_params(params, self.n)
+        #: (uplink, downlink) sanm_common.link.Channel on the step clock, or None (ideal)
+        self.up = self.down = None
+        if not self.link_spec.is_ideal:
+            self.up, self.down = self.link_spec.channels(self.dt, up0=self._uplink_samples())
 
     def state_dict(self) -> dict:
         st = self.plant.state
         return {"x0": st.x0, "v0": st.v0, "R0": st.R0, "W0": st.W0, "q": st.q, "w": st.w,
                 "R": st.R, "W": st.W}
 
+    # ------------------------------------------------------------------ the link's two ends
+    def _uplink_samples(self) -> list:
+        """What leaves the vehicles and the motion capture now: (q_i, omega_i) per vehicle,
+        then (x0, v0, R0, Omega0, t) of the payload (copies: the plant's arrays move on)."""
+        st, t = self.plant.state, self.k * self.dt
+        out = [(st.q[i].copy(), st.w[i].copy()) for i in range(self.n)]
+        out.append((st.x0.copy(), st.v0.copy(), st.R0.copy(), st.W0.copy(), t))
+        return out
+
+    def ground_station_view(self):
+        """(t, state) the ground-station controllers act on: the current state over an ideal
+        uplink, else what the uplink delivered by step k (t: the payload sample's time)."""
+        if self.up is None:
+            return self.k * self.dt, self.state_dict()
+        for i, m in enumerate(self._uplink_samples()):
+            self.up.send(i, m, self.k)
+        self.up.poll(self.k)
+        x0, v0, R0, W0, t = self.up.latest(self.n)
+        q = np.array([self.up.latest(i)[0] for i in range(self.n)])
+        w = np.array([self.up.latest(i)[1] for i in range(self.n)])
+        return t, {"x0": x0, "v0": v0, "R0": R0, "W0": W0, "q": q, "w": w}
+
+    def vehicle_commands(self, u: np.ndarray) -> np.ndarray:
+        """(n,3) u_i each attitude controller acts on: this period's over an ideal
+        downlink, else what the downlink delivered (before the first: the first sent)."""
+        if self.down is None:
+            return u
+        for i in range(self.n):
+            self.down.send(i, u[i].copy(), self.k)
+            if self.down.held[i] is None:               # the start's trim, known before the run
+                self.down.held[i] = (-np.inf, u[i].copy())
+        self.down.poll(self.k)
+        return np.array([self.down.latest(i) for i in range(self.n)])
+
     def control(self):
-        """The ground-station chain at the current state, in the nodes' order:
-        returns (t, payload output, cable output, f (n,) [N], M (n,3) [N m])."""
+        """The ground-station chain at the state the uplink delivered, then each vehicle's
+        attitude controller on its own state with the command the downlink delivered, in the
+        nodes' order: returns (t, payload output, cable output, f (n,) [N], M (n,3) [N m])."""
         t = self.k * self.dt
-        s = self.state_dict()
-        ref = self.ref.evaluate(t)
-        po = self.pc.update(t, self.dt, s, ref, self.cable_errors)
-        co = self.cc.update(t, self.dt, s, po["F_d"], po["M_d"], po["delta_xi"], payload=po)
+        t_gs, s = self.ground_station_view()
+        ref = self.ref.evaluate(t_gs)
+        po = self.pc.update(t_gs, self.dt, s, ref, self.cable_errors)
+        co = self.cc.update(t_gs, self.dt, s, po["F_d"], po["M_d"], po["delta_xi"], payload=po)
         self.cable_errors = (co["e_q"], co["e_w"])
+        u = self.vehicle_commands(co["u"])
+        st = self.plant.state
+        if self.up is None:
+            self.errors = (po["e_x"], po["e_R"])
+        else:                       # the truth at t, not the ground station's delayed view
+            ref_t = self.ref.evaluate(t)
+            self.errors = (st.x0 - ref_t["x"], attitude_error(st.R0, ref_t["R"]))
         f = np.empty(self.n)
         M = np.empty((self.n, 3))
         for i, a in enumerate(self.ac):
-            ao = a.update(t, self.dt, s["R"][i], s["W"][i], co["u"][i])
+            ao = a.update(t, self.dt, st.R[i], st.W[i], u[i])
             f[i], M[i] = ao["f"], ao["M"]
         return t, po, co, f, M
 
     def record(self, t: float, po: dict, co: dict) -> float:
         """Append this period to the trace (after the plant step); returns the
-        minimum tension [N] over the period."""
+        minimum tension [N] over the period. e_x, e_R are the true errors of the state
+        at t (``self.errors``, set by :meth:`control`); e_q the cable controller's."""
         tr = self.trace
         tr.t.append(t)
-        tr.e_x.append(po["e_x"])
-        tr.e_R.append(po["e_R"])
+        e_x, e_R = self.errors
+        tr.e_x.append(e_x)
+        tr.e_R.append(e_R)
         tr.e_q.append(np.linalg.norm(co["e_q"], axis=1))
         tr.m0_hat.append(po["m0_hat"])
         tr.J0_hat.append(po["J0_hat"])

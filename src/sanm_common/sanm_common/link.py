@@ -1,0 +1,268 @@
+"""The radio link between the ground station and the vehicles (ROS-free, explicit clock).
+
+The centralized scheme has one radio hop each way (docs/link_study.md):
+
+* **uplink**   vehicles / motion capture -> ground station: the payload and cable
+  state the payload and cable controllers act on;
+* **downlink** ground station -> vehicle i: its cable command u_i (what its onboard
+  attitude controller acts on; the attitude loop itself never crosses the radio).
+
+One :class:`Channel` is one direction with ``m`` endpoints (the uplink: one per vehicle
+and one for the payload's motion-capture sample, or one for the whole state; the
+downlink: one per vehicle). Per endpoint a message sent at ``t`` is
+
+* lost with probability ``loss`` (``model: bernoulli``), or by a Gilbert-Elliott
+  two-state chain (``model: gilbert_elliott``: state good/bad, per message
+  P(good -> bad) = ``p_gb``, P(bad -> good) = ``p_bg``, loss probability
+  ``loss_good`` / ``loss_bad`` in each state: bursts of mean length 1/p_bg messages);
+* otherwise due at t + latency + jitter, jitter drawn from ``jitter`` [s] and
+  ``jitter_dist`` (``uniform``: U[0, 2 jitter], mean jitter; ``exponential``: mean
+  jitter; ``normal``: |N(0, jitter)|) - never negative, so latency is the minimum;
+* delivered in order (``order: fifo``: never before a message sent earlier on that
+  endpoint) or as due (``order: reorder``); the receiver keeps the newest sample it
+  has (by send time): an older one arriving later is counted ``stale`` and dropped.
+
+Clock: every call takes ``now`` in the caller's unit. In lockstep the unit is the
+control period (integer steps) and delays are whole periods: :meth:`ChannelSpec.in_periods`
+rounds latency + jitter to the nearest period, so a run is deterministic from the seed;
+in real time the unit is seconds on the wall clock. Draws come from one
+``numpy.random.Generator`` per endpoint, spawned from ``seed`` (endpoint i's sequence
+does not depend on the traffic of the others).
+
+``ChannelSpec.ideal()`` (no latency, no loss) delivers every message at the time it
+was sent: the loop is exactly the one without a link.
+"""
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, replace
+from typing import Any, Mapping
+
+import numpy as np
+
+from .config import check_known, floats, number
+from .errors import ConfigError
+
+LOSS_MODELS = ("bernoulli", "gilbert_elliott")
+ORDERS = ("fifo", "reorder")
+JITTER_DISTS = ("uniform", "exponential", "normal")
+_KEYS = ("latency", "jitter", "jitter_dist", "model", "loss", "p_gb", "p_bg", "loss_good", "loss_bad",
+         "order")
+
+
+@dataclass(frozen=True)
+class ChannelSpec:
+    """One direction's parameters; arrays are per endpoint (m,). Units: latency,
+    jitter [s] (or [periods] after :meth:`in_periods`); probabilities [-]."""
+
+    latency: np.ndarray
+    jitter: np.ndarray
+    jitter_dist: str = "uniform"
+    model: str = "bernoulli"
+    loss: np.ndarray | None = None
+    p_gb: np.ndarray | None = None
+    p_bg: np.ndarray | None = None
+    loss_good: np.ndarray | None = None
+    loss_bad: np.ndarray | None = None
+    order: str = "fifo"
+    periods: bool = False          # True: latency/jitter are in control periods (lockstep)
+
+    @classmethod
+    def ideal(cls, m: int) -> "ChannelSpec":
+        z = np.zeros(m)
+        return cls(z, z, loss=z, p_gb=z, p_bg=np.ones(m), loss_good=z, loss_bad=z)
+
+    @classmethod
+    def from_dict(cls, d: Mapping | None, m: int, where: str) -> "ChannelSpec":
+        """From a ``link.uplink`` / ``link.downlink`` mapping (scalars or m values each)."""
+        d = {} if d is None else d
+        if not isinstance(d, Mapping):
+            raise ConfigError(f"parameter section '{where}' must be a mapping")
+        check_known(d, _KEYS, where)
+
+        def arr(key, default, hi=None):
+            a = floats(d.get(key, default), f"{where}.{key}", (1, m), broadcast=m)
+            if a.size == 1:
+                a = np.full(m, a[0])
+            if np.any(a < 0) or (hi is not None and np.any(a > hi)):
+                rng = f"in [0, {hi}]" if hi is not None else ">= 0"
+                raise ConfigError(f"{where}.{key} must be {rng}, got {a.tolist()}")
+            return a
+
+        def choice(key, options, default):
+            v = d.get(key, default)
+            if v not in options:
+                raise ConfigError(f"{where}.{key} must be one of {list(options)}, got {v!r}")
+            return v
+
+        spec = cls(latency=arr("latency", 0.0, 10.0), jitter=arr("jitter", 0.0, 10.0),
+                   jitter_dist=choice("jitter_dist", JITTER_DISTS, "uniform"),
+                   model=choice("model", LOSS_MODELS, "bernoulli"), loss=arr("loss", 0.0, 1.0),
+                   p_gb=arr("p_gb", 0.0, 1.0), p_bg=arr("p_bg", 1.0, 1.0),
+                   loss_good=arr("loss_good", 0.0, 1.0), loss_bad=arr("loss_bad", 1.0, 1.0),
+                   order=choice("order", ORDERS, "fifo"))
+        if spec.model == "gilbert_elliott" and np.any(spec.p_bg <= 0):
+            raise ConfigError(f"{where}.p_bg must be > 0 (the bad state must end), got {spec.p_bg.tolist()}")
+        return spec
+
+    @property
+    def is_ideal(self) -> bool:
+        lossless = (not np.any(self.loss)) if self.model == "bernoulli" else \
+            (not np.any(self.loss_good) and (not np.any(self.p_gb) or not np.any(self.loss_bad)))
+        return not np.any(self.latency) and not np.any(self.jitter) and lossless
+
+    def in_periods(self, dt: float) -> "ChannelSpec":
+        """The same channel on the lockstep clock: latency and jitter in control periods."""
+        if self.periods:
+            return self
+        return replace(self, latency=self.latency / dt, jitter=self.jitter / dt, periods=True)
+
+    def mean_loss(self) -> np.ndarray:
+        """Long-run loss probability per endpoint (the chain's stationary mix for GE)."""
+        if self.model == "bernoulli":
+            return self.loss
+        pb = np.divide(self.p_gb, self.p_gb + self.p_bg, out=np.zeros_like(self.p_gb),
+                       where=(self.p_gb + self.p_bg) > 0)
+        return (1 - pb) * self.loss_good + pb * self.loss_bad
+
+
+class Channel:
+    """One direction of the link (module doc): ``send`` what leaves at ``now``,
+    ``poll(now)`` what has arrived since; :meth:`latest` / :meth:`age` the receiver's view."""
+
+    def __init__(self, spec: ChannelSpec, seed: int, initial: list | None = None, t0: float = 0.0):
+        self.spec = spec
+        self.m = m = len(spec.latency)
+        ss = np.random.SeedSequence(int(seed))
+        self.rng = [np.random.default_rng(s) for s in ss.spawn(m)]
+        self._bad = np.zeros(m, bool)               # Gilbert-Elliott state per endpoint
+        self._queue: list[deque] = [deque() for _ in range(m)]   # (due, t_sent, seq, msg)
+        self._last_due = np.full(m, -np.inf)
+        self._seq = 0
+        #: the receiver's newest sample per endpoint: (t_sent, msg) or None
+        self.held: list = [None if initial is None else (t0, initial[i]) for i in range(m)]
+        self.sent = np.zeros(m, np.int64)
+        self.lost = np.zeros(m, np.int64)
+        self.delivered = np.zeros(m, np.int64)
+        self.stale = np.zeros(m, np.int64)
+        self.ideal = spec.is_ideal
+
+    # ---------------------------------------------------------------- sending
+    def _lost(self, i: int) -> bool:
+        s, r = self.spec, self.rng[i]
+        if s.model == "bernoulli":
+            return bool(s.loss[i] > 0 and r.random() < s.loss[i])
+        # Gilbert-Elliott: move the chain, then lose with the state's probability
+        u = r.random()
+        self._bad[i] = (u >= s.p_bg[i]) if self._bad[i] else (u < s.p_gb[i])
+        p = s.loss_bad[i] if self._bad[i] else s.loss_good[i]
+        return bool(r.random() < p)
+
+    def _delay(self, i: int) -> float:
+        s, r = self.spec, self.rng[i]
+        j = s.jitter[i]
+        if j > 0:
+            if s.jitter_dist == "uniform":
+                x = r.uniform(0.0, 2.0 * j)
+            elif s.jitter_dist == "exponential":
+                x = r.exponential(j)
+            else:
+                x = abs(r.normal(0.0, j))
+        else:
+            x = 0.0
+        d = s.latency[i] + x
+        return float(np.rint(d)) if s.periods else float(d)
+
+    def send(self, i: int, msg: Any, now: float) -> bool:
+        """Endpoint ``i``'s message leaves at ``now``; False when the link lost it."""
+        self.sent[i] += 1
+        if self.ideal:
+            self._queue[i].append((now, now, self._seq, msg))
+            self._seq += 1
+            return True
+        if self._lost(i):
+            self.lost[i] += 1
+            return False
+        due = now + self._delay(i)
+        if self.spec.order == "fifo":
+            due = max(due, self._last_due[i])
+            self._last_due[i] = due
+            self._queue[i].append((due, now, self._seq, msg))
+        else:
+            q = self._queue[i]
+            q.append((due, now, self._seq, msg))
+            if len(q) > 1 and q[-2][0] > due:            # keep the queue sorted by due time
+                self._queue[i] = deque(sorted(q, key=lambda e: (e[0], e[2])))
+        self._seq += 1
+        return True
+
+    # ---------------------------------------------------------------- receiving
+    def poll(self, now: float) -> list[int]:
+        """Deliver everything due by ``now``; returns the endpoints whose held sample
+        changed."""
+        changed = []
+        for i, q in enumerate(self._queue):
+            got = False
+            while q and q[0][0] <= now:
+                _, t_sent, _, msg = q.popleft()
+                h = self.held[i]
+                if h is not None and t_sent < h[0]:
+                    self.stale[i] += 1
+                    continue
+                self.held[i] = (t_sent, msg)
+                self.delivered[i] += 1
+                got = True
+            if got:
+                changed.append(i)
+        return changed
+
+    def latest(self, i: int):
+        """The newest sample endpoint ``i``'s receiver has (None before the first)."""
+        h = self.held[i]
+        return None if h is None else h[1]
+
+    def age(self, i: int, now: float) -> float:
+        """now - send time of the held sample (inf before the first)."""
+        h = self.held[i]
+        return float("inf") if h is None else float(now - h[0])
+
+    def in_flight(self) -> int:
+        return sum(len(q) for q in self._queue)
+
+    def stats(self) -> dict:
+        return {"sent": self.sent.copy(), "lost": self.lost.copy(), "delivered": self.delivered.copy(),
+                "stale": self.stale.copy()}
+
+
+@dataclass(frozen=True)
+class LinkSpec:
+    """``link`` section: ``uplink`` (m = n + 1 endpoints: vehicle i's cable state, then
+    the payload's sample) and ``downlink`` (n: vehicle i's command) and ``seed``."""
+
+    uplink: ChannelSpec
+    downlink: ChannelSpec
+    seed: int = 1
+
+    @classmethod
+    def from_params(cls, params: Mapping, n: int) -> "LinkSpec":
+        d = params.get("link") or {}
+        if not isinstance(d, Mapping):
+            raise ConfigError("parameter section 'link' must be a mapping")
+        check_known(d, ("uplink", "downlink", "seed"), "link")
+        seed = number(d.get("seed", 1), "link.seed")
+        if seed < 0 or seed != int(seed):
+            raise ConfigError(f"link.seed must be a non-negative integer, got {d.get('seed')!r}")
+        return cls(ChannelSpec.from_dict(d.get("uplink"), n + 1, "link.uplink"),
+                   ChannelSpec.from_dict(d.get("downlink"), n, "link.downlink"), int(seed))
+
+    @property
+    def is_ideal(self) -> bool:
+        return self.uplink.is_ideal and self.downlink.is_ideal
+
+    def channels(self, dt: float | None = None, up0=None, down0=None, t0: float = 0.0):
+        """(uplink, downlink) Channels; ``dt`` given: on the lockstep clock (periods)."""
+        up, down = self.uplink, self.downlink
+        if dt is not None:
+            up, down = up.in_periods(dt), down.in_periods(dt)
+        seeds = np.random.SeedSequence(self.seed).generate_state(2)
+        return (Channel(up, int(seeds[0]), up0, t0), Channel(down, int(seeds[1]), down0, t0))
