@@ -47,7 +47,9 @@ channel is ``none``. Each channel is a mapping with a ``type``:
 
 Instead of ``type`` a channel may hold ``components``: a list of channel
 mappings, or a mapping of named ones (ROS 2 parameter files cannot hold a
-list of mappings), summed. Any channel mapping may add ``scale`` [-]: its
+list of mappings), summed; ``type: sum`` with ``components`` says the same and
+is what a scenario file layered on base_sim.yaml (whose channels say
+``type: none``) writes. Any channel mapping may add ``scale`` [-]: its
 signal(s) times that number (``{type: paper_group_b, scale: 2.0}`` is twice
 the printed force; the robustness sweeps vary it). Quadrotor channels apply the same signal to
 every vehicle, except ``noise``, which vehicle i draws with ``seed + i``.
@@ -345,9 +347,10 @@ def _build(spec: Any, where: str, channel: str, vehicle: int) -> list[Signal]:
         sigs = _build({k: v for k, v in spec.items() if k != "scale"}, where, channel, vehicle)
         return sigs if scale == 1.0 else [_Scaled(sg, scale) for sg in sigs]
     if "components" in spec:
-        if "type" in spec:
-            raise ConfigError(f"{where}: give either 'type' or 'components', not both")
-        _check_keys(spec, {"components"}, where)
+        if "type" in spec and spec["type"] != "sum":
+            raise ConfigError(f"{where}: give either 'type' or 'components', not both "
+                              "(or type: sum, which a scenario file needs to replace base_sim.yaml's type)")
+        _check_keys(spec, {"components", "type"}, where)
         comps = spec["components"]
         if isinstance(comps, Mapping):
             items = [(f"{where}.components.{k}", v) for k, v in comps.items()]
