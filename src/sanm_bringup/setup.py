@@ -24,5 +24,6 @@ setup(
         "run = sanm_bringup.run:main",
         "demo = sanm_bringup.demo:main",
         "sweep = sanm_bringup.sweep:main",
+        "long_runs = sanm_bringup.long_runs:main",
     ]},
 )

@@ -195,6 +195,23 @@ class NumpyLoop:
         self.record(t, po, co)
         self.k += 1
 
+    def checked_step(self, stop_err: float = 50.0, stop_on_slack: bool = False) -> Ending | None:
+        """One :meth:`step`; the :class:`Ending` when the run must stop there (see :meth:`run`),
+        else None."""
+        t = self.k * self.dt
+        try:
+            self.step()
+        except PlantDiverged as exc:
+            return Ending("non_finite", t, str(exc))
+        except InputRejected as exc:
+            return Ending("rejected", t, str(exc))
+        e = float(np.linalg.norm(self.trace.e_x[-1]))
+        if not e <= stop_err:
+            return Ending("diverged", t, f"||e_x|| = {e:.3g} m > {stop_err:g} m")
+        if stop_on_slack and self.trace.min_T[-1] < 0.0:     # (within the period just integrated)
+            return Ending("slack", self.plant.t, f"min tension {self.trace.min_T[-1]:.3g} N")
+        return None
+
     def run(self, duration: float, stop_err: float = 50.0, stop_on_slack: bool = False) -> dict:
         """Run ``duration`` [s]; returns the trace's arrays. Stops early, with
         ``self.ending`` (:class:`Ending`) saying why and when, when ||e_x|| passes
@@ -203,20 +220,7 @@ class NumpyLoop:
         ``self.ending`` is None when the run completed."""
         self.ending = None
         for _ in range(int(round(duration / self.dt))):
-            t = self.k * self.dt
-            try:
-                self.step()
-            except PlantDiverged as exc:
-                self.ending = Ending("non_finite", t, str(exc))
-                break
-            except InputRejected as exc:
-                self.ending = Ending("rejected", t, str(exc))
-                break
-            e = float(np.linalg.norm(self.trace.e_x[-1]))
-            if not e <= stop_err:
-                self.ending = Ending("diverged", t, f"||e_x|| = {e:.3g} m > {stop_err:g} m")
-                break
-            if stop_on_slack and self.trace.min_T[-1] < 0.0:     # (within the period just integrated)
-                self.ending = Ending("slack", self.plant.t, f"min tension {self.trace.min_T[-1]:.3g} N")
+            self.ending = self.checked_step(stop_err, stop_on_slack)
+            if self.ending is not None:
                 break
         return self.trace.arrays()
