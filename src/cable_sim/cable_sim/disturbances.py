@@ -163,6 +163,17 @@ def _integer(spec: Mapping, key: str, where: str) -> int:
     return int(val)
 
 
+def _sines_and_seed(spec: Mapping, where: str, default_sines: int) -> tuple[int, int]:
+    """``n_sines`` (default ``default_sines``) and ``seed`` of a sum-of-sines type."""
+    n_sines = spec.get("n_sines", default_sines)
+    if isinstance(n_sines, bool) or not isinstance(n_sines, (int, np.integer)) or n_sines < 1:
+        raise ConfigError(f"{where}.n_sines must be an integer >= 1, got {n_sines!r}")
+    seed = _integer(spec, "seed", where)
+    if seed < 0:
+        raise ConfigError(f"{where}.seed must be an integer >= 0, got {seed}")
+    return int(n_sines), seed
+
+
 def _check_keys(spec: Mapping, allowed: set[str], where: str) -> None:
     check_known(spec, set(allowed) | {"type"}, where)
 
@@ -386,14 +397,8 @@ def _build(spec: Any, where: str, channel: str, vehicle: int) -> list[Signal]:
         bw = _scalar(spec, "bandwidth_hz", where)
         if bw <= 0.0:
             raise ConfigError(f"{where}.bandwidth_hz must be > 0, got {bw}")
-        n_sines = spec.get("n_sines", DEFAULT_NOISE_SINES)
-        if (isinstance(n_sines, bool) or not isinstance(n_sines, (int, np.integer))
-                or n_sines < 1):
-            raise ConfigError(f"{where}.n_sines must be an integer >= 1, got {n_sines!r}")
-        seed = _integer(spec, "seed", where)
-        if seed < 0:
-            raise ConfigError(f"{where}.seed must be an integer >= 0, got {seed}")
-        return [_Noise(std, bw, seed + vehicle, int(n_sines))]
+        n_sines, seed = _sines_and_seed(spec, where, DEFAULT_NOISE_SINES)
+        return [_Noise(std, bw, seed + vehicle, n_sines)]
     if kind == "dryden":
         _check_keys(spec, {"sigma", "length", "airspeed", "gain", "seed", "n_sines"}, where)
         sigma, length = _vec3(spec, "sigma", where), _vec3(spec, "length", where)
@@ -402,14 +407,8 @@ def _build(spec: Any, where: str, channel: str, vehicle: int) -> list[Signal]:
         if np.any(sigma < 0.0) or np.any(length <= 0.0) or V <= 0.0:
             raise ConfigError(f"{where}: dryden needs sigma >= 0, length > 0 and airspeed > 0 "
                               f"(got sigma {sigma.tolist()}, length {length.tolist()}, airspeed {V})")
-        n_sines = spec.get("n_sines", DEFAULT_DRYDEN_SINES)
-        if (isinstance(n_sines, bool) or not isinstance(n_sines, (int, np.integer))
-                or n_sines < 1):
-            raise ConfigError(f"{where}.n_sines must be an integer >= 1, got {n_sines!r}")
-        seed = _integer(spec, "seed", where)
-        if seed < 0:
-            raise ConfigError(f"{where}.seed must be an integer >= 0, got {seed}")
-        return [_Dryden(sigma, length, V, gain, seed + vehicle, int(n_sines))]
+        n_sines, seed = _sines_and_seed(spec, where, DEFAULT_DRYDEN_SINES)
+        return [_Dryden(sigma, length, V, gain, seed + vehicle, n_sines)]
     if kind == "paper_group_b":
         _check_keys(spec, set(), where)
         return [_group_b]

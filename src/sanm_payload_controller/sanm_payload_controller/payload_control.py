@@ -205,6 +205,11 @@ def _check_inputs(i):
 
 
 @njit
+def _norm(v):
+    return np.sqrt(np.sum(v * v))
+
+
+@njit
 def _payload_step(dt, i, constants, memory, outputs):
     """One payload-controller period [dt s]: ``i`` a PayloadInputs, the rest records of
     constants_dtype / memory_dtype / outputs_dtype. Returns 0, or a status code
@@ -259,31 +264,17 @@ def _payload_step(dt, i, constants, memory, outputs):
     ikind = kind if c.rb_integral else _rb.NONE       # the integral terms: only if asked
     r3 = np.empty(3)
     delta_x0_rate_to(y_x, c.h_x0, c.m0_ref, r3)
-    if ikind == _rb.NONE:
-        for j in range(3):
-            m.delta_x0[j] += dt * r3[j]
-    else:
-        _rb.robust_vector_step(m.delta_x0, r3, dt, ikind,
-                               _rb.leak_rate(ikind, c.lk_d, np.sqrt(np.sum(y_x * y_x))), c.d_x0_max, c.rb_eps)
+    _rb.robust_vector_step(m.delta_x0, r3, dt, ikind, _rb.leak_rate(ikind, c.lk_d, _norm(y_x)),
+                           c.d_x0_max, c.rb_eps)
     delta_R0_rate_to(s_R, c.h_R0, c.J0_ref, r3)
-    if ikind == _rb.NONE:
-        for j in range(3):
-            m.delta_R0[j] += dt * r3[j]
-    else:
-        _rb.robust_vector_step(m.delta_R0, r3, dt, ikind,
-                               _rb.leak_rate(ikind, c.lk_d, np.sqrt(np.sum(s_R * s_R))), c.d_R0_max, c.rb_eps)
+    _rb.robust_vector_step(m.delta_R0, r3, dt, ikind, _rb.leak_rate(ikind, c.lk_d, _norm(s_R)),
+                           c.d_R0_max, c.rb_eps)
     rxi = np.empty((n, 3))
     delta_xi_rate_to(i.q, y_x, s_R, i.R0, c.rho, c.J0_ref, c.m0_ref, c.m_ref, c.l, c.h_xi, c.cq,
                      i.e_q_prev, i.e_w_prev, i.has_cable, rxi)
-    if ikind == _rb.NONE:
-        for k in range(n):
-            for j in range(3):
-                m.delta_xi[k, j] += dt * rxi[k, j]
-    else:
-        for k in range(n):
-            sig = np.sqrt(np.sum(rxi[k] * rxi[k])) / c.h_xi      # the cable's learning signal
-            _rb.robust_vector_step(m.delta_xi[k], rxi[k], dt, ikind, _rb.leak_rate(ikind, c.lk_d, sig),
-                                   c.d_xi_max, c.rb_eps)
+    for k in range(n):           # each cable's learning signal: its rate without h_xi
+        _rb.robust_vector_step(m.delta_xi[k], rxi[k], dt, ikind,
+                               _rb.leak_rate(ikind, c.lk_d, _norm(rxi[k]) / c.h_xi), c.d_xi_max, c.rb_eps)
     if c.enabled:
         for j in range(3):
             m.m_bar[j], case_m = _rb.robust_law_step(

@@ -64,16 +64,24 @@ def weight_step(W, drive, h, gamma, r, dt):
     gamma : learning rate gamma_j;  r : ball radius r_j;  dt : control period [s]
     returns ||W|| after the step"""
     g = dt * gamma * drive
-    nn = 0.0
     for k in range(W.size):
         W[k] += g * h[k]
-        nn += W[k] * W[k]
+    return clamp_ball(W, r)
+
+
+@njit
+def clamp_ball(p, radius):
+    """p <- p radius/||p|| when ||p|| > radius (the Euclidean projection onto the ball);
+    returns ||p|| after it."""
+    nn = 0.0
+    for k in range(p.size):
+        nn += p[k] * p[k]
     nrm = math.sqrt(nn)
-    if nrm > r:
-        f = r / nrm
-        for k in range(W.size):
-            W[k] *= f
-        nrm = r
+    if nrm > radius:
+        f = radius / nrm
+        for k in range(p.size):
+            p[k] *= f
+        return radius
     return nrm
 
 

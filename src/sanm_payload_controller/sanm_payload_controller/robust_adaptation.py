@@ -54,7 +54,7 @@ import math
 
 from ._jit import njit
 from .adaptive_slice import switching_law_step
-from .rbf_slice import weight_step
+from .rbf_slice import clamp_ball, weight_step
 
 #: sanm.robust.kind, in the order of their integer codes in the kernel constants
 KINDS = ("none", "projection", "sigma", "e_mod")
@@ -109,21 +109,6 @@ def project_ball_rate(p, rate, radius, eps):
 
 
 @njit
-def clamp_ball(p, radius):
-    """p <- p radius/||p|| when ||p|| > radius (the hard bound every kind keeps)."""
-    nn = 0.0
-    for k in range(p.size):
-        nn += p[k] * p[k]
-    nrm = math.sqrt(nn)
-    if nrm > radius:
-        f = radius / nrm
-        for k in range(p.size):
-            p[k] *= f
-        return radius
-    return nrm
-
-
-@njit
 def robust_law_step(est, chi, eta, s, est_max, est_min, dt, kind, leak, est0, eps):
     """One step of a mass / inertia slice (Eqs. (31), (32)) with the remedy ``kind``.
 
@@ -168,7 +153,7 @@ def robust_weight_step(W, drive, h, gamma, r, dt, kind, leak, eps):
 @njit
 def robust_vector_step(p, rate, dt, kind, leak, radius, eps):
     """One step of an integral term (Eqs. (26), (27)) p' = rate (+ remedy), in place;
-    ``rate`` is overwritten. kind NONE: the printed explicit Euler (no bound);
+    ``rate`` is overwritten. kind NONE: the printed explicit Euler (no bound), bit for bit;
     PROJECTION: Proj on the ball ||p|| <= radius and the clamp."""
     if kind == PROJECTION:
         project_ball_rate(p, rate, radius, eps)
