@@ -51,11 +51,14 @@ def controller_overrides(controller: str) -> tuple[dict, tuple]:
     raise ConfigError(f"unknown controller '{controller}' (baseline, sanm or sanm:<overlay>)")
 
 
-def run_one(scenario: str, controller: str, duration: float, stop_err: float) -> dict:
-    """One long run; its summary and 10 Hz traces."""
+def run_one(scenario: str, controller: str, duration: float, stop_err: float,
+            overrides: dict | None = None, overlays: tuple | None = None) -> dict:
+    """One long run; its summary and 10 Hz traces. ``overrides`` / ``overlays``: instead of
+    the controller name's (studies that try other configurations; ``controller`` labels it)."""
     from .numpy_loop import NumpyLoop
     from .scenarios import scenario_params
-    over, overlays = controller_overrides(controller)
+    over, ovl = controller_overrides(controller) if overrides is None else (overrides, overlays or ())
+    overlays = ovl
     params = scenario_params(scenario, over, overlays)
     loop = NumpyLoop(params)
     every = max(1, int(round(SAMPLE / loop.dt)))
