@@ -4,11 +4,9 @@
     source scripts/env.sh && python studies/margins.py [--configs stable_v1 stable] [--delay]
                                                      [--out docs/results/margins.txt]
 
-For each configuration (an overlay of config/overlays, or ``baseline``) and each
-operating point (hover, Groups A, B, C and Group B at 7.0 / 7.5 / 8.0 s, where the
-cables tilt most; docs/closed_loop.md §1), the loop is run from its start on its own
-trajectory to the point and linearised (sanm_bringup.linearize: the one-period map of
-plant + every controller state). Printed per point:
+For each configuration (an overlay of config/overlays, a YAML file of overrides, or
+``baseline``) and each operating point of sanm_bringup.margins (the computation; its
+docstring has the definitions), printed per point:
 
 * min zeta: the smallest damping ratio -Re s / |s| over *every* oscillatory mode
   (|Im s| > 0) that is not slow (|s| >= 0.01 1/s), with its main participations;
@@ -26,116 +24,16 @@ of at least 10 ms (4 periods).
 from __future__ import annotations
 
 import argparse
-import math
 import sys
-from dataclasses import dataclass
 
-import numpy as np
-import scipy.linalg
-
-from sanm_common.config import load_params_file
-from sanm_bringup.jacobian import participation
-from sanm_bringup.linearize import StudyLoop, linearize, merge, operating_point
-from sanm_bringup.scenarios import repo_root, scenario_params
-
-HOVER = {"reference": {"type": "hover"}, "initial": {"mode": "hover"}}
-#: label, scenario, overrides, t_op [s] (docs/closed_loop.md §1)
-POINTS = [("hover", "group_a", HOVER, 0.5), ("A", "group_a", {}, 3.0), ("B", "group_b", {}, 3.0),
-          ("C", "group_c", {}, 5.0 + math.pi / 2), ("B 7.0", "group_b", {}, 7.0),
-          ("B 7.5", "group_b", {}, 7.5), ("B 8.0", "group_b", {}, 8.0)]
-S_SLOW = 0.01          # [1/s] modes slower than this are "slow" (docs/closed_loop.md §1)
-MAX_D = 8              # [periods] the largest delay searched (20 ms)
-PERIOD = 0.0025        # [s] the control period of every shipped scenario
-
-
-def config(name: str) -> dict:
-    """Overrides of a configuration: ``baseline`` (SANM off, the shipped overlay's
-    irrelevant rates) or an overlay file name (SANM on)."""
-    if name == "baseline":
-        return {"sanm": {"enabled": False}}
-    from pathlib import Path
-    path = Path(name) if name.endswith((".yaml", ".yml")) else repo_root() / "config" / "overlays" / f"{name}.yaml"
-    return merge(load_params_file(path), {"sanm": {"enabled": True}})
-
-
-def params_at(point: tuple, over: dict, delay: int = 0) -> dict:
-    _label, scen, extra, _t = point
-    link = {"link": {"downlink": {"latency": delay * PERIOD}}} if delay else {}
-    # overlays=(): the configuration's overrides are the whole SANM side
-    return scenario_params(scen, merge(extra, over, link), overlays=())
-
-
-def own_point(p: dict, t_op: float) -> tuple[StudyLoop, float | None]:
-    """The loop at t_op on its own trajectory, or (at half its divergence time, t_div)."""
-    L = StudyLoop(p)
-    try:
-        for _ in range(int(round(t_op / L.dt))):
-            L.advance(False)
-        return L, None
-    except Exception:
-        t_div = L.k * L.dt
-    return operating_point(p, max(L.dt, 0.5 * t_div)), t_div
-
-
-@dataclass
-class Margin:
-    min_zeta: float
-    zeta_mode: complex
-    zeta_parts: str
-    max_re: float
-    re_mode: complex
-    re_parts: str
-    t_div: float | None
-
-
-def _parts(v, wl, r) -> str:
-    g, _top = participation(v, wl, [r.groups[j] for j in r.active], [r.names[j] for j in r.active])
-    return ", ".join(f"{k} {p:.2f}" for k, p in list(g.items())[:3])
-
-
-def margin(p: dict, t_op: float) -> Margin:
-    L, t_div = own_point(p, t_op)
-    r = linearize(L, n_modes=1)
-    A = r.J[np.ix_(r.active, r.active)]
-    w, Wl, V = scipy.linalg.eig(A, left=True, right=True)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s = np.log(w.astype(complex)) / r.dt
-    ok = np.isfinite(s) & (np.abs(s) >= S_SLOW)
-    osc = ok & (np.abs(s.imag) > 1e-9)
-    zeta = np.where(osc, -s.real / np.where(osc, np.abs(s), 1.0), np.inf)
-    iz = int(np.argmin(zeta))
-    ire = int(np.argmax(np.where(ok, s.real, -np.inf)))
-    return Margin(float(zeta[iz]), complex(s[iz]), _parts(V[:, iz], Wl[:, iz], r),
-                  float(s[ire].real), complex(s[ire]), _parts(V[:, ire], Wl[:, ire], r), t_div)
-
-
-def stable_with_delay(point: tuple, over: dict, d: int) -> bool:
-    m = margin(params_at(point, over, d), point[3])
-    return m.max_re <= 0.0 and m.t_div is None
-
-
-def delay_tolerance(point: tuple, over: dict) -> int:
-    """The largest d in 0..MAX_D periods with a stable linearised loop (bisection)."""
-    if not stable_with_delay(point, over, 0):
-        return -1
-    lo, hi = 0, MAX_D + 1          # lo stable; hi unstable (or beyond the search)
-    if stable_with_delay(point, over, MAX_D):
-        return MAX_D
-    hi = MAX_D
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if stable_with_delay(point, over, mid):
-            lo = mid
-        else:
-            hi = mid
-    return lo
+from sanm_bringup.margins import MAX_D, PERIOD, POINTS, config, delay_tolerance, margin, params_at
 
 
 def fs(s: complex) -> str:
     return f"{s.real:+.2f}{s.imag:+.2f}j"
 
 
-def table(configs: list[str], with_delay: bool, points=POINTS, out=sys.stdout) -> list[dict]:
+def table(configs: list[str], with_delay: bool, points=POINTS, out=sys.stdout, lag: int = 0) -> list[dict]:
     rows = []
     print("| configuration | point | min zeta (mode; participation) | max Re s [1/s] (mode; participation)"
           + (" | delay [ms] |" if with_delay else " |"), file=out)
@@ -143,7 +41,7 @@ def table(configs: list[str], with_delay: bool, points=POINTS, out=sys.stdout) -
     for name in configs:
         over = config(name)
         for pt in points:
-            m = margin(params_at(pt, over), pt[3])
+            m = margin(params_at(pt, over, lag), pt[3])
             d = delay_tolerance(pt, over) if with_delay else None
             div = f" (div. {m.t_div:.2f} s)" if m.t_div is not None else ""
             line = (f"| {name} | {pt[0]}{div} | {m.min_zeta:.3f} ({fs(m.zeta_mode)}; {m.zeta_parts}) | "
@@ -164,15 +62,17 @@ def main(argv=None) -> int:
     ap.add_argument("--delay", action="store_true", help="also the delay tolerance (slower)")
     ap.add_argument("--points", nargs="+", default=None, help="labels of POINTS to use")
     ap.add_argument("--out", default=None, help="also write the table to this file")
+    ap.add_argument("--lag", type=int, default=0,
+                    help="[periods] linearise with this one-way downlink delay (the modes it moves)")
     a = ap.parse_args(argv)
     pts = POINTS if a.points is None else [p for p in POINTS if p[0] in a.points]
     if a.out:
         with open(a.out, "w") as fh:
             fh.write(f"# python studies/margins.py {' '.join(argv or sys.argv[1:])}\n")
-            table(a.configs, a.delay, pts, fh)
+            table(a.configs, a.delay, pts, fh, a.lag)
         print(open(a.out).read())
     else:
-        table(a.configs, a.delay, pts)
+        table(a.configs, a.delay, pts, lag=a.lag)
     return 0
 
 

@@ -27,3 +27,5 @@ p800:                      # the same rates, projection
   eta_m: [0.1, 0.1, 0.1]
   eta_J: [1.0, 1.0, 1.0]
   robust: {kind: "projection"}
+stable:                    # the shipped default (config/overlays/stable.yaml, issue 20)
+  overlay: stable

@@ -5,7 +5,8 @@
         [--parts margins,delay,groups,link,long] [--workers 2] [--out docs/results/sanm_tuning.md]
 
 CANDIDATES.yaml maps a name to the ``sanm`` overrides of a configuration (on top of
-config/base_controller.yaml; ``baseline`` needs no entry), e.g. studies/sanm_candidates.yaml.
+config/base_controller.yaml; ``baseline`` needs no entry), or to ``{overlay: <name>}`` (the
+overlay's sanm section), e.g. studies/sanm_candidates.yaml.
 Per candidate, every figure from the project's own tools:
 
 * margins: min zeta and max Re s over the seven linearisation points of
@@ -29,8 +30,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import margins as M  # noqa: E402
+from sanm_bringup import margins as M
 
 GROUPS = ("group_a", "group_b", "group_c", "group_d", "group_e", "group_f")
 PARTS = ("margins", "delay", "groups", "link", "long")
@@ -163,6 +163,9 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=None)
     a = ap.parse_args(argv)
     cands = yaml.safe_load(open(a.candidates))
+    for k, v in cands.items():
+        if isinstance(v, dict) and set(v) == {"overlay"}:
+            cands[k] = M.config(v["overlay"])["sanm"]
     parts = tuple(p for p in a.parts.split(",") if p)
     bad = [p for p in parts if p not in PARTS]
     if bad:

@@ -1,29 +1,38 @@
-# Stable configuration for the SANM vs baseline comparison (docs/closed_loop.md §5).
-# Layer it after the scenario file:
+# The SANM configuration of the comparison (issue 20; docs/closed_loop.md §10): layer it
+# after the scenario file (every run of the project does, sanm_bringup.scenarios):
 #   --params-file config/base_sim.yaml --params-file config/base_controller.yaml \
 #   --params-file config/scenarios/group_b.yaml --params-file config/overlays/stable.yaml
-# "sanm" = the SANM rates the linearisation or the runs show must change; a learning
-# rate gets the largest one-significant-digit factor (on the printed value) that lies at
-# least 1.4x inside the smallest stability boundary found at the hover / Group A / B / C
-# operating points (docs/closed_loop.md §5).
-# Every number quoted here is printed by bench/closed_loop_study.py.
+# Designed for margins first: at every linearisation point of docs/closed_loop.md (hover,
+# Groups A, B, C, Group B at 7.0 / 7.5 / 8.0 s) every oscillatory mode has zeta >= 0.1 and
+# no mode a positive real part (the mass / inertia drift modes included), the linearised
+# loop tolerates the same downlink delay as the baseline's at every point, and both 600 s
+# long runs complete. Among the settings that do, this one has the largest advantage
+# (studies/sanm_tuning.py, studies/sanm_tradeoff.py). The configuration before issue 20 is
+# config/overlays/stable_v1.yaml; the paper's printed rates: layer paper_printed.yaml last.
+# The shared parts (kq, kw, feedforwards, accel estimate) are config/base_controller.yaml's,
+# alike for both controllers; nothing here changes the baseline.
 /**:
   ros__parameters:
-    # The shared cable parts this overlay used to set (cable_feedforward none, accel_estimate
-    # command, kq 200, kw 40; closed_loop.md §4.1-4.4) are config/base_controller.yaml's
-    # defaults since session 2 (closed_loop.md §8.6): same values for both controllers.
     sanm:
-      # x0.4 on the horizontal slices: they add a stiffness gamma |h(0)|^2 p22 (32.6 printed
-      # against kp = 20) to the lightly damped horizontal payload-cable mode; stability
-      # boundary x0.59 (hover, Group A); vertical slice unchanged (docs/closed_loop.md §4.5)
-      gamma_x: [2000.0, 2000.0, 1000.0]
-      # roll/pitch x0.7 (boundary x1.02: the printed slices add a stiffness 3726 against
-      # kR0 = 20, a ~61 rad/s mode with zeta ~ 0); yaw x0.07 (boundary x0.10: payload yaw is
-      # actuated through the cable directions, the slow path) (docs/closed_loop.md §4.6)
-      gamma_R: [1050.0, 1050.0, 7.0]
-      # x10: with the printed rate the mass slices drift to m0_max = 6 kg and the loop diverges
-      # (Group B at 13.3 s, Group E at 17.4 s); x3 still diverges at 54.4 s in a 60 s Group B
-      # run (docs/closed_loop.md §4.7)
-      eta_m: [0.1, 0.1, 0.1]
-      # eta_J, r_x, r_R, c_R, s_m, s_J, m0_max, J0_max: printed/project values kept
-      # (no run or linearisation needs a change, docs/closed_loop.md §4.8)
+      # x0.16 of the printed horizontal rate: the slices add a stiffness gamma |h(0)|^2 p22 to the
+      # horizontal payload-cable mode (zeta 0.147 for the baseline at hover); 800 leaves it at
+      # zeta 0.105 (1000: 0.094). Vertical x0.1 (its stiffness is harmless, its learning slow).
+      gamma_x: [800.0, 800.0, 100.0]
+      # roll/pitch x0.0033, yaw x0.01: with the Group B inertia 5.5x the reference model the
+      # rotational loop runs at ~0.2 of its gains, and a roll/pitch rate of 15 leaves the
+      # payload-rate / cable-direction mode of Group B at 7.5 s at zeta 0.07 (5: 0.15)
+      gamma_R: [5.0, 5.0, 1.0]
+      # eta x3 of the printed (the mass rate 1/eta x0.33), with the sigma-modification below
+      # holding the frozen-time drift mode negative at every point (docs/closed_loop.md §10)
+      eta_m: [0.03, 0.03, 0.03]
+      # eta x100 of the printed (the inertia rate x0.01): the Group B attitude has almost no
+      # excitation; a faster law only drifts
+      eta_J: [1.0, 1.0, 1.0]
+      robust:
+        kind: "sigma"                  # sigma-modification (robust_adaptation.py, docs/equations.md §3.6)
+        sigma:
+          m: 1.0                       # [1/s] mass slices towards 1/m0'
+          J: 0.05                      # [1/s] inertia slices towards 1/J0'
+          W_x: 0.01                    # [1/s] translational weights towards 0
+          W_R: 0.01                    # [1/s] rotational weights towards 0
+      # eta_m / eta_J, r_x, r_R, c_R, s_m, s_J, m0_max, J0_max, Q: printed / project values kept

@@ -5,11 +5,11 @@ without DDS.
 
 Claims (measured by this test when written; see docs/status.md):
 * Group A (model matched, undisturbed): both controllers keep the payload
-  RMS position error below 2 cm (measured 9.1 mm baseline, 5.7 mm SANM) and
-  the maximum below 3 cm, for the whole 30 s.
+  RMS position error below 2 cm (measured 9.1 mm baseline, 7.5 mm SANM with
+  issue 20's stable.yaml) and the maximum below 3 cm, for the whole 30 s.
 * Group B (5 kg payload, printed disturbance force): SANM's RMS position
-  error is below the baseline's (measured 0.167 m vs 0.317 m); no cable
-  goes slack.
+  error is below the baseline's (measured 0.231 m vs 0.317 m,
+  docs/results/sanm_tuning.md); no cable goes slack.
 """
 from __future__ import annotations
 

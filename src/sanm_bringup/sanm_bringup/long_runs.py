@@ -18,7 +18,8 @@ time of failure, RMS position error over the run and over its last 300 s, the ra
 to the baseline's, the range of every mass and inertia slice after ``--settle`` s
 against the true value, and the time from which all three slices stay within
 [0.5, 2] x the truth), ``<scenario>.png`` / ``.pdf`` (position error, m0_bar and
-J0_bar over time with the true values), and ``traces.npz`` (the 10 Hz series).
+J0_bar over time with the true values), and ``traces.npz`` (the 10 Hz series; not with
+``--no-traces``).
 """
 from __future__ import annotations
 
@@ -143,12 +144,13 @@ def summarise(res: list[dict], settle: float) -> list[dict]:
             tru = np.broadcast_to(np.asarray(truth, float), lo.shape)
             row[f"{key}_min"] = "/".join(f"{v / t:.2f}" for v, t in zip(lo, tru))
             row[f"{key}_max"] = "/".join(f"{v / t:.2f}" for v, t in zip(hi, tru))
-            row[f"{key}_in_band_from"] = band_entry(tr["t"], est, truth)
+            # (a run that failed has no "to the end")
+            row[f"{key}_in_band_from"] = band_entry(tr["t"], est, truth) if r["completed"] else float("nan")
         rows.append(row)
     return rows
 
 
-def write(res: list[dict], rows: list[dict], out: Path, settle: float) -> None:
+def write(res: list[dict], rows: list[dict], out: Path, settle: float, traces: bool = True) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -175,11 +177,12 @@ def write(res: list[dict], rows: list[dict], out: Path, settle: float) -> None:
                                         f(r["rms_last300_m"]), f(r["ratio_last300"]), mm,
                                         f(r["m0_hat_in_band_from"]), jj, f(r["J0_hat_in_band_from"])]) + " |")
     (out / "summary.md").write_text("\n".join(lines) + "\n")
-    arrays = {}
-    for r in res:
-        for k, v in r["traces"].items():
-            arrays[f"{r['scenario']}/{r['controller']}/{k}"] = v
-    np.savez_compressed(out / "traces.npz", **arrays)
+    if traces:
+        arrays = {}
+        for r in res:
+            for k, v in r["traces"].items():
+                arrays[f"{r['scenario']}/{r['controller']}/{k}"] = v
+        np.savez_compressed(out / "traces.npz", **arrays)
     for scen in dict.fromkeys(r["scenario"] for r in res):
         rs = [r for r in res if r["scenario"] == scen]
         fig, ax = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
@@ -216,6 +219,7 @@ def main(argv=None) -> int:
     ap.add_argument("--settle", type=float, default=60.0, help="[s] estimate ranges are taken after this")
     ap.add_argument("--out", default="reports/long_runs")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--no-traces", action="store_true", help="do not write traces.npz (~1 MB for 6 runs)")
     a = ap.parse_args(argv)
     for name, v in (("--duration", a.duration), ("--stop-err", a.stop_err), ("--settle", a.settle)):
         if not np.isfinite(v) or v <= 0 or v > 1e5:
@@ -253,9 +257,9 @@ def main(argv=None) -> int:
         return 2
     rows = summarise(res, a.settle)
     out = Path(a.out)
-    write(res, rows, out, a.settle)
+    write(res, rows, out, a.settle, traces=not a.no_traces)
     print((out / "summary.md").read_text())
-    print(f"long_runs: wrote {out}/summary.md, summary.csv, traces.npz and a figure per scenario")
+    print(f"long_runs: wrote {out}/summary.md, summary.csv{'' if a.no_traces else ', traces.npz'} and a figure per scenario")
     return 0
 
 
