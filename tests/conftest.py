@@ -57,14 +57,7 @@ def pytest_sessionfinish(session, exitstatus):
     """Remove the shared-memory files of the Fast DDS participants this session's
     tests killed (the fault tests SIGKILL nodes, and a killed participant leaves its
     segments in /dev/shm: 250 MB had gathered here by session 7). ``fastdds shm clean``
-    (Fast DDS's own tool, in the wheel) removes only those no live process holds."""
-    import shutil
-    import subprocess
-
-    tool = shutil.which("fastdds")
-    if tool is None:
-        return
-    try:
-        subprocess.run([tool, "shm", "clean"], capture_output=True, timeout=60)
-    except (OSError, subprocess.SubprocessError):
-        pass
+    (Fast DDS's own tool, in the wheel) removes only those no live process holds;
+    ProcessGraph runs it too whenever one of its processes died by a signal."""
+    from sanm_bringup.graph import shm_clean
+    shm_clean()

@@ -281,13 +281,17 @@ def test_end_clause_by_mode():
 def test_run_end_lingers_and_sets_the_exit_code():
     s = sch.Scheduler(config(linger=0.5), F0, M0, 0.0)
     assert not s.finished(1.0) and s.exit_code() == 1   # not done: not a success
-    assert s.lost_message("/payload_controller", 0.0) == (
+    assert s.gone_message("/payload_controller", 0.0) == (
         "/payload_controller went silent during start-up: its process ended or hangs")
     s.start_up(1.0, ready=True)
     s.start_up(2.0, ready=True)
     s.stepped(2.1, 0.0)
-    assert s.lost_message("/recorder", 0.0025) == (
+    assert s.gone_message("/recorder", 0.0025) == (
         "/recorder went silent at step 1 (t = 0.0025 s): its process ended or hangs")
+    assert s.gone_message("recorder", 0.0025, "left", "stopped by signal SIGTERM") == (
+        "recorder left at step 1 (t = 0.0025 s): stopped by signal SIGTERM")
+    assert s.stopped_message("cable_sim stopped by signal SIGINT", 0.0025) == (
+        "cable_sim stopped by signal SIGINT at step 1 (t = 0.0025 s)")
     s.finish(False, "completed", 3.0)
     assert s.done and not s.failed and s.message == "completed" and s.exit_code() == 0
     assert not s.finished(3.0) and not s.finished(3.49) and s.finished(3.5)

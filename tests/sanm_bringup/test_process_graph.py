@@ -56,7 +56,7 @@ def test_a_node_ends_when_its_launcher_is_killed(tmp_path):
         while _alive(child) and time.monotonic() - t1 < 10:
             time.sleep(0.1)
         assert not _alive(child), log.read_text()[-2000:]
-        assert "is gone: ending" in log.read_text()
+        assert "is gone; leaving" in log.read_text()
     finally:
         launcher.kill()
         try:

@@ -106,7 +106,8 @@ def test_recorder_process_finalizes_on_sigterm(ros_processes, tmp_path):
             pub.publish(m)
         time.sleep(1.0)
     proc.popen.send_signal(signal.SIGTERM)
-    assert proc.popen.wait(timeout=20) == 0, proc.output()
+    # it left before a run's end (exit 1), and closed the bag first
+    assert proc.popen.wait(timeout=20) == 1, proc.output()
     from rosbags.highlevel import AnyReader
     from sanm_common.typestore import typestore
     with AnyReader([bag], default_typestore=typestore()) as r:

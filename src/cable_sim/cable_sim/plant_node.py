@@ -12,6 +12,7 @@ from __future__ import annotations
 import sys
 import time
 
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -55,12 +56,14 @@ class PlantNode(Node):
         self.sched = sch.Scheduler(cfg, *self.plant.outputs()["command"], time.monotonic(),
                                    warn=lambda line: self.get_logger().warning(line))
         # the run's owner watches every other node: one that goes silent ends the run
+        self.beacon = None
         if cfg.liveliness_lease > 0:
-            self._beacon = liveliness.beacon(self, cfg.liveliness_lease)
+            self.beacon = liveliness.beacon(self, cfg.liveliness_lease)
             self._watch = liveliness.watch(self, liveliness.run_nodes(n), cfg.liveliness_lease,
-                                           self._on_node_lost,
+                                           self._on_node_gone,
                                            grace=lambda: liveliness.RUN_GRACE if self.sched.started
-                                           else liveliness.START_GRACE)
+                                           else liveliness.START_GRACE,
+                                           on_second=lambda _name, line: self.get_logger().warning(line))
         self.create_timer(cfg.resend_period / 4.0 if self.sched.lockstep else cfg.period, self._on_timer)
         self.get_logger().info(f"scenario '{msgs.scenario}' ({msgs.controller}), n = {n}, "
                                f"{cfg.mode} at {1.0 / cfg.period:.0f} Hz, {self.sched.n_steps} steps")
@@ -121,9 +124,9 @@ class PlantNode(Node):
         elif act == sch.INCOMPLETE:
             self._finish(True, self.msgs.incomplete())
 
-    def _on_node_lost(self, name: str) -> None:
+    def _on_node_gone(self, name: str, verb: str, detail: str) -> None:
         if not self.sched.done:
-            self._finish(True, self.sched.lost_message(name, self.plant.t))
+            self._finish(True, self.sched.gone_message(name, self.plant.t, verb, detail))
 
     def _finish(self, failed: bool, message: str) -> None:
         self.sched.finish(failed, message, time.monotonic())
@@ -131,6 +134,18 @@ class PlantNode(Node):
         self._publish_status(RunStatus.STATE_FAILED if failed else RunStatus.STATE_DONE)
 
     # -- end of the process (sanm_common.ros_spin) ---------------------------
+    def leave(self, why: str) -> None:
+        """The process leaves before the run's end (a signal, its launcher gone): the run
+        ends FAILED with that reason, said on /run_status (a plant whose role was taken
+        says nothing: it never was the run's)."""
+        if self.sched.done or (self.beacon is not None and self.beacon.displaced):
+            return
+        self._finish(True, self.sched.stopped_message(f"{self.get_name()} {why}", self.plant.t))
+        try:
+            self.msgs.pub_status.wait_for_all_acked(Duration(seconds=liveliness.ACK_WAIT))
+        except Exception:
+            pass
+
     def finished(self) -> bool:
         """Done, and ``sim.linger`` s passed so the final status reached the recorder."""
         return self.sched.finished(time.monotonic())

@@ -332,10 +332,18 @@ class Scheduler:
         return (f"lockstep timeout at step {self.k} (t = {t:.4f} s): "
                 f"no command from {', '.join(self.silent())} within {self.cfg.lockstep_timeout} s")
 
-    def lost_message(self, name: str, t: float) -> str:
-        """Node ``name`` lost its liveliness; ``t`` [s] the plant's time."""
-        where = f"at step {self.k} (t = {t:.4f} s)" if self.started else "during start-up"
-        return f"{name} went silent {where}: its process ended or hangs"
+    def _where(self, t: float) -> str:
+        return f"at step {self.k} (t = {t:.4f} s)" if self.started else "during start-up"
+
+    def gone_message(self, name: str, t: float, verb: str = "went silent",
+                     detail: str = "its process ended or hangs") -> str:
+        """Node ``name`` ``left`` (``detail``: its reason) or ``went silent`` (lost its
+        liveliness); ``t`` [s] the plant's time."""
+        return f"{name} {verb} {self._where(t)}: {detail}"
+
+    def stopped_message(self, why: str, t: float) -> str:
+        """The plant itself leaves before the end for ``why`` (``cable_sim stopped by signal SIGTERM``)."""
+        return f"{why} {self._where(t)}"
 
     def end_clause(self, completed: bool) -> str:
         """The statistics clause of the run's last line: the held commands' ages

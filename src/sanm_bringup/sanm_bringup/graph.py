@@ -142,6 +142,20 @@ class ManagedProcess:
             return ""
 
 
+def shm_clean() -> None:
+    """``fastdds shm clean`` (Fast DDS's own tool, in the wheel): remove the shared-memory
+    segments of participants that died (a SIGKILLed process leaves them in /dev/shm);
+    segments a live process holds are kept."""
+    import shutil
+    tool = shutil.which("fastdds")
+    if tool is None:
+        return
+    try:
+        subprocess.run([tool, "shm", "clean"], capture_output=True, timeout=60)
+    except (OSError, subprocess.SubprocessError):
+        pass
+
+
 class ProcessGraph:
     """Nodes as separate OS processes on a private domain; always reaped."""
 
@@ -183,24 +197,34 @@ class ProcessGraph:
         except (ProcessLookupError, PermissionError):
             pass
 
-    def stop(self, mp: ManagedProcess, grace: float = 5.0) -> int | None:
-        """SIGINT, then SIGTERM, then SIGKILL the process group; return the exit code."""
-        p = mp.popen
-        for sig, wait in ((signal.SIGINT, grace), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
-            if p.poll() is not None:
-                break
-            self._signal_group(p, sig)
-            try:
-                p.wait(timeout=wait)
-            except subprocess.TimeoutExpired:
-                continue
-        # children the node left behind in its group
-        self._signal_group(p, signal.SIGKILL)
-        return p.poll()
+    def stop(self, mp: ManagedProcess, grace: float = 5.0, first: int = signal.SIGINT) -> int | None:
+        """``first`` (SIGINT), then SIGTERM, then SIGKILL the process group; return the exit code."""
+        self.stop_all([mp], grace, first)
+        return mp.popen.poll()
 
-    def close(self) -> None:
-        for mp in reversed(self.procs):
-            self.stop(mp)
+    def stop_all(self, procs: Sequence[ManagedProcess], grace: float = 5.0, first: int = signal.SIGINT) -> None:
+        """Stop ``procs`` together: ``first`` to every process group at once, SIGTERM to
+        those still there after ``grace`` s, SIGKILL after 2 s more; then SIGKILL whatever
+        a node left behind in its group. Where a process died by a signal, Fast DDS's
+        ``fastdds shm clean`` removes the shared memory it left in /dev/shm (only what no
+        live process holds)."""
+        for sig, wait in ((first, grace), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
+            live = [mp.popen for mp in procs if mp.popen.poll() is None]
+            if not live:
+                break
+            for p in live:
+                self._signal_group(p, sig)
+            deadline = time.monotonic() + wait
+            while any(p.poll() is None for p in live) and time.monotonic() < deadline:
+                time.sleep(0.02)
+        for mp in procs:
+            self._signal_group(mp.popen, signal.SIGKILL)      # children the node left behind in its group
+        if any((mp.popen.poll() or 0) < 0 for mp in procs):
+            shm_clean()
+
+    def close(self, first: int = signal.SIGINT) -> None:
+        """Stop every process (:meth:`stop_all`, ``first`` the first signal) and release the domain."""
+        self.stop_all(list(reversed(self.procs)), first=first)
         if self._own_domain:
             self.domain.release()
 

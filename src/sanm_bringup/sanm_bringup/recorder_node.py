@@ -56,7 +56,7 @@ class RecorderNode(Node):
         lease = float(sim.get("liveliness_lease", 1.0))
         if lease > 0 and s.n is not None:
             self._watch = liveliness.watch(self, [liveliness.PLANT] + liveliness.run_nodes(s.n, recorder=False),
-                                           lease, lambda name: self.lost.add("/" + name),
+                                           lease, lambda name, _verb, _why: self.lost.add("/" + name),
                                            grace=lambda: liveliness.RUN_GRACE)
         self.create_timer(s.discovery_period, self._discover)
         self._discover()
@@ -114,14 +114,14 @@ class RecorderNode(Node):
                 and self.bag.settled(time.monotonic(), self.shortfall))
 
     def close(self) -> int:
+        """Close the bag; exit code 1 when the run failed or this node left before its end."""
         self.finish()
-        return 0
+        return self.run_end.exit_code()
 
     def finish(self) -> None:
         """Close the bag (idempotent)."""
         end = self.run_end
-        verdict = self.bag.close(end.final_stamp, (("failed: " if end.failed else "completed: ") + end.reason
-                                                   if end.ended else None))
+        verdict = self.bag.close(end.final_stamp, end.verdict())
         if verdict is None:
             return
         if verdict != "complete":

@@ -114,6 +114,27 @@ def _signal_name(code: int) -> str:
         return f"signal {-code}"
 
 
+#: the signal that asked this process (``run``, ``demo``) to stop its runs, if one did
+_stop: list[int] = []
+
+
+def request_stop(signum: int, _frame=None) -> None:
+    """SIGINT/SIGTERM handler of ``run`` and ``demo``: every :meth:`GraphRun.wait` stops
+    its graph (the same signal to each of its processes) and reports the run stopped."""
+    _stop.append(signum)
+
+
+def install_stop_handlers() -> None:
+    import signal
+    signal.signal(signal.SIGINT, request_stop)
+    signal.signal(signal.SIGTERM, request_stop)
+
+
+def stopped_by() -> int | None:
+    """The signal that stopped this process's runs, or None."""
+    return _stop[0] if _stop else None
+
+
 class GraphRun:
     """One run's processes: :meth:`start`, :meth:`wait` (always reaps them);
     tests may :meth:`kill` one in between."""
@@ -152,12 +173,14 @@ class GraphRun:
         import os
         os.killpg(self.procs[name].popen.pid, sig)
 
-    def close(self) -> None:
-        """Reap every process and the monitor (idempotent; :meth:`wait` does it)."""
+    def close(self, first: int | None = None) -> None:
+        """Reap every process (``first``: the first signal each gets, default SIGINT) and
+        the monitor (idempotent; :meth:`wait` does it)."""
+        import signal
+        self.graph.close(first=first or signal.SIGINT)
         if self.mon is not None:
             self.mon.close()
             self.mon_last, self.mon = self.mon.last, None
-        self.graph.close()
 
     def _plant_final_line(self) -> str:
         """The plant's own last log line (its final message), without the log prefix."""
@@ -176,8 +199,12 @@ class GraphRun:
     def wait(self, timeout: float = 1800.0, progress=None) -> RunResult:
         mon, procs, plant = self.mon, self.procs, self.procs[self.plant_name]
         failed_other = None           # (name, exit code) of another process that ended badly
+        stop = None                   # the signal that stopped this run
         try:
             while plant.poll() is None and time.monotonic() - self.t0 < timeout:
+                if _stop:
+                    stop = _stop[0]
+                    break
                 bad = [(n, p.poll()) for n, p in procs.items() if n != self.plant_name and p.poll() not in (None, 0)]
                 if bad and failed_other is None:
                     failed_other, t_bad = bad[0], time.monotonic()
@@ -187,6 +214,16 @@ class GraphRun:
                     progress(mon.last, time.monotonic() - self.t0)
                 time.sleep(0.1)
             wall = time.monotonic() - self.t0
+            if stop is not None:
+                # every process gets the same signal and ends the run as it says (the plant
+                # FAILED "stopped by signal ...", the recorder closes the bag with it)
+                self.close(first=stop)
+                last = self.mon_last
+                at = f" at t = {last.sim_time:.3f} s (simulated)" if last is not None else ""
+                note = self._bag_note()
+                return RunResult(self.scenario, self.controller, self.bag, False,
+                                 f"stopped by signal {_signal_name(-stop)}{at}" + note, wall,
+                                 last.sim_time if last is not None else 0.0)
             code = plant.poll()
             t_end = time.monotonic() + 2.0       # the final status may still be on its way
             while (mon.last is None or mon.last.state not in (mon.last.STATE_DONE, mon.last.STATE_FAILED)) \
@@ -210,12 +247,12 @@ class GraphRun:
             # the recorder closes the bag itself at the run's end; give it time
             rec = procs.get("recorder") or (procs.get(self.plant_name) if "recorder" not in procs else None)
             t_rec = time.monotonic() + 30.0
-            while rec is not None and rec.poll() is None and time.monotonic() < t_rec:
+            while rec is not None and rec.poll() is None and time.monotonic() < t_rec and not _stop:
                 time.sleep(0.1)
         finally:
-            self.close()
+            self.close(first=_stop[0] if _stop else None)
         note = self._bag_note(completed=ok)
-        if note.startswith("; the bag is incomplete"):
+        if note:
             ok = False          # recorded data was lost: the run's result cannot stand on it
         message += note
         sim = last.sim_time if last is not None else 0.0
@@ -223,8 +260,9 @@ class GraphRun:
 
     def _bag_note(self, completed: bool = False) -> str:
         """What became of the bag, when it is not a complete one (for a ``completed``
-        run also a bag that lacks steps: metadata's ``sanm.recording``; a failed
-        run's nodes end at different steps by nature)."""
+        run also a bag that lacks steps - metadata's ``sanm.recording`` - or whose
+        recorder did not see the run complete - ``sanm.run_end``; a failed run's nodes
+        end at different steps by nature). Empty when the bag is whole."""
         import shutil
         b = self.bag
         if b is None or not b.exists():
@@ -237,7 +275,9 @@ class GraphRun:
                 return ""
             try:
                 n = sum(c.msgcount for c in r.connections)
-                recording = custom_data(r).get("sanm.recording", "complete")
+                meta = custom_data(r)
+                recording = meta.get("sanm.recording", "complete")
+                run_end = meta.get("sanm.run_end", "")
             finally:
                 r.close()
             if n == 0:
@@ -246,6 +286,8 @@ class GraphRun:
                 return "; nothing was recorded (no bag kept)"
             if recording.startswith("incomplete") and completed:
                 return f"; the bag is {recording}"
+            if completed and not run_end.startswith("completed"):
+                return f"; the bag does not hold the whole run (its recorder saw: {run_end or 'no end'})"
             return ""
         if not any(b.glob("*.mcap")) or all(f.stat().st_size == 0 for f in b.glob("*.mcap")):
             shutil.rmtree(b)
@@ -288,6 +330,7 @@ def main(argv=None) -> int:
                     help="print the run's commands (one process a line, as `ros2 run`) and exit: "
                          "to start them by hand, e.g. on two machines (docs/deployment.md)")
     a = ap.parse_args(argv)
+    install_stop_handlers()
     try:
         extra = parse_sets(a.set)
         if a.duration is not None:
@@ -309,6 +352,8 @@ def main(argv=None) -> int:
         return 2
     bag_txt = f"; bag: {res.bag}" if res.bag is not None else ""
     print(f"\n{'completed' if res.ok else 'FAILED'}: {res.message} (wall {res.wall_s:.1f} s){bag_txt}")
+    if stopped_by() is not None:
+        return 128 + stopped_by()          # as a shell reports a process ended by that signal
     return 0 if res.ok else 1
 
 

@@ -1,25 +1,46 @@
-"""Who is still there: DDS liveliness between the plant and the other nodes of a run.
+"""Who is still there: every node's beacon, and the departures the others see.
 
 Every node keeps one publisher on its own topic ``/sanm/alive/<its name>``
-(e.g. ``/sanm/alive/quad2/attitude_controller``) that never sends data:
-with liveliness AUTOMATIC, DDS itself asserts that the process is alive
-every fraction of the lease (``sim.liveliness_lease`` [s]), from its own
-threads, busy Python or not. A process that dies (SIGKILL included) stops
-asserting, and every subscriber of its topic gets a liveliness-lost event
-within about one lease.
+(e.g. ``/sanm/alive/quad2/attitude_controller``): its **beacon**
+(:class:`Beacon`). A departure is noticed through it, one mechanism for every
+way of leaving:
 
-The plant is the run's owner: it watches every other node's topic and ends
-the run as FAILED naming the node that went silent; every other node watches
-the plant's topic (and /run_status, :mod:`sanm_common.run_end`), so that all of
-them end with the run. Nodes that never appeared are not watched for: their
-absence is the start-up wait's business. A lost liveliness counts once it
-has not come back within a grace (:data:`RUN_GRACE` while the run steps,
-:data:`START_GRACE` before: start-up compiles can starve a process's DDS
-threads on two cores).
+* **a node that leaves** - the end of its run, SIGINT, SIGTERM, its launcher
+  gone, an error - says so on its beacon on its way out (``leaving <token>
+  <why>``, :func:`leave`, waiting for the readers' acknowledgement), and its
+  writer then disappears (the readers see its alive count drop to 0 without a
+  liveliness loss);
+* **a node that dies** (SIGKILL, a crash, a hang) stops asserting its
+  liveliness: the beacon's liveliness is AUTOMATIC with a lease of
+  ``sim.liveliness_lease`` [s], which DDS asserts from its own threads, busy
+  Python or not, so every reader gets a liveliness-lost event within about one
+  lease.
+
+:func:`watch` turns both into one callback, ``on_gone(name, verb, detail)``:
+``left`` with the node's own reason (at once), or ``went silent`` with "its
+process ended or hangs" (once the loss has not been undone within a grace:
+:data:`RUN_GRACE` while the run steps, :data:`START_GRACE` before: start-up
+compiles can starve a process's DDS threads on two cores).
+
+**Identity.** A beacon's first message is ``hello <token> <start time>``
+(durability TRANSIENT_LOCAL: a node that comes later still gets it). The
+watchers take the earliest hello of a name as the member of the run with that
+name, and act only on that member's ``leaving``; a node that finds an earlier
+hello than its own on its own topic has found its role taken (a second
+``/cable_sim``, a second graph on the same ROS domain) and leaves
+(:meth:`Beacon.displaced`), and the watchers name it (``on_second``).
+
+The plant is the run's owner: it watches every other node's beacon and ends
+the run as FAILED naming the node that left or went silent; every other node
+watches the plant's (and /run_status, :mod:`sanm_common.run_end`), so that all
+of them end with the run. In one process (the composed layout) DDS reports no
+liveliness between the nodes, but the ``leaving`` message still arrives.
 """
 from __future__ import annotations
 
+import secrets
 import time
+import weakref
 from typing import Callable
 
 from rclpy.duration import Duration
@@ -35,36 +56,159 @@ def alive_topic(fq_name: str) -> str:
 
 def qos(lease: float) -> QoSProfile:
     return QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.VOLATILE, liveliness=LivelinessPolicy.AUTOMATIC,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL, liveliness=LivelinessPolicy.AUTOMATIC,
                       liveliness_lease_duration=Duration(seconds=lease))
 
 
-def beacon(node, lease: float):
-    """The node's own alive publisher (keep the returned object)."""
-    from std_msgs.msg import Empty
-    return node.create_publisher(Empty, alive_topic(node.get_fully_qualified_name()), qos(lease))
+# -- the beacon's messages (std_msgs/String), ROS-free ----------------------
+def hello(token: str, t0: float) -> str:
+    """The first message of a beacon: its token and its start [s, epoch]."""
+    return f"hello {token} {t0:.6f}"
 
 
-def watch(node, fq_names, lease: float, on_lost: Callable[[str], None],
-          grace: Callable[[], float] = lambda: 0.0) -> list:
-    """Subscribe to the alive topics of ``fq_names``; ``on_lost(name)`` when one of
-    them, once seen alive, loses liveliness (its process died or hangs) and does not
-    regain it within ``grace()`` s. The grace covers a starved, not dead, process:
-    on two cores a node busy compiling at start-up can keep another's DDS threads
-    from running for a while (callers give a long grace before the run steps)."""
+def leaving(token: str, why: str) -> str:
+    """The last message of a beacon: its token and why it leaves (one line)."""
+    return f"leaving {token} {' '.join(why.split())}"
+
+
+def parse(text: str) -> tuple[str, str, str] | None:
+    """(kind, token, rest) of a beacon message (kind ``hello``: rest the start time;
+    ``leaving``: the reason), or None for anything else."""
+    parts = text.split(" ", 2)
+    if len(parts) < 2 or parts[0] not in ("hello", "leaving"):
+        return None
+    return parts[0], parts[1], parts[2] if len(parts) > 2 else ""
+
+
+def earlier(a: tuple[float, str], b: tuple[float, str]) -> bool:
+    """Hello ``a`` = (start, token) came first (ties by token: every node decides alike)."""
+    return a < b
+
+
+_beacons: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+#: [s wall] how long a departing node waits for its ``leaving`` to be acknowledged
+ACK_WAIT = 0.5
+
+
+class Beacon:
+    """One node's beacon (module docstring). ``on_displaced(line)``: called once when an
+    earlier hello than this node's own appears on its topic (its role is taken)."""
+
+    def __init__(self, node, lease: float, on_displaced: Callable[[str], None] | None = None) -> None:
+        from std_msgs.msg import String
+        self.name = node.get_fully_qualified_name()
+        self.token = secrets.token_hex(4)
+        self.t0 = time.time()
+        self.left = False
+        self.displaced: str | None = None
+        self._on_displaced = on_displaced
+        topic = alive_topic(self.name)
+        self.pub = node.create_publisher(String, topic, qos(lease))
+        self.sub = node.create_subscription(String, topic, self._on_own, qos(lease))
+        self.pub.publish(String(data=hello(self.token, self.t0)))
+        _beacons[node] = self
+
+    def _on_own(self, m) -> None:
+        p = parse(m.data)
+        if p is None or p[1] == self.token or p[0] != "hello" or self.displaced is not None:
+            return
+        try:
+            other = (float(p[2]), p[1])
+        except ValueError:
+            return
+        if earlier(other, (self.t0, self.token)):
+            started = time.strftime("%H:%M:%S", time.localtime(other[0]))
+            self.displaced = (f"another {self.name} runs on this ROS domain (since {started}): this one "
+                              "leaves (a role is taken once; a second graph needs its own ROS_DOMAIN_ID)")
+            if self._on_displaced is not None:
+                self._on_displaced(self.displaced)
+
+    def leave(self, why: str) -> None:
+        """Say that this node leaves and why, once; wait up to ACK_WAIT s for the readers."""
+        if self.left:
+            return
+        self.left = True
+        from std_msgs.msg import String
+        self.pub.publish(String(data=leaving(self.token, why)))
+        try:
+            self.pub.wait_for_all_acked(Duration(seconds=ACK_WAIT))
+        except Exception:
+            pass
+
+
+def beacon(node, lease: float, on_displaced: Callable[[str], None] | None = None) -> Beacon:
+    """The node's beacon (keep the returned object); :func:`leave` finds it by the node.
+    By default a displaced node asks its process to leave with exit code 2
+    (:func:`sanm_common.ros_spin.request_exit`)."""
+    if on_displaced is None:
+        def on_displaced(line: str) -> None:
+            node.get_logger().error(line)
+            from .ros_spin import request_exit
+            request_exit(line, 2)
+    return Beacon(node, lease, on_displaced)
+
+
+def leave(node, why: str) -> None:
+    """``node`` leaves (its beacon's last message); nothing for a node without a beacon."""
+    b = _beacons.get(node)
+    if b is not None:
+        b.leave(why)
+
+
+def watch(node, fq_names, lease: float, on_gone: Callable[[str, str, str], None],
+          grace: Callable[[], float] = lambda: 0.0,
+          on_second: Callable[[str, str], None] | None = None) -> list:
+    """Follow the beacons of ``fq_names``: ``on_gone(name, verb, detail)`` once a node
+    seen alive leaves (``left``, its reason; at once) or loses its liveliness (``went
+    silent``, "its process ended or hangs"; once it has not come back within
+    ``grace()`` s). ``on_second(name, line)``: a second node of that name appeared
+    (a later hello than the member's). Returns the entities (keep them)."""
     from rclpy.event_handler import SubscriptionEventCallbacks
-    from std_msgs.msg import Empty
+    from std_msgs.msg import String
 
-    lost: dict[str, float] = {}       # name -> when its liveliness was lost [s monotonic]
+    pending: dict[str, tuple[float, float, str, str]] = {}   # name -> (since, grace, verb, detail)
+    member: dict[str, tuple[float, str]] = {}                # name -> the member's (start, token)
+    reasons: dict[str, str] = {}                             # name -> its member's leaving reason
+    gone: set[str] = set()                                   # names reported (until alive again)
+    ended: set[str] = set()                                  # tokens of members that left or died
+    seconds: set[str] = set()                                # tokens of second nodes named
+
+    def report(name: str, verb: str, detail: str) -> None:
+        pending.pop(name, None)
+        if name in member:
+            ended.add(member[name][1])
+        if name not in gone:
+            gone.add(name)
+            on_gone(name.lstrip("/"), verb, detail)
 
     def check() -> None:
         now = time.monotonic()
-        for name, t in list(lost.items()):
-            if now - t >= grace():
-                del lost[name]
-                on_lost(name.lstrip("/"))
-        if not lost:
+        for name, (t, g, verb, detail) in list(pending.items()):
+            if now - t >= g:
+                report(name, verb, reasons.get(name, detail))
+        if not pending:
             timer.cancel()
+
+    def later(name: str, grace_s: float, verb: str, detail: str) -> None:
+        if name not in pending and name not in gone:
+            pending[name] = (time.monotonic(), grace_s, verb, detail)
+            timer.reset()
+
+    def on_hello(name: str, h: tuple[float, str]) -> None:
+        first = member.get(name)
+        if first is None or first[1] in ended:
+            member[name] = h           # the first, or a node that took the place of one that left
+            reasons.pop(name, None)
+            return
+        if h[1] == first[1]:
+            return
+        member[name], second = min(first, h), max(first, h)
+        if second[1] not in seconds and on_second is not None:
+            seconds.add(second[1])
+            started = time.strftime("%H:%M:%S", time.localtime(second[0]))
+            on_second(name.lstrip("/"), f"a second {name} (started {started}) appeared on this ROS domain; "
+                                        "it is not this run's and leaves")
 
     # the grace is counted by a timer that runs only while a loss is pending: an idle
     # timer fire costs its process ~0.2 ms of CPU on the EventsExecutor
@@ -74,14 +218,34 @@ def watch(node, fq_names, lease: float, on_lost: Callable[[str], None],
     subs = []
     for name in fq_names:
         def on_event(ev, name=name):
-            if ev.not_alive_count_change > 0 and ev.alive_count == 0:
-                if name not in lost:
-                    lost[name] = time.monotonic()
-                    timer.reset()
+            if ev.alive_count == 0 and ev.alive_count_change < 0:
+                if ev.not_alive_count_change > 0:
+                    later(name, grace(), "went silent", "its process ended or hangs")
+                else:
+                    # the writer was removed: the node closed (its leaving message, when it
+                    # comes a moment later, names why)
+                    later(name, LEFT_GRACE, "left", "its process ended")
             elif ev.alive_count > 0:
-                lost.pop(name, None)
+                pending.pop(name, None)
+                gone.discard(name)
+
+        def on_msg(m, name=name):
+            p = parse(m.data)
+            if p is None:
+                return
+            kind, token, rest = p
+            if kind == "hello":
+                try:
+                    on_hello(name, (float(rest), token))
+                except ValueError:
+                    pass
+            elif name not in member or token == member[name][1]:
+                reasons[name] = rest
+                report(name, "left", rest)
+            # (else: a second node of that name leaves; it never was the run's member)
+
         subs.append(node.create_subscription(
-            Empty, alive_topic(name), lambda _m: None, qos(lease),
+            String, alive_topic(name), on_msg, qos(lease),
             event_callbacks=SubscriptionEventCallbacks(liveliness=on_event)))
     subs.append(timer)
     return subs
@@ -97,3 +261,4 @@ PLANT = "/cable_sim"
 CHECK_PERIOD = 0.05   # [s] how often a pending loss is looked at against its grace
 RUN_GRACE = 0.3       # [s] a node silent this long after its lease ran out is gone
 START_GRACE = 10.0    # [s] the same before the first step (JIT compiles, imports)
+LEFT_GRACE = 0.1      # [s] a removed writer counts as left after this (its leaving message names why)

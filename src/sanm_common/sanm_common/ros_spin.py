@@ -22,10 +22,26 @@ in the end of a run through two optional methods:
 * ``close() -> int | None``: called once after spinning, before the node is
   destroyed (the recorder closes its bag); returns the node's exit code.
 
+* ``leave(why)``: called once when the process leaves before its nodes
+  finished (``why``: ``stopped by signal SIGTERM``, ``its launcher (pid N)
+  is gone``, an error's one line), before ``close``: the plant ends the run
+  FAILED with that reason and says so on /run_status.
+
 The process ends when every node that has ``finished`` says so, on
 SIGINT/SIGTERM (which only raise a flag: no callback runs on an invalidated
-context), or on external shutdown; then ``close`` runs for every node,
-whatever happened.
+context), when its launcher is gone, or on external shutdown; then ``close``
+runs for every node, whatever happened, and each node's beacon says that it
+leaves and why (:func:`sanm_common.liveliness.leave`: the others notice a
+departure at once, a crash by its lost liveliness). Why the process leaves
+is :func:`departing` from then on (:class:`sanm_common.run_end.RunEnd` reads
+it: a node that leaves before its run ended exits 1).
+
+However busy the executor is, a signal or the launcher's end stops the spin
+within one callback: rclpy's EventsExecutor runs queued events past its
+``timeout_sec`` for as long as the queue is not empty (a lockstep graph in
+one process keeps it so), so a thread (:class:`_Waker`) woken by the signal
+(``signal.set_wakeup_fd``) or by the launcher's exit (a pidfd) completes the
+future the spin waits for.
 
 Garbage collection: after the nodes are built, every object alive is moved
 out of the collector's reach (``gc.freeze``): a full collection over the
@@ -36,8 +52,10 @@ from __future__ import annotations
 
 import gc
 import os
+import select
 import signal
 import sys
+import threading
 from typing import Callable, Iterable, Sequence
 
 import rclpy
@@ -77,32 +95,144 @@ def launcher_gone() -> bool:
     return False
 
 
-def drive(executor, stop: Callable[[], bool], period: float = PERIOD,
-          ok: Callable[[], bool] = rclpy.ok, nodes: Sequence = ()) -> None:
-    """Run ``executor`` until ``stop()`` (checked every ``period`` s), a signal,
-    ``not ok()`` (the context's) or external shutdown: the one drive loop of
-    the project (module docstring). Every ``period`` the subscriptions of
-    ``nodes`` are swept (:class:`Sweep`) and the launcher is looked for
-    (:func:`launcher_gone`)."""
-    from rclpy.executors import Executor
-    from rclpy.task import Future
+class _Wakes:
+    """The futures the drive loops of this process spin on: completing them
+    (from any thread) ends each loop's current spin at once, however busy its
+    executor is (module docstring)."""
 
-    never = Future()
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._futures: set = set()
+
+    def new(self):
+        from rclpy.task import Future
+        f = Future()
+        with self._lock:
+            self._futures.add(f)
+        return f
+
+    def drop(self, f) -> None:
+        with self._lock:
+            self._futures.discard(f)
+
+    def __call__(self) -> None:
+        with self._lock:
+            futures = list(self._futures)
+        for f in futures:
+            if not f.done():
+                f.set_result(None)
+
+
+#: wake every drive loop of this process (InProcessGraph.close, the waker thread)
+wake_all = _Wakes()
+
+
+class _Waker(threading.Thread):
+    """Blocks on the signal wakeup pipe and on the launcher's pidfd; records what
+    woke it and ends the drive loops' spins (:data:`wake_all`). Also runs the
+    teardown guard's hard exit, which the main thread cannot run while it is
+    stuck in a C call."""
+
+    def __init__(self) -> None:
+        super().__init__(name="sanm-waker", daemon=True)
+        self.r, w = os.pipe()
+        os.set_blocking(w, False)
+        self.w = w
+        self.pidfd = None
+        pid = os.environ.get(LAUNCHER_ENV)
+        if pid:
+            try:
+                self.pidfd = os.pidfd_open(int(pid))
+            except ProcessLookupError:
+                _launcher_lost.append(int(pid))
+            except (OSError, ValueError, OverflowError, AttributeError):
+                pass           # (no pidfd here: the drive loop polls launcher_gone())
+        self.on_signal: Callable[[int], None] | None = None
+
+    def run(self) -> None:
+        poll = select.poll()
+        poll.register(self.r, select.POLLIN)
+        if self.pidfd is not None:
+            poll.register(self.pidfd, select.POLLIN)
+        while True:
+            for fd, _ev in poll.poll():
+                if fd == self.r:
+                    for signum in os.read(self.r, 64):
+                        _signalled.append(signum)
+                        if self.on_signal is not None:
+                            self.on_signal(signum)
+                else:
+                    poll.unregister(fd)
+                    _launcher_lost.append(int(os.environ[LAUNCHER_ENV]))
+            wake_all()
+
+
+_waker: _Waker | None = None
+_launcher_lost: list[int] = []
+_exit_request: list[tuple[str, int]] = []
+
+
+def request_exit(why: str, code: int = 1) -> None:
+    """End the drive loops of this process with ``why`` (a node that must leave,
+    e.g. its role is taken by another process: :mod:`sanm_common.liveliness`)."""
+    _exit_request.append((why, code))
+    wake_all()
+
+
+def interrupted() -> str | None:
+    """Why this process must stop now, or None: a signal, its launcher gone, an
+    exit request."""
+    if _signalled:
+        return f"stopped by signal {_signal_name(_signalled[0])}"
+    if _exit_request:
+        return _exit_request[0][0]
+    if not _launcher_lost and (_waker is None or _waker.pidfd is None) and launcher_gone():
+        _launcher_lost.append(int(os.environ[LAUNCHER_ENV]))      # (no pidfd: polled every period)
+    if _launcher_lost:
+        return f"its launcher (pid {_launcher_lost[0]}) is gone"
+    return None
+
+
+def _signal_name(signum: int) -> str:
+    try:
+        return signal.Signals(signum).name
+    except ValueError:
+        return f"signal {signum}"
+
+
+def drive(executor, stop: Callable[[], bool], period: float = PERIOD,
+          ok: Callable[[], bool] = rclpy.ok, nodes: Sequence = ()) -> str | None:
+    """Run ``executor`` until ``stop()`` (checked every ``period`` s, returns None),
+    a signal, the launcher's end, an exit request (returns :func:`interrupted`'s
+    reason), ``not ok()`` (the context's) or external shutdown (returns ``ROS was
+    shut down``): the one drive loop of the project (module docstring). Every
+    ``period`` the subscriptions of ``nodes`` are swept (:class:`Sweep`)."""
+    from rclpy.executors import Executor
+
     events = not isinstance(executor, Executor)      # EventsExecutor is a C++ object
     sweep = Sweep(nodes) if events else None
+    wake = wake_all.new()
     try:
-        while ok() and not _signalled and not stop():
+        while True:
+            why = interrupted()
+            if why is not None:
+                return why
+            if not ok():
+                return "ROS was shut down"
+            if stop():
+                return None
             if events:
-                executor.spin_until_future_complete(never, timeout_sec=period)
+                if wake.done():
+                    wake_all.drop(wake)
+                    wake = wake_all.new()
+                executor.spin_until_future_complete(wake, timeout_sec=period)
                 sweep()
             else:
                 executor.spin_once(timeout_sec=period)
-            if launcher_gone():
-                print(f"the process that started this one ({os.environ[LAUNCHER_ENV]}) is gone: ending",
-                      file=sys.stderr, flush=True)
-                break
     except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        return interrupted() or "ROS was shut down"
+    finally:
+        wake_all.drop(wake)
 
 
 class Sweep:
@@ -161,8 +291,15 @@ def signalled() -> bool:
 
 
 def install_signal_handlers() -> None:
+    """SIGINT/SIGTERM raise the flag; in the main thread the waker thread is started
+    too (the signal's wakeup pipe, the launcher's pidfd)."""
+    global _waker
     signal.signal(signal.SIGTERM, _on_signal)
     signal.signal(signal.SIGINT, _on_signal)
+    if _waker is None and threading.current_thread() is threading.main_thread():
+        _waker = _Waker()
+        signal.set_wakeup_fd(_waker.w, warn_on_full_buffer=False)
+        _waker.start()
 
 
 def all_finished(nodes: Sequence) -> bool:
@@ -171,9 +308,10 @@ def all_finished(nodes: Sequence) -> bool:
     return bool(enders) and all(n.finished() for n in enders)
 
 
-def spin(nodes, stop: Callable[[], bool] | None = None, period: float = PERIOD) -> None:
+def spin(nodes, stop: Callable[[], bool] | None = None, period: float = PERIOD) -> str | None:
     """Spin one node or a list of nodes on one executor until ``stop()``
-    (default: :func:`all_finished`), SIGINT/SIGTERM, or external shutdown.
+    (default: :func:`all_finished`; returns None), SIGINT/SIGTERM, the
+    launcher's end or external shutdown (returns why: :func:`drive`).
 
     rclpy must have been initialised with ``signal_handler_options=NO`` (see
     :func:`init`) for SIGINT to reach our handler."""
@@ -184,7 +322,7 @@ def spin(nodes, stop: Callable[[], bool] | None = None, period: float = PERIOD) 
     for node in nodes:
         ex.add_node(node)
     try:
-        drive(ex, stop, period, nodes=nodes)
+        return drive(ex, stop, period, nodes=nodes)
     finally:
         try:
             for node in nodes:
@@ -250,8 +388,13 @@ def _guard_teardown(prog: str, code: int) -> None:
         sys.stdout.flush()
         os._exit(code or 3)
 
-    signal.signal(signal.SIGINT, lambda *_: hard_exit("interrupted again during shutdown"))
-    signal.signal(signal.SIGTERM, lambda *_: hard_exit("terminated during shutdown"))
+    def on_signal(signum: int) -> None:
+        hard_exit("interrupted again during shutdown" if signum == signal.SIGINT else "terminated during shutdown")
+
+    signal.signal(signal.SIGINT, lambda signum, _f: on_signal(signum))
+    signal.signal(signal.SIGTERM, lambda signum, _f: on_signal(signum))
+    if _waker is not None:          # (the main thread may be stuck in a C call: the waker thread is not)
+        _waker.on_signal = on_signal
     t = threading.Timer(TEARDOWN_LIMIT, hard_exit, (f"shutdown took longer than {TEARDOWN_LIMIT:.0f} s",))
     t.daemon = True
     t.start()
@@ -273,11 +416,27 @@ def settle_heap() -> None:
     gc.freeze()
 
 
+_departing: list[str] = []
+
+
+def departing() -> str | None:
+    """Why this process leaves before its nodes finished (:func:`run_nodes`), or None."""
+    return _departing[0] if _departing else None
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split()) or "(no message)"
+    return f"{type(exc).__name__}: {text[:300]}"
+
+
 def run_nodes(factories: Iterable[Callable[[], object]], prog: str) -> int:
     """The ``main()`` of every executable: init, build the node(s) (a
     ConfigError is one line on stderr and exit code 2), spin until they are
-    finished or a signal, then ``close()`` each (the highest exit code it
-    returns is the process's), destroy them and shut down - whatever happened."""
+    finished, a signal, the launcher's end or an error (one line, never a
+    traceback); then ``leave(why)`` and ``close()`` each node (the highest exit
+    code a ``close`` returns is the process's), say on each beacon that it
+    leaves, destroy them and shut down - whatever happened."""
+    from . import liveliness
     from .errors import ConfigError
 
     if not rclpy.ok():       # (a caller may have initialised already, e.g. to read parameters)
@@ -288,6 +447,7 @@ def run_nodes(factories: Iterable[Callable[[], object]], prog: str) -> int:
             return 2
     nodes: list = []
     code = 0
+    why = None
     try:
         try:
             for factory in factories:
@@ -297,15 +457,37 @@ def run_nodes(factories: Iterable[Callable[[], object]], prog: str) -> int:
             return 2
         settle_heap()
         apply_rt_priority(prog)
-        spin(nodes)
+        try:
+            why = spin(nodes)
+        except Exception as exc:            # a callback raised: one line, and every node still closes
+            why = f"error: {_one_line(exc)}"
     finally:
+        if why is not None:
+            _departing.append(why)
+            # a refusal's own code; an error's 1; a signal or the launcher's end: as the nodes
+            # say (a node that served a run that had not ended exits 1: RunEnd, the plant)
+            code = (_exit_request[0][1] if _exit_request and why == _exit_request[0][0]
+                    else 1 if why.startswith("error: ") else 0)
+            print(f"{prog}: {why}; leaving", file=sys.stderr, flush=True)
+            for node in nodes:
+                try:
+                    if hasattr(node, "leave"):
+                        node.leave(why)
+                except Exception as exc:
+                    print(f"{prog}: {node.get_name()} could not say why it leaves: {_one_line(exc)}",
+                          file=sys.stderr)
         for node in nodes:
             try:
                 if hasattr(node, "close"):
                     code = max(code, int(node.close() or 0))
             except Exception as exc:   # one line, and the other nodes still close
-                print(f"{prog}: closing {node.get_name()} failed: {exc}", file=sys.stderr)
+                print(f"{prog}: closing {node.get_name()} failed: {_one_line(exc)}", file=sys.stderr)
                 code = max(code, 1)
+        for node in nodes:
+            try:
+                liveliness.leave(node, why or "finished")
+            except Exception:
+                pass
         _guard_teardown(prog, code)
         for node in nodes:
             try:

@@ -1,12 +1,14 @@
 """The end of a run, as every node other than the plant sees it.
 
 A run ends when the plant says so on /run_status (DONE or FAILED, with its
-reason), or when the plant goes silent (its process died: DDS liveliness,
+reason), or when the plant leaves or goes silent (its beacon,
 :mod:`sanm_common.liveliness`). :class:`RunEnd` follows both; with
 ``sim.exit_on_done`` (default true) the node is then ``finished()`` after a
 short linger (its last outputs still go out and get recorded), and its exit
-code says how the run ended: 0 completed, 1 failed. So a node started by hand
-ends with the run it served, and nothing of a run outlives it.
+code says how the run ended: 0 completed, 1 failed - or left before the end
+(a signal, its launcher gone: :func:`sanm_common.ros_spin.departing`). So a
+node started by hand ends with the run it served, and nothing of a run
+outlives it. The node's own beacon is made here too.
 """
 from __future__ import annotations
 
@@ -14,6 +16,7 @@ import time
 from typing import Mapping
 
 from . import liveliness
+from .ros_spin import departing
 
 LINGER = 0.3      # [s wall] after the end, before finished()
 #: [s wall] the same after the plant's silence: a plant that is alive may still say how the run
@@ -43,7 +46,7 @@ class RunEnd:
         node.create_subscription(RunStatus, RUN_STATUS, self._on_status, 10)
         self._beacon = liveliness.beacon(node, self.lease) if self.lease > 0 else None
         self._stepping = False      # the plant's first state arrived: the run grace applies
-        self._watch = (liveliness.watch(node, [liveliness.PLANT], self.lease, self._on_lost,
+        self._watch = (liveliness.watch(node, [liveliness.PLANT], self.lease, self._on_gone,
                                         grace=lambda: liveliness.RUN_GRACE if self._stepping
                                         else liveliness.START_GRACE)
                        if self.lease > 0 else [])
@@ -61,14 +64,17 @@ class RunEnd:
             if self.t_end is None:
                 self.t_end = time.monotonic()
 
-    def _on_lost(self, name: str) -> None:
+    def _on_gone(self, name: str, verb: str, detail: str) -> None:
         if self.t_end is None:
-            self.node.get_logger().error(f"{name} went silent (its process ended or hangs); the run is over")
-            self.failed, self.reason, self.t_end, self.by_silence = True, f"{name} went silent", time.monotonic(), True
+            self.node.get_logger().error(f"{name} {verb} ({detail}); the run is over")
+            self.failed, self.reason, self.t_end = True, f"{name} {verb}: {detail}", time.monotonic()
+            # after a silence the plant may still say how the run ended; a plant that left has said it
+            self.by_silence = verb == "went silent"
 
     @property
     def ended(self) -> bool:
-        return self.t_end is not None
+        """The run ended, or this node leaves before its end (:func:`departing`)."""
+        return self.t_end is not None or departing() is not None
 
     def finished(self) -> bool:
         """The run ended at least LINGER s ago (SILENCE_LINGER when by the plant's
@@ -77,4 +83,15 @@ class RunEnd:
         return self.exit_on_done and self.t_end is not None and time.monotonic() - self.t_end >= linger
 
     def exit_code(self) -> int:
+        """1 when the run failed, or when this node leaves before the run's end."""
+        if self.t_end is None:
+            return 1 if departing() is not None else 0
         return 1 if self.failed else 0
+
+    def verdict(self) -> str | None:
+        """The run's end in one line (a bag's ``sanm.run_end``): ``completed: ...``,
+        ``failed: ...``, or None when this node has not seen it."""
+        if self.t_end is not None:
+            return ("failed: " if self.failed else "completed: ") + self.reason
+        why = departing()
+        return None if why is None else f"failed: {self.node.get_name()} left before the run's end: {why}"
