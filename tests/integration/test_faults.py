@@ -1,8 +1,11 @@
-"""Slow end-to-end: SIGKILL of any one node of a multi-process lockstep run.
-Every other node notices within 2 s of wall time, says which node went
-silent, and exits by itself; the run ends FAILED with that reason on one
-line; the bag holds every step up to the fault and opens with `bag info`
-and rosbags' AnyReader (after `bag reindex` when the recorder itself died)."""
+"""Slow end-to-end: one node of a multi-process lockstep run leaves it - SIGKILL
+(a crash: its liveliness lapses), SIGTERM or SIGINT (a clean exit: it says that
+it leaves and why). Every other node notices within 2 s of wall time, names the
+node that went silent or left, and exits by itself; the run ends FAILED with that
+reason on one line (never "completed" with a bag cut short); a node that was
+signalled exits non-zero by itself; the bag holds every step up to the fault and
+opens with `bag info` and rosbags' AnyReader (after `bag reindex` when the
+recorder itself was killed)."""
 from __future__ import annotations
 
 import re
@@ -11,10 +14,14 @@ import time
 
 import pytest
 
-#: the process to kill -> the name the others must give
+#: the process that leaves -> the name the others must give
 KINDS = {"cable_sim": "cable_sim", "payload_controller": "payload_controller",
          "cable_controller": "cable_controller", "attitude_controller_2": "quad2/attitude_controller",
          "recorder": "recorder"}
+#: (victim, signal): every node kind killed; the plant, the recorder and two controllers signalled
+CASES = [(v, "SIGKILL") for v in KINDS] + [("cable_sim", "SIGTERM"), ("cable_sim", "SIGINT"),
+                                          ("recorder", "SIGTERM"), ("payload_controller", "SIGINT"),
+                                          ("attitude_controller_2", "SIGTERM")]
 NOTICE_S = 2.0           # [s wall] the issue's bound for noticing
 EXIT_S = 6.0             # [s wall] noticing + linger + DDS teardown (bounded by ros_spin.TEARDOWN_LIMIT)
 _STAMP = re.compile(r"\[(?:ERROR|WARN|INFO)\] \[(\d+\.\d+)\] \[[^\]]+\]: (.*)")
@@ -24,14 +31,15 @@ def _notice_time(log: str, silent: str):
     """Wall time [s, epoch] of the first log line naming ``silent`` as gone."""
     for line in log.splitlines():
         m = _STAMP.search(line)
-        if m and silent in m.group(2) and ("went silent" in m.group(2) or "ended by" in m.group(2)):
+        if m and silent in m.group(2) and any(w in m.group(2) for w in ("went silent", "ended by", " left ",
+                                                                          "stopped by signal")):
             return float(m.group(1))
     return None
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("victim", list(KINDS))
-def test_sigkill_of_one_node_ends_the_run_with_its_name(victim, tmp_path):
+@pytest.mark.parametrize("victim, sig", CASES, ids=[f"{v}-{s}" for v, s in CASES])
+def test_a_node_that_leaves_ends_the_run_with_its_name(victim, sig, tmp_path):
     from rosbags.highlevel import AnyReader
     from sanm_bringup import bag_cli
     from sanm_bringup.run import GraphRun
@@ -45,11 +53,11 @@ def test_sigkill_of_one_node_ends_the_run_with_its_name(victim, tmp_path):
         step_at_kill = int(run.mon.last.step)
         t_kill_epoch = time.time()
         t_kill = time.monotonic()
-        run.kill(victim, signal.SIGKILL)
+        run.kill(victim, getattr(signal, sig))
         ended: dict[str, float] = {}
-        while len(ended) < len(run.procs) - 1 and time.monotonic() - t_kill < 30:
+        while len(ended) < len(run.procs) and time.monotonic() - t_kill < 30:
             for name, p in run.procs.items():
-                if name != victim and name not in ended and p.poll() is not None:
+                if name not in ended and p.poll() is not None:
                     ended[name] = time.monotonic() - t_kill
             time.sleep(0.02)
         logs = {name: p.output() for name, p in run.procs.items()}
@@ -57,7 +65,12 @@ def test_sigkill_of_one_node_ends_the_run_with_its_name(victim, tmp_path):
     finally:
         run.close()
     others = [n for n in run.procs if n != victim]
-    assert sorted(ended) == sorted(others), f"still running 30 s after the kill: {set(others) - set(ended)}"
+    assert set(others) <= set(ended), f"still running 30 s after the kill: {set(others) - set(ended)}"
+    if sig != "SIGKILL":      # the signalled node itself ends at once, non-zero, and says why
+        assert victim in ended and ended[victim] <= EXIT_S, f"{victim} did not end by itself"
+        assert run.procs[victim].poll() == 1, (run.procs[victim].poll(), logs[victim][-1500:])
+        assert f"stopped by signal {sig}" in logs[victim], logs[victim][-1500:]
+        del ended[victim]
     slow = {n: round(t, 2) for n, t in ended.items() if t > EXIT_S}
     assert not slow, f"nodes took too long to end: {slow}"
     silent = KINDS[victim]
@@ -68,10 +81,17 @@ def test_sigkill_of_one_node_ends_the_run_with_its_name(victim, tmp_path):
         assert t_notice - t_kill_epoch <= NOTICE_S, f"{name} noticed after {t_notice - t_kill_epoch:.2f} s"
     assert not res.ok and silent in res.message.replace("ended by SIGKILL", "went silent"), res.message
     # the bag: every step up to the fault, readable by the standard readers
-    if victim == "recorder":
+    killed_recorder = victim == "recorder" and sig == "SIGKILL"
+    if killed_recorder:
         assert bag_cli.main(["info", str(res.bag)]) == 2      # one line: use reindex
         assert bag_cli.main(["reindex", str(res.bag)]) == 0
     assert bag_cli.main(["info", str(res.bag)]) == 0
+    if not killed_recorder:       # the bag says how the run ended, never "completed"
+        from sanm_bringup.bagio import custom_data, open_reader
+        r = open_reader(res.bag)
+        end = custom_data(r).get("sanm.run_end", "")
+        r.close()
+        assert end.startswith("failed: ") and silent in end, end
     steps: dict[str, list[int]] = {}
     with AnyReader([res.bag], default_typestore=typestore()) as r:
         for c, _t, raw in r.messages():
@@ -80,7 +100,7 @@ def test_sigkill_of_one_node_ends_the_run_with_its_name(victim, tmp_path):
     for topic, ks in steps.items():
         # (the lockstep plant resends its last state while nobody answers: repeats are fine)
         assert sorted(set(ks)) == list(range(max(ks) + 1)), f"{topic}: steps missing before the fault"
-    if victim == "recorder":
+    if killed_recorder:
         # what reached the disk: the recorder puts its chunks there every recorder.flush_period
         # (0.25 s of wall time, a few hundred steps at most)
         assert max(steps["/system_state"]) >= step_at_kill - 400, (max(steps["/system_state"]), step_at_kill)

@@ -19,7 +19,7 @@ from sanm_common.errors import ConfigError
 
 from .bagio import BagError
 from .layouts import DEFAULT_RT_PRIORITY, LAYOUTS, rt_available
-from .run import DEFAULT_LAYOUT, run_scenario
+from .run import DEFAULT_LAYOUT, install_stop_handlers, run_scenario, stopped_by
 from .scenarios import DEFAULT_OVERLAYS, GROUPS, available
 
 
@@ -54,6 +54,7 @@ def main(argv=None) -> int:
     if a.jobs < 1:
         print(f"sanm-demo: --jobs must be >= 1, got {a.jobs}", file=sys.stderr)
         return 2
+    install_stop_handlers()         # SIGINT/SIGTERM: every run in flight stops its graph, no new one starts
     runs = [(g, c) for g in a.groups for c in a.controllers]
     if a.bags.exists():
         shutil.rmtree(a.bags)       # the demo's own bags: a fresh set every time
@@ -77,6 +78,8 @@ def main(argv=None) -> int:
 
     def one(run) -> None:
         g, c = run
+        if stopped_by() is not None:
+            return
         with lock:
             live[run] = None
 
@@ -103,6 +106,12 @@ def main(argv=None) -> int:
     except ConfigError as exc:
         print(f"\nsanm-demo: {exc}", file=sys.stderr)
         return 2
+    if stopped_by() is not None:
+        import signal
+        print(f"\nsanm-demo: stopped by signal {signal.Signals(stopped_by()).name}; "
+              f"{sum(r.ok for r in results.values())} of {len(runs)} runs completed, no report written",
+              file=sys.stderr)
+        return 128 + stopped_by()
     from .report import build_report
     try:
         rows = build_report([results[r].bag for r in runs], a.out)

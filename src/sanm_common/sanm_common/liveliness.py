@@ -33,8 +33,10 @@ hello than its own on its own topic has found its role taken (a second
 The plant is the run's owner: it watches every other node's beacon and ends
 the run as FAILED naming the node that left or went silent; every other node
 watches the plant's (and /run_status, :mod:`sanm_common.run_end`), so that all
-of them end with the run. In one process (the composed layout) DDS reports no
-liveliness between the nodes, but the ``leaving`` message still arrives.
+of them end with the run. Between the nodes of one process (the composed
+layout) a lost liveliness is not a departure (:func:`in_this_process`), and a
+removed writer is not reported by DDS at all, but the ``leaving`` message
+arrives.
 """
 from __future__ import annotations
 
@@ -220,7 +222,8 @@ def watch(node, fq_names, lease: float, on_gone: Callable[[str, str, str], None]
         def on_event(ev, name=name):
             if ev.alive_count == 0 and ev.alive_count_change < 0:
                 if ev.not_alive_count_change > 0:
-                    later(name, grace(), "went silent", "its process ended or hangs")
+                    if not in_this_process(node, alive_topic(name)):
+                        later(name, grace(), "went silent", "its process ended or hangs")
                 else:
                     # the writer was removed: the node closed (its leaving message, when it
                     # comes a moment later, names why)
@@ -249,6 +252,19 @@ def watch(node, fq_names, lease: float, on_gone: Callable[[str, str, str], None]
             event_callbacks=SubscriptionEventCallbacks(liveliness=on_event)))
     subs.append(timer)
     return subs
+
+
+def in_this_process(node, topic: str) -> bool:
+    """A publisher of ``topic`` lives in ``node``'s own DDS participant (process).
+
+    Between two nodes of one process Fast DDS does not assert AUTOMATIC liveliness:
+    a beacon that has sent a message is reported lost one lease later while its
+    node is alive (seen in the composed layout). In one process the nodes end
+    together, and a node that leaves says so, so such a loss is no departure.
+    (Participant = the first 12 bytes of an endpoint's GUID.)"""
+    me = {bytes(i.endpoint_gid)[:12] for i in node.get_subscriptions_info_by_topic(topic)
+          if i.node_name == node.get_name() and i.node_namespace == node.get_namespace()}
+    return any(bytes(i.endpoint_gid)[:12] in me for i in node.get_publishers_info_by_topic(topic))
 
 
 def run_nodes(n: int, recorder: bool = True) -> list[str]:

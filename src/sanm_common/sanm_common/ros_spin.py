@@ -375,6 +375,8 @@ def apply_rt_priority(prog: str) -> None:
 
 #: [s wall] longest a process may take to tear down DDS after its nodes closed
 TEARDOWN_LIMIT = 5.0
+#: [s wall] longest a process may take from the end of its spin to its exit, whatever hangs
+LEAVE_LIMIT = TEARDOWN_LIMIT + 5.0
 
 
 def _guard_teardown(prog: str, code: int) -> None:
@@ -436,9 +438,14 @@ def run_nodes(factories: Iterable[Callable[[], object]], prog: str) -> int:
     traceback); then ``leave(why)`` and ``close()`` each node (the highest exit
     code a ``close`` returns is the process's), say on each beacon that it
     leaves, destroy them and shut down - whatever happened."""
+    import faulthandler
+
     from . import liveliness
     from .errors import ConfigError
 
+    # SIGUSR1 prints every thread's Python stack to stderr (the node's log), even when the
+    # main thread is stuck in a C call: how a hang is looked at
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
     if not rclpy.ok():       # (a caller may have initialised already, e.g. to read parameters)
         try:
             init()
@@ -462,6 +469,10 @@ def run_nodes(factories: Iterable[Callable[[], object]], prog: str) -> int:
         except Exception as exc:            # a callback raised: one line, and every node still closes
             why = f"error: {_one_line(exc)}"
     finally:
+        # a GIL-free backstop behind the teardown guard below (a Python timer cannot fire
+        # while the main thread holds the GIL in a stuck C call): faulthandler's own thread
+        # prints every thread's stack and exits 1 if leaving takes longer than LEAVE_LIMIT
+        faulthandler.dump_traceback_later(LEAVE_LIMIT, exit=True)
         if why is not None:
             _departing.append(why)
             # a refusal's own code; an error's 1; a signal or the launcher's end: as the nodes
