@@ -107,3 +107,70 @@ def test_a_node_that_leaves_ends_the_run_with_its_name(victim, sig, tmp_path):
     else:
         # every step up to the fault (the run's last status came at most 40 steps before it)
         assert max(steps["/system_state"]) >= step_at_kill, (max(steps["/system_state"]), step_at_kill)
+
+
+def _steps(bag) -> list[int]:
+    from rosbags.highlevel import AnyReader
+    from sanm_common.typestore import typestore
+    with AnyReader([bag], default_typestore=typestore()) as r:
+        return sorted({r.deserialize(raw, c.msgtype).step for c, _t, raw in r.messages()
+                       if c.topic == "/system_state"})
+
+
+def _ended_within(run, limit: float) -> dict[str, float]:
+    """Wait until every process of ``run`` ended (at most 30 s): name -> seconds it took."""
+    t0 = time.monotonic()
+    ended: dict[str, float] = {}
+    while len(ended) < len(run.procs) and time.monotonic() - t0 < 30:
+        for name, p in run.procs.items():
+            if name not in ended and p.poll() is not None:
+                ended[name] = time.monotonic() - t0
+        time.sleep(0.02)
+    assert len(ended) == len(run.procs), f"still running: {set(run.procs) - set(ended)}"
+    slow = {n: round(t, 2) for n, t in ended.items() if t > limit}
+    assert not slow, f"took too long to end: {slow}"
+    return ended
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("fault", ["disk full", "directory vanished"])
+def test_a_bag_that_cannot_be_written_ends_the_run_failed(fault, tmp_path):
+    """The disk fills mid-run (a file-size limit on the recorder, EFBIG, stands in for ENOSPC:
+    the same failed write), or the bag directory is removed: was a traceback of the recorder
+    and a run "completed" with exit 0. Now the run ends FAILED with one line naming the path
+    and the cause, every node ends, and the bag up to that point is readable (after `bag
+    reindex` when the write failed; at once when the directory was made again)."""
+    import resource
+    import shutil
+    from sanm_bringup import bag_cli
+    from sanm_bringup.run import GraphRun
+
+    bag = tmp_path / "bag"
+    run = GraphRun("group_a", "baseline", bag, tmp_path / "logs", layout="processes",
+                   extra={"sim.duration": 60.0}).start()
+    try:
+        last = run.wait_until(0.5)
+        assert last is not None and last.sim_time >= 0.5, "the run never got going"
+        step = int(last.step)
+        if fault == "disk full":
+            size = (bag / "bag.mcap").stat().st_size
+            resource.prlimit(run.procs["recorder"].popen.pid, resource.RLIMIT_FSIZE,
+                             (size + (1 << 20), resource.RLIM_INFINITY))
+        else:
+            shutil.rmtree(bag)
+        _ended_within(run, EXIT_S + 3.0)
+        rec_log = run.procs["recorder"].output()
+        res = run.wait(timeout=30)
+    finally:
+        run.close()
+    assert not res.ok and "Traceback" not in rec_log, rec_log[-2000:]
+    if fault == "disk full":
+        assert "recorder left at step" in res.message, res.message
+        assert f"cannot write {bag / 'bag.mcap'}: File too large" in res.message, res.message
+        assert "bag reindex" in res.message, res.message
+        assert bag_cli.main(["reindex", str(bag)]) == 0
+    else:
+        assert f"recorder left at step" in res.message and f"bag directory {bag} vanished" in res.message
+    assert bag_cli.main(["info", str(bag)]) == 0
+    steps = _steps(bag)
+    assert steps == list(range(len(steps))) and len(steps) > step, (step, steps[-3:])

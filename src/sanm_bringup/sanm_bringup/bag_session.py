@@ -10,43 +10,61 @@ per-message write path, completeness and the close. The recorder node
   with a faster per-message path, byte-identical files); :meth:`BagSession.flush`
   puts complete MCAP chunks on disk, so a crash loses at most what came since.
 * metadata.yaml ``custom_data``: scenario, controller, git revision, every
-  parameter (:func:`sanm_bringup.recording.custom_data`), also written beside
-  the bag from the start (``bag reindex`` takes it from there after a crash),
-  and at the close ``sanm.run_end`` and ``sanm.recording``: ``complete`` or
-  ``incomplete: ...`` naming the per-step topics that fall short
+  parameter (:func:`sanm_bringup.recording.custom_data`), also written into the
+  .mcap from the start as an MCAP Metadata record (:data:`CUSTOM_DATA_RECORD`:
+  ``bag reindex`` takes it from there after a crash), and at the close
+  ``sanm.run_end`` and ``sanm.recording``: ``complete`` or ``incomplete: ...``
+  naming the per-step topics that fall short
   (:class:`sanm_bringup.recording.Completeness`).
+* The disk: a write that fails (disk full, a read-only file system) ends the
+  bag at once - nothing more is written, metadata.yaml neither, so what is on
+  disk (every chunk flushed before) is rebuilt by ``bag reindex`` - and
+  ``on_error`` gets one line naming the path and the cause. A bag directory that
+  vanishes (checked at every flush) is made again and what was recorded is
+  copied into it from the still open file, then closed as a whole bag.
 """
 from __future__ import annotations
 
+import os
 from typing import Callable
-
-import yaml
 
 from sanm_common import topics
 
 from .fast_bag import BagWriter
 from .recording import Completeness, Drain, RecorderSettings, custom_data, offered_qos, stamp_reader
-from .reindex import CUSTOM_DATA_SIDECAR
+
+#: the name of the MCAP Metadata record that holds the bag's custom data from its start
+CUSTOM_DATA_RECORD = "sanm.custom_data"
+
+
+def _ignore(line: str) -> None:
+    pass
 
 
 class BagSession:
-    """``BagSession(settings, params, typestore)`` opens the bag at ``settings.output``."""
+    """``BagSession(settings, params, typestore)`` opens the bag at ``settings.output``;
+    ``on_error(line)``: a write failed or the directory vanished (module docstring)."""
 
-    def __init__(self, settings: RecorderSettings, params: dict, ts) -> None:
+    def __init__(self, settings: RecorderSettings, params: dict, ts,
+                 on_error: Callable[[str], None] = _ignore) -> None:
         self.out = settings.output
         self.out.parent.mkdir(parents=True, exist_ok=True)
         self.ts = ts
         self.depth = settings.depth
+        self.on_error = on_error
+        self.error: str | None = None          # the one line of a failed write
         n = settings.n
         self.complete = Completeness(topics.per_step_topics(n) if n is not None else (), topics.SYSTEM_STATE)
         self.drain = Drain(settings.drain_timeout)
         self.writer = BagWriter(self.out)
-        for key, value in custom_data(params).items():
+        custom = custom_data(params)
+        for key, value in custom.items():
             self.writer.set_custom_data(key, value)
         self.writer.open()
+        self.mcap = self.writer.writer.storage.path
         # metadata.yaml is written at close: a recorder killed mid-run leaves this for `bag reindex`
-        self._sidecar = self.out / CUSTOM_DATA_SIDECAR
-        self._sidecar.write_text(yaml.safe_dump(dict(self.writer.writer.custom_data), sort_keys=True))
+        self.writer.write_metadata(CUSTOM_DATA_RECORD, custom)
+        self.writer.flush()
         self.conns: dict[str, object] = {}
         self.total = 0                        # messages written
         self.closed = False
@@ -70,14 +88,59 @@ class BagSession:
                 t = self.last_t
             else:
                 self.last_t = t
-            write(conn, t, data)
+            try:
+                write(conn, t, data)
+            except OSError as exc:
+                self._failed(exc)
+                return
             last_stamp[topic] = t
             self.total += 1
         return on_message
 
     def flush(self) -> None:
-        if not self.closed:
+        """Chunks to disk (a failure ends the bag: :meth:`_failed`); a vanished directory is
+        made again with what was recorded (:meth:`_rescue`)."""
+        if self.closed:
+            return
+        try:
             self.writer.flush()
+            if not self.mcap.exists():
+                self._rescue()
+        except OSError as exc:
+            self._failed(exc)
+
+    def _failed(self, exc: OSError) -> None:
+        """A write failed: close the file without its index (what is on disk stays as it is
+        for `bag reindex`), write nothing more, say why in one line."""
+        if self.closed:
+            return
+        self.closed = True
+        self.error = f"cannot write {exc.filename or self.mcap}: {exc.strerror or exc}"
+        try:
+            self.writer.abort()
+        except OSError:
+            pass
+        self.on_error(self.error)
+
+    def _rescue(self) -> None:
+        """The bag's directory (or file) vanished while the file is open: make it again and
+        copy what was written into it from the open file (``/proc/self/fd``), then go on
+        writing there; the run ends (``on_error``), and the bag is closed whole."""
+        bio = self.writer.writer.storage.bio
+        bio.flush()
+        self.out.mkdir(parents=True, exist_ok=True)
+        fresh = open(self.mcap, "xb")
+        with open(f"/proc/self/fd/{bio.fileno()}", "rb") as old:
+            while True:
+                block = old.read(1 << 20)
+                if not block:
+                    break
+                fresh.write(block)
+        fresh.flush()
+        os.dup2(fresh.fileno(), bio.fileno())       # the writer's file object now writes here
+        fresh.close()
+        self.error = f"bag directory {self.out} vanished; made again with what was recorded"
+        self.on_error(self.error)
 
     @property
     def counts(self) -> dict[str, int]:
@@ -101,6 +164,10 @@ class BagSession:
             self.writer.set_custom_data("sanm.run_end", run_end)
         verdict = self.complete.verdict(final_stamp, self.conns)
         self.writer.set_custom_data("sanm.recording", verdict)
-        self.writer.close()
-        self._sidecar.unlink(missing_ok=True)
+        try:
+            self.writer.close()
+        except OSError as exc:
+            self.closed = False
+            self._failed(exc)
+            return f"not closed: {self.error}"
         return verdict

@@ -93,6 +93,7 @@ class BagWriter:
         self.fast = _supported(self.writer)
         self._storage: McapWriter | None = None  # set while open and on the fast path
         self._cids: dict[int, int] = {}  # id(Connection) -> connection id, for this writer's connections
+        self._metadata = 0  # Metadata records written by write_metadata
 
     # -- delegated unchanged -------------------------------------------------
     def set_custom_data(self, key: str, value: str) -> None:
@@ -130,9 +131,31 @@ class BagWriter:
             st.close_chunk()
         st.bio.flush()
 
+    def write_metadata(self, name: str, data: dict[str, str]) -> None:
+        """An MCAP Metadata record ``name`` with ``data`` (str -> str) into the open file,
+        now, between chunks (``bag reindex`` reads it back from a file whose recorder was
+        killed before the close wrote metadata.yaml). rosbags' close counts one Metadata
+        record, its own: :meth:`close` corrects the summary's count."""
+        st = self.writer.storage
+        if st is None or not hasattr(st, "bio"):
+            raise WriterError("write_metadata needs an open MCAP bag")
+        if st.chunk.bio.tell():
+            st.close_chunk()
+
+        def s(text: str) -> bytes:
+            raw = text.encode()
+            return struct.pack("<I", len(raw)) + raw
+        entries = b"".join(s(k) + s(v) for k, v in data.items())
+        rec = s(name) + struct.pack("<I", len(entries)) + entries
+        st.bio.write(struct.pack("<BQ", 0x0C, len(rec)) + rec)
+        self._metadata += 1
+
     def close(self) -> None:
         self._storage = None
+        path = getattr(self.writer.storage, "path", None)
         self.writer.close()
+        if self._metadata and path is not None:
+            _count_metadata(path, self._metadata)
 
     def abort(self) -> None:
         self._storage = None
@@ -182,3 +205,24 @@ class BagWriter:
             w.max_timestamp = timestamp
         if bio.tell() > _CHUNK_THRESHOLD:
             st.close_chunk()
+
+
+def _count_metadata(path, extra: int) -> None:
+    """Add ``extra`` to the metadata count of the Statistics record of the closed MCAP
+    file ``path`` (rosbags writes 1, for its own record; the footer carries no CRC)."""
+    with open(path, "r+b") as f:
+        f.seek(-8 - 29, 2)                        # footer: opcode, length, 8 + 8 + 4
+        op, _length, summary_start, offsets_start, _crc = struct.unpack("<BQQQI", f.read(29))
+        if op != 0x02 or not summary_start:
+            return
+        f.seek(summary_start)
+        while f.tell() < offsets_start:
+            at = f.tell()
+            op, length = struct.unpack("<BQ", f.read(9))
+            if op == 0x0B:                         # Statistics: u64 messages, u16 schemas, u32 channels,
+                f.seek(at + 9 + 8 + 2 + 4 + 4)    # u32 attachments, u32 metadata, ...
+                (count,) = struct.unpack("<I", f.read(4))
+                f.seek(-4, 1)
+                f.write(struct.pack("<I", count + extra))
+                return
+            f.seek(at + 9 + length)

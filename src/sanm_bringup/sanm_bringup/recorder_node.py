@@ -39,7 +39,7 @@ class RecorderNode(Node):
                          allow_undeclared_parameters=True, **kwargs)
         self.params = node_params(self)
         s = self.settings = RecorderSettings.from_params(self.params)
-        self.bag = BagSession(s, self.params, typestore())
+        self.bag = BagSession(s, self.params, typestore(), on_error=self._on_bag_error)
         self.out = s.output
         self.choice = TopicChoice(s, self.bag.ts.types)
         self.gate = Gate(s.expect, s.gate)
@@ -107,22 +107,37 @@ class RecorderNode(Node):
         """Per-step topics that may still complete (sanm_bringup.recording.Completeness)."""
         return self.bag.complete.shortfall(self.run_end.final_stamp, self.subs, self._alive)
 
+    def _on_bag_error(self, line: str) -> None:
+        """The bag cannot be written (or its directory vanished): say so, leave the run at
+        once (the plant ends it FAILED: ``recorder left ...: <line>``); the recorder then
+        finishes (a bag made again is closed whole on the way out)."""
+        self.get_logger().error(line)
+        liveliness.leave(self, line)
+
     def finished(self) -> bool:
-        """The run ended and the bag may close: the stop condition of the one spin loop
-        (a second executor would drop the first one's queued events)."""
+        """The run ended and the bag may close, or the bag failed: the stop condition of
+        the one spin loop (a second executor would drop the first one's queued events)."""
+        if self.bag.error is not None:
+            return True
         return (self.run_end.ended and self.settings.stop_on_done
                 and self.bag.settled(time.monotonic(), self.shortfall))
 
     def close(self) -> int:
         """Close the bag; exit code 1 when the run failed or this node left before its end."""
         self.finish()
-        return self.run_end.exit_code()
+        return 1 if self.bag.error is not None else self.run_end.exit_code()
 
     def finish(self) -> None:
         """Close the bag (idempotent)."""
         end = self.run_end
-        verdict = self.bag.close(end.final_stamp, end.verdict())
+        run_end = end.verdict() if end.t_end is not None or self.bag.error is None else \
+            f"failed: recorder left before the run's end: {self.bag.error}"
+        verdict = self.bag.close(end.final_stamp, run_end)
         if verdict is None:
+            return
+        if self.bag.error is not None and verdict.startswith("not closed"):
+            self.get_logger().error(f"bag {self.out} {verdict}: `ros2 run sanm_bringup bag reindex {self.out}` "
+                                    "rebuilds what reached the disk")
             return
         if verdict != "complete":
             self.get_logger().warning(f"bag {verdict}")
