@@ -14,6 +14,7 @@
     sim:
       control_rate: 400.0        # [Hz] paper: SANM runs at 400 Hz
       duration: 30.0             # [s] project (paper figures span 30 s)
+      max_duration: 3600.0       # [s] the longest run accepted (1.44 M steps at 400 Hz); raise it to go longer
       mode: "lockstep"           # lockstep | realtime
       lockstep_timeout: 10.0     # [s wall] silent-vehicle timeout
       startup_timeout: 120.0     # [s wall] for every node to come up (first start in a fresh clone JIT-compiles)

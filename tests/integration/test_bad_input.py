@@ -73,6 +73,14 @@ def test_params_file_that_is_not_yaml(tmp_path):
                    "cannot start ROS")
 
 
+def test_an_unknown_section_in_a_scenario_file_is_named(tmp_path):
+    """Was ignored by every node and by run: a misspelt section ('plnat') changed nothing."""
+    scen = _write(tmp_path, "typo.yaml", "/**:\n  ros__parameters:\n    plnat:\n      m0: 5.0\n")
+    one_line_error(RUN + [scen, "--bag", str(tmp_path / "bag"), "--logs", str(tmp_path / "logs")],
+                   "unknown section 'plnat'", cwd=tmp_path)
+    one_line_error(node("cable_sim", "cable_sim_node", "--params-file", scen), "unknown section 'plnat'")
+
+
 def test_noise_seed_below_zero_in_a_scenario(tmp_path):
     scen = _write(tmp_path, "seed.yaml", "/**:\n  ros__parameters:\n    disturbances:\n      quad_force:\n"
                   "        {type: noise, std: [0.3, 0.3, 0.3], bandwidth_hz: 2.0, seed: -1}\n")
@@ -85,6 +93,13 @@ RUN_CASES = {
     "unknown overlay": (RUN + ["group_a", "--overlay", "nope"], "unknown overlay"),
     "malformed --set": (RUN + ["group_a", "--set", "sim.duration=1"], "--set"),
     "unknown layout": (RUN + ["group_a", "--layout", "everywhere"], "invalid choice"),
+    # was a wrong message naming a bag that did not exist
+    "duration nan": (RUN + ["group_a", "--duration", "nan"], "--duration"),
+    # was accepted: 4e14 steps, no bound, the disk filled
+    "duration 1e12": (RUN + ["group_a", "--duration", "1e12"], "longer than sim.max_duration 3600 s"),
+    "duration beyond a raised bound": (RUN + ["group_a", "--duration", "7200", "--set", "sim.max_duration:=7000"],
+                                       "longer than sim.max_duration 7000 s"),
+    "rt priority absurd": (RUN + ["group_a", "--rt-priority", "1000"], "--rt-priority"),
 }
 
 
@@ -129,6 +144,8 @@ BAG = [sys.executable, "-m", "sanm_bringup.bag_cli"]
     (["info", "{tmp}"], "not a rosbag2 bag"),
     (["info", "{tmp}/nothing_here"], "no such bag"),
     (["reindex", "{tmp}"], "expected one .mcap"),
+    (["play", "{bag}", "--rate", "1e-300"], "--rate"),        # was an OverflowError traceback
+    (["play", "{bag}", "--wait", "1e20"], "--wait"),          # was an OverflowError traceback
 ])
 def test_bag_tools_refuse_bad_input_in_one_line(args, phrase, good_bag, tmp_path):
     args = [a.format(bag=good_bag, tmp=tmp_path) for a in args]

@@ -113,3 +113,84 @@ def test_a_point_through_the_node_graph_gives_the_same_metrics():
     loop = NumpyLoop(p)
     loop.run(0.5)
     np.testing.assert_allclose(r["nodes"]["plant"].plant.state_vector, loop.plant.state_vector, rtol=0, atol=1e-8)
+
+
+HUGE = {"disturbances.payload_force.scale": {"grid": [float(v) for v in range(2000)]},
+        "plant.m0": {"grid": [1.0 + v / 1000 for v in range(2000)]}}
+
+
+def test_a_sweep_beyond_the_bound_asks_for_force(client, tmp_path):
+    sw = _def(axes=HUGE)
+    with pytest.raises(Exception, match=r"4000000 points x 2 controllers = 8000000 runs, more than "
+                                        r"--max-points 10000: give --force"):
+        sweep_mod.run_sweep(sw, tmp_path / "runs.parquet", client=client, quiet=True)
+    assert not (tmp_path / "runs.parquet").exists()
+
+
+def test_the_first_result_of_a_huge_grid_comes_within_seconds(client, tmp_path):
+    """A 2000 x 2000 grid with --force --limit 1: was no result in 120 s (every point and its
+    overrides were made, and every run submitted, before the first one started)."""
+    sw = _def(axes=HUGE)
+    t0 = time.monotonic()
+    rows = sweep_mod.run_sweep(sw, tmp_path / "runs.parquet", client=client, quiet=True, force=True, limit=1)
+    assert len(rows) == 1 and rows[0]["point"] == 0
+    assert time.monotonic() - t0 < 60.0
+
+
+def test_a_results_file_that_cannot_be_written_mid_sweep_is_one_line(client, tmp_path, monkeypatch, capsys):
+    """The disk fills after the first checkpoint: one line, exit 1, the checkpoint kept."""
+    import errno
+    import pyarrow.parquet as pq
+    sw = _def()
+    out = tmp_path / "runs.parquet"
+    real = pq.write_table
+    writes = []
+
+    def write_table(table, where, *a, **k):
+        if writes:
+            raise OSError(errno.ENOSPC, "No space left on device", str(where))
+        writes.append(where)
+        return real(table, where, *a, **k)
+    monkeypatch.setattr(pq, "write_table", write_table)
+    monkeypatch.setattr(sweep_mod, "CHECKPOINT_EVERY", 2)
+    monkeypatch.setattr(sweep_mod.sd, "load", lambda _name: sw)
+    monkeypatch.setattr(sweep_mod, "run_sweep", lambda *a, **k: _real_run_sweep(*a, client=client, **{
+        key: v for key, v in k.items() if key != "client"}))
+    assert sweep_mod.main(["unit", "--out", str(out), "--limit", "5"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "No space left on device" in err[0] and "Traceback" not in err[0], err
+    assert len(sweep_mod.read_rows(out)[0]) == 2          # the checkpoint before the disk filled
+    assert not out.with_suffix(".parquet.tmp").exists()
+
+
+_real_run_sweep = sweep_mod.run_sweep
+
+
+def _namespaced(tmp_path, opts: str, *cmd: str):
+    """``cmd`` with ``tmp_path/fs`` a tmpfs mounted with ``opts`` in a user and mount
+    namespace of its own (a read-only or full file system without root)."""
+    import shutil
+    import subprocess
+    if shutil.which("unshare") is None:
+        pytest.skip("no unshare here")
+    fs = tmp_path / "fs"
+    fs.mkdir()
+    probe = subprocess.run(["unshare", "-rm", "mount", "-t", "tmpfs", "tmpfs", str(fs)], capture_output=True)
+    if probe.returncode != 0:
+        pytest.skip(f"user namespaces not allowed here: {probe.stderr.decode().strip()}")
+    script = 'mount -t tmpfs -o "$1" tmpfs "$2" && shift 2 && exec "$@"'
+    return subprocess.run(["unshare", "-rm", "sh", "-c", script, "sh", opts, str(fs), *cmd],
+                          capture_output=True, text=True, timeout=300), fs
+
+
+@pytest.mark.parametrize("opts, code, start, cause", [
+    ("ro", 2, "sweep: --out ", "Read-only file system"),            # refused before any run starts
+    ("size=4k", 1, "sweep: cannot write the results", "No space left on device")])  # full at the end
+def test_sweep_out_on_a_read_only_or_full_file_system_is_one_line(tmp_path, opts, code, start, cause):
+    """Was an OSError traceback."""
+    import sys
+    r, fs = _namespaced(tmp_path, opts, sys.executable, "-m", "sanm_bringup.sweep", "force_x_mass",
+                        "--out", str(tmp_path / "fs" / "runs.parquet"), "--limit", "1")
+    assert r.returncode == code and "Traceback" not in r.stderr, r.stderr
+    err = r.stderr.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(start) and cause in err[0], err

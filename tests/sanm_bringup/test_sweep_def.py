@@ -107,3 +107,27 @@ def test_the_sweep_command_refuses_a_bad_file_in_one_line(tmp_path, capsys, text
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("sweep: ") and message in err[0], err
     assert not (tmp_path / "runs.parquet").exists()
+
+
+def test_a_binary_definition_is_one_line(tmp_path, capsys):
+    """Was a UnicodeDecodeError traceback."""
+    from sanm_bringup.sweep import main
+    f = tmp_path / "bad.yaml"
+    f.write_bytes(bytes(range(256)) * 4)
+    assert main([str(f), "--out", str(tmp_path / "runs.parquet")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "not a text file" in err[0], err
+
+
+def test_a_huge_grid_is_counted_without_making_its_points():
+    """A 2000 x 2000 grid: 4 M points counted, the first ones made one at a time."""
+    import itertools
+    import time
+    grid = [float(v) for v in range(2000)]
+    d = {"name": "huge", "base": "group_b", "axes": {"plant.m0": {"grid": grid}, "sim.duration": {"grid": grid}}}
+    sw = sd.parse(d, "huge")
+    t0 = time.monotonic()
+    assert sd.count(sw) == 4_000_000
+    first = list(itertools.islice(sd.iter_points(sw), 3))
+    assert first == [{"plant.m0": 0.0, "sim.duration": v} for v in (0.0, 1.0, 2.0)]
+    assert time.monotonic() - t0 < 5.0      # (making the 4 M points took minutes)

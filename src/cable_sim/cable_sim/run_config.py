@@ -3,7 +3,8 @@ initial state (section ``initial``). Pure Python: no rclpy.
 
 ``sim`` keys (all required unless a default is named here in the table of
 config/base.yaml; every value lives in config/):
-  control_rate [Hz], duration [s], mode (lockstep|realtime),
+  control_rate [Hz], duration [s], max_duration [s] (the longest duration accepted:
+  :func:`check_duration`), mode (lockstep|realtime),
   lockstep_timeout [s wall], startup_timeout [s wall], resend_period [s wall], start_delay [s wall],
   min_state_subscribers [-], wait_for_vehicles (bool), odometry_decimation [steps, 0 = off],
   marker_decimation [steps, 0 = off], clock_decimation [steps, 0 = off],
@@ -64,6 +65,17 @@ def _nonneg_int(d: Mapping, key: str, where: str) -> int:
     return count(require(d, key, where), f"{where}.{key}")
 
 
+def check_duration(sim: Mapping) -> float:
+    """``sim.duration`` [s], a positive number no longer than ``sim.max_duration``: a run
+    of 1e12 s would be 4e14 steps and fill the disk; ConfigError naming both."""
+    d = _positive(sim, "duration", "sim")
+    m = _positive(sim, "max_duration", "sim")
+    if d > m:
+        raise ConfigError(f"sim.duration {d:g} s is longer than sim.max_duration {m:g} s "
+                          f"(for a run that long: --set sim.max_duration:={d:g}, or -p sim.max_duration:={d:g})")
+    return d
+
+
 @dataclass(frozen=True)
 class PlantRunConfig:
     period: float
@@ -114,7 +126,7 @@ class PlantRunConfig:
             raise ConfigError("sim.status_decimation must be >= 1")
         cfg = cls(
             period=1.0 / _positive(sim, "control_rate", "sim"),
-            duration=_positive(sim, "duration", "sim"),
+            duration=check_duration(sim),
             mode=mode,
             lockstep_timeout=_positive(sim, "lockstep_timeout", "sim"),
             startup_timeout=_positive(sim, "startup_timeout", "sim"),
@@ -138,6 +150,9 @@ class PlantRunConfig:
         )
         sim.check_all_read("sim")
         rt.check_all_read("sim.realtime")
+        if round(cfg.duration / cfg.period) < 1:
+            raise ConfigError(f"sim.duration {cfg.duration:g} s is shorter than one control period "
+                              f"({cfg.period:g} s)")
         return cfg
 
 

@@ -7,11 +7,11 @@
 
 (also ``python -m sanm_bringup.bag_cli ...``). Bad input - a missing bag, a
 bag of another project, a corrupt .mcap - gets one line on stderr and exit
-code 2; never a traceback.
+code 2; never a traceback (:func:`sanm_bringup.cli.guard`: also a closed pipe, a
+full or read-only disk).
 """
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from pathlib import Path
@@ -52,11 +52,6 @@ def cmd_play(a) -> int:
     from rclpy.node import Node
     from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-    import math
-    if not (math.isfinite(a.rate) and a.rate > 0):
-        raise BagError(f"--rate must be a finite number > 0, got {a.rate}")
-    if not (math.isfinite(a.wait) and a.wait >= 0):
-        raise BagError(f"--wait must be a finite number >= 0 [s], got {a.wait}")
     reader = open_reader(a.bag)
     have = {c.topic for c in reader.connections}
     unknown = [t for t in a.topics if t not in have]
@@ -127,17 +122,20 @@ def cmd_reindex(a) -> int:
     return 0
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="bag", description="sanm-transport bag tools")
+def parser():
+    from .cli import ArgumentParser
+    ap = ArgumentParser(prog="bag", description="sanm-transport bag tools")
     sub = ap.add_subparsers(dest="cmd", required=True)
     p = sub.add_parser("info", help="topics, types, counts, duration, scenario")
     p.add_argument("bag")
     p.set_defaults(fn=cmd_info)
     p = sub.add_parser("play", help="republish a bag with its /clock")
     p.add_argument("bag")
-    p.add_argument("--rate", type=float, default=1.0)
+    p.add_argument("--rate", type=float, default=1.0, bounds=PLAY_RATE,
+                   help=f"playback speed, {PLAY_RATE[0]:g}..{PLAY_RATE[1]:g} (1 = real time)")
     p.add_argument("--topics", nargs="*", default=[])
-    p.add_argument("--wait", type=float, default=1.0, help="[s] discovery wait before the first message")
+    p.add_argument("--wait", type=float, default=1.0, bounds=PLAY_WAIT,
+                   help="[s] discovery wait before the first message")
     p.set_defaults(fn=cmd_play)
     p = sub.add_parser("report", help="metrics and figures from bags")
     p.add_argument("bags", nargs="+", help="bag directories, or directories holding bags")
@@ -146,12 +144,25 @@ def main(argv=None) -> int:
     p = sub.add_parser("reindex", help="rebuild a bag whose recorder did not close it")
     p.add_argument("bag")
     p.set_defaults(fn=cmd_reindex)
-    a = ap.parse_args(argv)
-    try:
-        return a.fn(a)
-    except BagError as exc:
-        print(f"bag {a.cmd}: {exc}", file=sys.stderr)
-        return 2
+    return ap
+
+
+#: bounds of ``bag play --rate`` [-] and ``--wait`` [s]
+PLAY_RATE = (1e-3, 1e3)
+PLAY_WAIT = (0.0, 3600.0)
+
+
+def main(argv=None) -> int:
+    from .cli import guard
+    a = parser().parse_args(argv)
+
+    def body() -> int:
+        try:
+            return a.fn(a)
+        except BagError as exc:
+            print(f"bag {a.cmd}: {exc}", file=sys.stderr)
+            return 2
+    return guard(f"bag {a.cmd}", body)
 
 
 if __name__ == "__main__":

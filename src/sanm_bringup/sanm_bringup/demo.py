@@ -7,7 +7,6 @@ then the report in ``reports/latest/`` built from those bags alone.
 """
 from __future__ import annotations
 
-import argparse
 import shutil
 import sys
 import threading
@@ -27,33 +26,48 @@ def _fmt_s(s: float) -> str:
     return f"{int(s // 60)}m{int(s % 60):02d}s"
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="sanm-demo", description=__doc__.split("\n\n")[0])
+def parser():
+    from .cli import ArgumentParser
+    from .run import DURATION_BOUNDS
+    ap = ArgumentParser(prog="sanm-demo", description=__doc__.split("\n\n")[0])
     ap.add_argument("--groups", nargs="+", default=list(GROUPS))
     ap.add_argument("--controllers", nargs="+", choices=("baseline", "sanm"), default=["baseline", "sanm"])
     ap.add_argument("--bags", type=Path, default=Path("bags/demo"))
     ap.add_argument("--out", type=Path, default=Path("reports/latest"))
-    ap.add_argument("--jobs", type=int, default=2,
+    ap.add_argument("--jobs", type=int, default=2, bounds=(1, 64),
                     help="runs at once, each its own graph on its own ROS domain (default 2: a lockstep "
                          "graph is a chain of hops and leaves a core idle)")
     ap.add_argument("--overlay", nargs="*", default=list(DEFAULT_OVERLAYS),
                     help="config/overlays/<name>.yaml layered last (default: stable)")
-    ap.add_argument("--duration", type=float, default=None,
+    ap.add_argument("--duration", type=float, default=None, bounds=DURATION_BOUNDS, open_low=True,
                     help="[s] override every scenario's sim.duration (a quick look; default: the scenario's)")
     ap.add_argument("--layout", choices=LAYOUTS, default=DEFAULT_LAYOUT,
                     help=f"process layout of every run (default {DEFAULT_LAYOUT}, the fastest here; "
                          "see sanm_bringup.layouts)")
-    ap.add_argument("--rt-priority", type=int, default=DEFAULT_RT_PRIORITY, metavar="P",
+    ap.add_argument("--rt-priority", type=int, default=DEFAULT_RT_PRIORITY, metavar="P", bounds=(0, 99),
                     help=f"SCHED_FIFO priority of every run's processes (default {DEFAULT_RT_PRIORITY}; 0 = off)")
-    a = ap.parse_args(argv)
+    return ap
+
+
+def main(argv=None) -> int:
+    from .cli import guard
+    a = parser().parse_args(argv)
+    return guard("sanm-demo", lambda: _main(a))
+
+
+def _main(a) -> int:
     unknown = [g for g in a.groups if g not in available()]
     if unknown:
         print(f"sanm-demo: unknown scenario(s) {', '.join(unknown)} (available: {', '.join(available())})",
               file=sys.stderr)
         return 2
-    if a.jobs < 1:
-        print(f"sanm-demo: --jobs must be >= 1, got {a.jobs}", file=sys.stderr)
-        return 2
+    from .run import check_length
+    for g in a.groups:
+        try:
+            check_length(g, {} if a.duration is None else {"sim.duration": a.duration}, a.overlay)
+        except ConfigError as exc:
+            print(f"sanm-demo: {g}: {exc}", file=sys.stderr)
+            return 2
     install_stop_handlers()         # SIGINT/SIGTERM: every run in flight stops its graph, no new one starts
     runs = [(g, c) for g in a.groups for c in a.controllers]
     if a.bags.exists():

@@ -11,7 +11,6 @@ input (one line on stderr).
 """
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from dataclasses import dataclass
@@ -308,8 +307,13 @@ def parse_sets(items) -> dict:
     return out
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="sanm-run", description=__doc__.split("\n\n")[0])
+#: [s] what --duration may be at all (the configurable maximum is ``sim.max_duration``)
+DURATION_BOUNDS = (0.0, 1e15)
+
+
+def parser():
+    from .cli import ArgumentParser
+    ap = ArgumentParser(prog="sanm-run", description=__doc__.split("\n\n")[0])
     ap.add_argument("scenario", help="scenario name (config/scenarios/<name>.yaml) or a yaml path")
     ap.add_argument("--controller", choices=("sanm", "baseline"), default="sanm")
     ap.add_argument("--bag", type=Path, default=None, help="bag directory to create")
@@ -317,10 +321,11 @@ def main(argv=None) -> int:
     ap.add_argument("--overlay", nargs="*", default=list(DEFAULT_OVERLAYS),
                     help="config/overlays/<name>.yaml layered last (default: stable; "
                          "'stable paper_printed' = the paper's printed SANM rates)")
-    ap.add_argument("--duration", type=float, default=None, help="[s] override sim.duration")
+    ap.add_argument("--duration", type=float, default=None, bounds=DURATION_BOUNDS, open_low=True,
+                    help="[s] override sim.duration (at most sim.max_duration)")
     ap.add_argument("--layout", choices=LAYOUTS, default=DEFAULT_LAYOUT,
                     help=f"process layout (default {DEFAULT_LAYOUT}; see sanm_bringup.layouts)")
-    ap.add_argument("--rt-priority", type=int, default=DEFAULT_RT_PRIORITY, metavar="P",
+    ap.add_argument("--rt-priority", type=int, default=DEFAULT_RT_PRIORITY, metavar="P", bounds=(0, 99),
                     help=f"SCHED_FIFO priority of the run's processes once their nodes are built "
                          f"(default {DEFAULT_RT_PRIORITY} = the default scheduler; needs root or CAP_SYS_NICE)")
     ap.add_argument("--set", action="append", default=[], metavar="NAME:=VALUE",
@@ -329,12 +334,36 @@ def main(argv=None) -> int:
     ap.add_argument("--print", action="store_true",
                     help="print the run's commands (one process a line, as `ros2 run`) and exit: "
                          "to start them by hand, e.g. on two machines (docs/deployment.md)")
-    a = ap.parse_args(argv)
+    return ap
+
+
+def check_length(scenario: str, extra: dict, overlays=DEFAULT_OVERLAYS) -> None:
+    """A run longer than ``sim.max_duration`` (config/base_sim.yaml; ``--set
+    sim.max_duration:=...`` raises it) is refused before anything starts: ConfigError."""
+    import yaml
+
+    from cable_sim.run_config import check_duration
+    sim = dict(scenario_params(scenario, overlays=overlays).get("sim", {}))
+    for key in ("duration", "max_duration"):
+        if f"sim.{key}" in extra:
+            v = extra[f"sim.{key}"]
+            sim[key] = yaml.safe_load(v) if isinstance(v, str) else v
+    check_duration(sim)
+
+
+def main(argv=None) -> int:
+    from .cli import guard
+    a = parser().parse_args(argv)
+    return guard("sanm-run", lambda: _main(a))
+
+
+def _main(a) -> int:
     install_stop_handlers()
     try:
         extra = parse_sets(a.set)
         if a.duration is not None:
             extra["sim.duration"] = a.duration
+        check_length(a.scenario, extra, a.overlay)
         bag = a.bag or Path("bags") / f"{Path(a.scenario).stem}_{a.controller}_{time.strftime('%Y%m%d-%H%M%S')}"
         if a.print:
             import shlex

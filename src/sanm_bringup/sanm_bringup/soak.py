@@ -25,7 +25,6 @@ docs/results/; tests/integration/test_soak.py the 60 s one.
 """
 from __future__ import annotations
 
-import argparse
 import re
 import sys
 import tempfile
@@ -166,13 +165,33 @@ def _bag_checks(bag: Path, steps: int) -> list[tuple[bool, str]]:
     return out
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="sanm-soak", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--duration", type=float, default=600.0, help="[s] simulated")
+def parser():
+    from .cli import ArgumentParser
+    from .run import DURATION_BOUNDS
+    ap = ArgumentParser(prog="sanm-soak", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--duration", type=float, default=600.0, bounds=DURATION_BOUNDS, open_low=True,
+                    help="[s] simulated (at most sim.max_duration)")
     ap.add_argument("--scenario", default="group_a")
     ap.add_argument("--layout", default="processes")
     ap.add_argument("--out", type=Path, default=None, help="also write the lines to this file")
-    a = ap.parse_args(argv)
+    return ap
+
+
+def main(argv=None) -> int:
+    from .cli import guard
+    a = parser().parse_args(argv)
+    return guard("sanm-soak", lambda: _main(a))
+
+
+def _main(a) -> int:
+    from sanm_common.errors import ConfigError
+
+    from .run import check_length
+    try:
+        check_length(a.scenario, {"sim.duration": a.duration})
+    except ConfigError as exc:
+        print(f"sanm-soak: {exc}", file=sys.stderr)
+        return 2
     with tempfile.TemporaryDirectory() as tmp:
         checks = soak(a.scenario, a.duration, a.layout, Path(tmp))
     lines = [f"{'ok  ' if ok else 'FAIL'} {text}" for ok, text in checks]

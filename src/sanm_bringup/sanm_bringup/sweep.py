@@ -26,8 +26,8 @@ refused. A worker that dies has its runs redone by Dask (``retries``).
 """
 from __future__ import annotations
 
-import argparse
 import hashlib
+import itertools
 import os
 import sys
 import time
@@ -39,6 +39,8 @@ from . import sweep_def as sd
 
 CHECKPOINT_EVERY = 10        # rows between rewrites of the Parquet file
 RETRIES = 2                  # Dask retries of a run whose task failed (a dead worker's tasks are rescheduled)
+MAX_POINTS = 10_000          # points a sweep may have without --force (--max-points)
+IN_FLIGHT = 4                # runs handed to each worker ahead of their results (the rest wait here)
 
 
 def run_one(base: str, overrides: dict, controller: str, duration: float, stop_err: float) -> dict:
@@ -86,8 +88,43 @@ def write_rows(path: Path, rows: list[dict], sw: sd.Sweep) -> None:
     t = t.replace_schema_metadata({b"sanm.sweep": sw.text.encode(), b"sanm.sweep_hash": sw.digest.encode(),
                                    b"sanm.sweep_name": sw.name.encode()})
     tmp = path.with_suffix(".parquet.tmp")
-    pq.write_table(t, tmp)
-    os.replace(tmp, path)
+    try:
+        pq.write_table(t, tmp)
+        os.replace(tmp, path)
+    except OSError:
+        tmp.unlink(missing_ok=True)        # (the file of the last checkpoint stays as it was)
+        raise
+
+
+def check_writable(out: Path) -> None:
+    """The results file can be written (its directory made, a file made there): a
+    read-only or full file system is one line before any run starts."""
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        probe = out.with_suffix(".parquet.tmp")
+        with open(probe, "wb") as f:
+            f.write(b"\0" * 4096)
+        probe.unlink()
+    except OSError as exc:
+        raise ConfigError(f"--out {out}: cannot write there ({exc.strerror or exc})") from None
+
+
+def plan(sw: sd.Sweep, have: set, base_params: dict, limit: int | None):
+    """The missing runs (point index, point, overrides, controller, run key) in order, made
+    one at a time (a sweep of millions of points starts at once), at most ``limit``."""
+    n = 0
+    for i, p in enumerate(sd.iter_points(sw)):
+        ov = None
+        for c in sw.controllers:
+            k = run_key(sw, i, c)
+            if k in have:
+                continue
+            if limit is not None and n >= limit:
+                return
+            if ov is None:
+                ov = sd.overrides(sw, p, base_params)
+            yield i, p, ov, c, k
+            n += 1
 
 
 def _progress(done: int, total: int, t0: float, start_done: int) -> str:
@@ -99,11 +136,19 @@ def _progress(done: int, total: int, t0: float, start_done: int) -> str:
 
 
 def run_sweep(sw: sd.Sweep, out: Path, client=None, workers: int | None = None, limit: int | None = None,
-              quiet: bool = False) -> list[dict]:
+              quiet: bool = False, force: bool = False, max_points: int = MAX_POINTS) -> list[dict]:
     """Every missing run of ``sw`` into ``out`` (Parquet); returns all rows. ``client``: a
-    distributed.Client (default: a LocalCluster of ``workers`` processes, closed after)."""
+    distributed.Client (default: a LocalCluster of ``workers`` processes, closed after). A
+    sweep of more than ``max_points`` points needs ``force``; runs are made and handed to
+    the workers as they free up (:data:`IN_FLIGHT` each), so the first result comes within
+    seconds whatever the grid."""
     from .recording import git_revision
     from .scenarios import scenario_params
+    npts = sd.count(sw)
+    if npts > max_points and not force:
+        raise ConfigError(f"{sw.name}: {npts} points x {len(sw.controllers)} controllers = "
+                          f"{npts * len(sw.controllers)} runs, more than --max-points {max_points}: "
+                          "give --force to run it anyway")
     rows, digest = read_rows(out)
     if digest is not None and digest != sw.digest:
         raise ConfigError(f"{out} holds the results of another definition (hash {digest}, this one "
@@ -111,39 +156,48 @@ def run_sweep(sw: sd.Sweep, out: Path, client=None, workers: int | None = None, 
     have = {r["run_key"] for r in rows}
     base_params = scenario_params(sw.base)
     sd.check_names(sw, base_params)
-    pts = sd.points(sw)
-    todo = []
-    for i, p in enumerate(pts):
-        ov = sd.overrides(sw, p, base_params)
-        for c in sw.controllers:
-            k = run_key(sw, i, c)
-            if k not in have:
-                todo.append((i, p, ov, c, k))
-    if limit is not None:
-        todo = todo[:limit]
-    total = len(rows) + len(todo)
-    if not todo:
+    missing = npts * len(sw.controllers) - len(have)
+    todo = plan(sw, have, base_params, limit)
+    first = next(todo, None)
+    if first is None:
         return rows
+    total = len(rows) + (missing if limit is None else min(limit, missing))
     # one point checked here first: a bad parameter name is one line, not a cluster of tracebacks
     from .numpy_loop import NumpyLoop
-    NumpyLoop(scenario_params(sw.base, _with_controller(todo[0][2], todo[0][3])))
-    out.parent.mkdir(parents=True, exist_ok=True)
+    NumpyLoop(scenario_params(sw.base, _with_controller(first[2], first[3])))
+    check_writable(out)
     rev = git_revision()
     own = client is None
     if own:
         from distributed import Client, LocalCluster
+        # (the scheduler's HTTP server on a free port: on its default 8787 a second cluster here
+        # warned, in several lines, that the port was taken)
         cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
+                               dashboard_address=":0")
         client = Client(cluster)
     try:
         from distributed import as_completed
-        futs = {client.submit(run_one, sw.base, ov, c, sw.duration, sw.stop_err, key=f"sanm-run-{k}",
-                              pure=False, retries=RETRIES): (i, p, c, k) for i, p, ov, c, k in todo}
+        futs: dict = {}
+        pending = as_completed()
+
+        def submit(item) -> None:
+            i, p, ov, c, k = item
+            f = client.submit(run_one, sw.base, ov, c, sw.duration, sw.stop_err, key=f"sanm-run-{k}",
+                              pure=False, retries=RETRIES)
+            futs[f] = (i, p, c, k)
+            pending.add(f)
+        ahead = IN_FLIGHT * max(1, len(client.scheduler_info().get("workers", {})))
+        submit(first)
+        for item in itertools.islice(todo, ahead - 1):
+            submit(item)
         t0, start = time.monotonic(), len(rows)
         since = 0
-        for fut in as_completed(futs):
-            i, p, c, k = futs[fut]
+        for fut in pending:
+            i, p, c, k = futs.pop(fut)
             res = fut.result()
+            nxt = next(todo, None)
+            if nxt is not None:
+                submit(nxt)
             row = {**{name: float(v) for name, v in p.items()}, "point": i, "controller": c}
             row.update({m: res[m] for m in sw.metrics})
             row.update({key: res[key] for key in ("completed", "ending", "ending_t", "ending_detail", "wall_s")})
@@ -156,28 +210,45 @@ def run_sweep(sw: sd.Sweep, out: Path, client=None, workers: int | None = None, 
             if not quiet:
                 print(_progress(len(rows), total, t0, start), end="", flush=True)
     finally:
-        write_rows(out, rows, sw)      # what is done is kept, also on Ctrl-C or a failure
-        if own:
-            client.close()
-            cluster.close()
+        try:
+            write_rows(out, rows, sw)      # what is done is kept, also on Ctrl-C or a failure
+        finally:
+            if own:
+                client.close()
+                cluster.close()
     if not quiet:
         print()
     return rows
 
 
+def parser():
+    from .cli import ArgumentParser
+    ap = ArgumentParser(prog="sweep", description=__doc__.split("\n\n")[0],
+                        epilog="`sweep report FILE.parquet` draws the maps")
+    ap.add_argument("definition", help="config/sweeps/<name>.yaml by name, or a path")
+    ap.add_argument("--out", type=Path, default=None, help="results (default reports/sweeps/<name>/runs.parquet)")
+    ap.add_argument("--scheduler", default=None, help="a Dask scheduler address (default: a LocalCluster here)")
+    ap.add_argument("--workers", type=int, default=None, bounds=(1, 4096),
+                    help="LocalCluster worker processes (default: cores)")
+    ap.add_argument("--limit", type=int, default=None, bounds=(1, 10**12),
+                    help="do at most this many of the missing runs")
+    ap.add_argument("--max-points", type=int, default=MAX_POINTS, bounds=(1, 10**12),
+                    help=f"a sweep with more points than this needs --force (default {MAX_POINTS})")
+    ap.add_argument("--force", action="store_true", help="run a sweep beyond --max-points")
+    return ap
+
+
 def main(argv=None) -> int:
+    from .cli import guard
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] == "report":
         from .sweep_report import main as report_main
         return report_main(argv[1:])
-    ap = argparse.ArgumentParser(prog="sweep", description=__doc__.split("\n\n")[0],
-                                 epilog="`sweep report FILE.parquet` draws the maps")
-    ap.add_argument("definition", help="config/sweeps/<name>.yaml by name, or a path")
-    ap.add_argument("--out", type=Path, default=None, help="results (default reports/sweeps/<name>/runs.parquet)")
-    ap.add_argument("--scheduler", default=None, help="a Dask scheduler address (default: a LocalCluster here)")
-    ap.add_argument("--workers", type=int, default=None, help="LocalCluster worker processes (default: cores)")
-    ap.add_argument("--limit", type=int, default=None, help="do at most this many of the missing runs")
-    a = ap.parse_args(argv)
+    a = parser().parse_args(argv)
+    return guard("sweep", lambda: _main(a))
+
+
+def _main(a) -> int:
     try:
         sw = sd.load(a.definition)
         out = a.out or sd.ROOT / "reports" / "sweeps" / sw.name / "runs.parquet"
@@ -188,11 +259,14 @@ def main(argv=None) -> int:
                 client = Client(a.scheduler, timeout=10)
             except (OSError, TimeoutError) as exc:
                 raise ConfigError(f"--scheduler {a.scheduler}: cannot connect ({exc})") from None
-        print(f"sweep {sw.name}: {len(sd.points(sw))} points x {len(sw.controllers)} controllers, "
+        print(f"sweep {sw.name}: {sd.count(sw)} points x {len(sw.controllers)} controllers, "
               f"{sw.duration:g} s each -> {out}")
-        rows = run_sweep(sw, out, client=client, workers=a.workers, limit=a.limit)
-        if client is not None:
-            client.close()
+        try:
+            rows = run_sweep(sw, out, client=client, workers=a.workers, limit=a.limit, force=a.force,
+                             max_points=a.max_points)
+        finally:
+            if client is not None:
+                client.close()
     except ConfigError as exc:
         print(f"sweep: {exc}", file=sys.stderr)
         return 2
@@ -200,6 +274,11 @@ def main(argv=None) -> int:
         print("\nsweep: interrupted; the runs done are in the results file (start again to go on)",
               file=sys.stderr)
         return 130
+    except OSError as exc:
+        from .cli import os_error_line
+        print(f"\nsweep: cannot write the results: {os_error_line(exc)} (the runs of the last checkpoint "
+              "are kept)", file=sys.stderr)
+        return 1
     done = sum(r["completed"] for r in rows)
     print(f"{len(rows)} runs in {out} ({done} completed, {len(rows) - done} ended early)")
     return 0

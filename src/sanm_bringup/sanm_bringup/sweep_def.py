@@ -29,7 +29,7 @@ import hashlib
 import itertools
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Iterator, Mapping
 
 import numpy as np
 import yaml
@@ -94,6 +94,8 @@ def load(name_or_path: str) -> Sweep:
         text = path.read_text()
     except OSError as exc:
         raise ConfigError(f"sweep definition {path}: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"sweep definition {path}: not a text file (YAML expected)") from None
     try:
         d = yaml.safe_load(text)
     except yaml.YAMLError as exc:
@@ -174,17 +176,32 @@ def _axis(name: str, spec: Any, where: str) -> Axis:
     return Axis(name, kind, tuple(float(v) for v in args), scale)
 
 
-def points(sw: Sweep) -> list[dict[str, float]]:
-    """The sweep's points in a fixed order: {axis name: value}."""
+def count(sw: Sweep) -> int:
+    """How many points the sweep has (without making them: a 2000 x 2000 grid is 4 M)."""
+    if sw.random:
+        return sw.draws
+    return int(np.prod([len(a.args) for a in sw.axes], dtype=object))
+
+
+def iter_points(sw: Sweep) -> Iterator[dict[str, float]]:
+    """The sweep's points in a fixed order, one at a time: {axis name: value}."""
     names = [a.name for a in sw.axes]
     if not sw.random:
-        return [dict(zip(names, combo)) for combo in itertools.product(*(a.args for a in sw.axes))]
+        for combo in itertools.product(*(a.args for a in sw.axes)):
+            yield dict(zip(names, combo))
+        return
     rng = np.random.default_rng(sw.seed)
     cols = []
     for a in sw.axes:        # one axis after the other: adding an axis leaves the others' draws
         cols.append(rng.uniform(*a.args, size=sw.draws) if a.kind == "uniform"
                     else rng.normal(*a.args, size=sw.draws))
-    return [{n: float(c[i]) for n, c in zip(names, cols)} for i in range(sw.draws)]
+    for i in range(sw.draws):
+        yield {n: float(c[i]) for n, c in zip(names, cols)}
+
+
+def points(sw: Sweep) -> list[dict[str, float]]:
+    """Every point of the sweep (:func:`iter_points` as a list)."""
+    return list(iter_points(sw))
 
 
 def overrides(sw: Sweep, point: Mapping[str, float], base_params: Mapping) -> dict:

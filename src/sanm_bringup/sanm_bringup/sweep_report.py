@@ -12,7 +12,6 @@ share of draws each method completed. PNGs and ``summary.md`` go to DIR
 """
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -160,11 +159,21 @@ def report(path: Path, out: Path | None = None) -> Path:
     return out / "summary.md"
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="sweep report", description=__doc__.splitlines()[0])
+def parser():
+    from .cli import ArgumentParser
+    ap = ArgumentParser(prog="sweep report", description=__doc__.splitlines()[0])
     ap.add_argument("parquet", type=Path)
     ap.add_argument("--out", type=Path, default=None, help="directory (default: the Parquet file's)")
-    a = ap.parse_args(argv)
+    return ap
+
+
+def main(argv=None) -> int:
+    from .cli import guard
+    a = parser().parse_args(argv)
+    return guard("sweep report", lambda: _main(a))
+
+
+def _main(a) -> int:
     try:
         if not a.parquet.is_file():
             raise ConfigError(f"{a.parquet}: no such file")

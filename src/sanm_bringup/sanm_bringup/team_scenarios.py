@@ -16,7 +16,6 @@ its output, so an edit here must be regenerated.
 """
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -72,15 +71,24 @@ def scenario_text(n: int, radius: float = 1.0, length: float = 1.0) -> str:
 """
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="team_scenarios", description=__doc__.splitlines()[0])
-    ap.add_argument("--radius", type=float, default=1.0, help="attachment circle radius [m] (default 1.0)")
-    ap.add_argument("--length", type=float, default=1.0, help="cable length [m] (default 1.0)")
+def parser():
+    from .cli import ArgumentParser
+    ap = ArgumentParser(prog="team_scenarios", description=__doc__.splitlines()[0])
+    ap.add_argument("--radius", type=float, default=1.0, bounds=(0.0, 100.0), open_low=True,
+                    help="attachment circle radius [m] (default 1.0)")
+    ap.add_argument("--length", type=float, default=1.0, bounds=(0.0, 100.0), open_low=True,
+                    help="cable length [m] (default 1.0)")
     ap.add_argument("--out", type=Path, default=ROOT / "config" / "scenarios", help="directory to write")
-    a = ap.parse_args(argv)
-    if not (a.radius > 0 and a.length > 0 and np.isfinite(a.radius) and np.isfinite(a.length)):
-        print("team_scenarios: --radius and --length must be positive numbers [m]", file=sys.stderr)
-        return 2
+    return ap
+
+
+def main(argv=None) -> int:
+    from .cli import guard
+    a = parser().parse_args(argv)
+    return guard("team_scenarios", lambda: _main(a))
+
+
+def _main(a) -> int:
     a.out.mkdir(parents=True, exist_ok=True)
     for n in TEAMS:
         path = a.out / f"team_n{n}.yaml"

@@ -45,8 +45,28 @@ def load_params_file(path: str | Path) -> dict:
     for node, body in doc.items():
         if not isinstance(body, dict) or "ros__parameters" not in body:
             raise ConfigError(f"{p}: section '{node}' has no 'ros__parameters'")
-        _deep_merge(out, body["ros__parameters"] or {})
+        params = body["ros__parameters"] or {}
+        if not isinstance(params, dict):
+            raise ConfigError(f"{p}: section '{node}': ros__parameters is not a mapping")
+        check_sections(params, str(p))
+        _deep_merge(out, params)
     return out
+
+
+#: the top-level sections of the run's parameters (config/base_*.yaml); anything else in a
+#: scenario file is a misspelling that every node would ignore
+SECTIONS = ("controller", "disturbances", "initial", "plant", "recorder", "reference", "sanm", "scenario", "sim")
+#: top-level parameters a node may also have: its own (vehicle_id) and ROS' own
+NODE_PARAMETERS = ("vehicle_id", "use_sim_time", "start_type_description_service", "qos_overrides")
+
+
+def check_sections(params: Mapping, where: str, also=()) -> None:
+    """ConfigError naming a top-level key that is no section of the run's parameters."""
+    unknown = sorted(k for k in params if k not in SECTIONS and k not in also)
+    if unknown:
+        raise ConfigError(f"{where}: unknown section '{unknown[0]}'"
+                          + (f" (and {len(unknown) - 1} more)" if len(unknown) > 1 else "")
+                          + f" (sections: {', '.join(SECTIONS)})")
 
 
 def load_params(paths: Iterable[str | Path]) -> dict:

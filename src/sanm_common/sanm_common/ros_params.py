@@ -12,7 +12,7 @@ from typing import Mapping
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from .config import flatten, nest
+from .config import NODE_PARAMETERS, check_sections, flatten, nest
 from .errors import ConfigError
 
 
@@ -98,7 +98,9 @@ def node_params(node) -> dict:
             v = list(v)
         flat[name] = v
     check_command_line(flat)
-    return nest(flat)
+    nested = nest(flat)
+    check_sections(nested, "parameters", NODE_PARAMETERS)
+    return nested
 
 
 def data_qos(depth: int) -> QoSProfile:

@@ -1,0 +1,106 @@
+"""What every command line tool of the project shares: bounded number options and
+one line instead of a traceback.
+
+* :class:`ArgumentParser` - argparse's, where a number option must say its
+  bounds (``add_argument("--rate", type=float, bounds=(1e-3, 1e3))``): a value
+  that is not a number, not finite (nan, inf) or outside them is refused by
+  argparse in one line naming the option (exit 2). An ``int`` or ``float``
+  option without bounds is a programming error, raised when the parser is made:
+  no number option escapes the check (tests/sanm_bringup/test_cli.py holds every
+  tool's parser to it).
+* :func:`guard` - runs a tool's ``main``: a closed pipe (``bag info ... |
+  head``) ends it quietly with 141 (as a shell reports a process ended by
+  SIGPIPE), an ``OSError`` (a read-only or full disk, a missing file) is one line
+  naming the path and the cause (exit 1), Ctrl-C one line (exit 130), and any
+  other exception one line naming it (exit 1; ``SANM_TRACEBACK=1`` shows the
+  traceback).
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+from typing import Callable, Sequence
+
+
+def bounded(kind: type, low: float, high: float, open_low: bool = False) -> Callable[[str], float]:
+    """An argparse ``type`` that reads ``kind`` (int or float) and accepts a finite value
+    in [low, high] (``(low, high]`` with ``open_low``)."""
+    lo = "(" if open_low else "["
+    what = "an integer" if kind is int else "a number"
+    span = f"{lo}{low:g}, {high:g}]"
+
+    def parse(text: str):
+        try:
+            v = kind(text)
+        except (TypeError, ValueError):
+            raise argparse.ArgumentTypeError(f"{what} in {span} expected, got {text!r}") from None
+        if kind is float and not math.isfinite(v):
+            raise argparse.ArgumentTypeError(f"{what} in {span} expected, got {text}")
+        if v < low or v > high or (open_low and v == low):
+            raise argparse.ArgumentTypeError(f"{text} is outside {span}")
+        return v
+    parse.__name__ = kind.__name__           # argparse names the type in its messages
+    return parse
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse.ArgumentParser whose int/float options carry ``bounds=(low, high)``
+    (``open_low=True``: low itself excluded), checked by :func:`bounded`."""
+
+    def add_argument(self, *args, bounds: Sequence[float] | None = None, open_low: bool = False, **kwargs):
+        kind = kwargs.get("type")
+        if kind in (int, float):
+            if bounds is None:
+                raise TypeError(f"{args[0]}: a number option needs bounds=(low, high)")
+            kwargs["type"] = bounded(kind, bounds[0], bounds[1], open_low)
+        elif bounds is not None:
+            raise TypeError(f"{args[0]}: bounds are for int/float options")
+        return super().add_argument(*args, **kwargs)
+
+    def add_subparsers(self, **kwargs):
+        kwargs.setdefault("parser_class", ArgumentParser)
+        return super().add_subparsers(**kwargs)
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split())
+    return f"{type(exc).__name__}: {text[:300]}" if text else type(exc).__name__
+
+
+def os_error_line(exc: OSError) -> str:
+    """``<path>: <cause>`` of an OSError (both files of a rename when it has two)."""
+    where = exc.filename if exc.filename is not None else ""
+    if exc.filename2 is not None:
+        where = f"{where} -> {exc.filename2}"
+    cause = exc.strerror or _one_line(exc)
+    return f"{where}: {cause}" if where else cause
+
+
+def guard(prog: str, main: Callable[[], int]) -> int:
+    """Run ``main()`` and turn what it raises into one line on stderr (module docstring)."""
+    try:
+        code = main()
+        sys.stdout.flush()            # (a closed pipe shows here, not in the interpreter's exit)
+        return code
+    except BrokenPipeError:
+        # the reader went away (`| head`): say nothing more, and do not let the interpreter's
+        # final flush of stdout raise again
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+        except OSError:
+            pass
+        return 141
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return 130
+    except OSError as exc:
+        print(f"{prog}: {os_error_line(exc)}", file=sys.stderr)
+        return 1
+    except Exception as exc:   # a bug: one line all the same; the traceback on request
+        if os.environ.get("SANM_TRACEBACK"):
+            raise
+        print(f"{prog}: internal error: {_one_line(exc)} (SANM_TRACEBACK=1 shows where)", file=sys.stderr)
+        return 1
