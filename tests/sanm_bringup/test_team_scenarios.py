@@ -34,7 +34,8 @@ def test_a_team_is_group_b_with_n_vehicles_on_a_regular_polygon(n):
 
 
 def test_the_generator_refuses_a_bad_radius(capsys, tmp_path):
-    assert ts.main(["--radius", "-1", "--out", str(tmp_path)]) == 2
-    assert "--radius and --length must be positive" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as e:       # argparse's one line (sanm_bringup.cli bounds)
+        ts.main(["--radius", "-1", "--out", str(tmp_path)])
+    assert e.value.code == 2 and "--radius: -1 is outside (0, 100]" in capsys.readouterr().err
     assert ts.main(["--radius", "0.5", "--out", str(tmp_path)]) == 0
     assert "radius 0.5 m" in (tmp_path / "team_n6.yaml").read_text()
