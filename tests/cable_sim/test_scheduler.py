@@ -124,9 +124,10 @@ def test_start_up_waits_for_the_graph_then_the_start_delay():
     s2 = sch.Scheduler(config(startup_timeout=30.0), F0, M0, 100.0)
     assert s2.start_up(129.9, ready=False) == sch.WAIT
     assert s2.start_up(130.1, ready=False) == sch.INCOMPLETE
-    # real time has no start-up timeout
+    # real time waits for its graph as long, no longer (it used to wait for ever)
     s3 = sch.Scheduler(config(mode="realtime", startup_timeout=30.0), F0, M0, 100.0)
-    assert s3.start_up(1e4, ready=False) == sch.WAIT
+    assert s3.start_up(129.9, ready=False) == sch.WAIT
+    assert s3.start_up(130.1, ready=False) == sch.INCOMPLETE
 
 
 # -- realtime ------------------------------------------------------------------

@@ -16,7 +16,7 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from sanm_common import liveliness, topics
+from sanm_common import liveliness, members, topics
 from sanm_common.errors import InputRejected
 from sanm_common.ros_params import data_qos, node_params
 from sanm_common.ros_spin import run
@@ -57,13 +57,15 @@ class PlantNode(Node):
                                    warn=lambda line: self.get_logger().warning(line))
         # the run's owner watches every other node: one that goes silent ends the run
         self.beacon = None
+        self.seen: set[str] = set()           # the members whose beacon was seen (the start-up wait names the rest)
         if cfg.liveliness_lease > 0:
             self.beacon = liveliness.beacon(self, cfg.liveliness_lease)
             self._watch = liveliness.watch(self, liveliness.run_nodes(n), cfg.liveliness_lease,
                                            self._on_node_gone,
                                            grace=lambda: liveliness.RUN_GRACE if self.sched.started
                                            else liveliness.START_GRACE,
-                                           on_second=lambda _name, line: self.get_logger().warning(line))
+                                           on_second=lambda _name, line: self.get_logger().warning(line),
+                                           seen=self.seen)
         self.create_timer(cfg.resend_period / 4.0 if self.sched.lockstep else cfg.period, self._on_timer)
         self.get_logger().info(f"scenario '{msgs.scenario}' ({msgs.controller}), n = {n}, "
                                f"{cfg.mode} at {1.0 / cfg.period:.0f} Hz, {self.sched.n_steps} steps")
@@ -122,7 +124,21 @@ class PlantNode(Node):
         elif act == sch.STALLED:
             self._finish(True, s.timeout_message(self.plant.t))
         elif act == sch.INCOMPLETE:
-            self._finish(True, self.msgs.incomplete())
+            self._finish(True, self._incomplete())
+
+    def _incomplete(self) -> str:
+        """Who is missing, by role and vehicle, for the start-up timeout line."""
+        cfg, msgs = self.cfg, self.msgs
+        def takers(topic: str) -> list[str]:
+            return sorted({f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+                           for i in self.get_subscriptions_info_by_topic(topic)})
+        subs = takers(topics.SYSTEM_STATE)
+        # (the recorder takes every odometry too: a vehicle counts when its own controller does)
+        no_odom = [i for i in range(1, self.n + 1) if cfg.wait_for_vehicles
+                   and f"/quad{i}/attitude_controller" not in takers(topics.quad_odom(i))]
+        never = [m for m in liveliness.run_nodes(self.n, recorder=cfg.min_state_subscribers >= 3) if m not in self.seen]
+        return members.graph_incomplete(cfg.startup_timeout, msgs.o_state.get_subscription_count(), subs,
+                                        cfg.min_state_subscribers, no_odom, never, liveliness.peers(self))
 
     def _on_node_gone(self, name: str, verb: str, detail: str) -> None:
         if not self.sched.done:

@@ -213,7 +213,7 @@ class Scheduler:
     def start_up(self, now: float, ready: bool) -> int:
         """Before step 0 (``ready``: the node's graph is complete): PUBLISH step 0 once
         ``sim.start_delay`` passed since it first was, INCOMPLETE after
-        ``sim.startup_timeout`` (lockstep), else WAIT."""
+        ``sim.startup_timeout`` (in either mode), else WAIT."""
         if ready:
             if self._ready_at is None:
                 self._ready_at = now
@@ -222,7 +222,7 @@ class Scheduler:
             self.started = True
             self.t_wall0 = self.t_progress = now
             return PUBLISH
-        if self.lockstep and now - self.t_progress > self.cfg.startup_timeout:
+        if now - self.t_progress > self.cfg.startup_timeout:
             return INCOMPLETE
         return WAIT
 

@@ -98,16 +98,6 @@ class StepMessages:
             return False
         return not self.cfg.wait_for_vehicles or all(p.get_subscription_count() >= 1 for p in self.o_odom)
 
-    def incomplete(self) -> str:
-        """Who is missing, for the start-up timeout line."""
-        cfg = self.cfg
-        missing = [f"/quad{i + 1}/odom" for i, p in enumerate(self.o_odom)
-                   if cfg.wait_for_vehicles and p.get_subscription_count() < 1]
-        return (f"graph incomplete after {cfg.startup_timeout} s: "
-                f"{self.o_state.get_subscription_count()} of "
-                f"{cfg.min_state_subscribers} subscribers of /system_state"
-                + (f"; nobody on {', '.join(missing)}" if missing else ""))
-
     def publish(self, k: int) -> dict:
         """Publish the state of step ``k`` (and the decimated views); the plant's
         :meth:`~cable_sim.plant.Plant.outputs_view` it was made of."""

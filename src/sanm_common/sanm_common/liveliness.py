@@ -48,6 +48,7 @@ from typing import Callable
 from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy
 
+from .members import PLANT, run_nodes  # noqa: F401  (the run's names, here since issue 11)
 from .topics import ALIVE_PREFIX as PREFIX
 
 
@@ -160,12 +161,14 @@ def leave(node, why: str) -> None:
 
 def watch(node, fq_names, lease: float, on_gone: Callable[[str, str, str], None],
           grace: Callable[[], float] = lambda: 0.0,
-          on_second: Callable[[str, str], None] | None = None) -> list:
+          on_second: Callable[[str, str], None] | None = None, seen: set | None = None) -> list:
     """Follow the beacons of ``fq_names``: ``on_gone(name, verb, detail)`` once a node
     seen alive leaves (``left``, its reason; at once) or loses its liveliness (``went
     silent``, "its process ended or hangs"; once it has not come back within
     ``grace()`` s). ``on_second(name, line)``: a second node of that name appeared
-    (a later hello than the member's). Returns the entities (keep them)."""
+    (a later hello than the member's). ``seen``: gets each name whose beacon was seen
+    (a wait for the graph names the others). Returns the entities (keep them)."""
+    seen = set() if seen is None else seen
     from rclpy.event_handler import SubscriptionEventCallbacks
     from std_msgs.msg import String
 
@@ -229,6 +232,7 @@ def watch(node, fq_names, lease: float, on_gone: Callable[[str, str, str], None]
                     # comes a moment later, names why)
                     later(name, LEFT_GRACE, "left", "its process ended")
             elif ev.alive_count > 0:
+                seen.add(name)
                 pending.pop(name, None)
                 gone.discard(name)
 
@@ -237,6 +241,7 @@ def watch(node, fq_names, lease: float, on_gone: Callable[[str, str, str], None]
             if p is None:
                 return
             kind, token, rest = p
+            seen.add(name)
             if kind == "hello":
                 try:
                     on_hello(name, (float(rest), token))
@@ -267,13 +272,20 @@ def in_this_process(node, topic: str) -> bool:
     return any(bytes(i.endpoint_gid)[:12] in me for i in node.get_publishers_info_by_topic(topic))
 
 
-def run_nodes(n: int, recorder: bool = True) -> list[str]:
-    """The fully qualified names of a run's nodes other than the plant."""
-    names = ["/payload_controller", "/cable_controller"] + [f"/quad{i}/attitude_controller" for i in range(1, n + 1)]
-    return names + (["/recorder"] if recorder else [])
+def peers(node) -> int | None:
+    """How many DDS participants (processes) other than ``node``'s own this one has
+    discovered (by the GUIDs of the /rosout and /parameter_events publishers every
+    node has), or None when its own cannot be told."""
+    prefixes, own = set(), set()
+    for topic in ("/rosout", "/parameter_events"):
+        for i in node.get_publishers_info_by_topic(topic):
+            pre = bytes(i.endpoint_gid)[:12]
+            prefixes.add(pre)
+            if i.node_name == node.get_name() and i.node_namespace == node.get_namespace():
+                own.add(pre)
+    return len(prefixes - own) if own else None
 
 
-PLANT = "/cable_sim"
 CHECK_PERIOD = 0.05   # [s] how often a pending loss is looked at against its grace
 RUN_GRACE = 0.3       # [s] a node silent this long after its lease ran out is gone
 START_GRACE = 10.0    # [s] the same before the first step (JIT compiles, imports)

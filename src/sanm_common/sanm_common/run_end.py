@@ -15,7 +15,7 @@ from __future__ import annotations
 import time
 from typing import Mapping
 
-from . import liveliness
+from . import liveliness, members
 from .ros_spin import departing
 
 LINGER = 0.3      # [s wall] after the end, before finished()
@@ -46,12 +46,24 @@ class RunEnd:
         node.create_subscription(RunStatus, RUN_STATUS, self._on_status, 10)
         self._beacon = liveliness.beacon(node, self.lease) if self.lease > 0 else None
         self._stepping = False      # the plant's first state arrived: the run grace applies
+        self.seen: set[str] = set()  # the plant (its beacon or a status) was seen
         self._watch = (liveliness.watch(node, [liveliness.PLANT], self.lease, self._on_gone,
                                         grace=lambda: liveliness.RUN_GRACE if self._stepping
-                                        else liveliness.START_GRACE)
+                                        else liveliness.START_GRACE, seen=self.seen)
                        if self.lease > 0 else [])
+        # a plant that never comes ends the wait too (sim.startup_timeout), saying why it may not
+        self.startup_timeout = float(sim.get("startup_timeout", 120.0))
+        self._startup = node.create_timer(self.startup_timeout, self._on_startup_timeout)
+
+    def _on_startup_timeout(self) -> None:
+        self._startup.cancel()
+        if self.t_end is None and not self.seen:
+            line = members.no_plant(self.startup_timeout, liveliness.peers(self.node))
+            self.node.get_logger().error(line)
+            self.failed, self.reason, self.t_end = True, line, time.monotonic()
 
     def _on_status(self, m) -> None:
+        self.seen.add(liveliness.PLANT)
         if m.state != 0:                 # RUNNING (or ended): the plant is stepping
             self._stepping = True
         # the plant's own final word counts, also when its silence ended the run a moment ago
