@@ -1,6 +1,8 @@
 """cable_sim node in lockstep with a fake command publisher in-process."""
 from __future__ import annotations
 
+from sanm_common.ros_params import data_qos  # the run's QoS: these stand in for its members
+
 import numpy as np
 import pytest
 from rclpy.node import Node
@@ -27,9 +29,8 @@ class FakeVehicles(Node):
 
     def __init__(self, n, silent=(), stop_after=None, **kw):
         super().__init__("fake_vehicles", **kw)
-        from rclpy.qos import QoSProfile, ReliabilityPolicy
         from sanm_msgs.msg import QuadrotorCommand, SystemState
-        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        qos = data_qos(100)
         self.n, self.silent, self.stop_after = n, set(silent), stop_after
         self.pubs = [self.create_publisher(QuadrotorCommand, f"/quad{i + 1}/command", qos) for i in range(n)]
         self.steps = []
@@ -137,14 +138,13 @@ def test_realtime_mode_paced_by_wall_clock_with_latency_and_loss(ros_graph):
 def test_markers_show_the_bodies_where_the_state_has_them(ros_graph):
     """/sanm/markers (Foxglove/RViz): every sim.marker_decimation steps, the payload,
     one cable line per vehicle from C_i to x_i, one sphere per quadrotor at x_i."""
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
     from cable_sim.plant_node import PlantNode
     from sanm_msgs.msg import SystemState
     from visualization_msgs.msg import Marker, MarkerArray
     n = 3
     p = plant_params(n, marker_decimation=5)
     p["sim"]["duration"] = 0.05                    # 20 steps
-    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    qos = data_qos(100)
     ros_graph.add(FakeVehicles, n)
     probe = ros_graph.add(Node, "marker_probe")
     got, states = [], {}
@@ -226,7 +226,6 @@ def test_odometry_is_the_readable_conversion_of_the_state(ros_graph):
     """The plant fills /quad<i>/odom through its fixed-layout fast path; each must equal
     sanm_common.conversions.fill_odometry of the same step's /system_state entry."""
     from nav_msgs.msg import Odometry
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
     from cable_sim.plant_node import PlantNode
     from sanm_common import conversions as cv
     from sanm_msgs.msg import SystemState
@@ -234,7 +233,7 @@ def test_odometry_is_the_readable_conversion_of_the_state(ros_graph):
     class Spy(FakeVehicles):
         def __init__(self, n, **kw):
             super().__init__(n, **kw)
-            qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+            qos = data_qos(100)
             self.states, self.odoms = {}, {}
             self.create_subscription(SystemState, "/system_state", lambda m: self.states.setdefault(m.step, m), qos)
             for i in range(n):

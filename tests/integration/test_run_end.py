@@ -3,6 +3,8 @@ exits by itself with the run's status once the plant says the run is over or
 goes silent; and no process hangs in its teardown."""
 from __future__ import annotations
 
+from sanm_common.ros_params import data_qos  # the run's QoS: these stand in for its members
+
 import subprocess
 import sys
 import textwrap
@@ -26,16 +28,14 @@ def _wait_exit(proc, timeout: float):
 @pytest.mark.parametrize("state, code", [("DONE", 0), ("FAILED", 1)])
 def test_controller_by_hand_exits_with_the_run(ros_processes, state, code):
     from rclpy.node import Node
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sanm_bringup.graph import InProcessGraph
     from sanm_msgs.msg import RunStatus, SystemState
 
     proc = ros_processes.run("sanm_payload_controller", "cable_controller", ros_args=PARAMS)
     with InProcessGraph(domain=ros_processes.domain) as g:
         node = g.add(Node, "fake_plant")
-        status = node.create_publisher(RunStatus, "/run_status", 10)
-        state_pub = node.create_publisher(SystemState, "/system_state", QoSProfile(depth=10,
-                                          reliability=ReliabilityPolicy.RELIABLE))
+        status = node.create_publisher(RunStatus, "/run_status", data_qos(10))
+        state_pub = node.create_publisher(SystemState, "/system_state", data_qos(10))
         assert g.spin_until(lambda: state_pub.get_subscription_count() >= 1 and status.get_subscription_count() >= 1,
                             60.0), proc.output()
         assert proc.poll() is None

@@ -3,6 +3,8 @@ ros2 decoding both read, every message decoded, custom types included; it
 finalizes the bag on SIGTERM."""
 from __future__ import annotations
 
+from sanm_common.ros_params import data_qos  # the run's QoS: these stand in for its members
+
 import time
 
 import yaml
@@ -12,14 +14,13 @@ from sanm_common.ros_params import overrides
 
 
 def test_recorder_inprocess_roundtrip(ros_graph, tmp_path):
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sanm_bringup.recorder_node import RecorderNode
     from sanm_common.conversions import stamp
     from sanm_msgs.msg import CableState, SystemState
 
     bag = tmp_path / "bag"
     src = ros_graph.add(Node, "source")
-    pub = src.create_publisher(SystemState, "/system_state", QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+    pub = src.create_publisher(SystemState, "/system_state", data_qos(1000))
     rec = ros_graph.add(RecorderNode, parameter_overrides=overrides(
         {"recorder": {"output": str(bag), "qos_depth": 1000, "discovery_period": 0.05},
          "scenario": {"name": "unit"}, "sanm": {"enabled": True}}))
@@ -65,11 +66,10 @@ def test_recorder_inprocess_roundtrip(ros_graph, tmp_path):
 def test_recorder_subscribes_the_gate_topic_only_when_every_expected_topic_is_connected(ros_graph, tmp_path):
     """The lockstep plant starts when the recorder subscribes /system_state:
     that must wait until every expected topic is being recorded."""
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sanm_bringup.recorder_node import RecorderNode
     from sanm_msgs.msg import RunStatus, SystemState
 
-    qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    qos = data_qos(10)
     src = ros_graph.add(Node, "source")
     pub_state = src.create_publisher(SystemState, "/system_state", qos)
     rec = ros_graph.add(RecorderNode, parameter_overrides=overrides(
@@ -88,7 +88,6 @@ def test_recorder_subscribes_the_gate_topic_only_when_every_expected_topic_is_co
 
 def test_recorder_process_finalizes_on_sigterm(ros_processes, tmp_path):
     import signal
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sanm_bringup.graph import InProcessGraph
     from sanm_common.conversions import stamp
     from sanm_msgs.msg import SystemState
@@ -98,7 +97,7 @@ def test_recorder_process_finalizes_on_sigterm(ros_processes, tmp_path):
         "-p", f"recorder.output:={bag}", "-p", "scenario.name:=sigterm"])
     with InProcessGraph(domain=ros_processes.domain) as g:
         node = g.add(Node, "src")
-        pub = node.create_publisher(SystemState, "/system_state", QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+        pub = node.create_publisher(SystemState, "/system_state", data_qos(1000))
         assert g.spin_until(lambda: pub.get_subscription_count() >= 1, 30.0), proc.output()
         for k in range(50):
             m = SystemState(step=k)
@@ -118,7 +117,6 @@ def test_recorder_process_finalizes_on_sigterm(ros_processes, tmp_path):
 def test_recorder_records_the_graphs_type_not_a_strangers(ros_graph, tmp_path, caplog):
     """A publisher of another type on a graph topic, there before the graph: the
     recorder warns naming the topic and both types, and records the graph's messages."""
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rosbags.highlevel import AnyReader
     from sanm_bringup.recorder_node import RecorderNode
     from sanm_common.conversions import stamp
@@ -126,7 +124,7 @@ def test_recorder_records_the_graphs_type_not_a_strangers(ros_graph, tmp_path, c
     from std_msgs.msg import String
 
     from sanm_bringup.graph import InProcessGraph
-    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    qos = data_qos(1000)
     bag = tmp_path / "bag"
     other = InProcessGraph(domain=ros_graph.domain)     # a process of its own (DDS: one type a topic each)
     stranger = other.add(Node, "stranger")
@@ -179,16 +177,15 @@ def _late_topic_run(ros_graph, tmp_path, publish_late: bool):
     LATE s after DONE (as when the recorder's copy of a sample is repaired by
     DDS seconds later, or a process is starved), or never. Returns the
     recorder and the wall time from DONE until it was finished."""
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sanm_bringup.recorder_node import RecorderNode
     from sanm_common.conversions import stamp
     from sanm_msgs.msg import CableSetpoints, RunStatus, SystemState
 
-    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    qos = data_qos(1000)
     src = ros_graph.add(Node, "stand_in_plant")
     pubs = {"/system_state": src.create_publisher(SystemState, "/system_state", qos),
             "/cable_setpoints": src.create_publisher(CableSetpoints, "/cable_setpoints", qos),
-            "/run_status": src.create_publisher(RunStatus, "/run_status", 10)}
+            "/run_status": src.create_publisher(RunStatus, "/run_status", data_qos(10))}
     rec = ros_graph.add(RecorderNode, parameter_overrides=overrides(
         {"recorder": {"output": str(tmp_path / "bag"), "discovery_period": 0.05, "expect_topics": [""],
                       "drain_timeout": 2.0},

@@ -42,6 +42,8 @@ timeout whose result is asserted.
 """
 from __future__ import annotations
 
+from sanm_common.ros_params import data_qos  # the run's QoS: these stand in for its members
+
 import copy
 import math
 from dataclasses import dataclass
@@ -49,7 +51,7 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 from rclpy.node import Node
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
 
 from sanm_common import conversions as cv
 from sanm_common.errors import ConfigError
@@ -58,7 +60,7 @@ from sanm_common.ros_params import overrides
 SCENARIO = "group_a"
 STEPS = 6                # control periods of the ROS-free loop kept as inputs
 WAIT = 15.0              # [s wall] generous bound of every wait (never a timing assertion)
-QOS = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE)
+QOS = data_qos(100)
 RTOL, ATOL = 1e-9, 1e-9  # node vs ROS-free loop (only quaternion / stamp round-off differs)
 
 
@@ -239,7 +241,9 @@ class Rig:
 
     def __init__(self, graph, node, probe: Probe, key: str):
         self.graph, self.node, self.probe, self.key = graph, node, probe, key
-        assert graph.spin_until(probe.connected, WAIT), "probe and node never matched"
+        # (a node answers once admitted: its beacon heard of no earlier node of its name)
+        assert graph.spin_until(lambda: probe.connected() and node.run_end.admitted(), WAIT), \
+            "probe and node never matched"
 
     @property
     def got(self) -> dict[str, list]:

@@ -60,6 +60,7 @@ class PlantNode(Node):
         self.seen: set[str] = set()           # the members whose beacon was seen (the start-up wait names the rest)
         if cfg.liveliness_lease > 0:
             self.beacon = liveliness.beacon(self, cfg.liveliness_lease)
+            msgs.token = self.beacon.token
             self._watch = liveliness.watch(self, liveliness.run_nodes(n), cfg.liveliness_lease,
                                            self._on_node_gone,
                                            grace=lambda: liveliness.RUN_GRACE if self.sched.started
@@ -116,7 +117,9 @@ class PlantNode(Node):
             if s.repeat_final(now):
                 self._publish_status(RunStatus.STATE_FAILED if s.failed else RunStatus.STATE_DONE)
             return
-        act = s.tick(now) if s.started else s.start_up(now, self.msgs.ready())
+        # (a plant whose role another holds never starts: its beacon finds it out first)
+        act = s.tick(now) if s.started else s.start_up(
+            now, self.msgs.ready() and (self.beacon is None or self.beacon.admitted()))
         if act == sch.PUBLISH:
             self._publish_step()      # step 0, or a resend: lost during discovery? the graph answers repeats
         elif act == sch.STEP:

@@ -56,6 +56,7 @@ class StepMessages:
                                          phi_x="phi_x", phi_r="phi_r")
         self.w_dist_s = self.o_dist.scalars(hdr["sec"], hdr["nsec"], "step")
         self.pub_status = node.create_publisher(RunStatus, topics.RUN_STATUS, qos)
+        self.token = ""                        # the plant's beacon token, on every status (the node sets it)
 
         def odom(topic, child):
             return Outgoing(node, Odometry, topic, qos, proto.odometry(child))
@@ -151,4 +152,5 @@ class StepMessages:
                       min_tension=float(out["min_tension_run"]), slack_seen=bool(out["slack_ever"]),
                       rejected_commands=rejected, message=message)
         m.header.stamp = cv.stamp(t)
+        m.header.frame_id = self.token        # who says so (sanm_common.run_end.RunEnd.from_the_plant)
         self.pub_status.publish(m)

@@ -153,6 +153,19 @@ class BagSession:
         per-step topics that may still complete)."""
         return self.drain.settled(now, self.total, lambda: not shortfall())
 
+    def discard(self) -> None:
+        """Close without writing the index and remove the bag (a recorder that is not the
+        run's: what it took, if anything, is not the run's either)."""
+        if self.closed:
+            return
+        self.closed = True
+        try:
+            self.writer.abort()
+        except OSError:
+            pass
+        import shutil
+        shutil.rmtree(self.out, ignore_errors=True)
+
     def close(self, final_stamp: int | None, run_end: str | None) -> str | None:
         """Close the bag (idempotent): chunk, summary, statistics, metadata.yaml with
         ``run_end`` (the run's end as text, None: not seen). Returns the recording's

@@ -23,8 +23,8 @@ import time
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy, DurabilityPolicy
 
-from sanm_common import liveliness, topics
-from sanm_common.ros_params import node_params
+from sanm_common import liveliness, members, topics
+from sanm_common.ros_params import data_qos, is_run_qos, node_params
 from sanm_common.ros_spin import run
 from sanm_common.run_end import RunEnd
 from sanm_common.typestore import typestore
@@ -45,6 +45,9 @@ class RecorderNode(Node):
         self.gate = Gate(s.expect, s.gate)
         self._last_scan = 0.0
         self.subs: dict[str, object] = {}
+        # the run's own topics with the run's QoS (a stranger's publisher there is not connected:
+        # sanm_common.ros_params.data_qos), any other topic with the default liveliness
+        self.run_qos = data_qos(s.depth)
         self.qos = QoSProfile(depth=s.depth, history=HistoryPolicy.KEEP_LAST,
                               reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
         self.create_timer(s.flush_period, self.bag.flush)
@@ -58,6 +61,9 @@ class RecorderNode(Node):
             self._watch = liveliness.watch(self, [liveliness.PLANT] + liveliness.run_nodes(s.n, recorder=False),
                                            lease, lambda name, _verb, _why: self.lost.add("/" + name),
                                            grace=lambda: liveliness.RUN_GRACE)
+        self.owners = topics.publishers(s.n) if s.n is not None else {}
+        self.strangers: list[str] = []         # publishers on graph topics that are not the run's
+        self._last_strangers = 0.0
         self.create_timer(s.discovery_period, self._discover)
         self._discover()
 
@@ -79,17 +85,37 @@ class RecorderNode(Node):
         for topic, ros_type in self.choice.named(self.gate.open):
             if topic not in self.subs:
                 self._subscribe(topic, ros_type)
+        strangers_due = now - self._last_strangers >= 1.0
         for topic, types in self.get_topic_names_and_types():
-            ros_type = None if topic in self.subs else self.choice.discovered(topic, types, self.gate.open)
+            if topic in self.subs:
+                self.choice.check_types(topic, types)
+                ros_type = None
+            else:
+                ros_type = self.choice.discovered(topic, types, self.gate.open)
             if ros_type is not None:
                 self._subscribe(topic, ros_type)
+            if strangers_due and topic in self.owners:
+                self._strangers(topic)
+        if strangers_due:
+            self._last_strangers = now
         for line in self.choice.warnings:
             self.get_logger().warning(line)
         self.choice.warnings.clear()
 
+    def _strangers(self, topic: str) -> None:
+        """Name (once) each publisher of a graph topic that is not the run's
+        (sanm_common.members.strangers); the bag lists them (``sanm.strangers``)."""
+        pubs = [(f"{i.node_namespace.rstrip('/')}/{i.node_name}", is_run_qos(i.qos_profile))
+                for i in self.get_publishers_info_by_topic(topic)]
+        for line in members.strangers(topic, pubs, self.owners[topic]):
+            if line not in self.strangers:
+                self.strangers.append(line)
+                self.get_logger().warning(line)
+
     def _subscribe(self, topic: str, ros_type: str) -> None:
+        qos = self.run_qos if topic in self.choice.graph_types else self.qos
         self.subs[topic] = self.create_subscription(topics.msg_class(ros_type), topic, self.bag.add(topic, ros_type),
-                                                    self.qos, raw=True)
+                                                    qos, raw=True)
 
     def _alive(self, topic: str) -> bool:
         """Some publisher of ``topic`` is matched and not of a node that went silent."""
@@ -122,6 +148,13 @@ class RecorderNode(Node):
         return (self.run_end.ended and self.settings.stop_on_done
                 and self.bag.settled(time.monotonic(), self.shortfall))
 
+    def leave(self, why: str) -> None:
+        """A recorder whose role another holds (a second graph on this ROS domain) records
+        nothing of the run: its bag goes, empty as it is."""
+        b = liveliness.beacon_of(self)
+        if b is not None and b.displaced:
+            self.bag.discard()
+
     def close(self) -> int:
         """Close the bag; exit code 1 when the run failed or this node left before its end."""
         self.finish()
@@ -132,6 +165,8 @@ class RecorderNode(Node):
         end = self.run_end
         run_end = end.verdict() if end.t_end is not None or self.bag.error is None else \
             f"failed: recorder left before the run's end: {self.bag.error}"
+        if self.strangers:
+            self.bag.writer.set_custom_data("sanm.strangers", "\n".join(self.strangers))
         verdict = self.bag.close(end.final_stamp, run_end)
         if verdict is None:
             return

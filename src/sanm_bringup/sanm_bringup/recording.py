@@ -219,6 +219,20 @@ class TopicChoice:
         names = self.s.expect + ([self.s.gate] if gate_open else [])
         return [(t, self.graph_types[t]) for t in names if t in self.graph_types and self._wanted(t)]
 
+    def check_types(self, topic: str, types: list[str]) -> None:
+        """A warning (once per topic and type) for a publisher of another type on a graph
+        topic: it is never connected (DDS matches by type), the graph's type is recorded.
+        Looked at on every scan, also for a topic subscribed already (a stranger that
+        comes later: was not logged)."""
+        ros_type = self.graph_types.get(topic)
+        if ros_type is None:
+            return
+        for other in types:
+            if other != ros_type and (topic, other) not in self.warned:
+                self.warned.add((topic, other))
+                self.warnings.append(f"{topic}: a publisher of type {other} on a topic of the graph's "
+                                     f"type {ros_type}; recording {ros_type} only")
+
     def discovered(self, topic: str, types: list[str], gate_open: bool) -> str | None:
         """The type to record a discovered ``topic`` (publishers' ``types``) as, or None (not now)."""
         if not self._wanted(topic) or topic in self.unknown or (topic == self.s.gate and not gate_open):
@@ -226,11 +240,7 @@ class TopicChoice:
         if (topic in ("/rosout", "/parameter_events") or topic.startswith(topics.ALIVE_PREFIX + "/")) and not self.s.only:
             return None
         ros_type = self.graph_types.get(topic, types[0])
-        for other in types:
-            if other != ros_type and (topic, other) not in self.warned:
-                self.warned.add((topic, other))
-                self.warnings.append(f"{topic}: a publisher of type {other} on a topic of the graph's "
-                                     f"type {ros_type}; recording {ros_type} only")
+        self.check_types(topic, types)
         if ros_type not in types:
             return None        # only a stranger's publisher so far: wait for the graph's own
         if ros_type not in self.known:

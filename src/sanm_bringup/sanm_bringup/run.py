@@ -76,17 +76,23 @@ class Monitor:
 
     def __init__(self, domain):
         from rclpy.node import Node
+        from sanm_common.ros_params import data_qos
         from sanm_msgs.msg import RunStatus
         from .graph import InProcessGraph
 
         self.graph = InProcessGraph(domain=domain, executor="events")
         self.last = None
+        self._plant: str | None = None
         node = self.node = self.graph.add(Node, f"sanm_run_monitor_{domain.domain_id}")
-        node.create_subscription(RunStatus, topics.RUN_STATUS, self._on, 50)
+        node.create_subscription(RunStatus, topics.RUN_STATUS, self._on, data_qos(50))   # the run's QoS only
         self.graph.start()
 
     def _on(self, msg) -> None:
-        self.last = msg
+        # one plant's statuses: the first seen (another plant on the domain has another token)
+        if self._plant is None:
+            self._plant = msg.header.frame_id
+        if msg.header.frame_id == self._plant:
+            self.last = msg
 
     def close(self) -> None:
         self.graph.close()

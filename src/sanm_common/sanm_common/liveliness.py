@@ -92,6 +92,8 @@ _beacons: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 
 #: [s wall] how long a departing node waits for its ``leaving`` to be acknowledged
 ACK_WAIT = 0.5
+#: [s wall] how long a beacon listens for an earlier hello of its name before its node takes part
+ADMIT_WAIT = 1.0
 
 
 class Beacon:
@@ -106,7 +108,11 @@ class Beacon:
         self.left = False
         self.displaced: str | None = None
         self._on_displaced = on_displaced
-        topic = alive_topic(self.name)
+        self._answered: set[str] = set()    # tokens of later nodes of this name, greeted again
+        self._others: set[str] = set()      # tokens of every other node of this name heard of
+        self._admitted = False
+        self.node = node
+        topic = self.topic = alive_topic(self.name)
         self.pub = node.create_publisher(String, topic, qos(lease))
         self.sub = node.create_subscription(String, topic, self._on_own, qos(lease))
         self.pub.publish(String(data=hello(self.token, self.t0)))
@@ -120,12 +126,36 @@ class Beacon:
             other = (float(p[2]), p[1])
         except ValueError:
             return
-        if earlier(other, (self.t0, self.token)):
-            started = time.strftime("%H:%M:%S", time.localtime(other[0]))
-            self.displaced = (f"another {self.name} runs on this ROS domain (since {started}): this one "
-                              "leaves (a role is taken once; a second graph needs its own ROS_DOMAIN_ID)")
-            if self._on_displaced is not None:
-                self._on_displaced(self.displaced)
+        self._others.add(other[1])
+        if not earlier(other, (self.t0, self.token)):
+            # a later node of this name: say hello again, to it. (Its reader should have had the
+            # first one as TRANSIENT_LOCAL history, but did not when a whole second graph came
+            # up at once beside a running one; a live sample it does get.)
+            if other[1] not in self._answered:
+                self._answered.add(other[1])
+                from std_msgs.msg import String
+                self.pub.publish(String(data=hello(self.token, self.t0)))
+            return
+        started = time.strftime("%H:%M:%S", time.localtime(other[0]))
+        self.displaced = (f"another {self.name} runs on this ROS domain (since {started}): this one "
+                          "leaves (a role is taken once; a second graph needs its own ROS_DOMAIN_ID)")
+        if self._on_displaced is not None:
+            self._on_displaced(self.displaced)
+
+    def admitted(self) -> bool:
+        """The node may take its place in the run (once true, for good): ADMIT_WAIT s passed
+        since its hello, no earlier hello of its name came, and the hello of every other
+        publisher of its name that the graph shows is in (a twin still unheard of could be
+        the earlier one). Until then the plant does not start and a controller answers
+        nothing (an input it drops the lockstep plant resends)."""
+        if self._admitted:
+            return True
+        if self.displaced is not None or time.time() - self.t0 < ADMIT_WAIT:
+            return False
+        if self.node.count_publishers(self.topic) - 1 > len(self._others):
+            return False
+        self._admitted = True
+        return True
 
     def leave(self, why: str) -> None:
         """Say that this node leaves and why, once; wait up to ACK_WAIT s for the readers."""
@@ -152,6 +182,10 @@ def beacon(node, lease: float, on_displaced: Callable[[str], None] | None = None
     return Beacon(node, lease, on_displaced)
 
 
+def beacon_of(node) -> Beacon | None:
+    return _beacons.get(node)
+
+
 def leave(node, why: str) -> None:
     """``node`` leaves (its beacon's last message); nothing for a node without a beacon."""
     b = _beacons.get(node)
@@ -161,19 +195,21 @@ def leave(node, why: str) -> None:
 
 def watch(node, fq_names, lease: float, on_gone: Callable[[str, str, str], None],
           grace: Callable[[], float] = lambda: 0.0,
-          on_second: Callable[[str, str], None] | None = None, seen: set | None = None) -> list:
+          on_second: Callable[[str, str], None] | None = None, seen: set | None = None,
+          members: dict | None = None) -> list:
     """Follow the beacons of ``fq_names``: ``on_gone(name, verb, detail)`` once a node
     seen alive leaves (``left``, its reason; at once) or loses its liveliness (``went
     silent``, "its process ended or hangs"; once it has not come back within
     ``grace()`` s). ``on_second(name, line)``: a second node of that name appeared
     (a later hello than the member's). ``seen``: gets each name whose beacon was seen
-    (a wait for the graph names the others). Returns the entities (keep them)."""
+    (a wait for the graph names the others); ``members``: name -> (start, token) of the
+    member of that name (a plant's status carries its token). Returns the entities."""
     seen = set() if seen is None else seen
     from rclpy.event_handler import SubscriptionEventCallbacks
     from std_msgs.msg import String
 
     pending: dict[str, tuple[float, float, str, str]] = {}   # name -> (since, grace, verb, detail)
-    member: dict[str, tuple[float, str]] = {}                # name -> the member's (start, token)
+    member: dict[str, tuple[float, str]] = {} if members is None else members   # name -> (start, token)
     reasons: dict[str, str] = {}                             # name -> its member's leaving reason
     gone: set[str] = set()                                   # names reported (until alive again)
     ended: set[str] = set()                                  # tokens of members that left or died

@@ -79,3 +79,18 @@ def no_plant(timeout: float, peers: int | None, env=None) -> str:
     why = (f"no other process found on this ROS domain: a discovery problem ({discovery(env)})" if peers == 0
            else f"not started, or not discoverable from here ({discovery(env)})")
     return f"no plant ({PLANT}) within {timeout:g} s: {why}"
+
+
+def strangers(topic: str, pubs: Iterable[tuple[str, bool]], owner: str) -> list[str]:
+    """One line per publisher of a graph ``topic`` that is not the run's: ``pubs`` is
+    (its node's fully qualified name, it offers the run's QoS), ``owner`` the node whose
+    topic it is (:func:`sanm_common.topics.publishers`)."""
+    out = []
+    for fq, run_qos in sorted(set(pubs)):
+        if not run_qos:
+            out.append(f"{topic}: a publisher of {fq} without the run's QoS (liveliness MANUAL_BY_TOPIC) is "
+                       "not connected: its messages are neither used nor recorded")
+        elif fq != owner:
+            out.append(f"{topic}: a publisher of {fq} with the run's QoS, where only {role(owner)} publishes: "
+                       "its messages cannot be told from the run's")
+    return out

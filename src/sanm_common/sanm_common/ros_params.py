@@ -10,7 +10,7 @@ from __future__ import annotations
 from typing import Mapping
 
 from rclpy.parameter import Parameter
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import HistoryPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy
 
 from .config import NODE_PARAMETERS, check_sections, flatten, nest
 from .errors import ConfigError
@@ -103,7 +103,24 @@ def node_params(node) -> dict:
     return nested
 
 
+#: the run's liveliness kind: its members' writers offer it and their readers ask for it
+RUN_LIVELINESS = LivelinessPolicy.MANUAL_BY_TOPIC
+
+
 def data_qos(depth: int) -> QoSProfile:
     """QoS of every data topic of the graph: RELIABLE, KEEP_LAST(depth) with a
-    deep history (``sim.qos_depth``), so a slow recorder never loses a message."""
-    return QoSProfile(depth=depth, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE)
+    deep history (``sim.qos_depth``), so a slow recorder never loses a message.
+
+    Liveliness MANUAL_BY_TOPIC (lease infinite: nothing is asserted but the messages
+    themselves) is the run's admission: DDS connects a reader that asks for it only to
+    writers that offer it, so a publisher of the default QoS (AUTOMATIC) on a graph
+    topic - ``ros2 topic pub``, a replayed bag, a stray script - never reaches a member
+    of the run or its bag (the recorder names it: :func:`is_run_qos`); any reader of
+    the default QoS still takes the run's messages (a viewer, ``ros2 topic echo``)."""
+    return QoSProfile(depth=depth, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
+                      liveliness=RUN_LIVELINESS)
+
+
+def is_run_qos(qos) -> bool:
+    """An endpoint's QoS (TopicEndpointInfo.qos_profile) is the run's (:func:`data_qos`)."""
+    return getattr(qos, "liveliness", None) == RUN_LIVELINESS

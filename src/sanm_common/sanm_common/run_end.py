@@ -16,6 +16,7 @@ import time
 from typing import Mapping
 
 from . import liveliness, members
+from .ros_params import data_qos
 from .ros_spin import departing
 
 LINGER = 0.3      # [s wall] after the end, before finished()
@@ -43,17 +44,32 @@ class RunEnd:
         self.by_silence = False     # the run ended by the plant's silence (so far: it may still speak)
         self._done_states = (RunStatus.STATE_DONE, RunStatus.STATE_FAILED)
         self._failed_state = RunStatus.STATE_FAILED
-        node.create_subscription(RunStatus, RUN_STATUS, self._on_status, 10)
+        # the run's QoS: a stranger's status cannot end the run (sanm_common.ros_params.data_qos)
+        node.create_subscription(RunStatus, RUN_STATUS, self._on_status, data_qos(10))
         self._beacon = liveliness.beacon(node, self.lease) if self.lease > 0 else None
         self._stepping = False      # the plant's first state arrived: the run grace applies
         self.seen: set[str] = set()  # the plant (its beacon or a status) was seen
+        self.members: dict = {}      # the run's plant: (start, token) of its beacon's hello
         self._watch = (liveliness.watch(node, [liveliness.PLANT], self.lease, self._on_gone,
                                         grace=lambda: liveliness.RUN_GRACE if self._stepping
-                                        else liveliness.START_GRACE, seen=self.seen)
+                                        else liveliness.START_GRACE, seen=self.seen,
+                                        on_second=lambda _n, line: node.get_logger().warning(line),
+                                        members=self.members)
                        if self.lease > 0 else [])
         # a plant that never comes ends the wait too (sim.startup_timeout), saying why it may not
         self.startup_timeout = float(sim.get("startup_timeout", 120.0))
         self._startup = node.create_timer(self.startup_timeout, self._on_startup_timeout)
+
+    def from_the_plant(self, m) -> bool:
+        """The status comes from the run's plant: its header.frame_id is the token of the
+        plant's beacon (a second plant on the domain has another; a status without one, of
+        a plant with liveliness off or of a test, counts)."""
+        if not m.header.frame_id:
+            return True
+        plant = self.members.get(liveliness.PLANT)
+        if plant is None:       # (its hello not seen yet: the first plant that speaks is the run's)
+            self.members[liveliness.PLANT] = plant = (0.0, m.header.frame_id)
+        return m.header.frame_id == plant[1]
 
     def _on_startup_timeout(self) -> None:
         self._startup.cancel()
@@ -63,6 +79,8 @@ class RunEnd:
             self.failed, self.reason, self.t_end = True, line, time.monotonic()
 
     def _on_status(self, m) -> None:
+        if not self.from_the_plant(m):
+            return
         self.seen.add(liveliness.PLANT)
         if m.state != 0:                 # RUNNING (or ended): the plant is stepping
             self._stepping = True
@@ -82,6 +100,10 @@ class RunEnd:
             self.failed, self.reason, self.t_end = True, f"{name} {verb}: {detail}", time.monotonic()
             # after a silence the plant may still say how the run ended; a plant that left has said it
             self.by_silence = verb == "went silent"
+
+    def admitted(self) -> bool:
+        """This node may take part in the run (its beacon: :meth:`liveliness.Beacon.admitted`)."""
+        return self._beacon is None or self._beacon.admitted()
 
     @property
     def ended(self) -> bool:

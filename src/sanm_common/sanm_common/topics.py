@@ -104,3 +104,16 @@ def msg_class(type_name: str):
     import importlib
     pkg, _, name = type_name.split("/")
     return getattr(importlib.import_module(f"{pkg}.msg"), name)
+
+
+def publishers(n: int) -> dict[str, str]:
+    """Every topic of an n-quadrotor run -> the fully qualified name of the one node
+    that publishes it (its role: a publisher of another node there is a stranger)."""
+    plant, payload, cable = "/cable_sim", "/payload_controller", "/cable_controller"
+    out = {t: plant for t in (CLOCK, SYSTEM_STATE, DISTURBANCES, RUN_STATUS, PAYLOAD_ODOM, MARKERS)}
+    out.update({t: payload for t in (WRENCH_COMMAND, DIAGNOSTICS, PAYLOAD_WRENCH)})
+    out[CABLE_SETPOINTS] = cable
+    for i in range(1, n + 1):
+        out.update({quad_odom(i): plant, quad_cable_setpoint(i): cable,
+                    quad_command(i): f"{vehicle_ns(i)}/attitude_controller"})
+    return out

@@ -78,7 +78,11 @@ class LockstepControllerNode(Node):
         return int(round(seconds(sec, nsec) / self.nominal_dt))
 
     def offer(self, key: str, step: int, msg) -> None:
-        self.join.offer(key, step, msg)
+        # a node whose name another holds answers nothing: inputs wait for its admission
+        # (sanm_common.run_end.RunEnd.admitted; the lockstep plant resends), the constructor's
+        # seed (msg None) is no input
+        if msg is None or self.run_end.admitted():
+            self.join.offer(key, step, msg)
 
     def _complete(self, step: int, inputs: dict):
         t = self.input_time(inputs)
