@@ -67,6 +67,12 @@ def test_node_refuses_bad_parameters_in_one_line(case):
     one_line_error(cmd, phrase)
 
 
+def test_a_recorder_that_cannot_make_its_bag_is_one_line():
+    """Was an OSError traceback (a bag under a path that cannot be written)."""
+    one_line_error(node("sanm_bringup", "recorder", "-p", "recorder.output:=/proc/sanm/bag"),
+                   "cannot start: /proc/sanm: No such file or directory", code=1)
+
+
 def test_params_file_that_is_not_yaml(tmp_path):
     bad = _write(tmp_path, "bad.yaml", "/**:\n  ros__parameters:\n    sim: {duration: [1, 2\n")
     one_line_error(["ros2", "run", "cable_sim", "cable_sim_node", "--ros-args", "--params-file", bad],

@@ -49,3 +49,31 @@ def test_a_graph_killed_with_sigkill_does_not_break_the_next_run(tmp_path):
     res = run_scenario("group_a", "baseline", tmp_path / "bag2", tmp_path / "logs2", layout="processes",
                        extra={"sim.duration": 0.5}, timeout=300.0)
     assert res.ok, res.message
+
+
+def test_a_killed_node_leaves_no_shared_memory_behind(tmp_path):
+    """A SIGKILLed participant leaves its Fast DDS segment in /dev/shm (181 such were found
+    after a probe run); ProcessGraph.close removes what no live process holds
+    (`fastdds shm clean`) whenever one of its processes died by a signal."""
+    import re
+    from pathlib import Path
+    from sanm_bringup.graph import ProcessGraph
+
+    def own_segments(pid: int) -> set[str]:
+        try:
+            with open(f"/proc/{pid}/maps") as fh:
+                return set(re.findall(r"(/dev/shm/fastrtps_[0-9a-f]{16})$", fh.read(), re.M))
+        except OSError:
+            return set()
+    with ProcessGraph(tmp_path) as g:
+        p = g.run("sanm_bringup", "smoke")
+        t0 = time.monotonic()
+        while not own_segments(p.popen.pid) and time.monotonic() - t0 < 60:
+            assert p.poll() is None, p.output()
+            time.sleep(0.2)
+        segments = own_segments(p.popen.pid)
+        assert segments, "the node mapped no Fast DDS segment"
+        os.killpg(p.popen.pid, signal.SIGKILL)
+        p.popen.wait(10)
+        assert all(Path(s).exists() for s in segments)         # the kill left them behind
+    assert not any(Path(s).exists() for s in segments), segments

@@ -54,12 +54,7 @@ def test_a_node_that_leaves_ends_the_run_with_its_name(victim, sig, tmp_path):
         t_kill_epoch = time.time()
         t_kill = time.monotonic()
         run.kill(victim, getattr(signal, sig))
-        ended: dict[str, float] = {}
-        while len(ended) < len(run.procs) and time.monotonic() - t_kill < 30:
-            for name, p in run.procs.items():
-                if name not in ended and p.poll() is not None:
-                    ended[name] = time.monotonic() - t_kill
-            time.sleep(0.02)
+        ended = _wait_ended(run, t_kill)
         logs = {name: p.output() for name, p in run.procs.items()}
         res = run.wait(timeout=30)
     finally:
@@ -117,37 +112,69 @@ def _steps(bag) -> list[int]:
                        if c.topic == "/system_state"})
 
 
-def _ended_within(run, limit: float) -> dict[str, float]:
-    """Wait until every process of ``run`` ended (at most 30 s): name -> seconds it took."""
-    t0 = time.monotonic()
+def _wait_ended(run, t0: float, timeout: float = 30.0) -> dict[str, float]:
+    """Wait (at most ``timeout`` s) until every process of ``run`` ended: name -> seconds
+    from ``t0`` [monotonic] until it had."""
     ended: dict[str, float] = {}
-    while len(ended) < len(run.procs) and time.monotonic() - t0 < 30:
+    while len(ended) < len(run.procs) and time.monotonic() - t0 < timeout:
         for name, p in run.procs.items():
             if name not in ended and p.poll() is not None:
                 ended[name] = time.monotonic() - t0
         time.sleep(0.02)
+    return ended
+
+
+def _ended_within(run, limit: float) -> dict[str, float]:
+    """Every process of ``run`` ends within ``limit`` s (asserted): name -> seconds it took."""
+    ended = _wait_ended(run, time.monotonic())
     assert len(ended) == len(run.procs), f"still running: {set(run.procs) - set(ended)}"
     slow = {n: round(t, 2) for n, t in ended.items() if t > limit}
     assert not slow, f"took too long to end: {slow}"
     return ended
 
 
+def _own_mounts():
+    """A command that starts a process in a user and mount namespace of its own (so that the
+    test can change what a path is under that process alone: :func:`_read_only_over`);
+    skips where such namespaces are not allowed."""
+    import shutil
+    import subprocess
+    if shutil.which("unshare") is None or shutil.which("nsenter") is None:
+        pytest.skip("no unshare/nsenter here")
+    if subprocess.run(["unshare", "-rm", "true"], capture_output=True).returncode:
+        pytest.skip("user and mount namespaces are not allowed here")
+    return ["unshare", "-rm", "--"]
+
+
+def _read_only_over(pid: int, path) -> None:
+    """Mount a read-only file system over ``path`` in process ``pid``'s mount namespace: to
+    that process the directory turns read-only (and empty) mid-run; the files it had open
+    stay where they were, and outside it nothing changes."""
+    import subprocess
+    r = subprocess.run(["nsenter", "-t", str(pid), "-U", "-m", "--preserve-credentials", "mount", "-t", "tmpfs",
+                        "-o", "ro", "tmpfs", str(path)], capture_output=True, text=True, timeout=30)
+    assert r.returncode == 0, r.stderr
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("fault", ["disk full", "directory vanished"])
+@pytest.mark.parametrize("fault", ["disk full", "read-only", "directory vanished"])
 def test_a_bag_that_cannot_be_written_ends_the_run_failed(fault, tmp_path):
     """The disk fills mid-run (a file-size limit on the recorder, EFBIG, stands in for ENOSPC:
-    the same failed write), or the bag directory is removed: was a traceback of the recorder
-    and a run "completed" with exit 0. Now the run ends FAILED with one line naming the path
-    and the cause, every node ends, and the bag up to that point is readable (after `bag
-    reindex` when the write failed; at once when the directory was made again)."""
+    the same failed write), the bag directory turns read-only under the recorder (a read-only
+    file system mounted over it in the recorder's own mount namespace: EROFS), or the bag
+    directory is removed: was a traceback of the recorder and a run "completed" with exit 0.
+    Now the run ends FAILED with one line naming the path and the cause, every node ends, and
+    the bag up to that point is readable (after `bag reindex` when the write failed; at once
+    when the directory was made again)."""
     import resource
     import shutil
     from sanm_bringup import bag_cli
     from sanm_bringup.run import GraphRun
 
+    wrap = {"recorder": _own_mounts()} if fault == "read-only" else {}
     bag = tmp_path / "bag"
     run = GraphRun("group_a", "baseline", bag, tmp_path / "logs", layout="processes",
-                   extra={"sim.duration": 60.0}).start()
+                   extra={"sim.duration": 60.0}, wrap=wrap).start()
     try:
         last = run.wait_until(0.5)
         assert last is not None and last.sim_time >= 0.5, "the run never got going"
@@ -156,6 +183,8 @@ def test_a_bag_that_cannot_be_written_ends_the_run_failed(fault, tmp_path):
             size = (bag / "bag.mcap").stat().st_size
             resource.prlimit(run.procs["recorder"].popen.pid, resource.RLIMIT_FSIZE,
                              (size + (1 << 20), resource.RLIM_INFINITY))
+        elif fault == "read-only":
+            _read_only_over(run.procs["recorder"].popen.pid, bag)
         else:
             shutil.rmtree(bag)
         _ended_within(run, EXIT_S + 3.0)
@@ -164,9 +193,10 @@ def test_a_bag_that_cannot_be_written_ends_the_run_failed(fault, tmp_path):
     finally:
         run.close()
     assert not res.ok and "Traceback" not in rec_log, rec_log[-2000:]
-    if fault == "disk full":
+    if fault != "directory vanished":
+        cause = "File too large" if fault == "disk full" else "Read-only file system"
         assert "recorder left at step" in res.message, res.message
-        assert f"cannot write {bag / 'bag.mcap'}: File too large" in res.message, res.message
+        assert f"cannot write {bag / 'bag.mcap'}: {cause}" in res.message, res.message
         assert "bag reindex" in res.message, res.message
         assert bag_cli.main(["reindex", str(bag)]) == 0
     else:

@@ -15,6 +15,8 @@ from pathlib import Path
 
 import pytest
 
+from tests.conftest import alive, processes_with
+
 END_S = 5.0          # [s wall] the issue's bound: every node of the run has ended
 RUN = [sys.executable, "-m", "sanm_bringup.run"]
 DEMO = [sys.executable, "-m", "sanm_bringup.demo"]
@@ -22,27 +24,7 @@ DEMO = [sys.executable, "-m", "sanm_bringup.demo"]
 
 def launched_by(pid: int) -> list[int]:
     """The processes a ProcessGraph of process ``pid`` started (their $SANM_LAUNCHER_PID)."""
-    out = []
-    marker = f"SANM_LAUNCHER_PID={pid}".encode()
-    for p in os.listdir("/proc"):
-        if not p.isdigit():
-            continue
-        try:
-            with open(f"/proc/{p}/environ", "rb") as fh:
-                env = fh.read().split(b"\0")
-        except OSError:
-            continue
-        if marker in env:
-            out.append(int(p))
-    return out
-
-
-def alive(pid: int) -> bool:
-    try:
-        with open(f"/proc/{pid}/stat") as fh:
-            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
-    except OSError:
-        return False
+    return processes_with(f"SANM_LAUNCHER_PID={pid}")
 
 
 class Started:

@@ -16,14 +16,16 @@ def test_an_attitude_stand_in_answers_the_plants_resend_of_its_last_step(ros_gra
     from sanm_bringup.floor import _Out, make_floor
     from sanm_common import prototypes as proto
     from sanm_common import topics
+    from sanm_common.ros_params import data_qos
     from sanm_msgs.msg import CableSetpoint, QuadrotorCommand
 
     p = _params()
     dt = 1.0 / float(p["sim"]["control_rate"])
     ros_graph.add(lambda **kw: make_floor("attitude_controller", 1, p, **kw))
     probe = ros_graph.add(Node, "probe")
-    odom = _Out(probe, Odometry, "/quad1/odom", 100, proto.odometry("quad1"))
-    setpoint = _Out(probe, CableSetpoint, "/quad1/cable_setpoint", 100, proto.cable_setpoint(1))
+    # (the run's QoS: a publisher of the default QoS is not connected to a node of the run)
+    odom = _Out(probe, Odometry, "/quad1/odom", data_qos(100), proto.odometry("quad1"))
+    setpoint = _Out(probe, CableSetpoint, "/quad1/cable_setpoint", data_qos(100), proto.cable_setpoint(1))
     got = []
     probe.create_subscription(QuadrotorCommand, "/quad1/command", got.append, 100, raw=True)
     ros_graph.start()

@@ -9,6 +9,8 @@ import sys
 import time
 from pathlib import Path
 
+from tests.conftest import alive
+
 ROOT = Path(__file__).resolve().parents[2]
 
 _LAUNCHER = """
@@ -31,12 +33,6 @@ def _threads(pid: int) -> int:
         return 0
 
 
-def _alive(pid: int) -> bool:
-    try:
-        with open(f"/proc/{pid}/stat") as fh:
-            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
-    except OSError:
-        return False
 
 
 def test_a_node_ends_when_its_launcher_is_killed(tmp_path):
@@ -49,13 +45,13 @@ def test_a_node_ends_when_its_launcher_is_killed(tmp_path):
         while _threads(child) < 4 and time.monotonic() - t0 < 60:
             time.sleep(0.2)      # until rclpy is up (DDS's threads run)
         time.sleep(1.0)
-        assert _alive(child)
+        assert alive(child)
         launcher.send_signal(signal.SIGKILL)
         launcher.wait(10)
         t1 = time.monotonic()
-        while _alive(child) and time.monotonic() - t1 < 10:
+        while alive(child) and time.monotonic() - t1 < 10:
             time.sleep(0.1)
-        assert not _alive(child), log.read_text()[-2000:]
+        assert not alive(child), log.read_text()[-2000:]
         assert "is gone; leaving" in log.read_text()
     finally:
         launcher.kill()

@@ -146,26 +146,16 @@ def test_a_name_back_within_its_grace_is_not_lost(watched):
     assert gone == []
 
 
-def test_a_node_that_leaves_is_reported_at_once_with_its_reason(watched):
+@pytest.mark.parametrize("how, grace, verb, detail, within", [
+    # its leaving message: at once, long before the grace
+    ("say a " + liveliness.leaving("t1", "stopped by signal SIGTERM"), 5.0, "left", "stopped by signal SIGTERM", 1.0),
+    # its writer removed without a word (a clean close): left
+    ("close a", 0.3, "left", "its process ended", 2.0),
+    # its process gone without a word: its liveliness lapses
+    ("exit", 0.3, "went silent", "its process ended or hangs", 2.0)])
+def test_a_node_that_leaves_is_reported_with_its_reason(watched, how, grace, verb, detail, within):
     g, fake, watch = watched
-    gone, _s, _t = watch(grace=5.0)
-    fake("writer a")
-    _matched(g)
-    fake("say a " + liveliness.hello("t1", 100.0))
-    time.sleep(0.1)
-    t0 = time.monotonic()
-    fake("say a " + liveliness.leaving("t1", "stopped by signal SIGTERM"))
-    assert _until(lambda: gone, 2.0), "the leaving node was not reported"
-    assert gone == [("fake", "left", "stopped by signal SIGTERM")]
-    assert time.monotonic() - t0 < 1.0           # at once, not after the grace
-
-
-@pytest.mark.parametrize("how, verb, detail", [("close a", "left", "its process ended"),
-                                                ("exit", "went silent", "its process ended or hangs")])
-def test_a_node_that_ends_without_a_word(watched, how, verb, detail):
-    """Its writer removed (a clean close): left; its process gone without a word: silent."""
-    g, fake, watch = watched
-    gone, _s, _t = watch(grace=0.3)
+    gone, _s, _t = watch(grace=grace)
     fake("writer a")
     _matched(g)
     fake("say a " + liveliness.hello("t1", 100.0))
@@ -174,7 +164,7 @@ def test_a_node_that_ends_without_a_word(watched, how, verb, detail):
     fake(how)
     assert _until(lambda: gone, 5.0), f"{how}: not reported"
     assert gone == [("fake", verb, detail)]
-    assert time.monotonic() - t0 < 2.0
+    assert time.monotonic() - t0 < within
 
 
 def test_a_second_node_of_a_name_is_named_and_its_leaving_is_not_the_members(watched):

@@ -23,6 +23,8 @@ import os
 import sys
 from typing import Callable, Sequence
 
+from sanm_common.errors import os_error_line
+
 
 def bounded(kind: type, low: float, high: float, open_low: bool = False) -> Callable[[str], float]:
     """An argparse ``type`` that reads ``kind`` (int or float) and accepts a finite value
@@ -67,15 +69,6 @@ class ArgumentParser(argparse.ArgumentParser):
 def _one_line(exc: BaseException) -> str:
     text = " ".join(str(exc).split())
     return f"{type(exc).__name__}: {text[:300]}" if text else type(exc).__name__
-
-
-def os_error_line(exc: OSError) -> str:
-    """``<path>: <cause>`` of an OSError (both files of a rename when it has two)."""
-    where = exc.filename if exc.filename is not None else ""
-    if exc.filename2 is not None:
-        where = f"{where} -> {exc.filename2}"
-    cause = exc.strerror or _one_line(exc)
-    return f"{where}: {cause}" if where else cause
 
 
 def guard(prog: str, main: Callable[[], int]) -> int:

@@ -176,15 +176,16 @@ class ProcessGraph:
         self.prefix = list(prefix)
 
     def run(self, package: str, executable: str, ros_args: Sequence[str] = (),
-            args: Sequence[str] = (), name: str | None = None) -> ManagedProcess:
-        """``ros2 run package executable [args] --ros-args [ros_args]``."""
-        return self.popen(ros2_run_cmd(package, executable, args, ros_args), name or executable)
+            args: Sequence[str] = (), name: str | None = None, prefix: Sequence[str] = ()) -> ManagedProcess:
+        """``ros2 run package executable [args] --ros-args [ros_args]`` (under ``prefix``
+        too, after the graph's own)."""
+        return self.popen(ros2_run_cmd(package, executable, args, ros_args), name or executable, prefix)
 
-    def popen(self, cmd: Iterable[str], name: str) -> ManagedProcess:
+    def popen(self, cmd: Iterable[str], name: str, prefix: Sequence[str] = ()) -> ManagedProcess:
         log = self.logdir / f"{name}.log"
         fh = open(log, "w")
-        p = subprocess.Popen(self.prefix + list(cmd), stdout=fh, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                             env=self.env, start_new_session=True)
+        p = subprocess.Popen(self.prefix + list(prefix) + list(cmd), stdout=fh, stderr=subprocess.STDOUT,
+                             stdin=subprocess.DEVNULL, env=self.env, start_new_session=True)
         fh.close()
         mp = ManagedProcess(name, p, log)
         self.procs.append(mp)

@@ -145,7 +145,9 @@ class GraphRun:
     tests may :meth:`kill` one in between."""
 
     def __init__(self, scenario, controller, bag, logdir, extra=None, overlays=DEFAULT_OVERLAYS,
-                 layout=DEFAULT_LAYOUT, rt_priority=DEFAULT_RT_PRIORITY):
+                 layout=DEFAULT_LAYOUT, rt_priority=DEFAULT_RT_PRIORITY, wrap: dict | None = None):
+        """``wrap``: process name -> a command to start that process under (tests: the
+        recorder in a mount namespace of its own)."""
         from .graph import ProcessGraph
         if bag is not None:
             bag = Path(bag)
@@ -157,12 +159,14 @@ class GraphRun:
         self.plant_name = next(c.name for c in self.cmds if c.has_plant)
         self.procs: dict = {}
         self.mon = None
+        self.wrap = dict(wrap or {})
 
     def start(self) -> "GraphRun":
         self.t0 = time.monotonic()
         self.mon = Monitor(self.graph.domain)
         self.procs = {c.name: self.graph.run(c.package, c.executable, ros_args=c.ros_args, args=c.args,
-                                             name=c.name) for c in self.cmds}
+                                             name=c.name, prefix=self.wrap.get(c.name, ()))
+                      for c in self.cmds}
         return self
 
     def wait_until(self, sim_time: float, timeout: float = 120.0):

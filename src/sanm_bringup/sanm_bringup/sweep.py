@@ -275,7 +275,7 @@ def _main(a) -> int:
               file=sys.stderr)
         return 130
     except OSError as exc:
-        from .cli import os_error_line
+        from sanm_common.errors import os_error_line
         print(f"\nsweep: cannot write the results: {os_error_line(exc)} (the runs of the last checkpoint "
               "are kept)", file=sys.stderr)
         return 1

@@ -16,3 +16,12 @@ class ConfigError(ValueError):
 
 class InputRejected(ValueError):
     """Unusable run-time input; the message says which input and why."""
+
+
+def os_error_line(exc: OSError) -> str:
+    """``<path>: <cause>`` of an OSError in one line (both paths of a rename when it has two)."""
+    where = exc.filename if exc.filename is not None else ""
+    if exc.filename2 is not None:
+        where = f"{where} -> {exc.filename2}"
+    cause = exc.strerror or " ".join(str(exc).split()) or type(exc).__name__
+    return f"{where}: {cause}" if where else cause

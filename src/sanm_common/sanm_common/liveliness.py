@@ -286,7 +286,11 @@ def watch(node, fq_names, lease: float, on_gone: Callable[[str, str, str], None]
             elif name not in member or token == member[name][1]:
                 reasons[name] = rest
                 report(name, "left", rest)
-            # (else: a second node of that name leaves; it never was the run's member)
+            elif token not in seconds and on_second is not None:
+                # a second node of that name leaves (it never was the run's member); named here
+                # when its hello did not come (TRANSIENT_LOCAL history did not always reach us)
+                seconds.add(token)
+                on_second(name.lstrip("/"), f"a second {name} appeared on this ROS domain and left: {rest}")
 
         subs.append(node.create_subscription(
             String, alive_topic(name), on_msg, qos(lease),

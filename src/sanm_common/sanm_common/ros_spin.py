@@ -441,7 +441,7 @@ def run_nodes(factories: Iterable[Callable[[], object]], prog: str) -> int:
     import faulthandler
 
     from . import liveliness
-    from .errors import ConfigError
+    from .errors import ConfigError, os_error_line
 
     # SIGUSR1 prints every thread's Python stack to stderr (the node's log), even when the
     # main thread is stuck in a C call: how a hang is looked at
@@ -462,6 +462,9 @@ def run_nodes(factories: Iterable[Callable[[], object]], prog: str) -> int:
         except ConfigError as exc:
             print(f"{prog}: {exc}", file=sys.stderr)
             return 2
+        except OSError as exc:               # e.g. the recorder's bag on a read-only or full disk
+            print(f"{prog}: cannot start: {os_error_line(exc)}", file=sys.stderr)
+            return 1
         settle_heap()
         apply_rt_priority(prog)
         try:
