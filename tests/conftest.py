@@ -134,5 +134,13 @@ def pytest_sessionfinish(session, exitstatus):
         print("\nROS processes of this session left running (killed now): "
               + "; ".join(f"{pid}: {cmd[:200]}" for pid, cmd in left.items()))
         session.exitstatus = pytest.ExitCode.TESTS_FAILED
-    from sanm_bringup.graph import shm_clean
+    try:
+        from sanm_bringup.graph import shm_clean
+    except ImportError:           # (a tree of before issue 21: its tests of the new rules fail, not this)
+        import shutil
+        import subprocess
+
+        def shm_clean():
+            if shutil.which("fastdds"):
+                subprocess.run([shutil.which("fastdds"), "shm", "clean"], capture_output=True, timeout=60)
     shm_clean()
