@@ -23,7 +23,9 @@ process ended or hangs" (once the loss has not been undone within a grace:
 compiles can starve a process's DDS threads on two cores).
 
 **Identity.** A beacon's first message is ``hello <token> <start time>``
-(durability TRANSIENT_LOCAL: a node that comes later still gets it). The
+(durability TRANSIENT_LOCAL: a node that comes later gets it as history; as
+that history did not reach a whole second graph that came up at once beside a
+running one, a member also greets every later node of its name again). The
 watchers take the earliest hello of a name as the member of the run with that
 name, and act only on that member's ``leaving``; a node that finds an earlier
 hello than its own on its own topic has found its role taken (a second
@@ -48,7 +50,7 @@ from typing import Callable
 from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy
 
-from .members import PLANT, run_nodes  # noqa: F401  (the run's names, here since issue 11)
+from .members import PLANT, run_nodes  # noqa: F401  (re-exported: liveliness.PLANT, liveliness.run_nodes)
 from .topics import ALIVE_PREFIX as PREFIX
 
 
@@ -111,7 +113,7 @@ class Beacon:
         self._answered: set[str] = set()    # tokens of later nodes of this name, greeted again
         self._others: set[str] = set()      # tokens of every other node of this name heard of
         self._admitted = False
-        self.node = node
+        self._node = weakref.ref(node)      # (a strong one would keep the node in _beacons for ever)
         topic = self.topic = alive_topic(self.name)
         self.pub = node.create_publisher(String, topic, qos(lease))
         self.sub = node.create_subscription(String, topic, self._on_own, qos(lease))
@@ -152,7 +154,8 @@ class Beacon:
             return True
         if self.displaced is not None or time.time() - self.t0 < ADMIT_WAIT:
             return False
-        if self.node.count_publishers(self.topic) - 1 > len(self._others):
+        node = self._node()
+        if node is None or node.count_publishers(self.topic) - 1 > len(self._others):
             return False
         self._admitted = True
         return True
