@@ -12,10 +12,11 @@ from __future__ import annotations
 import sys
 import time
 
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from sanm_common import liveliness, topics
+from sanm_common import liveliness, members, topics
 from sanm_common.errors import InputRejected
 from sanm_common.ros_params import data_qos, node_params
 from sanm_common.ros_spin import run
@@ -55,12 +56,17 @@ class PlantNode(Node):
         self.sched = sch.Scheduler(cfg, *self.plant.outputs()["command"], time.monotonic(),
                                    warn=lambda line: self.get_logger().warning(line))
         # the run's owner watches every other node: one that goes silent ends the run
+        self.beacon = None
+        self.seen: set[str] = set()           # the members whose beacon was seen (the start-up wait names the rest)
         if cfg.liveliness_lease > 0:
-            self._beacon = liveliness.beacon(self, cfg.liveliness_lease)
+            self.beacon = liveliness.beacon(self, cfg.liveliness_lease)
+            msgs.token = self.beacon.token
             self._watch = liveliness.watch(self, liveliness.run_nodes(n), cfg.liveliness_lease,
-                                           self._on_node_lost,
+                                           self._on_node_gone,
                                            grace=lambda: liveliness.RUN_GRACE if self.sched.started
-                                           else liveliness.START_GRACE)
+                                           else liveliness.START_GRACE,
+                                           on_second=lambda _name, line: self.get_logger().warning(line),
+                                           seen=self.seen)
         self.create_timer(cfg.resend_period / 4.0 if self.sched.lockstep else cfg.period, self._on_timer)
         self.get_logger().info(f"scenario '{msgs.scenario}' ({msgs.controller}), n = {n}, "
                                f"{cfg.mode} at {1.0 / cfg.period:.0f} Hz, {self.sched.n_steps} steps")
@@ -111,7 +117,9 @@ class PlantNode(Node):
             if s.repeat_final(now):
                 self._publish_status(RunStatus.STATE_FAILED if s.failed else RunStatus.STATE_DONE)
             return
-        act = s.tick(now) if s.started else s.start_up(now, self.msgs.ready())
+        # (a plant whose role another holds never starts: its beacon finds it out first)
+        act = s.tick(now) if s.started else s.start_up(
+            now, self.msgs.ready() and (self.beacon is None or self.beacon.admitted()))
         if act == sch.PUBLISH:
             self._publish_step()      # step 0, or a resend: lost during discovery? the graph answers repeats
         elif act == sch.STEP:
@@ -119,11 +127,25 @@ class PlantNode(Node):
         elif act == sch.STALLED:
             self._finish(True, s.timeout_message(self.plant.t))
         elif act == sch.INCOMPLETE:
-            self._finish(True, self.msgs.incomplete())
+            self._finish(True, self._incomplete())
 
-    def _on_node_lost(self, name: str) -> None:
+    def _incomplete(self) -> str:
+        """Who is missing, by role and vehicle, for the start-up timeout line."""
+        cfg, msgs = self.cfg, self.msgs
+        def takers(topic: str) -> list[str]:
+            return sorted({f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+                           for i in self.get_subscriptions_info_by_topic(topic)})
+        subs = takers(topics.SYSTEM_STATE)
+        # (the recorder takes every odometry too: a vehicle counts when its own controller does)
+        no_odom = [i for i in range(1, self.n + 1) if cfg.wait_for_vehicles
+                   and f"/quad{i}/attitude_controller" not in takers(topics.quad_odom(i))]
+        never = [m for m in liveliness.run_nodes(self.n, recorder=cfg.min_state_subscribers >= 3) if m not in self.seen]
+        return members.graph_incomplete(cfg.startup_timeout, msgs.o_state.get_subscription_count(), subs,
+                                        cfg.min_state_subscribers, no_odom, never, liveliness.peers(self))
+
+    def _on_node_gone(self, name: str, verb: str, detail: str) -> None:
         if not self.sched.done:
-            self._finish(True, self.sched.lost_message(name, self.plant.t))
+            self._finish(True, self.sched.gone_message(name, self.plant.t, verb, detail))
 
     def _finish(self, failed: bool, message: str) -> None:
         self.sched.finish(failed, message, time.monotonic())
@@ -131,6 +153,18 @@ class PlantNode(Node):
         self._publish_status(RunStatus.STATE_FAILED if failed else RunStatus.STATE_DONE)
 
     # -- end of the process (sanm_common.ros_spin) ---------------------------
+    def leave(self, why: str) -> None:
+        """The process leaves before the run's end (a signal, its launcher gone): the run
+        ends FAILED with that reason, said on /run_status (a plant whose role was taken
+        says nothing: it never was the run's)."""
+        if self.sched.done or (self.beacon is not None and self.beacon.displaced):
+            return
+        self._finish(True, self.sched.stopped_message(f"{self.get_name()} {why}", self.plant.t))
+        try:
+            self.msgs.pub_status.wait_for_all_acked(Duration(seconds=liveliness.ACK_WAIT))
+        except Exception:
+            pass
+
     def finished(self) -> bool:
         """Done, and ``sim.linger`` s passed so the final status reached the recorder."""
         return self.sched.finished(time.monotonic())

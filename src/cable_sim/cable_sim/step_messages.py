@@ -56,6 +56,7 @@ class StepMessages:
                                          phi_x="phi_x", phi_r="phi_r")
         self.w_dist_s = self.o_dist.scalars(hdr["sec"], hdr["nsec"], "step")
         self.pub_status = node.create_publisher(RunStatus, topics.RUN_STATUS, qos)
+        self.token = ""                        # the plant's beacon token, on every status (the node sets it)
 
         def odom(topic, child):
             return Outgoing(node, Odometry, topic, qos, proto.odometry(child))
@@ -97,16 +98,6 @@ class StepMessages:
         if self.o_state.get_subscription_count() < self.cfg.min_state_subscribers:
             return False
         return not self.cfg.wait_for_vehicles or all(p.get_subscription_count() >= 1 for p in self.o_odom)
-
-    def incomplete(self) -> str:
-        """Who is missing, for the start-up timeout line."""
-        cfg = self.cfg
-        missing = [f"/quad{i + 1}/odom" for i, p in enumerate(self.o_odom)
-                   if cfg.wait_for_vehicles and p.get_subscription_count() < 1]
-        return (f"graph incomplete after {cfg.startup_timeout} s: "
-                f"{self.o_state.get_subscription_count()} of "
-                f"{cfg.min_state_subscribers} subscribers of /system_state"
-                + (f"; nobody on {', '.join(missing)}" if missing else ""))
 
     def publish(self, k: int) -> dict:
         """Publish the state of step ``k`` (and the decimated views); the plant's
@@ -161,4 +152,5 @@ class StepMessages:
                       min_tension=float(out["min_tension_run"]), slack_seen=bool(out["slack_ever"]),
                       rejected_commands=rejected, message=message)
         m.header.stamp = cv.stamp(t)
+        m.header.frame_id = self.token        # who says so (sanm_common.run_end.RunEnd.from_the_plant)
         self.pub_status.publish(m)

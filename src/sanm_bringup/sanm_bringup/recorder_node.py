@@ -23,8 +23,8 @@ import time
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy, DurabilityPolicy
 
-from sanm_common import liveliness, topics
-from sanm_common.ros_params import node_params
+from sanm_common import liveliness, members, topics
+from sanm_common.ros_params import data_qos, is_run_qos, node_params
 from sanm_common.ros_spin import run
 from sanm_common.run_end import RunEnd
 from sanm_common.typestore import typestore
@@ -39,12 +39,15 @@ class RecorderNode(Node):
                          allow_undeclared_parameters=True, **kwargs)
         self.params = node_params(self)
         s = self.settings = RecorderSettings.from_params(self.params)
-        self.bag = BagSession(s, self.params, typestore())
+        self.bag = BagSession(s, self.params, typestore(), on_error=self._on_bag_error)
         self.out = s.output
         self.choice = TopicChoice(s, self.bag.ts.types)
         self.gate = Gate(s.expect, s.gate)
         self._last_scan = 0.0
         self.subs: dict[str, object] = {}
+        # the run's own topics with the run's QoS (a stranger's publisher there is not connected:
+        # sanm_common.ros_params.data_qos), any other topic with the default liveliness
+        self.run_qos = data_qos(s.depth)
         self.qos = QoSProfile(depth=s.depth, history=HistoryPolicy.KEEP_LAST,
                               reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
         self.create_timer(s.flush_period, self.bag.flush)
@@ -56,8 +59,11 @@ class RecorderNode(Node):
         lease = float(sim.get("liveliness_lease", 1.0))
         if lease > 0 and s.n is not None:
             self._watch = liveliness.watch(self, [liveliness.PLANT] + liveliness.run_nodes(s.n, recorder=False),
-                                           lease, lambda name: self.lost.add("/" + name),
+                                           lease, lambda name, _verb, _why: self.lost.add("/" + name),
                                            grace=lambda: liveliness.RUN_GRACE)
+        self.owners = topics.publishers(s.n) if s.n is not None else {}
+        self.strangers: list[str] = []         # publishers on graph topics that are not the run's
+        self._last_strangers = 0.0
         self.create_timer(s.discovery_period, self._discover)
         self._discover()
 
@@ -79,17 +85,37 @@ class RecorderNode(Node):
         for topic, ros_type in self.choice.named(self.gate.open):
             if topic not in self.subs:
                 self._subscribe(topic, ros_type)
+        strangers_due = now - self._last_strangers >= 1.0
         for topic, types in self.get_topic_names_and_types():
-            ros_type = None if topic in self.subs else self.choice.discovered(topic, types, self.gate.open)
+            if topic in self.subs:
+                self.choice.check_types(topic, types)
+                ros_type = None
+            else:
+                ros_type = self.choice.discovered(topic, types, self.gate.open)
             if ros_type is not None:
                 self._subscribe(topic, ros_type)
+            if strangers_due and topic in self.owners:
+                self._strangers(topic)
+        if strangers_due:
+            self._last_strangers = now
         for line in self.choice.warnings:
             self.get_logger().warning(line)
         self.choice.warnings.clear()
 
+    def _strangers(self, topic: str) -> None:
+        """Name (once) each publisher of a graph topic that is not the run's
+        (sanm_common.members.strangers); the bag lists them (``sanm.strangers``)."""
+        pubs = [(f"{i.node_namespace.rstrip('/')}/{i.node_name}", is_run_qos(i.qos_profile))
+                for i in self.get_publishers_info_by_topic(topic)]
+        for line in members.strangers(topic, pubs, self.owners[topic]):
+            if line not in self.strangers:
+                self.strangers.append(line)
+                self.get_logger().warning(line)
+
     def _subscribe(self, topic: str, ros_type: str) -> None:
+        qos = self.run_qos if topic in self.choice.graph_types else self.qos
         self.subs[topic] = self.create_subscription(topics.msg_class(ros_type), topic, self.bag.add(topic, ros_type),
-                                                    self.qos, raw=True)
+                                                    qos, raw=True)
 
     def _alive(self, topic: str) -> bool:
         """Some publisher of ``topic`` is matched and not of a node that went silent."""
@@ -107,22 +133,46 @@ class RecorderNode(Node):
         """Per-step topics that may still complete (sanm_bringup.recording.Completeness)."""
         return self.bag.complete.shortfall(self.run_end.final_stamp, self.subs, self._alive)
 
+    def _on_bag_error(self, line: str) -> None:
+        """The bag cannot be written (or its directory vanished): say so, leave the run at
+        once (the plant ends it FAILED: ``recorder left ...: <line>``); the recorder then
+        finishes (a bag made again is closed whole on the way out)."""
+        self.get_logger().error(line)
+        liveliness.leave(self, line)
+
     def finished(self) -> bool:
-        """The run ended and the bag may close: the stop condition of the one spin loop
-        (a second executor would drop the first one's queued events)."""
+        """The run ended and the bag may close, or the bag failed: the stop condition of
+        the one spin loop (a second executor would drop the first one's queued events)."""
+        if self.bag.error is not None:
+            return True
         return (self.run_end.ended and self.settings.stop_on_done
                 and self.bag.settled(time.monotonic(), self.shortfall))
 
+    def leave(self, why: str) -> None:
+        """A recorder whose role another holds (a second graph on this ROS domain) records
+        nothing of the run: its bag goes, empty as it is."""
+        b = liveliness.beacon_of(self)
+        if b is not None and b.displaced:
+            self.bag.discard()
+
     def close(self) -> int:
+        """Close the bag; exit code 1 when the run failed or this node left before its end."""
         self.finish()
-        return 0
+        return 1 if self.bag.error is not None else self.run_end.exit_code()
 
     def finish(self) -> None:
         """Close the bag (idempotent)."""
         end = self.run_end
-        verdict = self.bag.close(end.final_stamp, (("failed: " if end.failed else "completed: ") + end.reason
-                                                   if end.ended else None))
+        run_end = end.verdict() if end.t_end is not None or self.bag.error is None else \
+            f"failed: recorder left before the run's end: {self.bag.error}"
+        if self.strangers:
+            self.bag.writer.set_custom_data("sanm.strangers", "\n".join(self.strangers))
+        verdict = self.bag.close(end.final_stamp, run_end)
         if verdict is None:
+            return
+        if self.bag.error is not None and verdict.startswith("not closed"):
+            self.get_logger().error(f"bag {self.out} {verdict}: `ros2 run sanm_bringup bag reindex {self.out}` "
+                                    "rebuilds what reached the disk")
             return
         if verdict != "complete":
             self.get_logger().warning(f"bag {verdict}")

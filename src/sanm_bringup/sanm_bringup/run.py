@@ -11,7 +11,6 @@ input (one line on stderr).
 """
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from dataclasses import dataclass
@@ -77,17 +76,23 @@ class Monitor:
 
     def __init__(self, domain):
         from rclpy.node import Node
+        from sanm_common.ros_params import data_qos
         from sanm_msgs.msg import RunStatus
         from .graph import InProcessGraph
 
         self.graph = InProcessGraph(domain=domain, executor="events")
         self.last = None
+        self._plant: str | None = None
         node = self.node = self.graph.add(Node, f"sanm_run_monitor_{domain.domain_id}")
-        node.create_subscription(RunStatus, topics.RUN_STATUS, self._on, 50)
+        node.create_subscription(RunStatus, topics.RUN_STATUS, self._on, data_qos(50))   # the run's QoS only
         self.graph.start()
 
     def _on(self, msg) -> None:
-        self.last = msg
+        # one plant's statuses: the first seen (another plant on the domain has another token)
+        if self._plant is None:
+            self._plant = msg.header.frame_id
+        if msg.header.frame_id == self._plant:
+            self.last = msg
 
     def close(self) -> None:
         self.graph.close()
@@ -114,12 +119,35 @@ def _signal_name(code: int) -> str:
         return f"signal {-code}"
 
 
+#: the signal that asked this process (``run``, ``demo``) to stop its runs, if one did
+_stop: list[int] = []
+
+
+def request_stop(signum: int, _frame=None) -> None:
+    """SIGINT/SIGTERM handler of ``run`` and ``demo``: every :meth:`GraphRun.wait` stops
+    its graph (the same signal to each of its processes) and reports the run stopped."""
+    _stop.append(signum)
+
+
+def install_stop_handlers() -> None:
+    import signal
+    signal.signal(signal.SIGINT, request_stop)
+    signal.signal(signal.SIGTERM, request_stop)
+
+
+def stopped_by() -> int | None:
+    """The signal that stopped this process's runs, or None."""
+    return _stop[0] if _stop else None
+
+
 class GraphRun:
     """One run's processes: :meth:`start`, :meth:`wait` (always reaps them);
     tests may :meth:`kill` one in between."""
 
     def __init__(self, scenario, controller, bag, logdir, extra=None, overlays=DEFAULT_OVERLAYS,
-                 layout=DEFAULT_LAYOUT, rt_priority=DEFAULT_RT_PRIORITY):
+                 layout=DEFAULT_LAYOUT, rt_priority=DEFAULT_RT_PRIORITY, wrap: dict | None = None):
+        """``wrap``: process name -> a command to start that process under (tests: the
+        recorder in a mount namespace of its own)."""
         from .graph import ProcessGraph
         if bag is not None:
             bag = Path(bag)
@@ -131,12 +159,14 @@ class GraphRun:
         self.plant_name = next(c.name for c in self.cmds if c.has_plant)
         self.procs: dict = {}
         self.mon = None
+        self.wrap = dict(wrap or {})
 
     def start(self) -> "GraphRun":
         self.t0 = time.monotonic()
         self.mon = Monitor(self.graph.domain)
         self.procs = {c.name: self.graph.run(c.package, c.executable, ros_args=c.ros_args, args=c.args,
-                                             name=c.name) for c in self.cmds}
+                                             name=c.name, prefix=self.wrap.get(c.name, ()))
+                      for c in self.cmds}
         return self
 
     def wait_until(self, sim_time: float, timeout: float = 120.0):
@@ -152,12 +182,14 @@ class GraphRun:
         import os
         os.killpg(self.procs[name].popen.pid, sig)
 
-    def close(self) -> None:
-        """Reap every process and the monitor (idempotent; :meth:`wait` does it)."""
+    def close(self, first: int | None = None) -> None:
+        """Reap every process (``first``: the first signal each gets, default SIGINT) and
+        the monitor (idempotent; :meth:`wait` does it)."""
+        import signal
+        self.graph.close(first=first or signal.SIGINT)
         if self.mon is not None:
             self.mon.close()
             self.mon_last, self.mon = self.mon.last, None
-        self.graph.close()
 
     def _plant_final_line(self) -> str:
         """The plant's own last log line (its final message), without the log prefix."""
@@ -176,8 +208,12 @@ class GraphRun:
     def wait(self, timeout: float = 1800.0, progress=None) -> RunResult:
         mon, procs, plant = self.mon, self.procs, self.procs[self.plant_name]
         failed_other = None           # (name, exit code) of another process that ended badly
+        stop = None                   # the signal that stopped this run
         try:
             while plant.poll() is None and time.monotonic() - self.t0 < timeout:
+                if _stop:
+                    stop = _stop[0]
+                    break
                 bad = [(n, p.poll()) for n, p in procs.items() if n != self.plant_name and p.poll() not in (None, 0)]
                 if bad and failed_other is None:
                     failed_other, t_bad = bad[0], time.monotonic()
@@ -187,6 +223,16 @@ class GraphRun:
                     progress(mon.last, time.monotonic() - self.t0)
                 time.sleep(0.1)
             wall = time.monotonic() - self.t0
+            if stop is not None:
+                # every process gets the same signal and ends the run as it says (the plant
+                # FAILED "stopped by signal ...", the recorder closes the bag with it)
+                self.close(first=stop)
+                last = self.mon_last
+                at = f" at t = {last.sim_time:.3f} s (simulated)" if last is not None else ""
+                note = self._bag_note()
+                return RunResult(self.scenario, self.controller, self.bag, False,
+                                 f"stopped by signal {_signal_name(-stop)}{at}" + note, wall,
+                                 last.sim_time if last is not None else 0.0)
             code = plant.poll()
             t_end = time.monotonic() + 2.0       # the final status may still be on its way
             while (mon.last is None or mon.last.state not in (mon.last.STATE_DONE, mon.last.STATE_FAILED)) \
@@ -210,12 +256,12 @@ class GraphRun:
             # the recorder closes the bag itself at the run's end; give it time
             rec = procs.get("recorder") or (procs.get(self.plant_name) if "recorder" not in procs else None)
             t_rec = time.monotonic() + 30.0
-            while rec is not None and rec.poll() is None and time.monotonic() < t_rec:
+            while rec is not None and rec.poll() is None and time.monotonic() < t_rec and not _stop:
                 time.sleep(0.1)
         finally:
-            self.close()
+            self.close(first=_stop[0] if _stop else None)
         note = self._bag_note(completed=ok)
-        if note.startswith("; the bag is incomplete"):
+        if note:
             ok = False          # recorded data was lost: the run's result cannot stand on it
         message += note
         sim = last.sim_time if last is not None else 0.0
@@ -223,8 +269,9 @@ class GraphRun:
 
     def _bag_note(self, completed: bool = False) -> str:
         """What became of the bag, when it is not a complete one (for a ``completed``
-        run also a bag that lacks steps: metadata's ``sanm.recording``; a failed
-        run's nodes end at different steps by nature)."""
+        run also a bag that lacks steps - metadata's ``sanm.recording`` - or whose
+        recorder did not see the run complete - ``sanm.run_end``; a failed run's nodes
+        end at different steps by nature). Empty when the bag is whole."""
         import shutil
         b = self.bag
         if b is None or not b.exists():
@@ -237,7 +284,9 @@ class GraphRun:
                 return ""
             try:
                 n = sum(c.msgcount for c in r.connections)
-                recording = custom_data(r).get("sanm.recording", "complete")
+                meta = custom_data(r)
+                recording = meta.get("sanm.recording", "complete")
+                run_end = meta.get("sanm.run_end", "")
             finally:
                 r.close()
             if n == 0:
@@ -246,6 +295,8 @@ class GraphRun:
                 return "; nothing was recorded (no bag kept)"
             if recording.startswith("incomplete") and completed:
                 return f"; the bag is {recording}"
+            if completed and not run_end.startswith("completed"):
+                return f"; the bag does not hold the whole run (its recorder saw: {run_end or 'no end'})"
             return ""
         if not any(b.glob("*.mcap")) or all(f.stat().st_size == 0 for f in b.glob("*.mcap")):
             shutil.rmtree(b)
@@ -266,8 +317,13 @@ def parse_sets(items) -> dict:
     return out
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="sanm-run", description=__doc__.split("\n\n")[0])
+#: [s] what --duration may be at all (the configurable maximum is ``sim.max_duration``)
+DURATION_BOUNDS = (0.0, 1e15)
+
+
+def parser():
+    from .cli import ArgumentParser
+    ap = ArgumentParser(prog="sanm-run", description=__doc__.split("\n\n")[0])
     ap.add_argument("scenario", help="scenario name (config/scenarios/<name>.yaml) or a yaml path")
     ap.add_argument("--controller", choices=("sanm", "baseline"), default="sanm")
     ap.add_argument("--bag", type=Path, default=None, help="bag directory to create")
@@ -275,10 +331,11 @@ def main(argv=None) -> int:
     ap.add_argument("--overlay", nargs="*", default=list(DEFAULT_OVERLAYS),
                     help="config/overlays/<name>.yaml layered last (default: stable; "
                          "'stable paper_printed' = the paper's printed SANM rates)")
-    ap.add_argument("--duration", type=float, default=None, help="[s] override sim.duration")
+    ap.add_argument("--duration", type=float, default=None, bounds=DURATION_BOUNDS, open_low=True,
+                    help="[s] override sim.duration (at most sim.max_duration)")
     ap.add_argument("--layout", choices=LAYOUTS, default=DEFAULT_LAYOUT,
                     help=f"process layout (default {DEFAULT_LAYOUT}; see sanm_bringup.layouts)")
-    ap.add_argument("--rt-priority", type=int, default=DEFAULT_RT_PRIORITY, metavar="P",
+    ap.add_argument("--rt-priority", type=int, default=DEFAULT_RT_PRIORITY, metavar="P", bounds=(0, 99),
                     help=f"SCHED_FIFO priority of the run's processes once their nodes are built "
                          f"(default {DEFAULT_RT_PRIORITY} = the default scheduler; needs root or CAP_SYS_NICE)")
     ap.add_argument("--set", action="append", default=[], metavar="NAME:=VALUE",
@@ -287,11 +344,36 @@ def main(argv=None) -> int:
     ap.add_argument("--print", action="store_true",
                     help="print the run's commands (one process a line, as `ros2 run`) and exit: "
                          "to start them by hand, e.g. on two machines (docs/deployment.md)")
-    a = ap.parse_args(argv)
+    return ap
+
+
+def check_length(scenario: str, extra: dict, overlays=DEFAULT_OVERLAYS) -> None:
+    """A run longer than ``sim.max_duration`` (config/base_sim.yaml; ``--set
+    sim.max_duration:=...`` raises it) is refused before anything starts: ConfigError."""
+    import yaml
+
+    from cable_sim.run_config import check_duration
+    sim = dict(scenario_params(scenario, overlays=overlays).get("sim", {}))
+    for key in ("duration", "max_duration"):
+        if f"sim.{key}" in extra:
+            v = extra[f"sim.{key}"]
+            sim[key] = yaml.safe_load(v) if isinstance(v, str) else v
+    check_duration(sim)
+
+
+def main(argv=None) -> int:
+    from .cli import guard
+    a = parser().parse_args(argv)
+    return guard("sanm-run", lambda: _main(a))
+
+
+def _main(a) -> int:
+    install_stop_handlers()
     try:
         extra = parse_sets(a.set)
         if a.duration is not None:
             extra["sim.duration"] = a.duration
+        check_length(a.scenario, extra, a.overlay)
         bag = a.bag or Path("bags") / f"{Path(a.scenario).stem}_{a.controller}_{time.strftime('%Y%m%d-%H%M%S')}"
         if a.print:
             import shlex
@@ -309,6 +391,8 @@ def main(argv=None) -> int:
         return 2
     bag_txt = f"; bag: {res.bag}" if res.bag is not None else ""
     print(f"\n{'completed' if res.ok else 'FAILED'}: {res.message} (wall {res.wall_s:.1f} s){bag_txt}")
+    if stopped_by() is not None:
+        return 128 + stopped_by()          # as a shell reports a process ended by that signal
     return 0 if res.ok else 1
 
 

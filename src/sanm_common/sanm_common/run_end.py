@@ -1,19 +1,23 @@
 """The end of a run, as every node other than the plant sees it.
 
 A run ends when the plant says so on /run_status (DONE or FAILED, with its
-reason), or when the plant goes silent (its process died: DDS liveliness,
+reason), or when the plant leaves or goes silent (its beacon,
 :mod:`sanm_common.liveliness`). :class:`RunEnd` follows both; with
 ``sim.exit_on_done`` (default true) the node is then ``finished()`` after a
 short linger (its last outputs still go out and get recorded), and its exit
-code says how the run ended: 0 completed, 1 failed. So a node started by hand
-ends with the run it served, and nothing of a run outlives it.
+code says how the run ended: 0 completed, 1 failed - or left before the end
+(a signal, its launcher gone: :func:`sanm_common.ros_spin.departing`). So a
+node started by hand ends with the run it served, and nothing of a run
+outlives it. The node's own beacon is made here too.
 """
 from __future__ import annotations
 
 import time
 from typing import Mapping
 
-from . import liveliness
+from . import liveliness, members
+from .ros_params import data_qos
+from .ros_spin import departing
 
 LINGER = 0.3      # [s wall] after the end, before finished()
 #: [s wall] the same after the plant's silence: a plant that is alive may still say how the run
@@ -40,15 +44,44 @@ class RunEnd:
         self.by_silence = False     # the run ended by the plant's silence (so far: it may still speak)
         self._done_states = (RunStatus.STATE_DONE, RunStatus.STATE_FAILED)
         self._failed_state = RunStatus.STATE_FAILED
-        node.create_subscription(RunStatus, RUN_STATUS, self._on_status, 10)
+        # the run's QoS: a stranger's status cannot end the run (sanm_common.ros_params.data_qos)
+        node.create_subscription(RunStatus, RUN_STATUS, self._on_status, data_qos(10))
         self._beacon = liveliness.beacon(node, self.lease) if self.lease > 0 else None
         self._stepping = False      # the plant's first state arrived: the run grace applies
-        self._watch = (liveliness.watch(node, [liveliness.PLANT], self.lease, self._on_lost,
+        self.seen: set[str] = set()  # the plant (its beacon or a status) was seen
+        self.members: dict = {}      # the run's plant: (start, token) of its beacon's hello
+        self._watch = (liveliness.watch(node, [liveliness.PLANT], self.lease, self._on_gone,
                                         grace=lambda: liveliness.RUN_GRACE if self._stepping
-                                        else liveliness.START_GRACE)
+                                        else liveliness.START_GRACE, seen=self.seen,
+                                        on_second=lambda _n, line: node.get_logger().warning(line),
+                                        members=self.members)
                        if self.lease > 0 else [])
+        # a plant that never comes ends the wait too (sim.startup_timeout), saying why it may not
+        self.startup_timeout = float(sim.get("startup_timeout", 120.0))
+        self._startup = node.create_timer(self.startup_timeout, self._on_startup_timeout)
+
+    def from_the_plant(self, m) -> bool:
+        """The status comes from the run's plant: its header.frame_id is the token of the
+        plant's beacon (a second plant on the domain has another; a status without one, of
+        a plant with liveliness off or of a test, counts)."""
+        if not m.header.frame_id:
+            return True
+        plant = self.members.get(liveliness.PLANT)
+        if plant is None:       # (its hello not seen yet: the first plant that speaks is the run's)
+            self.members[liveliness.PLANT] = plant = (0.0, m.header.frame_id)
+        return m.header.frame_id == plant[1]
+
+    def _on_startup_timeout(self) -> None:
+        self._startup.cancel()
+        if self.t_end is None and not self.seen:
+            line = members.no_plant(self.startup_timeout, liveliness.peers(self.node))
+            self.node.get_logger().error(line)
+            self.failed, self.reason, self.t_end = True, line, time.monotonic()
 
     def _on_status(self, m) -> None:
+        if not self.from_the_plant(m):
+            return
+        self.seen.add(liveliness.PLANT)
         if m.state != 0:                 # RUNNING (or ended): the plant is stepping
             self._stepping = True
         # the plant's own final word counts, also when its silence ended the run a moment ago
@@ -61,14 +94,21 @@ class RunEnd:
             if self.t_end is None:
                 self.t_end = time.monotonic()
 
-    def _on_lost(self, name: str) -> None:
+    def _on_gone(self, name: str, verb: str, detail: str) -> None:
         if self.t_end is None:
-            self.node.get_logger().error(f"{name} went silent (its process ended or hangs); the run is over")
-            self.failed, self.reason, self.t_end, self.by_silence = True, f"{name} went silent", time.monotonic(), True
+            self.node.get_logger().error(f"{name} {verb} ({detail}); the run is over")
+            self.failed, self.reason, self.t_end = True, f"{name} {verb}: {detail}", time.monotonic()
+            # after a silence the plant may still say how the run ended; a plant that left has said it
+            self.by_silence = verb == "went silent"
+
+    def admitted(self) -> bool:
+        """This node may take part in the run (its beacon: :meth:`liveliness.Beacon.admitted`)."""
+        return self._beacon is None or self._beacon.admitted()
 
     @property
     def ended(self) -> bool:
-        return self.t_end is not None
+        """The run ended, or this node leaves before its end (:func:`departing`)."""
+        return self.t_end is not None or departing() is not None
 
     def finished(self) -> bool:
         """The run ended at least LINGER s ago (SILENCE_LINGER when by the plant's
@@ -77,4 +117,15 @@ class RunEnd:
         return self.exit_on_done and self.t_end is not None and time.monotonic() - self.t_end >= linger
 
     def exit_code(self) -> int:
+        """1 when the run failed, or when this node leaves before the run's end."""
+        if self.t_end is None:
+            return 1 if departing() is not None else 0
         return 1 if self.failed else 0
+
+    def verdict(self) -> str | None:
+        """The run's end in one line (a bag's ``sanm.run_end``): ``completed: ...``,
+        ``failed: ...``, or None when this node has not seen it."""
+        if self.t_end is not None:
+            return ("failed: " if self.failed else "completed: ") + self.reason
+        why = departing()
+        return None if why is None else f"failed: {self.node.get_name()} left before the run's end: {why}"
