@@ -14,7 +14,7 @@ import pytest
 from sanm_bringup import cli
 
 #: every command line tool of sanm_bringup (each has parser() and main())
-TOOLS = ["run", "demo", "bag_cli", "sweep", "sweep_report", "soak", "team_scenarios"]
+TOOLS = ["run", "demo", "bag_cli", "sweep", "sweep_report", "soak", "team_scenarios", "long_runs"]
 ABSURD = ["nan", "inf", "-inf", "1e300", "-1e300", "abc"]
 
 

@@ -37,8 +37,8 @@ def test_long_runs_writes_its_table_and_figures(tmp_path):
     assert tr["long_group_b/sanm/m0_hat"].shape == (15, 3)
 
 
-@pytest.mark.parametrize("args,msg", [(["--duration", "nan"], "--duration must be a number"),
-                                      (["--controllers", "sanm:nothing"], "unknown overlay 'nothing'"),
+# (a number option's bounds: tests/sanm_bringup/test_cli.py, as for every tool)
+@pytest.mark.parametrize("args,msg", [(["--controllers", "sanm:nothing"], "unknown overlay 'nothing'"),
                                       (["--scenarios", "group_z"], "unknown scenario 'group_z'")])
 def test_bad_options_are_one_line(args, msg, tmp_path):
     r = subprocess.run([sys.executable, "-m", "sanm_bringup.long_runs", *args, "--out", str(tmp_path)],

@@ -23,7 +23,6 @@ J0_bar over time with the true values), and ``traces.npz`` (the 10 Hz series; no
 """
 from __future__ import annotations
 
-import argparse
 import csv
 import sys
 import time
@@ -210,24 +209,30 @@ def write(res: list[dict], rows: list[dict], out: Path, settle: float, traces: b
         plt.close(fig)
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="long_runs", description=__doc__.split("\n\n")[0])
+def parser():
+    from .cli import ArgumentParser
+    ap = ArgumentParser(prog="long_runs", description=__doc__.split("\n\n")[0])
     ap.add_argument("--scenarios", nargs="+", default=list(SCENARIOS))
     ap.add_argument("--controllers", nargs="+", default=list(CONTROLLERS))
-    ap.add_argument("--duration", type=float, default=600.0, help="[s] simulated per run (default 600)")
-    ap.add_argument("--stop-err", type=float, default=3.0, help="[m] position error that ends a run")
-    ap.add_argument("--settle", type=float, default=60.0, help="[s] estimate ranges are taken after this")
+    ap.add_argument("--duration", type=float, default=600.0, bounds=(0, 1e5), open_low=True,
+                    help="[s] simulated per run (default 600)")
+    ap.add_argument("--stop-err", type=float, default=3.0, bounds=(0, 1e5), open_low=True,
+                    help="[m] position error that ends a run")
+    ap.add_argument("--settle", type=float, default=60.0, bounds=(0, 1e5), open_low=True,
+                    help="[s] estimate ranges are taken after this")
     ap.add_argument("--out", default="reports/long_runs")
-    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--workers", type=int, default=2, bounds=(1, 256))
     ap.add_argument("--no-traces", action="store_true", help="do not write traces.npz (~1 MB for 6 runs)")
-    a = ap.parse_args(argv)
-    for name, v in (("--duration", a.duration), ("--stop-err", a.stop_err), ("--settle", a.settle)):
-        if not np.isfinite(v) or v <= 0 or v > 1e5:
-            print(f"long_runs: {name} must be a number in (0, 1e5], got {v}", file=sys.stderr)
-            return 2
-    if a.workers < 1:
-        print(f"long_runs: --workers must be >= 1, got {a.workers}", file=sys.stderr)
-        return 2
+    return ap
+
+
+def main(argv=None) -> int:
+    from .cli import guard
+    a = parser().parse_args(argv)
+    return guard("long_runs", lambda: _main(a))
+
+
+def _main(a) -> int:
     try:
         from .scenarios import scenario_files
         for s in a.scenarios:
