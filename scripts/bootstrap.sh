@@ -47,11 +47,13 @@ export PATH="$VENV/bin:$PATH"
 
 # colcon: rebuild only when a build input changed (python sources are
 # symlinked, so editing them needs no rebuild).
-build_hash=$( (find src -name package.xml -o -name CMakeLists.txt -o -name setup.py -o -name setup.cfg -o -name '*.msg' -o -path '*/resource/*' -o -name __init__.py | LC_ALL=C sort | xargs sha256sum; echo "$SANM_ROS") | sha256sum | cut -c1-16)
+build_hash=$( (find src -name package.xml -o -name CMakeLists.txt -o -name setup.py -o -name setup.cfg -o -name '*.msg' -o -path '*/resource/*' -o -name __init__.py | LC_ALL=C sort | xargs sha256sum; cat ros2_ws/colcon_defaults.yaml; echo "$SANM_ROS") | sha256sum | cut -c1-16)
 if [ ! -f ros2_ws/install/setup.bash ] || [ "$(cat ros2_ws/.sanm-build 2>/dev/null)" != "$build_hash" ]; then
   log "colcon build (ros2_ws/)"
   mkdir -p ros2_ws/log
-  ( cd ros2_ws && colcon --log-base log build --symlink-install --base-paths ../src \
+  # as by hand (`cd ros2_ws && colcon build --symlink-install`): the packages through the
+  # ros2_ws/src link, ros2_ws/colcon_defaults.yaml's arguments (the command line's win)
+  ( cd ros2_ws && colcon --log-base log build --symlink-install \
       --event-handlers console_direct- \
       --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$VENV/bin/python" \
       > log/latest_build_output.txt 2>&1 ) || {
