@@ -25,5 +25,6 @@ setup(
         "demo = sanm_bringup.demo:main",
         "sweep = sanm_bringup.sweep:main",
         "long_runs = sanm_bringup.long_runs:main",
+        "live_view = sanm_bringup.live_view_node:main",
     ]},
 )

@@ -16,15 +16,16 @@ from sanm_common.ros_params import overrides
 from .graph import InProcessGraph
 
 
-def add_graph(graph: InProcessGraph, params: dict, bag: Path | None = None) -> dict:
-    """Add every node of one run to ``graph``; returns them by name."""
+def add_graph(graph: InProcessGraph, params: dict, bag: Path | None = None, more_subscribers: int = 0) -> dict:
+    """Add every node of one run to ``graph``; returns them by name. ``more_subscribers``:
+    /system_state subscribers the plant waits for beyond the graph's own (e.g. a live view's)."""
     from cable_sim.plant_node import PlantNode
     from sanm_payload_controller.attitude_controller_node import AttitudeControllerNode
     from sanm_payload_controller.cable_controller_node import CableControllerNode
     from sanm_payload_controller.payload_controller_node import PayloadControllerNode
 
     n = int(params["plant"]["n"])
-    p = {**params, "sim": {**params["sim"], "min_state_subscribers": 2 + (bag is not None),
+    p = {**params, "sim": {**params["sim"], "min_state_subscribers": 2 + (bag is not None) + more_subscribers,
                            "wait_for_vehicles": True,
                            "start_delay": 0.0}}
     ov = overrides(p)

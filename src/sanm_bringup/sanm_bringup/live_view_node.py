@@ -1,0 +1,114 @@
+"""live_view: the running graph over the Foxglove WebSocket protocol.
+
+    ros2 run sanm_bringup live_view [--ros-args -p live.port:=8765 -p live.host:=127.0.0.1]
+
+then in Foxglove: "Open connection" -> Foxglove WebSocket -> ws://127.0.0.1:8765
+(and the layout config/foxglove/layout.json). What is served, and how slow
+clients are handled: :mod:`sanm_bringup.live_view` (ROS-free).
+
+The node discovers the graph's topics (every ``live.discovery_period`` s) and
+advertises each one whose type the typestore knows; it subscribes a topic on
+DDS (raw bytes, best effort: a live view never holds up a publisher) only
+while some client subscribes it, and forwards each message's bytes as they
+came. Started with no graph it waits; when a run ends it announces the end and
+keeps serving (a new run on the same ROS domain is served in turn) until
+SIGINT/SIGTERM.
+"""
+from __future__ import annotations
+
+import sys
+import time
+
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from sanm_common import topics
+from sanm_common.ros_params import node_params
+from sanm_common.ros_spin import run
+from sanm_common.typestore import typestore
+
+from .live_view import LiveSettings, LiveView, servable
+
+#: [s wall] how often the subscriptions follow what the clients subscribe
+FOLLOW_PERIOD = 0.05
+
+
+class LiveViewNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__("live_view", automatically_declare_parameters_from_overrides=True,
+                         allow_undeclared_parameters=True, **kwargs)
+        from rclpy.event_handler import SubscriptionEventCallbacks
+        from sanm_msgs.msg import RunStatus
+
+        self.settings = s = LiveSettings.from_params(node_params(self))
+        self.ts = typestore()
+        self.view = LiveView(s, self.ts, log=lambda line: self.get_logger().info(line))
+        self.qos = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,
+                              reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE)
+        self._events = SubscriptionEventCallbacks
+        self.subs: dict[str, object] = {}
+        self.lost: dict[str, int] = {}       # messages DDS lost for this node's best-effort readers, per topic
+        self.unservable: set[str] = set()
+        self._done = (RunStatus.STATE_DONE, RunStatus.STATE_FAILED)
+        self._failed = RunStatus.STATE_FAILED
+        self.create_subscription(RunStatus, topics.RUN_STATUS, self._on_status, 10)
+        self.create_timer(s.discovery_period, self._discover)
+        self.create_timer(FOLLOW_PERIOD, self._follow)
+        self.get_logger().info(f"serving {self.view.url} (Foxglove: Open connection -> Foxglove WebSocket); "
+                               f"waiting for the graph's topics on ROS domain {self.context.get_domain_id()}")
+        self._discover()
+
+    def _on_status(self, m) -> None:
+        self.view.run_status(m.state, m.message, self._done, self._failed)
+
+    def _discover(self) -> None:
+        first = not self.view.channels
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self.view.channels or topic in self.unservable:
+                continue
+            ros_type = servable(topic, types, self.ts.types, self.settings.only)
+            if ros_type is None:
+                continue
+            try:
+                topics.msg_class(ros_type)
+            except (ImportError, AttributeError):
+                self.unservable.add(topic)
+                self.get_logger().warning(f"not serving {topic}: no Python message class for {ros_type} here")
+                continue
+            self.view.advertise(topic, ros_type)
+        if first and self.view.channels:
+            self.get_logger().info(f"serving {len(self.view.channels)} topics")
+
+    def _follow(self) -> None:
+        """Subscribe on DDS exactly what the clients subscribe (and /clock, the server
+        time, while anyone is connected)."""
+        view = self.view
+        view.tick(time.monotonic())
+        want = view.wanted()
+        if view.has_clients() and topics.CLOCK in view.channels:
+            want.add(topics.CLOCK)
+        for topic in want.difference(self.subs):
+            self.subs[topic] = self.create_subscription(
+                topics.msg_class(view.types[topic]), topic, view.forward(topic), self.qos, raw=True,
+                event_callbacks=self._events(message_lost=lambda info, t=topic: self._on_lost(t, info)))
+        for topic in set(self.subs).difference(want):
+            self.destroy_subscription(self.subs.pop(topic))
+
+    def _on_lost(self, topic: str, info) -> None:
+        self.lost[topic] = self.lost.get(topic, 0) + int(info.total_count_change)
+
+    def close(self) -> int:
+        lost = {t: n for t, n in self.lost.items() if n}
+        if lost:
+            self.get_logger().info("lost by DDS before the live view took them: "
+                                   + ", ".join(f"{t} {n}" for t, n in sorted(lost.items())))
+        self.view.close()
+        return 0
+
+
+def main(args=None) -> int:
+    return run(LiveViewNode, "live_view")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
