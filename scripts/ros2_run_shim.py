@@ -1,9 +1,11 @@
-"""`ros2 run` for a ROS 2 install without ros2cli (the PyPI wheels).
+"""`ros2` for a ROS 2 install without ros2cli (the PyPI wheels).
 
 ros2cli is not published on PyPI, so a pip-installed Jazzy has no `ros2`
-command. This shim provides the one verb users need to start nodes, with the
-same lookup as ros2run: the package prefix from the ament index, then the
-executable in <prefix>/lib/<package>/. Wherever a real ros2cli is installed
+command. This shim provides `ros2 run`, with the same lookup as ros2run: the
+package prefix from the ament index, then the executable in
+<prefix>/lib/<package>/; and the verbs a user types first, on rclpy, from the
+workspace (sanm_bringup.ros2_verbs): `ros2 topic list|echo|hz|info`,
+`ros2 node list`, `ros2 bag info|play`. Wherever a real ros2cli is installed
 the shim hands over to it (and scripts/install_ros2_verb.py does not install
 the shim at all), so it never shadows the real command.
 """
@@ -12,6 +14,17 @@ import shutil
 import sys
 
 USAGE = "usage: ros2 run [--prefix PREFIX] <package_name> <executable_name> [argv ...]"
+#: the verbs of sanm_bringup.ros2_verbs (the workspace must be sourced: scripts/env.sh)
+VERBS = ("topic", "node", "bag")
+HELP = f"""usage: ros2 <verb> ...   (sanm-transport shim; ros2cli is not installed here)
+
+verbs:
+  run     {USAGE[len("usage: ros2 run "):]}
+  topic   list [-t] | echo <topic> [type] [--once] [--csv] | hz <topic> | info <topic> [-v]
+  node    list
+  bag     info <bag> | play <bag> [-r RATE] [--topics T ...]
+
+`ros2 <verb> --help` for each; no launch, no daemon: see the README ("Watch it live")."""
 
 
 def _real_ros2():
@@ -46,11 +59,17 @@ def main(argv):
     if real:
         os.execv(real, [real] + argv)
     if not argv or argv[0] in ("-h", "--help"):
-        print("ros2 (sanm-transport shim; ros2cli is not installed): only the 'run' verb is available\n" + USAGE)
+        print(HELP)
         return 0
+    if argv[0] in VERBS:
+        try:
+            from sanm_bringup.ros2_verbs import main as verbs_main
+        except ImportError:
+            _fail(f"ros2 {argv[0]}: the workspace is not on this shell (source scripts/env.sh)", 2)
+        return verbs_main(argv)
     if argv[0] != "run":
-        _fail(f"ros2: verb '{argv[0]}' needs ros2cli, which is not installed here; "
-              "this environment provides only 'ros2 run' (bag tools: see README)", 2)
+        _fail(f"ros2: verb '{argv[0]}' needs ros2cli, which is not installed here; this environment "
+              f"provides 'ros2 run' and 'ros2 {'|'.join(VERBS)}' (ros2 --help)", 2)
     args = argv[1:]
     prefix = []
     if args[:1] == ["--prefix"]:
