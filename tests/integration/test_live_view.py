@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import asyncio
 import json
+import os
 import socket
 import struct
 import threading
@@ -212,3 +213,70 @@ def test_the_end_is_announced_and_the_server_stays_up(live_run):
     assert live_run["late_info"]["op"] == "serverInfo"
     assert "/system_state" in live_run["late_channels"]
     assert live_run["late_end"]["message"] == live_run["end"]["message"]
+
+
+def _free_port() -> int:
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+def test_run_print_shows_the_live_view_command():
+    import subprocess
+    import sys
+    r = subprocess.run([sys.executable, "-m", "sanm_bringup.run", "group_a", "--live", "--live-port", "9999",
+                        "--print"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.splitlines()[-2:] == [
+        "# live_view", "ros2 run sanm_bringup live_view --ros-args -p live.host:=127.0.0.1 -p live.port:=9999"]
+
+
+@pytest.mark.slow
+def test_run_live_serves_the_run_and_its_end_until_ctrl_c(tmp_path):
+    """`python -m sanm_bringup.run <scenario> --live` as the README has it: the live view
+    serves before the run starts, announces its end, and keeps serving until SIGINT."""
+    import signal
+    import subprocess
+    import sys
+
+    import websockets
+    port = _free_port()
+    p = subprocess.Popen([sys.executable, "-m", "sanm_bringup.run", "group_a", "--duration", "0.5", "--live",
+                          "--live-port", str(port), "--bag", str(tmp_path / "bag"), "--logs", str(tmp_path / "logs")],
+                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    out: list[str] = []
+    try:
+        line = p.stdout.readline()
+        assert line.startswith(f"live view: ws://127.0.0.1:{port} "), line
+
+        async def client():
+            async with websockets.connect(f"ws://127.0.0.1:{port}", subprotocols=[SUBPROTOCOL]) as ws:
+                info, channels = await _hello(ws, {"/system_state"})
+                while True:
+                    m = await asyncio.wait_for(ws.recv(), 300)
+                    if isinstance(m, str) and json.loads(m).get("id") == "sanm.run_end":
+                        return info, channels, json.loads(m)
+        info, channels, end = asyncio.run(client())
+        while True:
+            line = p.stdout.readline()
+            out.append(line)
+            if not line or line.startswith("live view: still serving"):
+                break
+        # still up after the end: a new client is served
+        info2, _ = asyncio.run(_connect_once(port))
+    finally:
+        os.killpg(p.pid, signal.SIGINT)
+        rest, _ = p.communicate(timeout=60)
+    assert p.returncode == 0, "".join(out) + rest
+    assert info["op"] == info2["op"] == "serverInfo"
+    assert end["message"].startswith("run completed: completed 200 steps")
+    assert any(ln.startswith("completed: completed 200 steps") for ln in out), out
+    assert (tmp_path / "bag" / "metadata.yaml").is_file()
+
+
+async def _connect_once(port: int):
+    import websockets
+    async with websockets.connect(f"ws://127.0.0.1:{port}", subprotocols=[SUBPROTOCOL]) as ws:
+        return await _hello(ws, set())

@@ -45,7 +45,12 @@ def main(argv=None) -> int:
                          "see sanm_bringup.layouts)")
     ap.add_argument("--rt-priority", type=int, default=DEFAULT_RT_PRIORITY, metavar="P",
                     help=f"SCHED_FIFO priority of every run's processes (default {DEFAULT_RT_PRIORITY}; 0 = off)")
+    from . import live_process
+    live_process.add_arguments(ap)
     a = ap.parse_args(argv)
+    if a.live and a.jobs != 1:
+        print("sanm-demo: --live: the runs go one at a time (one live view on one port)", flush=True)
+        a.jobs = 1
     unknown = [g for g in a.groups if g not in available()]
     if unknown:
         print(f"sanm-demo: unknown scenario(s) {', '.join(unknown)} (available: {', '.join(available())})",
@@ -84,11 +89,18 @@ def main(argv=None) -> int:
             with lock:
                 live[run] = st
             show()
+        view = None
         try:
+            if a.live:      # each run its own live view on the one port, started before the run's nodes
+                view = live_process.LiveProcess(a.bags / "logs" / f"{g}_{c}", a.live_host, a.live_port)
+                view.wait_ready()
             res = run_scenario(g, c, a.bags / f"{g}_{c}", a.bags / "logs" / f"{g}_{c}", progress=progress,
                                extra=None if a.duration is None else {"sim.duration": a.duration},
-                               overlays=a.overlay, layout=a.layout, rt_priority=a.rt_priority)
+                               overlays=a.overlay, layout=a.layout, rt_priority=a.rt_priority,
+                               domain=view.domain if view else None)
         finally:
+            if view is not None:
+                view.close()
             with lock:
                 live.pop(run, None)
         with lock:

@@ -96,10 +96,12 @@ class Monitor:
 def run_scenario(scenario: str, controller: str, bag: Path | None, logdir: Path,
                  progress=None, timeout: float = 1800.0, extra: dict | None = None,
                  monitor: list | None = None, overlays=DEFAULT_OVERLAYS,
-                 layout: str = DEFAULT_LAYOUT, rt_priority: int = DEFAULT_RT_PRIORITY) -> RunResult:
+                 layout: str = DEFAULT_LAYOUT, rt_priority: int = DEFAULT_RT_PRIORITY,
+                 domain=None) -> RunResult:
     """Run one scenario; ``progress(status_msg, wall_s)`` is called while it
-    runs. ``monitor``: a list that receives the :class:`Monitor` (benchmarks ask it for the graph)."""
-    run = GraphRun(scenario, controller, bag, logdir, extra, overlays, layout, rt_priority)
+    runs. ``monitor``: a list that receives the :class:`Monitor` (benchmarks ask it for the graph).
+    ``domain``: a :class:`sanm_bringup.domain.DomainLease` to run on (default: one of its own)."""
+    run = GraphRun(scenario, controller, bag, logdir, extra, overlays, layout, rt_priority, domain)
     run.start()
     if monitor is not None:
         monitor.append(run.mon)
@@ -119,7 +121,7 @@ class GraphRun:
     tests may :meth:`kill` one in between."""
 
     def __init__(self, scenario, controller, bag, logdir, extra=None, overlays=DEFAULT_OVERLAYS,
-                 layout=DEFAULT_LAYOUT, rt_priority=DEFAULT_RT_PRIORITY):
+                 layout=DEFAULT_LAYOUT, rt_priority=DEFAULT_RT_PRIORITY, domain=None):
         from .graph import ProcessGraph
         if bag is not None:
             bag = Path(bag)
@@ -127,7 +129,7 @@ class GraphRun:
                 raise ConfigError(f"bag {bag} exists already (choose another --bag or remove it)")
         self.scenario, self.controller, self.bag = scenario, controller, bag
         self.cmds = node_commands(scenario, controller, bag, extra, overlays, layout)
-        self.graph = ProcessGraph(logdir, env=rt_env(rt_priority))
+        self.graph = ProcessGraph(logdir, domain=domain, env=rt_env(rt_priority))
         self.plant_name = next(c.name for c in self.cmds if c.has_plant)
         self.procs: dict = {}
         self.mon = None
@@ -287,7 +289,10 @@ def main(argv=None) -> int:
     ap.add_argument("--print", action="store_true",
                     help="print the run's commands (one process a line, as `ros2 run`) and exit: "
                          "to start them by hand, e.g. on two machines (docs/deployment.md)")
+    from . import live_process
+    live_process.add_arguments(ap)
     a = ap.parse_args(argv)
+    live = None
     try:
         extra = parse_sets(a.set)
         if a.duration is not None:
@@ -298,17 +303,30 @@ def main(argv=None) -> int:
             from .graph import ros2_run_cmd
             for c in node_commands(a.scenario, a.controller, bag, extra, a.overlay, a.layout):
                 print(f"# {c.name}\n{shlex.join(ros2_run_cmd(c.package, c.executable, c.args, c.ros_args))}")
+            if a.live:
+                print(live_process.print_command(a.live_host, a.live_port))
             return 0
+        if a.live:
+            live = live_process.LiveProcess(a.logs / bag.name, a.live_host, a.live_port)
+            print(f"live view: {live.wait_ready()} (Foxglove: Open connection -> Foxglove WebSocket)", flush=True)
         res = run_scenario(a.scenario, a.controller, bag, a.logs / bag.name, overlays=a.overlay, layout=a.layout,
-                           rt_priority=a.rt_priority,
+                           rt_priority=a.rt_priority, domain=live.domain if live else None,
                            extra=extra,
                            progress=lambda s, w: print(f"\r  sim {s.sim_time:6.2f}/{s.duration:.0f} s  "
                                                        f"RTF {s.real_time_factor:5.2f}x", end="", flush=True))
     except ConfigError as exc:
+        if live is not None:
+            live.close()
         print(f"sanm-run: {exc}", file=sys.stderr)
         return 2
     bag_txt = f"; bag: {res.bag}" if res.bag is not None else ""
-    print(f"\n{'completed' if res.ok else 'FAILED'}: {res.message} (wall {res.wall_s:.1f} s){bag_txt}")
+    print(f"\n{'completed' if res.ok else 'FAILED'}: {res.message} (wall {res.wall_s:.1f} s){bag_txt}", flush=True)
+    if live is not None:
+        print(f"live view: still serving {live.url} (the run's end announced); Ctrl-C ends it", flush=True)
+        try:
+            live.linger()
+        finally:
+            live.close()
     return 0 if res.ok else 1
 
 
