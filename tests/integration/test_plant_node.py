@@ -154,9 +154,18 @@ def test_markers_show_the_bodies_where_the_state_has_them(ros_graph):
     plant = ros_graph.add(PlantNode, parameter_overrides=overrides(p))
     assert ros_graph.spin_until(lambda: plant.done and len(got) >= 5, 20.0), (plant.message, len(got))
     assert len(got) == 5                            # steps 0, 5, 10, 15, 20
+    import numpy as np
+    from cable_sim.markers import AXIS_LENGTH, COLOURS, TRAIL, reference_path
+    ref = reference_path(p, p["sim"]["duration"])       # (None: these parameters have no reference)
+    from sanm_common.so3 import quat_to_rot
+    trail_seen = []
     for arr in got:
-        payload, cables, quads = arr.markers[0], arr.markers[1], arr.markers[2:]
+        payload, cables, quads = arr.markers[0], arr.markers[1], arr.markers[2:2 + n]
+        axes, path, trail = arr.markers[2 + n:]
         assert payload.type == Marker.CYLINDER and cables.type == Marker.LINE_LIST and len(quads) == n
+        assert (axes.type, path.type, trail.type) == (Marker.LINE_LIST, Marker.LINE_STRIP, Marker.LINE_STRIP)
+        assert [m.ns for m in arr.markers] == ["payload", "cables"] + ["quadrotors"] * n + [
+            "attitude", "reference", "trail"]
         assert all(m.header.frame_id == "world" for m in arr.markers)
         k = int(round((arr.markers[0].header.stamp.sec + 1e-9 * arr.markers[0].header.stamp.nanosec) * 400.0))
         st = states[k]
@@ -165,8 +174,30 @@ def test_markers_show_the_bodies_where_the_state_has_them(ros_graph):
             assert (q.pose.position.x, q.pose.position.y, q.pose.position.z) == (want.x, want.y, want.z)
             end = cables.points[2 * i + 1]
             assert (end.x, end.y, end.z) == (want.x, want.y, want.z)
+            # the body axes from x_i along the columns of R_i (b3: the thrust direction)
+            o = st.quadrotors[i].orientation
+            R = quat_to_rot(np.array([o.x, o.y, o.z, o.w]))
+            seg = np.array([[p.x, p.y, p.z] for p in axes.points[6 * i:6 * i + 6]]).reshape(3, 2, 3)
+            x = np.array([want.x, want.y, want.z])
+            assert np.allclose(seg[:, 0], x) and np.allclose(seg[:, 1] - x, AXIS_LENGTH * R.T, atol=1e-12)
+        # each cable in the taut colour, or the slack one where its tension is negative
+        assert len(cables.colors) == 2 * n
+        for i, c in enumerate(st.cables):
+            want_colour = COLOURS["slack" if c.tension < 0 else "taut"]
+            for v in cables.colors[2 * i:2 * i + 2]:
+                assert np.allclose((v.r, v.g, v.b, v.a), want_colour), (k, i, c.tension)
         assert (payload.pose.position.x, payload.pose.position.z) == (st.payload_pose.position.x,
                                                                       st.payload_pose.position.z)
+        # the trail ends at the payload; the reference path is the run's
+        assert len(trail.points) == TRAIL
+        assert np.array_equal([[q.x, q.y, q.z] for q in path.points], np.zeros((2, 3)) if ref is None else ref)
+        last = trail.points[-1]
+        assert (last.x, last.y, last.z) == (st.payload_pose.position.x, st.payload_pose.position.y,
+                                            st.payload_pose.position.z)
+        trail_seen.append([(p.x, p.y, p.z) for p in trail.points])
+    # each update moves the trail on by one published position
+    for before, after in zip(trail_seen, trail_seen[1:]):
+        assert after[:-1] == before[1:]
 
 
 def test_realtime_starts_armed_once_every_vehicle_answered_step_0(ros_graph):

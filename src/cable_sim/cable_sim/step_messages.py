@@ -23,6 +23,7 @@ from sanm_msgs.msg import RunStatus, SystemState
 
 from .markers import MarkerWriter
 from .markers import prototype as markers_prototype
+from .markers import reference_path
 from .plant import Plant
 from .run_config import PlantRunConfig
 from .state import offsets
@@ -66,7 +67,8 @@ class StepMessages:
         self.w_odom_s = self.o_odom0.scalars(hdr["sec"], hdr["nsec"])
         self.w_odoms = [o.floats(**odom_fields) for o in self.o_odom]
         self.w_odoms_s = [o.scalars(hdr["sec"], hdr["nsec"]) for o in self.o_odom]
-        self.o_markers = Outgoing(node, MarkerArray, topics.MARKERS, qos, markers_prototype(plant.params.rho))
+        self.o_markers = Outgoing(node, MarkerArray, topics.MARKERS, qos,
+                                  markers_prototype(plant.params.rho, reference_path(params, cfg.duration)))
         self.w_markers = MarkerWriter(self.o_markers, plant.params.rho)
         S = 18 + 18 * n                                  # the flat state (cable_sim.state)
         off = offsets(n)
@@ -147,7 +149,8 @@ class StepMessages:
             self.w_odom_s.write(o.buf, sec, nsec)
             o.publish()
         if cfg.marker_decimation and k % cfg.marker_decimation == 0:
-            self.w_markers.fill(sec, nsec, y[0:3], self._quats[0], rots[0], out["quad_positions"], self._quats[1:])
+            self.w_markers.fill(sec, nsec, y[0:3], self._quats[0], rots[0], out["quad_positions"], self._quats[1:],
+                                rots[1:], out["tensions"] < 0.0)
             self.o_markers.publish()
         return out
 
