@@ -53,7 +53,10 @@ if [ ! -f ros2_ws/install/setup.bash ] || [ "$(cat ros2_ws/.sanm-build 2>/dev/nu
   mkdir -p ros2_ws/log
   # as by hand (`cd ros2_ws && colcon build --symlink-install`): the packages through the
   # ros2_ws/src link, ros2_ws/colcon_defaults.yaml's arguments (the command line's win)
-  ( cd ros2_ws && colcon --log-base log build --symlink-install \
+  # a full ROS install has tf2_msgs: src/tf2_msgs (its TFMessage only, for the wheels) must not shadow it
+  skip=()
+  if [ "$SANM_ROS" = system ] && [ -d /opt/ros/jazzy/share/tf2_msgs ]; then skip=(--packages-skip tf2_msgs); fi
+  ( cd ros2_ws && colcon --log-base log build --symlink-install "${skip[@]}" \
       --event-handlers console_direct- \
       --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$VENV/bin/python" \
       > log/latest_build_output.txt 2>&1 ) || {

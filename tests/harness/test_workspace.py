@@ -13,7 +13,7 @@ import pytest
 from tests.conftest import REPO
 
 WS = REPO / "ros2_ws"
-PACKAGES = {"cable_sim", "sanm_bringup", "sanm_common", "sanm_msgs", "sanm_payload_controller"}
+PACKAGES = {"cable_sim", "sanm_bringup", "sanm_common", "sanm_msgs", "sanm_payload_controller", "tf2_msgs"}
 
 
 def _git(*args) -> str:

@@ -298,3 +298,58 @@ def test_odometry_is_the_readable_conversion_of_the_state(ros_graph):
                                    rtol=0, atol=1e-12)
         checked += 1
     assert checked >= 18 and np.linalg.norm(cv.arr(od.twist.twist.angular)) > 0
+
+
+def test_tf_places_payload_and_quadrotors_as_their_odometry(ros_graph):
+    """/tf (world -> payload, world -> quad<i>) with every /payload/odom, the same poses
+    and stamps as the odometry of the same step."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from cable_sim.plant_node import PlantNode
+    from nav_msgs.msg import Odometry
+    from tf2_msgs.msg import TFMessage
+    n = 3
+    p = plant_params(n)
+    p["sim"]["duration"] = 0.05
+    p["sim"]["min_state_subscribers"] = 1         # the fake vehicles
+    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    ros_graph.add(FakeVehicles, n)
+    probe = ros_graph.add(Node, "tf_probe")
+    tfs, odoms = [], {}
+
+    def on_odom(topic):
+        return lambda m: odoms.setdefault((topic, m.header.stamp.sec, m.header.stamp.nanosec), m)
+    probe.create_subscription(TFMessage, "/tf", tfs.append, qos)
+    for topic in ["/payload/odom"] + [f"/quad{i}/odom" for i in range(1, n + 1)]:
+        probe.create_subscription(Odometry, topic, on_odom(topic), qos)
+    plant = ros_graph.add(PlantNode, parameter_overrides=overrides(p))
+    steps = int(round(p["sim"]["duration"] * 400))
+    dec = int(p["sim"]["odometry_decimation"])
+    names = ["/payload/odom"] + [f"/quad{i}/odom" for i in range(1, n + 1)]
+
+    def arrived():
+        return plant.done and len(tfs) >= steps // dec + 1 and all(
+            (topic, t.header.stamp.sec, t.header.stamp.nanosec) in odoms
+            for m in tfs for t, topic in zip(m.transforms, names))
+    assert ros_graph.spin_until(arrived, 20.0), (plant.message, len(tfs))
+    assert len(tfs) == steps // dec + 1
+    for m in tfs:
+        assert [t.header.frame_id for t in m.transforms] == ["world"] * (n + 1)
+        assert [t.child_frame_id for t in m.transforms] == ["payload"] + [f"quad{i}" for i in range(1, n + 1)]
+        for t, topic in zip(m.transforms, ["/payload/odom"] + [f"/quad{i}/odom" for i in range(1, n + 1)]):
+            o = odoms[(topic, t.header.stamp.sec, t.header.stamp.nanosec)].pose.pose
+            tr, rot = t.transform.translation, t.transform.rotation
+            assert (tr.x, tr.y, tr.z) == (o.position.x, o.position.y, o.position.z)
+            assert (rot.x, rot.y, rot.z, rot.w) == (o.orientation.x, o.orientation.y, o.orientation.z,
+                                                    o.orientation.w)
+
+
+def test_tf2_msgs_has_ros_jazzys_type_hash():
+    """The TFMessage built here (src/tf2_msgs, for the wheels) is ROS 2 Jazzy's: its type
+    hash equals that of rosbags' Jazzy typestore, so tools of a full install read /tf."""
+    import json
+    from pathlib import Path
+    from ament_index_python.packages import get_package_share_directory
+    from rosbags.typesys import Stores, get_typestore
+    desc = json.loads((Path(get_package_share_directory("tf2_msgs")) / "msg" / "TFMessage.json").read_text())
+    built = {h["type_name"]: h["hash_string"] for h in desc["type_hashes"]}["tf2_msgs/msg/TFMessage"]
+    assert built == get_typestore(Stores.ROS2_JAZZY).hash_rihs01("tf2_msgs/msg/TFMessage")

@@ -1,4 +1,4 @@
-"""The plant node's outputs: every per-step message as one fixed-shape buffer
+"""The plant node's outputs: every per-step message (and /tf, with the odometry) as one fixed-shape buffer
 (:class:`sanm_common.wire.Outgoing`) built at start-up and refilled from the
 plant each step, and /run_status. Used by :mod:`cable_sim.plant_node`.
 
@@ -24,6 +24,8 @@ from sanm_msgs.msg import RunStatus, SystemState
 from .markers import MarkerWriter
 from .markers import prototype as markers_prototype
 from .markers import reference_path
+from .tf_frames import TfWriter
+from .tf_frames import prototype as tf_prototype
 from .plant import Plant
 from .run_config import PlantRunConfig
 from .state import offsets
@@ -70,6 +72,9 @@ class StepMessages:
         self.o_markers = Outgoing(node, MarkerArray, topics.MARKERS, qos,
                                   markers_prototype(plant.params.rho, reference_path(params, cfg.duration)))
         self.w_markers = MarkerWriter(self.o_markers, plant.params.rho)
+        from tf2_msgs.msg import TFMessage
+        self.o_tf = Outgoing(node, TFMessage, topics.TF, qos, tf_prototype(n))
+        self.w_tf = TfWriter(self.o_tf, n)
         S = 18 + 18 * n                                  # the flat state (cable_sim.state)
         off = offsets(n)
         ix = {"y": np.arange(S)}
@@ -87,6 +92,7 @@ class StepMessages:
                                          ix["xq"], ix["vq"], quat[1:].ravel(), yr("W"), ix["tmin"]))
         self._ix_odom0 = np.concatenate((yr("x0"), quat[0], vb[0], yr("W0")))
         self._ix_odom = [np.concatenate((xq[i], quat[1 + i], vb[1 + i], W[i])) for i in range(n)]
+        self._ix_tf = np.concatenate([ix[:7] for ix in [self._ix_odom0] + self._ix_odom])   # the odometry poses
         self._oR = off["R"]
         self._quats = np.empty((n + 1, 4))
         self._vb = np.empty((n + 1, 3))
@@ -148,6 +154,8 @@ class StepMessages:
             self.w_odom.write_flat(o.buf, src[self._ix_odom0])
             self.w_odom_s.write(o.buf, sec, nsec)
             o.publish()
+            self.w_tf.fill(sec, nsec, src[self._ix_tf])
+            self.o_tf.publish()
         if cfg.marker_decimation and k % cfg.marker_decimation == 0:
             self.w_markers.fill(sec, nsec, y[0:3], self._quats[0], rots[0], out["quad_positions"], self._quats[1:],
                                 rots[1:], out["tensions"] < 0.0)

@@ -128,8 +128,12 @@ class FloorPlant(FloorNode):
 
         def outputs(node):
             q = node.qos
+            from cable_sim.markers import PATH_POINTS
             from cable_sim.markers import prototype as markers_prototype
-            markers = markers_prototype(np.zeros((n, 3)))      # the shape depends on n only
+            from cable_sim.tf_frames import prototype as tf_prototype
+            from tf2_msgs.msg import TFMessage
+            # the shape depends on n (and the reference path's length) only
+            markers = markers_prototype(np.zeros((n, 3)), np.zeros((PATH_POINTS, 3)))
             # the plant node's order: the controllers' inputs, then what only the recorder takes
             outs = [_Out(node, SystemState, topics.SYSTEM_STATE, q, proto.system_state(n))]
             outs += [_Out(node, Odometry, topics.quad_odom(i + 1), q, proto.odometry(f"quad{i + 1}"))
@@ -138,6 +142,7 @@ class FloorPlant(FloorNode):
                      _Out(node, Clock, topics.CLOCK, q, proto.clock(), int(sim["clock_decimation"])),
                      _Out(node, Odometry, topics.PAYLOAD_ODOM, q, proto.odometry("payload"),
                           int(sim["odometry_decimation"])),
+                     _Out(node, TFMessage, topics.TF, q, tf_prototype(n), int(sim["odometry_decimation"])),
                      _Out(node, MarkerArray, topics.MARKERS, q, markers, int(sim["marker_decimation"])),
                      _Out(node, RunStatus, topics.RUN_STATUS, q, _status_prototype(), int(sim["status_decimation"]))]
             node.o_state, node.o_odoms = outs[0], outs[1:1 + n]

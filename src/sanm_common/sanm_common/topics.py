@@ -10,6 +10,8 @@ topic                          type                       publisher -> subscribe
 /quad<i>/odom                  nav_msgs/Odometry          plant -> attitude i         every step
 /clock                         rosgraph_msgs/Clock        plant (for sim-time tools)  sim.clock_decimation
 /payload/odom                  nav_msgs/Odometry          plant (standard view)       sim.odometry_decimation
+/tf                            tf2_msgs/TFMessage         plant (world -> payload,    sim.odometry_decimation
+                                                          quad<i>: standard view)
 /sanm/markers                  visualization_msgs/        plant (3D view)             sim.marker_decimation
                                MarkerArray
 /run_status                    sanm_msgs/RunStatus        plant -> recorder, run      sim.status_decimation
@@ -24,7 +26,7 @@ topic                          type                       publisher -> subscribe
 =============================  =========================  ==========================  ============
 
 The recorder takes every topic. The views for standard tools (/clock,
-/payload/odom, /payload/wrench, /sanm/markers) duplicate what a custom topic
+/payload/odom, /tf, /payload/wrench, /sanm/markers) duplicate what a custom topic
 carries at full rate, so they run decimated (README, "Bags").
 """
 from __future__ import annotations
@@ -33,6 +35,7 @@ SYSTEM_STATE = "/system_state"
 DISTURBANCES = "/disturbances"
 CLOCK = "/clock"
 PAYLOAD_ODOM = "/payload/odom"
+TF = "/tf"
 MARKERS = "/sanm/markers"
 RUN_STATUS = "/run_status"
 WRENCH_COMMAND = "/payload/wrench_command"
@@ -71,7 +74,7 @@ def _vehicle_topics(n: int) -> list[str]:
 def graph_topics(n: int) -> list[str]:
     """Every topic of an n-quadrotor run: what a complete bag of it holds
     (the recorder waits for each before it lets the lockstep plant start)."""
-    plant = [CLOCK, SYSTEM_STATE, DISTURBANCES, RUN_STATUS, PAYLOAD_ODOM, MARKERS]
+    plant = [CLOCK, SYSTEM_STATE, DISTURBANCES, RUN_STATUS, PAYLOAD_ODOM, MARKERS, TF]
     payload = [WRENCH_COMMAND, DIAGNOSTICS, PAYLOAD_WRENCH]
     cable = [CABLE_SETPOINTS]
     return plant + payload + cable + _vehicle_topics(n)
@@ -91,6 +94,7 @@ def graph_topic_types(n: int) -> dict[str, str]:
     t = {CLOCK: "rosgraph_msgs/msg/Clock", SYSTEM_STATE: "sanm_msgs/msg/SystemState",
          DISTURBANCES: "sanm_msgs/msg/Disturbances", RUN_STATUS: "sanm_msgs/msg/RunStatus",
          PAYLOAD_ODOM: "nav_msgs/msg/Odometry", MARKERS: "visualization_msgs/msg/MarkerArray",
+         TF: "tf2_msgs/msg/TFMessage",
          WRENCH_COMMAND: "sanm_msgs/msg/PayloadWrenchCommand", DIAGNOSTICS: "sanm_msgs/msg/SanmDiagnostics",
          PAYLOAD_WRENCH: "geometry_msgs/msg/WrenchStamped", CABLE_SETPOINTS: "sanm_msgs/msg/CableSetpoints"}
     for i in range(1, n + 1):
