@@ -280,3 +280,58 @@ async def _connect_once(port: int):
     import websockets
     async with websockets.connect(f"ws://127.0.0.1:{port}", subprotocols=[SUBPROTOCOL]) as ws:
         return await _hello(ws, set())
+
+
+@pytest.mark.slow
+def test_max_rate_forwards_the_newest_messages_only(tmp_path):
+    """live.max_rate: a capped topic's newest message at most that often - fewer than the
+    steps, in order, each the bag's message of its step."""
+    from sanm_bringup.graph import InProcessGraph
+    from sanm_bringup.inprocess import add_graph
+    from sanm_bringup.live_view_node import LiveViewNode
+    from sanm_bringup.scenarios import scenario_params
+    from sanm_common.typestore import typestore
+    import websockets
+
+    params = scenario_params("group_a")
+    params["sim"]["duration"] = 1.0
+    out: dict = {}
+
+    def client(url):
+        async def main():
+            async with websockets.connect(url, subprotocols=[SUBPROTOCOL], compression=None, max_queue=None) as ws:
+                _, channels = await _hello(ws, {"/system_state"})
+                subs = await _subscribe(ws, channels, ("/system_state",))
+                got = []
+                while True:
+                    try:
+                        m = await asyncio.wait_for(ws.recv(), 120 if "end" not in out else 1.0)
+                    except asyncio.TimeoutError:
+                        break
+                    if isinstance(m, bytes) and m[0] == 1:
+                        got.append(m[13:])
+                    elif isinstance(m, str) and json.loads(m).get("id") == "sanm.run_end":
+                        out["end"] = True
+                out["got"] = got, subs
+        try:
+            asyncio.run(main())
+        except BaseException as exc:
+            out["error"] = repr(exc)
+
+    with InProcessGraph(executor="events") as g:
+        lv = g.add(LiveViewNode, parameter_overrides=overrides({"live": {"port": 0, "max_rate": 20.0}}))
+        nodes = add_graph(g, params, tmp_path / "bag", more_subscribers=1)
+        th = threading.Thread(target=client, args=(lv.view.url,), daemon=True)
+        th.start()
+        g.spin_here_until(lambda: not th.is_alive(), timeout=300)
+        nodes["recorder"].finish()
+    assert "error" not in out, out["error"]
+    ts = typestore()
+    bag, _ = _bag(tmp_path / "bag")
+    by_step = {m.step: bytes(ts.serialize_cdr(m, "sanm_msgs/msg/SystemState")) for _, m in bag["/system_state"]}
+    got = [ts.deserialize_cdr(d, "sanm_msgs/msg/SystemState") for d in out["got"][0]]
+    steps = [m.step for m in got]
+    assert 1 <= len(steps) < len(by_step)
+    assert steps == sorted(set(steps))
+    for m in got:
+        assert bytes(ts.serialize_cdr(m, "sanm_msgs/msg/SystemState")) == by_step[m.step]

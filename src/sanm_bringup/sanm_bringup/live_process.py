@@ -43,14 +43,16 @@ def print_command(host: str, port: int) -> str:
 
 
 class LiveProcess:
-    def __init__(self, logdir: Path, host: str, port: int) -> None:
+    def __init__(self, logdir: Path, host: str, port: int, ros_args_more: tuple[str, ...] = ()) -> None:
+        """``ros_args_more``: more of the live view's ``--ros-args`` (e.g. ``-p live.max_rate:=60``)."""
         from .domain import DomainLease
         from .graph import ProcessGraph
         if not 0 <= port <= 65535:
             raise ConfigError(f"--live-port must be in [0, 65535], got {port}")
         self.domain = DomainLease()
         self.graph = ProcessGraph(logdir, domain=self.domain)
-        self.proc = self.graph.run("sanm_bringup", "live_view", ros_args=ros_args(host, port), name="live_view")
+        self.proc = self.graph.run("sanm_bringup", "live_view", ros_args=ros_args(host, port) + tuple(ros_args_more),
+                                   name="live_view")
         self.url = f"ws://{host}:{port}"
 
     def wait_ready(self, timeout: float = 60.0) -> str:

@@ -26,7 +26,10 @@ only), ``live.port`` (8765, Foxglove's default; 0: any free port),
 ``live.backlog`` (data messages queued per client before the oldest is
 dropped), ``live.sndbuf`` (a client socket's send buffer [bytes], 0: the
 kernel's), ``live.discovery_period`` [s], ``live.topics`` (serve only these;
-empty: every topic).
+empty: every topic), ``live.max_rate`` [Hz wall] (0, the default: every
+message; > 0: at most this many per topic and second, the newest each time:
+a lockstep graph steps faster than a screen shows, and each message costs the
+live view's process and the client CPU, bench/bench_live_view.py).
 """
 from __future__ import annotations
 
@@ -57,6 +60,7 @@ class LiveSettings:
     sndbuf: int
     discovery_period: float
     only: list
+    max_rate: float
 
     @classmethod
     def from_params(cls, params: dict) -> "LiveSettings":
@@ -74,12 +78,15 @@ class LiveSettings:
         period = live.get("discovery_period", 0.5)
         if isinstance(period, bool) or not isinstance(period, (int, float)) or not 0.01 <= period <= 60:
             raise ConfigError(f"live.discovery_period must be a number in [0.01, 60] s, got {period!r}")
+        rate = live.get("max_rate", 0.0)
+        if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not 0 <= rate <= 10000:
+            raise ConfigError(f"live.max_rate must be a number in [0, 10000] Hz (0: every message), got {rate!r}")
         only = live.get("topics", []) or []
         if isinstance(only, str):
             only = [t for t in only.split(",") if t]
         return cls(host=host, port=integer("port", 8765, 0, 65535), backlog=integer("backlog", 512, 1, 1 << 20),
                    sndbuf=integer("sndbuf", 0, 0, 1 << 30), discovery_period=float(period),
-                   only=[str(t) for t in only])
+                   only=[str(t) for t in only], max_rate=float(rate))
 
 
 def schema_of(ts, ros_type: str) -> bytes:

@@ -10,7 +10,9 @@ The node discovers the graph's topics (every ``live.discovery_period`` s) and
 advertises each one whose type the typestore knows; it subscribes a topic on
 DDS (raw bytes, best effort: a live view never holds up a publisher) only
 while some client subscribes it, and forwards each message's bytes as they
-came. Started with no graph it waits; when a run ends it announces the end and
+came. With ``live.max_rate`` > 0 a topic's reader keeps only its newest
+message (depth 1, on a node no executor spins: no callback per message) and a
+timer forwards it at most that often. Started with no graph it waits; when a run ends it announces the end and
 keeps serving (a new run on the same ROS domain is served in turn) until
 SIGINT/SIGTERM.
 """
@@ -54,8 +56,15 @@ class LiveViewNode(Node):
         self.create_subscription(RunStatus, topics.RUN_STATUS, self._on_status, 10)
         self.create_timer(s.discovery_period, self._discover)
         self.create_timer(FOLLOW_PERIOD, self._follow)
+        if s.max_rate > 0:
+            # the readers of a rate-capped view: polled by the timer, never by the executor
+            self.taps = Node("live_view_taps", context=self.context, start_parameter_services=False)
+            self.tap_qos = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
+                                      reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE)
+            self.create_timer(1.0 / s.max_rate, self._poll)
         self.get_logger().info(f"serving {self.view.url} (Foxglove: Open connection -> Foxglove WebSocket); "
-                               f"waiting for the graph's topics on ROS domain {self.context.get_domain_id()}")
+                               f"waiting for the graph's topics on ROS domain {self.context.get_domain_id()} "
+                               f"(the foxglove-sdk server behind it: 127.0.0.1:{self.view.server.port})")
         self._discover()
 
     def _on_status(self, m) -> None:
@@ -87,12 +96,28 @@ class LiveViewNode(Node):
         want = view.wanted()
         if view.has_clients() and topics.CLOCK in view.channels:
             want.add(topics.CLOCK)
+        capped = self.settings.max_rate > 0
+        node = self.taps if capped else self
         for topic in want.difference(self.subs):
-            self.subs[topic] = self.create_subscription(
-                topics.msg_class(view.types[topic]), topic, view.forward(topic), self.qos, raw=True,
-                event_callbacks=self._events(message_lost=lambda info, t=topic: self._on_lost(t, info)))
+            cls = topics.msg_class(view.types[topic])
+            if capped:
+                self.subs[topic] = (node.create_subscription(cls, topic, lambda _m: None, self.tap_qos, raw=True),
+                                    view.forward(topic))
+            else:
+                self.subs[topic] = node.create_subscription(
+                    cls, topic, view.forward(topic), self.qos, raw=True,
+                    event_callbacks=self._events(message_lost=lambda info, t=topic: self._on_lost(t, info)))
         for topic in set(self.subs).difference(want):
-            self.destroy_subscription(self.subs.pop(topic))
+            sub = self.subs.pop(topic)
+            node.destroy_subscription(sub[0] if capped else sub)
+
+    def _poll(self) -> None:
+        """(live.max_rate) forward each capped topic's newest message, if a new one came."""
+        for sub, forward in list(self.subs.values()):
+            with sub.handle:
+                got = sub.handle.take_message(sub.msg_type, True)
+            if got is not None:
+                forward(got[0])
 
     def _on_lost(self, topic: str, info) -> None:
         self.lost[topic] = self.lost.get(topic, 0) + int(info.total_count_change)
@@ -103,6 +128,8 @@ class LiveViewNode(Node):
             self.get_logger().info("lost by DDS before the live view took them: "
                                    + ", ".join(f"{t} {n}" for t, n in sorted(lost.items())))
         self.view.close()
+        if hasattr(self, "taps"):
+            self.taps.destroy_node()
         return 0
 
 
