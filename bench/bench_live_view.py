@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import asyncio
 import json
-import socket
 import statistics
 import sys
 import tempfile
@@ -40,14 +39,6 @@ PHASES = 3             # of each kind
 CAPPED = 60.0          # [Hz] live.max_rate of the second run
 WATCHED = ["/sanm/markers", "/tf", "/payload/wrench_command", "/system_state", "/sanm/diagnostics",
            "/quad1/command", "/quad2/command", "/quad3/command"]
-
-
-def _free_port() -> int:
-    s = socket.socket()
-    s.bind(("127.0.0.1", 0))
-    port = s.getsockname()[1]
-    s.close()
-    return port
 
 
 class Client:
@@ -95,11 +86,11 @@ class Client:
 
 def measure(max_rate: float) -> dict | None:
     """{"watched": [ms/step per phase], "alone": [...], "got": messages read}; None: failed (said why)."""
-    from sanm_bringup.live_process import LiveProcess
+    from sanm_bringup.live_process import LiveProcess, free_port
     from sanm_bringup.run import GraphRun
 
     with tempfile.TemporaryDirectory() as tmp:
-        live = LiveProcess(Path(tmp) / "logs", "127.0.0.1", _free_port(), ("-p", f"live.max_rate:={max_rate}"))
+        live = LiveProcess(Path(tmp) / "logs", "127.0.0.1", free_port(), ("-p", f"live.max_rate:={max_rate}"))
         run = None
         try:
             url = live.wait_ready()

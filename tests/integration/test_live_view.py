@@ -23,6 +23,7 @@ import time
 
 import pytest
 
+from sanm_bringup.live_process import free_port
 from sanm_common.ros_params import overrides
 
 DURATION = 1.5       # [s] simulated
@@ -215,14 +216,6 @@ def test_the_end_is_announced_and_the_server_stays_up(live_run):
     assert live_run["late_end"]["message"] == live_run["end"]["message"]
 
 
-def _free_port() -> int:
-    s = socket.socket()
-    s.bind(("127.0.0.1", 0))
-    port = s.getsockname()[1]
-    s.close()
-    return port
-
-
 def test_run_print_shows_the_live_view_command():
     import subprocess
     import sys
@@ -242,7 +235,7 @@ def test_run_live_serves_the_run_and_its_end_until_ctrl_c(tmp_path):
     import sys
 
     import websockets
-    port = _free_port()
+    port = free_port()
     p = subprocess.Popen([sys.executable, "-m", "sanm_bringup.run", "group_a", "--duration", "0.5", "--live",
                           "--live-port", str(port), "--bag", str(tmp_path / "bag"), "--logs", str(tmp_path / "logs")],
                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)

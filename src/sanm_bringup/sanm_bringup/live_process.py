@@ -31,6 +31,14 @@ def add_arguments(ap) -> None:
                     help="the live view's port (default 8765, Foxglove's default)")
 
 
+def free_port(host: str = "127.0.0.1") -> int:
+    """A TCP port free on ``host`` now (for tests and benchmarks: it may be taken again)."""
+    import socket
+    with socket.socket() as s:
+        s.bind((host, 0))
+        return s.getsockname()[1]
+
+
 def ros_args(host: str, port: int) -> tuple[str, ...]:
     return ("-p", f"live.host:={host}", "-p", f"live.port:={port}")
 
