@@ -308,7 +308,9 @@ def main(argv=None) -> int:
             return 0
         if a.live:
             live = live_process.LiveProcess(a.logs / bag.name, a.live_host, a.live_port)
-            print(f"live view: {live.wait_ready()} (Foxglove: Open connection -> Foxglove WebSocket)", flush=True)
+            print(f"live view: {live.wait_ready()} (Foxglove: Open connection -> Foxglove WebSocket); the run's "
+                  f"ROS domain: {live.domain.domain_id} (ROS_DOMAIN_ID={live.domain.domain_id} ros2 topic list)",
+                  flush=True)
         res = run_scenario(a.scenario, a.controller, bag, a.logs / bag.name, overlays=a.overlay, layout=a.layout,
                            rt_priority=a.rt_priority, domain=live.domain if live else None,
                            extra=extra,
