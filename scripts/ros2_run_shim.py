@@ -22,7 +22,7 @@ verbs:
   run     {USAGE[len("usage: ros2 run "):]}
   topic   list [-t] | echo <topic> [type] [--once] [--csv] | hz <topic> | info <topic> [-v]
   node    list
-  bag     info <bag> | play <bag> [-r RATE] [--topics T ...]
+  bag     info <bag> | play <bag> [-r RATE] [--topics T ...] [-d DELAY]
 
 `ros2 <verb> --help` for each; no launch, no daemon: see the README ("Watch it live")."""
 

@@ -187,8 +187,9 @@ def test_bag_play_republishes_the_bag(bag):
                                  "/system_state", lambda m: got.append(m.step),
                                  QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
         g.start()
-        r = ros2("bag", "play", str(bag), "-r", "5", "--topics", "/system_state", domain=g.domain.domain_id,
-                 timeout=120)
+        # (a delay long enough for discovery on a loaded machine: what is played before it is lost)
+        r = ros2("bag", "play", str(bag), "-r", "5", "--topics", "/system_state", "--delay", "5",
+                 domain=g.domain.domain_id, timeout=120)
         g.spin_until(lambda: len(got) >= len(want), timeout=10)
     assert r.returncode == 0, r.stderr
     assert f"played {len(want)} messages" in r.stdout

@@ -8,7 +8,7 @@ ros2cli (the PyPI wheels): the ``ros2`` shim (scripts/ros2_run_shim.py) hands
     ros2 topic info <topic> [-v]
     ros2 node list
     ros2 bag info <bag>
-    ros2 bag play <bag> [-r RATE] [--topics T ...]
+    ros2 bag play <bag> [-r RATE] [--topics T ...] [-d DELAY]
 
 Output as ros2cli and rosbag2 print it (:mod:`sanm_bringup.ros2_format`). Without
 ros2cli's daemon every call discovers the graph itself: it waits ``--spin-time`` s
@@ -216,7 +216,7 @@ def bag_info(a) -> int:
 
 def bag_play(a) -> int:
     from .bag_cli import main as bag_main
-    argv = ["play", a.bag, "--rate", str(a.rate)] + (["--topics", *a.topics] if a.topics else [])
+    argv = ["play", a.bag, "--rate", str(a.rate), "--wait", str(a.delay)] + (["--topics", *a.topics] if a.topics else [])
     return bag_main(argv)
 
 
@@ -265,6 +265,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("bag")
     p.add_argument("-r", "--rate", type=float, default=1.0)
     p.add_argument("--topics", nargs="*", default=[])
+    p.add_argument("-d", "--delay", type=float, default=1.0,
+                   help="[s] before the first message, for subscribers to discover the player (default 1)")
     p.set_defaults(fn=bag_play)
     return ap
 
