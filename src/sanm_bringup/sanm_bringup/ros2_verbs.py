@@ -182,7 +182,10 @@ def topic_hz(a) -> int:
         topic = _topic_name(a.topic)
         ros_type = g.resolve(topic, max(a.spin_time, TOPIC_WAIT))
         rate = fmt.Rate(a.window)
-        g.subscribe(topic, ros_type, lambda _m: rate.add(time.monotonic()))
+
+        def on_message(_msg, info) -> None:      # the time DDS received it, not when this loop got to it
+            rate.add(info["received_timestamp"] * 1e-9)
+        g.subscribe(topic, ros_type, on_message)
         while g.spin(1.0):
             line = rate.line()
             print(line if line is not None else "no new messages", flush=True)
