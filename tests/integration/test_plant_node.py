@@ -154,9 +154,18 @@ def test_markers_show_the_bodies_where_the_state_has_them(ros_graph):
     plant = ros_graph.add(PlantNode, parameter_overrides=overrides(p))
     assert ros_graph.spin_until(lambda: plant.done and len(got) >= 5, 20.0), (plant.message, len(got))
     assert len(got) == 5                            # steps 0, 5, 10, 15, 20
+    import numpy as np
+    from cable_sim.markers import AXIS_LENGTH, COLOURS, TRAIL, reference_path
+    ref = reference_path(p, p["sim"]["duration"])       # (None: these parameters have no reference)
+    from sanm_common.so3 import quat_to_rot
+    trail_seen = []
     for arr in got:
-        payload, cables, quads = arr.markers[0], arr.markers[1], arr.markers[2:]
+        payload, cables, quads = arr.markers[0], arr.markers[1], arr.markers[2:2 + n]
+        axes, path, trail = arr.markers[2 + n:]
         assert payload.type == Marker.CYLINDER and cables.type == Marker.LINE_LIST and len(quads) == n
+        assert (axes.type, path.type, trail.type) == (Marker.LINE_LIST, Marker.LINE_STRIP, Marker.LINE_STRIP)
+        assert [m.ns for m in arr.markers] == ["payload", "cables"] + ["quadrotors"] * n + [
+            "attitude", "reference", "trail"]
         assert all(m.header.frame_id == "world" for m in arr.markers)
         k = int(round((arr.markers[0].header.stamp.sec + 1e-9 * arr.markers[0].header.stamp.nanosec) * 400.0))
         st = states[k]
@@ -165,8 +174,30 @@ def test_markers_show_the_bodies_where_the_state_has_them(ros_graph):
             assert (q.pose.position.x, q.pose.position.y, q.pose.position.z) == (want.x, want.y, want.z)
             end = cables.points[2 * i + 1]
             assert (end.x, end.y, end.z) == (want.x, want.y, want.z)
+            # the body axes from x_i along the columns of R_i (b3: the thrust direction)
+            o = st.quadrotors[i].orientation
+            R = quat_to_rot(np.array([o.x, o.y, o.z, o.w]))
+            seg = np.array([[p.x, p.y, p.z] for p in axes.points[6 * i:6 * i + 6]]).reshape(3, 2, 3)
+            x = np.array([want.x, want.y, want.z])
+            assert np.allclose(seg[:, 0], x) and np.allclose(seg[:, 1] - x, AXIS_LENGTH * R.T, atol=1e-12)
+        # each cable in the taut colour, or the slack one where its tension is negative
+        assert len(cables.colors) == 2 * n
+        for i, c in enumerate(st.cables):
+            want_colour = COLOURS["slack" if c.tension < 0 else "taut"]
+            for v in cables.colors[2 * i:2 * i + 2]:
+                assert np.allclose((v.r, v.g, v.b, v.a), want_colour), (k, i, c.tension)
         assert (payload.pose.position.x, payload.pose.position.z) == (st.payload_pose.position.x,
                                                                       st.payload_pose.position.z)
+        # the trail ends at the payload; the reference path is the run's
+        assert len(trail.points) == TRAIL
+        assert np.array_equal([[q.x, q.y, q.z] for q in path.points], np.zeros((2, 3)) if ref is None else ref)
+        last = trail.points[-1]
+        assert (last.x, last.y, last.z) == (st.payload_pose.position.x, st.payload_pose.position.y,
+                                            st.payload_pose.position.z)
+        trail_seen.append([(p.x, p.y, p.z) for p in trail.points])
+    # each update moves the trail on by one published position
+    for before, after in zip(trail_seen, trail_seen[1:]):
+        assert after[:-1] == before[1:]
 
 
 def test_realtime_starts_armed_once_every_vehicle_answered_step_0(ros_graph):
@@ -266,3 +297,58 @@ def test_odometry_is_the_readable_conversion_of_the_state(ros_graph):
                                    rtol=0, atol=1e-12)
         checked += 1
     assert checked >= 18 and np.linalg.norm(cv.arr(od.twist.twist.angular)) > 0
+
+
+def test_tf_places_payload_and_quadrotors_as_their_odometry(ros_graph):
+    """/tf (world -> payload, world -> quad<i>) with every /payload/odom, the same poses
+    and stamps as the odometry of the same step."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from cable_sim.plant_node import PlantNode
+    from nav_msgs.msg import Odometry
+    from tf2_msgs.msg import TFMessage
+    n = 3
+    p = plant_params(n)
+    p["sim"]["duration"] = 0.05
+    p["sim"]["min_state_subscribers"] = 1         # the fake vehicles
+    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    ros_graph.add(FakeVehicles, n)
+    probe = ros_graph.add(Node, "tf_probe")
+    tfs, odoms = [], {}
+
+    def on_odom(topic):
+        return lambda m: odoms.setdefault((topic, m.header.stamp.sec, m.header.stamp.nanosec), m)
+    probe.create_subscription(TFMessage, "/tf", tfs.append, qos)
+    for topic in ["/payload/odom"] + [f"/quad{i}/odom" for i in range(1, n + 1)]:
+        probe.create_subscription(Odometry, topic, on_odom(topic), qos)
+    plant = ros_graph.add(PlantNode, parameter_overrides=overrides(p))
+    steps = int(round(p["sim"]["duration"] * 400))
+    dec = int(p["sim"]["odometry_decimation"])
+    names = ["/payload/odom"] + [f"/quad{i}/odom" for i in range(1, n + 1)]
+
+    def arrived():
+        return plant.done and len(tfs) >= steps // dec + 1 and all(
+            (topic, t.header.stamp.sec, t.header.stamp.nanosec) in odoms
+            for m in tfs for t, topic in zip(m.transforms, names))
+    assert ros_graph.spin_until(arrived, 20.0), (plant.message, len(tfs))
+    assert len(tfs) == steps // dec + 1
+    for m in tfs:
+        assert [t.header.frame_id for t in m.transforms] == ["world"] * (n + 1)
+        assert [t.child_frame_id for t in m.transforms] == ["payload"] + [f"quad{i}" for i in range(1, n + 1)]
+        for t, topic in zip(m.transforms, ["/payload/odom"] + [f"/quad{i}/odom" for i in range(1, n + 1)]):
+            o = odoms[(topic, t.header.stamp.sec, t.header.stamp.nanosec)].pose.pose
+            tr, rot = t.transform.translation, t.transform.rotation
+            assert (tr.x, tr.y, tr.z) == (o.position.x, o.position.y, o.position.z)
+            assert (rot.x, rot.y, rot.z, rot.w) == (o.orientation.x, o.orientation.y, o.orientation.z,
+                                                    o.orientation.w)
+
+
+def test_tf2_msgs_has_ros_jazzys_type_hash():
+    """The TFMessage built here (src/tf2_msgs, for the wheels) is ROS 2 Jazzy's: its type
+    hash equals that of rosbags' Jazzy typestore, so tools of a full install read /tf."""
+    import json
+    from pathlib import Path
+    from ament_index_python.packages import get_package_share_directory
+    from rosbags.typesys import Stores, get_typestore
+    desc = json.loads((Path(get_package_share_directory("tf2_msgs")) / "msg" / "TFMessage.json").read_text())
+    built = {h["type_name"]: h["hash_string"] for h in desc["type_hashes"]}["tf2_msgs/msg/TFMessage"]
+    assert built == get_typestore(Stores.ROS2_JAZZY).hash_rihs01("tf2_msgs/msg/TFMessage")

@@ -14,19 +14,23 @@ import pytest
 from sanm_bringup import cli
 
 #: every command line tool of sanm_bringup (each has parser() and main())
-TOOLS = ["run", "demo", "bag_cli", "sweep", "sweep_report", "soak", "team_scenarios", "long_runs"]
+TOOLS = ["run", "demo", "bag_cli", "sweep", "sweep_report", "soak", "team_scenarios", "long_runs", "ros2_verbs"]
 ABSURD = ["nan", "inf", "-inf", "1e300", "-1e300", "abc"]
 
 
 def _parsers():
-    """(tool, parser, prefix args) of every tool and subcommand."""
+    """(tool, parser, prefix args) of every tool and subcommand (nested ones too: ros2 topic echo)."""
     out = []
-    for tool in TOOLS:
-        ap = importlib.import_module(f"sanm_bringup.{tool}").parser()
-        out.append((tool, ap, []))
+
+    def walk(name, ap, prefix):
+        out.append((name, ap, prefix))
         for action in ap._actions:
             if isinstance(action, argparse._SubParsersAction):
-                out += [(f"{tool} {name}", sub, [name]) for name, sub in action.choices.items()]
+                for sub_name, sub in action.choices.items():
+                    walk(f"{name} {sub_name}", sub, prefix + [sub_name])
+
+    for tool in TOOLS:
+        walk(tool, importlib.import_module(f"sanm_bringup.{tool}").parser(), [])
     return out
 
 
@@ -57,7 +61,9 @@ def test_a_number_option_without_bounds_cannot_be_made():
 @pytest.mark.parametrize("tool, option", [(t, a.option_strings[0]) for t, _ap, _p, a in _number_options()])
 def test_every_number_option_refuses_absurd_values_in_one_line(tool, option, capsys):
     (_t, ap, prefix, action), = [c for c in _number_options() if c[0] == tool and c[3].option_strings[0] == option]
-    positional = {"run": ["group_a"], "bag_cli play": ["B"], "sweep": ["unit"]}.get(tool, [])
+    positional = {"run": ["group_a"], "bag_cli play": ["B"], "sweep": ["unit"], "ros2_verbs topic echo": ["/x"],
+                  "ros2_verbs topic hz": ["/x"], "ros2_verbs topic info": ["/x"],
+                  "ros2_verbs bag play": ["B"]}.get(tool, [])
     for value in ABSURD + (["1e-300"] if option == "--rate" else []):
         with pytest.raises(SystemExit) as e:
             ap.parse_args(prefix + positional + [option, value])
