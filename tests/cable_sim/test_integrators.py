@@ -33,6 +33,21 @@ def tumbling_state(n, rate, seed):
                       rng.normal(size=(n, 3)) * rate)
 
 
+def spinning_state(n, spin, seed, radius=1.0, wobble=0.3):
+    """A system spinning about the vertical at ``spin`` [rad/s], cables radial and
+    horizontal (the vehicles outside the payload), with a random wobble of every
+    rate: in free fall the spin's centripetal load keeps every cable taut (the
+    tests assert that no cable event happened), so these runs have no events."""
+    rng = np.random.default_rng(seed)
+    a = 2 * np.pi * np.arange(n) / n
+    q = -np.c_[np.cos(a), np.sin(a), np.zeros(n)]          # from the vehicle inwards to C_i
+    w = np.tile([0.0, 0.0, spin], (n, 1)) + np.cross(q, rng.normal(size=(n, 3))) * wobble
+    return PlantState(np.zeros(3), rng.normal(size=3) * wobble, expm_so3(rng.normal(size=3) * 0.1),
+                      np.array([0.0, 0.0, spin]) + rng.normal(size=3) * wobble, q, w,
+                      np.array([expm_so3(rng.normal(size=3)) for _ in range(n)]),
+                      rng.normal(size=(n, 3)) * wobble)
+
+
 def manifold_errors(st):
     eq = np.max(np.abs(np.linalg.norm(st.q, axis=1) - 1.0))
     eR = max(np.max(np.abs(st.R0.T @ st.R0 - np.eye(3))),
@@ -42,9 +57,10 @@ def manifold_errors(st):
 
 
 def test_free_fall_energy_and_manifold_rk4():
-    """Zero thrust, no disturbance, 5 s of free fall while tumbling (RK4, 1 ms)."""
+    """Zero thrust, no disturbance, 5 s of free fall while spinning and wobbling (RK4,
+    1 ms; every cable stays taut, so no event splits a step)."""
     p = paper_params(integrator="rk4")
-    plant = Plant(p, tumbling_state(3, rate=1.0, seed=6))   # cables swing up to ~4 rad/s
+    plant = Plant(p, spinning_state(3, spin=4.0, seed=6))
     E0 = energy(plant.state, p)
     assert abs(E0) > 10.0          # the relative measure is meaningful
     drift = 0.0
@@ -55,6 +71,7 @@ def test_free_fall_energy_and_manifold_rk4():
         assert max(manifold_errors(st)) < 1e-12
     assert plant.t == pytest.approx(5.0)
     assert plant.state.x0[2] < -100.0                       # it really fell
+    assert plant.n_events == 0 and plant.outputs()["min_tension_run"] > 1.0
     assert drift < 1e-6
 
 
@@ -63,9 +80,10 @@ def test_energy_drift_shrinks_with_order_four():
     drifts = []
     for dt in (2e-3, 1e-3):
         p = paper_params(dt=dt, integrator="rk4")
-        plant = Plant(p, tumbling_state(3, rate=2.0, seed=5))
+        plant = Plant(p, spinning_state(3, spin=4.0, seed=5, wobble=1.0))
         E0 = energy(plant.state, p)
         plant.step(0.0, np.zeros(3), np.zeros((3, 3)), period=2.0)
+        assert plant.n_events == 0
         drifts.append(abs(energy(plant.state, p) - E0))
     assert 8.0 < drifts[0] / drifts[1] < 32.0
 
@@ -78,7 +96,7 @@ def _order(method, hs, seed=11):
                                   "frequency_hz": [1.0, 0.7, 1.3], "phase": [0.1, 0.2, 0.3]},
                 "quad_moment": {"type": "sinusoid", "amplitude": [0.01, 0.02, 0.0],
                                 "frequency_hz": [2.0, 1.0, 1.0]}}
-    s0 = tumbling_state(3, rate=1.0, seed=seed)
+    s0 = spinning_state(3, spin=4.0, seed=seed, wobble=1.0)
     Tend = 1.0
 
     def run(h, m):
@@ -87,6 +105,7 @@ def _order(method, hs, seed=11):
         f = np.array([7.0, 8.0, 9.0])
         M = np.array([[0.01, 0.0, 0.0], [0.0, -0.01, 0.0], [0.0, 0.0, 0.02]])
         plant.step(0.0, f, M, period=Tend)
+        assert plant.n_events == 0          # a run without events
         return plant.state_vector
 
     ref = run(Tend / 6400, "rk4")
@@ -100,7 +119,7 @@ def test_convergence_order_ode3():
 
 
 def test_convergence_order_rk4():
-    slope, errs = _order("rk4", [1 / 50, 1 / 100, 1 / 200, 1 / 400])
+    slope, errs = _order("rk4", [1 / 100, 1 / 200, 1 / 400, 1 / 800])
     assert 3.7 < slope < 4.3, (slope, errs)
 
 
@@ -144,7 +163,7 @@ def test_period_is_many_physics_steps():
 
 def test_integrate_function_equals_plant():
     p = paper_params()
-    s0 = tumbling_state(3, 1.0, seed=2)
+    s0 = spinning_state(3, 4.0, seed=2)
     f, M = np.full(3, 6.0), np.zeros((3, 3))
     y = Plant(p, s0).state_vector
     integrate(y, p.physics_dt, 5, f, M, None, p)
@@ -180,8 +199,8 @@ def test_bad_periods():
 
 
 def test_slack_flag_when_payload_is_pushed_up():
-    """A payload pushed upward harder than gravity compresses the (two-sided)
-    cables: negative tension, slack flagged, and the flag stays set."""
+    """A payload pushed upward harder than gravity unloads the cables: they go slack
+    (tension 0, never negative), slack flagged, the flag stays set."""
     p = paper_params()
     dist = DisturbanceModel.from_dict(
         {"payload_force": {"type": "step", "value": [0.0, 0.0, 30.0], "t_start": 0.005}}, 3)
@@ -189,12 +208,16 @@ def test_slack_flag_when_payload_is_pushed_up():
     f = np.full(3, p.total_mass * p.g / 3)
     plant.step(0.0, f, np.zeros((3, 3)), period=0.004)
     out = plant.outputs()
-    assert not out["slack"] and out["min_tension"] > 0
+    assert not out["slack"] and out["min_tension"] > 0 and out["taut"].all()
     np.testing.assert_allclose(out["tensions"], p.m0 * p.g / 3, rtol=1e-9)
+    np.testing.assert_array_equal(out["lengths"], p.l)
     plant.step(plant.t, f, np.zeros((3, 3)), period=0.004)
     out = plant.outputs()
-    assert out["slack"] and out["min_tension"] < 0 and out["slack_ever"]
-    assert out["min_tension_run"] == out["min_tension_step"] <= out["min_tension"]
+    assert out["slack"] and not out["taut"].any() and out["slack_ever"]
+    assert out["min_tension"] == 0.0 and np.all(out["tensions"] == 0.0)
+    assert out["min_tension_run"] == out["min_tension_step"] == 0.0
+    assert out["slack_episodes"] == 3 and 0.0 < out["slack_time"] < 3 * 0.004
+    assert np.all(out["lengths"] < p.l)
     np.testing.assert_allclose(out["disturbances"].payload_force, [0, 0, 30.0])
     assert out["quad_positions"].shape == (3, 3) and out["x_ddot"].shape == (3, 3)
 

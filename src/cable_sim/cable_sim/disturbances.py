@@ -559,11 +559,12 @@ class DisturbanceSchedule:
         self._times, self._first = times, k
         self._t_next, self._k_next = float(times[self.block]), k + self.block
 
-    def tables(self, k: int) -> np.ndarray:
-        """The table (:func:`as_table`) of control period k's stage evaluations (a view)."""
+    def tables(self, k: int, end: bool = False) -> np.ndarray:
+        """The table (:func:`as_table`) of control period k's stage evaluations (a view);
+        with ``end``, one row more: ``now(k + 1)``, the period's end."""
         self._ensure(k)
         a = (k - self._first) * self.rows
-        return self._table[a:a + self.rows]
+        return self._table[a:a + self.rows + int(end)]
 
     def now(self, k: int) -> np.ndarray:
         """The one-row table at t_k (stage 0 of period k); k may be one past the cached block."""

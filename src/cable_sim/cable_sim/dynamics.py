@@ -102,7 +102,7 @@ from sanm_common import records
 
 from .disturbances import Disturbances, as_table
 from .params import PlantParams
-from .state import PlantState, state_size
+from .state import PlantState, hybrid_size, state_size
 
 from ._jit import njit
 
@@ -159,21 +159,27 @@ def plant_constants(params: PlantParams, tableau) -> np.ndarray:
 
 def derivative_dtype(n: int) -> np.dtype:
     """What :func:`eval_kernel` writes (a caller-allocated record)."""
-    return np.dtype([("dy", "f8", (18 + 18 * n,)),   # the state derivative
-                     ("tension", "f8", (n,)),        # cable tensions T_i [N]
+    return np.dtype([("dy", "f8", (hybrid_size(n),)),  # the derivative of the hybrid state z
+                     ("tension", "f8", (n,)),        # cable tensions T_i [N] (0 when slack)
                      ("acc", "f8", (6,)),            # x0_ddot [m/s^2, I], Omega0_dot [rad/s^2, B0]
-                     ("xdd", "f8", (n, 3))])         # quadrotor accelerations [m/s^2, I]
+                     ("xdd", "f8", (n, 3)),          # quadrotor accelerations [m/s^2, I]
+                     ("gap", "f8", (n,))])           # l_i - d_i [m] of a slack cable (0 taut)
 
 
 @njit(cache=True)
-def eval_kernel(y, f, M, table, row, constants, out):
-    """State derivative and tensions (see module docstring).
+def eval_kernel(y, taut, f, M, table, row, constants, out):
+    """Derivative of the hybrid state and the tensions (module docstring, Eqs. (H1)-(H4)).
 
-    In: y (18+18n,) state; f (n,) [N]; M (n,3) [N m, Bi]; the disturbances of
-    this instant are record ``row`` of ``table`` (cable_sim.disturbances.as_table:
-    the fields of :class:`~cable_sim.disturbances.Disturbances`); constants the
-    record of :func:`constants_dtype`. Out: ``out`` a record of
-    :func:`derivative_dtype`, written in place.
+    In: y (18+24n,) hybrid state (:func:`cable_sim.state.hybrid_size`: the flat
+    state, then the free position and velocity of every vehicle); taut (n,) int
+    (1 = cable i taut, 0 = slack); f (n,) [N]; M (n,3) [N m, Bi]; the
+    disturbances of this instant are record ``row`` of ``table``
+    (cable_sim.disturbances.as_table: the fields of
+    :class:`~cable_sim.disturbances.Disturbances`); constants the record of
+    :func:`constants_dtype`. Out: ``out`` a record of :func:`derivative_dtype`,
+    written in place. A taut cable's slots of the free state have derivative 0
+    (they are not its state), so do a slack cable's q_i, omega_i (they follow
+    from the geometry: :func:`refresh_slack_kernel`).
     """
     d = table[row]
     c = constants[0]
@@ -181,12 +187,14 @@ def eval_kernel(y, f, M, table, row, constants, out):
     Dx0, DR0, Dxi, DRi, phx, phr = d.payload_force, d.payload_moment, d.quad_force, d.quad_moment, \
         d.phi_x, d.phi_r
     o = out[0]
-    dy, T, acc, xdd = o.dy, o.tension, o.acc, o.xdd
+    dy, T, acc, xdd, gap = o.dy, o.tension, o.acc, o.xdd, o.gap
     n = l.shape[0]
     oq = 18
     ow = oq + 3 * n
     oR = ow + 3 * n
     oW = oR + 9 * n
+    oX = oW + 3 * n
+    oV = oX + 3 * n
     w0x, w0y, w0z = y[15], y[16], y[17]
 
     # payload kinematics: x0_dot = v0, R0_dot = R0 [W0]x (row_r x W0, row-major)
@@ -215,18 +223,22 @@ def eval_kernel(y, f, M, table, row, constants, out):
     z[4] -= w0z * jw0 - w0x * jw2
     z[5] -= w0x * jw1 - w0y * jw0
 
-    # per-cable terms: G_i = (q_i, r_i), b_i; keep u_i and c_i for after the solve
+    # per-cable terms: G_i = (q_i, r_i), b_i; keep u_i and c_i for after the solve.
+    # A slack cable adds nothing: its constraint is dropped (H1).
     G = np.empty((n, 6))
     bb = np.empty(n)
     U = np.empty((n, 3))
     Cc = np.empty((n, 3))
     for i in range(n):
-        qx, qy, qz = y[oq + 3 * i], y[oq + 3 * i + 1], y[oq + 3 * i + 2]
-        wx, wy, wz = y[ow + 3 * i], y[ow + 3 * i + 1], y[ow + 3 * i + 2]
         base = oR + 9 * i
         ux = f[i] * y[base + 2] + Dxi[i, 0]     # thrust along b3 = R_i e3 (column 2)
         uy = f[i] * y[base + 5] + Dxi[i, 1]
         uz = f[i] * y[base + 8] + Dxi[i, 2]
+        U[i, 0], U[i, 1], U[i, 2] = ux, uy, uz
+        if taut[i] == 0:
+            continue
+        qx, qy, qz = y[oq + 3 * i], y[oq + 3 * i + 1], y[oq + 3 * i + 2]
+        wx, wy, wz = y[ow + 3 * i], y[ow + 3 * i + 1], y[ow + 3 * i + 2]
         # d = R0^T q (payload body)
         dx = y[6] * qx + y[9] * qy + y[12] * qz
         dyy = y[7] * qx + y[10] * qy + y[13] * qz
@@ -260,7 +272,6 @@ def eval_kernel(y, f, M, table, row, constants, out):
             for c in range(6):
                 A[a, c] += mi * Gi[a] * Gi[c]
         bb[i] = bi
-        U[i, 0], U[i, 1], U[i, 2] = ux, uy, uz
         Cc[i, 0], Cc[i, 1], Cc[i, 2] = cx, cy, cz
 
     _chol_solve6(A, z)
@@ -272,39 +283,62 @@ def eval_kernel(y, f, M, table, row, constants, out):
     dy[15], dy[16], dy[17] = ex, ey, ez
 
     for i in range(n):
-        Gi = G[i]
-        T[i] = m[i] * (Gi[0] * ax + Gi[1] * ay + Gi[2] * az
-                       + Gi[3] * ex + Gi[4] * ey + Gi[5] * ez) + bb[i]
-        qx, qy, qz = Gi[0], Gi[1], Gi[2]
-        wx, wy, wz = y[ow + 3 * i], y[ow + 3 * i + 1], y[ow + 3 * i + 2]
-        px, py, pz = rho[i, 0], rho[i, 1], rho[i, 2]
-        # R0 (Omega0_dot x rho)
-        sx = ey * pz - ez * py
-        sy = ez * px - ex * pz
-        sz = ex * py - ey * px
-        aix = ax + Cc[i, 0] + y[6] * sx + y[7] * sy + y[8] * sz
-        aiy = ay + Cc[i, 1] + y[9] * sx + y[10] * sy + y[11] * sz
-        aiz = az + g + Cc[i, 2] + y[12] * sx + y[13] * sy + y[14] * sz
-        # (W): omega_dot = q x (a_i - u_i / m_i) / l_i
-        hx = aix - U[i, 0] / m[i]
-        hy = aiy - U[i, 1] / m[i]
-        hz = aiz - U[i, 2] / m[i]
-        il = 1.0 / l[i]
-        odx = (qy * hz - qz * hy) * il
-        ody = (qz * hx - qx * hz) * il
-        odz = (qx * hy - qy * hx) * il
-        vx = wy * qz - wz * qy          # q_dot = w x q
-        vy = wz * qx - wx * qz
-        vz = wx * qy - wy * qx
-        dy[oq + 3 * i], dy[oq + 3 * i + 1], dy[oq + 3 * i + 2] = vx, vy, vz
-        dy[ow + 3 * i], dy[ow + 3 * i + 1], dy[ow + 3 * i + 2] = odx, ody, odz
-        # xi_ddot = a_i - g e3 - l (omega_dot x q + w x q_dot)
-        qddx = (ody * qz - odz * qy) + (wy * vz - wz * vy)
-        qddy = (odz * qx - odx * qz) + (wz * vx - wx * vz)
-        qddz = (odx * qy - ody * qx) + (wx * vy - wy * vx)
-        xdd[i, 0] = aix - l[i] * qddx
-        xdd[i, 1] = aiy - l[i] * qddy
-        xdd[i, 2] = aiz - g - l[i] * qddz
+        if taut[i] == 0:
+            # (H2) free flight: m_i x_i'' = u_i - m_i g e3; q_i, omega_i follow the geometry
+            T[i] = 0.0
+            for k in range(3):
+                a = U[i, k] / m[i]
+                if k == 2:
+                    a -= g
+                xdd[i, k] = a
+                dy[oq + 3 * i + k] = 0.0
+                dy[ow + 3 * i + k] = 0.0
+                dy[oX + 3 * i + k] = y[oV + 3 * i + k]
+                dy[oV + 3 * i + k] = a
+            # gap l_i - |C_i - x_i| (the slack -> taut event function)
+            px, py, pz = rho[i, 0], rho[i, 1], rho[i, 2]
+            hx = y[0] + y[6] * px + y[7] * py + y[8] * pz - y[oX + 3 * i]
+            hy = y[1] + y[9] * px + y[10] * py + y[11] * pz - y[oX + 3 * i + 1]
+            hz = y[2] + y[12] * px + y[13] * py + y[14] * pz - y[oX + 3 * i + 2]
+            gap[i] = l[i] - np.sqrt(hx * hx + hy * hy + hz * hz)
+        else:
+            gap[i] = 0.0
+            for k in range(3):
+                dy[oX + 3 * i + k] = 0.0
+                dy[oV + 3 * i + k] = 0.0
+            Gi = G[i]
+            T[i] = m[i] * (Gi[0] * ax + Gi[1] * ay + Gi[2] * az
+                           + Gi[3] * ex + Gi[4] * ey + Gi[5] * ez) + bb[i]
+            qx, qy, qz = Gi[0], Gi[1], Gi[2]
+            wx, wy, wz = y[ow + 3 * i], y[ow + 3 * i + 1], y[ow + 3 * i + 2]
+            px, py, pz = rho[i, 0], rho[i, 1], rho[i, 2]
+            # R0 (Omega0_dot x rho)
+            sx = ey * pz - ez * py
+            sy = ez * px - ex * pz
+            sz = ex * py - ey * px
+            aix = ax + Cc[i, 0] + y[6] * sx + y[7] * sy + y[8] * sz
+            aiy = ay + Cc[i, 1] + y[9] * sx + y[10] * sy + y[11] * sz
+            aiz = az + g + Cc[i, 2] + y[12] * sx + y[13] * sy + y[14] * sz
+            # (W): omega_dot = q x (a_i - u_i / m_i) / l_i
+            hx = aix - U[i, 0] / m[i]
+            hy = aiy - U[i, 1] / m[i]
+            hz = aiz - U[i, 2] / m[i]
+            il = 1.0 / l[i]
+            odx = (qy * hz - qz * hy) * il
+            ody = (qz * hx - qx * hz) * il
+            odz = (qx * hy - qy * hx) * il
+            vx = wy * qz - wz * qy          # q_dot = w x q
+            vy = wz * qx - wx * qz
+            vz = wx * qy - wy * qx
+            dy[oq + 3 * i], dy[oq + 3 * i + 1], dy[oq + 3 * i + 2] = vx, vy, vz
+            dy[ow + 3 * i], dy[ow + 3 * i + 1], dy[ow + 3 * i + 2] = odx, ody, odz
+            # xi_ddot = a_i - g e3 - l (omega_dot x q + w x q_dot)
+            qddx = (ody * qz - odz * qy) + (wy * vz - wz * vy)
+            qddy = (odz * qx - odx * qz) + (wz * vx - wx * vz)
+            qddz = (odx * qy - ody * qx) + (wx * vy - wy * vx)
+            xdd[i, 0] = aix - l[i] * qddx
+            xdd[i, 1] = aiy - l[i] * qddy
+            xdd[i, 2] = aiz - g - l[i] * qddz
 
         # quadrotor attitude: R_dot = R [W]x, J W_dot = M - W x J W + DRi
         base = oR + 9 * i
@@ -347,29 +381,48 @@ def _dist_arrays(dist: Any, n: int) -> Disturbances:
                         _f64(dist.phi_x, (3,)), _f64(dist.phi_r, (3,)))
 
 
-def _run(y, f, M, dist, params: PlantParams):
+def hybrid_of(y, params: PlantParams) -> tuple[np.ndarray, np.ndarray]:
+    """(hybrid state z (18+24n,), taut (n,) int64) of a PlantState (with its modes)
+    or of a flat state vector (18+18n,: every cable taut)."""
     n = params.n
-    y = y.pack() if isinstance(y, PlantState) else _f64(y, np.shape(y))
+    if isinstance(y, PlantState):
+        return y.hybrid(params), y.taut.astype(np.int64)
+    y = _f64(y, np.shape(y))
     if y.shape != (state_size(n),):
         raise ValueError(f"state vector must have shape ({state_size(n)},), got {y.shape}")
+    xq, vq = quad_kinematics(y, params)
+    return np.concatenate([y, xq.reshape(-1), vq.reshape(-1)]), np.ones(n, dtype=np.int64)
+
+
+def _run(y, f, M, dist, params: PlantParams):
+    n = params.n
+    z, taut = hybrid_of(y, params)
     from .integrators import TABLEAUS
     out = records.record(derivative_dtype(n))
-    eval_kernel(y, _f64(f, (n,)), _f64(M, (n, 3)), as_table(_dist_arrays(dist, n), n), 0,
+    eval_kernel(z, taut, _f64(f, (n,)), _f64(M, (n, 3)), as_table(_dist_arrays(dist, n), n), 0,
                 plant_constants(params, TABLEAUS[params.integrator]), out)
     o = out[0]
     return o["dy"], o["tension"], o["acc"], o["xdd"]
 
 
 @njit(cache=True)
-def quad_kinematics_kernel(y, rho, l, xq, vq):
+def quad_kinematics_kernel(y, taut, rho, l, xq, vq):
     """Quadrotor positions xq (n,3) [m, I] and velocities vq (n,3) [m/s, I]
-    of the flat state y, written in place: x_i = x0 + R0 rho_i - l_i q_i,
-    v_i = v0 + R0 (Omega0 x rho_i) - l_i (omega_i x q_i)."""
+    of the hybrid state y, written in place: taut, x_i = x0 + R0 rho_i - l_i q_i,
+    v_i = v0 + R0 (Omega0 x rho_i) - l_i (omega_i x q_i); slack, the vehicle's
+    own x_i, v_i (cable_sim.state)."""
     n = l.shape[0]
     oq = 18
     ow = oq + 3 * n
+    oX = oq + 18 * n
+    oV = oX + 3 * n
     w0x, w0y, w0z = y[15], y[16], y[17]
     for i in range(n):
+        if taut[i] == 0:
+            for r in range(3):
+                xq[i, r] = y[oX + 3 * i + r]
+                vq[i, r] = y[oV + 3 * i + r]
+            continue
         px, py, pz = rho[i, 0], rho[i, 1], rho[i, 2]
         sx = w0y * pz - w0z * py
         sy = w0z * px - w0x * pz
@@ -384,42 +437,91 @@ def quad_kinematics_kernel(y, rho, l, xq, vq):
             vq[i, r] = y[3 + r] + y[R0r] * sx + y[R0r + 1] * sy + y[R0r + 2] * sz - l[i] * qd[r]
 
 
-def quad_kinematics(y: np.ndarray, params: PlantParams) -> tuple[np.ndarray, np.ndarray]:
-    """(x_i, v_i), each (n,3) [m, m/s, inertial], of the flat state y."""
-    xq = np.empty((params.n, 3))
-    vq = np.empty((params.n, 3))
-    quad_kinematics_kernel(_f64(y, np.shape(y)), params.rho, params.l, xq, vq)
+@njit(cache=True)
+def refresh_slack_kernel(y, taut, rho):
+    """Write a slack cable's q_i, omega_i into the flat part of the hybrid state y
+    (in place) from its vehicle's x_i, v_i and the attachment point (Eq. (H3)):
+    q_i = (C_i - x_i)/d_i, omega_i = q_i x (v_Ci - v_i)/d_i, d_i = |C_i - x_i|.
+    Taut cables are left alone. Returns the smallest d_i [m] of the slack cables
+    (inf when none is slack)."""
+    n = rho.shape[0]
+    oq = 18
+    ow = oq + 3 * n
+    oX = oq + 18 * n
+    oV = oX + 3 * n
+    w0x, w0y, w0z = y[15], y[16], y[17]
+    dmin = np.inf
+    for i in range(n):
+        if taut[i] != 0:
+            continue
+        px, py, pz = rho[i, 0], rho[i, 1], rho[i, 2]
+        sx = w0y * pz - w0z * py          # Omega0 x rho (body)
+        sy = w0z * px - w0x * pz
+        sz = w0x * py - w0y * px
+        h = np.empty(3)
+        u = np.empty(3)
+        for r in range(3):
+            R0r = 6 + 3 * r
+            h[r] = y[r] + y[R0r] * px + y[R0r + 1] * py + y[R0r + 2] * pz - y[oX + 3 * i + r]
+            u[r] = y[3 + r] + y[R0r] * sx + y[R0r + 1] * sy + y[R0r + 2] * sz - y[oV + 3 * i + r]
+        d = np.sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2])
+        dmin = min(dmin, d)
+        if d == 0.0:
+            continue
+        qx, qy, qz = h[0] / d, h[1] / d, h[2] / d
+        y[oq + 3 * i], y[oq + 3 * i + 1], y[oq + 3 * i + 2] = qx, qy, qz
+        y[ow + 3 * i] = (qy * u[2] - qz * u[1]) / d
+        y[ow + 3 * i + 1] = (qz * u[0] - qx * u[2]) / d
+        y[ow + 3 * i + 2] = (qx * u[1] - qy * u[0]) / d
+    return dmin
+
+
+def quad_kinematics(y: np.ndarray, params: PlantParams, taut=None) -> tuple[np.ndarray, np.ndarray]:
+    """(x_i, v_i), each (n,3) [m, m/s, inertial], of the flat state y (every cable
+    taut) or of the hybrid state y with the modes ``taut`` (n,)."""
+    n = params.n
+    y = _f64(y, np.shape(y))
+    if taut is None:
+        taut = np.ones(n, dtype=np.int64)
+        y = np.concatenate([y, np.zeros(6 * n)]) if y.size == state_size(n) else y
+    xq = np.empty((n, 3))
+    vq = np.empty((n, 3))
+    quad_kinematics_kernel(y, np.asarray(taut, dtype=np.int64), params.rho, params.l, xq, vq)
     return xq, vq
 
 
 def derivative(y, f, M, dist, params: PlantParams) -> np.ndarray:
     """State derivative dy/dt of the true plant.
 
-    y: flat state (18+18n,) in the :mod:`cable_sim.state` layout (or a
-    PlantState); f (n,) thrusts [N]; M (n,3) moments [N m, quadrotor body];
-    dist: a :class:`~cable_sim.disturbances.Disturbances` (or None for
-    none); params: :class:`PlantParams`. Returns dy (18+18n,) in the same
-    layout: (v0, x0_ddot, R0_dot, Omega0_dot, q_dot, omega_dot, R_dot,
-    Omega_dot). Equations: module docstring.
+    y: flat state (18+18n,) in the :mod:`cable_sim.state` layout (every cable
+    taut), or a PlantState (with its cable modes); f (n,) thrusts [N]; M (n,3)
+    moments [N m, quadrotor body]; dist: a
+    :class:`~cable_sim.disturbances.Disturbances` (or None for none); params:
+    :class:`PlantParams`. Returns dy (18+18n,) in the flat layout:
+    (v0, x0_ddot, R0_dot, Omega0_dot, q_dot, omega_dot, R_dot, Omega_dot) (a slack
+    cable's q_dot, omega_dot are 0 there: its vehicle's own state moves instead, see
+    ``dz`` of :func:`accelerations`). Equations: module docstring.
     """
-    return _run(y, f, M, dist, params)[0]
+    return _run(y, f, M, dist, params)[0][:state_size(params.n)].copy()
 
 
 def accelerations(y, f, M, dist, params: PlantParams) -> dict:
     """Derivative plus the constraint quantities.
 
-    Returns a dict: ``dy`` (18+18n,); ``tensions`` (n,) [N] (> 0 taut);
-    ``x0_ddot`` (3,) [m/s^2, inertial]; ``W0_dot`` (3,) Omega0_dot
-    [rad/s^2, payload body]; ``x_ddot`` (n,3) quadrotor accelerations
-    [m/s^2, inertial]; ``w_dot`` (n,3) cable angular accelerations
-    [rad/s^2, inertial]; ``W_dot`` (n,3) quadrotor angular accelerations
-    [rad/s^2, quadrotor body].
+    Returns a dict: ``dy`` (as :func:`derivative`); ``dz`` the derivative of the
+    hybrid state (18+24n,, cable_sim.state); ``tensions`` (n,) [N] (> 0
+    taut, 0 slack); ``x0_ddot`` (3,) [m/s^2, inertial]; ``W0_dot`` (3,)
+    Omega0_dot [rad/s^2, payload body]; ``x_ddot`` (n,3) quadrotor accelerations
+    [m/s^2, inertial]; ``w_dot`` (n,3) cable angular accelerations [rad/s^2,
+    inertial] (0 for a slack cable: not its state); ``W_dot`` (n,3) quadrotor
+    angular accelerations [rad/s^2, quadrotor body].
     """
     dy, T, acc, xdd = _run(y, f, M, dist, params)
     n = params.n
     ow = 18 + 3 * n
     oW = 18 + 15 * n
-    return {"dy": dy, "tensions": T, "x0_ddot": acc[:3].copy(), "W0_dot": acc[3:].copy(),
+    return {"dy": dy[:state_size(n)], "dz": dy, "tensions": T,
+            "x0_ddot": acc[:3].copy(), "W0_dot": acc[3:].copy(),
             "x_ddot": xdd, "w_dot": dy[ow:ow + 3 * n].reshape(n, 3).copy(),
             "W_dot": dy[oW:oW + 3 * n].reshape(n, 3).copy()}
 

@@ -29,7 +29,8 @@ from typing import NamedTuple
 import numpy as np
 
 from .disturbances import Disturbances, as_table, table_dtype
-from .dynamics import derivative_dtype, eval_kernel, njit, plant_constants
+from .dynamics import (derivative_dtype, eval_kernel, hybrid_of, njit, plant_constants,
+                       refresh_slack_kernel)
 from sanm_common import records
 from .params import PlantParams
 
@@ -62,6 +63,10 @@ for _tab in TABLEAUS.values():
 # the cap only guards against a state far off SO(3) (a blown-up step).
 _ORTHO_TOL = 8.0 * np.finfo(np.float64).eps
 _ORTHO_MAX_ITER = 20
+
+#: a slack cable is past its length when d_i - l_i > GAP_TOL l_i (rounding of |C_i - x_i|
+#: right after a taut -> slack switch, where d_i = l_i, stays far below it)
+GAP_TOL = 1e-12
 
 
 def stage_nodes(method: str) -> np.ndarray:
@@ -126,44 +131,82 @@ def reproject_kernel(y, n):
 
 
 @njit(cache=True)
-def integrate_kernel(y, h, nsteps, f, M, tables, constants, work):
-    """Advance y (in place) by nsteps fixed steps of size h [s] with f (n,) [N],
-    M (n,3) [N m] held, by the method whose tableau the plant record ``constants``
-    holds (cable_sim.dynamics.constants_dtype).
+def crossed_kernel(taut, T, gap, l):
+    """True when an event function of this evaluation has crossed (docs/equations.md
+    §P4): a taut cable's tension T_i < 0, or a slack cable longer than its length,
+    l_i - d_i < -GAP_TOL l_i (``gap`` = l_i - d_i, :func:`cable_sim.dynamics.eval_kernel`)."""
+    for i in range(taut.shape[0]):
+        if taut[i] != 0:
+            if T[i] < 0.0:
+                return True
+        elif gap[i] < -GAP_TOL * l[i]:
+            return True
+    return False
 
-    ``tables``: a disturbance table (cable_sim.disturbances.as_table), one record
-    per stage evaluation (row k*S + j is stage j of step k, S stages). Returns the minimum cable
-    tension [N] over the first-stage evaluations, i.e. over the states at the
-    start of every step. ``work``: a record of dynamics.derivative_dtype (scratch)."""
-    tabA, tabB = constants[0].tab_A, constants[0].tab_b
+
+@njit(cache=True)
+def integrate_kernel(y, taut, h, k0, nsteps, f, M, tables, constants, work, yprev, detect):
+    """Advance the hybrid state y (in place, cable_sim.state) through the fixed steps
+    k0 .. nsteps-1 of size h [s] with f (n,) [N], M (n,3) [N m] held and the cable
+    modes ``taut`` (n,) fixed, by the method whose tableau the plant record
+    ``constants`` holds (cable_sim.dynamics.constants_dtype).
+
+    ``tables``: a disturbance table (cable_sim.disturbances.as_table) of
+    nsteps*S + 1 records: row k*S + j is stage j of step k (S stages), the last the
+    disturbances at the end of the last step. Every step's end is evaluated (it is
+    stage 0 of the next step, so it costs one evaluation per call): with ``detect``,
+    the kernel stops at the first event (:func:`crossed_kernel`). Returns (code, tmin):
+    code -1 when every step ran; 2k when the state at the start of step k (y) already
+    has a taut cable in tension < 0 (nothing of step k was integrated); 2k+1 when step
+    k crossed an event (y its end, ``yprev`` its start). tmin [N] is the smallest
+    tension of the step boundaries passed (a boundary where an event crossed is not). ``work``: a record of
+    dynamics.derivative_dtype, left holding the last boundary's evaluation."""
+    c = constants[0]
+    tabA, tabB, l, rho = c.tab_A, c.tab_b, c.l, c.rho
     S = tabB.shape[0]
     N = y.shape[0]
     n = f.shape[0]
     K = np.empty((S, N))
     ys = np.empty(N)
-    T = work[0].tension
+    o = work[0]
+    T, gap = o.tension, o.gap
+    eval_kernel(y, taut, f, M, tables, k0 * S, constants, work)
     tmin = np.inf
-    for k in range(nsteps):
-        for j in range(S):
+    if detect and crossed_kernel(taut, T, gap, l):
+        return 2 * k0, tmin
+    for i in range(n):
+        tmin = min(tmin, T[i])
+    dy = o.dy
+    for p in range(N):
+        K[0, p] = dy[p]
+    for k in range(k0, nsteps):
+        for p in range(N):
+            yprev[p] = y[p]
+        for j in range(1, S):
             for p in range(N):
                 s = y[p]
                 for q in range(j):
                     s += h * tabA[j, q] * K[q, p]
                 ys[p] = s
-            eval_kernel(ys, f, M, tables, k * S + j, constants, work)
-            dy = work[0].dy
+            eval_kernel(ys, taut, f, M, tables, k * S + j, constants, work)
             for p in range(N):
                 K[j, p] = dy[p]
-            if j == 0:
-                for i in range(n):
-                    tmin = min(tmin, T[i])
         for p in range(N):
             s = 0.0
             for j in range(S):
                 s += tabB[j] * K[j, p]
             y[p] += h * s
         reproject_kernel(y, n)
-    return tmin
+        refresh_slack_kernel(y, taut, rho)
+        # the end of step k = stage 0 of step k + 1 (or the last row: the end of the call)
+        eval_kernel(y, taut, f, M, tables, (k + 1) * S, constants, work)
+        if detect and crossed_kernel(taut, T, gap, l):
+            return 2 * k + 1, tmin
+        for i in range(n):
+            tmin = min(tmin, T[i])
+        for p in range(N):
+            K[0, p] = dy[p]
+    return -1, tmin
 
 
 @njit(cache=True)
@@ -193,15 +236,28 @@ def zero_tables(rows: int, n: int) -> np.ndarray:
 
 def integrate(y: np.ndarray, h: float, nsteps: int, f: np.ndarray, M: np.ndarray,
               tables: Disturbances | None, params: PlantParams,
-              method: str | None = None) -> float:
-    """Advance the flat state y IN PLACE by nsteps steps of h [s] with f (n,),
-    M (n,3) held. tables: disturbance tables as from
-    :meth:`DisturbanceModel.tables` at :func:`stage_times` (None: none).
-    method defaults to ``params.integrator``. Returns the minimum tension
-    over the step-start states [N]. Inputs are trusted (see Plant.step)."""
+              method: str | None = None, taut=None) -> float:
+    """Advance a state IN PLACE by nsteps steps of h [s] with f (n,), M (n,3) held
+    and the cable modes fixed (no events: Plant.step locates them): y the flat state
+    (18+18n,, every cable taut) or, with ``taut`` (n,), the hybrid state
+    (cable_sim.state). tables: disturbance tables as from
+    :meth:`DisturbanceModel.tables` at :func:`stage_times` (None: none); their rows
+    stand for the end of the last step too (the last row repeated). method defaults
+    to ``params.integrator``. Returns the minimum tension over the step boundaries
+    [N]. Inputs are trusted (see Plant.step)."""
     method = params.integrator if method is None else method
     tab = TABLEAUS[method]
-    tables = (zero_tables(nsteps * tab.b.size, params.n) if tables is None
-              else as_table(Disturbances(*tables), params.n))
-    return integrate_kernel(y, float(h), int(nsteps), f, M, tables,
-                            plant_constants(params, tab), records.record(derivative_dtype(params.n)))
+    rows = nsteps * tab.b.size
+    if tables is None:
+        tables = zero_tables(rows + 1, params.n)
+    else:
+        t = as_table(Disturbances(*tables), params.n)
+        tables = np.concatenate([t, t[-1:]])
+    z, tt = (hybrid_of(y, params) if taut is None
+             else (y, np.asarray(taut, dtype=np.int64)))
+    work = records.record(derivative_dtype(params.n))
+    _, tmin = integrate_kernel(z, tt, float(h), 0, int(nsteps), f, M, tables,
+                               plant_constants(params, tab), work, np.empty_like(z), False)
+    if taut is None:
+        y[:] = z[:y.size]
+    return tmin

@@ -13,6 +13,15 @@ payload body ``B0``, quadrotor body ``Bi``):
 * ``J``   (n,3,3) quadrotor inertias [kg m^2, Bi]
 * ``physics_dt``  fixed physics step [s]
 * ``integrator``  ``'ode3'`` (Bogacki-Shampine, the paper's Simulink ODE3) or ``'rk4'``
+* ``restitution`` (``plant.cable.restitution``) coefficient e of the impact when a
+  slack cable comes taut [-], 0 (inelastic, default) .. 1 (elastic)
+* ``min_rebound_speed`` (``plant.cable.min_rebound_speed``) an impact whose ends would
+  rebound slower than this is inelastic [m/s] (ends a sequence of ever smaller
+  bounces when e > 0)
+
+The run's limits (``plant.collision_distance``, ``plant.saturation_time``,
+``plant.thrust_range``, ``plant.cable.max_tension``) are read by
+:class:`cable_sim.limits.RunLimits` from the same section.
 
 ``PlantParams.from_dict`` takes the nested ``plant`` section of a scenario:
 ``J0`` as 3 diagonal values or 9 row-major values, ``rho`` as a flat list of
@@ -36,6 +45,12 @@ _WHERE = "plant"
 # typed as decimals are symmetric / satisfy the triangle inequality only
 # up to rounding (a thin rod sits exactly on the triangle boundary).
 _INERTIA_RTOL = 1e-9
+
+
+#: keys of ``plant.cable`` (the cable model here; max_tension: cable_sim.limits)
+CABLE_KEYS = ("restitution", "min_rebound_speed", "max_tension")
+#: the run's limits in ``plant`` (cable_sim.limits.RunLimits)
+LIMIT_KEYS = ("collision_distance", "saturation_time", "thrust_range")
 
 
 def _name(key: str, index: int | None = None) -> str:
@@ -97,6 +112,8 @@ class PlantParams:
     J: np.ndarray
     physics_dt: float
     integrator: str = DEFAULT_INTEGRATOR
+    restitution: float = 0.0
+    min_rebound_speed: float = 1e-3
     J_inv: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -115,6 +132,13 @@ class PlantParams:
             raise ConfigError(f"{_name('m0')} must be > 0, got {self.m0}")
         if self.physics_dt <= 0.0:
             raise ConfigError(f"{_name('physics_dt')} must be > 0, got {self.physics_dt}")
+        for key, name in (("restitution", "cable.restitution"), ("min_rebound_speed", "cable.min_rebound_speed")):
+            val = _floats(name, getattr(self, key), (1,))[0]
+            set_(key, float(val))
+        if not 0.0 <= self.restitution <= 1.0:
+            raise ConfigError(f"{_name('cable.restitution')} must be in [0, 1], got {self.restitution}")
+        if self.min_rebound_speed < 0.0:
+            raise ConfigError(f"{_name('cable.min_rebound_speed')} must be >= 0, got {self.min_rebound_speed}")
         if self.integrator not in INTEGRATORS:
             raise ConfigError(
                 f"{_name('integrator')} must be one of {list(INTEGRATORS)}, got {self.integrator!r}")
@@ -150,7 +174,12 @@ class PlantParams:
         """Parameters from the nested ``plant`` section of a scenario."""
         if not isinstance(d, Mapping):
             raise ConfigError(f"parameter section '{_WHERE}' must be a mapping")
-        check_known(d, ("n", "g", "m0", "J0", "rho", "l", "m", "J", "physics_dt", "integrator"), _WHERE)
+        check_known(d, ("n", "g", "m0", "J0", "rho", "l", "m", "J", "physics_dt", "integrator", "cable")
+                    + LIMIT_KEYS, _WHERE)
+        cable = d.get("cable", {})
+        if not isinstance(cable, Mapping):
+            raise ConfigError(f"parameter section '{_WHERE}.cable' must be a mapping")
+        check_known(cable, CABLE_KEYS, f"{_WHERE}.cable")
         n = require(d, "n", _WHERE)
         if isinstance(n, float) and n.is_integer():
             n = int(n)
@@ -163,7 +192,9 @@ class PlantParams:
                    rho=require(d, "rho", _WHERE), l=require(d, "l", _WHERE),
                    m=require(d, "m", _WHERE), J=J,
                    physics_dt=require(d, "physics_dt", _WHERE),
-                   integrator=d.get("integrator", DEFAULT_INTEGRATOR))
+                   integrator=d.get("integrator", DEFAULT_INTEGRATOR),
+                   restitution=cable.get("restitution", 0.0),
+                   min_rebound_speed=cable.get("min_rebound_speed", 1e-3))
 
     @property
     def total_mass(self) -> float:

@@ -3,6 +3,11 @@
 ``Plant.step(t, f, M, period)`` integrates one control period [s] (an
 integer multiple of ``params.physics_dt``) with the commands held
 (zero-order hold) and the disturbances evaluated at every stage time.
+The cables are unilateral (docs/equations.md §P): a physics step in which a
+cable's mode changes (a taut cable's tension would go below zero, a slack
+one reaches its length) is split at the event's time, located to
+``EVENT_TIME_TOL``; the switch or the impact (cable_sim.hybrid) is applied
+there and the step goes on from it.
 Commands are validated first: a wrong shape or a NaN/inf raises
 InputRejected and leaves the plant untouched (the node holds its last
 valid command). ``outputs()`` gives what a node publishes.
@@ -16,25 +21,46 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from sanm_common.config import section
+from sanm_common.config import readonly, section
 from sanm_common.errors import ConfigError, InputRejected
 
 from .disturbances import Disturbances, DisturbanceModel, DisturbanceSchedule, row_of
 from sanm_common import records
 
+from . import hybrid
 from .dynamics import derivative_dtype, eval_kernel, plant_constants, quad_kinematics_kernel
 from .initial import state_on_reference
-from .integrators import integrate_kernel, invariant_errors, stage_times, zero_tables, TABLEAUS
+from .integrators import (GAP_TOL, integrate_kernel, invariant_errors, stage_times, zero_tables,
+                          TABLEAUS)
 from .params import PlantParams
-from .state import PlantState
+from .state import PlantState, state_size
 
 # a period counts as a multiple of physics_dt when within this relative
 # distance of one (periods are computed from rates, e.g. 1/400 s)
 _PERIOD_RTOL = 1e-9
+#: [s] an event is located to this (the bracket around its time; docs/equations.md §P4)
+EVENT_TIME_TOL = 1e-11
+#: more mode changes than this in one physics step end the run (a chattering model)
+MAX_EVENTS_PER_STEP = 64
+#: a slack vehicle closer than this fraction of l_i to its attachment point ends the run
+#: (the cable direction is undefined at d_i = 0)
+MIN_LENGTH_FRACTION = 1e-3
 
 
 class PlantDiverged(RuntimeError):
     """The integration produced a non-finite state (the step was rejected)."""
+
+
+class _Tally:
+    """What the cables did in one period: impulses (n,) [N s], slack time (n,) [s],
+    taut -> slack switches; and the event log when the plant keeps one."""
+
+    def __init__(self, n: int, log: list | None):
+        self.impulse = np.zeros(n)
+        self.slack_time = np.zeros(n)
+        self.episodes = 0
+        self.max_impulse = 0.0
+        self.log = log
 
 
 class Plant:
@@ -66,6 +92,11 @@ class Plant:
         self._dy, self._T, self._acc, self._xdd = d["dy"], d["tension"], d["acc"], d["xdd"]
         self._xq = np.empty((n, 3))
         self._vq = np.empty((n, 3))
+        self._zprev = np.empty(18 + 24 * n)
+        self._zero_n = readonly(np.zeros(n))
+        self._S = state_size(n)
+        #: a list of the cable events (dicts, see :meth:`_log`) when not None (tests, studies)
+        self.event_log: list | None = None
         if state is None:   # payload at rest at the origin, cables as planned
             z = np.zeros(3)
             state = state_on_reference(params, z, z, z, np.eye(3), z, z)
@@ -83,33 +114,54 @@ class Plant:
     # -- state ---------------------------------------------------------------
     def reset(self, state: PlantState, t: float = 0.0) -> None:
         """Set the state (validated, re-projected) and the time [s]."""
-        st = state.copy().validate(self.params.n).reproject()
-        self._y = st.pack()
+        n = self.params.n
+        st = state.copy().validate(n).reproject()
+        self._z = st.hybrid(self.params)
+        self._y = self._z[:self._S]
+        self._taut = st.taut.astype(np.int64)
         self.t = float(t)
         self.k = 0                   # control periods since reset (the schedule's index)
         self._tmin_step = np.inf
         self._tmin_run = np.inf
-        self._slack_ever = False
+        self._slack_ever = not st.all_taut
+        #: since reset: taut -> slack switches, slack time per cable [s], largest impulse [N s]
+        self.slack_episodes = 0
+        self.slack_time = np.zeros(n)
+        self.max_impulse = 0.0
+        self.n_events = 0
+        self._impulse = np.zeros(n)          # of the last period, per cable [N s]
         #: the largest | |q_i| - 1 | and max |R^T R - I| (R0, R_i) after any step since reset
-        self.max_q_error, self.max_R_error = invariant_errors(self._y, self.params.n)
+        self.max_q_error, self.max_R_error = invariant_errors(self._y, n)
         self._schedule = None if self.disturbances.is_zero else DisturbanceSchedule(
             self.disturbances, self.t, self.params.physics_dt, self._nsub, self._tab.c)
         self._on_grid = True         # t is t_k of the schedule's grid
 
     @property
     def state(self) -> PlantState:
-        """A copy of the current state."""
-        return PlantState.unpack(self._y, self.params.n)
+        """A copy of the current state (with the cable modes, lengths and rates)."""
+        return PlantState.from_hybrid(self._z, self._taut, self.params)
 
     @property
     def state_view(self) -> np.ndarray:
-        """The current flat state itself (no copy; read only: the next step replaces it)."""
+        """The current flat state itself (no copy; read only: the next step replaces it).
+        A slack cable's q_i, omega_i are its geometry's (cable_sim.state)."""
         return self._y
 
     @property
     def state_vector(self) -> np.ndarray:
-        """A copy of the current flat state (layout: :mod:`cable_sim.state`)."""
+        """A copy of the current flat state (layout: :mod:`cable_sim.state`; the cable
+        modes and a slack vehicle's own state are in :attr:`state`)."""
         return self._y.copy()
+
+    @property
+    def hybrid_view(self) -> np.ndarray:
+        """The hybrid state the plant integrates (cable_sim.state; read only)."""
+        return self._z
+
+    @property
+    def taut(self) -> np.ndarray:
+        """(n,) bool: cable i taut now."""
+        return self._taut != 0
 
     # -- stepping ------------------------------------------------------------
     def _substeps(self, period: float) -> int:
@@ -140,34 +192,49 @@ class Plant:
         return f, M
 
     def _tables(self, t: float, nsub: int, on_grid: bool) -> np.ndarray:
-        """The disturbance table (disturbances.as_table) of a period's stage evaluations."""
-        rows = nsub * self._tab.b.size
+        """The disturbance table (disturbances.as_table) of a period's stage evaluations
+        and, in its last row, of the period's end (integrators.integrate_kernel)."""
+        rows = nsub * self._tab.b.size + 1
         if self.disturbances.is_zero:
-            if rows not in self._zero_tabs:
-                self._zero_tabs[rows] = zero_tables(rows, self.params.n)
-            return self._zero_tabs[rows]
+            return self._zeros(rows)
         if on_grid:
-            return self._schedule.tables(self.k)
-        return self.disturbances.table(stage_times(t, self.params.physics_dt, nsub, self.params.integrator))
+            return self._schedule.tables(self.k, end=True)
+        times = np.append(stage_times(t, self.params.physics_dt, nsub, self.params.integrator),
+                          t + nsub * self.params.physics_dt)
+        return self.disturbances.table(times)
+
+    def _zeros(self, rows: int) -> np.ndarray:
+        if rows not in self._zero_tabs:
+            self._zero_tabs[rows] = zero_tables(rows, self.params.n)
+        return self._zero_tabs[rows]
 
     def step(self, t: float, f, M, period: float | None = None) -> None:
         """Integrate one control period [s] (default ``control_period``)
         from time t [s] with f (n,) [N], M (n,3) [N m] held.
 
         Raises InputRejected for a bad command or period (plant untouched),
-        PlantDiverged if the result is not finite (plant untouched)."""
+        PlantDiverged if the result is not finite, or the cable model cannot go on
+        (a vehicle at its attachment point, a chattering mode) (plant untouched)."""
         f, M = self._check_command(f, M)
         nsub = self._nsub if period is None else self._substeps(period)
         t = float(t)
         # on the control grid (the normal case) the disturbances come from the schedule
         on_grid = self._on_grid and nsub == self._nsub and t == self.t
-        y = self._y.copy()
-        tmin = integrate_kernel(y, self.params.physics_dt, nsub, f, M, self._tables(t, nsub, on_grid),
-                                self._constants, self._work)
-        if not np.isfinite(y).all():
+        z = self._z.copy()
+        taut = self._taut.copy()
+        tally = _Tally(self.params.n, self.event_log)
+        tmin = self._integrate(z, taut, t, nsub, f, M, self._tables(t, nsub, on_grid), tally)
+        if not np.isfinite(z).all():
             raise PlantDiverged(f"plant state became non-finite in the step from t = {t} s")
-        self._y = y
-        eq, eR = invariant_errors(y, self.params.n)
+        if not taut.all():
+            d = hybrid.lengths(z, taut, self.params)[0]
+            short = np.flatnonzero((taut == 0) & (d < MIN_LENGTH_FRACTION * self.params.l))
+            if short.size:
+                raise PlantDiverged(f"quad{short[0] + 1} reached its cable's attachment point "
+                                    f"(d = {d[short[0]]:.3g} m) in the step from t = {t} s")
+        self._z, self._taut = z, taut
+        self._y = z[:self._S]
+        eq, eR = invariant_errors(self._y, self.params.n)
         self.max_q_error, self.max_R_error = max(self.max_q_error, eq), max(self.max_R_error, eR)
         self._f, self._M = f, M
         self.t = t + nsub * self.params.physics_dt
@@ -176,7 +243,161 @@ class Plant:
         self._on_grid = on_grid
         self._tmin_step = tmin
         self._tmin_run = min(self._tmin_run, tmin)
-        self._slack_ever = self._slack_ever or tmin < 0.0
+        self._slack_ever = self._slack_ever or tmin < 0.0 or not taut.all() or tally.episodes > 0
+        self._impulse = tally.impulse
+        self.slack_time = self.slack_time + tally.slack_time
+        self.slack_episodes += tally.episodes
+        self.max_impulse = max(self.max_impulse, tally.max_impulse)
+
+    # -- the hybrid integration ------------------------------------------------
+    def _integrate(self, z, taut, t, nsub, f, M, tabs, tally: _Tally) -> float:
+        """Advance z through the period's nsub physics steps of the grid t + k h, through
+        every cable event; returns the smallest tension at the step boundaries [N]."""
+        h, S = self.params.physics_dt, self._tab.b.size
+        k, tmin = 0, np.inf
+        while k < nsub:
+            code, tm = integrate_kernel(z, taut, h, k, nsub, f, M, tabs, self._constants,
+                                        self._work, self._zprev, True)
+            tmin = min(tmin, tm)
+            stop = nsub if code < 0 else code // 2
+            tally.slack_time += (stop - k) * h * (taut == 0)
+            if code < 0:
+                break
+            if code % 2 == 0:                      # a taut cable in tension < 0 at the step's start
+                tmin = min(tmin, self._settle(z, taut, t + stop * h, f, M, tabs[stop * S:stop * S + 1],
+                                              tally))
+                k = stop
+                continue
+            z[:] = self._zprev                     # the step crossed an event: split it
+            tmin = min(tmin, self._event_step(z, taut, t + stop * h, h, f, M,
+                                              tabs[stop * S:(stop + 1) * S + 1], tally))
+            k = stop + 1
+        return tmin
+
+    def _sub_table(self, t0: float, s: float, tau: float, h: float, grid: np.ndarray,
+                   row0: np.ndarray) -> np.ndarray:
+        """The table of the sub-step [t0 + s, t0 + s + tau] of the physics step [t0, t0 + h]:
+        its stages and its end. The whole step (s = 0, tau = h) is the grid's own rows
+        ``grid``; a sub-step that ends the step ends on the grid's last row; stage 0 is
+        ``row0`` (the row its start was settled with)."""
+        S = self._tab.b.size
+        if s == 0.0 and tau == h:
+            return grid
+        if self.disturbances.is_zero:
+            return self._zeros(S + 1)
+        end = s + tau >= h
+        times = np.append((t0 + s) + self._tab.c * tau, t0 + (s + tau))
+        tab = self.disturbances.table(times[:S] if end else times)
+        if end:
+            tab = np.concatenate([tab, grid[S:]])
+        tab[:1] = row0
+        return tab
+
+    def _phi(self, taut) -> float:
+        """The event function of the work record's evaluation (integrators.crossed_kernel):
+        min over cables of T_i / (m_i g) (taut) and (l_i - d_i + GAP_TOL l_i) / l_i (slack);
+        < 0 exactly when an event has crossed."""
+        w, p = self._work[0], self.params
+        v = np.where(taut != 0, w["tension"] / (p.m * max(p.g, 1.0)), (w["gap"] + GAP_TOL * p.l) / p.l)
+        return float(np.min(v))
+
+    def _trial(self, z0, taut, f, M, tau, tab):
+        """One sub-step of size tau [s] from z0 with the table tab: (code, tmin, state, event function)."""
+        zt = z0.copy()
+        code, tm = integrate_kernel(zt, taut, tau, 0, 1, f, M, tab, self._constants, self._work,
+                                    self._zprev, True)
+        return code, tm, zt, self._phi(taut)
+
+    def _event_step(self, z, taut, t0, h, f, M, grid, tally: _Tally) -> float:
+        """The physics step [t0, t0 + h] from z, split at each of its events (located to
+        EVENT_TIME_TOL by bracketing the event function with the Illinois method, bisecting
+        when it stalls); ``grid`` the step's rows of the period's table (and its end)."""
+        s, tmin, row0 = 0.0, np.inf, grid[:1]
+        for _ in range(MAX_EVENTS_PER_STEP):
+            tau = h - s
+            tab = self._sub_table(t0, s, tau, h, grid, row0)
+            code, tm, zb, fb = self._trial(z, taut, f, M, tau, tab)
+            if code == 0:                          # inconsistent at the start: settle, try again
+                tmin = min(tmin, self._settle(z, taut, t0 + s, f, M, row0, tally))
+                continue
+            if code < 0:
+                z[:] = zb
+                tally.slack_time += tau * (taut == 0)
+                return min(tmin, tm)
+            # bracket [a, b] (fractions of tau): the event function >= 0 at a, < 0 at b
+            eval_kernel(z, taut, f, M, row0, 0, self._constants, self._work)
+            a, fa, b, tab_b = 0.0, self._phi(taut), 1.0, tab
+            side, hist = 0, []
+            while (b - a) * tau > EVENT_TIME_TOL:
+                hist.append(b - a)
+                th = (a * fb - b * fa) / (fb - fa) if fb != fa else 0.5 * (a + b)
+                if not (a < th < b) or (len(hist) >= 3 and hist[-1] > 0.5 * hist[-3]):
+                    th = 0.5 * (a + b)             # regula falsi stalled: bisect
+                tab_t = self._sub_table(t0, s, th * tau, h, grid, row0)
+                c2, tm2, zt, ft = self._trial(z, taut, f, M, th * tau, tab_t)
+                if not np.isfinite(ft):
+                    raise PlantDiverged(f"plant state became non-finite near t = {t0 + s + th * tau} s")
+                if c2 != -1:                       # crossed by th
+                    b, fb, zb, tm, tab_b = th, ft, zt, tm2, tab_t
+                    if side == -1:
+                        fa *= 0.5                  # Illinois
+                    side = -1
+                else:
+                    a, fa = th, ft
+                    if side == 1:
+                        fb *= 0.5
+                    side = 1
+            tmin = min(tmin, tm)
+            tb = tau if b == 1.0 else b * tau
+            z[:] = zb
+            tally.slack_time += tb * (taut == 0)
+            s = h if b == 1.0 else s + tb
+            row0 = tab_b[-1:]
+            tmin = min(tmin, self._settle(z, taut, t0 + s, f, M, row0, tally))
+            if s >= h:
+                return tmin
+        raise PlantDiverged(f"more than {MAX_EVENTS_PER_STEP} cable events in the physics step "
+                            f"from t = {t0} s: the cable modes chatter")
+
+    def _settle(self, z, taut, t_ev, f, M, row, tally: _Tally) -> float:
+        """Make the modes consistent at this instant (time t_ev [s], disturbances ``row``),
+        in place: every slack cable past its length comes taut in one impact (hybrid.impact,
+        with the slack ones within hybrid.NEAR_TOL of theirs and closing); then, while a
+        taut cable's tension is < 0, the most negative goes slack (hybrid.to_slack).
+        Returns the smallest tension [N] of the settled state."""
+        p = self.params
+        w = self._work[0]
+        for _ in range(4 * p.n + 4):
+            # the event functions as the integrator's kernel computes them (crossed_kernel)
+            eval_kernel(z, taut, f, M, row, 0, self._constants, self._work)
+            slack = taut == 0
+            over = slack & (w["gap"] < -GAP_TOL * p.l)
+            if over.any():
+                rate = hybrid.lengths(z, taut, p)[1]
+                hit = over | (slack & (w["gap"] < hybrid.NEAR_TOL * p.l) & (rate > 0.0))
+                was = taut.copy()
+                before = [] if tally.log is not None else None
+                P = hybrid.impact(z, taut, hit, p, before)
+                tally.impulse += P
+                tally.max_impulse = max(tally.max_impulse, float(P.max()))
+                tally.episodes += int(np.sum((was != 0) & (taut == 0)))
+                self.n_events += 1
+                if before is not None:
+                    tally.log.append({"t": t_ev, "kind": "impact", "cables": np.flatnonzero(hit),
+                                      "impulse": P, "before": before[0], "after": (z.copy(), taut.copy())})
+                continue
+            T = w["tension"]
+            neg = (taut != 0) & (T < 0.0)
+            if not neg.any():
+                return float(T.min())
+            i = int(np.argmin(np.where(neg, T, np.inf)))
+            hybrid.to_slack(z, taut, i, p)
+            tally.episodes += 1
+            self.n_events += 1
+            if tally.log is not None:
+                tally.log.append({"t": t_ev, "kind": "slack", "cables": np.array([i]), "tension": float(T[i]),
+                                  "after": (z.copy(), taut.copy())})
+        raise PlantDiverged(f"the cable modes did not settle at t = {t_ev} s")
 
     def hold(self, f, M) -> None:
         """Set the held command (f (n,) [N], M (n,3) [N m]) that :meth:`outputs`
@@ -188,7 +409,7 @@ class Plant:
     def _table_now(self) -> np.ndarray:
         """The one-row disturbance table of the current time (a view: read only)."""
         if self.disturbances.is_zero:
-            return self._tables(self.t, 1, False)[:1]
+            return self._zeros(1)
         if self._on_grid:
             return self._schedule.now(self.k)
         return self.disturbances.table(np.array([self.t]))
@@ -201,16 +422,20 @@ class Plant:
         """What a node publishes, at the current state and time, with the
         last applied command held:
 
-        ``t`` [s]; ``tensions`` (n,) [N]; ``min_tension`` [N] (now);
-        ``min_tension_step`` [N] over the physics steps of the last period
-        and now; ``min_tension_run`` [N] since reset; ``slack`` (any
-        T_i < 0 in the last period or now); ``slack_ever`` (since reset);
-        ``quad_positions``, ``quad_velocities`` (n,3) [m, m/s, inertial];
-        ``x0_ddot`` [m/s^2, inertial]; ``W0_dot`` [rad/s^2, payload body];
-        ``x_ddot`` (n,3) [m/s^2, inertial]; ``disturbances`` (Disturbances);
-        ``command`` (f, M) held. Arrays are fresh copies."""
+        ``t`` [s]; ``tensions`` (n,) [N] (0 for a slack cable); ``min_tension`` [N]
+        (now); ``min_tension_step`` [N] over the physics-step boundaries of the last
+        period and now; ``min_tension_run`` [N] since reset; ``taut`` (n,) bool;
+        ``lengths`` (n,) d_i [m] and ``length_rates`` (n,) [m/s] (l_i and 0 when taut);
+        ``impulses`` (n,) [N s] of the impacts in the last period; ``slack`` (some
+        cable slack now); ``slack_ever`` (since reset); ``slack_episodes`` (taut -> slack
+        switches since reset), ``slack_time`` [s] (summed over the cables),
+        ``max_impulse`` [N s] (since reset); ``quad_positions``, ``quad_velocities``
+        (n,3) [m, m/s, inertial]; ``x0_ddot`` [m/s^2, inertial]; ``W0_dot`` [rad/s^2,
+        payload body]; ``x_ddot`` (n,3) [m/s^2, inertial]; ``disturbances``
+        (Disturbances); ``command`` (f, M) held. Arrays are fresh copies."""
         out, tab = self._evaluate()
-        for k in ("tensions", "quad_positions", "quad_velocities", "x0_ddot", "W0_dot", "x_ddot"):
+        for k in ("tensions", "quad_positions", "quad_velocities", "x0_ddot", "W0_dot", "x_ddot",
+                  "taut", "lengths", "length_rates", "impulses"):
             out[k] = out[k].copy()
         out["disturbances"] = row_of(tab.copy(), 0)      # (one copy of the row, then views of it)
         out["command"] = (self._f.copy(), self._M.copy())
@@ -230,16 +455,24 @@ class Plant:
         """The outputs but the disturbances (views of the plant's buffers), and the
         one-row disturbance table of now."""
         tab = self._table_now()
-        eval_kernel(self._y, self._f, self._M, tab, 0, self._constants, self._deriv)
-        quad_kinematics_kernel(self._y, self.params.rho, self.params.l, self._xq, self._vq)
+        eval_kernel(self._z, self._taut, self._f, self._M, tab, 0, self._constants, self._deriv)
+        quad_kinematics_kernel(self._z, self._taut, self.params.rho, self.params.l, self._xq, self._vq)
         tmin_now = float(self._T.min())
         tmin_step = min(self._tmin_step, tmin_now)
         self._tmin_run = min(self._tmin_run, tmin_now)
         self._slack_ever = self._slack_ever or tmin_now < 0.0
+        taut = self._taut != 0
+        if taut.all():
+            lengths, rates = self.params.l, self._zero_n
+        else:
+            lengths, rates = hybrid.lengths(self._z, self._taut, self.params)
         return {
             "t": self.t, "tensions": self._T, "min_tension": tmin_now,
             "min_tension_step": tmin_step, "min_tension_run": self._tmin_run,
-            "slack": bool(tmin_step < 0.0), "slack_ever": bool(self._slack_ever),
+            "taut": taut, "lengths": lengths, "length_rates": rates, "impulses": self._impulse,
+            "slack": bool(not taut.all()), "slack_ever": bool(self._slack_ever),
+            "slack_episodes": self.slack_episodes, "slack_time": float(np.sum(self.slack_time)),
+            "max_impulse": self.max_impulse,
             "quad_positions": self._xq, "quad_velocities": self._vq,
             "x0_ddot": self._acc[:3], "W0_dot": self._acc[3:], "x_ddot": self._xdd,
         }, tab

@@ -11,16 +11,32 @@ Configuration (Lee 2018 Sec. II, written in ENU like the paper):
                   omega_i . q_i = 0 [rad/s, inertial]
 * ``R``  (n,3,3)  quadrotor attitudes, body -> inertial [-]
 * ``W``  (n,3)    quadrotor angular velocities Omega_i [rad/s, quadrotor body]
+* ``taut`` (n,)   cable i taut (True) or slack (False) [-]
+* ``d``  (n,)     distance |C_i - x_i| from quadrotor i to C_i [m]; = l_i when taut
+* ``d_dot`` (n,)  its rate [m/s]; 0 when taut
 
-Derived: quadrotor positions ``x_i = x0 + R0 rho_i - l_i q_i`` [m, inertial]
-and velocities ``v_i = v0 + R0 (Omega_0 x rho_i) - l_i (omega_i x q_i)``.
+(``taut``, ``d``, ``d_dot`` default to every cable taut.) A slack cable's
+``q_i`` is the unit vector from quadrotor i to C_i and ``omega_i`` the rate
+of that direction (``q_i_dot = omega_i x q_i``, ``omega_i . q_i = 0``):
+``q_i = (C_i - x_i)/d_i``, ``omega_i = q_i x (v_Ci - v_i)/d_i``.
+
+Derived: quadrotor positions ``x_i = x0 + R0 rho_i - d_i q_i`` [m, inertial]
+and velocities ``v_i = v0 + R0 (Omega_0 x rho_i) - d_dot_i q_i - d_i (omega_i x q_i)``
+(taut: ``d_i = l_i``, ``d_dot_i = 0``).
 
 Flat layout (float64, length ``18 + 18 n``; rotation matrices row-major)::
 
     [ x0 (3) | v0 (3) | R0 (9) | W0 (3) | q (3n) | w (3n) | R (9n) | W (3n) ]
       0        3        6        15       18       18+3n    18+6n    18+15n
 
-The numba kernels in :mod:`cable_sim.dynamics` index this layout directly.
+The plant integrates the *hybrid* vector (length ``18 + 24 n``): the flat
+layout, then every vehicle's own translational state, which is its state
+while its cable is slack (Cartesian, so free flight is integrated exactly)::
+
+    [ flat (18+18n) | x_i (3n) | v_i (3n) ]      (+ the taut flags, kept apart)
+                      18+18n     18+21n
+
+The numba kernels in :mod:`cable_sim.dynamics` index these layouts directly.
 """
 from __future__ import annotations
 
@@ -39,12 +55,18 @@ def state_size(n: int) -> int:
     return 18 + 18 * n
 
 
+def hybrid_size(n: int) -> int:
+    """Length of the hybrid vector the plant integrates (see module docstring)."""
+    return 18 + 24 * n
+
+
 def offsets(n: int) -> dict[str, slice]:
     """Slices of each field in the flat state vector (see module docstring)."""
     return {
         "x0": slice(0, 3), "v0": slice(3, 6), "R0": slice(6, 15), "W0": slice(15, 18),
         "q": slice(18, 18 + 3 * n), "w": slice(18 + 3 * n, 18 + 6 * n),
         "R": slice(18 + 6 * n, 18 + 15 * n), "W": slice(18 + 15 * n, 18 + 18 * n),
+        "xs": slice(18 + 18 * n, 18 + 21 * n), "vs": slice(18 + 21 * n, 18 + 24 * n),
     }
 
 
@@ -64,10 +86,34 @@ class PlantState:
     w: np.ndarray
     R: np.ndarray
     W: np.ndarray
+    taut: np.ndarray | None = None
+    d: np.ndarray | None = None
+    d_dot: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         for k in ("x0", "v0", "R0", "W0", "q", "w", "R", "W"):
             setattr(self, k, np.array(getattr(self, k), dtype=np.float64))
+        n = self.q.shape[0] if self.q.ndim == 2 else 0
+        self.taut = np.ones(n, dtype=bool) if self.taut is None else np.array(self.taut, dtype=bool)
+        for k in ("d", "d_dot"):
+            v = getattr(self, k)
+            setattr(self, k, None if v is None else np.array(v, dtype=np.float64))
+
+    @property
+    def all_taut(self) -> bool:
+        return bool(np.all(self.taut))
+
+    def lengths(self, params: PlantParams) -> np.ndarray:
+        """d_i [m]: l_i for a taut cable, the distance to C_i for a slack one."""
+        if self.d is None:
+            return np.array(params.l)
+        return np.where(self.taut, params.l, self.d)
+
+    def length_rates(self) -> np.ndarray:
+        """d_dot_i [m/s] (0 for a taut cable)."""
+        if self.d_dot is None:
+            return np.zeros(self.n)
+        return np.where(self.taut, 0.0, self.d_dot)
 
     @property
     def n(self) -> int:
@@ -88,10 +134,25 @@ class PlantState:
                 raise InputRejected(f"state.{k} must be finite")
         if np.any(np.linalg.norm(self.q, axis=1) <= np.finfo(float).tiny):
             raise InputRejected("state.q must be non-zero (a direction per cable)")
+        if self.taut.shape != (n,):
+            raise InputRejected(f"state.taut must have shape ({n},), got {self.taut.shape}")
+        for k in ("d", "d_dot"):
+            v = getattr(self, k)
+            if v is None:
+                continue
+            if v.shape != (n,):
+                raise InputRejected(f"state.{k} must have shape ({n},), got {v.shape}")
+            if not np.all(np.isfinite(v)):
+                raise InputRejected(f"state.{k} must be finite")
+        if not self.all_taut and self.d is None:
+            raise InputRejected("state.d is needed for a slack cable (its distance to C_i)")
+        if self.d is not None and np.any(~self.taut & (self.d <= 0.0)):
+            raise InputRejected("state.d must be > 0 for a slack cable")
         return self
 
     def copy(self) -> "PlantState":
-        return PlantState(self.x0, self.v0, self.R0, self.W0, self.q, self.w, self.R, self.W)
+        return PlantState(self.x0, self.v0, self.R0, self.W0, self.q, self.w, self.R, self.W,
+                          self.taut, self.d, self.d_dot)
 
     # -- flat vector -----------------------------------------------------
     def pack(self) -> np.ndarray:
@@ -116,14 +177,48 @@ class PlantState:
         """C_i = x0 + R0 rho_i, (n,3) [m, inertial]."""
         return self.x0 + params.rho @ self.R0.T
 
+    def attachment_velocities(self, params: PlantParams) -> np.ndarray:
+        """v_Ci = v0 + R0 (Omega_0 x rho_i), (n,3) [m/s, inertial]."""
+        return self.v0 + np.cross(self.W0, params.rho) @ self.R0.T
+
     def quad_positions(self, params: PlantParams) -> np.ndarray:
-        """x_i = x0 + R0 rho_i - l_i q_i, (n,3) [m, inertial]."""
-        return self.attachment_points(params) - params.l[:, None] * self.q
+        """x_i = x0 + R0 rho_i - d_i q_i, (n,3) [m, inertial]."""
+        return self.attachment_points(params) - self.lengths(params)[:, None] * self.q
 
     def quad_velocities(self, params: PlantParams) -> np.ndarray:
-        """v_i = v0 + R0 (Omega_0 x rho_i) - l_i (omega_i x q_i), (n,3) [m/s, inertial]."""
-        vC = self.v0 + np.cross(self.W0, params.rho) @ self.R0.T
-        return vC - params.l[:, None] * np.cross(self.w, self.q)
+        """v_i = v0 + R0 (Omega_0 x rho_i) - d_dot_i q_i - d_i (omega_i x q_i), (n,3) [m/s, inertial]."""
+        return (self.attachment_velocities(params) - self.length_rates()[:, None] * self.q
+                - self.lengths(params)[:, None] * np.cross(self.w, self.q))
+
+    def hybrid(self, params: PlantParams) -> np.ndarray:
+        """The hybrid vector (module docstring): the flat state, then x_i, v_i of every
+        vehicle (its own state where the cable is slack, the taut kinematics elsewhere)."""
+        return np.concatenate([self.pack(), self.quad_positions(params).reshape(-1),
+                               self.quad_velocities(params).reshape(-1)])
+
+    @classmethod
+    def from_hybrid(cls, z: np.ndarray, taut: np.ndarray, params: PlantParams) -> "PlantState":
+        """Inverse of :meth:`hybrid` for the modes ``taut`` (n,): a slack cable's q_i,
+        omega_i, d_i, d_dot_i from its vehicle's x_i, v_i and C_i (module docstring)."""
+        n = params.n
+        st = cls.unpack(np.asarray(z)[:state_size(n)], n)
+        taut = np.asarray(taut, dtype=bool).copy()
+        st.taut = taut
+        if taut.all():
+            return st
+        s = offsets(n)
+        x = np.asarray(z)[s["xs"]].reshape(n, 3)
+        v = np.asarray(z)[s["vs"]].reshape(n, 3)
+        h = st.attachment_points(params) - x
+        d = np.linalg.norm(h, axis=1)
+        q = h / d[:, None]
+        vr = st.attachment_velocities(params) - v
+        sl = ~taut
+        st.q[sl] = q[sl]
+        st.w[sl] = (np.cross(q, vr) / d[:, None])[sl]
+        st.d = np.where(taut, params.l, d)
+        st.d_dot = np.where(taut, 0.0, np.sum(q * vr, axis=1))
+        return st
 
     def reproject(self) -> "PlantState":
         """Project in place onto the configuration manifold: R0, R_i onto SO(3)
