@@ -73,6 +73,53 @@ def test_invalid_values_name_the_parameter(key, value, name):
     assert name in str(exc.value)
 
 
+@pytest.mark.parametrize("key,value,name", [
+    ("cable", {"restitution": 1.5}, "plant.cable.restitution"),
+    ("cable", {"restitution": -0.1}, "plant.cable.restitution"),
+    ("cable", {"restitution": "hard"}, "plant.cable.restitution"),
+    ("cable", {"min_rebound_speed": -1.0}, "plant.cable.min_rebound_speed"),
+    ("cable", {"restitutoin": 0.5}, "plant.cable.restitutoin"),
+    ("cable", [0.5], "plant.cable"),
+    ("thrust_range", [10.0, 5.0], "plant.thrust_range"),
+    ("thrust_range", [0.0], "plant.thrust_range"),
+    ("thrust_range", [0.0, float("inf")], "plant.thrust_range"),
+])
+def test_invalid_cable_and_thrust_values_name_the_parameter(key, value, name):
+    d = good()
+    d[key] = value
+    with pytest.raises(ConfigError) as exc:
+        PlantParams.from_dict(d)
+    assert name in str(exc.value)
+
+
+@pytest.mark.parametrize("key,value,name", [
+    ("collision_distance", -0.1, "plant.collision_distance"),
+    ("saturation_time", "long", "plant.saturation_time"),
+    ("cable", {"max_tension": -5.0}, "plant.cable.max_tension"),
+    ("cable", {"max_tension": float("nan")}, "plant.cable.max_tension"),
+])
+def test_invalid_run_limits_name_the_parameter(key, value, name):
+    from cable_sim.limits import RunLimits
+    d = good()
+    d[key] = value
+    with pytest.raises(ConfigError) as exc:
+        RunLimits.from_dict(d)
+    assert name in str(exc.value)
+
+
+def test_cable_and_limit_defaults():
+    from cable_sim.limits import RunLimits
+    p = PlantParams.from_dict(good())
+    assert (p.restitution, p.min_rebound_speed, p.thrust_range) == (0.0, 1e-3, (0.0, 100.0))
+    L = RunLimits.from_dict(good())
+    assert (L.collision_distance, L.max_tension, L.saturation_time, L.thrust_range) == (0.3, 200.0, 0.5, (0.0, 100.0))
+    d = good() | {"cable": {"restitution": 0.5, "max_tension": 50.0}, "thrust_range": [1.0, 40.0],
+                  "collision_distance": 0.5, "saturation_time": 0.1}
+    p, L = PlantParams.from_dict(d), RunLimits.from_dict(d)
+    assert (p.restitution, p.thrust_range, L.max_tension, L.collision_distance, L.saturation_time) == \
+        (0.5, (1.0, 40.0), 50.0, 0.5, 0.1)
+
+
 def test_triangle_inequality_violation_is_explained():
     d = good()
     d["J0"] = [1.0, 1.0, 3.0]

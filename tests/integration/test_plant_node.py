@@ -155,8 +155,11 @@ def test_markers_show_the_bodies_where_the_state_has_them(ros_graph):
     assert ros_graph.spin_until(lambda: plant.done and len(got) >= 5, 20.0), (plant.message, len(got))
     assert len(got) == 5                            # steps 0, 5, 10, 15, 20
     for arr in got:
-        payload, cables, quads = arr.markers[0], arr.markers[1], arr.markers[2:]
+        payload, cables, quads, slack = arr.markers[0], arr.markers[1], arr.markers[2:2 + n], arr.markers[2 + n]
         assert payload.type == Marker.CYLINDER and cables.type == Marker.LINE_LIST and len(quads) == n
+        assert slack.type == Marker.LINE_LIST and len(arr.markers) == n + 3
+        # every cable taut here: the slack list's two ends of each cable coincide (at C_i)
+        assert all((a.x, a.y, a.z) == (b.x, b.y, b.z) for a, b in zip(slack.points[0::2], slack.points[1::2]))
         assert all(m.header.frame_id == "world" for m in arr.markers)
         k = int(round((arr.markers[0].header.stamp.sec + 1e-9 * arr.markers[0].header.stamp.nanosec) * 400.0))
         st = states[k]

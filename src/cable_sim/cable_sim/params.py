@@ -15,13 +15,16 @@ payload body ``B0``, quadrotor body ``Bi``):
 * ``integrator``  ``'ode3'`` (Bogacki-Shampine, the paper's Simulink ODE3) or ``'rk4'``
 * ``restitution`` (``plant.cable.restitution``) coefficient e of the impact when a
   slack cable comes taut [-], 0 (inelastic, default) .. 1 (elastic)
-* ``min_rebound_speed`` (``plant.cable.min_rebound_speed``) an impact whose ends would
-  rebound slower than this is inelastic [m/s] (ends a sequence of ever smaller
-  bounces when e > 0)
+* ``min_rebound_speed`` (``plant.cable.min_rebound_speed``) [m/s]: an impact whose
+  ends would rebound slower than this is inelastic (ends a sequence of ever smaller
+  bounces when e > 0), and a taut cable that another's impact would leave with its
+  ends approaching slower than this stays taut (docs/equations.md §P5)
+* ``thrust_range`` (2,) [N]: what a vehicle's rotors can produce, [f_min, f_max]; the
+  plant applies a commanded thrust clipped to it (docs/equations.md §P7)
 
 The run's limits (``plant.collision_distance``, ``plant.saturation_time``,
-``plant.thrust_range``, ``plant.cable.max_tension``) are read by
-:class:`cable_sim.limits.RunLimits` from the same section.
+``plant.cable.max_tension``, and how long a command may stay outside
+``thrust_range``) are read by :class:`cable_sim.limits.RunLimits` from the same section.
 
 ``PlantParams.from_dict`` takes the nested ``plant`` section of a scenario:
 ``J0`` as 3 diagonal values or 9 row-major values, ``rho`` as a flat list of
@@ -50,7 +53,17 @@ _INERTIA_RTOL = 1e-9
 #: keys of ``plant.cable`` (the cable model here; max_tension: cable_sim.limits)
 CABLE_KEYS = ("restitution", "min_rebound_speed", "max_tension")
 #: the run's limits in ``plant`` (cable_sim.limits.RunLimits)
-LIMIT_KEYS = ("collision_distance", "saturation_time", "thrust_range")
+LIMIT_KEYS = ("collision_distance", "saturation_time")
+#: [N] a vehicle's thrust range (plant.thrust_range; docs/equations.md §P7)
+DEFAULT_THRUST_RANGE = (0.0, 100.0)
+
+
+def parse_thrust_range(value: Any) -> tuple:
+    """(f_min, f_max) [N] of ``plant.thrust_range``, f_min < f_max, finite."""
+    lo, hi = floats(value, _name("thrust_range"), (2,))
+    if not lo < hi:
+        raise ConfigError(f"{_name('thrust_range')} must be [min, max] with min < max [N], got {[lo, hi]}")
+    return float(lo), float(hi)
 
 
 def _name(key: str, index: int | None = None) -> str:
@@ -114,6 +127,7 @@ class PlantParams:
     integrator: str = DEFAULT_INTEGRATOR
     restitution: float = 0.0
     min_rebound_speed: float = 1e-3
+    thrust_range: tuple = DEFAULT_THRUST_RANGE
     J_inv: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -139,6 +153,7 @@ class PlantParams:
             raise ConfigError(f"{_name('cable.restitution')} must be in [0, 1], got {self.restitution}")
         if self.min_rebound_speed < 0.0:
             raise ConfigError(f"{_name('cable.min_rebound_speed')} must be >= 0, got {self.min_rebound_speed}")
+        set_("thrust_range", parse_thrust_range(self.thrust_range))
         if self.integrator not in INTEGRATORS:
             raise ConfigError(
                 f"{_name('integrator')} must be one of {list(INTEGRATORS)}, got {self.integrator!r}")
@@ -174,8 +189,8 @@ class PlantParams:
         """Parameters from the nested ``plant`` section of a scenario."""
         if not isinstance(d, Mapping):
             raise ConfigError(f"parameter section '{_WHERE}' must be a mapping")
-        check_known(d, ("n", "g", "m0", "J0", "rho", "l", "m", "J", "physics_dt", "integrator", "cable")
-                    + LIMIT_KEYS, _WHERE)
+        check_known(d, ("n", "g", "m0", "J0", "rho", "l", "m", "J", "physics_dt", "integrator", "cable",
+                        "thrust_range") + LIMIT_KEYS, _WHERE)
         cable = d.get("cable", {})
         if not isinstance(cable, Mapping):
             raise ConfigError(f"parameter section '{_WHERE}.cable' must be a mapping")
@@ -194,7 +209,8 @@ class PlantParams:
                    physics_dt=require(d, "physics_dt", _WHERE),
                    integrator=d.get("integrator", DEFAULT_INTEGRATOR),
                    restitution=cable.get("restitution", 0.0),
-                   min_rebound_speed=cable.get("min_rebound_speed", 1e-3))
+                   min_rebound_speed=cable.get("min_rebound_speed", 1e-3),
+                   thrust_range=d.get("thrust_range", DEFAULT_THRUST_RANGE))
 
     @property
     def total_mass(self) -> float:

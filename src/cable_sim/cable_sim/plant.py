@@ -12,8 +12,9 @@ Commands are validated first: a wrong shape or a NaN/inf raises
 InputRejected and leaves the plant untouched (the node holds its last
 valid command). ``outputs()`` gives what a node publishes.
 
-Inputs: f (n,) thrust along R_i e3 [N]; M (n,3) moment [N m, quadrotor
-body]. Time t [s] is the simulation time at the start of the period.
+Inputs: f (n,) thrust along R_i e3 [N], applied clipped to
+``params.thrust_range`` (what the rotors can produce); M (n,3) moment [N m,
+quadrotor body]. Time t [s] is the simulation time at the start of the period.
 """
 from __future__ import annotations
 
@@ -216,6 +217,7 @@ class Plant:
         PlantDiverged if the result is not finite, or the cable model cannot go on
         (a vehicle at its attachment point, a chattering mode) (plant untouched)."""
         f, M = self._check_command(f, M)
+        f = np.clip(f, *self.params.thrust_range)       # what the rotors can produce (§P7)
         nsub = self._nsub if period is None else self._substeps(period)
         t = float(t)
         # on the control grid (the normal case) the disturbances come from the schedule
@@ -403,7 +405,8 @@ class Plant:
         """Set the held command (f (n,) [N], M (n,3) [N m]) that :meth:`outputs`
         reports before the first step, e.g. the inputs consistent with the
         initial state (validated like a step's command)."""
-        self._f, self._M = self._check_command(f, M)
+        f, self._M = self._check_command(f, M)
+        self._f = np.clip(f, *self.params.thrust_range)
 
     # -- outputs -------------------------------------------------------------
     def _table_now(self) -> np.ndarray:

@@ -23,6 +23,7 @@ from sanm_common.wire import subscribe
 from sanm_msgs.msg import QuadrotorCommand, RunStatus
 
 from . import scheduler as sch
+from .limits import LimitMonitor, RunLimits
 from .plant import Plant, PlantDiverged
 from .run_config import PlantRunConfig, initial_condition
 from .step_messages import StepMessages
@@ -40,6 +41,8 @@ class PlantNode(Node):
         state0, f0, M0 = initial_condition(params)
         self.plant = Plant.from_config(params, state=state0, t=0.0, control_period=cfg.period)
         n = self.n = self.plant.params.n
+        # the run's limits (collision, max tension, thrust saturation: cable_sim.limits)
+        self.limits = LimitMonitor(RunLimits.from_dict(params["plant"]), n, cfg.period)
         # JIT-compile (or load from cache) the kernels now, not inside the first lockstep step
         self.plant.step(0.0, f0, M0)
         self.plant.reset(state0, 0.0)
@@ -71,12 +74,13 @@ class PlantNode(Node):
     failed = property(lambda self: self.sched.failed)
     message = property(lambda self: self.sched.message)
 
-    def _publish_step(self) -> None:
+    def _publish_step(self) -> dict:
         s = self.sched
         out = self.msgs.publish(s.k)
         if s.k % self.cfg.status_decimation == 0:
             self._publish_status(RunStatus.STATE_RUNNING, out)
         s.t_sent = time.monotonic()
+        return out
 
     def _publish_status(self, state: int, out: dict | None = None) -> None:
         s = self.sched
@@ -98,7 +102,10 @@ class PlantNode(Node):
             self._finish(True, f"step {s.k}: {exc}" + s.end_clause(False))
             return
         last = s.stepped(time.monotonic(), time.perf_counter())
-        self._publish_step()
+        hit = self.limits.check(self._publish_step(), s.hold.f)
+        if hit is not None:
+            self._finish(True, f"step {s.k}: {hit.kind} at t = {pl.t:.4f} s: {hit.detail}" + s.end_clause(False))
+            return
         if last:
             self._finish(False, f"completed {s.k} steps ({pl.t:.3f} s)" + s.end_clause(True)
                          + f"; invariants: max ||q_i|-1| {pl.max_q_error:.1e}, "

@@ -4,7 +4,7 @@ plant each step, and /run_status. Used by :mod:`cable_sim.plant_node`.
 
 Every float of the per-step messages is gathered from one source vector
 ``src = [y | T | xq | vq | quaternions of R0, R_1..n | body velocities of
-payload, 1..n | T_min]`` with index arrays made once.
+payload, 1..n | T_min | d | impulses]`` with index arrays made once.
 """
 from __future__ import annotations
 
@@ -48,8 +48,9 @@ class StepMessages:
                                  q="cables[*].q", w="cables[*].omega", T="cables[*].tension",
                                  xq="quadrotors[*].position", vq="quadrotors[*].velocity",
                                  quat="quadrotors[*].orientation", W="quadrotors[*].angular_velocity",
-                                 min_tension="min_tension")
-        self.w_state_s = st.scalars(hdr["sec"], hdr["nsec"], "step", "slack")
+                                 min_tension="min_tension", d="cables[*].length", impulse="cables[*].impulse")
+        self.w_state_s = st.scalars(hdr["sec"], hdr["nsec"], "step", "slack",
+                                    *[f"cables[{i}].taut" for i in range(n)])
         self.o_dist = Outgoing(node, DisturbancesMsg, topics.DISTURBANCES, qos, proto.disturbances(n))
         self.w_dist = self.o_dist.floats(payload_force="payload_force", payload_moment="payload_moment",
                                          quad_force="quad_force[*]", quad_moment="quad_moment[*]",
@@ -73,7 +74,7 @@ class StepMessages:
         ix = {"y": np.arange(S)}
         pos = S
         for name, size in (("T", n), ("xq", 3 * n), ("vq", 3 * n), ("quat", 4 * (n + 1)),
-                           ("vb", 3 * (n + 1)), ("tmin", 1)):
+                           ("vb", 3 * (n + 1)), ("tmin", 1), ("d", n), ("imp", n)):
             ix[name] = np.arange(pos, pos + size)
             pos += size
         yr = lambda key: np.arange(S)[off[key]]          # noqa: E731
@@ -82,7 +83,8 @@ class StepMessages:
         xq, vq = ix["xq"].reshape(n, 3), ix["vq"].reshape(n, 3)
         W = yr("W").reshape(n, 3)
         self._ix_state = np.concatenate((yr("x0"), quat[0], yr("v0"), yr("W0"), yr("q"), yr("w"), ix["T"],
-                                         ix["xq"], ix["vq"], quat[1:].ravel(), yr("W"), ix["tmin"]))
+                                         ix["xq"], ix["vq"], quat[1:].ravel(), yr("W"), ix["tmin"],
+                                         ix["d"], ix["imp"]))
         self._ix_odom0 = np.concatenate((yr("x0"), quat[0], vb[0], yr("W0")))
         self._ix_odom = [np.concatenate((xq[i], quat[1 + i], vb[1 + i], W[i])) for i in range(n)]
         self._oR = off["R"]
@@ -122,12 +124,13 @@ class StepMessages:
         rots_to_quats(rots, self._quats)
         rotate_t_to(rots, vel, self._vb)          # twist of nav_msgs/Odometry: child (body) frame
         src = np.concatenate((y, out["tensions"], out["quad_positions"].ravel(), vel[1:].ravel(),
-                              self._quats.ravel(), self._vb.ravel(), (out["min_tension_step"],)))
+                              self._quats.ravel(), self._vb.ravel(), (out["min_tension_step"],),
+                              out["lengths"], out["impulses"]))
         ns = int(round(pl.t * 1e9))
         sec, nsec = ns // 1_000_000_000, ns % 1_000_000_000
         st = self.o_state
         self.w_state.write_flat(st.buf, src[self._ix_state])
-        self.w_state_s.write(st.buf, sec, nsec, k, bool(out["slack"]))
+        self.w_state_s.write(st.buf, sec, nsec, k, bool(out["slack"]), *out["taut"].tolist())
         st.publish()
         # the controllers' inputs first, then what only the recorder takes
         for o, w, ws, ix in zip(self.o_odom, self.w_odoms, self.w_odoms_s, self._ix_odom):
@@ -147,7 +150,8 @@ class StepMessages:
             self.w_odom_s.write(o.buf, sec, nsec)
             o.publish()
         if cfg.marker_decimation and k % cfg.marker_decimation == 0:
-            self.w_markers.fill(sec, nsec, y[0:3], self._quats[0], rots[0], out["quad_positions"], self._quats[1:])
+            self.w_markers.fill(sec, nsec, y[0:3], self._quats[0], rots[0], out["quad_positions"], self._quats[1:],
+                                out["taut"])
             self.o_markers.publish()
         return out
 
@@ -159,6 +163,7 @@ class StepMessages:
         m = RunStatus(step=k, state=state, scenario=self.scenario, controller=self.controller,
                       sim_time=t, duration=self.cfg.duration, real_time_factor=rtf,
                       min_tension=float(out["min_tension_run"]), slack_seen=bool(out["slack_ever"]),
-                      rejected_commands=rejected, message=message)
+                      slack_episodes=int(out["slack_episodes"]), slack_time=float(out["slack_time"]),
+                      max_impulse=float(out["max_impulse"]), rejected_commands=rejected, message=message)
         m.header.stamp = cv.stamp(t)
         self.pub_status.publish(m)

@@ -16,7 +16,7 @@ import sys
 import time
 from pathlib import Path
 
-from .bagio import BagError, custom_data, open_reader
+from .bagio import BagError, custom_data, last_status, open_reader
 
 
 def cmd_info(a) -> int:
@@ -32,6 +32,11 @@ def cmd_info(a) -> int:
             print(f"run end:    {meta['sanm.run_end']}")
         if "sanm.recording" in meta:       # (bags of earlier revisions lack it)
             print(f"recording:  {meta['sanm.recording']}")
+        st = last_status(reader)
+        if st is not None:
+            print(f"cables:     {st['slack_episodes']} slack episodes, {st['slack_time']:.3f} s slack "
+                  f"(summed over the cables), largest impact impulse {st['max_impulse']:.3g} N s, "
+                  f"min tension {st['min_tension']:.3g} N")
         print("topics:")
         w = max((len(c.topic) for c in reader.connections), default=10)
         for c in sorted(reader.connections, key=lambda c: c.topic):

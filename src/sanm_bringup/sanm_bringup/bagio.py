@@ -76,13 +76,34 @@ def v3(v) -> list[float]:
     return [v.x, v.y, v.z]
 
 
+def status_fields(status) -> dict:
+    """The fields of a RunStatus message the report and ``bag info`` use."""
+    return {"state": int(status.state), "sim_time": status.sim_time, "rtf": status.real_time_factor,
+            "message": status.message, "slack_seen": bool(status.slack_seen),
+            "min_tension": status.min_tension, "rejected": int(status.rejected_commands),
+            # (bags of the two-sided plant's revisions have none of these: 0)
+            "slack_episodes": int(getattr(status, "slack_episodes", 0)),
+            "slack_time": float(getattr(status, "slack_time", 0.0)),
+            "max_impulse": float(getattr(status, "max_impulse", 0.0))}
+
+
+def last_status(reader) -> dict | None:
+    """:func:`status_fields` of the bag's last /run_status message (None without one)."""
+    last = None
+    for _topic, _t, m in read_messages(reader, [topics.RUN_STATUS]):
+        last = m
+    return None if last is None else status_fields(last)
+
+
 def load_run(path: str | Path) -> dict:
     """Everything the report needs from one run's bag, as numpy arrays by step.
 
     Keys: meta (custom_data), step, t [s], x0 (K,3), x0d (K,3), R0 (K,3,3),
     R0d (K,3,3), e_q (K,n,3), m0_hat (K,3), j0_hat (K,3), phi_x (K,3),
-    phi_r (K,3), min_tension (K,), slack (K,), status (last RunStatus fields),
-    counts {topic: messages}.
+    phi_r (K,3), min_tension (K,), slack (K,) (some cable slack), per cable
+    tension (K,n) [N], length (K,n) d_i [m], taut (K,n), impulse (K,n) [N s],
+    status (last RunStatus fields, with the run's slack_episodes, slack_time [s] and
+    max_impulse [N s]), counts {topic: messages}.
     """
     from sanm_common.so3 import quat_to_rot
 
@@ -125,11 +146,13 @@ def load_run(path: str | Path) -> dict:
         "phi_r": np.array([v3(w.phi_r) for w in W]),
         "min_tension": np.array([s.min_tension for s in S]),
         "slack": np.array([s.slack for s in S]),
-        "status": None if status is None else {
-            "state": int(status.state), "sim_time": status.sim_time, "rtf": status.real_time_factor,
-            "message": status.message, "slack_seen": bool(status.slack_seen),
-            "min_tension": status.min_tension, "rejected": int(status.rejected_commands)},
+        "status": None if status is None else status_fields(status),
     }
+    # per cable (bags of the two-sided plant's revisions have no taut, length, impulse:
+    # taut, NaN, 0)
+    for key, default, kind in (("tension", np.nan, float), ("length", np.nan, float), ("taut", True, bool),
+                               ("impulse", 0.0, float)):
+        out[key] = np.array([[getattr(c, key, default) for c in s.cables] for s in S], dtype=kind)
     csteps = [k for k in steps if k in cables]
     out["cable_step"] = np.array(csteps)
     out["e_q"] = np.array([[v3(c.e_q) for c in cables[k].cables] for k in csteps]) if csteps else np.zeros((0, 0, 3))

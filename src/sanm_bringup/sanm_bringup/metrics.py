@@ -32,6 +32,8 @@ def run_metrics(run: dict) -> dict:
         "rms_cable_dir_err": rms(eq),
         "final_m0_hat": run["m0_hat"][-1].tolist(), "final_j0_hat": run["j0_hat"][-1].tolist(),
         "min_tension_n": float(np.min(run["min_tension"])), "slack": bool(np.any(run["slack"])),
+        "slack_episodes": int(st.get("slack_episodes", 0)), "slack_time_s": float(st.get("slack_time", 0.0)),
+        "max_impulse_ns": float(st.get("max_impulse", 0.0)),
         "sim_s": sim_s, "wall_s": (st.get("sim_time", sim_s) / rtf) if rtf > 0 else float("nan"),
         "completed": st.get("state") == 2, "status_message": st.get("message", ""),
         "steps": int(len(run["step"])),

@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from cable_sim.limits import LimitMonitor, RunLimits
 from cable_sim.plant import Plant, PlantDiverged
 from cable_sim.run_config import initial_state
 from sanm_common.errors import InputRejected
@@ -34,13 +35,21 @@ from sanm_payload_controller.cable_control import CableController
 from sanm_payload_controller.payload_control import PayloadController
 
 
+#: the kinds of :class:`Ending` (docs/equations.md §P7; a slack cable is not one: the plant models it)
+ENDINGS = ("diverged", "non_finite", "rejected", "collision", "max_tension", "saturation")
+
+
 @dataclass(frozen=True)
 class Ending:
     """Why :meth:`NumpyLoop.run` stopped before its duration, at ``t`` [s] (the
-    control step's time; for ``slack`` the end of the period it happened in): ``diverged`` (||e_x|| passed the bound), ``non_finite``
-    (the plant's state), ``rejected`` (a controller refused its input, e.g. R0 no
-    longer a rotation) or ``slack`` (a cable's tension went below zero: the
-    plant's cables are two-sided, so what followed would be unphysical)."""
+    control step's time; for the plant's limits the end of the period they were
+    passed in): ``diverged`` (||e_x|| passed the bound ``stop_err``), ``non_finite``
+    (the plant's state, or the cable model could not go on), ``rejected`` (a
+    controller refused its input, e.g. R0 no longer a rotation), or one of the run's
+    limits (cable_sim.limits, parameters in ``plant``): ``collision`` (two vehicles
+    closer than ``collision_distance``), ``max_tension`` (a tension above
+    ``cable.max_tension``), ``saturation`` (a commanded thrust outside
+    ``thrust_range`` for longer than ``saturation_time``)."""
 
     kind: str
     t: float
@@ -79,6 +88,9 @@ class Trace:
     min_T: list = field(default_factory=list)
     m0_hat: list = field(default_factory=list)
     J0_hat: list = field(default_factory=list)
+    taut: list = field(default_factory=list)        # (n,) bool per period: cable i taut
+    length: list = field(default_factory=list)      # (n,) d_i [m]
+    tension: list = field(default_factory=list)     # (n,) T_i [N]
 
     def arrays(self) -> dict:
         return {k: np.asarray(v) for k, v in self.__dict__.items()}
@@ -94,6 +106,7 @@ class NumpyLoop:
         self.dt = 1.0 / float(params["sim"]["control_rate"])
         self.plant = Plant.from_config(params, state=initial_state(params), control_period=self.dt)
         self.n = self.plant.params.n
+        self.limits = LimitMonitor(RunLimits.from_dict(params["plant"]), self.n, self.dt)
         self.ref = Reference.from_dict(params["reference"])
         self.pc = PayloadController(params)
         self.cc = CableController(params)
@@ -183,8 +196,12 @@ class NumpyLoop:
         tr.e_q.append(np.linalg.norm(co["e_q"], axis=1))
         tr.m0_hat.append(po["m0_hat"])
         tr.J0_hat.append(po["J0_hat"])
-        tmin = self.plant.outputs()["min_tension_step"]
+        out = self.outputs = self.plant.outputs()
+        tmin = out["min_tension_step"]
         tr.min_T.append(tmin)
+        tr.taut.append(out["taut"])
+        tr.length.append(out["lengths"])
+        tr.tension.append(out["tensions"])
         return tmin
 
     def step(self) -> None:
@@ -192,10 +209,18 @@ class NumpyLoop:
         if self.link is not None:
             f, M = self.link(self.k, f, M)
         self.plant.step(self.plant.t, f, M)
+        self.applied_f = f
         self.record(t, po, co)
         self.k += 1
 
-    def checked_step(self, stop_err: float = 50.0, stop_on_slack: bool = False) -> Ending | None:
+    def cable_summary(self) -> dict:
+        """The run's cables so far: ``slack_episodes`` (taut -> slack switches),
+        ``slack_time`` [s] (summed over the cables), ``max_impulse`` [N s]."""
+        o = self.plant.outputs()
+        return {"slack_episodes": int(o["slack_episodes"]), "slack_time": float(o["slack_time"]),
+                "max_impulse": float(o["max_impulse"])}
+
+    def checked_step(self, stop_err: float = 50.0) -> Ending | None:
         """One :meth:`step`; the :class:`Ending` when the run must stop there (see :meth:`run`),
         else None."""
         t = self.k * self.dt
@@ -208,19 +233,21 @@ class NumpyLoop:
         e = float(np.linalg.norm(self.trace.e_x[-1]))
         if not e <= stop_err:
             return Ending("diverged", t, f"||e_x|| = {e:.3g} m > {stop_err:g} m")
-        if stop_on_slack and self.trace.min_T[-1] < 0.0:     # (within the period just integrated)
-            return Ending("slack", self.plant.t, f"min tension {self.trace.min_T[-1]:.3g} N")
+        hit = self.limits.check(self.outputs, self.applied_f)       # (the period just integrated)
+        if hit is not None:
+            return Ending(hit.kind, self.plant.t, hit.detail)
         return None
 
-    def run(self, duration: float, stop_err: float = 50.0, stop_on_slack: bool = False) -> dict:
+    def run(self, duration: float, stop_err: float = 50.0) -> dict:
         """Run ``duration`` [s]; returns the trace's arrays. Stops early, with
         ``self.ending`` (:class:`Ending`) saying why and when, when ||e_x|| passes
         ``stop_err`` [m] or is not finite, the plant's state stops being finite, a
-        controller rejects its input, or (``stop_on_slack``) a tension goes below zero;
-        ``self.ending`` is None when the run completed."""
+        controller rejects its input, or a limit of the run is passed (collision,
+        max_tension, saturation: cable_sim.limits); ``self.ending`` is None when the run
+        completed. A slack cable does not end it."""
         self.ending = None
         for _ in range(int(round(duration / self.dt))):
-            self.ending = self.checked_step(stop_err, stop_on_slack)
+            self.ending = self.checked_step(stop_err)
             if self.ending is not None:
                 break
         return self.trace.arrays()

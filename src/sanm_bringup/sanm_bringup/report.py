@@ -3,9 +3,11 @@
 ``build_report(bags, outdir)`` reads each bag (:mod:`.bagio`), computes
 :func:`.metrics.run_metrics`, and writes ``summary.csv``, ``summary.md`` and
 PNG figures: per group the tracking errors of both controllers side by side
-(the paper's "Comparison results" / "Numerical comparison results"), and the
+(the paper's "Comparison results" / "Numerical comparison results"), the
 SANM outputs m0_hat, phi_x (Group B) and J0_hat, phi_R (Group C) (the
-paper's "Outputs of SANM module"). ``make demo`` calls exactly this on the
+paper's "Outputs of SANM module"), and, for every group in which a cable went
+slack, each cable's tension and length d_i per controller (``<group>_cables.png``).
+``make demo`` calls exactly this on the
 bags it recorded, so ``report`` rebuilds the same numbers from the bags.
 """
 from __future__ import annotations
@@ -19,8 +21,8 @@ from .bagio import load_run
 from .metrics import attitude_error_norms, run_metrics
 
 COLUMNS = ["group", "controller", "completed", "rms_pos_err_m", "max_pos_err_m", "rms_att_err",
-           "max_att_err", "rms_cable_dir_err", "min_tension_n", "slack", "final_m0_hat",
-           "final_j0_hat", "sim_s", "wall_s", "steps", "bag"]
+           "max_att_err", "rms_cable_dir_err", "min_tension_n", "slack", "slack_episodes", "slack_time_s",
+           "max_impulse_ns", "final_m0_hat", "final_j0_hat", "sim_s", "wall_s", "steps", "bag"]
 
 
 def _fmt(v) -> str:
@@ -97,6 +99,27 @@ def build_report(bags: list[Path], outdir: Path, skipped: list | None = None) ->
         fig.tight_layout()
         fig.savefig(outdir / f"{g}_sanm_outputs.png", dpi=110)
         plt.close(fig)
+    for g in groups:
+        ctrls = [c for c in ("baseline", "sanm") if (g, c) in runs]
+        if not any(np.any(runs[(g, c)]["slack"]) for c in ctrls):
+            continue
+        fig, ax = plt.subplots(2, len(ctrls), figsize=(6 * len(ctrls), 6), sharex=True, squeeze=False)
+        for j, c in enumerate(ctrls):
+            r = runs[(g, c)]
+            for i in range(r["tension"].shape[1]):
+                ax[0, j].plot(r["t"], r["tension"][:, i], label=f"cable {i + 1}")
+                ax[1, j].plot(r["t"], r["length"][:, i], label=f"cable {i + 1}")
+            eps = r["status"]["slack_episodes"] if r["status"] else "?"
+            ax[0, j].set_title(f"{g} / {c}: {eps} slack episodes")
+            ax[0, j].set_ylabel("tension T_i [N]")
+            ax[1, j].set_ylabel("length d_i [m] (l_i when taut)")
+            ax[1, j].set_xlabel("t [s]")
+            for a in ax[:, j]:
+                a.grid(True, alpha=0.3)
+                a.legend()
+        fig.tight_layout()
+        fig.savefig(outdir / f"{g}_cables.png", dpi=110)
+        plt.close(fig)
     md = ["| " + " | ".join(COLUMNS[:-1]) + " |", "|" + "---|" * (len(COLUMNS) - 1)]
     for r in rows:
         md.append("| " + " | ".join(_fmt(r[c]) for c in COLUMNS[:-1]) + " |")
@@ -104,7 +127,8 @@ def build_report(bags: list[Path], outdir: Path, skipped: list | None = None) ->
         "# sanm-transport: comparison of the existing geometric method (baseline) and SANM\n\n"
         "Numbers computed from the recorded bags by `sanm_bringup.report` "
         "(position error ||x0 - x0d|| [m], attitude error ||e_R0|| [-], cable direction error "
-        "||e_qi|| [-], minimum cable tension [N]; `slack` = some cable would have gone slack).\n\n"
+        "||e_qi|| [-], minimum cable tension [N]; `slack` = some cable went slack; its episodes, the time "
+        "the cables spent slack (summed over the cables) [s] and the largest impact impulse [N s]).\n\n"
         + "\n".join(md) + "\n\nFigures: " + ", ".join(sorted(p.name for p in outdir.glob("*.png"))) + "\n")
 
     return rows

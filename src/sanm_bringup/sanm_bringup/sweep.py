@@ -12,12 +12,15 @@ Dask cluster: a LocalCluster of ``--workers`` processes on this machine by
 default (one thread each: a run is single-threaded numpy/numba), or the
 scheduler at ``--scheduler``. A run ends early, and is marked, when the
 position error passes the definition's ``stop_err``, the state goes
-non-finite, a controller rejects its input or a tension goes below zero
-(slack): NumpyLoop.run's :class:`~sanm_bringup.numpy_loop.Ending`, with its time.
+non-finite, a controller rejects its input, two vehicles collide, a tension
+passes its maximum or a thrust stays out of its range (a slack cable does not
+end it: the plant models it): NumpyLoop.run's
+:class:`~sanm_bringup.numpy_loop.Ending`, with its time.
 
 Results: one Parquet row per run (default reports/sweeps/<name>/runs.parquet):
 the point's parameters (by dotted name), ``point``, ``controller``, the
 definition's metrics, ``completed``, ``ending`` (kind or ""), ``ending_t`` [s],
+``slack_episodes``, ``slack_time`` [s], ``max_impulse`` [N s] (NumpyLoop.cable_summary),
 ``wall_s``, ``git_revision``, ``sweep_hash`` (of the definition's text), and
 ``run_key``. The file's schema metadata holds the definition itself. A sweep
 stopped and started again does only the runs missing from the file (the file
@@ -50,9 +53,9 @@ def run_one(base: str, overrides: dict, controller: str, duration: float, stop_e
     params = scenario_params(base, _with_controller(overrides, controller))
     t0 = time.perf_counter()
     loop = NumpyLoop(params)
-    tr = loop.run(duration, stop_err=stop_err, stop_on_slack=True)
+    tr = loop.run(duration, stop_err=stop_err)
     end = loop.ending
-    return {**trace_metrics(tr, loop.dt), "completed": end is None,
+    return {**trace_metrics(tr, loop.dt), **loop.cable_summary(), "completed": end is None,
             "ending": "" if end is None else end.kind, "ending_t": float("nan") if end is None else end.t,
             "ending_detail": "" if end is None else end.detail, "wall_s": time.perf_counter() - t0}
 
@@ -146,7 +149,8 @@ def run_sweep(sw: sd.Sweep, out: Path, client=None, workers: int | None = None, 
             res = fut.result()
             row = {**{name: float(v) for name, v in p.items()}, "point": i, "controller": c}
             row.update({m: res[m] for m in sw.metrics})
-            row.update({key: res[key] for key in ("completed", "ending", "ending_t", "ending_detail", "wall_s")})
+            row.update({key: res[key] for key in ("completed", "ending", "ending_t", "ending_detail", "wall_s",
+                                                  "slack_episodes", "slack_time", "max_impulse")})
             row.update({"git_revision": rev, "sweep_hash": sw.digest, "run_key": k})
             rows.append(row)
             since += 1

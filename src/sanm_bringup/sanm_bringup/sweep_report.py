@@ -4,8 +4,9 @@ Grid sweeps, per pair of axes (the other axes at each of their values in
 turn would multiply the figures; sweeps shipped here have two axes, a third
 is averaged over and said so): heatmaps of each controller's RMS position
 and attitude error, of their ratio (SANM / baseline), and each controller's
-boundary: the cells whose run ended early (diverged, non-finite, rejected or
-slack) are marked with the kind and the time. Random (Monte Carlo) sweeps:
+boundary: the cells whose run ended early (diverged, non-finite, rejected, or a
+limit of the run: collision, max tension, thrust saturation; numpy_loop.ENDINGS)
+are marked with the kind and the time. Random (Monte Carlo) sweeps:
 the distribution of the ratio over the draws both methods completed, and the
 share of draws each method completed. PNGs and ``summary.md`` go to DIR
 (default: the Parquet file's folder).
@@ -22,7 +23,9 @@ from sanm_common.errors import ConfigError
 
 from . import sweep_def as sd
 
-_SHORT = {"diverged": "div", "non_finite": "nan", "rejected": "rej", "slack": "slack"}
+_SHORT = {"diverged": "div", "non_finite": "nan", "rejected": "rej", "collision": "col",
+          "max_tension": "T max", "saturation": "sat",
+          "slack": "slack"}     # (files of the two-sided plant's sweeps)
 
 
 def load(path: Path) -> tuple[sd.Sweep, list[dict]]:

@@ -9,7 +9,9 @@ State dict keys
 state dict keys (see :func:`state_from_msg`):
   t [s], step, x0 (3,) [m, ENU], v0 (3,) [m/s, ENU], R0 (3,3) body->ENU,
   W0 (3,) [rad/s, payload body], q (n,3) [-, ENU], w (n,3) [rad/s, ENU],
-  T (n,) [N], xq (n,3) [m, ENU], vq (n,3) [m/s, ENU], R (n,3,3), W (n,3) [rad/s, body].
+  T (n,) [N], xq (n,3) [m, ENU], vq (n,3) [m/s, ENU], R (n,3,3), W (n,3) [rad/s, body];
+  optional (to a message; defaults: taut, 0, 0): taut (n,) bool, length (n,) d_i [m],
+  impulse (n,) [N s] (CableState).
 """
 from __future__ import annotations
 
@@ -123,15 +125,21 @@ def fill_state(m, s: dict, frame_id: str = "world"):
     set_vec(m.payload_twist.linear, s["v0"])
     set_vec(m.payload_twist.angular, s["W0"])
     T = np.asarray(s["T"], dtype=float)
-    for c, q, w, Ti in zip(m.cables, np.asarray(s["q"]).tolist(), np.asarray(s["w"]).tolist(), T.tolist()):
+    n = len(T)
+    taut = np.asarray(s.get("taut", np.ones(n, dtype=bool)), dtype=bool).tolist()
+    length = np.asarray(s.get("length", np.zeros(n)), dtype=float).tolist()
+    impulse = np.asarray(s.get("impulse", np.zeros(n)), dtype=float).tolist()
+    for c, q, w, Ti, ti, di, pi in zip(m.cables, np.asarray(s["q"]).tolist(), np.asarray(s["w"]).tolist(),
+                                       T.tolist(), taut, length, impulse):
         (c.q.x, c.q.y, c.q.z), (c.omega.x, c.omega.y, c.omega.z), c.tension = q, w, Ti
+        c.taut, c.length, c.impulse = ti, di, pi
     for i, qd in enumerate(m.quadrotors):
         set_vec(qd.position, s["xq"][i])
         set_vec(qd.velocity, s["vq"][i])
         set_quat(qd.orientation, s["R"][i])
         set_vec(qd.angular_velocity, s["W"][i])
     m.min_tension = float(np.min(T)) if len(T) else 0.0
-    m.slack = bool(m.min_tension < 0.0)
+    m.slack = not all(taut)
     return m
 
 
@@ -153,6 +161,9 @@ def state_from_msg(m: SystemState, quadrotors: bool = True) -> dict:
         "q": arrs([c.q for c in m.cables]),
         "w": arrs([c.omega for c in m.cables]),
         "T": np.array([c.tension for c in m.cables]),
+        "taut": np.array([bool(c.taut) for c in m.cables]),
+        "length": np.array([c.length for c in m.cables]),
+        "impulse": np.array([c.impulse for c in m.cables]),
     }
     if quadrotors:
         s["xq"] = arrs([qd.position for qd in m.quadrotors])

@@ -15,6 +15,11 @@ float64 real_time_factor
 float64 min_tension
 # true once any cable went slack during the run
 bool slack_seen
+# taut -> slack switches so far (all cables), the time the cables spent slack so far
+# (summed over the cables) [s], the largest impact impulse so far [N s]
+uint32 slack_episodes
+float64 slack_time
+float64 max_impulse
 # commands rejected so far (NaN/inf, wrong vehicle id)
 uint32 rejected_commands
 string message

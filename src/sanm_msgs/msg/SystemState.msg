@@ -9,7 +9,7 @@ geometry_msgs/Pose payload_pose
 geometry_msgs/Twist payload_twist
 CableState[] cables
 QuadrotorState[] quadrotors
-# min_i T_i [N]; slack = true when any cable would go slack (T_i < 0):
-# the taut-cable model is then no longer physical.
+# min_i T_i [N] over the physics-step boundaries of the period that ended at `step`
+# (0 while a cable is slack); slack = true when some cable is slack now
 float64 min_tension
 bool slack

@@ -1,0 +1,96 @@
+"""The run's physical limits: when a run ends early although its plant is fine
+(docs/equations.md §P7). Plain Python, no rclpy: the ROS-free loop
+(sanm_bringup.numpy_loop) and the plant node check the same limits.
+
+Parameters (section ``plant``; defaults here and in config/base_sim.yaml):
+
+* ``collision_distance`` [m] (0.3): two vehicles closer than this (centre to
+  centre) end the run (``collision``).
+* ``cable.max_tension`` [N] (200): a cable tension above this ends the run
+  (``max_tension``).
+* ``saturation_time`` [s] (0.5): a commanded thrust outside ``thrust_range``
+  (cable_sim.params: what a vehicle's rotors can produce; the plant applies the
+  command clipped to it) for longer than this ends the run (``saturation``): the
+  controller has then asked for what the vehicle cannot do for too long to call
+  the run a result.
+
+A slack cable does not end a run (the plant models it).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping
+
+import numpy as np
+
+from sanm_common.config import number
+from sanm_common.errors import ConfigError
+
+from .params import DEFAULT_THRUST_RANGE, parse_thrust_range
+
+DEFAULTS = {"collision_distance": 0.3, "max_tension": 200.0, "saturation_time": 0.5,
+            "thrust_range": DEFAULT_THRUST_RANGE}
+
+
+@dataclass(frozen=True)
+class RunLimits:
+    collision_distance: float = DEFAULTS["collision_distance"]
+    max_tension: float = DEFAULTS["max_tension"]
+    saturation_time: float = DEFAULTS["saturation_time"]
+    thrust_range: tuple = DEFAULTS["thrust_range"]
+
+    @classmethod
+    def from_dict(cls, plant: Mapping) -> "RunLimits":
+        """From the ``plant`` section (the keys are optional)."""
+        cable = plant.get("cable", {}) or {}
+        vals = {}
+        for key, src in (("collision_distance", plant), ("saturation_time", plant), ("max_tension", cable)):
+            name = f"plant.{'cable.' if src is cable else ''}{key}"
+            v = number(src.get(key, DEFAULTS[key]), name)
+            if not (np.isfinite(v) and v >= 0.0):
+                raise ConfigError(f"{name} must be a number >= 0, got {v!r}")
+            vals[key] = float(v)
+        return cls(thrust_range=parse_thrust_range(plant.get("thrust_range", DEFAULTS["thrust_range"])), **vals)
+
+
+@dataclass(frozen=True)
+class LimitHit:
+    """A limit passed: ``kind`` (collision, max_tension, saturation), ``detail`` one line."""
+    kind: str
+    detail: str
+
+
+class LimitMonitor:
+    """Checks the limits once per control period of ``dt`` [s] for n vehicles."""
+
+    def __init__(self, limits: RunLimits, n: int, dt: float):
+        self.limits, self.dt = limits, float(dt)
+        self._out_of_range = np.zeros(n)      # [s] how long each thrust has been outside its range
+        self._pairs = np.triu_indices(n, 1)
+
+    def check(self, outputs: Mapping, f: np.ndarray) -> LimitHit | None:
+        """After a period: ``outputs`` the plant's (Plant.outputs / outputs_view: quad_positions,
+        tensions), ``f`` (n,) the thrusts [N] commanded for it. The first limit passed, or None."""
+        L = self.limits
+        x = outputs["quad_positions"]
+        i, j = self._pairs
+        if i.size:
+            dist = np.linalg.norm(x[i] - x[j], axis=1)
+            k = int(np.argmin(dist))
+            if dist[k] < L.collision_distance:
+                return LimitHit("collision", f"quad{i[k] + 1} and quad{j[k] + 1} {dist[k]:.3g} m apart "
+                                             f"(< plant.collision_distance {L.collision_distance:g} m)")
+        T = outputs["tensions"]
+        k = int(np.argmax(T))
+        if T[k] > L.max_tension:
+            return LimitHit("max_tension", f"cable {k + 1} tension {T[k]:.4g} N "
+                                           f"(> plant.cable.max_tension {L.max_tension:g} N)")
+        lo, hi = L.thrust_range
+        f = np.asarray(f, dtype=float)
+        self._out_of_range = np.where((f < lo) | (f > hi), self._out_of_range + self.dt, 0.0)
+        k = int(np.argmax(self._out_of_range))
+        if self._out_of_range[k] > L.saturation_time:
+            return LimitHit("saturation", f"quad{k + 1} thrust {f[k]:.4g} N outside plant.thrust_range "
+                                          f"[{lo:g}, {hi:g}] N for {self._out_of_range[k]:.3g} s "
+                                          f"(> plant.saturation_time {L.saturation_time:g} s)")
+        return None

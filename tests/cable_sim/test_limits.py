@@ -1,0 +1,47 @@
+"""The run's limits (cable_sim.limits) and the thrust range the plant applies."""
+import numpy as np
+
+from cable_sim.limits import LimitMonitor, RunLimits
+from cable_sim.plant import Plant
+from tests.cable_sim.test_integrators import paper_params
+
+
+def _out(x, T):
+    return {"quad_positions": np.asarray(x, dtype=float), "tensions": np.asarray(T, dtype=float)}
+
+
+FAR = [[0, 0, 0], [1, 0, 0], [0, 1, 0]]
+
+
+def test_each_limit_ends_with_its_kind_and_none_before():
+    L = RunLimits(collision_distance=0.3, max_tension=50.0, saturation_time=0.01, thrust_range=(0.0, 40.0))
+    mon = LimitMonitor(L, 3, 0.0025)
+    assert mon.check(_out(FAR, [10, 10, 10]), np.array([10.0, 10.0, 10.0])) is None
+    hit = mon.check(_out([[0, 0, 0], [0.29, 0, 0], [0, 1, 0]], [1, 1, 1]), np.zeros(3))
+    assert hit.kind == "collision" and "quad1 and quad2" in hit.detail
+    assert LimitMonitor(L, 3, 0.0025).check(_out([[0, 0, 0], [0.31, 0, 0], [0, 1, 0]], [1, 1, 1]),
+                                            np.zeros(3)) is None
+    hit = LimitMonitor(L, 3, 0.0025).check(_out(FAR, [10, 50.5, 10]), np.zeros(3))
+    assert hit.kind == "max_tension" and "cable 2" in hit.detail
+    # a thrust outside the range: ends only after saturation_time, and the count restarts inside it
+    mon = LimitMonitor(L, 3, 0.0025)
+    f = np.array([10.0, 10.0, -1.0])
+    assert [mon.check(_out(FAR, [1, 1, 1]), f) for _ in range(4)] == [None] * 4     # 4 x 2.5 ms = 10 ms
+    assert mon.check(_out(FAR, [1, 1, 1]), np.array([10.0, 10.0, 5.0])) is None      # back in range
+    assert [mon.check(_out(FAR, [1, 1, 1]), f) for _ in range(4)] == [None] * 4
+    hit = mon.check(_out(FAR, [1, 1, 1]), f)
+    assert hit.kind == "saturation" and "quad3" in hit.detail
+
+
+def test_the_plant_applies_the_thrust_clipped_to_its_range():
+    p = paper_params()
+    s0 = Plant(p).state
+    runs = {}
+    for name, f in (("below", [7.0, -5.0, 7.0]), ("at_min", [7.0, 0.0, 7.0]), ("above", [7.0, 7.0, 250.0]),
+                    ("at_max", [7.0, 7.0, 100.0]), ("inside", [7.0, 7.0, 7.0])):
+        plant = Plant(p, s0)
+        plant.step(0.0, np.array(f), np.zeros((3, 3)), period=0.01)
+        runs[name] = plant.state_vector
+    np.testing.assert_array_equal(runs["below"], runs["at_min"])
+    np.testing.assert_array_equal(runs["above"], runs["at_max"])
+    assert not np.array_equal(runs["inside"], runs["at_min"])
