@@ -6,6 +6,13 @@
     plant_rtf_1khz_n3: <v> x    simulated s per wall s at 1 kHz ode3 physics,
                                 a Plant.step per physics step with the paper's
                                 Group B force active and outputs() every step
+    plant_slack_step_us_n3: <v> us  one ode3 physics step (as plant_step_us_n3)
+                                while a cable is slack, its events included:
+                                the mean over every step of 2 s of slack flight
+                                (no thrust, every cable slack at the start, the
+                                vehicles drifting: cable 2 comes taut in an impact
+                                at 0.78 s, the others stay slack); issue 24 asks
+                                for <= 3x plant_step_us_n3
 
 Setup: paper Sec. 5 values (m0 = m_i = 1 kg, J0 = diag(1/8,1/8,1/6),
 J_i = 1e-2 diag(4,4,8), l = 1 m, attachments on a 1 m circle), exact hover
@@ -83,10 +90,48 @@ def rtf_1khz(n: int) -> float:
     return statistics.median(rates)
 
 
+def slack_state(p: PlantParams, seed: int = 3):
+    """Every cable slack: each vehicle at 0.7-0.9 l_i from its attachment point, the
+    payload and the vehicles moving at random (0.3 m/s, 0.3 rad/s)."""
+    from cable_sim import PlantState
+    from sanm_common.so3 import expm_so3
+    rng = np.random.default_rng(seed)
+    n = p.n
+    q = rng.normal(size=(n, 3))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    return PlantState(np.zeros(3), rng.normal(size=3) * 0.3, expm_so3(rng.normal(size=3)), rng.normal(size=3) * 0.3,
+                      q, np.cross(q, rng.normal(size=(n, 3))) * 0.3,
+                      np.array([expm_so3(rng.normal(size=3)) for _ in range(n)]), rng.normal(size=(n, 3)) * 0.3,
+                      taut=np.zeros(n, dtype=bool), d=rng.uniform(0.7, 0.9, n) * p.l, d_dot=rng.normal(size=n) * 0.3)
+
+
+def slack_step_us(n: int) -> float:
+    p = paper_params(n)
+    f, M = np.zeros(n), np.zeros((n, 3))
+    warm = Plant(p, slack_state(p))
+    for _ in range(2000):                     # warm-up: JIT / cache, the event path included
+        warm.step(warm.t, f, M)
+    means = []
+    for _ in range(REPEATS):
+        plant = Plant(p, slack_state(p))
+        spent, steps = 0.0, 0
+        for k in range(STEPS):
+            slack = not plant.taut.all()
+            t0 = time.perf_counter()
+            plant.step(plant.t, f, M)
+            dt = time.perf_counter() - t0
+            if slack or not plant.taut.all():
+                spent += dt
+                steps += 1
+        means.append(spent / steps * 1e6)
+    return statistics.median(means)
+
+
 def main() -> None:
     for n in (3, 6, 12):
         print(f"plant_step_us_n{n}: {step_us(n):.2f} us")
     print(f"plant_rtf_1khz_n3: {rtf_1khz(3):.2f} x")
+    print(f"plant_slack_step_us_n3: {slack_step_us(3):.2f} us")
 
 
 if __name__ == "__main__":

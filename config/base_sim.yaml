@@ -53,6 +53,15 @@
       J: [0.04, 0.04, 0.08,  0.04, 0.04, 0.08,  0.04, 0.04, 0.08]   # [kg m^2] diag (= J_i', paper)
       physics_dt: 0.0005         # [s] 2 kHz fixed-step physics (project; 5 substeps per control period)
       integrator: "ode3"         # ode3 (Bogacki-Shampine, the paper's Simulink ODE3) | rk4
+      # unilateral cables (docs/equations.md §P): taut or slack; a slack cable comes taut in an impact
+      cable:
+        restitution: 0.0         # [-] e of that impact: 0 inelastic .. 1 elastic (project)
+        min_rebound_speed: 0.001 # [m/s] slower rebounds are inelastic; a taut cable another's impact
+                                 #   leaves approaching slower than this stays taut (ends bounce sequences)
+        max_tension: 200.0       # [N] a tension above this ends the run (twice one vehicle's thrust_range max)
+      thrust_range: [0.0, 100.0] # [N] what a vehicle's rotors produce; commands are applied clipped to it
+      saturation_time: 0.5       # [s] a commanded thrust outside thrust_range longer than this ends the run
+      collision_distance: 0.3    # [m] two vehicles closer than this (centre to centre) end the run
     initial:
       mode: "on_reference"       # on_reference | hover (closed-loop-findings point 4)
       x0: [0.0, 0.0, 1.0]        # [m] used by mode hover

@@ -486,3 +486,22 @@ def test_a_tension_that_crosses_zero_inside_a_step_is_located_to_1e9_s(integrato
         plant.step(plant.t, f, M, period=2.5e-3)
     assert not plant.taut.any()
     assert all(abs(e["t"] - t_star) < 1e-9 for e in plant.event_log[:3])
+
+
+def test_lengths_kernel_equals_the_geometry():
+    """dynamics.lengths_kernel (numba) against hybrid.lengths (numpy) and PlantState's (H3)."""
+    from cable_sim.dynamics import lengths_kernel
+    rng = np.random.default_rng(21)
+    for n in (1, 3, 6):
+        p = random_params(rng, n)
+        slack = rng.random(n) < 0.6
+        s = random_hybrid_state(rng, p, slack)
+        z, taut = s.hybrid(p), s.taut.astype(np.int64)
+        d, rate = np.empty(n), np.empty(n)
+        worst = lengths_kernel(z, taut, p.rho, p.l, d, rate)
+        dn, rn = hybrid.lengths(z, taut, p)
+        np.testing.assert_allclose(d, dn, rtol=1e-14, atol=1e-14)
+        np.testing.assert_allclose(rate, rn, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(d, s.lengths(p), rtol=1e-12)
+        np.testing.assert_allclose(rate, s.length_rates(), rtol=1e-10, atol=1e-12)
+        assert worst == (np.min(d[slack] / p.l[slack]) if slack.any() else np.inf)

@@ -476,6 +476,40 @@ def refresh_slack_kernel(y, taut, rho):
     return dmin
 
 
+@njit(cache=True)
+def lengths_kernel(y, taut, rho, l, d, rate):
+    """d_i [m] and d_i' [m/s] of every cable (Eq. (H3)) into d, rate (n,): l_i and 0 for a
+    taut cable; |C_i - x_i| and q_i . (v_Ci - v_i) for a slack one (the vehicle's own
+    state in y). Returns min_i d_i / l_i over the slack cables (inf when none).
+    (cable_sim.hybrid.lengths is the same in numpy.)"""
+    n = rho.shape[0]
+    oX = 18 + 18 * n
+    oV = oX + 3 * n
+    w0x, w0y, w0z = y[15], y[16], y[17]
+    worst = np.inf
+    for i in range(n):
+        if taut[i] != 0:
+            d[i] = l[i]
+            rate[i] = 0.0
+            continue
+        px, py, pz = rho[i, 0], rho[i, 1], rho[i, 2]
+        sx = w0y * pz - w0z * py
+        sy = w0z * px - w0x * pz
+        sz = w0x * py - w0y * px
+        hh = 0.0
+        hu = 0.0
+        for r in range(3):
+            R0r = 6 + 3 * r
+            h = y[r] + y[R0r] * px + y[R0r + 1] * py + y[R0r + 2] * pz - y[oX + 3 * i + r]
+            u = y[3 + r] + y[R0r] * sx + y[R0r + 1] * sy + y[R0r + 2] * sz - y[oV + 3 * i + r]
+            hh += h * h
+            hu += h * u
+        d[i] = np.sqrt(hh)
+        rate[i] = hu / d[i] if d[i] > 0.0 else 0.0
+        worst = min(worst, d[i] / l[i])
+    return worst
+
+
 def quad_kinematics(y: np.ndarray, params: PlantParams, taut=None) -> tuple[np.ndarray, np.ndarray]:
     """(x_i, v_i), each (n,3) [m, m/s, inertial], of the flat state y (every cable
     taut) or of the hybrid state y with the modes ``taut`` (n,)."""

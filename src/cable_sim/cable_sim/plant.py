@@ -29,7 +29,7 @@ from .disturbances import Disturbances, DisturbanceModel, DisturbanceSchedule, r
 from sanm_common import records
 
 from . import hybrid
-from .dynamics import derivative_dtype, eval_kernel, plant_constants, quad_kinematics_kernel
+from .dynamics import derivative_dtype, eval_kernel, lengths_kernel, plant_constants, quad_kinematics_kernel
 from .initial import state_on_reference
 from .integrators import (GAP_TOL, integrate_kernel, invariant_errors, stage_times, zero_tables,
                           TABLEAUS)
@@ -53,15 +53,26 @@ class PlantDiverged(RuntimeError):
 
 
 class _Tally:
-    """What the cables did in one period: impulses (n,) [N s], slack time (n,) [s],
-    taut -> slack switches; and the event log when the plant keeps one."""
+    """What the cables did in one period: impulses (n,) [N s], slack time (n,) [s] (None
+    until there is one: a period of taut cables allocates nothing), taut -> slack switches;
+    and the event log when the plant keeps one."""
 
-    def __init__(self, n: int, log: list | None):
-        self.impulse = np.zeros(n)
-        self.slack_time = np.zeros(n)
+    def __init__(self, log: list | None):
+        self.impulse = None
+        self.slack_time = None
         self.episodes = 0
         self.max_impulse = 0.0
         self.log = log
+
+    def slack_for(self, dt: float, taut: np.ndarray) -> None:
+        """``dt`` [s] passed with the modes ``taut``."""
+        if self.slack_time is None:
+            self.slack_time = np.zeros(taut.size)
+        self.slack_time += dt * (taut == 0)
+
+    def impact(self, P: np.ndarray) -> None:
+        self.impulse = P.copy() if self.impulse is None else self.impulse + P
+        self.max_impulse = max(self.max_impulse, float(P.max()))
 
 
 class Plant:
@@ -95,6 +106,8 @@ class Plant:
         self._vq = np.empty((n, 3))
         self._zprev = np.empty(18 + 24 * n)
         self._zero_n = readonly(np.zeros(n))
+        self._d = np.empty(n)                # lengths d_i [m] and rates [m/s] (lengths_kernel)
+        self._d_rate = np.empty(n)
         self._S = state_size(n)
         #: a list of the cable events (dicts, see :meth:`_log`) when not None (tests, studies)
         self.event_log: list | None = None
@@ -120,6 +133,7 @@ class Plant:
         self._z = st.hybrid(self.params)
         self._y = self._z[:self._S]
         self._taut = st.taut.astype(np.int64)
+        self._all_taut = bool(st.all_taut)
         self.t = float(t)
         self.k = 0                   # control periods since reset (the schedule's index)
         self._tmin_step = np.inf
@@ -217,24 +231,24 @@ class Plant:
         PlantDiverged if the result is not finite, or the cable model cannot go on
         (a vehicle at its attachment point, a chattering mode) (plant untouched)."""
         f, M = self._check_command(f, M)
-        f = np.clip(f, *self.params.thrust_range)       # what the rotors can produce (§P7)
+        lo, hi = self.params.thrust_range               # what the rotors can produce (§P7)
+        np.minimum(np.maximum(f, lo, out=f), hi, out=f)  # (f is _check_command's own copy)
         nsub = self._nsub if period is None else self._substeps(period)
         t = float(t)
         # on the control grid (the normal case) the disturbances come from the schedule
         on_grid = self._on_grid and nsub == self._nsub and t == self.t
         z = self._z.copy()
         taut = self._taut.copy()
-        tally = _Tally(self.params.n, self.event_log)
-        tmin = self._integrate(z, taut, t, nsub, f, M, self._tables(t, nsub, on_grid), tally)
+        tally = _Tally(self.event_log)
+        tmin, all_taut = self._integrate(z, taut, t, nsub, f, M, self._tables(t, nsub, on_grid), tally)
         if not np.isfinite(z).all():
             raise PlantDiverged(f"plant state became non-finite in the step from t = {t} s")
-        if not taut.all():
-            d = hybrid.lengths(z, taut, self.params)[0]
-            short = np.flatnonzero((taut == 0) & (d < MIN_LENGTH_FRACTION * self.params.l))
-            if short.size:
-                raise PlantDiverged(f"quad{short[0] + 1} reached its cable's attachment point "
-                                    f"(d = {d[short[0]]:.3g} m) in the step from t = {t} s")
-        self._z, self._taut = z, taut
+        if not all_taut and lengths_kernel(z, taut, self.params.rho, self.params.l, self._d,
+                                           self._d_rate) < MIN_LENGTH_FRACTION:
+            i = int(np.argmin(np.where(taut == 0, self._d / self.params.l, np.inf)))
+            raise PlantDiverged(f"quad{i + 1} reached its cable's attachment point "
+                                f"(d = {self._d[i]:.3g} m) in the step from t = {t} s")
+        self._z, self._taut, self._all_taut = z, taut, all_taut
         self._y = z[:self._S]
         eq, eR = invariant_errors(self._y, self.params.n)
         self.max_q_error, self.max_R_error = max(self.max_q_error, eq), max(self.max_R_error, eR)
@@ -245,26 +259,30 @@ class Plant:
         self._on_grid = on_grid
         self._tmin_step = tmin
         self._tmin_run = min(self._tmin_run, tmin)
-        self._slack_ever = self._slack_ever or tmin < 0.0 or not taut.all() or tally.episodes > 0
-        self._impulse = tally.impulse
-        self.slack_time = self.slack_time + tally.slack_time
+        self._slack_ever = self._slack_ever or tmin < 0.0 or not all_taut or tally.episodes > 0
+        self._impulse = self._zero_n if tally.impulse is None else tally.impulse
+        if tally.slack_time is not None:
+            self.slack_time = self.slack_time + tally.slack_time
         self.slack_episodes += tally.episodes
         self.max_impulse = max(self.max_impulse, tally.max_impulse)
 
     # -- the hybrid integration ------------------------------------------------
-    def _integrate(self, z, taut, t, nsub, f, M, tabs, tally: _Tally) -> float:
+    def _integrate(self, z, taut, t, nsub, f, M, tabs, tally: _Tally) -> tuple[float, bool]:
         """Advance z through the period's nsub physics steps of the grid t + k h, through
-        every cable event; returns the smallest tension at the step boundaries [N]."""
+        every cable event; returns (the smallest tension at the step boundaries [N],
+        every cable taut at the end)."""
         h, S = self.params.physics_dt, self._tab.b.size
-        k, tmin = 0, np.inf
+        k, tmin, all_taut = 0, np.inf, self._all_taut
         while k < nsub:
             code, tm = integrate_kernel(z, taut, h, k, nsub, f, M, tabs, self._constants,
                                         self._work, self._zprev, True)
             tmin = min(tmin, tm)
             stop = nsub if code < 0 else code // 2
-            tally.slack_time += (stop - k) * h * (taut == 0)
+            if not all_taut:
+                tally.slack_for((stop - k) * h, taut)
             if code < 0:
                 break
+            all_taut = False                       # (recomputed below, after the events)
             if code % 2 == 0:                      # a taut cable in tension < 0 at the step's start
                 tmin = min(tmin, self._settle(z, taut, t + stop * h, f, M, tabs[stop * S:stop * S + 1],
                                               tally))
@@ -274,7 +292,9 @@ class Plant:
             tmin = min(tmin, self._event_step(z, taut, t + stop * h, h, f, M,
                                               tabs[stop * S:(stop + 1) * S + 1], tally))
             k = stop + 1
-        return tmin
+        if not all_taut:
+            all_taut = bool(taut.all())
+        return tmin, all_taut
 
     def _sub_table(self, t0: float, s: float, tau: float, h: float, grid: np.ndarray,
                    row0: np.ndarray) -> np.ndarray:
@@ -324,7 +344,7 @@ class Plant:
                 continue
             if code < 0:
                 z[:] = zb
-                tally.slack_time += tau * (taut == 0)
+                tally.slack_for(tau, taut)
                 return min(tmin, tm)
             # bracket [a, b] (fractions of tau): the event function >= 0 at a, < 0 at b
             eval_kernel(z, taut, f, M, row0, 0, self._constants, self._work)
@@ -352,7 +372,7 @@ class Plant:
             tmin = min(tmin, tm)
             tb = tau if b == 1.0 else b * tau
             z[:] = zb
-            tally.slack_time += tb * (taut == 0)
+            tally.slack_for(tb, taut)
             s = h if b == 1.0 else s + tb
             row0 = tab_b[-1:]
             tmin = min(tmin, self._settle(z, taut, t0 + s, f, M, row0, tally))
@@ -380,8 +400,7 @@ class Plant:
                 was = taut.copy()
                 before = [] if tally.log is not None else None
                 P = hybrid.impact(z, taut, hit, p, before)
-                tally.impulse += P
-                tally.max_impulse = max(tally.max_impulse, float(P.max()))
+                tally.impact(P)
                 tally.episodes += int(np.sum((was != 0) & (taut == 0)))
                 self.n_events += 1
                 if before is not None:
@@ -468,7 +487,8 @@ class Plant:
         if taut.all():
             lengths, rates = self.params.l, self._zero_n
         else:
-            lengths, rates = hybrid.lengths(self._z, self._taut, self.params)
+            lengths_kernel(self._z, self._taut, self.params.rho, self.params.l, self._d, self._d_rate)
+            lengths, rates = self._d, self._d_rate
         return {
             "t": self.t, "tensions": self._T, "min_tension": tmin_now,
             "min_tension_step": tmin_step, "min_tension_run": self._tmin_run,

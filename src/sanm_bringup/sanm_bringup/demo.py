@@ -1,4 +1,5 @@
-"""The main job (``make demo``): the paper's comparison groups A-F, each with
+"""The main job (``make demo``): the paper's comparison groups A-F and
+``slack_recovery`` (a gust that slackens the cables), each with
 the existing geometric method (baseline, ``sanm.enabled: false``) and SANM,
 every run a multi-process node graph recorded to a bag under ``bags/``,
 then the report in ``reports/latest/`` built from those bags alone.
@@ -20,7 +21,7 @@ from sanm_common.errors import ConfigError
 from .bagio import BagError
 from .layouts import DEFAULT_RT_PRIORITY, LAYOUTS, rt_available
 from .run import DEFAULT_LAYOUT, run_scenario
-from .scenarios import DEFAULT_OVERLAYS, GROUPS, available
+from .scenarios import DEFAULT_OVERLAYS, DEMO_SCENARIOS, available
 
 
 def _fmt_s(s: float) -> str:
@@ -29,7 +30,7 @@ def _fmt_s(s: float) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="sanm-demo", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--groups", nargs="+", default=list(GROUPS))
+    ap.add_argument("--groups", nargs="+", default=list(DEMO_SCENARIOS))
     ap.add_argument("--controllers", nargs="+", choices=("baseline", "sanm"), default=["baseline", "sanm"])
     ap.add_argument("--bags", type=Path, default=Path("bags/demo"))
     ap.add_argument("--out", type=Path, default=Path("reports/latest"))

@@ -16,6 +16,8 @@ from sanm_common.errors import ConfigError
 
 BASE_FILES = ("base_sim.yaml", "base_controller.yaml")
 GROUPS = ("group_a", "group_b", "group_c", "group_d", "group_e", "group_f")
+#: what ``make demo`` runs: the paper's groups and slack_recovery (cables going slack and taut again)
+DEMO_SCENARIOS = GROUPS + ("slack_recovery",)
 DEFAULT_OVERLAYS = ("stable",)
 
 
