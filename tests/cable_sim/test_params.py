@@ -64,16 +64,6 @@ def test_integrator_defaults_to_ode3_and_accepts_rk4():
     ("J", [0.04, 0.04, 0.08] * 2 + [0.04, 0.04, -0.01], "plant.J[2]"),
     ("J", [0.04, 0.04, 0.08] * 2 + [0.01, 0.01, 0.05], "plant.J[2]"),  # triangle
     ("J", [0.04] * 8, "plant.J"),
-])
-def test_invalid_values_name_the_parameter(key, value, name):
-    d = good()
-    d[key] = value
-    with pytest.raises(ConfigError) as exc:
-        PlantParams.from_dict(d)
-    assert name in str(exc.value)
-
-
-@pytest.mark.parametrize("key,value,name", [
     ("cable", {"restitution": 1.5}, "plant.cable.restitution"),
     ("cable", {"restitution": -0.1}, "plant.cable.restitution"),
     ("cable", {"restitution": "hard"}, "plant.cable.restitution"),
@@ -84,7 +74,7 @@ def test_invalid_values_name_the_parameter(key, value, name):
     ("thrust_range", [0.0], "plant.thrust_range"),
     ("thrust_range", [0.0, float("inf")], "plant.thrust_range"),
 ])
-def test_invalid_cable_and_thrust_values_name_the_parameter(key, value, name):
+def test_invalid_values_name_the_parameter(key, value, name):
     d = good()
     d[key] = value
     with pytest.raises(ConfigError) as exc:

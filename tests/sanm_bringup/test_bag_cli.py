@@ -25,7 +25,7 @@ def write_bag(path, project=True, n=5):
     for k in range(n):
         msg = RunStatus(header=Header(stamp=Time(sec=k, nanosec=0), frame_id=""), step=k, state=1,
                         scenario="unit", controller="sanm", sim_time=float(k), duration=10.0,
-                        real_time_factor=1.0, min_tension=1.0, slack_seen=False,
+                        real_time_factor=1.0, min_tension=1.0, slack_seen=False, slack_episodes=k, slack_time=0.25 * k, max_impulse=0.5,
                         rejected_commands=0, message="")
         w.write(c, k * 10 ** 9, ts.serialize_cdr(msg, "sanm_msgs/msg/RunStatus"))
     w.close()
@@ -49,6 +49,9 @@ def test_info_of_a_good_bag(tmp_path):
     r = run("sanm_bringup.bag_cli", "info", str(bag))
     assert r.returncode == 0, r.stderr
     assert "scenario:   unit" in r.stdout and "/run_status" in r.stdout and "5  sanm_msgs/msg/RunStatus" in r.stdout
+    # the cables of the run, from its last /run_status (step 4: 4 episodes, 1 s slack)
+    assert "cables:     4 slack episodes, 1.000 s slack (summed over the cables), largest impact impulse 0.5 N s" \
+        in r.stdout, r.stdout
 
 
 def test_missing_bag(tmp_path):

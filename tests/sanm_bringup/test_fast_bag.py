@@ -74,7 +74,7 @@ def _script(ts):
             msg = T["sanm_msgs/msg/RunStatus"](
                 header=T["std_msgs/msg/Header"](stamp=stamp, frame_id="w" * rng.randrange(0, 40)),
                 step=k, state=1, scenario="unit", controller="sanm", sim_time=k * 0.0025, duration=10.0,
-                real_time_factor=1.0, min_tension=float(k), slack_seen=False, rejected_commands=0,
+                real_time_factor=1.0, min_tension=float(k), slack_seen=False, slack_episodes=0, slack_time=0.0, max_impulse=0.0, rejected_commands=0,
                 message="m" * rng.randrange(0, 500))
         data = bytes(ts.serialize_cdr(msg, CONNS[topic][0]))
         how = rng.choices(["plain", "copy", "bytearray", "memoryview"], [0.97, 0.01, 0.01, 0.01])[0]

@@ -22,23 +22,45 @@ def test_the_printed_rates_end_group_a_when_the_loop_breaks():
     ends there with the reason, not with an exception."""
     loop = _loop("group_a", {"sanm": {"enabled": True}}, ("stable", "paper_printed"))
     tr = loop.run(6.0)
-    assert loop.ending is not None and loop.ending.kind in ("non_finite", "rejected", "diverged")
+    from sanm_bringup.numpy_loop import ENDINGS
+    assert loop.ending is not None and loop.ending.kind in ENDINGS
     assert 3.0 < loop.ending.t < 4.5, loop.ending
     assert len(tr["t"]) == pytest.approx(loop.ending.t / loop.dt, abs=1)
 
 
-def test_a_cable_that_goes_slack_ends_the_run_when_asked():
+def test_a_cable_that_goes_slack_does_not_end_the_run():
     """An upward push on the payload of 200 N from t = 0.1 s (Group A's payload weighs
-    9.8 N) unloads the cables: with stop_on_slack the run ends at the first negative
-    tension, without it the run goes on."""
+    9.8 N) unloads the cables: they go slack (the hybrid plant), no tension is ever
+    negative, and the run ends only when a limit of the run is passed (here the vehicles'
+    thrust, clipped at 0, cannot catch a payload flying up at 190 m/s^2), never for slack."""
+    import numpy as np
+    from sanm_bringup.numpy_loop import ENDINGS
     push = {"disturbances": {"payload_force": {"type": "step", "value": [0.0, 0.0, 200.0], "t_start": 0.1}}}
     loop = _loop("group_a", push)
-    tr = loop.run(0.5, stop_on_slack=True)
-    assert loop.ending is not None and loop.ending.kind == "slack", loop.ending
-    assert 0.1 <= loop.ending.t < 0.3 and tr["min_T"][-1] < 0.0 and (tr["min_T"][:-1] >= 0.0).all()
-    free = _loop("group_a", push)
-    free.run(0.3)
-    assert free.ending is None or free.ending.kind != "slack"
+    tr = loop.run(1.0)
+    assert "slack" not in ENDINGS
+    assert loop.ending is None or loop.ending.kind in ENDINGS
+    slack = ~tr["taut"].all(axis=1)
+    assert slack.any() and not slack[tr["t"] + loop.dt < 0.1].any()     # (t: the period's start)
+    assert (tr["min_T"] >= 0.0).all() and (tr["tension"] >= 0.0).all()
+    assert (tr["tension"][~tr["taut"]] == 0.0).all() and (tr["length"] <= 1.0 + 1e-9).all()
+    assert (tr["length"][~tr["taut"]] < 0.99).any()
+    s = loop.cable_summary()
+    assert s["slack_episodes"] >= 3 and s["slack_time"] > 0.0
+    assert np.isclose(tr["length"][tr["taut"]], 1.0).all()
+
+
+@pytest.mark.parametrize("plant,kind,t_max", [
+    ({"collision_distance": 2.0}, "collision", 0.003),          # the vehicles hover 1.73 m apart
+    ({"cable": {"max_tension": 3.0}}, "max_tension", 0.003),      # Group A hangs 3.3 N on each cable
+    ({"thrust_range": [0.0, 10.0], "saturation_time": 0.1}, "saturation", 0.11),   # it needs 13.2 N
+])
+def test_each_limit_of_the_run_ends_it_with_its_kind(plant, kind, t_max):
+    loop = _loop("group_a", {"plant": plant})
+    loop.run(0.5)
+    assert loop.ending is not None and loop.ending.kind == kind, loop.ending
+    assert loop.ending.t <= t_max and "plant." in loop.ending.detail
+    assert _loop("group_a").run(0.25) is not None
 
 
 def test_a_command_link_without_latency_or_loss_is_the_lockstep_loop():

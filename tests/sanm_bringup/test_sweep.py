@@ -88,9 +88,12 @@ def test_report_draws_the_maps_from_the_parquet_alone(client, tmp_path):
     for c in ("baseline", "sanm"):
         mine = [r for r in rows if r["controller"] == c]
         assert f"{c}: {sum(r['completed'] for r in mine)} of 4 runs completed" in text
-    # the printed Group B force on a 1 kg payload (it is made for 5 kg) lifts it off its cables
-    slack = [r for r in rows if r["ending"] == "slack"]
-    assert slack and all(r["plant.m0"] == 1.0 and r["disturbances.payload_force.scale"] == 1.0 for r in slack)
+    # the printed Group B force on a 1 kg payload (it is made for 5 kg) lifts it off its cables:
+    # they go slack (counted per run), which no longer ends a run; the others stay taut
+    assert all(r["ending"] != "slack" for r in rows)
+    lifted = [r for r in rows if r["slack_episodes"] > 0]
+    assert lifted and all(r["plant.m0"] == 1.0 and r["disturbances.payload_force.scale"] == 1.0 for r in lifted)
+    assert all(r["slack_time"] > 0.0 for r in lifted)
     pngs = sorted(p.name for p in (tmp_path / "maps").glob("*.png"))
     assert pngs == ["disturbances_payload_force_scale__plant_m0__rms_att_err.png",
                     "disturbances_payload_force_scale__plant_m0__rms_pos_err_m.png"]

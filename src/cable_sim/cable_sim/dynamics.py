@@ -438,34 +438,39 @@ def quad_kinematics_kernel(y, taut, rho, l, xq, vq):
 
 
 @njit(cache=True)
+def _ends(y, i, rho, h, u):
+    """h = C_i - x_i [m, I] and u = v_Ci - v_i [m/s, I] of a slack cable i (the vehicle's
+    own x_i, v_i in the hybrid state y), written into h, u (3,) (Eq. (H3))."""
+    n = rho.shape[0]
+    oX = 18 + 18 * n
+    oV = oX + 3 * n
+    w0x, w0y, w0z = y[15], y[16], y[17]
+    px, py, pz = rho[i, 0], rho[i, 1], rho[i, 2]
+    sx = w0y * pz - w0z * py          # Omega0 x rho (body)
+    sy = w0z * px - w0x * pz
+    sz = w0x * py - w0y * px
+    for r in range(3):
+        R0r = 6 + 3 * r
+        h[r] = y[r] + y[R0r] * px + y[R0r + 1] * py + y[R0r + 2] * pz - y[oX + 3 * i + r]
+        u[r] = y[3 + r] + y[R0r] * sx + y[R0r + 1] * sy + y[R0r + 2] * sz - y[oV + 3 * i + r]
+
+
+@njit(cache=True)
 def refresh_slack_kernel(y, taut, rho):
     """Write a slack cable's q_i, omega_i into the flat part of the hybrid state y
     (in place) from its vehicle's x_i, v_i and the attachment point (Eq. (H3)):
     q_i = (C_i - x_i)/d_i, omega_i = q_i x (v_Ci - v_i)/d_i, d_i = |C_i - x_i|.
-    Taut cables are left alone. Returns the smallest d_i [m] of the slack cables
-    (inf when none is slack)."""
+    Taut cables are left alone."""
     n = rho.shape[0]
     oq = 18
     ow = oq + 3 * n
-    oX = oq + 18 * n
-    oV = oX + 3 * n
-    w0x, w0y, w0z = y[15], y[16], y[17]
-    dmin = np.inf
+    h = np.empty(3)
+    u = np.empty(3)
     for i in range(n):
         if taut[i] != 0:
             continue
-        px, py, pz = rho[i, 0], rho[i, 1], rho[i, 2]
-        sx = w0y * pz - w0z * py          # Omega0 x rho (body)
-        sy = w0z * px - w0x * pz
-        sz = w0x * py - w0y * px
-        h = np.empty(3)
-        u = np.empty(3)
-        for r in range(3):
-            R0r = 6 + 3 * r
-            h[r] = y[r] + y[R0r] * px + y[R0r + 1] * py + y[R0r + 2] * pz - y[oX + 3 * i + r]
-            u[r] = y[3 + r] + y[R0r] * sx + y[R0r + 1] * sy + y[R0r + 2] * sz - y[oV + 3 * i + r]
+        _ends(y, i, rho, h, u)
         d = np.sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2])
-        dmin = min(dmin, d)
         if d == 0.0:
             continue
         qx, qy, qz = h[0] / d, h[1] / d, h[2] / d
@@ -473,7 +478,6 @@ def refresh_slack_kernel(y, taut, rho):
         y[ow + 3 * i] = (qy * u[2] - qz * u[1]) / d
         y[ow + 3 * i + 1] = (qz * u[0] - qx * u[2]) / d
         y[ow + 3 * i + 2] = (qx * u[1] - qy * u[0]) / d
-    return dmin
 
 
 @njit(cache=True)
@@ -483,29 +487,17 @@ def lengths_kernel(y, taut, rho, l, d, rate):
     state in y). Returns min_i d_i / l_i over the slack cables (inf when none).
     (cable_sim.hybrid.lengths is the same in numpy.)"""
     n = rho.shape[0]
-    oX = 18 + 18 * n
-    oV = oX + 3 * n
-    w0x, w0y, w0z = y[15], y[16], y[17]
+    h = np.empty(3)
+    u = np.empty(3)
     worst = np.inf
     for i in range(n):
         if taut[i] != 0:
             d[i] = l[i]
             rate[i] = 0.0
             continue
-        px, py, pz = rho[i, 0], rho[i, 1], rho[i, 2]
-        sx = w0y * pz - w0z * py
-        sy = w0z * px - w0x * pz
-        sz = w0x * py - w0y * px
-        hh = 0.0
-        hu = 0.0
-        for r in range(3):
-            R0r = 6 + 3 * r
-            h = y[r] + y[R0r] * px + y[R0r + 1] * py + y[R0r + 2] * pz - y[oX + 3 * i + r]
-            u = y[3 + r] + y[R0r] * sx + y[R0r + 1] * sy + y[R0r + 2] * sz - y[oV + 3 * i + r]
-            hh += h * h
-            hu += h * u
-        d[i] = np.sqrt(hh)
-        rate[i] = hu / d[i] if d[i] > 0.0 else 0.0
+        _ends(y, i, rho, h, u)
+        d[i] = np.sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2])
+        rate[i] = (h[0] * u[0] + h[1] * u[1] + h[2] * u[2]) / d[i] if d[i] > 0.0 else 0.0
         worst = min(worst, d[i] / l[i])
     return worst
 
