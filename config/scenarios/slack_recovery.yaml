@@ -12,6 +12,6 @@
     disturbances:
       payload_force:
         type: "sum"
-        components:
-          - {type: "step", value: [0.0, 0.0, 15.0], t_start: 5.0}
-          - {type: "step", value: [0.0, 0.0, -15.0], t_start: 5.2}
+        components:          # (a mapping of named parts: a ROS 2 parameter file holds no list of mappings)
+          up: {type: "step", value: [0.0, 0.0, 15.0], t_start: 5.0}
+          down: {type: "step", value: [0.0, 0.0, -15.0], t_start: 5.2}

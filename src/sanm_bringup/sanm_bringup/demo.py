@@ -106,7 +106,8 @@ def main(argv=None) -> int:
         return 2
     from .report import build_report
     try:
-        rows = build_report([results[r].bag for r in runs], a.out)
+        # a run refused at start-up kept no bag (its line above says why): report the others
+        rows = build_report([results[r].bag for r in runs if results[r].bag is not None], a.out)
     except BagError as exc:
         print(f"sanm-demo: {exc}", file=sys.stderr)
         return 1
