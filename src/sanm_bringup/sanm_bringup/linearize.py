@@ -106,9 +106,9 @@ class StudyLoop(NumpyLoop):
         t, po, co, f, M = self.control()
         self.plant.step(self.plant.t, f, M)
         if record:
-            tmin = self.record(t, po, co)
+            self.record(t, po, co)
             self.min_mu_d.append(float(np.min(co["mu_d_norm"])))
-            if tmin < 0.0 and self.slack_t is None:
+            if self.slack_t is None and not self.outputs["taut"].all():      # (a cable slack now)
                 self.slack_t = t
         self.k += 1
 
@@ -424,8 +424,8 @@ def run_summary(params: dict, duration: float, stop_err: float = 2.0, t_from: fl
     """Run the loop ``duration`` [s]; stop when ||e_x|| > stop_err [m], the plant state
     becomes non-finite or a controller rejects its input. Returns
     rms_ex, max_ex [m], rms_eR [-] (over the steps run), min_T [N] (true tension, every
-    physics step), min_mu_d [N] (desired tension norm), slack_t [s] (first negative
-    tension or None), m0_hat (3,), J0_hat (3,) (last), diverged_at [s] or None;
+    physics step), min_mu_d [N] (desired tension norm), slack_t [s] (the first period
+    at whose end a cable is slack, or None), m0_hat (3,), J0_hat (3,) (last), diverged_at [s] or None;
     min_T_from, min_mu_d_from: the same minima over t >= t_from [s] only."""
     L = StudyLoop(params)
     steps = int(round(duration / L.dt))
