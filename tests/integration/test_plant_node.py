@@ -180,12 +180,12 @@ def test_markers_show_the_bodies_where_the_state_has_them(ros_graph):
             seg = np.array([[p.x, p.y, p.z] for p in axes.points[6 * i:6 * i + 6]]).reshape(3, 2, 3)
             x = np.array([want.x, want.y, want.z])
             assert np.allclose(seg[:, 0], x) and np.allclose(seg[:, 1] - x, AXIS_LENGTH * R.T, atol=1e-12)
-        # each cable in the taut colour, or the slack one where its tension is negative
+        # each cable in the taut colour, or the slack one where the plant has it slack
         assert len(cables.colors) == 2 * n
         for i, c in enumerate(st.cables):
-            want_colour = COLOURS["slack" if c.tension < 0 else "taut"]
+            want_colour = COLOURS["taut" if c.taut else "slack"]
             for v in cables.colors[2 * i:2 * i + 2]:
-                assert np.allclose((v.r, v.g, v.b, v.a), want_colour), (k, i, c.tension)
+                assert np.allclose((v.r, v.g, v.b, v.a), want_colour), (k, i, c.taut, c.tension)
         assert (payload.pose.position.x, payload.pose.position.z) == (st.payload_pose.position.x,
                                                                       st.payload_pose.position.z)
         # the trail ends at the payload; the reference path is the run's

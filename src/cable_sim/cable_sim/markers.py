@@ -19,10 +19,9 @@ n+3    reference    the payload's reference path x0d(t) over the run (:func:`pat
 n+4    trail        the payload's last TRAIL positions, as published (:func:`trail_marker`)
 =====  ===========  ==============================================================
 
-Slack: a cable whose tension is negative (in the taut-cable model the plant
-flags it: SystemState.slack) is drawn in the slack colour; once the plant models
-slack cables (issue 24) their own per-cable state goes to the same place
-(``slack`` of :meth:`MarkerWriter.fill`).
+Slack: a cable the plant has slack (its hybrid taut/slack state, CableState.taut
+false; docs/equations.md §P) is drawn in the slack colour (``slack`` of
+:meth:`MarkerWriter.fill`).
 
 Sizes are for display only [m]. :func:`body_markers` builds the message;
 :class:`MarkerWriter` refills the fixed-layout bytes of one built once (the
