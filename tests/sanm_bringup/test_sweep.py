@@ -100,6 +100,36 @@ def test_report_draws_the_maps_from_the_parquet_alone(client, tmp_path):
     assert sweep_report.main([str(tmp_path / "nothing.parquet")]) == 2
 
 
+def test_a_one_axis_sweep_reports_time_to_failure_and_takes_overlay_controllers(client, tmp_path):
+    """controllers may be ``sanm:<overlay>[+...]`` (scenarios.controller_config); a
+    one-axis grid's report is the time to failure per controller."""
+    from sanm_bringup import sweep_report
+    from sanm_bringup.scenarios import scenario_params
+    # a force 40 x the printed one loses the payload within the run, the printed one does not
+    sw = _def(duration=1.0, stop_err=1.0, axes={"disturbances.payload_force.scale": {"grid": [0.0, 40.0]}},
+              controllers=["baseline", "sanm", "sanm:stable+no_remedy"])
+    out = tmp_path / "runs.parquet"
+    rows = sweep_mod.run_sweep(sw, out, client=client, quiet=True)
+    assert sorted({r["controller"] for r in rows}) == ["baseline", "sanm", "sanm:stable+no_remedy"]
+    # the overlay reaches the run: the remedy is off in the third controller's parameters
+    over, ovl = sweep_mod._with_controller({}, "sanm:stable+no_remedy")
+    assert scenario_params("group_b", over, ovl)["sanm"]["robust"]["kind"] == "none"
+    assert scenario_params("group_b", *sweep_mod._with_controller({}, "sanm"))["sanm"]["robust"]["kind"] != "none"
+    text = sweep_report.report(out, tmp_path / "maps").read_text()
+    for c in ("baseline", "sanm", "sanm:stable+no_remedy"):
+        calm = next(r for r in rows if r["controller"] == c and r["disturbances.payload_force.scale"] == 0.0)
+        hard = next(r for r in rows if r["controller"] == c and r["disturbances.payload_force.scale"] == 40.0)
+        assert calm["completed"] and not hard["completed"] and 0 < hard["ending_t"] < 1.0
+        assert sweep_report.time_to_failure(calm, sw.duration) == 1.0
+        assert sweep_report.time_to_failure(hard, sw.duration) == hard["ending_t"]
+    line = next(ln for ln in text.splitlines() if ln.startswith("| 40 |"))
+    assert line.count("(div)") == 3, line
+    assert "| 0 | completed | completed | completed |" in text
+    assert (tmp_path / "maps" / "time_to_failure.png").stat().st_size > 0
+    with pytest.raises(Exception, match="unknown overlay 'nothing'"):
+        _def(controllers=["sanm:nothing"])
+
+
 def test_a_point_through_the_node_graph_gives_the_same_metrics():
     """The sweep's engine is the ROS-free loop; the node graph (in-process) at one
     point of force_x_mass gives the same closed loop (state to 1e-8)."""

@@ -9,7 +9,15 @@ from sanm_bringup import sweep_def as sd
 from sanm_common.errors import ConfigError
 
 
-@pytest.mark.parametrize("name", ["force_x_mass", "moment_x_inertia", "radius_x_length", "monte_carlo"])
+#: every definition under config/sweeps/
+SHIPPED = sorted(p.stem for p in (sd.path_of("monte_carlo").parent).glob("*.yaml"))
+
+
+def test_the_shipped_list_is_complete():
+    assert {"force_x_mass", "moment_x_inertia", "radius_x_length", "monte_carlo", "time_to_failure"} <= set(SHIPPED)
+
+
+@pytest.mark.parametrize("name", SHIPPED)
 def test_the_shipped_definitions_load_and_expand(name):
     from sanm_bringup.scenarios import scenario_params
     sw = sd.load(name)
@@ -62,7 +70,9 @@ def test_random_points_are_seeded_draws_in_their_bounds():
     ({"axes": {"plant.m0": {"uniform": [2.0, 1.0]}}, "draws": 5}, "low < high"),
     ({"axes": {"plant.m0": {"uniform": [1.0, 2.0]}}}, "draws: a positive integer"),
     ({"axes": {"plant.m0": {"grid": [1.0]}, "plant.J0": {"uniform": [1.0, 2.0]}}, "draws": 3}, "every axis a grid"),
-    ({"axes": {"plant.m0": {"grid": [1.0]}}, "controllers": ["pid"]}, "controllers"),
+    ({"axes": {"plant.m0": {"grid": [1.0]}}, "controllers": ["pid"]}, "controllers: unknown controller 'pid'"),
+    ({"axes": {"plant.m0": {"grid": [1.0]}}, "controllers": ["sanm:nothing"]}, "unknown overlay 'nothing'"),
+    ({"axes": {"plant.m0": {"grid": [1.0]}}, "controllers": ["sanm", "sanm"]}, "distinct names"),
     ({"axes": {"plant.m0": {"grid": [1.0]}}, "metrics": ["speed"]}, "unknown 'speed'"),
     ({"axes": {"plant.m0": {"grid": [1.0]}}, "colour": 1}, "unknown key 'colour'"),
     ({"axes": {"team.radius": {"grid": [1.0], "scale": True}}}, "is set, not scaled"),
@@ -87,7 +97,7 @@ def test_a_name_that_is_no_parameter_of_the_base_is_refused(axes, fixed, message
 
 def test_names_the_base_has_pass():
     from sanm_bringup.scenarios import scenario_params
-    for name in ("force_x_mass", "moment_x_inertia", "radius_x_length", "monte_carlo"):
+    for name in SHIPPED:
         sw = sd.load(name)
         sd.check_names(sw, scenario_params(sw.base))
 

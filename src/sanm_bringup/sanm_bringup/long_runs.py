@@ -40,15 +40,9 @@ SAMPLE = 0.1               # [s] the traces' sample period
 
 
 def controller_overrides(controller: str) -> tuple[dict, tuple]:
-    """(overrides, overlays) of a controller name (module doc)."""
-    from .scenarios import DEFAULT_OVERLAYS
-    if controller == "baseline":
-        return {"sanm": {"enabled": False}}, DEFAULT_OVERLAYS
-    if controller == "sanm":
-        return {"sanm": {"enabled": True}}, DEFAULT_OVERLAYS
-    if controller.startswith("sanm:") and len(controller) > 5:
-        return {"sanm": {"enabled": True}}, tuple(controller[5:].split("+"))
-    raise ConfigError(f"unknown controller '{controller}' (baseline, sanm or sanm:<overlay>)")
+    """(overrides, overlays) of a controller name (sanm_bringup.scenarios.controller_config)."""
+    from .scenarios import controller_config
+    return controller_config(controller)
 
 
 def run_one(scenario: str, controller: str, duration: float, stop_err: float,

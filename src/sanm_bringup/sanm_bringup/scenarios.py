@@ -5,6 +5,12 @@ config/scenarios/<name>.yaml + config/overlays/<overlay>.yaml for each
 overlay (default: ``stable``, the documented stable configuration of the
 comparison, docs/closed_loop.md; ``paper_printed`` restores the paper's
 printed SANM rates) + per-run overrides such as sanm.enabled.
+
+A controller is named ``baseline``, ``sanm`` (the default overlays) or
+``sanm:<overlay>[+<overlay>...]`` (SANM with those overlays instead of the
+default, e.g. ``sanm:stable_v1``, ``sanm:stable+no_remedy``):
+:func:`controller_config` is what such a name means, for every tool that takes one
+(long_runs, sweeps).
 """
 from __future__ import annotations
 
@@ -19,6 +25,20 @@ GROUPS = ("group_a", "group_b", "group_c", "group_d", "group_e", "group_f")
 #: what ``make demo`` runs: the paper's groups and slack_recovery (cables going slack and taut again)
 DEMO_SCENARIOS = GROUPS + ("slack_recovery",)
 DEFAULT_OVERLAYS = ("stable",)
+
+
+def controller_config(controller: str) -> tuple[dict, tuple]:
+    """(overrides, overlays) of a controller name (module doc); ConfigError names a bad one
+    (an unknown overlay included)."""
+    if controller == "baseline":
+        return {"sanm": {"enabled": False}}, DEFAULT_OVERLAYS
+    if controller == "sanm":
+        return {"sanm": {"enabled": True}}, DEFAULT_OVERLAYS
+    if controller.startswith("sanm:") and len(controller) > 5:
+        overlays = tuple(controller[5:].split("+"))
+        overlay_files(overlays)
+        return {"sanm": {"enabled": True}}, overlays
+    raise ConfigError(f"unknown controller '{controller}' (baseline, sanm or sanm:<overlay>[+<overlay>...])")
 
 
 def repo_root() -> Path:

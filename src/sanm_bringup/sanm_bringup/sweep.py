@@ -52,7 +52,7 @@ def run_one(base: str, overrides: dict, controller: str, duration: float, stop_e
     from .metrics import trace_metrics
     from .numpy_loop import NumpyLoop
     from .scenarios import scenario_params
-    params = scenario_params(base, _with_controller(overrides, controller))
+    params = scenario_params(base, *_with_controller(overrides, controller))
     t0 = time.perf_counter()
     loop = NumpyLoop(params)
     tr = loop.run(duration, stop_err=stop_err)
@@ -62,11 +62,14 @@ def run_one(base: str, overrides: dict, controller: str, duration: float, stop_e
             "ending_detail": "" if end is None else end.detail, "wall_s": time.perf_counter() - t0}
 
 
-def _with_controller(overrides: dict, controller: str) -> dict:
-    """A copy of a point's overrides with the controller switch (``sanm.enabled``)."""
+def _with_controller(overrides: dict, controller: str) -> tuple[dict, tuple]:
+    """(a copy of a point's overrides with the controller's, the controller's overlays):
+    ``baseline``, ``sanm`` or ``sanm:<overlay>[+...]`` (sanm_bringup.scenarios.controller_config)."""
     import copy
     from sanm_common.config import _deep_merge
-    return _deep_merge(copy.deepcopy(overrides), {"sanm": {"enabled": controller == "sanm"}})
+    from .scenarios import controller_config
+    over, overlays = controller_config(controller)
+    return _deep_merge(copy.deepcopy(overrides), over), overlays
 
 
 def run_key(sw: sd.Sweep, point: int, controller: str) -> str:
@@ -167,7 +170,7 @@ def run_sweep(sw: sd.Sweep, out: Path, client=None, workers: int | None = None, 
     total = len(rows) + (missing if limit is None else min(limit, missing))
     # one point checked here first: a bad parameter name is one line, not a cluster of tracebacks
     from .numpy_loop import NumpyLoop
-    NumpyLoop(scenario_params(sw.base, _with_controller(first[2], first[3])))
+    NumpyLoop(scenario_params(sw.base, *_with_controller(first[2], first[3])))
     check_writable(out)
     rev = git_revision()
     own = client is None

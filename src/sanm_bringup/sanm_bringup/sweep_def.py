@@ -114,10 +114,16 @@ def parse(d: Any, text: str = "", where: str = "sweep") -> Sweep:
     for key in ("name", "base", "axes"):
         if key not in d:
             raise ConfigError(f"{where}: missing '{key}'")
-    controllers = tuple(d.get("controllers", CONTROLLERS))
-    bad = [c for c in controllers if c not in CONTROLLERS]
-    if bad or not controllers:
-        raise ConfigError(f"{where}.controllers: {bad or controllers!r} (expected some of {', '.join(CONTROLLERS)})")
+    controllers = tuple(str(c) for c in d.get("controllers", CONTROLLERS))
+    if not controllers or len(set(controllers)) != len(controllers):
+        raise ConfigError(f"{where}.controllers: {list(controllers)!r} (expected distinct names: baseline, sanm "
+                          "or sanm:<overlay>[+<overlay>...])")
+    from .scenarios import controller_config
+    for c in controllers:
+        try:
+            controller_config(c)
+        except ConfigError as exc:
+            raise ConfigError(f"{where}.controllers: {exc}") from None
     duration = _positive(d.get("duration", 30.0), f"{where}.duration")
     stop_err = _positive(d.get("stop_err", 3.0), f"{where}.stop_err")
     if not isinstance(d["axes"], Mapping) or not d["axes"]:

@@ -6,7 +6,10 @@ is averaged over and said so): heatmaps of each controller's RMS position
 and attitude error, of their ratio (SANM / baseline), and each controller's
 boundary: the cells whose run ended early (diverged, non-finite, rejected, or a
 limit of the run: collision, max tension, thrust saturation; numpy_loop.ENDINGS)
-are marked with the kind and the time. Random (Monte Carlo) sweeps:
+are marked with the kind and the time. A grid sweep of one axis (e.g.
+config/sweeps/time_to_failure.yaml): each controller's time to failure (the
+time its run ended early, or the run's length if it completed) against the axis,
+a figure and a table. Random (Monte Carlo) sweeps:
 the distribution of the ratio over the draws both methods completed, and the
 share of draws each method completed. PNGs and ``summary.md`` go to DIR
 (default: the Parquet file's folder).
@@ -82,6 +85,44 @@ def _heat(ax, grid, ends, ax_x, ax_y, title, log=True, cmap="viridis"):
     return im
 
 
+def time_to_failure(row: dict, duration: float) -> float:
+    """[s] when a run ended early, or ``duration`` if it completed."""
+    return float(duration) if row["completed"] else float(row["ending_t"])
+
+
+def _time_to_failure(rows, sw: sd.Sweep, ctrls, out: Path, plt) -> list[str]:
+    """The one-axis sweep's figure (time to failure against the axis, per controller) and
+    its table (markdown lines)."""
+    ax = sw.axes[0]
+    xs = list(ax.args)
+    cell = {(r["controller"], r[ax.name]): r for r in rows}
+    name = ax.name + (" (x base)" if ax.scale else "")
+    lines = [f"Time to failure [s] (the run's length, {sw.duration:g} s, if it completed; "
+             "otherwise the ending's kind):", "",
+             f"| {name} | " + " | ".join(ctrls) + " |", "|---|" + "---|" * len(ctrls)]
+    fig, a = plt.subplots(figsize=(6, 4))
+    for c in ctrls:
+        got = [(x, cell[(c, x)]) for x in xs if (c, x) in cell]
+        a.plot([x for x, _ in got], [time_to_failure(r, sw.duration) for _, r in got], "o-", label=c)
+    for x in xs:
+        txt = []
+        for c in ctrls:
+            r = cell.get((c, x))
+            txt.append("" if r is None else "completed" if r["completed"] else
+                       f"{r['ending_t']:.1f} ({_SHORT.get(r['ending'], r['ending'])})")
+        lines.append(f"| {x:g} | " + " | ".join(txt) + " |")
+    a.axhline(sw.duration, color="0.6", lw=0.8, ls="--")
+    a.set_xlabel(name)
+    a.set_ylabel("time to failure [s]")
+    a.set_ylim(0, sw.duration * 1.05)
+    a.legend(fontsize=8)
+    a.set_title(f"{sw.name}: time to failure (dashed: completed)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out / "time_to_failure.png", dpi=100)
+    plt.close(fig)
+    return lines + ["", "![time to failure](time_to_failure.png)", ""]
+
+
 def report(path: Path, out: Path | None = None) -> Path:
     import matplotlib
     matplotlib.use("Agg")
@@ -103,6 +144,8 @@ def report(path: Path, out: Path | None = None) -> Path:
         ended = ", ".join(f"{k} {v}" for k, v in sorted(kinds.items())) or "none"
         lines.append(f"- {c}: {done} of {len(mine)} runs completed (ended early: {ended})")
     lines.append("")
+    if not sw.random and len(sw.axes) == 1:
+        lines += _time_to_failure(rows, sw, ctrls, out, plt)
     if not sw.random:
         axes = sw.axes
         pairs = [(axes[a], axes[b]) for a in range(len(axes)) for b in range(a + 1, len(axes))]
@@ -119,11 +162,11 @@ def report(path: Path, out: Path | None = None) -> Path:
                     im = _heat(panes[k], g, e, ax_x, ax_y, f"{c}: {metric}")
                     fig.colorbar(im, ax=panes[k])
                 if len(ctrls) == 2:
-                    (gb, eb), (gs, es) = grids["baseline"], grids["sanm"]
+                    (gb, eb), (gs, es) = grids[ctrls[0]], grids[ctrls[1]]
                     with np.errstate(invalid="ignore", divide="ignore"):
                         ratio = gs / gb
                     ends = [[es[i][j] or eb[i][j] for j in range(len(ax_x.args))] for i in range(len(ax_y.args))]
-                    im = _heat(panes[2], ratio, ends, ax_x, ax_y, f"sanm / baseline: {metric}", log=False,
+                    im = _heat(panes[2], ratio, ends, ax_x, ax_y, f"{ctrls[1]} / {ctrls[0]}: {metric}", log=False,
                                cmap="RdBu_r")
                     fig.colorbar(im, ax=panes[2])
                 note = f" (averaged over {', '.join(others)})" if others else ""
@@ -134,11 +177,12 @@ def report(path: Path, out: Path | None = None) -> Path:
                 plt.close(fig)
                 lines.append(f"![{metric}]({png.name})")
         lines.append("")
-    elif len(ctrls) == 2:
+    elif "baseline" in ctrls and "sanm" in ctrls:
         by = {}
         for r in rows:
             by.setdefault(r["point"], {})[r["controller"]] = r
-        both = [d for d in by.values() if len(d) == 2 and d["baseline"]["completed"] and d["sanm"]["completed"]]
+        both = [d for d in by.values() if "baseline" in d and "sanm" in d and d["baseline"]["completed"]
+                and d["sanm"]["completed"]]
         ratios = np.array([d["sanm"]["rms_pos_err_m"] / d["baseline"]["rms_pos_err_m"] for d in both])
         surv = {c: np.mean([d[c]["completed"] for d in by.values() if c in d]) for c in ctrls}
         fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
