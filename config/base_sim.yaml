@@ -63,6 +63,8 @@
       thrust_range: [0.0, 100.0] # [N] what a vehicle's rotors produce; commands are applied clipped to it
       saturation_time: 0.5       # [s] a commanded thrust outside thrust_range longer than this ends the run
       collision_distance: 0.3    # [m] two vehicles closer than this (centre to centre) end the run
+      max_position_error: 3.0    # [m] the payload farther than this from its reference ends the run
+                                 #   (diverged; the sweeps' and long runs' stop_err)
     initial:
       mode: "on_reference"       # on_reference | hover (closed-loop-findings point 4)
       x0: [0.0, 0.0, 1.0]        # [m] used by mode hover

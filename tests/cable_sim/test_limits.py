@@ -33,6 +33,23 @@ def test_each_limit_ends_with_its_kind_and_none_before():
     assert hit.kind == "saturation" and "quad3" in hit.detail
 
 
+def test_the_payload_farther_than_the_bound_from_its_reference_ends_the_run():
+    from sanm_common.reference import Reference
+    ref = Reference.from_dict({"type": "paper_circle", "paper_circle": {"centre": [-4.0, 0.0], "radius": 4.0,
+                                                                        "period": 10.0, "height": 1.0, "phase": 0.0}})
+    L = RunLimits(max_position_error=3.0)
+    mon = LimitMonitor(L, 3, 0.0025, ref)
+    x = ref.evaluate(2.0)["x"]
+    assert mon.check(_out(FAR, [1, 1, 1]), np.ones(3), 2.0, x + [0.0, 2.99, 0.0]) is None
+    hit = mon.check(_out(FAR, [1, 1, 1]), np.ones(3), 2.0, x + [0.0, 0.0, -3.01])
+    assert hit.kind == "diverged" and "3.01 m" in hit.detail and "plant.max_position_error 3 m" in hit.detail
+    hit = mon.check(_out(FAR, [1, 1, 1]), np.ones(3), 2.0, x + np.nan)      # a lost state is no pass
+    assert hit.kind == "diverged"
+    # without a reference (a plant on its own) or a position, no bound
+    assert LimitMonitor(L, 3, 0.0025).check(_out(FAR, [1, 1, 1]), np.ones(3), 2.0, x + 100.0) is None
+    assert mon.check(_out(FAR, [1, 1, 1]), np.ones(3)) is None
+
+
 def test_the_plant_applies_the_thrust_clipped_to_its_range():
     p = paper_params()
     s0 = Plant(p).state

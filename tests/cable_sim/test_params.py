@@ -87,6 +87,8 @@ def test_invalid_values_name_the_parameter(key, value, name):
     ("saturation_time", "long", "plant.saturation_time"),
     ("cable", {"max_tension": -5.0}, "plant.cable.max_tension"),
     ("cable", {"max_tension": float("nan")}, "plant.cable.max_tension"),
+    ("max_position_error", -1.0, "plant.max_position_error"),
+    ("max_position_error", float("inf"), "plant.max_position_error"),
 ])
 def test_invalid_run_limits_name_the_parameter(key, value, name):
     from cable_sim.limits import RunLimits

@@ -18,13 +18,16 @@ def test_a_completed_run_has_no_ending():
 
 
 def test_the_printed_rates_end_group_a_when_the_loop_breaks():
-    """The paper's printed SANM rates break Group A at t ~ 3.7 s (README); the run
-    ends there with the reason, not with an exception."""
+    """The paper's printed SANM rates break Group A (README): from t = 2.2 s their moments
+    pass sim.max_moment, the plant holds each vehicle's last valid command (as the plant
+    node does), and at t ~ 2.5 s a tension passes plant.cable.max_tension; the run ends
+    there with the reason, not with an exception."""
     loop = _loop("group_a", {"sanm": {"enabled": True}}, ("stable", "paper_printed"))
     tr = loop.run(6.0)
     from sanm_bringup.numpy_loop import ENDINGS
     assert loop.ending is not None and loop.ending.kind in ENDINGS
-    assert 3.0 < loop.ending.t < 4.5, loop.ending
+    assert 2.2 < loop.ending.t < 3.0, loop.ending
+    assert loop.hold.rejected > 0
     assert len(tr["t"]) == pytest.approx(loop.ending.t / loop.dt, abs=1)
 
 
@@ -106,3 +109,25 @@ def test_the_radio_link_sits_between_ground_station_and_vehicles():
     np.testing.assert_allclose(a["e_x"][1:], b["e_x"][1:], rtol=0, atol=2e-3)
     with pytest.raises(ConfigError, match="does not apply the radio link yet"):
         PlantRunConfig.from_params(down.params)
+
+
+def test_the_plant_holds_the_last_valid_command_as_the_plant_node_does():
+    """A command beyond sim.max_moment (the printed rates' from t = 2.2 s) is rejected and
+    counted, and the vehicle's last valid command is what the plant integrates (CommandHold)."""
+    import numpy as np
+    loop = _loop("group_a", {"sanm": {"enabled": True}}, ("stable", "paper_printed"))
+    lines = []
+    loop.hold.warn = lines.append
+    applied = []
+    while loop.checked_step(3.0) is None and not lines:
+        applied.append(loop.applied_f.copy())
+    applied.append(loop.applied_f.copy())
+    assert lines and loop.cable_summary()["rejected_commands"] == loop.hold.rejected == len(lines)
+    k = loop.k - 1                                           # the step whose commands were rejected
+    for line in lines:                                       # "rejected command for quad<i> at step k: ..."
+        i = int(line.split("quad")[1].split()[0]) - 1
+        assert f"at step {k}:" in line and "sim.max_moment" in line
+        assert applied[-1][i] == applied[-2][i]              # held: the step before's thrust
+    free = _loop("group_a")
+    free.run(0.05)
+    assert free.hold.rejected == 0

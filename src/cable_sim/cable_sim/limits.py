@@ -14,6 +14,11 @@ Parameters (section ``plant``; defaults here and in config/base_sim.yaml):
   controller has then asked for what the vehicle cannot do for too long to call
   the run a result.
 
+* ``max_position_error`` [m] (3): the payload farther than this from its
+  reference (||x0 - x0d(t)||, the plant node's check; the ROS-free loop's
+  ``stop_err`` is the same bound, 3 m in the sweeps and long runs) ends the run
+  (``diverged``): the payload is lost.
+
 A slack cable does not end a run (the plant models it).
 """
 from __future__ import annotations
@@ -29,7 +34,7 @@ from sanm_common.errors import ConfigError
 from .params import DEFAULT_THRUST_RANGE, parse_thrust_range
 
 DEFAULTS = {"collision_distance": 0.3, "max_tension": 200.0, "saturation_time": 0.5,
-            "thrust_range": DEFAULT_THRUST_RANGE}
+            "max_position_error": 3.0, "thrust_range": DEFAULT_THRUST_RANGE}
 
 
 @dataclass(frozen=True)
@@ -37,6 +42,7 @@ class RunLimits:
     collision_distance: float = DEFAULTS["collision_distance"]
     max_tension: float = DEFAULTS["max_tension"]
     saturation_time: float = DEFAULTS["saturation_time"]
+    max_position_error: float = DEFAULTS["max_position_error"]
     thrust_range: tuple = DEFAULTS["thrust_range"]
 
     @classmethod
@@ -44,7 +50,8 @@ class RunLimits:
         """From the ``plant`` section (the keys are optional)."""
         cable = plant.get("cable", {}) or {}
         vals = {}
-        for key, src in (("collision_distance", plant), ("saturation_time", plant), ("max_tension", cable)):
+        for key, src in (("collision_distance", plant), ("saturation_time", plant), ("max_position_error", plant),
+                         ("max_tension", cable)):
             name = f"plant.{'cable.' if src is cable else ''}{key}"
             v = number(src.get(key, DEFAULTS[key]), name)
             if not (np.isfinite(v) and v >= 0.0):
@@ -53,25 +60,43 @@ class RunLimits:
         return cls(thrust_range=parse_thrust_range(plant.get("thrust_range", DEFAULTS["thrust_range"])), **vals)
 
 
+def reference_of(params: Mapping):
+    """The payload's reference (sanm_common.reference.Reference) of a run's parameters,
+    or None when they have none (a plant tested on its own)."""
+    from sanm_common.reference import Reference
+    ref = params.get("reference")
+    return Reference.from_dict(ref) if isinstance(ref, Mapping) and ref else None
+
+
 @dataclass(frozen=True)
 class LimitHit:
-    """A limit passed: ``kind`` (collision, max_tension, saturation), ``detail`` one line."""
+    """A limit passed: ``kind`` (collision, max_tension, saturation, diverged), ``detail`` one line."""
     kind: str
     detail: str
 
 
 class LimitMonitor:
-    """Checks the limits once per control period of ``dt`` [s] for n vehicles."""
+    """Checks the limits once per control period of ``dt`` [s] for n vehicles;
+    ``reference`` (sanm_common.reference.Reference, or None: no position bound) the
+    payload's, for ``max_position_error``."""
 
-    def __init__(self, limits: RunLimits, n: int, dt: float):
+    def __init__(self, limits: RunLimits, n: int, dt: float, reference=None):
         self.limits, self.dt = limits, float(dt)
+        self.reference = reference
         self._out_of_range = np.zeros(n)      # [s] how long each thrust has been outside its range
         self._pairs = np.triu_indices(n, 1)
 
-    def check(self, outputs: Mapping, f: np.ndarray) -> LimitHit | None:
+    def check(self, outputs: Mapping, f: np.ndarray, t: float | None = None, x0=None) -> LimitHit | None:
         """After a period: ``outputs`` the plant's (Plant.outputs / outputs_view: quad_positions,
-        tensions), ``f`` (n,) the thrusts [N] commanded for it. The first limit passed, or None."""
+        tensions), ``f`` (n,) the thrusts [N] commanded for it, ``t`` [s] and ``x0`` (3,) [m,
+        world] the payload's time and position after it (for the position bound; None: not
+        checked). The first limit passed, or None."""
         L = self.limits
+        if self.reference is not None and x0 is not None:
+            e = float(np.linalg.norm(np.asarray(x0, dtype=float) - self.reference.evaluate(float(t))["x"]))
+            if not e <= L.max_position_error:
+                return LimitHit("diverged", f"||e_x|| = {e:.3g} m (> plant.max_position_error "
+                                            f"{L.max_position_error:g} m)")
         x = outputs["quad_positions"]
         i, j = self._pairs
         if i.size:

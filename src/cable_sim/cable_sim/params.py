@@ -22,7 +22,7 @@ payload body ``B0``, quadrotor body ``Bi``):
 * ``thrust_range`` (2,) [N]: what a vehicle's rotors can produce, [f_min, f_max]; the
   plant applies a commanded thrust clipped to it (docs/equations.md §P7)
 
-The run's limits (``plant.collision_distance``, ``plant.saturation_time``,
+The run's limits (``plant.collision_distance``, ``plant.saturation_time``, ``plant.max_position_error``,
 ``plant.cable.max_tension``, and how long a command may stay outside
 ``thrust_range``) are read by :class:`cable_sim.limits.RunLimits` from the same section.
 
@@ -53,7 +53,7 @@ _INERTIA_RTOL = 1e-9
 #: keys of ``plant.cable`` (the cable model here; max_tension: cable_sim.limits)
 CABLE_KEYS = ("restitution", "min_rebound_speed", "max_tension")
 #: the run's limits in ``plant`` (cable_sim.limits.RunLimits)
-LIMIT_KEYS = ("collision_distance", "saturation_time")
+LIMIT_KEYS = ("collision_distance", "saturation_time", "max_position_error")
 #: [N] a vehicle's thrust range (plant.thrust_range; docs/equations.md §P7)
 DEFAULT_THRUST_RANGE = (0.0, 100.0)
 

@@ -24,7 +24,7 @@ from sanm_common.wire import subscribe
 from sanm_msgs.msg import QuadrotorCommand, RunStatus
 
 from . import scheduler as sch
-from .limits import LimitMonitor, RunLimits
+from .limits import LimitMonitor, RunLimits, reference_of
 from .plant import Plant, PlantDiverged
 from .run_config import PlantRunConfig, initial_condition
 from .step_messages import StepMessages
@@ -43,7 +43,7 @@ class PlantNode(Node):
         self.plant = Plant.from_config(params, state=state0, t=0.0, control_period=cfg.period)
         n = self.n = self.plant.params.n
         # the run's limits (collision, max tension, thrust saturation: cable_sim.limits)
-        self.limits = LimitMonitor(RunLimits.from_dict(params["plant"]), n, cfg.period)
+        self.limits = LimitMonitor(RunLimits.from_dict(params["plant"]), n, cfg.period, reference_of(params))
         # JIT-compile (or load from cache) the kernels now, not inside the first lockstep step
         self.plant.step(0.0, f0, M0)
         self.plant.reset(state0, 0.0)
@@ -108,7 +108,7 @@ class PlantNode(Node):
             self._finish(True, f"step {s.k}: {exc}" + s.end_clause(False))
             return
         last = s.stepped(time.monotonic(), time.perf_counter())
-        hit = self.limits.check(self._publish_step(), s.hold.f)
+        hit = self.limits.check(self._publish_step(), s.hold.f, pl.t, pl.state.x0)
         if hit is not None:
             self._finish(True, f"step {s.k}: {hit.kind} at t = {pl.t:.4f} s: {hit.detail}" + s.end_clause(False))
             return

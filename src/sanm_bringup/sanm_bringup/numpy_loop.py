@@ -16,6 +16,12 @@ payload sample describes. Before anything arrived the ground station holds the
 initial state and each vehicle the command computed from it (the start's trim,
 known before the run). An ideal link (the default) is the loop without one, bit
 for bit.
+
+The plant takes each vehicle's command as the plant node does (cable_sim.scheduler
+.CommandHold): one that is not finite or passes ``sim.max_thrust`` / ``sim.max_moment``
+is rejected (counted: ``rejected_commands``) and the vehicle's last valid command is
+held, so a run whose controllers command absurd moments goes on in both as in the
+graph (e.g. slack_recovery).
 """
 from __future__ import annotations
 
@@ -25,7 +31,8 @@ import numpy as np
 
 from cable_sim.limits import LimitMonitor, RunLimits
 from cable_sim.plant import Plant, PlantDiverged
-from cable_sim.run_config import initial_state
+from cable_sim.run_config import initial_condition
+from cable_sim.scheduler import CommandHold
 from sanm_common.errors import InputRejected
 from sanm_common.link import LinkSpec
 from sanm_common.reference import Reference
@@ -104,7 +111,9 @@ class NumpyLoop:
         self.params = params
         self.link = link
         self.dt = 1.0 / float(params["sim"]["control_rate"])
-        self.plant = Plant.from_config(params, state=initial_state(params), control_period=self.dt)
+        state, f0, M0 = initial_condition(params)
+        self.plant = Plant.from_config(params, state=state, control_period=self.dt)
+        self.hold = CommandHold(f0, M0, float(params["sim"]["max_thrust"]), float(params["sim"]["max_moment"]))
         self.n = self.plant.params.n
         self.limits = LimitMonitor(RunLimits.from_dict(params["plant"]), self.n, self.dt)
         self.ref = Reference.from_dict(params["reference"])
@@ -208,6 +217,10 @@ class NumpyLoop:
         t, po, co, f, M = self.control()
         if self.link is not None:
             f, M = self.link(self.k, f, M)
+        hold = self.hold
+        for i in range(self.n):            # the plant node's check (CommandHold), in its order
+            hold.accept(i, {"vehicle_id": i + 1, "thrust": f[i], "moment": M[i], "step": self.k})
+        f, M = hold.f.copy(), hold.M.copy()
         self.plant.step(self.plant.t, f, M)
         self.applied_f = f
         self.record(t, po, co)
@@ -218,7 +231,7 @@ class NumpyLoop:
         ``slack_time`` [s] (summed over the cables), ``max_impulse`` [N s]."""
         o = self.plant.outputs()
         return {"slack_episodes": int(o["slack_episodes"]), "slack_time": float(o["slack_time"]),
-                "max_impulse": float(o["max_impulse"])}
+                "max_impulse": float(o["max_impulse"]), "rejected_commands": int(self.hold.rejected)}
 
     def checked_step(self, stop_err: float = 50.0) -> Ending | None:
         """One :meth:`step`; the :class:`Ending` when the run must stop there (see :meth:`run`),
