@@ -1,25 +1,20 @@
-"""The paper's printed SANM rates on top of the stable shared parts
-(overlays stable + paper_printed), Groups A-C, ROS-free loop: when each run
-diverges. Prints one line per group. Quoted in README.md.
+"""The paper's printed SANM rates on top of the shipped configuration
+(overlays stable + paper_printed: the printed rates, no remedy), Groups A-C,
+ROS-free loop: when and how each run ends. One line per group, quoted in
+README.md (docs/results/paper_printed.txt).
 
     source scripts/env.sh && python scripts/check_paper_printed.py
 """
-import numpy as np
-
 from sanm_bringup.numpy_loop import NumpyLoop
 from sanm_bringup.scenarios import scenario_params
 
-STOP_ERR = 3.0   # [m] a run counts as diverged past this position error
+STOP_ERR = 3.0   # [m] a run counts as diverged past this position error (as the sweeps)
 
 for g in ["group_a", "group_b", "group_c"]:
     p = scenario_params(g, {"sanm": {"enabled": True}}, overlays=("stable", "paper_printed"))
     loop = NumpyLoop(p)
-    try:
-        tr = loop.run(30.0, stop_err=STOP_ERR)
-        ex = np.linalg.norm(tr["e_x"], axis=1)
-        if ex.max() > STOP_ERR:
-            print(f"{g}: position error passed {STOP_ERR} m at t = {len(ex) * loop.dt:.3f} s")
-        else:
-            print(f"{g}: ran 30 s, max position error {ex.max():.3f} m")
-    except Exception:
-        print(f"{g}: plant state non-finite at t = {loop.k * loop.dt:.3f} s")
+    loop.run(30.0, stop_err=STOP_ERR)
+    end = loop.ending
+    rej = loop.cable_summary()["rejected_commands"]
+    print(f"{g}: " + ("completed 30 s" if end is None else f"{end.kind} at t = {end.t:.3f} s ({end.detail})")
+          + f"; commands the plant rejected: {rej}")

@@ -2,11 +2,13 @@
 """Which gusts slacken a cable for >= 0.2 s and leave both controllers able to recover?
 (the search behind config/scenarios/slack_recovery.yaml, docs/scenarios.md)
 
-    python scripts/slack_scenario_search.py [--duration 30] [--no-limits] > docs/results/slack_scenarios.txt
+    (python scripts/slack_scenario_search.py; echo; python scripts/slack_scenario_search.py --no-limits) \
+        > docs/results/slack_scenarios.txt
 
 ROS-free loop (sanm_bringup.numpy_loop), both controllers, the demo's overlays. Per
 candidate and controller: the ending (or completed), the longest time one cable stayed
-slack [s], the slack episodes, the largest tension [N] and position error [m].
+slack [s], the slack episodes, the largest tension [N] and position error [m], and the
+commands the plant rejected (beyond sim.max_moment: it holds the last valid one).
 ``--no-limits`` switches off the run's limits (cable_sim.limits) to see whether a run
 that ends at one would have recovered (it then ends only at ||e_x|| > 3 m)."""
 import argparse
@@ -77,8 +79,9 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     off = {"plant": {"saturation_time": 1e9, "collision_distance": 0.0, "cable": {"max_tension": 1e9}}}
     print(f"duration {a.duration} s, stop_err 3 m, limits {'off' if a.no_limits else 'on (defaults)'}\n")
-    print("| candidate | controller | ending | longest slack [s] | slack episodes | max tension [N] | max ||e_x|| [m] |")
-    print("|---|---|---|---|---|---|---|")
+    print("| candidate | controller | ending | longest slack [s] | slack episodes | max tension [N] | max ||e_x|| [m] "
+          "| commands rejected |")
+    print("|---|---|---|---|---|---|---|---|")
     for name, base, over in CANDIDATES:
         for sanm in (False, True):
             o = _deep_merge(copy.deepcopy(over), {"sanm": {"enabled": sanm}})
@@ -90,7 +93,8 @@ def main(argv=None) -> int:
             end = "completed" if e is None else f"{e.kind} at {e.t:.2f} s"
             print(f"| {name} | {'sanm' if sanm else 'baseline'} | {end} | {longest_slack(tr['taut'], loop.dt):.3f} | "
                   f"{loop.cable_summary()['slack_episodes']} | {float(tr['tension'].max()):.1f} | "
-                  f"{float(np.linalg.norm(tr['e_x'], axis=1).max()):.3f} |", flush=True)
+                  f"{float(np.linalg.norm(tr['e_x'], axis=1).max()):.3f} | {loop.cable_summary()['rejected_commands']} |",
+                  flush=True)
     return 0
 
 

@@ -51,3 +51,14 @@ def test_tracked_section_names_the_first_unread_key():
     assert t["a"] == 1 and "b" in t and t.get("zz", 5) == 5
     with pytest.raises(ConfigError, match=r"unknown parameter s\.c$"):
         t.check_all_read("s")
+
+
+def test_the_link_and_live_sections_are_sections():
+    """A scenario file may carry the radio link (sanm_common.link) and a node the live view's
+    parameters; a misspelt section is still named."""
+    import pytest as _pytest
+    from sanm_common.config import check_sections
+    from sanm_common.errors import ConfigError
+    check_sections({"link": {"downlink": {"latency": 0.01}}, "live": {"port": 8765}, "sim": {}}, "f.yaml")
+    with _pytest.raises(ConfigError, match="unknown section 'lnik'"):
+        check_sections({"lnik": {}}, "f.yaml")

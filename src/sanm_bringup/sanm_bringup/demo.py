@@ -17,6 +17,7 @@ from pathlib import Path
 
 from sanm_common.errors import ConfigError
 
+from . import live_process
 from .bagio import BagError
 from .layouts import DEFAULT_RT_PRIORITY, LAYOUTS, rt_available
 from .run import DEFAULT_LAYOUT, install_stop_handlers, run_scenario, stopped_by
@@ -47,7 +48,6 @@ def parser():
                          "see sanm_bringup.layouts)")
     ap.add_argument("--rt-priority", type=int, default=DEFAULT_RT_PRIORITY, metavar="P", bounds=(0, 99),
                     help=f"SCHED_FIFO priority of every run's processes (default {DEFAULT_RT_PRIORITY}; 0 = off)")
-    from . import live_process
     live_process.add_arguments(ap)
     return ap
 

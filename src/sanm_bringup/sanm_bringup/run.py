@@ -19,6 +19,7 @@ from pathlib import Path
 from sanm_common import topics
 from sanm_common.errors import ConfigError
 
+from . import live_process
 from .layouts import DEFAULT_RT_PRIORITY, LAYOUTS, Proc, processes, rt_env
 from .scenarios import DEFAULT_OVERLAYS, scenario_files, scenario_params
 
@@ -348,7 +349,6 @@ def parser():
     ap.add_argument("--print", action="store_true",
                     help="print the run's commands (one process a line, as `ros2 run`) and exit: "
                          "to start them by hand, e.g. on two machines (docs/deployment.md)")
-    from . import live_process
     live_process.add_arguments(ap)
     return ap
 
