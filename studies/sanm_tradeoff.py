@@ -5,9 +5,10 @@
         [--out docs/results/sanm_tradeoff.md] [--figure docs/figures/sanm_tradeoff.png]
 
 A one-parameter family of SANM configurations, from the shipped one (config/overlays/
-stable.yaml) towards the configuration before issue 20 (stable_v1): the horizontal RBF
-rate gamma_x1,2 and the roll/pitch rate gamma_R1,2 scaled together along the family
-(the other parameters of stable.yaml kept). Per member, from the project's own tools:
+stable.yaml, s = 0) to the rates before issue 20 (stable_v1, s = 1): the horizontal RBF
+rate gamma_x1,2 and the roll/pitch rate gamma_R1,2 moved together geometrically
+(the other parameters of stable.yaml kept, its remedy included). Per member, from the
+project's own tools:
 
 * min zeta over the seven linearisation points (sanm_bringup.margins);
 * the RMS position error of Group B (30 s, ROS-free loop) over the baseline's;
@@ -29,19 +30,21 @@ from sanm_bringup import margins as M
 from sanm_bringup.linearize import merge
 from sanm_bringup.scenarios import repo_root
 
-#: (label, gamma_x1,2, gamma_R1,2) along the family; the first is the shipped stable.yaml's
-FAMILY_X = (800.0, 1200.0, 2000.0, 3000.0)
-FAMILY_R = (5.0, 15.0, 100.0, 1050.0)
+#: [-] positions along the family: 0 = the shipped stable.yaml's rates, 1 = stable_v1's
+STEPS = (0.0, 0.25, 0.5, 0.75, 1.0)
 DELAYS_MS = tuple(2.5 * k for k in range(9))
 
 
-def members(stable: dict) -> list[tuple[str, dict]]:
-    s = stable["sanm"]
+def members(stable: dict, v1: dict) -> list[tuple[str, dict]]:
+    """The family: gamma_x1,2 and gamma_R1,2 geometrically from stable.yaml's (s = 0) to
+    stable_v1.yaml's (s = 1), everything else as stable.yaml (its remedy included)."""
+    s0, s1 = stable["sanm"], v1["sanm"]
     out = []
-    for gx in FAMILY_X:
-        for gr in FAMILY_R:
-            sanm = merge(s, {"gamma_x": [gx, gx, s["gamma_x"][2]], "gamma_R": [gr, gr, s["gamma_R"][2]]})
-            out.append((f"gamma_x {gx:g}, gamma_R {gr:g}", {"sanm": {**sanm, "enabled": True}}))
+    for t in STEPS:
+        gx = s0["gamma_x"][0] * (s1["gamma_x"][0] / s0["gamma_x"][0]) ** t
+        gr = s0["gamma_R"][0] * (s1["gamma_R"][0] / s0["gamma_R"][0]) ** t
+        sanm = merge(s0, {"gamma_x": [gx, gx, s0["gamma_x"][2]], "gamma_R": [gr, gr, s0["gamma_R"][2]]})
+        out.append((f"s = {t:g}: gamma_x1,2 {gx:.0f}, gamma_R1,2 {gr:.3g}", {"sanm": {**sanm, "enabled": True}}))
     return out
 
 
@@ -77,7 +80,8 @@ def main(argv=None) -> int:
     ap.add_argument("--figure", default=None)
     a = ap.parse_args(argv)
     stable = load_params_file(repo_root() / "config" / "overlays" / "stable.yaml")
-    jobs = [("baseline", {"sanm": {"enabled": False}}, False)] + [(lab, ov, True) for lab, ov in members(stable)]
+    v1 = load_params_file(repo_root() / "config" / "overlays" / "stable_v1.yaml")
+    jobs = [("baseline", {"sanm": {"enabled": False}}, False)] + [(lab, ov, True) for lab, ov in members(stable, v1)]
     with ProcessPoolExecutor(max_workers=a.workers) as ex:
         res = list(ex.map(evaluate, *zip(*jobs)))
     base = res[0]
@@ -101,18 +105,20 @@ def main(argv=None) -> int:
         zeta = np.array([r["min_zeta"] for r in sanm])
         delay = np.array([np.nan if r["delay_ms"] is None else r["delay_ms"] for r in sanm])
         fig, ax = plt.subplots(1, 2, figsize=(10, 4))
-        ax[0].scatter(zeta, ratio, c=np.log10([float(r["label"].split()[1].rstrip(",")) for r in sanm]))
+        for axx, x in ((ax[0], zeta), (ax[1], delay)):
+            axx.plot(x, ratio, "o-")
+            for t, xi, yi in zip(STEPS, x, ratio):
+                axx.annotate(f"s={t:g}", (xi, yi), fontsize=7, xytext=(3, 3), textcoords="offset points")
         ax[0].axvline(0.1, color="k", ls="--", lw=0.8)
         ax[0].set_xlabel(r"smallest damping ratio $\zeta$ over the 7 points [-]")
         ax[0].set_ylabel("Group B RMS position error, SANM / baseline [-]")
-        ax[1].scatter(delay, ratio)
         ax[1].axvline(10.0, color="k", ls="--", lw=0.8)
         ax[1].axvline(base["delay_ms"] or 0.0, color="tab:red", ls=":", lw=1.0, label="baseline's tolerance")
         ax[1].set_xlabel("tolerated one-way downlink delay, Group B [ms]")
         ax[1].legend(fontsize=8)
         for axx in ax:
             axx.grid(alpha=0.3)
-        fig.suptitle("SANM: advantage against margins (gamma_x1,2 x gamma_R1,2 family)")
+        fig.suptitle("SANM: advantage against margins (s = 0: shipped stable.yaml, s = 1: stable_v1's rates)")
         fig.tight_layout()
         fig.savefig(a.figure, dpi=150)
     return 0
