@@ -16,11 +16,13 @@
     sanm:
       # x0.16 of the printed horizontal rate: the slices add a stiffness gamma |h(0)|^2 p22 to the
       # horizontal payload-cable mode (zeta 0.147 for the baseline at hover); 800 leaves it at
-      # zeta 0.105 (1000: 0.094). Vertical x0.1 (its stiffness is harmless, its learning slow).
+      # zeta 0.105 (docs/results/sanm_tuning.md). Vertical x0.1 (its stiffness is harmless, its
+      # learning slow).
       gamma_x: [800.0, 800.0, 100.0]
       # roll/pitch x0.0033, yaw x0.01: with the Group B inertia 5.5x the reference model the
       # rotational loop runs at ~0.2 of its gains, and a roll/pitch rate of 15 leaves the
-      # payload-rate / cable-direction mode of Group B at 7.5 s at zeta 0.07 (5: 0.15)
+      # payload-rate / cable-direction mode of Group B at 7.5 s at zeta 0.070 (sanm_tuning.md,
+      # 'gentle'); 5 keeps every mode at zeta >= 0.105
       gamma_R: [5.0, 5.0, 1.0]
       # eta x3 of the printed (the mass rate 1/eta x0.33), with the sigma-modification below
       # holding the frozen-time drift mode negative at every point (docs/closed_loop.md §10)
