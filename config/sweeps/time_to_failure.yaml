@@ -11,5 +11,5 @@ controllers: [baseline, sanm, "sanm:stable+no_remedy"]
 duration: 600.0           # [s] the longest run asked about
 stop_err: 3.0             # [m] position error at which a run counts as diverged (as every sweep)
 axes:
-  disturbances.payload_force.scale: {grid: [1.0, 1.5, 2.0, 3.0]}   # [-] x long_group_b's force
+  disturbances.payload_force.scale: {grid: [1.0, 1.1, 1.2, 1.3, 1.4, 1.5, 2.0]}   # [-] x long_group_b's force
 metrics: [rms_pos_err_m, max_pos_err_m, rms_att_err, min_tension_n, final_m0_hat, final_j0_hat, sim_s]
