@@ -237,10 +237,22 @@ class Plant:
         t = float(t)
         # on the control grid (the normal case) the disturbances come from the schedule
         on_grid = self._on_grid and nsub == self._nsub and t == self.t
+        tabs = self._tables(t, nsub, on_grid)
         z = self._z.copy()
-        taut = self._taut.copy()
-        tally = _Tally(self.event_log)
-        tmin, all_taut = self._integrate(z, taut, t, nsub, f, M, self._tables(t, nsub, on_grid), tally)
+        tally = None
+        if self._all_taut:
+            # every cable taut: one kernel call for the period; only a period with an event
+            # (rare) goes the general way below, from the start again
+            code, tmin = integrate_kernel(z, self._taut, self.params.physics_dt, 0, nsub, f, M, tabs,
+                                          self._constants, self._work, self._zprev, True)
+            taut, all_taut = self._taut, True
+            if code >= 0:
+                z = self._z.copy()
+                tally = _Tally(self.event_log)
+        if tally is not None or not self._all_taut:
+            taut = self._taut.copy()
+            tally = tally or _Tally(self.event_log)
+            tmin, all_taut = self._integrate(z, taut, t, nsub, f, M, tabs, tally)
         if not np.isfinite(z).all():
             raise PlantDiverged(f"plant state became non-finite in the step from t = {t} s")
         if not all_taut and lengths_kernel(z, taut, self.params.rho, self.params.l, self._d,
@@ -259,6 +271,10 @@ class Plant:
         self._on_grid = on_grid
         self._tmin_step = tmin
         self._tmin_run = min(self._tmin_run, tmin)
+        if tally is None:                  # the all-taut period: nothing happened to the cables
+            self._slack_ever = self._slack_ever or tmin < 0.0
+            self._impulse = self._zero_n
+            return
         self._slack_ever = self._slack_ever or tmin < 0.0 or not all_taut or tally.episodes > 0
         self._impulse = self._zero_n if tally.impulse is None else tally.impulse
         if tally.slack_time is not None:
