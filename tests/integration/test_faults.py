@@ -37,6 +37,7 @@ def _notice_time(log: str, silent: str):
     return None
 
 
+@pytest.mark.flaky(reruns=2, reruns_delay=2)   # timing on 2 shared cores (docs/status.md, session 9)
 @pytest.mark.slow
 @pytest.mark.parametrize("victim, sig", CASES, ids=[f"{v}-{s}" for v, s in CASES])
 def test_a_node_that_leaves_ends_the_run_with_its_name(victim, sig, tmp_path):

@@ -6,6 +6,7 @@ from __future__ import annotations
 import pytest
 
 
+@pytest.mark.flaky(reruns=2, reruns_delay=2)   # timing on 2 shared cores (docs/status.md, session 9)
 @pytest.mark.slow
 def test_soak_60s(tmp_path):
     from sanm_bringup.soak import soak

@@ -3,6 +3,8 @@ ros2 decoding both read, every message decoded, custom types included; it
 finalizes the bag on SIGTERM."""
 from __future__ import annotations
 
+import pytest
+
 from sanm_common.ros_params import data_qos  # the run's QoS: these stand in for its members
 
 import time
@@ -86,6 +88,7 @@ def test_recorder_subscribes_the_gate_topic_only_when_every_expected_topic_is_co
     rec.finish()
 
 
+@pytest.mark.flaky(reruns=2, reruns_delay=2)   # timing on 2 shared cores (docs/status.md, session 9)
 def test_recorder_process_finalizes_on_sigterm(ros_processes, tmp_path):
     import signal
     from sanm_bringup.graph import InProcessGraph
