@@ -37,7 +37,6 @@ def _notice_time(log: str, silent: str):
     return None
 
 
-@pytest.mark.flaky(reruns=2, reruns_delay=2)   # timing on 2 shared cores (docs/status.md, session 9)
 @pytest.mark.slow
 @pytest.mark.parametrize("victim, sig", CASES, ids=[f"{v}-{s}" for v, s in CASES])
 def test_a_node_that_leaves_ends_the_run_with_its_name(victim, sig, tmp_path):
@@ -181,6 +180,11 @@ def test_a_bag_that_cannot_be_written_ends_the_run_failed(fault, tmp_path):
         assert last is not None and last.sim_time >= 0.5, "the run never got going"
         step = int(last.step)
         if fault == "disk full":
+            # the disk fills after `step`: what the recorder has received up to `step` may still be
+            # in its pending chunk (recorder.flush_period 0.25 s wall), so the limit is taken after
+            # two flush periods; taken at once, it could fall inside that chunk, and the steps
+            # before `step` were lost with it (a race of the test, not the claim it tests)
+            time.sleep(0.6)
             size = (bag / "bag.mcap").stat().st_size
             resource.prlimit(run.procs["recorder"].popen.pid, resource.RLIMIT_FSIZE,
                              (size + (1 << 20), resource.RLIM_INFINITY))

@@ -67,7 +67,6 @@ def test_a_second_graph_on_the_runs_domain_is_kept_out(tmp_path):
         assert not doubled, f"{topic}: steps answered differently twice: {sorted(doubled)[:5]}"
 
 
-@pytest.mark.flaky(reruns=2, reruns_delay=2)   # timing on 2 shared cores (docs/status.md, session 9)
 @pytest.mark.slow
 def test_strangers_on_graph_topics_are_named_and_kept_out(tmp_path):
     from rclpy.node import Node

@@ -6,7 +6,6 @@ from __future__ import annotations
 import pytest
 
 
-@pytest.mark.xfail(strict=False, reason="known defect since the session-9 merges: the split layout's bag lost 142-185 steps of 7 topics in a quiet 60 s run (docs/status.md, session 9); fix, then remove this mark")
 @pytest.mark.slow
 def test_soak_60s(tmp_path):
     from sanm_bringup.soak import soak

@@ -26,7 +26,6 @@ PARAMS = ["--params-file", str(CONFIG / "base_sim.yaml"), "--params-file", str(C
           "--params-file", str(CONFIG / "scenarios" / "group_a.yaml"), "-p", f"sim.startup_timeout:={STARTUP}"]
 
 
-@pytest.mark.flaky(reruns=2, reruns_delay=2)   # timing on 2 shared cores (docs/status.md, session 9)
 @pytest.mark.slow
 def test_a_vehicle_that_never_joins_is_named_by_the_plants_wait(ros_processes, tmp_path):
     """The run's processes started by hand, the plant first; quad2's killed at once."""

@@ -88,7 +88,6 @@ def test_recorder_subscribes_the_gate_topic_only_when_every_expected_topic_is_co
     rec.finish()
 
 
-@pytest.mark.flaky(reruns=2, reruns_delay=2)   # timing on 2 shared cores (docs/status.md, session 9)
 def test_recorder_process_finalizes_on_sigterm(ros_processes, tmp_path):
     import signal
     from sanm_bringup.graph import InProcessGraph

@@ -186,6 +186,32 @@ def test_a_second_node_of_a_name_is_named_and_its_leaving_is_not_the_members(wat
     assert gone == [("fake", "left", "finished")]
 
 
+def test_a_displaced_node_heard_before_the_member_is_no_departure(watched):
+    """A second graph's node whose hello arrived before the run member's (the member's
+    TRANSIENT_LOCAL history is late) finds its role taken and leaves: its leaving and its
+    writer's removal are named as a second node, never reported as the member's departure
+    (a second graph's controllers ended with "cable_controller left during start-up")."""
+    g, fake, watch = watched
+    gone, seconds, _t = watch(grace=5.0)
+    fake("writer b")
+    _matched(g)
+    fake("say b " + liveliness.hello("late", 200.0))
+    time.sleep(0.2)
+    why = "another /fake runs on this ROS domain (since 10:00:00): this one leaves"
+    assert liveliness.is_displacement(why)
+    fake("say b " + liveliness.leaving("late", why))
+    assert _until(lambda: seconds, 2.0), "the displaced node was not named"
+    fake("close b")
+    time.sleep(1.5)                      # > LEFT_GRACE: a removal would have been reported
+    assert gone == []
+    fake("writer a")                     # the member's beacon, heard later, is still watched
+    fake("say a " + liveliness.hello("early", 100.0))
+    time.sleep(0.2)
+    fake("say a " + liveliness.leaving("early", "finished"))
+    assert _until(lambda: gone, 2.0)
+    assert gone == [("fake", "left", "finished")]
+
+
 def test_the_later_of_two_beacons_of_one_name_is_displaced(watched):
     """A node whose role another process holds already finds the other's hello (transient
     local) on its own topic; the first one is not displaced by the second."""

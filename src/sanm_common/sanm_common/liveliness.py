@@ -85,6 +85,16 @@ def parse(text: str) -> tuple[str, str, str] | None:
     return parts[0], parts[1], parts[2] if len(parts) > 2 else ""
 
 
+#: the words a displaced node's leaving reason carries (``another <name> runs on ...``)
+DISPLACED = "runs on this ROS domain"
+
+
+def is_displacement(reason: str) -> bool:
+    """A ``leaving`` reason of a node that found its role taken (:attr:`Beacon.displaced`):
+    such a node never was a run's member, so its leaving is no departure."""
+    return reason.startswith("another ") and f" {DISPLACED} (since " in reason
+
+
 def earlier(a: tuple[float, str], b: tuple[float, str]) -> bool:
     """Hello ``a`` = (start, token) came first (ties by token: every node decides alike)."""
     return a < b
@@ -139,7 +149,7 @@ class Beacon:
                 self.pub.publish(String(data=hello(self.token, self.t0)))
             return
         started = time.strftime("%H:%M:%S", time.localtime(other[0]))
-        self.displaced = (f"another {self.name} runs on this ROS domain (since {started}): this one "
+        self.displaced = (f"another {self.name} {DISPLACED} (since {started}): this one "
                           "leaves (a role is taken once; a second graph needs its own ROS_DOMAIN_ID)")
         if self._on_displaced is not None:
             self._on_displaced(self.displaced)
@@ -217,6 +227,7 @@ def watch(node, fq_names, lease: float, on_gone: Callable[[str, str, str], None]
     gone: set[str] = set()                                   # names reported (until alive again)
     ended: set[str] = set()                                  # tokens of members that left or died
     seconds: set[str] = set()                                # tokens of second nodes named
+    displaced: set[str] = set()                              # names whose only writer heard was a second node
 
     def report(name: str, verb: str, detail: str) -> None:
         pending.pop(name, None)
@@ -240,6 +251,7 @@ def watch(node, fq_names, lease: float, on_gone: Callable[[str, str, str], None]
             timer.reset()
 
     def on_hello(name: str, h: tuple[float, str]) -> None:
+        displaced.discard(name)
         first = member.get(name)
         if first is None or first[1] in ended:
             member[name] = h           # the first, or a node that took the place of one that left
@@ -266,9 +278,9 @@ def watch(node, fq_names, lease: float, on_gone: Callable[[str, str, str], None]
                 if ev.not_alive_count_change > 0:
                     if not in_this_process(node, alive_topic(name)):
                         later(name, grace(), "went silent", "its process ended or hangs")
-                else:
+                elif name not in displaced:
                     # the writer was removed: the node closed (its leaving message, when it
-                    # comes a moment later, names why)
+                    # comes a moment later, names why); a second node's that left is not
                     later(name, LEFT_GRACE, "left", "its process ended")
             elif ev.alive_count > 0:
                 seen.add(name)
@@ -286,6 +298,16 @@ def watch(node, fq_names, lease: float, on_gone: Callable[[str, str, str], None]
                     on_hello(name, (float(rest), token))
                 except ValueError:
                     pass
+            elif is_displacement(rest):
+                # a second node of that name that found its role taken (its hello may have
+                # reached us before the member's): never the run's member, so not a departure
+                if name in member and member[name][1] == token:
+                    del member[name]
+                    displaced.add(name)
+                    pending.pop(name, None)
+                if token not in seconds and on_second is not None:
+                    seconds.add(token)
+                    on_second(name.lstrip("/"), f"a second {name} appeared on this ROS domain and left: {rest}")
             elif name not in member or token == member[name][1]:
                 reasons[name] = rest
                 report(name, "left", rest)
