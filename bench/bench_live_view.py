@@ -12,6 +12,9 @@ live_view_step_ms_alone     median step without it [ms]
 live_view_step_overhead_capped   the same with ``live.max_rate`` CAPPED Hz (each topic's
                             newest message at most that often: what a screen can show),
                             in a second run
+live_view_step_overhead_nice0    the first figure again with ``live.nice`` 0 (the live view
+                            at the graph's priority; the shipped default is 10), in a
+                            third run: what the lower priority buys
 
 The graph: Group A, baseline, n = 3, the default layout (composed: one process),
 no recorder, lockstep; the live view its own process (`run --live` starts it
@@ -84,13 +87,14 @@ class Client:
         self.thread.join(timeout=10)
 
 
-def measure(max_rate: float) -> dict | None:
+def measure(max_rate: float, nice: int | None = None) -> dict | None:
     """{"watched": [ms/step per phase], "alone": [...], "got": messages read}; None: failed (said why)."""
     from sanm_bringup.live_process import LiveProcess, free_port
     from sanm_bringup.run import GraphRun
 
     with tempfile.TemporaryDirectory() as tmp:
-        live = LiveProcess(Path(tmp) / "logs", "127.0.0.1", free_port(), ("-p", f"live.max_rate:={max_rate}"))
+        more = ("-p", f"live.max_rate:={max_rate}") + (("-p", f"live.nice:={nice}") if nice is not None else ())
+        live = LiveProcess(Path(tmp) / "logs", "127.0.0.1", free_port(), more)
         run = None
         try:
             url = live.wait_ready()
@@ -143,7 +147,12 @@ def main() -> int:
         return 1
     print(f"live_view_step_overhead_capped: "
           f"{statistics.median(capped['watched']) / statistics.median(capped['alone']):.3f} x")
-    for name, r in (("every message", every), (f"max_rate {CAPPED:g} Hz", capped)):
+    nice0 = measure(0.0, nice=0)
+    if nice0 is None:
+        return 1
+    print(f"live_view_step_overhead_nice0: "
+          f"{statistics.median(nice0['watched']) / statistics.median(nice0['alone']):.3f} x")
+    for name, r in (("every message", every), (f"max_rate {CAPPED:g} Hz", capped), ("live.nice 0", nice0)):
         print(f"# {name}: phases [ms/step] watched {', '.join(f'{v:.3f}' for v in r['watched'])}; "
               f"alone {', '.join(f'{v:.3f}' for v in r['alone'])}; the client read {r['got']} messages",
               file=sys.stderr)

@@ -66,13 +66,35 @@ def test_outbox_keeps_order_and_control_and_sheds_the_oldest_data():
 
 def test_settings_defaults_and_bad_input():
     s = LiveSettings.from_params({})
-    assert (s.host, s.port, s.backlog, s.sndbuf, s.only, s.max_rate) == ("127.0.0.1", 8765, 512, 0, [], 0.0)
+    assert (s.host, s.port, s.backlog, s.sndbuf, s.only, s.max_rate, s.nice) == ("127.0.0.1", 8765, 512, 0, [], 0.0, 10)
     assert LiveSettings.from_params({"live": {"topics": "/a,/b"}}).only == ["/a", "/b"]
     for bad, name in (({"port": 70000}, "live.port"), ({"port": "x"}, "live.port"), ({"backlog": 0}, "live.backlog"),
                       ({"host": ""}, "live.host"), ({"discovery_period": 0}, "live.discovery_period"),
-                      ({"max_rate": -1}, "live.max_rate"), ({"max_rate": "fast"}, "live.max_rate")):
+                      ({"max_rate": -1}, "live.max_rate"), ({"max_rate": "fast"}, "live.max_rate"),
+                      ({"nice": 20}, "live.nice"), ({"nice": -1}, "live.nice")):
         with pytest.raises(ConfigError, match=name):
             LiveSettings.from_params({"live": bad})
+
+
+def test_config_live_yaml_is_the_nodes_defaults():
+    """config/live.yaml (what `run --live` passes) and the node's own defaults are one set."""
+    from sanm_bringup.scenarios import config_dir
+    from sanm_common.config import load_params_file
+    assert LiveSettings.from_params(load_params_file(config_dir() / "live.yaml")) == LiveSettings.from_params({})
+
+
+def test_lower_priority_renices_every_thread():
+    """A thread started before the call (as DDS's are, before any node) is reniced too."""
+    import subprocess
+    import sys
+    code = ("import os, threading, sys; from sanm_bringup.live_view import lower_priority; "
+            "box = {}; go = threading.Event(); "
+            "t = threading.Thread(target=lambda: (go.wait(5), box.update(n=os.getpriority(os.PRIO_PROCESS, "
+            "threading.get_native_id())))); t.start(); "
+            "lower_priority(7); go.set(); t.join(); "
+            "print(box['n'], os.getpriority(os.PRIO_PROCESS, 0))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.stdout.split() == ["7", "7"], out.stderr[-500:]
 
 
 def test_servable():

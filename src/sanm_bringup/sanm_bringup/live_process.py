@@ -40,7 +40,9 @@ def free_port(host: str = "127.0.0.1") -> int:
 
 
 def ros_args(host: str, port: int) -> tuple[str, ...]:
-    return ("-p", f"live.host:={host}", "-p", f"live.port:={port}")
+    """config/live.yaml, then the address given on the command line."""
+    from .scenarios import config_dir
+    return ("--params-file", str(config_dir() / "live.yaml"), "-p", f"live.host:={host}", "-p", f"live.port:={port}")
 
 
 def print_command(host: str, port: int) -> str:

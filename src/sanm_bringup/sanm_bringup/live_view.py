@@ -29,7 +29,11 @@ kernel's), ``live.discovery_period`` [s], ``live.topics`` (serve only these;
 empty: every topic), ``live.max_rate`` [Hz wall] (0, the default: every
 message; > 0: at most this many per topic and second, the newest each time:
 a lockstep graph steps faster than a screen shows, and each message costs the
-live view's process and the client CPU, bench/bench_live_view.py).
+live view's process and the client CPU, bench/bench_live_view.py),
+``live.nice`` (the live view process's niceness, 0..19, default 10: on a
+machine the graph shares, the scheduler gives the control loop the CPU first;
+a lockstep step waits for no viewer, and a viewer that falls behind drops its
+oldest messages).
 """
 from __future__ import annotations
 
@@ -61,6 +65,7 @@ class LiveSettings:
     discovery_period: float
     only: list
     max_rate: float
+    nice: int = 0
 
     @classmethod
     def from_params(cls, params: dict) -> "LiveSettings":
@@ -86,7 +91,7 @@ class LiveSettings:
             only = [t for t in only.split(",") if t]
         return cls(host=host, port=integer("port", 8765, 0, 65535), backlog=integer("backlog", 512, 1, 1 << 20),
                    sndbuf=integer("sndbuf", 0, 0, 1 << 30), discovery_period=float(period),
-                   only=[str(t) for t in only], max_rate=float(rate))
+                   only=[str(t) for t in only if t], max_rate=float(rate), nice=integer("nice", 10, 0, 19))
 
 
 def schema_of(ts, ros_type: str) -> bytes:
@@ -257,3 +262,19 @@ class LiveView:
             except Exception:
                 pass
         self.server.stop()
+
+
+def lower_priority(nice: int) -> int:
+    """Raise every thread of this process (DDS's own threads too, which were started
+    before any node: a Linux niceness is per thread) to niceness ``nice``; returns
+    how many threads were changed. Never raises: a niceness it may not set is left."""
+    import os
+    changed = 0
+    for tid in os.listdir("/proc/self/task") if os.path.isdir("/proc/self/task") else []:
+        try:
+            if os.getpriority(os.PRIO_PROCESS, int(tid)) < nice:
+                os.setpriority(os.PRIO_PROCESS, int(tid), nice)
+                changed += 1
+        except (OSError, ValueError):
+            pass
+    return changed

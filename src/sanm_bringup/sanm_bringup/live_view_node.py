@@ -29,7 +29,7 @@ from sanm_common.ros_params import node_params
 from sanm_common.ros_spin import run
 from sanm_common.typestore import typestore
 
-from .live_view import LiveSettings, LiveView, servable
+from .live_view import LiveSettings, LiveView, lower_priority, servable
 
 #: [s wall] how often the subscriptions follow what the clients subscribe
 FOLLOW_PERIOD = 0.05
@@ -43,6 +43,7 @@ class LiveViewNode(Node):
         from sanm_msgs.msg import RunStatus
 
         self.settings = s = LiveSettings.from_params(node_params(self))
+        lower_priority(s.nice)   # the control loop first (live.nice); threads started later inherit it
         self.ts = typestore()
         self.view = LiveView(s, self.ts, log=lambda line: self.get_logger().info(line))
         self.qos = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,
