@@ -51,8 +51,16 @@ def test_controllers_end_when_the_plant_goes_silent(ros_processes):
                                                                               "-p", "sim.duration:=600.0"])
     ctrl = ros_processes.run("sanm_payload_controller", "payload_controller", ros_args=PARAMS)
     # the payload controller alone does not let the lockstep plant step (no vehicles): the plant
-    # waits in start-up; both are up once the controller's log says it matched the plant
-    time.sleep(8.0)
+    # waits in start-up. The controller watches the plant once it reads the plant's beacon
+    # (the plant's own reader of it is the first): then a lease for the match to settle
+    from rclpy.node import Node
+    from sanm_bringup.graph import InProcessGraph
+    from sanm_common import liveliness
+    with InProcessGraph(domain=ros_processes.domain) as g:
+        probe = g.add(Node, "probe")
+        assert g.spin_until(lambda: probe.count_subscribers(liveliness.alive_topic("/cable_sim")) >= 2, 90.0), \
+            plant.output() + ctrl.output()
+    time.sleep(2.0)
     assert plant.poll() is None and ctrl.poll() is None, plant.output() + ctrl.output()
     import os
     import signal

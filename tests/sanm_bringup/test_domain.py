@@ -3,7 +3,7 @@ import fcntl
 
 import pytest
 
-from sanm_bringup.domain import DomainLease, _released_at
+from sanm_bringup.domain import DomainLease, _released_at, occupied
 
 
 @pytest.fixture
@@ -49,3 +49,34 @@ def test_a_resting_id_skipped_is_unlocked_for_others(lockdir):
         fh = open(lockdir / f"sanm-ros-domain-{other}.lock", "a+")
         fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)   # raises if the skipped one stayed locked
         fh.close()
+
+
+def test_an_id_a_live_participant_holds_is_passed_over(lockdir):
+    """A process on the domain without a lease (a leftover node, a `ros2 run` by hand):
+    its participant's metatraffic port is bound, and the lease takes another ID."""
+    import socket
+    d = 20
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("0.0.0.0", 7400 + 250 * d + 10 + 2 * 3))    # participant 3 of domain 20
+        assert occupied(d) and not occupied(d + 1)
+        with DomainLease(range(d, d + 2)) as lease:
+            assert lease.domain_id == d + 1
+
+
+def test_a_real_node_occupies_its_domain(lockdir):
+    import subprocess
+    import sys
+    import time
+    code = ("import rclpy, sys, time; from rclpy.node import Node; rclpy.init(domain_id=21); n = Node('x'); "
+            "print('up', flush=True); sys.stdin.read()")
+    p = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    try:
+        assert p.stdout.readline().strip() == "up"
+        assert occupied(21)
+    finally:
+        p.stdin.close()
+        p.wait(30)
+    t0 = time.monotonic()
+    while occupied(21) and time.monotonic() - t0 < 10:
+        time.sleep(0.1)
+    assert not occupied(21)

@@ -15,6 +15,41 @@ from rclpy.node import Node
 from sanm_common.ros_params import overrides
 
 
+def test_a_recorder_that_matches_late_still_records_from_the_first_message(ros_graph, tmp_path):
+    """The run's writers are durable (data_qos): what they published before the recorder's
+    reader was matched reaches it as history. (With VOLATILE writers a recorder whose gate
+    opened on its own side's match lost the first steps of a run: 142-185 steps of a 60 s
+    split-layout soak, every step of a 0.25 s run.) A controller's VOLATILE input gets none
+    of the old ones: a lockstep join never sees a step twice."""
+    from sanm_bringup.recorder_node import RecorderNode
+    from sanm_common.conversions import stamp
+    from sanm_msgs.msg import Disturbances
+
+    src = ros_graph.add(Node, "source")
+    pub = src.create_publisher(Disturbances, "/disturbances", data_qos(1000))
+    ros_graph.start()
+    K = 50
+    def msg(k):
+        m = Disturbances(step=k)
+        m.header.stamp = stamp(k * 0.0025)
+        return m
+    for k in range(K):
+        pub.publish(msg(k))                     # nobody is listening yet
+    got: list[int] = []
+    late = ros_graph.add(Node, "controller_like")
+    late.create_subscription(Disturbances, "/disturbances", lambda m: got.append(m.step),
+                             data_qos(1000, durable=False))
+    bag = tmp_path / "bag"
+    rec = ros_graph.add(RecorderNode, parameter_overrides=overrides(
+        {"recorder": {"output": str(bag), "qos_depth": 1000, "discovery_period": 0.05, "expect_topics": [""]},
+         "plant": {"n": 3}, "scenario": {"name": "unit"}, "sanm": {"enabled": True}}))
+    assert ros_graph.spin_until(lambda: rec.counts.get("/disturbances", 0) == K, 10.0), rec.counts
+    assert pub.get_subscription_count() == 2
+    pub.publish(msg(K))
+    assert ros_graph.spin_until(lambda: got == [K] and rec.counts.get("/disturbances", 0) == K + 1, 10.0), got
+    rec.finish()
+
+
 def test_recorder_inprocess_roundtrip(ros_graph, tmp_path):
     from sanm_bringup.recorder_node import RecorderNode
     from sanm_common.conversions import stamp

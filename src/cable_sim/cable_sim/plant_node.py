@@ -48,8 +48,9 @@ class PlantNode(Node):
         self.plant.step(0.0, f0, M0)
         self.plant.reset(state0, 0.0)
         self.plant.hold(f0, M0)
-        qos = data_qos(cfg.qos_depth)
-        msgs = self.msgs = StepMessages(self, self.plant, cfg, qos, params)
+        # the writers durable (a late recorder gets their history: data_qos), the readers not
+        msgs = self.msgs = StepMessages(self, self.plant, cfg, data_qos(cfg.qos_depth), params)
+        qos = data_qos(cfg.qos_depth, durable=False)
         for i in range(n):
             subscribe(self, QuadrotorCommand, topics.quad_command(i + 1),
                       lambda m, i=i: self._on_command(i, m), qos,

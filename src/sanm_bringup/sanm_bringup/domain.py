@@ -14,12 +14,19 @@ subscriptions look like the new graph's (a recorder opening its gate on a
 dead run's publishers, a plant's wait "seeing" a vehicle that was killed).
 The release time is written into the lock file, so the rest holds across
 processes too.
+
+And an ID some live process uses already is passed over, leased or not (a node a
+crashed test left behind, a ``ros2 run`` by hand with that ROS_DOMAIN_ID): a
+Fast DDS participant on this host holds its metatraffic unicast port
+7410 + 250 d + 2 p (participant p = 0, 1, ...) for as long as it lives
+(:func:`occupied`).
 """
 from __future__ import annotations
 
 import fcntl
 import os
 import random
+import socket
 import tempfile
 import time
 from pathlib import Path
@@ -45,6 +52,10 @@ class DomainLease:
             try:
                 fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except OSError:
+                fh.close()
+                continue
+            if occupied(d):
+                fcntl.flock(fh, fcntl.LOCK_UN)
                 fh.close()
                 continue
             released = _released_at(fh)
@@ -78,6 +89,24 @@ class DomainLease:
 
     def __exit__(self, *exc) -> None:
         self.release()
+
+
+#: participants per domain looked for by :func:`occupied`
+PARTICIPANTS = 10
+
+
+def occupied(domain_id: int, participants: int = PARTICIPANTS) -> bool:
+    """Some process on this host has a DDS participant on ``domain_id``: one of the
+    metatraffic unicast ports of participants 0 .. participants-1 (RTPS's port
+    mapping: 7400 + 250 d + 10 + 2 p) cannot be bound."""
+    for p in range(participants):
+        port = 7400 + 250 * domain_id + 10 + 2 * p
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+            try:
+                s.bind(("0.0.0.0", port))
+            except OSError:
+                return True
+    return False
 
 
 def _released_at(fh) -> float:

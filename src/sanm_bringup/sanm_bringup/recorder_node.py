@@ -47,7 +47,7 @@ class RecorderNode(Node):
         self.subs: dict[str, object] = {}
         # the run's own topics with the run's QoS (a stranger's publisher there is not connected:
         # sanm_common.ros_params.data_qos), any other topic with the default liveliness
-        self.run_qos = data_qos(s.depth)
+        self.run_qos = data_qos(s.depth)   # durable: every step, also from a writer that matched late
         self.qos = QoSProfile(depth=s.depth, history=HistoryPolicy.KEEP_LAST,
                               reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
         self.create_timer(s.flush_period, self.bag.flush)

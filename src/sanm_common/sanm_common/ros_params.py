@@ -10,7 +10,7 @@ from __future__ import annotations
 from typing import Mapping
 
 from rclpy.parameter import Parameter
-from rclpy.qos import HistoryPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy
 
 from .config import NODE_PARAMETERS, check_sections, flatten, nest
 from .errors import ConfigError
@@ -107,9 +107,22 @@ def node_params(node) -> dict:
 RUN_LIVELINESS = LivelinessPolicy.MANUAL_BY_TOPIC
 
 
-def data_qos(depth: int) -> QoSProfile:
+def data_qos(depth: int, durable: bool = True) -> QoSProfile:
     """QoS of every data topic of the graph: RELIABLE, KEEP_LAST(depth) with a
     deep history (``sim.qos_depth``), so a slow recorder never loses a message.
+
+    ``durable`` (default): TRANSIENT_LOCAL, the writers' and the recorder's (a durable
+    reader connects only to durable writers); ``durable=False``: VOLATILE, the
+    controllers' and the plant's inputs.
+    A reader matches a writer when it has the writer's announcement, the writer the
+    reader when it has the reader's: the two happen apart, and until the writer has
+    matched, what it publishes does not reach that reader. The recorder opened its
+    gate on its own side's match, and a plant that then started lost the recorder
+    the first steps of the topics whose writers had not matched it yet (142-185
+    steps of a 60 s split-layout run; every step of a 0.25 s one). A durable writer
+    gives a reader it matches late its history (up to ``depth`` samples), so the bag
+    holds every step from the first; the controllers' readers stay VOLATILE (a
+    durable writer serves them as a volatile one: a lockstep join never gets old steps).
 
     Liveliness MANUAL_BY_TOPIC (lease infinite: nothing is asserted but the messages
     themselves) is the run's admission: DDS connects a reader that asks for it only to
@@ -118,7 +131,8 @@ def data_qos(depth: int) -> QoSProfile:
     of the run or its bag (the recorder names it: :func:`is_run_qos`); any reader of
     the default QoS still takes the run's messages (a viewer, ``ros2 topic echo``)."""
     return QoSProfile(depth=depth, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
-                      liveliness=RUN_LIVELINESS)
+                      liveliness=RUN_LIVELINESS,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL if durable else DurabilityPolicy.VOLATILE)
 
 
 def is_run_qos(qos) -> bool:

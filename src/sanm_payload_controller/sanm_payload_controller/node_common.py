@@ -39,13 +39,14 @@ class LockstepControllerNode(Node):
         if not rate > 0:
             raise ConfigError(f"sim.control_rate must be > 0, got {rate}")
         self.nominal_dt = 1.0 / rate
-        self.qos = data_qos(int(require(sim, "qos_depth", "sim")))
+        depth = int(require(sim, "qos_depth", "sim"))
+        self.qos = data_qos(depth)     # the writers: a recorder that matched late gets their history
         # lockstep: one step in flight, every input is used. realtime: the plant does not
         # wait, so inputs are taken latest-first (depth 1) instead of queueing a backlog
         # that would make every command older than the last
         self.realtime = str(sim.get("mode", "lockstep")) == "realtime"
         self.max_thrust = float(sim.get("max_thrust", float("inf")))
-        self.in_qos = data_qos(1) if self.realtime else self.qos
+        self.in_qos = data_qos(1 if self.realtime else depth, durable=False)
         self.join = StepJoin(inputs, self._complete, self._publish_all)
         # the run's end (the plant's final status, or its silence) ends this node too
         self.run_end = RunEnd(self, sim)
