@@ -41,7 +41,7 @@ class RunEnd:
         #: the stamp [ns, sim time] of the plant's final status (that of its last published
         #: state); None when the run ended by the plant's silence
         self.final_stamp: int | None = None
-        self.by_silence = False     # the run ended by the plant's silence (so far: it may still speak)
+        self.by_silence = False     # the run ended by the plant's departure (so far: its final status may still come)
         self._done_states = (RunStatus.STATE_DONE, RunStatus.STATE_FAILED)
         self._failed_state = RunStatus.STATE_FAILED
         # the run's QoS: a stranger's status cannot end the run (sanm_common.ros_params.data_qos)
@@ -98,8 +98,11 @@ class RunEnd:
         if self.t_end is None:
             self.node.get_logger().error(f"{name} {verb} ({detail}); the run is over")
             self.failed, self.reason, self.t_end = True, f"{name} {verb}: {detail}", time.monotonic()
-            # after a silence the plant may still say how the run ended; a plant that left has said it
-            self.by_silence = verb == "went silent"
+            # the plant's final status may still come: after a silence the plant may still be
+            # alive, and after its leaving the status it sent before may arrive later (two
+            # writers: DDS keeps no order between them; seen as a recorder's "failed: cable_sim
+            # left: finished" of a completed run)
+            self.by_silence = True
 
     def admitted(self) -> bool:
         """This node may take part in the run (its beacon: :meth:`liveliness.Beacon.admitted`)."""
@@ -112,7 +115,7 @@ class RunEnd:
 
     def finished(self) -> bool:
         """The run ended at least LINGER s ago (SILENCE_LINGER when by the plant's
-        silence) and this node should exit."""
+        departure) and this node should exit."""
         linger = SILENCE_LINGER if self.by_silence else LINGER
         return self.exit_on_done and self.t_end is not None and time.monotonic() - self.t_end >= linger
 
