@@ -2,7 +2,7 @@
 (issue #8). One figure a line, `name: value unit`:
 
 graph_floor_ms_<L>      median lockstep step of the bare-bytes copy of the graph
-                        (sanm_bringup.floor: the same nodes, topics, fan-out,
+                        (bench/floor.py: the same nodes, topics, fan-out,
                         payload sizes, QoS and drive loop, callbacks that only
                         forward bytes) in layout L, recorder stand-in on
 graph_step_ms_<L>       median lockstep step of the real graph in layout L
@@ -19,7 +19,7 @@ inprocess_rtf           real-time factor of the whole graph in one process with 
                         measures it; each graph in a fresh Python process, median
                         of REPEATS
 
-L in processes, split, composed (sanm_bringup.layouts). Floor and graph runs
+L in processes, split, composed (sanm_bringup.orchestration.layouts). Floor and graph runs
 alternate, REPEATS of each; the machine is shared and noisy, so the ratios
 (same run) are the figures to compare.
 """
@@ -83,8 +83,9 @@ def process_role(pid: int) -> str:
         argv = open(f"/proc/{pid}/cmdline").read().split("\0")
     except OSError:
         return "?"
-    if "sanm_bringup.floor" in argv:
-        parts = argv[argv.index("sanm_bringup.floor") + 1:]
+    floor = next((i for i, a in enumerate(argv) if os.path.basename(a) == "floor.py"), None)
+    if floor is not None:
+        parts = argv[floor + 1:]
         parts = parts[:parts.index("--ros-args")] if "--ros-args" in parts else parts
         return "floor:" + "+".join(q.split(":")[0] for q in parts)
     exe = next((os.path.basename(a) for a in argv[:2] if a and not a.endswith(("python", "python3"))), "?")
@@ -144,7 +145,7 @@ def graph_run(layout: str, measure: bool = False, scenario: str = SCENARIO, sim_
 
 def _graph_run(layout: str, measure: bool, scenario: str, sim_s: float) -> dict:
     from rosbags.highlevel import AnyReader
-    from sanm_bringup.run import run_scenario
+    from sanm_bringup.orchestration.run import run_scenario
     mons: list = []
     cpu = CpuPerStep()
     subs: dict[str, int] = {}                # subscribers per topic (graph + recorder), seen mid-run
@@ -180,9 +181,9 @@ def _graph_run(layout: str, measure: bool, scenario: str, sim_s: float) -> dict:
 
 
 def floor_run(layout: str, measure: bool = False, scenario: str = SCENARIO, sim_s: float = SIM_S) -> dict:
-    """One run of the floor (sanm_bringup.floor) of ``scenario``: {"step_ms"}, with
+    """One run of the floor (bench/floor.py) of ``scenario``: {"step_ms"}, with
     ``measure`` also "cpu_ms_per_step" and "cpu_ms_by_role" (as graph_run's)."""
-    from sanm_bringup.floor import FloorFailed, run_floor
+    from floor import FloorFailed, run_floor
     for attempt in range(1, ATTEMPTS + 1):
         cpu = CpuPerStep()
         try:
@@ -207,8 +208,8 @@ def inprocess_rtf() -> float:
     """RTF of one composed in-process run with the recorder, in a fresh interpreter."""
     code = (
         "import sys, tempfile, pathlib\n"
-        "from sanm_bringup.inprocess import run_inprocess\n"
-        "from sanm_bringup.scenarios import scenario_params\n"
+        "from sanm_bringup.orchestration.inprocess import run_inprocess\n"
+        "from sanm_bringup.common.scenarios import scenario_params\n"
         f"p = scenario_params({SCENARIO!r}, {{'sim': {{'duration': {SIM_S}}}, 'sanm': {{'enabled': False}}}})\n"
         "r = run_inprocess(p, bag=pathlib.Path(tempfile.mkdtemp()) / 'bag')\n"
         "print(r['message'])\n")

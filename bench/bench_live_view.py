@@ -86,8 +86,8 @@ class Client:
 
 def measure(max_rate: float) -> dict | None:
     """{"watched": [ms/step per phase], "alone": [...], "got": messages read}; None: failed (said why)."""
-    from sanm_bringup.live_process import LiveProcess, free_port
-    from sanm_bringup.run import GraphRun
+    from sanm_bringup.orchestration.live_process import LiveProcess, free_port
+    from sanm_bringup.orchestration.run import GraphRun
 
     with tempfile.TemporaryDirectory() as tmp:
         live = LiveProcess(Path(tmp) / "logs", "127.0.0.1", free_port(), ("-p", f"live.max_rate:={max_rate}"))

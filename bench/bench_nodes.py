@@ -23,8 +23,8 @@ SIM_S = 2.0
 
 def recorded_inputs(tmp: Path) -> dict[str, list[bytes]]:
     from rosbags.highlevel import AnyReader
-    from sanm_bringup.inprocess import run_inprocess
-    from sanm_bringup.scenarios import scenario_params
+    from sanm_bringup.orchestration.inprocess import run_inprocess
+    from sanm_bringup.common.scenarios import scenario_params
     p = scenario_params("group_b", {"sim": {"duration": SIM_S}, "sanm": {"enabled": True}})
     r = run_inprocess(p, bag=tmp / "bag")
     if not r["done"] or r["failed"]:
@@ -52,8 +52,8 @@ def per_step_us(node, feeds) -> float:
 
 def main() -> int:
     from cable_sim.plant_node import PlantNode
-    from sanm_bringup.graph import InProcessGraph
-    from sanm_bringup.scenarios import scenario_params
+    from sanm_bringup.orchestration.graph import InProcessGraph
+    from sanm_bringup.common.scenarios import scenario_params
     from sanm_common import topics
     from sanm_common.ros_params import overrides
     from sanm_payload_controller.attitude_controller_node import AttitudeControllerNode

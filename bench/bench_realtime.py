@@ -34,13 +34,13 @@ _AGE = re.compile(r"held command age median (\d+), p99 (\d+), max (\d+) steps")
 
 
 def rms_pos(bag: Path) -> float:
-    from sanm_bringup.bagio import load_run
-    from sanm_bringup.metrics import run_metrics
+    from sanm_bringup.bags.bagio import load_run
+    from sanm_bringup.analysis.metrics import run_metrics
     return run_metrics(load_run(bag))["rms_pos_err_m"]
 
 
 def one_run(layout: str, realtime: bool) -> tuple[bool, int, int, float]:
-    from sanm_bringup.run import run_scenario
+    from sanm_bringup.orchestration.run import run_scenario
     extra = {"sim.duration": SIM_S}
     if realtime:
         extra["sim.mode"] = "realtime"

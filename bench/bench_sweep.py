@@ -27,8 +27,8 @@ AXES = {"disturbances.payload_force.scale": {"grid": [0.5, 1.0]}, "plant.m0": {"
 
 
 def loop_us_per_step() -> float:
-    from sanm_bringup.numpy_loop import NumpyLoop
-    from sanm_bringup.scenarios import scenario_params
+    from sanm_bringup.analysis.numpy_loop import NumpyLoop
+    from sanm_bringup.common.scenarios import scenario_params
     p = scenario_params("group_b", {"sanm": {"enabled": True}})
     NumpyLoop(p).run(0.05)                        # compile / load the kernels
     out = []
@@ -42,14 +42,14 @@ def loop_us_per_step() -> float:
 
 def sweep_rate(workers: int) -> float:
     from distributed import Client, LocalCluster
-    from sanm_bringup import sweep as sm
-    from sanm_bringup import sweep_def as sd
+    from sanm_bringup.sweeps import sweep as sm
+    from sanm_bringup.sweeps import sweep_def as sd
     d = {"name": "bench", "base": "group_b", "duration": SIM_S, "axes": AXES}
     sw = sd.parse(d, yaml.safe_dump(d))
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
     client = Client(cluster)
     try:
-        client.run(lambda: __import__("sanm_bringup.numpy_loop"))      # imports on every worker first
+        client.run(lambda: __import__("sanm_bringup.analysis.numpy_loop"))      # imports on every worker first
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()
             rows = sm.run_sweep(sw, Path(tmp) / "runs.parquet", client=client, quiet=True)

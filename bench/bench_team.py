@@ -8,15 +8,15 @@ ground_station_us_n<k>           payload + cable controller math per step (no RO
                                  SANM on, median over CALLS calls
 graph_cpu_growth_ms_per_vehicle_<L>   (cpu n12 - cpu n3) / 9
 floor_cpu_ms_per_step_n<k>_<L>   the same CPU figure of the graph's floor (bench_graph.py,
-                                 sanm_bringup.floor: the same processes, topics and
+                                 bench/floor.py: the same processes, topics and
                                  payloads, callbacks that only forward bytes)
 floor_cpu_growth_ms_per_vehicle_<L>   (floor cpu n12 - floor cpu n3) / 9: what an added
                                  vehicle costs the transport alone
 graph_step_ratio_n12_n3_<L>      graph_step_ms_n12_<L> / graph_step_ms_n3_<L>
 
 k in 3, 6, 12: group_b (n = 3), team_n6, team_n12 (config/scenarios,
-sanm_bringup.team_scenarios), the baseline controller, L in processes, split
-(sanm_bringup.layouts). Graph runs as bench_graph.py's (SCHED_FIFO, the same
+sanm_bringup.common.team_scenarios), the baseline controller, L in processes, split
+(sanm_bringup.orchestration.layouts). Graph runs as bench_graph.py's (SCHED_FIFO, the same
 measurement), SIM_S simulated seconds each; the graph figures of n = 3 and 12
 are medians of REPEATS runs taken in rounds over both layouts (n = 6 and the
 floor: one run each). The machine is shared and noisy, so compare the figures
@@ -46,8 +46,8 @@ ENDS = (3, 12)
 
 def ground_station_us(scenario: str) -> float:
     """Median wall time [us] of the ground station's math for one step (payload + cable)."""
-    from sanm_bringup.numpy_loop import NumpyLoop
-    from sanm_bringup.scenarios import scenario_params
+    from sanm_bringup.analysis.numpy_loop import NumpyLoop
+    from sanm_bringup.common.scenarios import scenario_params
     loop = NumpyLoop(scenario_params(scenario, {"sanm": {"enabled": True}}))
     s = loop.state_dict()
     times = []

@@ -30,8 +30,8 @@ import time
 import numpy as np
 
 from sanm_common.config import load_params_file
-from sanm_bringup.scenarios import repo_root, scenario_params
-from sanm_bringup.linearize import (StudyLoop, at_state, linearize, merge, operating_point,
+from sanm_bringup.common.scenarios import repo_root, scenario_params
+from sanm_bringup.analysis.linearize import (StudyLoop, at_state, linearize, merge, operating_point,
                                     run_summary)
 
 ROOT = repo_root()

@@ -6,8 +6,8 @@ publishes a std_msgs/UInt8MultiArray of ``size[k+1]`` bytes on
 by bench/bench_graph.py as ``dds_floor_ms`` (the same number of sequential
 hops as one lockstep step, with messages of the same serialized sizes).
 
-    python -m sanm_bringup.dds_ring member K M SIZE      (runs until SIGINT/SIGTERM)
-    python -m sanm_bringup.dds_ring leader M SIZE0 CYCLES
+    python bench/dds_ring.py member K M SIZE      (runs until SIGINT/SIGTERM)
+    python bench/dds_ring.py leader M SIZE0 CYCLES
         (prints 'median_ms: X' and 'cpu_us_per_hop: Y': the leader's own CPU,
          all threads, per cycle = one take + one publish, the rclpy cost of a hop)
 

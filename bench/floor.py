@@ -11,9 +11,9 @@ costs here is what rclpy + Fast DDS + the executor cost for this pattern in
 this process layout; ``bench/bench_graph.py`` sets the real graph's step
 against it (``graph_floor_ms_<layout>``).
 
-    python -m sanm_bringup.floor <parts...> --ros-args --params-file ...
+    python bench/floor.py <parts...> --ros-args --params-file ...
 
-Parts as for :mod:`sanm_bringup.container`. The plant's stand-in starts when
+Parts as for :mod:`sanm_bringup.orchestration.container`. The plant's stand-in starts when
 the graph is connected (``sim.min_state_subscribers`` and, with
 ``sim.wait_for_vehicles``, every /quad<i>/odom), runs ``sim.duration`` and
 prints ``floor step wall median <x> ms`` (after the first fifth), publishes a
@@ -37,7 +37,7 @@ from sanm_common.lockstep import StepJoin
 from sanm_common.ros_params import data_qos, node_params
 from sanm_common.wire import type_name
 
-from .container import expand
+from sanm_bringup.orchestration.container import expand
 
 _STAMP = struct.Struct("<iI")
 _STEP = struct.Struct("<Q")
@@ -266,8 +266,8 @@ def make_floor(kind: str, vid: int | None, params: dict, **kwargs):
 
 def commands(layout: str, n: int, common: list[str], plant_args: list[str], recorder: bool):
     """The floor's processes in ``layout``: [(name, command, has_plant)], each the
-    stand-in of the matching process of :func:`sanm_bringup.layouts.processes`."""
-    from .layouts import processes
+    stand-in of the matching process of :func:`sanm_bringup.orchestration.layouts.processes`."""
+    from sanm_bringup.orchestration.layouts import processes
     out = []
     for p in processes(layout, n, common, plant_args, [] if recorder else None):
         if p.executable == "container":
@@ -278,7 +278,7 @@ def commands(layout: str, n: int, common: list[str], plant_args: list[str], reco
             parts = [f"attitude_controller:{p.name.rsplit('_', 1)[1]}"]
         else:
             parts = [p.executable]
-        out.append((p.name, [sys.executable, "-m", "sanm_bringup.floor", *parts, "--ros-args", *p.ros_args],
+        out.append((p.name, [sys.executable, str(Path(__file__).resolve()), *parts, "--ros-args", *p.ros_args],
                     p.has_plant))
     return out
 
@@ -297,9 +297,9 @@ def run_floor(scenario: str, layout: str, logdir, duration: float, recorder: boo
     Raises :class:`FloorFailed` when it did not complete (``start_timeout`` [s wall]: the
     stand-in plant's startup_timeout)."""
     import re
-    from .graph import ProcessGraph
-    from .layouts import DEFAULT_RT_PRIORITY, rt_env
-    from .run import Monitor, scenario_args
+    from sanm_bringup.orchestration.graph import ProcessGraph
+    from sanm_bringup.orchestration.layouts import DEFAULT_RT_PRIORITY, rt_env
+    from sanm_bringup.orchestration.run import Monitor, scenario_args
 
     extra = {**(extra or {}), "sim.duration": duration}
     if start_timeout is not None:

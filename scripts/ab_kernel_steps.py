@@ -23,7 +23,7 @@ import numpy as np  # noqa: E402
 
 import sanm_payload_controller.cable_control as cm  # noqa: E402
 import sanm_payload_controller.payload_control as pm  # noqa: E402
-from sanm_bringup.scenarios import scenario_params  # noqa: E402
+from sanm_bringup.common.scenarios import scenario_params  # noqa: E402
 
 assert Path(cm.__file__).resolve().is_relative_to(root), cm.__file__
 

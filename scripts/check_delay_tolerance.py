@@ -4,7 +4,7 @@
     python scripts/check_delay_tolerance.py [--duration 30] [--groups group_a group_b]
 
 The ground-station chain computes the commands of step k from the state of
-step k (sanm_bringup.numpy_loop); here the plant applies the commands of
+step k (sanm_bringup.analysis.numpy_loop); here the plant applies the commands of
 step k - d instead (d = 0: the lockstep timing; d = 1: one 2.5 ms period
 late, what a real-time step that misses its period gives). Prints one line
 per (group, controller, d): completed or the time it diverged, and the RMS
@@ -21,8 +21,8 @@ import numpy as np
 
 def run(group: str, sanm: bool, delay: int, duration: float) -> tuple[bool, float, float]:
     """(completed, time of divergence or duration [s], RMS ||e_x|| [m] while it ran)."""
-    from sanm_bringup.numpy_loop import NumpyLoop
-    from sanm_bringup.scenarios import scenario_params
+    from sanm_bringup.analysis.numpy_loop import NumpyLoop
+    from sanm_bringup.common.scenarios import scenario_params
     loop = NumpyLoop(scenario_params(group, {"sanm": {"enabled": sanm}}))
     hist: list = []
     err = []

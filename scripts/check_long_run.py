@@ -3,7 +3,7 @@
 
     python scripts/check_long_run.py [--duration 600] [--groups group_a group_b]
 
-Runs sanm_bringup.numpy_loop (which the node graph reproduces) for each group
+Runs sanm_bringup.analysis.numpy_loop (which the node graph reproduces) for each group
 and controller until --duration or the state diverges / the position error
 passes 50 m; one line each: completed or the time it ended, and the largest
 |e_x| before. The paper's runs are 30 s long; docs/closed_loop.md quotes this.
@@ -17,8 +17,8 @@ import numpy as np
 
 
 def main(argv=None) -> int:
-    from sanm_bringup.numpy_loop import NumpyLoop
-    from sanm_bringup.scenarios import scenario_params
+    from sanm_bringup.analysis.numpy_loop import NumpyLoop
+    from sanm_bringup.common.scenarios import scenario_params
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--duration", type=float, default=600.0)
     ap.add_argument("--groups", nargs="+", default=["group_a", "group_b"])

@@ -5,8 +5,8 @@ README.md (docs/results/paper_printed.txt).
 
     source scripts/env.sh && python scripts/check_paper_printed.py
 """
-from sanm_bringup.numpy_loop import NumpyLoop
-from sanm_bringup.scenarios import scenario_params
+from sanm_bringup.analysis.numpy_loop import NumpyLoop
+from sanm_bringup.common.scenarios import scenario_params
 
 STOP_ERR = 3.0   # [m] a run counts as diverged past this position error (as the sweeps)
 

@@ -6,7 +6,7 @@ docs/performance.md §7.)
     python scripts/compare_loops.py --diff A.npz B.npz  # the arrays that differ
 
 Groups B and C, both controllers, DURATION s each: the final plant state and every
-trace array of sanm_bringup.numpy_loop, imported from ROOT/src.
+trace array of sanm_bringup.analysis.numpy_loop, imported from ROOT/src.
 """
 import sys
 
@@ -22,8 +22,8 @@ if sys.argv[1] == "--diff":
 root = sys.argv[1]
 for p in ("sanm_common", "sanm_payload_controller", "cable_sim", "sanm_bringup"):
     sys.path.insert(0, f"{root}/src/{p}")
-from sanm_bringup.numpy_loop import NumpyLoop  # noqa: E402
-from sanm_bringup.scenarios import scenario_params  # noqa: E402
+from sanm_bringup.analysis.numpy_loop import NumpyLoop  # noqa: E402
+from sanm_bringup.common.scenarios import scenario_params  # noqa: E402
 
 out = {}
 for g in ("group_b", "group_c"):

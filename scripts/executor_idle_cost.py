@@ -28,7 +28,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=6.0)
     a = ap.parse_args()
-    from sanm_bringup.domain import DomainLease
+    from sanm_bringup.orchestration.domain import DomainLease
     lease = DomainLease()
     os.environ["ROS_DOMAIN_ID"] = str(lease.domain_id)
     import rclpy

@@ -3,7 +3,7 @@
 
     python scripts/floor_startups.py [--runs N] [--scenario team_n12] [--layout processes] [--logs DIR]
 
-Runs `sanm_bringup.floor.run_floor` (SCHED_FIFO as the benchmarks, 3 s of
+Runs `run_floor` of bench/floor.py (SCHED_FIFO as the benchmarks, 3 s of
 steps) N times and prints one line per run, `ok <step ms>` or `FAILED <the
 stand-in plant's last line>`, stopping at the first failure; its process
 logs stay in DIR/<run> (docs/performance.md §8, session 7: the start-up
@@ -25,7 +25,7 @@ from bench_graph import RT_PRIORITY  # noqa: E402  (the benchmarks' priority)
 
 
 def main() -> int:
-    from sanm_bringup.floor import FloorFailed, run_floor
+    from floor import FloorFailed, run_floor
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=16)
     ap.add_argument("--scenario", default="team_n12")

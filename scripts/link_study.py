@@ -4,7 +4,7 @@
     python scripts/link_study.py [--duration 30] [--group group_b]
         [--latency-ms 0 2.5 5 10 20 50] [--loss 0 0.05 0.1 0.2] [--seed 1]
 
-The closed loop without ROS (sanm_bringup.numpy_loop: the node graph's math
+The closed loop without ROS (sanm_bringup.analysis.numpy_loop: the node graph's math
 and order) with the plant's own link model between the chain and the
 vehicles (cable_sim.scheduler.Link, as the plant applies in real-time mode,
 ``sim.realtime.latency`` / ``loss``): the commands computed from the state of
@@ -37,9 +37,9 @@ BOUND = 50.0     # [m] position error at which a run counts as diverged
 
 def run(group: str, sanm: bool, delay: int, loss: float, duration: float, seed: int) -> dict:
     from cable_sim.run_config import initial_condition
-    from sanm_bringup.metrics import trace_metrics
-    from sanm_bringup.numpy_loop import CommandLink, NumpyLoop
-    from sanm_bringup.scenarios import scenario_params
+    from sanm_bringup.analysis.metrics import trace_metrics
+    from sanm_bringup.analysis.numpy_loop import CommandLink, NumpyLoop
+    from sanm_bringup.common.scenarios import scenario_params
     params = scenario_params(group, {"sanm": {"enabled": sanm}})
     _state0, f0, M0 = initial_condition(params)       # the plant node's initial hold
     link = CommandLink(int(params["plant"]["n"]), delay, loss, seed, f0, M0)

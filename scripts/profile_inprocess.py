@@ -3,7 +3,7 @@
 
     python scripts/profile_inprocess.py [--seconds S] [--scenario NAME] [--top K]
 
-Runs the whole graph in one process (sanm_bringup.inprocess, recorder on, the
+Runs the whole graph in one process (sanm_bringup.orchestration.inprocess, recorder on, the
 baseline) under py-spy (a sampling profiler: unlike cProfile it does not
 inflate the Python it measures; in one process nothing runs at SCHED_FIFO, so
 it is not starved as in the `processes` layout) and splits the samples of the
@@ -33,8 +33,8 @@ from pathlib import Path
 
 RUN = """
 import pathlib, sys, tempfile
-from sanm_bringup.inprocess import run_inprocess
-from sanm_bringup.scenarios import scenario_params
+from sanm_bringup.orchestration.inprocess import run_inprocess
+from sanm_bringup.common.scenarios import scenario_params
 p = scenario_params(sys.argv[1], {'sim': {'duration': float(sys.argv[2])}, 'sanm': {'enabled': False}})
 r = run_inprocess(p, bag=pathlib.Path(tempfile.mkdtemp()) / 'bag')
 print(r['message'])

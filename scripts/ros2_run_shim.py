@@ -4,7 +4,7 @@ ros2cli is not published on PyPI, so a pip-installed Jazzy has no `ros2`
 command. This shim provides `ros2 run`, with the same lookup as ros2run: the
 package prefix from the ament index, then the executable in
 <prefix>/lib/<package>/; and the verbs a user types first, on rclpy, from the
-workspace (sanm_bringup.ros2_verbs): `ros2 topic list|echo|hz|info`,
+workspace (sanm_bringup.verbs.ros2_verbs): `ros2 topic list|echo|hz|info`,
 `ros2 node list`, `ros2 bag info|play`. Wherever a real ros2cli is installed
 the shim hands over to it (and scripts/install_ros2_verb.py does not install
 the shim at all), so it never shadows the real command.
@@ -14,7 +14,7 @@ import shutil
 import sys
 
 USAGE = "usage: ros2 run [--prefix PREFIX] <package_name> <executable_name> [argv ...]"
-#: the verbs of sanm_bringup.ros2_verbs (the workspace must be sourced: scripts/env.sh)
+#: the verbs of sanm_bringup.verbs.ros2_verbs (the workspace must be sourced: scripts/env.sh)
 VERBS = ("topic", "node", "bag")
 HELP = f"""usage: ros2 <verb> ...   (sanm-transport shim; ros2cli is not installed here)
 
@@ -63,7 +63,7 @@ def main(argv):
         return 0
     if argv[0] in VERBS:
         try:
-            from sanm_bringup.ros2_verbs import main as verbs_main
+            from sanm_bringup.verbs.ros2_verbs import main as verbs_main
         except ImportError:
             _fail(f"ros2 {argv[0]}: the workspace is not on this shell (source scripts/env.sh)", 2)
         return verbs_main(argv)

@@ -4,7 +4,7 @@
 
     python scripts/slack_limits_study.py [--groups group_a ...] [--duration 30]
 
-ROS-free loop (sanm_bringup.numpy_loop), both controllers, the demo's overlays. Per
+ROS-free loop (sanm_bringup.analysis.numpy_loop), both controllers, the demo's overlays. Per
 run: completed or the ending, slack episodes, slack time [s], largest impulse [N s],
 largest tension [N], commanded thrust range [N], longest time with the thrust of one
 vehicle below 0 N [s], smallest distance between two vehicles [m]."""
@@ -14,8 +14,8 @@ import time
 
 import numpy as np
 
-from sanm_bringup.numpy_loop import NumpyLoop
-from sanm_bringup.scenarios import GROUPS, scenario_params
+from sanm_bringup.analysis.numpy_loop import NumpyLoop
+from sanm_bringup.common.scenarios import GROUPS, scenario_params
 
 
 def one(group: str, sanm: bool, duration: float) -> dict:

@@ -5,7 +5,7 @@
     (python scripts/slack_scenario_search.py; echo; python scripts/slack_scenario_search.py --no-limits) \
         > docs/results/slack_scenarios.txt
 
-ROS-free loop (sanm_bringup.numpy_loop), both controllers, the demo's overlays. Per
+ROS-free loop (sanm_bringup.analysis.numpy_loop), both controllers, the demo's overlays. Per
 candidate and controller: the ending (or completed), the longest time one cable stayed
 slack [s], the slack episodes, the largest tension [N] and position error [m], and the
 commands the plant rejected (beyond sim.max_moment: it holds the last valid one).
@@ -17,8 +17,8 @@ import sys
 
 import numpy as np
 
-from sanm_bringup.numpy_loop import NumpyLoop
-from sanm_bringup.scenarios import scenario_params
+from sanm_bringup.analysis.numpy_loop import NumpyLoop
+from sanm_bringup.common.scenarios import scenario_params
 from sanm_common.config import _deep_merge
 
 

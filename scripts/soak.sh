@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The 10-minute soak (sanm_bringup.soak), its output into docs/results/soak_10min.txt.
+# The 10-minute soak (sanm_bringup.orchestration.soak), its output into docs/results/soak_10min.txt.
 set -eo pipefail
 cd "$(dirname "$0")/.."
 source scripts/env.sh

@@ -3,10 +3,10 @@
 
     python scripts/team_study.py [--duration S] [--out docs/results/team_rms.txt]
 
-Runs the ROS-free closed loop (sanm_bringup.numpy_loop, which the tests hold
+Runs the ROS-free closed loop (sanm_bringup.analysis.numpy_loop, which the tests hold
 equal to the node graph, tests/integration/test_graph_matches_numpy_loop.py,
 n = 6 included) for group_b (n = 3) and team_n6 / team_n12
-(config/scenarios, sanm_bringup.team_scenarios), each controller, and
+(config/scenarios, sanm_bringup.common.team_scenarios), each controller, and
 writes one table: RMS and max payload position error [m], RMS attitude error
 ||e_R0|| [-] (paper Eqs. (16), (18), as the demo report's), the smallest
 cable tension [N], and the wall time per control step [ms]. A run whose
@@ -25,9 +25,9 @@ TEAMS = (("group_b", 3), ("team_n6", 6), ("team_n12", 12))
 
 
 def main(argv=None) -> int:
-    from sanm_bringup.metrics import trace_metrics
-    from sanm_bringup.numpy_loop import NumpyLoop
-    from sanm_bringup.scenarios import scenario_params
+    from sanm_bringup.analysis.metrics import trace_metrics
+    from sanm_bringup.analysis.numpy_loop import NumpyLoop
+    from sanm_bringup.common.scenarios import scenario_params
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=None, help="simulated s (default: the scenario's)")

@@ -5,7 +5,7 @@
                                                      [--out docs/results/margins.txt]
 
 For each configuration (an overlay of config/overlays, a YAML file of overrides, or
-``baseline``) and each operating point of sanm_bringup.margins (the computation; its
+``baseline``) and each operating point of sanm_bringup.analysis.margins (the computation; its
 docstring has the definitions), printed per point:
 
 * min zeta: the smallest damping ratio -Re s / |s| over *every* oscillatory mode
@@ -26,7 +26,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from sanm_bringup.margins import MAX_D, PERIOD, POINTS, config, delay_tolerance, margin, params_at
+from sanm_bringup.analysis.margins import MAX_D, PERIOD, POINTS, config, delay_tolerance, margin, params_at
 
 
 def fs(s: complex) -> str:

@@ -10,7 +10,7 @@ rate gamma_x1,2 and the roll/pitch rate gamma_R1,2 moved together geometrically
 (the other parameters of stable.yaml kept, its remedy included). Per member, from the
 project's own tools:
 
-* min zeta over the seven linearisation points (sanm_bringup.margins);
+* min zeta over the seven linearisation points (sanm_bringup.analysis.margins);
 * the RMS position error of Group B (30 s, ROS-free loop) over the baseline's;
 * the tolerated one-way downlink delay in the ROS-free loop: the largest of
   0, 2.5, ..., 20 ms at which Group B completes 30 s (sanm_common.link), and the
@@ -26,9 +26,9 @@ from pathlib import Path
 import numpy as np
 
 from sanm_common.config import load_params_file
-from sanm_bringup import margins as M
-from sanm_bringup.linearize import merge
-from sanm_bringup.scenarios import repo_root
+from sanm_bringup.analysis import margins as M
+from sanm_bringup.analysis.linearize import merge
+from sanm_bringup.common.scenarios import repo_root
 
 #: [-] positions along the family: 0 = the shipped stable.yaml's rates, 1 = stable_v1's
 STEPS = (0.0, 0.25, 0.5, 0.75, 1.0)
@@ -49,8 +49,8 @@ def members(stable: dict, v1: dict) -> list[tuple[str, dict]]:
 
 
 def _group_b(over: dict, delay_ms: float):
-    from sanm_bringup.numpy_loop import NumpyLoop
-    from sanm_bringup.scenarios import scenario_params
+    from sanm_bringup.analysis.numpy_loop import NumpyLoop
+    from sanm_bringup.common.scenarios import scenario_params
     extra = {"link": {"downlink": {"latency": delay_ms * 1e-3}}} if delay_ms else {}
     L = NumpyLoop(scenario_params("group_b", merge(over, extra), overlays=()))
     tr = L.run(30.0, stop_err=3.0)

@@ -16,7 +16,7 @@ Per candidate, every figure from the project's own tools:
 * groups: RMS position error of the 30 s Groups A-F over the baseline's (ROS-free loop);
 * link: Group B with a one-way delay of 10 ms on the downlink (the ROS-free loop):
   completed or the time it diverged, RMS ratio to the baseline's with the same delay;
-* long: the 600 s long_group_b and long_turbulence runs (sanm_bringup.long_runs): completed
+* long: the 600 s long_group_b and long_turbulence runs (sanm_bringup.sweeps.long_runs): completed
   or the time of failure, RMS of the last 300 s over the baseline's, the range of the
   mass / inertia estimates after 60 s over their true values.
 """
@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from sanm_bringup import margins as M
+from sanm_bringup.analysis import margins as M
 
 GROUPS = ("group_a", "group_b", "group_c", "group_d", "group_e", "group_f")
 PARTS = ("margins", "delay", "groups", "link", "long")
@@ -44,9 +44,9 @@ def _over(sanm: dict | None) -> dict:
 
 
 def _rms_run(scenario: str, over: dict, duration: float, extra: dict | None = None):
-    from sanm_bringup.linearize import merge
-    from sanm_bringup.numpy_loop import NumpyLoop
-    from sanm_bringup.scenarios import scenario_params
+    from sanm_bringup.analysis.linearize import merge
+    from sanm_bringup.analysis.numpy_loop import NumpyLoop
+    from sanm_bringup.common.scenarios import scenario_params
     L = NumpyLoop(scenario_params(scenario, merge(over, extra or {}), overlays=()))
     tr = L.run(duration, stop_err=3.0)
     ex = np.linalg.norm(tr["e_x"], axis=1) if len(tr["t"]) else np.array([np.nan])
@@ -79,9 +79,9 @@ def part_link(sanm):
 
 
 def part_long(sanm, duration=600.0):
-    from sanm_bringup import long_runs as LR
-    from sanm_bringup.linearize import merge
-    from sanm_bringup.numpy_loop import NumpyLoop  # noqa: F401 (loaded in the worker)
+    from sanm_bringup.sweeps import long_runs as LR
+    from sanm_bringup.analysis.linearize import merge
+    from sanm_bringup.analysis.numpy_loop import NumpyLoop  # noqa: F401 (loaded in the worker)
     out = {}
     for scen in LR.SCENARIOS:
         out[scen] = LR.run_one(scen, "baseline" if sanm is None else "sanm", duration, 3.0,

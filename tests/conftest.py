@@ -1,9 +1,9 @@
 """Project-wide pytest fixtures.
 
-* ``ros_graph``  - an :class:`sanm_bringup.graph.InProcessGraph`: nodes in
+* ``ros_graph``  - an :class:`sanm_bringup.orchestration.graph.InProcessGraph`: nodes in
   this process on their own rclpy Context and a private ROS domain, spun on
   an executor in the background, torn down even when the test fails.
-* ``ros_processes`` - a :class:`sanm_bringup.graph.ProcessGraph`: nodes as
+* ``ros_processes`` - a :class:`sanm_bringup.orchestration.graph.ProcessGraph`: nodes as
   separate OS processes (``ros2 run``), always reaped; their logs are in the
   test's tmp_path and are printed when the test fails.
 
@@ -91,7 +91,7 @@ def no_node_left_behind():
 
 @pytest.fixture
 def ros_graph():
-    from sanm_bringup.graph import InProcessGraph
+    from sanm_bringup.orchestration.graph import InProcessGraph
 
     g = InProcessGraph()
     try:
@@ -102,7 +102,7 @@ def ros_graph():
 
 @pytest.fixture
 def ros_processes(tmp_path, request):
-    from sanm_bringup.graph import ProcessGraph
+    from sanm_bringup.orchestration.graph import ProcessGraph
 
     g = ProcessGraph(tmp_path / "proc-logs")
     try:
@@ -135,7 +135,7 @@ def pytest_sessionfinish(session, exitstatus):
               + "; ".join(f"{pid}: {cmd[:200]}" for pid, cmd in left.items()))
         session.exitstatus = pytest.ExitCode.TESTS_FAILED
     try:
-        from sanm_bringup.graph import shm_clean
+        from sanm_bringup.orchestration.graph import shm_clean
     except ImportError:           # (a tree of before issue 21: its tests of the new rules fail, not this)
         import shutil
         import subprocess

@@ -162,7 +162,7 @@ def test_from_ros_params_file(tmp_path):
 ])
 def test_misspelt_run_parameter_is_named_not_ignored(over, name):
     from cable_sim.run_config import PlantRunConfig, initial_condition
-    from sanm_bringup.scenarios import scenario_params
+    from sanm_bringup.common.scenarios import scenario_params
     p = scenario_params("group_a", over)
     with pytest.raises(ConfigError, match=f"unknown parameter {name}"):
         PlantRunConfig.from_params(p)

@@ -13,7 +13,7 @@ def test_ros2_run_starts_node_in_other_process(ros_processes):
 
     proc = ros_processes.run("sanm_bringup", "smoke")
     # talk to it from a node on the process graph's domain
-    from sanm_bringup.graph import InProcessGraph
+    from sanm_bringup.orchestration.graph import InProcessGraph
     with InProcessGraph(domain=ros_processes.domain) as g:
         node = g.add(Node, "ping_client")
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)

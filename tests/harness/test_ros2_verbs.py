@@ -35,9 +35,9 @@ def ros2(*args, domain=None, timeout=60, **kw):
 @pytest.fixture(scope="module")
 def graph():
     """The whole graph, stepping (lockstep) for longer than the tests take."""
-    from sanm_bringup.graph import InProcessGraph
-    from sanm_bringup.inprocess import add_graph
-    from sanm_bringup.scenarios import scenario_params
+    from sanm_bringup.orchestration.graph import InProcessGraph
+    from sanm_bringup.orchestration.inprocess import add_graph
+    from sanm_bringup.common.scenarios import scenario_params
     params = scenario_params("group_a")
     params["sim"]["duration"] = 3600.0
     with InProcessGraph(executor="events") as g:
@@ -49,8 +49,8 @@ def graph():
 
 @pytest.fixture(scope="module")
 def bag(tmp_path_factory):
-    from sanm_bringup.inprocess import run_inprocess
-    from sanm_bringup.scenarios import scenario_params
+    from sanm_bringup.orchestration.inprocess import run_inprocess
+    from sanm_bringup.common.scenarios import scenario_params
     params = scenario_params("group_b")
     params["sim"]["duration"] = 0.25
     path = tmp_path_factory.mktemp("verbs") / "group_b_sanm"
@@ -174,7 +174,7 @@ def test_bag_play_republishes_the_bag(bag):
     from rclpy.node import Node
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rosbags.highlevel import AnyReader
-    from sanm_bringup.graph import InProcessGraph
+    from sanm_bringup.orchestration.graph import InProcessGraph
     from sanm_common.typestore import typestore
     ts = typestore()
     with AnyReader([bag], default_typestore=ts) as rd:
@@ -228,7 +228,7 @@ def test_help(argv):
 
 
 def _free_domain() -> int:
-    from sanm_bringup.domain import DomainLease
+    from sanm_bringup.orchestration.domain import DomainLease
     lease = DomainLease()
     _leases.append(lease)
     return lease.domain_id

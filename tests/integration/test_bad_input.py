@@ -131,8 +131,8 @@ def test_run_with_a_bad_scenario_value_names_the_node_and_its_reason(tmp_path):
 
 @pytest.fixture(scope="module")
 def good_bag(tmp_path_factory):
-    from sanm_bringup.inprocess import run_inprocess
-    from sanm_bringup.scenarios import scenario_params
+    from sanm_bringup.orchestration.inprocess import run_inprocess
+    from sanm_bringup.common.scenarios import scenario_params
     bag = tmp_path_factory.mktemp("bags") / "good"
     r = run_inprocess(scenario_params("group_a", {"sim": {"duration": 0.1}}), bag=bag)
     assert r["done"] and not r["failed"], r["message"]

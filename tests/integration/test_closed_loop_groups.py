@@ -20,8 +20,8 @@ DURATION = 30.0
 
 
 def run(group: str, sanm: bool) -> dict:
-    from sanm_bringup.numpy_loop import NumpyLoop
-    from sanm_bringup.scenarios import scenario_params
+    from sanm_bringup.analysis.numpy_loop import NumpyLoop
+    from sanm_bringup.common.scenarios import scenario_params
     loop = NumpyLoop(scenario_params(group, {"sanm": {"enabled": sanm}}))
     tr = loop.run(DURATION, stop_err=3.0)
     ex = np.linalg.norm(tr["e_x"], axis=1)

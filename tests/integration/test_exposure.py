@@ -34,7 +34,7 @@ def test_discovery_is_localhost_by_default_and_the_users_choice_wins():
 
 @pytest.mark.slow
 def test_a_graph_killed_with_sigkill_does_not_break_the_next_run(tmp_path):
-    from sanm_bringup.run import GraphRun, run_scenario
+    from sanm_bringup.orchestration.run import GraphRun, run_scenario
 
     run = GraphRun("group_a", "baseline", tmp_path / "bag1", tmp_path / "logs1", layout="processes",
                    extra={"sim.duration": 60.0}).start()
@@ -57,7 +57,7 @@ def test_a_killed_node_leaves_no_shared_memory_behind(tmp_path):
     (`fastdds shm clean`) whenever one of its processes died by a signal."""
     import re
     from pathlib import Path
-    from sanm_bringup.graph import ProcessGraph
+    from sanm_bringup.orchestration.graph import ProcessGraph
 
     def own_segments(pid: int) -> set[str]:
         try:

@@ -41,8 +41,8 @@ def _notice_time(log: str, silent: str):
 @pytest.mark.parametrize("victim, sig", CASES, ids=[f"{v}-{s}" for v, s in CASES])
 def test_a_node_that_leaves_ends_the_run_with_its_name(victim, sig, tmp_path):
     from rosbags.highlevel import AnyReader
-    from sanm_bringup import bag_cli
-    from sanm_bringup.run import GraphRun
+    from sanm_bringup.bags import bag_cli
+    from sanm_bringup.orchestration.run import GraphRun
     from sanm_common.typestore import typestore
 
     run = GraphRun("group_a", "baseline", tmp_path / "bag", tmp_path / "logs", layout="processes",
@@ -82,7 +82,7 @@ def test_a_node_that_leaves_ends_the_run_with_its_name(victim, sig, tmp_path):
         assert bag_cli.main(["reindex", str(res.bag)]) == 0
     assert bag_cli.main(["info", str(res.bag)]) == 0
     if not killed_recorder:       # the bag says how the run ended, never "completed"
-        from sanm_bringup.bagio import custom_data, open_reader
+        from sanm_bringup.bags.bagio import custom_data, open_reader
         r = open_reader(res.bag)
         end = custom_data(r).get("sanm.run_end", "")
         r.close()
@@ -168,8 +168,8 @@ def test_a_bag_that_cannot_be_written_ends_the_run_failed(fault, tmp_path):
     when the directory was made again)."""
     import resource
     import shutil
-    from sanm_bringup import bag_cli
-    from sanm_bringup.run import GraphRun
+    from sanm_bringup.bags import bag_cli
+    from sanm_bringup.orchestration.run import GraphRun
 
     wrap = {"recorder": _own_mounts()} if fault == "read-only" else {}
     bag = tmp_path / "bag"

@@ -15,7 +15,7 @@ RATE = 400.0
 
 @pytest.fixture(scope="module")
 def recorded_run(tmp_path_factory):
-    from sanm_bringup.run import run_scenario
+    from sanm_bringup.orchestration.run import run_scenario
     tmp = tmp_path_factory.mktemp("e2e")
     res = run_scenario("group_b", "sanm", tmp / "bag", tmp / "logs", extra={"sim.duration": DURATION},
                        timeout=600.0)
@@ -92,7 +92,7 @@ def test_realtime_mode_multi_process_graph_answers_and_reports_command_age(tmp_p
     tracking, which depends on the machine (bench/bench_realtime.py measures it;
     docs/performance.md §5)."""
     from rosbags.highlevel import AnyReader
-    from sanm_bringup.run import run_scenario
+    from sanm_bringup.orchestration.run import run_scenario
     from sanm_common.typestore import typestore
     duration = 1.0
     res = run_scenario("group_a", "baseline", tmp_path / "bag", tmp_path / "logs",

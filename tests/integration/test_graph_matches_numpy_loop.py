@@ -10,9 +10,9 @@ import pytest
 
 @pytest.mark.parametrize("group, sanm", [("group_a", False), ("group_c", True), ("team_n6", True)])
 def test_node_graph_reproduces_numpy_loop(group, sanm):
-    from sanm_bringup.inprocess import run_inprocess
-    from sanm_bringup.numpy_loop import NumpyLoop
-    from sanm_bringup.scenarios import scenario_params
+    from sanm_bringup.orchestration.inprocess import run_inprocess
+    from sanm_bringup.analysis.numpy_loop import NumpyLoop
+    from sanm_bringup.common.scenarios import scenario_params
 
     duration = 0.5
     p = scenario_params(group, {"sim": {"duration": duration}, "sanm": {"enabled": sanm}})

@@ -34,8 +34,8 @@ def _by_step(bag, topic):
 
 @pytest.mark.slow
 def test_a_second_graph_on_the_runs_domain_is_kept_out(tmp_path):
-    from sanm_bringup.graph import ProcessGraph
-    from sanm_bringup.run import GraphRun, node_commands
+    from sanm_bringup.orchestration.graph import ProcessGraph
+    from sanm_bringup.orchestration.run import GraphRun, node_commands
     run = GraphRun("group_a", "baseline", tmp_path / "bag", tmp_path / "logs", layout="processes",
                    extra={"sim.duration": DURATION}).start()
     second = ProcessGraph(tmp_path / "second", domain=run.graph.domain)
@@ -71,9 +71,9 @@ def test_a_second_graph_on_the_runs_domain_is_kept_out(tmp_path):
 def test_strangers_on_graph_topics_are_named_and_kept_out(tmp_path):
     from rclpy.node import Node
     from rclpy.qos import QoSProfile, ReliabilityPolicy
-    from sanm_bringup.bagio import custom_data, open_reader
-    from sanm_bringup.graph import InProcessGraph
-    from sanm_bringup.run import GraphRun
+    from sanm_bringup.bags.bagio import custom_data, open_reader
+    from sanm_bringup.orchestration.graph import InProcessGraph
+    from sanm_bringup.orchestration.run import GraphRun
     from sanm_msgs.msg import QuadrotorCommand, RunStatus
     from std_msgs.msg import String
     run = GraphRun("group_a", "baseline", tmp_path / "bag", tmp_path / "logs", layout="processes",

@@ -36,8 +36,8 @@ def canonical(bag: Path) -> dict[str, list[bytes]]:
 
 @pytest.fixture(scope="module")
 def bags(tmp_path_factory):
-    from sanm_bringup.layouts import LAYOUTS
-    from sanm_bringup.run import run_scenario
+    from sanm_bringup.orchestration.layouts import LAYOUTS
+    from sanm_bringup.orchestration.run import run_scenario
     tmp = tmp_path_factory.mktemp("layouts")
     out = {}
     for name in (*LAYOUTS, "processes#2"):       # the first layout again: a second, independent run

@@ -23,7 +23,7 @@ import time
 
 import pytest
 
-from sanm_bringup.live_process import free_port
+from sanm_bringup.orchestration.live_process import free_port
 from sanm_common.ros_params import overrides
 
 DURATION = 1.5       # [s] simulated
@@ -106,10 +106,10 @@ def _clients(url: str, out: dict, started: threading.Event) -> None:
 
 @pytest.fixture(scope="module")
 def live_run(tmp_path_factory):
-    from sanm_bringup.graph import InProcessGraph
-    from sanm_bringup.inprocess import add_graph
-    from sanm_bringup.live_view_node import LiveViewNode
-    from sanm_bringup.scenarios import scenario_params
+    from sanm_bringup.orchestration.graph import InProcessGraph
+    from sanm_bringup.orchestration.inprocess import add_graph
+    from sanm_bringup.live.live_view_node import LiveViewNode
+    from sanm_bringup.common.scenarios import scenario_params
 
     bag = tmp_path_factory.mktemp("live") / "bag"
     params = scenario_params("group_b")
@@ -279,10 +279,10 @@ async def _connect_once(port: int):
 def test_max_rate_forwards_the_newest_messages_only(tmp_path):
     """live.max_rate: a capped topic's newest message at most that often - fewer than the
     steps, in order, each the bag's message of its step."""
-    from sanm_bringup.graph import InProcessGraph
-    from sanm_bringup.inprocess import add_graph
-    from sanm_bringup.live_view_node import LiveViewNode
-    from sanm_bringup.scenarios import scenario_params
+    from sanm_bringup.orchestration.graph import InProcessGraph
+    from sanm_bringup.orchestration.inprocess import add_graph
+    from sanm_bringup.live.live_view_node import LiveViewNode
+    from sanm_bringup.common.scenarios import scenario_params
     from sanm_common.typestore import typestore
     import websockets
 

@@ -1,5 +1,5 @@
 """The numba-free reading path: the closed loop (plant + payload, cable and
-attitude controllers, sanm_bringup.numpy_loop) run with NUMBA_DISABLE_JIT=1,
+attitude controllers, sanm_bringup.analysis.numpy_loop) run with NUMBA_DISABLE_JIT=1,
 so that every kernel runs as the plain Python it is written in, equals the
 compiled run. Short (40 control periods of Group B with SANM: every stage,
 the disturbances and the adaptive laws are exercised) because plain Python
@@ -16,8 +16,8 @@ STEPS = 40
 SCRIPT = f"""
 import sys
 import numpy as np
-from sanm_bringup.numpy_loop import NumpyLoop
-from sanm_bringup.scenarios import scenario_params
+from sanm_bringup.analysis.numpy_loop import NumpyLoop
+from sanm_bringup.common.scenarios import scenario_params
 loop = NumpyLoop(scenario_params("group_b", {{"sanm": {{"enabled": True}}}}))
 for _ in range({STEPS}):
     loop.step()

@@ -28,7 +28,7 @@ def _wait_exit(proc, timeout: float):
 @pytest.mark.parametrize("state, code", [("DONE", 0), ("FAILED", 1)])
 def test_controller_by_hand_exits_with_the_run(ros_processes, state, code):
     from rclpy.node import Node
-    from sanm_bringup.graph import InProcessGraph
+    from sanm_bringup.orchestration.graph import InProcessGraph
     from sanm_msgs.msg import RunStatus, SystemState
 
     proc = ros_processes.run("sanm_payload_controller", "cable_controller", ros_args=PARAMS)

@@ -50,7 +50,7 @@ class Started:
 
 
 def _run_end(bag: Path) -> str:
-    from sanm_bringup.bagio import custom_data, open_reader
+    from sanm_bringup.bags.bagio import custom_data, open_reader
     r = open_reader(bag)
     try:
         return custom_data(r).get("sanm.run_end", "")
@@ -122,12 +122,12 @@ def test_a_signal_to_demo_ends_its_runs(tmp_path):
 def test_a_signal_to_the_container_ends_it_and_closes_the_bag(tmp_path):
     """The composed container on its own (as `ros2 run sanm_bringup container all`), signalled
     while its lockstep runs flat out in one process."""
-    from sanm_bringup.run import node_commands
+    from sanm_bringup.orchestration.run import node_commands
     bag = tmp_path / "bag"
     (proc,) = node_commands("group_a", "baseline", bag, {"sim.duration": 120.0}, layout="composed")
     log = tmp_path / "container.log"
-    from sanm_bringup.domain import DomainLease
-    from sanm_bringup.graph import ros2_run_cmd
+    from sanm_bringup.orchestration.domain import DomainLease
+    from sanm_bringup.orchestration.graph import ros2_run_cmd
     with DomainLease() as dom, open(log, "w") as fh:
         env = dict(os.environ, ROS_DOMAIN_ID=str(dom.domain_id))
         p = subprocess.Popen(ros2_run_cmd(proc.package, proc.executable, proc.args, proc.ros_args), env=env,

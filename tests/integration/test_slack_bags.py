@@ -15,8 +15,8 @@ REPO = Path(__file__).resolve().parents[2]
 def check_bag(bag) -> dict:
     """Every recorded SystemState of ``bag``: tensions >= 0, 0 where slack, lengths <= (1 + 1e-9) l_i
     (l_i: the run's own plant.l) and = l_i where taut. Returns what the bag held."""
-    from sanm_bringup.bagio import load_run
-    from sanm_bringup.scenarios import scenario_params
+    from sanm_bringup.bags.bagio import load_run
+    from sanm_bringup.common.scenarios import scenario_params
     run = load_run(bag)
     l = np.asarray(scenario_params(run["meta"]["sanm.scenario"])["plant"]["l"], dtype=float)
     T, d, taut = run["tension"], run["length"], run["taut"]
@@ -32,7 +32,7 @@ def check_bag(bag) -> dict:
 @pytest.mark.slow
 @pytest.mark.parametrize("controller", ["baseline", "sanm"])
 def test_slack_recovery_bag_has_no_negative_tension_and_no_overstretch(tmp_path, controller):
-    from sanm_bringup.run import run_scenario
+    from sanm_bringup.orchestration.run import run_scenario
     res = run_scenario("slack_recovery", controller, tmp_path / "bag", tmp_path / "logs", timeout=900.0)
     assert res.bag is not None and Path(res.bag).exists(), res.message
     got = check_bag(res.bag)

@@ -83,9 +83,9 @@ def _run_two_hosts(tmp: Path, hosts: TwoHosts, env_extra: dict, extra: dict, tim
                    discovery_server: bool = False, recorder_wait: float = 30.0):
     """The split layout's three processes on the two namespaces; returns
     (the vehicles process's exit code, its log, the bag path)."""
-    from sanm_bringup.domain import DomainLease
-    from sanm_bringup.graph import ProcessGraph
-    from sanm_bringup.run import node_commands
+    from sanm_bringup.orchestration.domain import DomainLease
+    from sanm_bringup.orchestration.graph import ProcessGraph
+    from sanm_bringup.orchestration.run import node_commands
 
     bag = tmp / "bag"
     procs = {p.name: p for p in node_commands("group_a", "baseline", bag, extra=extra, layout="split")}
@@ -121,7 +121,7 @@ def _data(bag: Path) -> dict:
 
 @pytest.fixture(scope="module")
 def single_host(tmp_path_factory):
-    from sanm_bringup.run import run_scenario
+    from sanm_bringup.orchestration.run import run_scenario
     tmp = tmp_path_factory.mktemp("one_host")
     res = run_scenario("group_a", "baseline", tmp / "bag", tmp / "logs", layout="split",
                        extra={"sim.duration": DURATION}, timeout=300.0)

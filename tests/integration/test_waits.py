@@ -29,7 +29,7 @@ PARAMS = ["--params-file", str(CONFIG / "base_sim.yaml"), "--params-file", str(C
 @pytest.mark.slow
 def test_a_vehicle_that_never_joins_is_named_by_the_plants_wait(ros_processes, tmp_path):
     """The run's processes started by hand, the plant first; quad2's killed at once."""
-    from sanm_bringup.run import node_commands
+    from sanm_bringup.orchestration.run import node_commands
     cmds = node_commands("group_a", "baseline", tmp_path / "bag",
                          {"sim.duration": 5.0, "sim.startup_timeout": STARTUP_ALL}, layout="processes")
     cmds = [c for c in cmds if c.has_plant] + [c for c in cmds if not c.has_plant]

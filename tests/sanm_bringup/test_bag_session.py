@@ -1,11 +1,11 @@
-"""sanm_bringup.bag_session.BagSession: a run's bag without ROS - log times
+"""sanm_bringup.bags.bag_session.BagSession: a run's bag without ROS - log times
 from the stamps, counts, custom data and the close."""
 from __future__ import annotations
 
 import yaml
 
-from sanm_bringup.bag_session import BagSession
-from sanm_bringup.recording import RecorderSettings
+from sanm_bringup.bags.bag_session import BagSession
+from sanm_bringup.bags.recording import RecorderSettings
 from sanm_common.typestore import typestore
 
 
@@ -59,7 +59,7 @@ def _fill(bag, k0: int, k1: int) -> None:
 
 
 def _custom(bag_dir):
-    from sanm_bringup.bagio import custom_data, open_reader
+    from sanm_bringup.bags.bagio import custom_data, open_reader
     r = open_reader(bag_dir)
     try:
         return custom_data(r), sum(c.msgcount for c in r.connections)
@@ -70,7 +70,7 @@ def _custom(bag_dir):
 def test_reindex_of_a_closed_bag_keeps_every_custom_data_entry(tmp_path):
     """Was: the scenario, parameters, revision and run end thrown away, and `bag info`
     refused the bag afterwards (no sanm.project)."""
-    from sanm_bringup.reindex import reindex
+    from sanm_bringup.bags.reindex import reindex
     bag = _session(tmp_path)
     _fill(bag, 0, 10)
     assert bag.close(None, "completed: unit") == "complete"
@@ -86,8 +86,8 @@ def test_reindex_of_a_closed_bag_keeps_every_custom_data_entry(tmp_path):
 def test_reindex_after_a_kill_takes_the_custom_data_from_the_mcap(tmp_path):
     """A recorder killed mid-run: no metadata.yaml, no summary; its custom data is in the .mcap
     from the start (an MCAP Metadata record) and comes back."""
-    from sanm_bringup.bag_session import CUSTOM_DATA_RECORD
-    from sanm_bringup.reindex import read_records, reindex
+    from sanm_bringup.bags.bag_session import CUSTOM_DATA_RECORD
+    from sanm_bringup.bags.reindex import read_records, reindex
     bag = _session(tmp_path, {"sanm": {"enabled": True}})
     _fill(bag, 0, 7)                 # ... and the recorder dies here: the file is never closed
     assert sorted(p.name for p in bag.out.iterdir()) == ["bag.mcap"]
@@ -102,7 +102,7 @@ def test_reindex_after_a_kill_takes_the_custom_data_from_the_mcap(tmp_path):
 def test_the_custom_data_record_is_counted_in_the_summary(tmp_path):
     """rosbags' close counts its own Metadata record only: the summary's count is corrected."""
     from mcap.reader import make_reader
-    from sanm_bringup.reindex import read_records
+    from sanm_bringup.bags.reindex import read_records
     bag = _session(tmp_path)
     _fill(bag, 0, 3)
     bag.close(None, "completed: unit")
@@ -115,8 +115,8 @@ def test_the_custom_data_record_is_counted_in_the_summary(tmp_path):
 _WRITE_UNTIL_FULL = """
 import resource, sys
 from pathlib import Path
-from sanm_bringup.bag_session import BagSession
-from sanm_bringup.recording import RecorderSettings
+from sanm_bringup.bags.bag_session import BagSession
+from sanm_bringup.bags.recording import RecorderSettings
 from sanm_common.typestore import typestore
 ts = typestore()
 params = {"recorder": {"output": sys.argv[1]}, "scenario": {"name": "unit"}}
@@ -152,7 +152,7 @@ def test_a_full_disk_ends_the_bag_in_one_line_and_what_reached_it_is_rebuilt(tmp
     (A file-size limit, EFBIG, stands in for a full disk, ENOSPC: the same failed write.)"""
     import subprocess
     import sys
-    from sanm_bringup.reindex import reindex
+    from sanm_bringup.bags.reindex import reindex
     out = tmp_path / "bag"
     r = subprocess.run([sys.executable, "-c", _WRITE_UNTIL_FULL, str(out)], capture_output=True, text=True,
                        timeout=120)

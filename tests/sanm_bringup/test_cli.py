@@ -1,4 +1,4 @@
-"""sanm_bringup.cli: every number option of every tool is checked in one place
+"""sanm_bringup.common.cli: every number option of every tool is checked in one place
 (absurd values - nan, inf, 1e300, 1e-300 where it is a rate - are one line naming
 the option, exit 2), and what a tool raises is one line, never a traceback
 (a closed pipe, a failed write, a bug)."""
@@ -11,10 +11,12 @@ import sys
 
 import pytest
 
-from sanm_bringup import cli
+from sanm_bringup.common import cli
 
 #: every command line tool of sanm_bringup (each has parser() and main())
 TOOLS = ["run", "demo", "bag_cli", "sweep", "sweep_report", "soak", "team_scenarios", "long_runs", "ros2_verbs"]
+#: the tools without a `python -m sanm_bringup.<tool>` of their own: their room
+ROOM = {"sweep_report": "sweeps.", "ros2_verbs": "verbs."}
 ABSURD = ["nan", "inf", "-inf", "1e300", "-1e300", "abc"]
 
 
@@ -30,7 +32,7 @@ def _parsers():
                     walk(f"{name} {sub_name}", sub, prefix + [sub_name])
 
     for tool in TOOLS:
-        walk(tool, importlib.import_module(f"sanm_bringup.{tool}").parser(), [])
+        walk(tool, importlib.import_module(f"sanm_bringup.{ROOM.get(tool, '')}{tool}").parser(), [])
     return out
 
 

@@ -1,9 +1,9 @@
-"""Private ROS domain leases (sanm_bringup.domain)."""
+"""Private ROS domain leases (sanm_bringup.orchestration.domain)."""
 import fcntl
 
 import pytest
 
-from sanm_bringup.domain import DomainLease, _released_at
+from sanm_bringup.orchestration.domain import DomainLease, _released_at
 
 
 @pytest.fixture

@@ -1,4 +1,4 @@
-"""BagWriter (sanm_bringup.fast_bag) writes the same bytes as rosbags' Writer.
+"""BagWriter (sanm_bringup.bags.fast_bag) writes the same bytes as rosbags' Writer.
 
 Both writers replay the same script: several connections (one of them added
 mid-stream), random payload sizes (about 6 MiB, so several 1 MiB chunks and one
@@ -18,8 +18,8 @@ import pytest
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
 
-from sanm_bringup import fast_bag
-from sanm_bringup.fast_bag import BagWriter
+from sanm_bringup.bags import fast_bag
+from sanm_bringup.bags.fast_bag import BagWriter
 from sanm_common.typestore import typestore
 
 N = 3000
@@ -143,7 +143,7 @@ def test_byte_identical_to_rosbags(bags):
 
 def test_reads_back_with_anyreader(bags, ts):
     from rosbags.highlevel import AnyReader
-    from sanm_bringup.bagio import custom_data
+    from sanm_bringup.bags.bagio import custom_data
 
     _, expected, _, fast, _ = bags
     with AnyReader([fast], default_typestore=ts) as reader:

@@ -7,13 +7,13 @@ from rclpy.node import Node
 
 
 def _params():
-    from sanm_bringup.scenarios import scenario_params
+    from sanm_bringup.common.scenarios import scenario_params
     return scenario_params("group_a", {})
 
 
 def test_an_attitude_stand_in_answers_the_plants_resend_of_its_last_step(ros_graph):
     from nav_msgs.msg import Odometry
-    from sanm_bringup.floor import _Out, make_floor
+    from bench.floor import _Out, make_floor
     from sanm_common import prototypes as proto
     from sanm_common import topics
     from sanm_common.ros_params import data_qos
@@ -46,7 +46,7 @@ def test_an_attitude_stand_in_answers_the_plants_resend_of_its_last_step(ros_gra
 
 
 def test_the_plant_stand_in_does_not_step_again_on_a_repeated_command(ros_graph):
-    from sanm_bringup.floor import make_floor
+    from bench.floor import make_floor
 
     plant = ros_graph.add(lambda **kw: make_floor("plant", None, _params(), **kw))
     fired = []

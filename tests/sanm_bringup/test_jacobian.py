@@ -3,7 +3,7 @@ import math
 
 import numpy as np
 
-from sanm_bringup.jacobian import disconnected, jacobian, modes_of
+from sanm_bringup.analysis.jacobian import disconnected, jacobian, modes_of
 
 
 def test_jacobian_of_an_affine_map_is_its_matrix():

@@ -1,4 +1,4 @@
-"""Linearised-loop stability check (sanm_bringup.linearize, docs/closed_loop.md).
+"""Linearised-loop stability check (sanm_bringup.analysis.linearize, docs/closed_loop.md).
 
 Fast (< 60 s together): one Group A operating point, two Jacobians of the 400 Hz loop.
 """
@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from sanm_common.config import load_params_file
-from sanm_bringup.linearize import (Chart, Snapshot, StudyLoop, at_state, jacobian, linearize,
+from sanm_bringup.analysis.linearize import (Chart, Snapshot, StudyLoop, at_state, jacobian, linearize,
                                     merge, operating_point)
-from sanm_bringup.numpy_loop import NumpyLoop
-from sanm_bringup.scenarios import config_dir, scenario_params
+from sanm_bringup.analysis.numpy_loop import NumpyLoop
+from sanm_bringup.common.scenarios import config_dir, scenario_params
 
 STABLE = load_params_file(config_dir() / "overlays" / "stable.yaml")
 PRINTED = load_params_file(config_dir() / "overlays" / "paper_printed.yaml")

@@ -12,8 +12,8 @@ import time
 import pytest
 from websockets.frames import Frame, Opcode
 
-from sanm_bringup.live_relay import ClientStats, FrameSplitter, Outbox, Relay
-from sanm_bringup.live_view import LiveSettings, servable
+from sanm_bringup.live.live_relay import ClientStats, FrameSplitter, Outbox, Relay
+from sanm_bringup.live.live_view import LiveSettings, servable
 from sanm_common.errors import ConfigError
 
 HTTP = b"HTTP/1.1 101 Switching Protocols\r\nUpgrade: websocket\r\n\r\n"

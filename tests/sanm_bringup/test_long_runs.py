@@ -1,4 +1,4 @@
-"""sanm_bringup.long_runs: the table, the figures and the band entry time (short runs)."""
+"""sanm_bringup.sweeps.long_runs: the table, the figures and the band entry time (short runs)."""
 from __future__ import annotations
 
 import csv
@@ -10,7 +10,7 @@ import pytest
 
 
 def test_band_entry_is_the_time_from_which_every_slice_stays_in_the_band():
-    from sanm_bringup.long_runs import band_entry
+    from sanm_bringup.sweeps.long_runs import band_entry
     t = np.arange(6.0)
     est = np.array([[1, 1, 1], [3, 1, 1], [3, 3, 3], [1, 3, 3], [3, 3, 3], [3, 3, 3]], float)
     assert band_entry(t, est, 5.0) == 4.0        # the dip at t = 3 s resets it
@@ -21,7 +21,7 @@ def test_band_entry_is_the_time_from_which_every_slice_stays_in_the_band():
 
 
 def test_long_runs_writes_its_table_and_figures(tmp_path):
-    from sanm_bringup.long_runs import main
+    from sanm_bringup.sweeps.long_runs import main
     out = tmp_path / "lr"
     assert main(["--duration", "1.5", "--settle", "0.5", "--out", str(out), "--workers", "2"]) == 0
     rows = list(csv.DictReader(open(out / "summary.csv")))

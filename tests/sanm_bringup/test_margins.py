@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import pytest
 
-from sanm_bringup import margins as M
+from sanm_bringup.analysis import margins as M
 
 
 @pytest.mark.slow

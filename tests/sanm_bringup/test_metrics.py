@@ -1,4 +1,4 @@
-"""sanm_bringup.metrics against hand-computed values (the README's results table).
+"""sanm_bringup.analysis.metrics against hand-computed values (the README's results table).
 
 Every expected number below is worked out by hand in the comments (or by a plain
 formula written here, never by metrics.py's own helpers), on small synthetic traces
@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from sanm_bringup.metrics import attitude_error_norms, rms, run_metrics
+from sanm_bringup.analysis.metrics import attitude_error_norms, rms, run_metrics
 
 
 def rot(axis, angle: float) -> np.ndarray:
@@ -229,7 +229,7 @@ def test_empty_run_is_refused():
 
 def test_trace_metrics_of_a_hand_made_trace():
     import numpy as np
-    from sanm_bringup.metrics import trace_metrics
+    from sanm_bringup.analysis.metrics import trace_metrics
     tr = {"t": np.array([0.0, 0.5]), "e_x": np.array([[3.0, 4.0, 0.0], [0.0, 0.0, 1.0]]),
           "e_R": np.array([[0.0, 0.0, 2.0], [0.0, 0.0, 0.0]]), "e_q": np.array([[1.0, 1.0], [1.0, 1.0]]),
           "min_T": np.array([5.0, -1.0]), "m0_hat": np.array([[1.0, 1.0, 1.0], [2.0, 3.0, 4.0]]),

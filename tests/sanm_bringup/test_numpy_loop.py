@@ -1,4 +1,4 @@
-"""sanm_bringup.numpy_loop.NumpyLoop.run: how a run ends, and when (the marks a
+"""sanm_bringup.analysis.numpy_loop.NumpyLoop.run: how a run ends, and when (the marks a
 sweep keeps: docs/status.md, issue 12)."""
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ import pytest
 
 
 def _loop(name, overrides=None, overlays=None):
-    from sanm_bringup.numpy_loop import NumpyLoop
-    from sanm_bringup.scenarios import DEFAULT_OVERLAYS, scenario_params
+    from sanm_bringup.analysis.numpy_loop import NumpyLoop
+    from sanm_bringup.common.scenarios import DEFAULT_OVERLAYS, scenario_params
     return NumpyLoop(scenario_params(name, overrides or {}, overlays or DEFAULT_OVERLAYS))
 
 
@@ -24,7 +24,7 @@ def test_the_printed_rates_end_group_a_when_the_loop_breaks():
     there with the reason, not with an exception."""
     loop = _loop("group_a", {"sanm": {"enabled": True}}, ("stable", "paper_printed"))
     tr = loop.run(6.0)
-    from sanm_bringup.numpy_loop import ENDINGS
+    from sanm_bringup.analysis.numpy_loop import ENDINGS
     assert loop.ending is not None and loop.ending.kind in ENDINGS
     assert 2.2 < loop.ending.t < 3.0, loop.ending
     assert loop.hold.rejected > 0
@@ -37,7 +37,7 @@ def test_a_cable_that_goes_slack_does_not_end_the_run():
     negative, and the run ends only when a limit of the run is passed (here the vehicles'
     thrust, clipped at 0, cannot catch a payload flying up at 190 m/s^2), never for slack."""
     import numpy as np
-    from sanm_bringup.numpy_loop import ENDINGS
+    from sanm_bringup.analysis.numpy_loop import ENDINGS
     push = {"disturbances": {"payload_force": {"type": "step", "value": [0.0, 0.0, 200.0], "t_start": 0.1}}}
     loop = _loop("group_a", push)
     tr = loop.run(1.0)
@@ -71,8 +71,8 @@ def test_a_command_link_without_latency_or_loss_is_the_lockstep_loop():
     loop is bit-identical to the one without a link; with one step of delay it is not."""
     import numpy as np
     from cable_sim.run_config import initial_condition
-    from sanm_bringup.numpy_loop import CommandLink, NumpyLoop
-    from sanm_bringup.scenarios import scenario_params
+    from sanm_bringup.analysis.numpy_loop import CommandLink, NumpyLoop
+    from sanm_bringup.common.scenarios import scenario_params
     p = scenario_params("group_b", {"sanm": {"enabled": True}})
     _s, f0, M0 = initial_condition(p)
     plain = NumpyLoop(p)

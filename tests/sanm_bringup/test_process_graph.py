@@ -1,4 +1,4 @@
-"""sanm_bringup.graph.ProcessGraph: a node process whose launcher was killed
+"""sanm_bringup.orchestration.graph.ProcessGraph: a node process whose launcher was killed
 (so that ProcessGraph.close never ran) ends itself instead of running on."""
 from __future__ import annotations
 
@@ -15,9 +15,9 @@ ROOT = Path(__file__).resolve().parents[2]
 
 _LAUNCHER = """
 import sys, time
-from sanm_bringup.graph import ProcessGraph
+from sanm_bringup.orchestration.graph import ProcessGraph
 g = ProcessGraph(sys.argv[1])
-p = g.popen([sys.executable, "-m", "sanm_bringup.floor", "attitude_controller:1", "--ros-args",
+p = g.popen([sys.executable, sys.argv[2] + "/bench/floor.py", "attitude_controller:1", "--ros-args",
              "--params-file", sys.argv[2] + "/config/base_sim.yaml",
              "--params-file", sys.argv[2] + "/config/base_controller.yaml",
              "-p", "vehicle_id:=1", "-r", "__ns:=/quad1"], "node")

@@ -16,7 +16,7 @@ from sanm_common.ros_params import overrides
 
 
 def test_recorder_inprocess_roundtrip(ros_graph, tmp_path):
-    from sanm_bringup.recorder_node import RecorderNode
+    from sanm_bringup.bags.recorder_node import RecorderNode
     from sanm_common.conversions import stamp
     from sanm_msgs.msg import CableState, SystemState
 
@@ -68,7 +68,7 @@ def test_recorder_inprocess_roundtrip(ros_graph, tmp_path):
 def test_recorder_subscribes_the_gate_topic_only_when_every_expected_topic_is_connected(ros_graph, tmp_path):
     """The lockstep plant starts when the recorder subscribes /system_state:
     that must wait until every expected topic is being recorded."""
-    from sanm_bringup.recorder_node import RecorderNode
+    from sanm_bringup.bags.recorder_node import RecorderNode
     from sanm_msgs.msg import RunStatus, SystemState
 
     qos = data_qos(10)
@@ -90,7 +90,7 @@ def test_recorder_subscribes_the_gate_topic_only_when_every_expected_topic_is_co
 
 def test_recorder_process_finalizes_on_sigterm(ros_processes, tmp_path):
     import signal
-    from sanm_bringup.graph import InProcessGraph
+    from sanm_bringup.orchestration.graph import InProcessGraph
     from sanm_common.conversions import stamp
     from sanm_msgs.msg import SystemState
 
@@ -120,12 +120,12 @@ def test_recorder_records_the_graphs_type_not_a_strangers(ros_graph, tmp_path, c
     """A publisher of another type on a graph topic, there before the graph: the
     recorder warns naming the topic and both types, and records the graph's messages."""
     from rosbags.highlevel import AnyReader
-    from sanm_bringup.recorder_node import RecorderNode
+    from sanm_bringup.bags.recorder_node import RecorderNode
     from sanm_common.conversions import stamp
     from sanm_msgs.msg import SystemState
     from std_msgs.msg import String
 
-    from sanm_bringup.graph import InProcessGraph
+    from sanm_bringup.orchestration.graph import InProcessGraph
     qos = data_qos(1000)
     bag = tmp_path / "bag"
     other = InProcessGraph(domain=ros_graph.domain)     # a process of its own (DDS: one type a topic each)
@@ -159,7 +159,7 @@ def test_recorder_records_the_graphs_type_not_a_strangers(ros_graph, tmp_path, c
 def test_marker_arrays_are_logged_at_their_stamp():
     """MarkerArray has no header of its own: the log time is its first marker's stamp."""
     from rclpy.serialization import serialize_message
-    from sanm_bringup.recording import stamp_reader
+    from sanm_bringup.bags.recording import stamp_reader
     from sanm_common.typestore import typestore
     from visualization_msgs.msg import Marker, MarkerArray
     m = MarkerArray(markers=[Marker(), Marker()])
@@ -179,7 +179,7 @@ def _late_topic_run(ros_graph, tmp_path, publish_late: bool):
     LATE s after DONE (as when the recorder's copy of a sample is repaired by
     DDS seconds later, or a process is starved), or never. Returns the
     recorder and the wall time from DONE until it was finished."""
-    from sanm_bringup.recorder_node import RecorderNode
+    from sanm_bringup.bags.recorder_node import RecorderNode
     from sanm_common.conversions import stamp
     from sanm_msgs.msg import CableSetpoints, RunStatus, SystemState
 

@@ -1,11 +1,11 @@
-"""sanm_bringup.recording: when is a bag complete at the end of a run
+"""sanm_bringup.bags.recording: when is a bag complete at the end of a run
 (Completeness) and when may it close (Drain), the recorder's settings, which
 topics it takes (TopicChoice) and its gate (Gate); all without ROS."""
 from __future__ import annotations
 
 import pytest
 
-from sanm_bringup.recording import Completeness, Drain, Gate, RecorderSettings, TopicChoice
+from sanm_bringup.bags.recording import Completeness, Drain, Gate, RecorderSettings, TopicChoice
 from sanm_common import topics
 from sanm_common.errors import ConfigError
 

@@ -1,4 +1,4 @@
-"""What the ros2 verbs print, without ROS (sanm_bringup.ros2_format): ros2cli's YAML and
+"""What the ros2 verbs print, without ROS (sanm_bringup.verbs.ros2_format): ros2cli's YAML and
 CSV of a message, `ros2 topic hz`'s statistics, rosbag2's sizes and time points."""
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import time
 from geometry_msgs.msg import Vector3
 from sanm_msgs.msg import CableSetpoints
 
-from sanm_bringup import ros2_format as fmt
+from sanm_bringup.verbs import ros2_format as fmt
 
 
 def _setpoints():

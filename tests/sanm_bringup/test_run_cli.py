@@ -5,7 +5,7 @@ import shlex
 
 
 def test_print_gives_one_ros2_run_command_per_process_and_starts_nothing(tmp_path, capsys):
-    from sanm_bringup.run import main
+    from sanm_bringup.orchestration.run import main
     bag = tmp_path / "bag"
     assert main(["group_b", "--layout", "split", "--print", "--bag", str(bag), "--set", "sim.duration:=2.0"]) == 0
     lines = capsys.readouterr().out.splitlines()

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 import yaml
 
-from sanm_bringup import sweep as sweep_mod
-from sanm_bringup import sweep_def as sd
+from sanm_bringup.sweeps import sweep as sweep_mod
+from sanm_bringup.sweeps import sweep_def as sd
 
 AXES = {"disturbances.payload_force.scale": {"grid": [0.0, 1.0]}, "plant.m0": {"grid": [1.0, 5.0]}}
 
@@ -48,7 +48,7 @@ def test_every_run_once_into_parquet_and_a_restart_does_only_what_is_missing(cli
     assert r["disturbances.payload_force.scale"] == 1.0 and r["plant.m0"] == 5.0
     assert r["completed"] and r["ending"] == "" and r["sweep_hash"] == sw.digest and r["wall_s"] > 0
     # the same run directly: the engine adds nothing to the numbers
-    ov = sd.overrides(sw, sd.points(sw)[3], __import__("sanm_bringup.scenarios").scenarios.scenario_params("group_b"))
+    ov = sd.overrides(sw, sd.points(sw)[3], __import__("sanm_bringup.common.scenarios").common.scenarios.scenario_params("group_b"))
     assert sweep_mod.run_one("group_b", ov, "sanm", 0.25, 3.0)["rms_pos_err_m"] == r["rms_pos_err_m"]
     other = _def(duration=0.5)
     with pytest.raises(Exception, match="another definition"):
@@ -79,7 +79,7 @@ def test_a_worker_that_dies_has_its_runs_redone(client, tmp_path):
 
 
 def test_report_draws_the_maps_from_the_parquet_alone(client, tmp_path):
-    from sanm_bringup import sweep_report
+    from sanm_bringup.sweeps import sweep_report
     sw = _def()
     out = tmp_path / "runs.parquet"
     rows = sweep_mod.run_sweep(sw, out, client=client, quiet=True)
@@ -103,8 +103,8 @@ def test_report_draws_the_maps_from_the_parquet_alone(client, tmp_path):
 def test_a_one_axis_sweep_reports_time_to_failure_and_takes_overlay_controllers(client, tmp_path):
     """controllers may be ``sanm:<overlay>[+...]`` (scenarios.controller_config); a
     one-axis grid's report is the time to failure per controller."""
-    from sanm_bringup import sweep_report
-    from sanm_bringup.scenarios import scenario_params
+    from sanm_bringup.sweeps import sweep_report
+    from sanm_bringup.common.scenarios import scenario_params
     # a force 40 x the printed one loses the payload within the run, the printed one does not
     sw = _def(duration=1.0, stop_err=1.0, axes={"disturbances.payload_force.scale": {"grid": [0.0, 40.0]}},
               controllers=["baseline", "sanm", "sanm:stable+no_remedy"])
@@ -133,9 +133,9 @@ def test_a_one_axis_sweep_reports_time_to_failure_and_takes_overlay_controllers(
 def test_a_point_through_the_node_graph_gives_the_same_metrics():
     """The sweep's engine is the ROS-free loop; the node graph (in-process) at one
     point of force_x_mass gives the same closed loop (state to 1e-8)."""
-    from sanm_bringup.inprocess import run_inprocess
-    from sanm_bringup.numpy_loop import NumpyLoop
-    from sanm_bringup.scenarios import scenario_params
+    from sanm_bringup.orchestration.inprocess import run_inprocess
+    from sanm_bringup.analysis.numpy_loop import NumpyLoop
+    from sanm_bringup.common.scenarios import scenario_params
     from sanm_common.config import _deep_merge
     sw = sd.load("force_x_mass")
     point = {"disturbances.payload_force.scale": 2.0, "plant.m0": 3.0}

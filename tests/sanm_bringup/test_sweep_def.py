@@ -1,11 +1,11 @@
-"""sanm_bringup.sweep_def: sweep definitions, their points and overrides."""
+"""sanm_bringup.sweeps.sweep_def: sweep definitions, their points and overrides."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 import yaml
 
-from sanm_bringup import sweep_def as sd
+from sanm_bringup.sweeps import sweep_def as sd
 from sanm_common.errors import ConfigError
 
 
@@ -19,7 +19,7 @@ def test_the_shipped_list_is_complete():
 
 @pytest.mark.parametrize("name", SHIPPED)
 def test_the_shipped_definitions_load_and_expand(name):
-    from sanm_bringup.scenarios import scenario_params
+    from sanm_bringup.common.scenarios import scenario_params
     sw = sd.load(name)
     pts = sd.points(sw)
     assert len(pts) == (sw.draws if sw.random else int(np.prod([len(a.args) for a in sw.axes])))
@@ -35,7 +35,7 @@ def _sweep(axes, **more):
 
 
 def test_grid_points_are_every_combination_and_scaled_axes_multiply_the_base():
-    from sanm_bringup.scenarios import scenario_params
+    from sanm_bringup.common.scenarios import scenario_params
     sw = _sweep({"plant.m0": {"grid": [1.0, 2.0]}, "plant.J0": {"grid": [0.5, 2.0], "scale": True}})
     pts = sd.points(sw)
     assert pts == [{"plant.m0": 1.0, "plant.J0": 0.5}, {"plant.m0": 1.0, "plant.J0": 2.0},
@@ -47,7 +47,7 @@ def test_grid_points_are_every_combination_and_scaled_axes_multiply_the_base():
 
 
 def test_geometry_axes_set_plant_and_controller_alike():
-    from sanm_bringup.scenarios import scenario_params
+    from sanm_bringup.common.scenarios import scenario_params
     sw = _sweep({"team.radius": {"grid": [0.5]}, "team.cable_length": {"grid": [2.0]}})
     ov = sd.overrides(sw, sd.points(sw)[0], scenario_params("group_b"))
     assert ov["plant"]["rho"] == ov["controller"]["rho"]
@@ -89,14 +89,14 @@ def test_a_bad_definition_is_one_line_naming_the_key(bad, message):
     ({"plant.m0": {"grid": [1.0]}}, {"plant.nope.x": 1}, "fixed.plant.nope.x: no such parameter"),
 ])
 def test_a_name_that_is_no_parameter_of_the_base_is_refused(axes, fixed, message):
-    from sanm_bringup.scenarios import scenario_params
+    from sanm_bringup.common.scenarios import scenario_params
     sw = _sweep(axes, fixed=fixed)
     with pytest.raises(ConfigError, match=message):
         sd.check_names(sw, scenario_params("group_b"))
 
 
 def test_names_the_base_has_pass():
-    from sanm_bringup.scenarios import scenario_params
+    from sanm_bringup.common.scenarios import scenario_params
     for name in SHIPPED:
         sw = sd.load(name)
         sd.check_names(sw, scenario_params(sw.base))
@@ -110,7 +110,7 @@ def test_names_the_base_has_pass():
     ("name: [x\n", "not YAML"),
 ])
 def test_the_sweep_command_refuses_a_bad_file_in_one_line(tmp_path, capsys, text, message):
-    from sanm_bringup.sweep import main
+    from sanm_bringup.sweeps.sweep import main
     f = tmp_path / "bad.yaml"
     f.write_text(text)
     assert main([str(f), "--out", str(tmp_path / "runs.parquet")]) == 2
@@ -121,7 +121,7 @@ def test_the_sweep_command_refuses_a_bad_file_in_one_line(tmp_path, capsys, text
 
 def test_a_binary_definition_is_one_line(tmp_path, capsys):
     """Was a UnicodeDecodeError traceback."""
-    from sanm_bringup.sweep import main
+    from sanm_bringup.sweeps.sweep import main
     f = tmp_path / "bad.yaml"
     f.write_bytes(bytes(range(256)) * 4)
     assert main([str(f), "--out", str(tmp_path / "runs.parquet")]) == 2

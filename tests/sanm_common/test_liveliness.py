@@ -91,7 +91,7 @@ def _until(pred, timeout: float) -> bool:
 @pytest.fixture(params=["events", "single"])
 def watched(request):
     """(graph, fake, watch(grace) -> (gone, seconds, timer))."""
-    from sanm_bringup.graph import InProcessGraph
+    from sanm_bringup.orchestration.graph import InProcessGraph
     g = InProcessGraph(executor=request.param)
     g.start()
     fake = Fake(g.domain.domain_id)

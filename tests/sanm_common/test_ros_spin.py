@@ -56,7 +56,7 @@ def test_the_sweep_and_the_events_executor_deliver_each_message_once():
     """The EventsExecutor and the sweep take from the same subscription (a stream
     from another thread while the drive loop runs, paced so that the reader's
     history, 1000 deep, never overflows): every message once, in order."""
-    from sanm_bringup.graph import InProcessGraph
+    from sanm_bringup.orchestration.graph import InProcessGraph
     from sanm_common.ros_spin import drive
     from std_msgs.msg import UInt32
     g = InProcessGraph(executor="events")

@@ -10,7 +10,7 @@ two interoperate). Inputs are fed in lockstep: one step's inputs, then wait
 for that step's output, then the next step.
 
 The inputs are physically consistent: :func:`loop_trace` runs the ROS-free
-closed loop ``sanm_bringup.numpy_loop.NumpyLoop`` (group_a, SANM enabled)
+closed loop ``sanm_bringup.analysis.numpy_loop.NumpyLoop`` (group_a, SANM enabled)
 and keeps every period's plant state as a SystemState plus the outputs of
 the loop's own payload / cable / attitude controllers. Those feed the
 node's other inputs and are the expected values of its output.
@@ -79,7 +79,7 @@ class Period:
 
 def scenario_params() -> dict:
     """The scenario with /payload/wrench at full rate (its decimation has a test of its own)."""
-    from sanm_bringup.scenarios import scenario_params as load
+    from sanm_bringup.common.scenarios import scenario_params as load
     return load(SCENARIO, {"sanm": {"enabled": True}, "sim": {"wrench_decimation": 1}})
 
 
@@ -95,7 +95,7 @@ def trace(params) -> list[Period]:
 
 def loop_trace(params: dict, steps: int) -> list[Period]:
     """Run NumpyLoop for ``steps`` periods (its ``step()``, keeping what it computes)."""
-    from sanm_bringup.numpy_loop import NumpyLoop
+    from sanm_bringup.analysis.numpy_loop import NumpyLoop
     loop = NumpyLoop(params)
     out = []
     for k in range(steps):

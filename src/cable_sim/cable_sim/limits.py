@@ -1,6 +1,6 @@
 """The run's physical limits: when a run ends early although its plant is fine
 (docs/equations.md §P7). Plain Python, no rclpy: the ROS-free loop
-(sanm_bringup.numpy_loop) and the plant node check the same limits.
+(sanm_bringup.analysis.numpy_loop) and the plant node check the same limits.
 
 Parameters (section ``plant``; defaults here and in config/base_sim.yaml):
 

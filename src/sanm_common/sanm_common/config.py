@@ -54,7 +54,7 @@ def load_params_file(path: str | Path) -> dict:
 
 
 #: the top-level sections of the run's parameters (config/base_*.yaml; ``link``: the radio
-#: link, sanm_common.link, absent = ideal; ``live``: the live view's, sanm_bringup.live_view);
+#: link, sanm_common.link, absent = ideal; ``live``: the live view's, sanm_bringup.live.live_view);
 #: anything else in a scenario file is a misspelling that every node would ignore
 SECTIONS = ("controller", "disturbances", "initial", "link", "live", "plant", "recorder", "reference", "sanm",
             "scenario", "sim")

@@ -2,7 +2,7 @@
 
 A node's :class:`sanm_common.wire.Outgoing` buffer is made from these once
 (sequences of n elements, constant fields such as frame ids and vehicle ids
-set), and the bare-bytes copy of the graph (:mod:`sanm_bringup.floor`)
+set), and the bare-bytes copy of the graph (bench/floor.py)
 publishes the same shapes, so both carry the same payload sizes. Every
 float64[] is non-empty (:mod:`sanm_common.cdr`: an empty one has no portable
 layout).

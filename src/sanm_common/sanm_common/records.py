@@ -122,7 +122,7 @@ def flat_index(dtype: np.dtype, names, row: int | None = None) -> np.ndarray:
 class Memory:
     """Mixin of a kernel's owner whose between-period memory is the record
     ``self.memory``: :meth:`state` / :meth:`set_state` (snapshots for analysis,
-    e.g. sanm_bringup.linearize)."""
+    e.g. sanm_bringup.analysis.linearize)."""
 
     memory: np.ndarray
 

@@ -12,7 +12,7 @@ loop, with the stop condition and the signal flag checked every ``period``.
 ``SANM_EXECUTOR=single`` switches to the SingleThreadedExecutor (spin_once).
 
 One process may hold several nodes (a composed deployment:
-:mod:`sanm_bringup.container`); they share one executor. A node takes part
+:mod:`sanm_bringup.orchestration.container`); they share one executor. A node takes part
 in the end of a run through two optional methods:
 
 * ``finished() -> bool``: the node has done its job (the plant: the run
@@ -75,7 +75,7 @@ def make_executor(context=None):
 
 
 #: environment variable: the PID of the process that started this one
-#: (sanm_bringup.graph.ProcessGraph sets it). When that process is gone - killed
+#: (sanm_bringup.orchestration.graph.ProcessGraph sets it). When that process is gone - killed
 #: before it could stop its graph - the drive loop ends as on SIGTERM, so the node
 #: winds down (the recorder closes its bag) instead of running on as an orphan.
 LAUNCHER_ENV = "SANM_LAUNCHER_PID"

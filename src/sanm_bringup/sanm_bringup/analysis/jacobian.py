@@ -1,7 +1,7 @@
 """Linear analysis of a discrete-time map, independent of what the map is.
 
 For a one-period map z_{k+1} = Phi(z_k) of any sampled system (the closed loop
-of :mod:`sanm_bringup.linearize` is one):
+of :mod:`sanm_bringup.analysis.linearize` is one):
 
 * :func:`jacobian` - central finite differences dPhi/dz;
 * :func:`disconnected` - coordinates nothing reads and nothing drives

@@ -77,7 +77,7 @@ import numpy as np
 
 from cable_sim.state import PlantState, offsets
 from sanm_common.so3 import expm_so3, so3_log
-from sanm_bringup.numpy_loop import NumpyLoop
+from sanm_bringup.analysis.numpy_loop import NumpyLoop
 
 from .jacobian import FD_STEP, S_SLOW, Mode, disconnected, jacobian, modes_of  # noqa: F401 (re-exported)
 

@@ -3,7 +3,7 @@
 For a configuration (its overrides on top of config/base_*.yaml and a scenario) and an
 operating point (hover, Groups A, B, C and Group B at 7.0 / 7.5 / 8.0 s, where the cables
 tilt most), the loop is run from its start on its own trajectory to the point and
-linearised (:mod:`sanm_bringup.linearize`: the one-period map of plant + every
+linearised (:mod:`sanm_bringup.analysis.linearize`: the one-period map of plant + every
 controller state):
 
 * :func:`margin` -> min zeta: the smallest damping ratio -Re s / |s| over *every*
@@ -31,7 +31,7 @@ from sanm_common.config import load_params_file
 
 from .jacobian import participation
 from .linearize import StudyLoop, linearize, merge, operating_point
-from .scenarios import repo_root, scenario_params
+from ..common.scenarios import repo_root, scenario_params
 
 HOVER = {"reference": {"type": "hover"}, "initial": {"mode": "hover"}}
 #: label, scenario, overrides, t_op [s] (docs/closed_loop.md §1)

@@ -41,7 +41,7 @@ def run_metrics(run: dict) -> dict:
 
 
 def trace_metrics(trace: dict, dt: float) -> dict:
-    """The run metrics of a ROS-free loop's trace (sanm_bringup.numpy_loop: ``e_x``
+    """The run metrics of a ROS-free loop's trace (sanm_bringup.analysis.numpy_loop: ``e_x``
     (K,3) [m], ``e_R`` (K,3) [-], ``e_q`` (K,n) norms [-], ``min_T`` (K,) [N],
     ``m0_hat``, ``J0_hat`` (K,3)), as :func:`run_metrics` names them for a bag;
     NaN / empty for an empty trace."""

@@ -7,7 +7,7 @@
 
 (also ``python -m sanm_bringup.bag_cli ...``). Bad input - a missing bag, a
 bag of another project, a corrupt .mcap - gets one line on stderr and exit
-code 2; never a traceback (:func:`sanm_bringup.cli.guard`: also a closed pipe, a
+code 2; never a traceback (:func:`sanm_bringup.common.cli.guard`: also a closed pipe, a
 full or read-only disk).
 """
 from __future__ import annotations
@@ -128,7 +128,7 @@ def cmd_reindex(a) -> int:
 
 
 def parser():
-    from .cli import ArgumentParser
+    from ..common.cli import ArgumentParser
     ap = ArgumentParser(prog="bag", description="sanm-transport bag tools")
     sub = ap.add_subparsers(dest="cmd", required=True)
     p = sub.add_parser("info", help="topics, types, counts, duration, scenario")
@@ -158,7 +158,7 @@ PLAY_WAIT = (0.0, 3600.0)
 
 
 def main(argv=None) -> int:
-    from .cli import guard
+    from ..common.cli import guard
     a = parser().parse_args(argv)
 
     def body() -> int:

@@ -1,21 +1,21 @@
 """The bag of one run, without ROS: the writer and its connections, the
 per-message write path, completeness and the close. The recorder node
-(:mod:`sanm_bringup.recorder_node`) feeds it from its raw subscriptions.
+(:mod:`sanm_bringup.bags.recorder_node`) feeds it from its raw subscriptions.
 
 * Log time of each message = its stamp (simulation time), read from the CDR
   bytes where the type's definition puts it
-  (:func:`sanm_bringup.recording.stamp_reader`), so a bag's timeline is the
+  (:func:`sanm_bringup.bags.recording.stamp_reader`), so a bag's timeline is the
   simulation's; a type without one takes the latest stamp seen.
-* Written through :class:`sanm_bringup.fast_bag.BagWriter` (rosbags' writer
+* Written through :class:`sanm_bringup.bags.fast_bag.BagWriter` (rosbags' writer
   with a faster per-message path, byte-identical files); :meth:`BagSession.flush`
   puts complete MCAP chunks on disk, so a crash loses at most what came since.
 * metadata.yaml ``custom_data``: scenario, controller, git revision, every
-  parameter (:func:`sanm_bringup.recording.custom_data`), also written into the
+  parameter (:func:`sanm_bringup.bags.recording.custom_data`), also written into the
   .mcap from the start as an MCAP Metadata record (:data:`CUSTOM_DATA_RECORD`:
   ``bag reindex`` takes it from there after a crash), and at the close
   ``sanm.run_end`` and ``sanm.recording``: ``complete`` or ``incomplete: ...``
   naming the per-step topics that fall short
-  (:class:`sanm_bringup.recording.Completeness`).
+  (:class:`sanm_bringup.bags.recording.Completeness`).
 * The disk: a write that fails (disk full, a read-only file system) ends the
   bag at once - nothing more is written, metadata.yaml neither, so what is on
   disk (every chunk flushed before) is rebuilt by ``bag reindex`` - and
@@ -149,7 +149,7 @@ class BagSession:
         return {t: counts.get(c.id, 0) for t, c in self.conns.items()}
 
     def settled(self, now: float, shortfall: Callable[[], dict]) -> bool:
-        """The bag may close (:class:`sanm_bringup.recording.Drain`; ``shortfall()``: the
+        """The bag may close (:class:`sanm_bringup.bags.recording.Drain`; ``shortfall()``: the
         per-step topics that may still complete)."""
         return self.drain.settled(now, self.total, lambda: not shortfall())
 

@@ -1,13 +1,13 @@
 """Recorder: every topic of the graph into a rosbag2 bag (metadata.yaml
 version 9 + one .mcap file, profile ros2, ros2msg schemas, cdr), through a
-:class:`sanm_bringup.bag_session.BagSession` (the bag, no ROS). Parameters:
-:class:`sanm_bringup.recording.RecorderSettings`.
+:class:`sanm_bringup.bags.bag_session.BagSession` (the bag, no ROS). Parameters:
+:class:`sanm_bringup.bags.recording.RecorderSettings`.
 
 * Raw (serialized) subscriptions to the run's topics and to every other
   topic it discovers (or only ``recorder.topics``): nothing is deserialized
-  on the hot path (:class:`sanm_bringup.recording.TopicChoice`).
+  on the hot path (:class:`sanm_bringup.bags.recording.TopicChoice`).
 * /system_state is subscribed only once every other topic of the run has a
-  publisher (:class:`sanm_bringup.recording.Gate`).
+  publisher (:class:`sanm_bringup.bags.recording.Gate`).
 * The bag closes once the run ended (the plant's final status, or its
   silence) and every per-step topic reached the stamp of the plant's last
   state or its publisher is gone (a SIGKILLed node's publishers stay matched
@@ -130,7 +130,7 @@ class RecorderNode(Node):
         return False
 
     def shortfall(self) -> dict[str, int | None]:
-        """Per-step topics that may still complete (sanm_bringup.recording.Completeness)."""
+        """Per-step topics that may still complete (sanm_bringup.bags.recording.Completeness)."""
         return self.bag.complete.shortfall(self.run_end.final_stamp, self.subs, self._alive)
 
     def _on_bag_error(self, line: str) -> None:

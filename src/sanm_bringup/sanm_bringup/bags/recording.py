@@ -6,7 +6,7 @@ message's stamp is, the QoS and custom data a bag states, the revision it
 was made from, whether it is complete at the end of a run
 (:class:`Completeness`) and when it may close (:class:`Drain`).
 
-The recorder node (:mod:`sanm_bringup.recorder_node`) wires these to its
+The recorder node (:mod:`sanm_bringup.bags.recorder_node`) wires these to its
 subscriptions; ``bag reindex`` uses :func:`offered_qos` too.
 """
 from __future__ import annotations

@@ -5,10 +5,10 @@ the bag without metadata.yaml (both are written at close), so neither
 ``bag info`` nor rosbags' AnyReader opens it. The recorder puts its chunks on
 disk at least every ``recorder.flush_period``, and its custom data into the
 .mcap from the start (an MCAP Metadata record,
-:data:`sanm_bringup.bag_session.CUSTOM_DATA_RECORD`); this reads every complete
+:data:`sanm_bringup.bags.bag_session.CUSTOM_DATA_RECORD`); this reads every complete
 record of the .mcap with the ``mcap`` library's stream reader (a truncated last
 record ends the scan), and writes them again as a complete bag with rosbags'
-writer (:class:`sanm_bringup.fast_bag.BagWriter`) in place: a new .mcap and
+writer (:class:`sanm_bringup.bags.fast_bag.BagWriter`) in place: a new .mcap and
 metadata.yaml; the original file is kept beside it as ``<name>.mcap.unindexed``.
 As ``ros2 bag reindex`` does for rosbag2, it leaves the messages as recorded.
 

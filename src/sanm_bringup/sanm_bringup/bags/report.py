@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from .bagio import load_run
-from .metrics import attitude_error_norms, run_metrics
+from ..analysis.metrics import attitude_error_norms, run_metrics
 
 COLUMNS = ["group", "controller", "completed", "rms_pos_err_m", "max_pos_err_m", "rms_att_err",
            "max_att_err", "rms_cable_dir_err", "min_tension_n", "slack", "slack_episodes", "slack_time_s",
@@ -125,7 +125,7 @@ def build_report(bags: list[Path], outdir: Path, skipped: list | None = None) ->
         md.append("| " + " | ".join(_fmt(r[c]) for c in COLUMNS[:-1]) + " |")
     (outdir / "summary.md").write_text(
         "# sanm-transport: comparison of the existing geometric method (baseline) and SANM\n\n"
-        "Numbers computed from the recorded bags by `sanm_bringup.report` "
+        "Numbers computed from the recorded bags by `sanm_bringup.bags.report` "
         "(position error ||x0 - x0d|| [m], attitude error ||e_R0|| [-], cable direction error "
         "||e_qi|| [-], minimum cable tension [N]; `slack` = some cable went slack; its episodes, the time "
         "the cables spent slack (summed over the cables) [s] and the largest impact impulse [N s]).\n\n"

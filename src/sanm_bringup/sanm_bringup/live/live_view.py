@@ -7,13 +7,13 @@
   the recorder writes into bags: :func:`schema_of`), ``cdr`` message encoding.
 * Messages: the bytes as DDS delivered them, logged unchanged with the
   message's stamp (simulation time) as its log time
-  (:func:`sanm_bringup.recording.stamp_reader`, as in the bag). Nothing is
+  (:func:`sanm_bringup.bags.recording.stamp_reader`, as in the bag). Nothing is
   decoded or re-encoded on the way.
 * Only what a client subscribes costs anything: :meth:`LiveView.wanted` is
   the set of topics some client subscribes (the node subscribes those on DDS,
   best effort, and drops the others); /clock also feeds the protocol's
   server time (the Time capability) while any client is connected.
-* Slow clients: the public port is a :class:`sanm_bringup.live_relay.Relay`
+* Slow clients: the public port is a :class:`sanm_bringup.live.live_relay.Relay`
   in front of the SDK server, which sheds a client's oldest data messages when
   it does not keep up and counts them (:meth:`LiveView.client_stats`); nothing
   ever waits for a client.
@@ -42,7 +42,7 @@ from sanm_common import topics
 from sanm_common.errors import ConfigError
 
 from .live_relay import ClientStats, Relay
-from .recording import stamp_reader
+from ..bags.recording import stamp_reader
 
 #: the status id of the run's end announcement
 RUN_END_STATUS = "sanm.run_end"

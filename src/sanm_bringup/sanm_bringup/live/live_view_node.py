@@ -4,7 +4,7 @@
 
 then in Foxglove: "Open connection" -> Foxglove WebSocket -> ws://127.0.0.1:8765
 (and the layout config/foxglove/layout.json). What is served, and how slow
-clients are handled: :mod:`sanm_bringup.live_view` (ROS-free).
+clients are handled: :mod:`sanm_bringup.live.live_view` (ROS-free).
 
 The node discovers the graph's topics (every ``live.discovery_period`` s) and
 advertises each one whose type the typestore knows; it subscribes a topic on

@@ -27,7 +27,7 @@ namespace of each attitude controller are set per node here). The process
 ends when every node that can finish has (the plant, the recorder), or on
 SIGINT/SIGTERM; exit code: the highest of its nodes' (0 = the run
 completed). The layouts that ``run``/``demo --layout`` start are in
-:mod:`sanm_bringup.layouts`.
+:mod:`sanm_bringup.orchestration.layouts`.
 """
 from __future__ import annotations
 
@@ -94,7 +94,7 @@ def factory(kind: str, vid: int | None, **kwargs) -> Callable[[], object]:
             from sanm_payload_controller.attitude_controller_node import AttitudeControllerNode
             ov = list(kwargs.pop("parameter_overrides", [])) + [Parameter("vehicle_id", value=int(vid))]
             return AttitudeControllerNode(namespace=topics.vehicle_ns(vid), parameter_overrides=ov, **kwargs)
-        from .recorder_node import RecorderNode
+        from ..bags.recorder_node import RecorderNode
         return RecorderNode(**kwargs)
     return make
 

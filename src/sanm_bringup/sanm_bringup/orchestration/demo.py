@@ -18,10 +18,10 @@ from pathlib import Path
 from sanm_common.errors import ConfigError
 
 from . import live_process
-from .bagio import BagError
+from ..bags.bagio import BagError
 from .layouts import DEFAULT_RT_PRIORITY, LAYOUTS, rt_available
 from .run import DEFAULT_LAYOUT, install_stop_handlers, run_scenario, stopped_by
-from .scenarios import DEFAULT_OVERLAYS, DEMO_SCENARIOS, available
+from ..common.scenarios import DEFAULT_OVERLAYS, DEMO_SCENARIOS, available
 
 
 def _fmt_s(s: float) -> str:
@@ -29,7 +29,7 @@ def _fmt_s(s: float) -> str:
 
 
 def parser():
-    from .cli import ArgumentParser
+    from ..common.cli import ArgumentParser
     from .run import DURATION_BOUNDS
     ap = ArgumentParser(prog="sanm-demo", description=__doc__.split("\n\n")[0])
     ap.add_argument("--groups", nargs="+", default=list(DEMO_SCENARIOS))
@@ -45,7 +45,7 @@ def parser():
                     help="[s] override every scenario's sim.duration (a quick look; default: the scenario's)")
     ap.add_argument("--layout", choices=LAYOUTS, default=DEFAULT_LAYOUT,
                     help=f"process layout of every run (default {DEFAULT_LAYOUT}, the fastest here; "
-                         "see sanm_bringup.layouts)")
+                         "see sanm_bringup.orchestration.layouts)")
     ap.add_argument("--rt-priority", type=int, default=DEFAULT_RT_PRIORITY, metavar="P", bounds=(0, 99),
                     help=f"SCHED_FIFO priority of every run's processes (default {DEFAULT_RT_PRIORITY}; 0 = off)")
     live_process.add_arguments(ap)
@@ -53,7 +53,7 @@ def parser():
 
 
 def main(argv=None) -> int:
-    from .cli import guard
+    from ..common.cli import guard
     a = parser().parse_args(argv)
     return guard("sanm-demo", lambda: _main(a))
 
@@ -139,7 +139,7 @@ def _main(a) -> int:
               f"{sum(r.ok for r in results.values())} of {len(runs)} runs completed, no report written",
               file=sys.stderr)
         return 128 + stopped_by()
-    from .report import build_report
+    from ..bags.report import build_report
     try:
         # a run refused at start-up kept no bag (its line above says why): report the others
         rows = build_report([results[r].bag for r in runs if results[r].bag is not None], a.out)

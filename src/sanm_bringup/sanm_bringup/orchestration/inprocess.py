@@ -31,7 +31,7 @@ def add_graph(graph: InProcessGraph, params: dict, bag: Path | None = None, more
     ov = overrides(p)
     nodes = {}
     if bag is not None:
-        from .recorder_node import RecorderNode
+        from ..bags.recorder_node import RecorderNode
         nodes["recorder"] = graph.add(RecorderNode, parameter_overrides=overrides(
             {**p, "recorder": {**p.get("recorder", {}), "output": str(bag)}}))
     nodes["payload"] = graph.add(PayloadControllerNode, parameter_overrides=ov)

@@ -1,4 +1,4 @@
-"""``--live`` of ``run`` and ``demo``: the live view (:mod:`sanm_bringup.live_view_node`)
+"""``--live`` of ``run`` and ``demo``: the live view (:mod:`sanm_bringup.live.live_view_node`)
 as one more process on the run's ROS domain, started before the run's nodes so
 that a client sees the run from its first step.
 

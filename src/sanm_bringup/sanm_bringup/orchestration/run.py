@@ -21,7 +21,7 @@ from sanm_common.errors import ConfigError
 
 from . import live_process
 from .layouts import DEFAULT_RT_PRIORITY, LAYOUTS, Proc, processes, rt_env
-from .scenarios import DEFAULT_OVERLAYS, scenario_files, scenario_params
+from ..common.scenarios import DEFAULT_OVERLAYS, scenario_files, scenario_params
 
 #: the layout of ``run`` and ``demo`` unless --layout says otherwise (the fastest here:
 #: docs/performance.md)
@@ -106,7 +106,7 @@ def run_scenario(scenario: str, controller: str, bag: Path | None, logdir: Path,
                  domain=None) -> RunResult:
     """Run one scenario; ``progress(status_msg, wall_s)`` is called while it
     runs. ``monitor``: a list that receives the :class:`Monitor` (benchmarks ask it for the graph).
-    ``domain``: a :class:`sanm_bringup.domain.DomainLease` to run on (default: one of its own)."""
+    ``domain``: a :class:`sanm_bringup.orchestration.domain.DomainLease` to run on (default: one of its own)."""
     run = GraphRun(scenario, controller, bag, logdir, extra, overlays, layout, rt_priority, domain)
     run.start()
     if monitor is not None:
@@ -150,7 +150,7 @@ class GraphRun:
     def __init__(self, scenario, controller, bag, logdir, extra=None, overlays=DEFAULT_OVERLAYS,
                  layout=DEFAULT_LAYOUT, rt_priority=DEFAULT_RT_PRIORITY, domain=None,
                  wrap: dict | None = None):
-        """``domain``: a :class:`sanm_bringup.domain.DomainLease` to run on (default: one of
+        """``domain``: a :class:`sanm_bringup.orchestration.domain.DomainLease` to run on (default: one of
         its own); ``wrap``: process name -> a command to start that process under (tests: the
         recorder in a mount namespace of its own)."""
         from .graph import ProcessGraph
@@ -282,7 +282,7 @@ class GraphRun:
         if b is None or not b.exists():
             return ""
         if (b / "metadata.yaml").is_file():
-            from .bagio import BagError, custom_data, open_reader
+            from ..bags.bagio import BagError, custom_data, open_reader
             try:
                 r = open_reader(b)
             except BagError:
@@ -327,7 +327,7 @@ DURATION_BOUNDS = (0.0, 1e15)
 
 
 def parser():
-    from .cli import ArgumentParser
+    from ..common.cli import ArgumentParser
     ap = ArgumentParser(prog="sanm-run", description=__doc__.split("\n\n")[0])
     ap.add_argument("scenario", help="scenario name (config/scenarios/<name>.yaml) or a yaml path")
     ap.add_argument("--controller", choices=("sanm", "baseline"), default="sanm")
@@ -339,7 +339,7 @@ def parser():
     ap.add_argument("--duration", type=float, default=None, bounds=DURATION_BOUNDS, open_low=True,
                     help="[s] override sim.duration (at most sim.max_duration)")
     ap.add_argument("--layout", choices=LAYOUTS, default=DEFAULT_LAYOUT,
-                    help=f"process layout (default {DEFAULT_LAYOUT}; see sanm_bringup.layouts)")
+                    help=f"process layout (default {DEFAULT_LAYOUT}; see sanm_bringup.orchestration.layouts)")
     ap.add_argument("--rt-priority", type=int, default=DEFAULT_RT_PRIORITY, metavar="P", bounds=(0, 99),
                     help=f"SCHED_FIFO priority of the run's processes once their nodes are built "
                          f"(default {DEFAULT_RT_PRIORITY} = the default scheduler; needs root or CAP_SYS_NICE)")
@@ -368,7 +368,7 @@ def check_length(scenario: str, extra: dict, overlays=DEFAULT_OVERLAYS) -> None:
 
 
 def main(argv=None) -> int:
-    from .cli import guard
+    from ..common.cli import guard
     a = parser().parse_args(argv)
     return guard("sanm-run", lambda: _main(a))
 

@@ -166,7 +166,7 @@ def _bag_checks(bag: Path, steps: int) -> list[tuple[bool, str]]:
 
 
 def parser():
-    from .cli import ArgumentParser
+    from ..common.cli import ArgumentParser
     from .run import DURATION_BOUNDS
     ap = ArgumentParser(prog="sanm-soak", description=__doc__.split("\n\n")[0])
     ap.add_argument("--duration", type=float, default=600.0, bounds=DURATION_BOUNDS, open_low=True,
@@ -178,7 +178,7 @@ def parser():
 
 
 def main(argv=None) -> int:
-    from .cli import guard
+    from ..common.cli import guard
     a = parser().parse_args(argv)
     return guard("sanm-soak", lambda: _main(a))
 

@@ -6,7 +6,7 @@
     (or ros2 run sanm_bringup long_runs ...)
 
 Each (scenario, controller) is one run of the ROS-free closed loop
-(sanm_bringup.numpy_loop, held equal to the node graph by the integration tests),
+(sanm_bringup.analysis.numpy_loop, held equal to the node graph by the integration tests),
 ended early, and marked, when the payload's position error passes ``--stop-err``
 (3 m, as the sweeps), the state goes non-finite or a controller rejects its input.
 A controller is ``baseline``, ``sanm`` (the default overlays, config/overlays/stable.yaml)
@@ -40,8 +40,8 @@ SAMPLE = 0.1               # [s] the traces' sample period
 
 
 def controller_overrides(controller: str) -> tuple[dict, tuple]:
-    """(overrides, overlays) of a controller name (sanm_bringup.scenarios.controller_config)."""
-    from .scenarios import controller_config
+    """(overrides, overlays) of a controller name (sanm_bringup.common.scenarios.controller_config)."""
+    from ..common.scenarios import controller_config
     return controller_config(controller)
 
 
@@ -49,8 +49,8 @@ def run_one(scenario: str, controller: str, duration: float, stop_err: float,
             overrides: dict | None = None, overlays: tuple | None = None) -> dict:
     """One long run; its summary and 10 Hz traces. ``overrides`` / ``overlays``: instead of
     the controller name's (studies that try other configurations; ``controller`` labels it)."""
-    from .numpy_loop import NumpyLoop
-    from .scenarios import scenario_params
+    from ..analysis.numpy_loop import NumpyLoop
+    from ..common.scenarios import scenario_params
     over, ovl = controller_overrides(controller) if overrides is None else (overrides, overlays or ())
     overlays = ovl
     params = scenario_params(scenario, over, overlays)
@@ -204,7 +204,7 @@ def write(res: list[dict], rows: list[dict], out: Path, settle: float, traces: b
 
 
 def parser():
-    from .cli import ArgumentParser
+    from ..common.cli import ArgumentParser
     ap = ArgumentParser(prog="long_runs", description=__doc__.split("\n\n")[0])
     ap.add_argument("--scenarios", nargs="+", default=list(SCENARIOS))
     ap.add_argument("--controllers", nargs="+", default=list(CONTROLLERS))
@@ -221,14 +221,14 @@ def parser():
 
 
 def main(argv=None) -> int:
-    from .cli import guard
+    from ..common.cli import guard
     a = parser().parse_args(argv)
     return guard("long_runs", lambda: _main(a))
 
 
 def _main(a) -> int:
     try:
-        from .scenarios import scenario_files
+        from ..common.scenarios import scenario_files
         for s in a.scenarios:
             scenario_files(s)
         for c in a.controllers:

@@ -5,9 +5,9 @@
     ros2 run sanm_bringup sweep report <FILE.parquet> [--out DIR]
     (or python -m sanm_bringup.sweep ...)
 
-``<definition>``: a name in config/sweeps/ or a YAML path (sanm_bringup.sweep_def).
+``<definition>``: a name in config/sweeps/ or a YAML path (sanm_bringup.sweeps.sweep_def).
 Every (point, controller) is one run of the ROS-free closed loop
-(sanm_bringup.numpy_loop, which the tests hold equal to the node graph) on a
+(sanm_bringup.analysis.numpy_loop, which the tests hold equal to the node graph) on a
 Dask cluster: a LocalCluster of ``--workers`` processes on this machine by
 default (one thread each: a run is single-threaded numpy/numba), or the
 scheduler at ``--scheduler``. A run ends early, and is marked, when the
@@ -15,7 +15,7 @@ position error passes the definition's ``stop_err``, the state goes
 non-finite, a controller rejects its input, two vehicles collide, a tension
 passes its maximum or a thrust stays out of its range (a slack cable does not
 end it: the plant models it): NumpyLoop.run's
-:class:`~sanm_bringup.numpy_loop.Ending`, with its time.
+:class:`~sanm_bringup.analysis.numpy_loop.Ending`, with its time.
 
 Results: one Parquet row per run (default reports/sweeps/<name>/runs.parquet):
 the point's parameters (by dotted name), ``point``, ``controller``, the
@@ -49,9 +49,9 @@ IN_FLIGHT = 4                # runs handed to each worker ahead of their results
 def run_one(base: str, overrides: dict, controller: str, duration: float, stop_err: float) -> dict:
     """One run (on a worker): the metrics of the closed loop of ``base`` with
     ``overrides`` and ``controller`` for ``duration`` [s]."""
-    from .metrics import trace_metrics
-    from .numpy_loop import NumpyLoop
-    from .scenarios import scenario_params
+    from ..analysis.metrics import trace_metrics
+    from ..analysis.numpy_loop import NumpyLoop
+    from ..common.scenarios import scenario_params
     params = scenario_params(base, *_with_controller(overrides, controller))
     t0 = time.perf_counter()
     loop = NumpyLoop(params)
@@ -64,10 +64,10 @@ def run_one(base: str, overrides: dict, controller: str, duration: float, stop_e
 
 def _with_controller(overrides: dict, controller: str) -> tuple[dict, tuple]:
     """(a copy of a point's overrides with the controller's, the controller's overlays):
-    ``baseline``, ``sanm`` or ``sanm:<overlay>[+...]`` (sanm_bringup.scenarios.controller_config)."""
+    ``baseline``, ``sanm`` or ``sanm:<overlay>[+...]`` (sanm_bringup.common.scenarios.controller_config)."""
     import copy
     from sanm_common.config import _deep_merge
-    from .scenarios import controller_config
+    from ..common.scenarios import controller_config
     over, overlays = controller_config(controller)
     return _deep_merge(copy.deepcopy(overrides), over), overlays
 
@@ -148,8 +148,8 @@ def run_sweep(sw: sd.Sweep, out: Path, client=None, workers: int | None = None, 
     sweep of more than ``max_points`` points needs ``force``; runs are made and handed to
     the workers as they free up (:data:`IN_FLIGHT` each), so the first result comes within
     seconds whatever the grid."""
-    from .recording import git_revision
-    from .scenarios import scenario_params
+    from ..bags.recording import git_revision
+    from ..common.scenarios import scenario_params
     npts = sd.count(sw)
     if npts > max_points and not force:
         raise ConfigError(f"{sw.name}: {npts} points x {len(sw.controllers)} controllers = "
@@ -169,7 +169,7 @@ def run_sweep(sw: sd.Sweep, out: Path, client=None, workers: int | None = None, 
         return rows
     total = len(rows) + (missing if limit is None else min(limit, missing))
     # one point checked here first: a bad parameter name is one line, not a cluster of tracebacks
-    from .numpy_loop import NumpyLoop
+    from ..analysis.numpy_loop import NumpyLoop
     NumpyLoop(scenario_params(sw.base, *_with_controller(first[2], first[3])))
     check_writable(out)
     rev = git_revision()
@@ -229,7 +229,7 @@ def run_sweep(sw: sd.Sweep, out: Path, client=None, workers: int | None = None, 
 
 
 def parser():
-    from .cli import ArgumentParser
+    from ..common.cli import ArgumentParser
     ap = ArgumentParser(prog="sweep", description=__doc__.split("\n\n")[0],
                         epilog="`sweep report FILE.parquet` draws the maps")
     ap.add_argument("definition", help="config/sweeps/<name>.yaml by name, or a path")
@@ -246,7 +246,7 @@ def parser():
 
 
 def main(argv=None) -> int:
-    from .cli import guard
+    from ..common.cli import guard
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] == "report":
         from .sweep_report import main as report_main

@@ -11,7 +11,7 @@ parameter by its dotted name in the scenario's parameter tree (e.g.
 
 and optionally ``scale: true``: the value multiplies the base scenario's value
 (a vector parameter such as ``plant.J0`` is scaled as a whole). Two names are
-not parameters but the team's geometry (sanm_bringup.team_scenarios):
+not parameters but the team's geometry (sanm_bringup.common.team_scenarios):
 ``team.radius`` [m] (attachment points on a regular n-gon of that radius, plant
 and controller alike) and ``team.cable_length`` [m].
 
@@ -19,7 +19,7 @@ and controller alike) and ``team.cable_length`` [m].
 every point (e.g. a disturbance the base lacks, whose ``scale`` an axis varies).
 
 Everything here is ROS- and Dask-free: :func:`load`, :func:`points` and
-:func:`overrides` are what the runner (:mod:`sanm_bringup.sweep`) and the
+:func:`overrides` are what the runner (:mod:`sanm_bringup.sweeps.sweep`) and the
 tests use.
 """
 from __future__ import annotations
@@ -39,7 +39,7 @@ from sanm_common.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parents[3]
 SWEEPS = ROOT / "config" / "sweeps"
-#: every metric a run reports (sanm_bringup.sweep.run_one); a definition keeps a subset
+#: every metric a run reports (sanm_bringup.sweeps.sweep.run_one); a definition keeps a subset
 METRICS = ("rms_pos_err_m", "max_pos_err_m", "rms_att_err", "max_att_err", "rms_cable_dir_err",
            "min_tension_n", "final_m0_hat", "final_j0_hat", "sim_s")
 CONTROLLERS = ("baseline", "sanm")
@@ -118,7 +118,7 @@ def parse(d: Any, text: str = "", where: str = "sweep") -> Sweep:
     if not controllers or len(set(controllers)) != len(controllers):
         raise ConfigError(f"{where}.controllers: {list(controllers)!r} (expected distinct names: baseline, sanm "
                           "or sanm:<overlay>[+<overlay>...])")
-    from .scenarios import controller_config
+    from ..common.scenarios import controller_config
     for c in controllers:
         try:
             controller_config(c)
@@ -214,7 +214,7 @@ def overrides(sw: Sweep, point: Mapping[str, float], base_params: Mapping) -> di
     """The nested parameter overrides of one point for the base scenario's parameters
     ``base_params`` (scaled axes multiply the base value; the geometry names set the
     attachment circle and cable lengths of plant and controller)."""
-    from .team_scenarios import attachments
+    from ..common.team_scenarios import attachments
     flat: dict = dict(sw.fixed)
     n = int(base_params["plant"]["n"])
     for a in sw.axes:

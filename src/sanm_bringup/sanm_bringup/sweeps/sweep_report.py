@@ -207,7 +207,7 @@ def report(path: Path, out: Path | None = None) -> Path:
 
 
 def parser():
-    from .cli import ArgumentParser
+    from ..common.cli import ArgumentParser
     ap = ArgumentParser(prog="sweep report", description=__doc__.splitlines()[0])
     ap.add_argument("parquet", type=Path)
     ap.add_argument("--out", type=Path, default=None, help="directory (default: the Parquet file's)")
@@ -215,7 +215,7 @@ def parser():
 
 
 def main(argv=None) -> int:
-    from .cli import guard
+    from ..common.cli import guard
     a = parser().parse_args(argv)
     return guard("sweep report", lambda: _main(a))
 

@@ -1,4 +1,4 @@
-"""What the ``ros2`` verbs of the shim print, without ROS (:mod:`sanm_bringup.ros2_verbs`
+"""What the ``ros2`` verbs of the shim print, without ROS (:mod:`sanm_bringup.verbs.ros2_verbs`
 does the ROS part): messages as ``ros2 topic echo`` prints them (YAML, or one CSV line
 with ``--csv``), ``ros2 topic hz``'s statistics, and ``ros2 bag info``'s layout of a
 bag's metadata.yaml. The layouts are ros2cli's and rosbag2's (Jazzy), so what a ROS

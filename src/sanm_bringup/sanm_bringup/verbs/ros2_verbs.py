@@ -10,7 +10,7 @@ ros2cli (the PyPI wheels): the ``ros2`` shim (scripts/ros2_run_shim.py) hands
     ros2 bag info <bag>
     ros2 bag play <bag> [-r RATE] [--topics T ...] [-d DELAY]
 
-Output as ros2cli and rosbag2 print it (:mod:`sanm_bringup.ros2_format`). Without
+Output as ros2cli and rosbag2 print it (:mod:`sanm_bringup.verbs.ros2_format`). Without
 ros2cli's daemon every call discovers the graph itself: it waits ``--spin-time`` s
 (default 1.5) for discovery, as ros2cli's ``--no-daemon`` does. An unknown topic is
 one line on stderr and exit code 2; so is any other bad input. ``ros2 bag play`` is
@@ -25,8 +25,8 @@ import sys
 import time
 
 from . import ros2_format as fmt
-from .bag_cli import PLAY_RATE, PLAY_WAIT
-from .cli import ArgumentParser
+from ..bags.bag_cli import PLAY_RATE, PLAY_WAIT
+from ..common.cli import ArgumentParser
 
 #: [s] how long a call waits for discovery (ros2cli's --spin-time)
 SPIN_TIME = 1.5
@@ -222,7 +222,7 @@ def bag_info(a) -> int:
 
 
 def bag_play(a) -> int:
-    from .bag_cli import main as bag_main
+    from ..bags.bag_cli import main as bag_main
     argv = ["play", a.bag, "--rate", str(a.rate), "--wait", str(a.delay)] + (["--topics", *a.topics] if a.topics else [])
     return bag_main(argv)
 
