@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 TEAMS = (4, 6, 8, 12)
-ROOT = Path(__file__).resolve().parents[3]
+ROOT = Path(__file__).resolve().parents[4]
 
 
 def attachments(n: int, radius: float) -> np.ndarray:

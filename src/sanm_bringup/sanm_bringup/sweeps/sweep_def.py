@@ -37,7 +37,7 @@ import yaml
 from sanm_common.config import _deep_merge, nest
 from sanm_common.errors import ConfigError
 
-ROOT = Path(__file__).resolve().parents[3]
+ROOT = Path(__file__).resolve().parents[4]
 SWEEPS = ROOT / "config" / "sweeps"
 #: every metric a run reports (sanm_bringup.sweeps.sweep.run_one); a definition keeps a subset
 METRICS = ("rms_pos_err_m", "max_pos_err_m", "rms_att_err", "max_att_err", "rms_cable_dir_err",
