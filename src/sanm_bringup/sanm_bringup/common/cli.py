@@ -71,6 +71,23 @@ def _one_line(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text[:300]}" if text else type(exc).__name__
 
 
+def tool_main(prog: str, parser: Callable[[], argparse.ArgumentParser],
+              body: Callable[[argparse.Namespace], int], argv: Sequence[str] | None = None) -> int:
+    """The ``main`` of a command line tool: ``body(parser().parse_args(argv))`` under
+    :func:`guard`, a :class:`~sanm_common.errors.ConfigError` it raises one line
+    ``<prog>: <what>``, exit code 2."""
+    from sanm_common.errors import ConfigError
+    a = parser().parse_args(argv)
+
+    def run() -> int:
+        try:
+            return body(a)
+        except ConfigError as exc:
+            print(f"{prog}: {exc}", file=sys.stderr)
+            return 2
+    return guard(prog, run)
+
+
 def guard(prog: str, main: Callable[[], int]) -> int:
     """Run ``main()`` and turn what it raises into one line on stderr (module docstring)."""
     try:

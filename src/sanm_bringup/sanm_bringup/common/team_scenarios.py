@@ -83,9 +83,8 @@ def parser():
 
 
 def main(argv=None) -> int:
-    from .cli import guard
-    a = parser().parse_args(argv)
-    return guard("team_scenarios", lambda: _main(a))
+    from .cli import tool_main
+    return tool_main("team_scenarios", parser, _main, argv)
 
 
 def _main(a) -> int:

@@ -53,9 +53,8 @@ def parser():
 
 
 def main(argv=None) -> int:
-    from ..common.cli import guard
-    a = parser().parse_args(argv)
-    return guard("sanm-demo", lambda: _main(a))
+    from ..common.cli import tool_main
+    return tool_main("sanm-demo", parser, _main, argv)
 
 
 def _main(a) -> int:

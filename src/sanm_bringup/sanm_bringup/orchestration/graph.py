@@ -20,7 +20,22 @@ from typing import Callable, Iterable, Sequence
 from .domain import DomainLease
 
 
-class InProcessGraph:
+class _Graph:
+    """What both graphs share: ``with`` closes them, and the domain is released by the
+    graph that leased it."""
+
+    def _release_domain(self) -> None:
+        if self._own_domain:
+            self.domain.release()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+class InProcessGraph(_Graph):
     """Nodes in this process on a private Context and domain.
 
     ``executor``: 'single' (rclpy SingleThreadedExecutor) or 'events'
@@ -111,14 +126,7 @@ class InProcessGraph:
         if self.context.ok():
             import rclpy
             rclpy.shutdown(context=self.context)
-        if self._own_domain:
-            self.domain.release()
-
-    def __enter__(self) -> "InProcessGraph":
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
+        self._release_domain()
 
 
 def ros2_run_cmd(package: str, executable: str, args: Sequence[str] = (), ros_args: Sequence[str] = ()) -> list[str]:
@@ -156,7 +164,7 @@ def shm_clean() -> None:
         pass
 
 
-class ProcessGraph:
+class ProcessGraph(_Graph):
     """Nodes as separate OS processes on a private domain; always reaped."""
 
     def __init__(self, logdir: str | Path, domain: DomainLease | None = None,
@@ -226,11 +234,4 @@ class ProcessGraph:
     def close(self, first: int = signal.SIGINT) -> None:
         """Stop every process (:meth:`stop_all`, ``first`` the first signal) and release the domain."""
         self.stop_all(list(reversed(self.procs)), first=first)
-        if self._own_domain:
-            self.domain.release()
-
-    def __enter__(self) -> "ProcessGraph":
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
+        self._release_domain()

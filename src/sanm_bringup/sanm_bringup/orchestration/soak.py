@@ -178,20 +178,13 @@ def parser():
 
 
 def main(argv=None) -> int:
-    from ..common.cli import guard
-    a = parser().parse_args(argv)
-    return guard("sanm-soak", lambda: _main(a))
+    from ..common.cli import tool_main
+    return tool_main("sanm-soak", parser, _main, argv)
 
 
 def _main(a) -> int:
-    from sanm_common.errors import ConfigError
-
     from .run import check_length
-    try:
-        check_length(a.scenario, {"sim.duration": a.duration})
-    except ConfigError as exc:
-        print(f"sanm-soak: {exc}", file=sys.stderr)
-        return 2
+    check_length(a.scenario, {"sim.duration": a.duration})
     with tempfile.TemporaryDirectory() as tmp:
         checks = soak(a.scenario, a.duration, a.layout, Path(tmp))
     lines = [f"{'ok  ' if ok else 'FAIL'} {text}" for ok, text in checks]

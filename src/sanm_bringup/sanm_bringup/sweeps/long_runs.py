@@ -31,7 +31,6 @@ from pathlib import Path
 
 import numpy as np
 
-from sanm_common.errors import ConfigError
 
 SCENARIOS = ("long_turbulence", "long_group_b")
 CONTROLLERS = ("baseline", "sanm")
@@ -221,21 +220,16 @@ def parser():
 
 
 def main(argv=None) -> int:
-    from ..common.cli import guard
-    a = parser().parse_args(argv)
-    return guard("long_runs", lambda: _main(a))
+    from ..common.cli import tool_main
+    return tool_main("long_runs", parser, _main, argv)
 
 
 def _main(a) -> int:
-    try:
-        from ..common.scenarios import scenario_files
-        for s in a.scenarios:
-            scenario_files(s)
-        for c in a.controllers:
-            controller_overrides(c)[1] and scenario_files(a.scenarios[0], controller_overrides(c)[1])
-    except ConfigError as exc:
-        print(f"long_runs: {exc}", file=sys.stderr)
-        return 2
+    from ..common.scenarios import scenario_files
+    for s in a.scenarios:
+        scenario_files(s)
+    for c in a.controllers:
+        controller_overrides(c)[1] and scenario_files(a.scenarios[0], controller_overrides(c)[1])
     jobs = [(s, c) for s in a.scenarios for c in a.controllers]
     print(f"long_runs: {len(jobs)} runs of {a.duration:g} s on {a.workers} workers", flush=True)
     res = []
@@ -251,9 +245,6 @@ def _main(a) -> int:
     except KeyboardInterrupt:
         print("long_runs: interrupted", file=sys.stderr)
         return 130
-    except ConfigError as exc:
-        print(f"long_runs: {exc}", file=sys.stderr)
-        return 2
     rows = summarise(res, a.settle)
     out = Path(a.out)
     write(res, rows, out, a.settle, traces=not a.no_traces)

@@ -57,6 +57,8 @@ class Axis:
 
 @dataclass(frozen=True)
 class Sweep:
+    """A sweep definition (config/sweeps/<name>.yaml) as :func:`parse` reads it."""
+
     name: str
     description: str
     base: str

@@ -215,19 +215,14 @@ def parser():
 
 
 def main(argv=None) -> int:
-    from ..common.cli import guard
-    a = parser().parse_args(argv)
-    return guard("sweep report", lambda: _main(a))
+    from ..common.cli import tool_main
+    return tool_main("sweep report", parser, _main, argv)
 
 
 def _main(a) -> int:
-    try:
-        if not a.parquet.is_file():
-            raise ConfigError(f"{a.parquet}: no such file")
-        print(report(a.parquet, a.out))
-    except ConfigError as exc:
-        print(f"sweep report: {exc}", file=sys.stderr)
-        return 2
+    if not a.parquet.is_file():
+        raise ConfigError(f"{a.parquet}: no such file")
+    print(report(a.parquet, a.out))
     return 0
 
 

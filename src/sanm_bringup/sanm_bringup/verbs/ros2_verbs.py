@@ -20,6 +20,7 @@ installed the shim never gets here.
 from __future__ import annotations
 
 import argparse
+import functools
 import os
 import sys
 import time
@@ -118,99 +119,98 @@ def _topic_name(name: str) -> str:
     return name if name.startswith("/") else "/" + name
 
 
-def topic_list(a) -> int:
-    g = Graph()
-    try:
-        g.spin(a.spin_time)
-        for name, types in sorted(g.topics().items()):
-            print(f"{name} [{', '.join(types)}]" if a.show_types else name)
-    finally:
-        g.close()
-    return 0
+def _on_graph(quiet_pipe: bool = False):
+    """A verb ``fn(g, a)`` on a fresh :class:`Graph`, closed whatever happens; exit
+    code 0. ``quiet_pipe``: a reader that went away (``| head``) ends it quietly."""
+    def verb(fn):
+        @functools.wraps(fn)
+        def run(a) -> int:
+            g = Graph()
+            try:
+                fn(g, a)
+            except BrokenPipeError:
+                if not quiet_pipe:
+                    raise
+            finally:
+                g.close()
+            return 0
+        return run
+    return verb
 
 
-def topic_info(a) -> int:
-    g = Graph()
-    try:
-        topic = _topic_name(a.topic)
-        g.spin(a.spin_time)                       # every endpoint, as ros2cli's --no-daemon
-        g.resolve(topic, max(0.0, TOPIC_WAIT - a.spin_time))
-        types = g.topics()[topic]
-        end = "\n\n" if a.verbose else "\n"
-        print(f"Type: {types[0] if len(types) == 1 else types}", end=end)
-        print(f"Publisher count: {g.node.count_publishers(topic)}", end=end)
-        if a.verbose:
-            for info in g.node.get_publishers_info_by_topic(topic):
-                print(info, end=end)
-        print(f"Subscription count: {g.node.count_subscribers(topic)}", end=end)
-        if a.verbose:
-            for info in g.node.get_subscriptions_info_by_topic(topic):
-                print(info, end=end)
-    finally:
-        g.close()
-    return 0
+@_on_graph()
+def topic_list(g, a) -> None:
+    g.spin(a.spin_time)
+    for name, types in sorted(g.topics().items()):
+        print(f"{name} [{', '.join(types)}]" if a.show_types else name)
+
+
+@_on_graph()
+def topic_info(g, a) -> None:
+    topic = _topic_name(a.topic)
+    g.spin(a.spin_time)                       # every endpoint, as ros2cli's --no-daemon
+    g.resolve(topic, max(0.0, TOPIC_WAIT - a.spin_time))
+    types = g.topics()[topic]
+    end = "\n\n" if a.verbose else "\n"
+    print(f"Type: {types[0] if len(types) == 1 else types}", end=end)
+    print(f"Publisher count: {g.node.count_publishers(topic)}", end=end)
+    if a.verbose:
+        for info in g.node.get_publishers_info_by_topic(topic):
+            print(info, end=end)
+    print(f"Subscription count: {g.node.count_subscribers(topic)}", end=end)
+    if a.verbose:
+        for info in g.node.get_subscriptions_info_by_topic(topic):
+            print(info, end=end)
 
 
 def topic_echo(a) -> int:
     if a.truncate_length < 0:
         raise VerbError(f"--truncate-length must be >= 0, got {a.truncate_length}")
-    g = Graph()
-    try:
-        topic = _topic_name(a.topic)
-        ros_type = g.resolve(topic, max(a.spin_time, TOPIC_WAIT), a.message_type)
-        got = []
-        trunc = a.truncate_length or None
-
-        def on_message(msg) -> None:
-            if a.once and got:
-                return
-            got.append(1)
-            if a.csv:
-                print(fmt.to_csv(msg, trunc), flush=True)
-            else:
-                print(fmt.to_yaml(msg, trunc), end="---\n", flush=True)
-        g.subscribe(topic, ros_type, on_message)
-        while g.spin(3600.0, until=lambda: a.once and got):
-            if a.once and got:
-                break
-    except BrokenPipeError:
-        pass
-    finally:
-        g.close()
-    return 0
+    return _echo(a)
 
 
-def topic_hz(a) -> int:
-    g = Graph()
-    try:
-        topic = _topic_name(a.topic)
-        ros_type = g.resolve(topic, max(a.spin_time, TOPIC_WAIT))
-        rate = fmt.Rate(a.window)
+@_on_graph(quiet_pipe=True)
+def _echo(g, a) -> None:
+    topic = _topic_name(a.topic)
+    ros_type = g.resolve(topic, max(a.spin_time, TOPIC_WAIT), a.message_type)
+    got = []
+    trunc = a.truncate_length or None
 
-        def on_message(_msg, info) -> None:      # the time DDS received it, not when this loop got to it
-            rate.add(info["received_timestamp"] * 1e-9)
-        g.subscribe(topic, ros_type, on_message)
-        while g.spin(1.0):
-            line = rate.line()
-            print(line if line is not None else "no new messages", flush=True)
-    except BrokenPipeError:
-        pass
-    finally:
-        g.close()
-    return 0
+    def on_message(msg) -> None:
+        if a.once and got:
+            return
+        got.append(1)
+        if a.csv:
+            print(fmt.to_csv(msg, trunc), flush=True)
+        else:
+            print(fmt.to_yaml(msg, trunc), end="---\n", flush=True)
+    g.subscribe(topic, ros_type, on_message)
+    while g.spin(3600.0, until=lambda: a.once and got):
+        if a.once and got:
+            break
 
 
-def node_list(a) -> int:
-    g = Graph()
-    try:
-        g.spin(a.spin_time)
-        names = sorted({(ns.rstrip("/") + "/" + name) for name, ns in g.node.get_node_names_and_namespaces()
-                        if not name.startswith("_")})
-        for n in names:
-            print(n)
-    finally:
-        g.close()
-    return 0
+@_on_graph(quiet_pipe=True)
+def topic_hz(g, a) -> None:
+    topic = _topic_name(a.topic)
+    ros_type = g.resolve(topic, max(a.spin_time, TOPIC_WAIT))
+    rate = fmt.Rate(a.window)
+
+    def on_message(_msg, info) -> None:      # the time DDS received it, not when this loop got to it
+        rate.add(info["received_timestamp"] * 1e-9)
+    g.subscribe(topic, ros_type, on_message)
+    while g.spin(1.0):
+        line = rate.line()
+        print(line if line is not None else "no new messages", flush=True)
+
+
+@_on_graph()
+def node_list(g, a) -> None:
+    g.spin(a.spin_time)
+    names = sorted({(ns.rstrip("/") + "/" + name) for name, ns in g.node.get_node_names_and_namespaces()
+                    if not name.startswith("_")})
+    for n in names:
+        print(n)
 
 
 def bag_info(a) -> int:
