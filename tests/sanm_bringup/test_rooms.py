@@ -1,7 +1,7 @@
-"""sanm_bringup's rooms (docs/architecture.md, "The rooms of sanm_bringup"): every
-module lives in a room, a room imports only the rooms below it (no import points
-back up a floor, none sideways on the top floor), the ROS-free rooms never import
-rclpy, and the top level holds only thin entry points."""
+"""sanm_bringup's rooms (docs/architecture.md, "The floors: packages, and the rooms
+of sanm_bringup"): every module lives in a room, a room imports only the rooms below
+it (no import points back up a floor, none sideways on the top floor), the ROS-free
+rooms never import rclpy, and the top level holds only thin entry points."""
 from __future__ import annotations
 
 import ast

@@ -4,7 +4,7 @@ The user-facing package: its top level holds only the entry points users type
 (``python -m sanm_bringup.run|demo|sweep|long_runs|soak|team_scenarios|bag_cli``,
 thin modules delegating to their room; ``ros2 run sanm_bringup <exe>``: setup.py).
 The code lives in rooms, each one role, each importing only rooms below it
-(docs/architecture.md, "The rooms of sanm_bringup"):
+(docs/architecture.md, "The floors"; tests/sanm_bringup/test_rooms.py):
 
     orchestration   domain, layouts, graph, inprocess, container, live_process, run, demo, soak, smoke
     sweeps          sweep_def, sweep, sweep_report, long_runs
