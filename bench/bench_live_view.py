@@ -89,8 +89,8 @@ class Client:
 
 def measure(max_rate: float, nice: int | None = None) -> dict | None:
     """{"watched": [ms/step per phase], "alone": [...], "got": messages read}; None: failed (said why)."""
-    from sanm_bringup.live_process import LiveProcess, free_port
-    from sanm_bringup.run import GraphRun
+    from sanm_bringup.orchestration.live_process import LiveProcess, free_port
+    from sanm_bringup.orchestration.run import GraphRun
 
     with tempfile.TemporaryDirectory() as tmp:
         more = ("-p", f"live.max_rate:={max_rate}") + (("-p", f"live.nice:={nice}") if nice is not None else ())

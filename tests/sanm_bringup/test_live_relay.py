@@ -12,8 +12,8 @@ import time
 import pytest
 from websockets.frames import Frame, Opcode
 
-from sanm_bringup.live_relay import ClientStats, FrameSplitter, Outbox, Relay
-from sanm_bringup.live_view import LiveSettings, servable
+from sanm_bringup.live.live_relay import ClientStats, FrameSplitter, Outbox, Relay
+from sanm_bringup.live.live_view import LiveSettings, servable
 from sanm_common.errors import ConfigError
 
 HTTP = b"HTTP/1.1 101 Switching Protocols\r\nUpgrade: websocket\r\n\r\n"
@@ -78,7 +78,7 @@ def test_settings_defaults_and_bad_input():
 
 def test_config_live_yaml_is_the_nodes_defaults():
     """config/live.yaml (what `run --live` passes) and the node's own defaults are one set."""
-    from sanm_bringup.scenarios import config_dir
+    from sanm_bringup.common.scenarios import config_dir
     from sanm_common.config import load_params_file
     assert LiveSettings.from_params(load_params_file(config_dir() / "live.yaml")) == LiveSettings.from_params({})
 
@@ -87,7 +87,7 @@ def test_lower_priority_renices_every_thread():
     """A thread started before the call (as DDS's are, before any node) is reniced too."""
     import subprocess
     import sys
-    code = ("import os, threading, sys; from sanm_bringup.live_view import lower_priority; "
+    code = ("import os, threading, sys; from sanm_bringup.live.live_view import lower_priority; "
             "box = {}; go = threading.Event(); "
             "t = threading.Thread(target=lambda: (go.wait(5), box.update(n=os.getpriority(os.PRIO_PROCESS, "
             "threading.get_native_id())))); t.start(); "

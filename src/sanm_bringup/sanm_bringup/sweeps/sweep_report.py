@@ -207,7 +207,7 @@ def report(path: Path, out: Path | None = None) -> Path:
 
 
 def parser():
-    from .cli import ArgumentParser
+    from ..common.cli import ArgumentParser
     ap = ArgumentParser(prog="sweep report", description=__doc__.splitlines()[0])
     ap.add_argument("parquet", type=Path)
     ap.add_argument("--out", type=Path, default=None, help="directory (default: the Parquet file's)")
@@ -215,19 +215,14 @@ def parser():
 
 
 def main(argv=None) -> int:
-    from .cli import guard
-    a = parser().parse_args(argv)
-    return guard("sweep report", lambda: _main(a))
+    from ..common.cli import tool_main
+    return tool_main("sweep report", parser, _main, argv)
 
 
 def _main(a) -> int:
-    try:
-        if not a.parquet.is_file():
-            raise ConfigError(f"{a.parquet}: no such file")
-        print(report(a.parquet, a.out))
-    except ConfigError as exc:
-        print(f"sweep report: {exc}", file=sys.stderr)
-        return 2
+    if not a.parquet.is_file():
+        raise ConfigError(f"{a.parquet}: no such file")
+    print(report(a.parquet, a.out))
     return 0
 
 

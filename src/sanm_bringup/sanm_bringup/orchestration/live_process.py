@@ -1,4 +1,4 @@
-"""``--live`` of ``run`` and ``demo``: the live view (:mod:`sanm_bringup.live_view_node`)
+"""``--live`` of ``run`` and ``demo``: the live view (:mod:`sanm_bringup.live.live_view_node`)
 as one more process on the run's ROS domain, started before the run's nodes so
 that a client sees the run from its first step.
 
@@ -41,7 +41,7 @@ def free_port(host: str = "127.0.0.1") -> int:
 
 def ros_args(host: str, port: int) -> tuple[str, ...]:
     """config/live.yaml, then the address given on the command line."""
-    from .scenarios import config_dir
+    from ..common.scenarios import config_dir
     return ("--params-file", str(config_dir() / "live.yaml"), "-p", f"live.host:={host}", "-p", f"live.port:={port}")
 
 
