@@ -113,3 +113,27 @@ def test_a_downlink_delay_is_a_pure_lag_of_the_linearised_loop():
         loop.run(5.0)
         ends[lat] = loop.ending
     assert ends[0.005] is None and ends[0.0075] is not None, ends
+
+
+def test_every_controller_memory_field_is_in_the_study(group_a_point):
+    """The stability study's state is every controller's whole memory (its kernel's memory
+    record, read from the dtype): a controller state missing from the Chart fails here."""
+    from sanm_bringup.linearize import CARRIED, GROUP_OF
+    L = group_a_point
+    ch = Chart(L, Snapshot.take(L))
+    coords = {}
+    for name in ch.names:
+        prefix = name.rsplit(".", 1)[0]
+        coords[prefix] = coords.get(prefix, 0) + 1
+    owners = [("", L.pc), ("", L.cc)] + [(f"ac{i + 1}.", a) for i, a in enumerate(L.ac)]
+    for prefix, ctrl in owners:
+        for f in ctrl.memory.dtype.names:
+            if f in CARRIED:
+                continue
+            assert f in GROUP_OF, f"memory field {f} has no group in sanm_bringup.linearize.GROUP_OF"
+            assert coords.get(prefix + f, 0) > 0, f"memory field {prefix}{f} is not in the stability study"
+    # and the chart's decode gives each controller back every field of its memory
+    snap = ch.decode(np.zeros(ch.size))
+    assert set(snap.pc) == set(L.pc.memory.dtype.names)
+    assert set(snap.cc) == set(L.cc.memory.dtype.names)
+    assert all(set(d) == set(L.ac[0].memory.dtype.names) for d in snap.ac)

@@ -46,3 +46,33 @@ def test_memory_state_round_trip_and_reserved_names():
     np.testing.assert_array_equal(o.memory["w"][0], [1.0, 2.0])
     with pytest.raises(ValueError, match="T"):
         records.record(np.dtype([("T", "f8", (3,))]))
+
+
+def test_record_of_generates_its_dtype_from_the_parameters():
+    """A kernel's constants are generated from its parameter classes: every numeric field
+    under its own name (a new gain needs no second listing), strings/dicts left out."""
+    from dataclasses import dataclass
+
+    from sanm_common.records import params_fields, record_of
+
+    @dataclass(frozen=True)
+    class P:
+        n: int
+        on: bool
+        k: float
+        kp: np.ndarray
+        mode: str
+        extra: dict
+
+    p = P(3, True, 0.5, np.arange(6.0).reshape(2, 3), "filtered", {"a": 1})
+    fields = params_fields(p)
+    assert [f for f, _ in fields] == ["n", "on", "k", "kp"]
+    rec = record_of(fields + [("d", 2.0)])
+    assert rec.dtype.names == ("n", "on", "k", "kp", "d")
+    assert rec.dtype["n"] == np.dtype("i8") and rec.dtype["on"] == np.dtype("i8")
+    assert rec.dtype["kp"].shape == (2, 3)
+    assert rec[0]["on"] == 1 and rec[0]["k"] == 0.5 and rec[0]["d"] == 2.0
+    np.testing.assert_array_equal(rec[0]["kp"], p.kp)
+    assert [f for f, _ in params_fields(p, skip=("k",))] == ["n", "on", "kp"]
+    with pytest.raises(ValueError, match=r"given twice: \['k'\]"):
+        record_of(fields + [("k", 1.0)])

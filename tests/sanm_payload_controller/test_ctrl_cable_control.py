@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from sanm_common.errors import InputRejected
+from sanm_common.records import record_of
 from sanm_common.so3 import expm_so3, hat
 from sanm_payload_controller import CableController, PayloadController
 from sanm_payload_controller.cable_control import (attachment_acceleration_to, cable_errors_to,
@@ -32,8 +33,8 @@ def _u_from_kernels(s, mu_d, q_d, w_d, w_d_dot, a0, Wd0, m, l, kq, kw, sign=+1.0
     if sign < 0:   # the printed Eq. (14): - m (q q^T) a
         u_par -= 2 * m[:, None] * np.einsum("ij,ij->i", s["q"], a)[:, None] * s["q"]
     cable_errors_to(s["q"], q_d, s["w"], w_d, e_q, e_w)
-    normal_component_to(s["q"], s["w"], e_q, e_w, w_d, w_d_dot, a, np.zeros((n, 3)), m, l, kq, kw,
-                        u_perp)
+    c = record_of([("m_ref", m), ("l", l), ("kq", kq), ("kw", kw)])
+    normal_component_to(s["q"], s["w"], e_q, e_w, w_d, w_d_dot, a, np.zeros((n, 3)), c[0], u_perp)
     return u_par + u_perp, mu, e_q, e_w
 
 

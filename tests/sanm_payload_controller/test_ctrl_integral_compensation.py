@@ -13,6 +13,7 @@ and must vanish for every Delta~: that is what the laws are for.
 import numpy as np
 import pytest
 
+from sanm_common.records import record_of
 from sanm_common.so3 import hat
 from sanm_payload_controller.integral_compensation import (delta_R0_rate_to, delta_x0_rate_to,
                                                            delta_xi_rate_to, normal_part,
@@ -34,8 +35,9 @@ def _setup(rng, n=4):
 def _rates(d, use_cable=True):
     n = d["q"].shape[0]
     out = np.empty((n, 3))
-    delta_xi_rate_to(d["q"], d["y_x"], d["s_R"], d["R0"], d["rho"], d["J0"], d["m0"], d["m"],
-                     d["l"], d["h_xi"], d["cq"], d["e_q"], d["e_w"], use_cable, out)
+    c = record_of([("rho", d["rho"]), ("J0_ref", d["J0"]), ("m0_ref", d["m0"]), ("m_ref", d["m"]),
+                   ("l", d["l"]), ("h_xi", d["h_xi"]), ("cq", d["cq"])])
+    delta_xi_rate_to(d["q"], d["y_x"], d["s_R"], d["R0"], c[0], d["e_q"], d["e_w"], use_cable, out)
     return out
 
 

@@ -78,6 +78,9 @@ import numpy as np
 from cable_sim.state import PlantState, offsets
 from sanm_common.so3 import expm_so3, so3_log
 from sanm_bringup.numpy_loop import NumpyLoop
+from sanm_payload_controller.attitude_control import MEMORY as _ATTITUDE_MEMORY
+from sanm_payload_controller.cable_control import memory_dtype as _cable_memory
+from sanm_payload_controller.payload_control import memory_dtype as _payload_memory
 
 from .jacobian import FD_STEP, S_SLOW, Mode, disconnected, jacobian, modes_of  # noqa: F401 (re-exported)
 
@@ -117,13 +120,25 @@ class StudyLoop(NumpyLoop):
 
 
 # ============================================================================ snapshots
+#: memory fields that are flags, carried from the base snapshot, not perturbed
+CARRIED = ("has_prev",)
+#: memory fields that are rotations (3 coordinates: so3_log of base^T R), the rest are vectors
+ROTATIONS = ("Rc_prev",)
+
+
+def _linearised(dtype: np.dtype) -> tuple:
+    """The fields of a kernel's memory record (its state()) that the study linearises: every
+    one but the :data:`CARRIED` flags, read from the dtype so that a new controller state
+    is in the study without being listed here (tests/sanm_bringup/test_linearize.py)."""
+    return tuple(f for f in dtype.names if f not in CARRIED)
+
+
 #: the payload controller's memory (PayloadController.state()), every field linearised
-_PC_ATTRS = ("m_bar", "J_bar", "W_x", "W_R", "delta_x0", "delta_R0", "delta_xi")
-#: the cable controller's memory (CableController.state()) that is linearised; its
-#: has_prev flag is carried, not perturbed
-_CC_ATTRS = ("qd_prev", "wf", "wfd", "v0_prev", "W0_prev", "af", "afd", "Wdf", "Wdfd")
-#: each attitude controller's memory (AttitudeController.state()); has_prev carried
-_AC_ATTRS = ("Rc_prev", "Wc_f", "Wc_fd")
+_PC_ATTRS = _linearised(_payload_memory(1, 1))
+#: the cable controller's memory (CableController.state()) that is linearised
+_CC_ATTRS = _linearised(_cable_memory(1))
+#: each attitude controller's memory (AttitudeController.state())
+_AC_ATTRS = _linearised(_ATTITUDE_MEMORY)
 #: human-readable group of each controller attribute (eigenvector participation)
 GROUP_OF = {
     "m_bar": "SANM m0_bar", "J_bar": "SANM J0_bar", "W_x": "SANM W_x", "W_R": "SANM W_R",
@@ -228,7 +243,8 @@ class Chart:
             add(a, GROUP_OF[a], [str(j) for j in range(base.cc[a].size)])
         for i in range(n):
             for a in _AC_ATTRS:
-                add(f"ac{i+1}.{a}", GROUP_OF[a], xyz)
+                sz = 3 if a in ROTATIONS else base.ac[i][a].size
+                add(f"ac{i+1}.{a}", GROUP_OF[a], xyz if sz == 3 else [str(j) for j in range(sz)])
         if base.down is not None:           # the commands in flight on the downlink (a pure lag)
             held, queue = base.down
             for i in range(n):
@@ -280,8 +296,8 @@ class Chart:
         parts += [(s.cable_errors[j] - b.cable_errors[j]).ravel() for j in (0, 1)]
         parts += [(s.cc[a] - b.cc[a]).ravel() for a in _CC_ATTRS]
         for d, db in zip(s.ac, b.ac):
-            parts += [so3_log(db["Rc_prev"].T @ d["Rc_prev"]), d["Wc_f"] - db["Wc_f"],
-                      d["Wc_fd"] - db["Wc_fd"]]
+            parts += [so3_log(db[a].T @ d[a]) if a in ROTATIONS else (d[a] - db[a]).ravel()
+                      for a in _AC_ATTRS]
         if b.down is not None:
             for i in range(self.n):
                 if b.down[0][i] is not None:
@@ -305,16 +321,22 @@ class Chart:
             e = b.cable_errors[j]
             ce.append(e + z[p:p + e.size].reshape(e.shape))
             p += e.size
-        cc = {"has_prev": b.cc["has_prev"]}
+        cc = {a: b.cc[a] for a in CARRIED if a in b.cc}
         for a in _CC_ATTRS:
             sz = b.cc[a].size
             cc[a] = b.cc[a] + z[p:p + sz].reshape(b.cc[a].shape)
             p += sz
         ac = []
         for db in b.ac:
-            ac.append({"has_prev": db["has_prev"], "Rc_prev": db["Rc_prev"] @ expm_so3(z[p:p + 3]),
-                       "Wc_f": db["Wc_f"] + z[p + 3:p + 6], "Wc_fd": db["Wc_fd"] + z[p + 6:p + 9]})
-            p += 9
+            d = {a: db[a] for a in CARRIED if a in db}
+            for a in _AC_ATTRS:
+                if a in ROTATIONS:
+                    d[a] = db[a] @ expm_so3(z[p:p + 3])
+                    p += 3
+                else:
+                    d[a] = db[a] + z[p:p + db[a].size].reshape(db[a].shape)
+                    p += db[a].size
+            ac.append(d)
         down = None
         if b.down is not None:
             held, queue = [], []

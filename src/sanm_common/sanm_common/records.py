@@ -51,6 +51,46 @@ def table(dtype: np.dtype, rows: int, empty: bool = False) -> np.ndarray:
     return tab if COMPILED else tab.view(np.recarray)
 
 
+def params_fields(params, skip=()) -> list[tuple[str, object]]:
+    """(name, value) of every numeric field of a frozen parameter dataclass, in its order:
+    floats, ints, bools and float arrays (strings, dicts and nested parameter classes are
+    the Python side's: a kernel takes what they mean as a derived field). ``skip``: names
+    left out (e.g. one that another section's field of the same name shadows)."""
+    import dataclasses
+    out = []
+    for f in dataclasses.fields(params):
+        v = getattr(params, f.name)
+        if f.name in skip or isinstance(v, (str, dict)) or dataclasses.is_dataclass(v):
+            continue
+        if isinstance(v, (bool, int, float, np.integer, np.floating, np.bool_, np.ndarray)):
+            out.append((f.name, v))
+    return out
+
+
+def _field_type(name: str, v) -> tuple:
+    if isinstance(v, (bool, np.bool_, int, np.integer)):
+        return (name, "i8")
+    a = np.asarray(v, dtype=np.float64)
+    return (name, "f8", a.shape) if a.shape else (name, "f8")
+
+
+def record_of(pairs) -> np.ndarray:
+    """A record holding ``pairs`` [(name, value)], its dtype generated from them (bool and
+    int: i8, the rest float64 of the value's shape): a kernel's constants made from
+    :func:`params_fields` of its parameter sections plus its derived values, so a new gain
+    is its params field, its YAML key and the kernel line that reads it. A name given
+    twice is a ValueError (one section's field would shadow another's)."""
+    pairs = list(pairs)
+    names = [p[0] for p in pairs]
+    dup = sorted({x for x in names if names.count(x) > 1})
+    if dup:
+        raise ValueError(f"record fields given twice: {dup}")
+    rec = record(np.dtype([_field_type(k, v) for k, v in pairs]))
+    for k, v in pairs:
+        rec[k] = v
+    return rec
+
+
 def views(rec: np.ndarray) -> dict[str, np.ndarray]:
     """{field: view of that field of the record} (no copies)."""
     r = rec[0]

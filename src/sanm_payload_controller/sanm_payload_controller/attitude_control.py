@@ -146,12 +146,16 @@ def attitude_moment_to(R, W, R_c, W_c, W_c_dot, J, kR, kW, e_R, e_W, M):
 AttitudeArg = IntEnum("AttitudeArg", ("R", "W", "u"))
 INPUT_NAMES = ("R_i", "W_i", "u_i")
 
-CONSTANTS = np.dtype([("J", "f8", (3,)),                        # J_i (principal) [kg m^2]
-                      ("kR", "f8"), ("kW", "f8"),               # kR [N m], kOmega [N m s]
-                      ("b1d", "f8", (3,)),                      # desired heading [-, inertial]
-                      ("ff_on", "i8"),                          # attitude_feedforward == 'filtered'
-                      ("u_min", "f8"),                          # [N]
-                      ("Ad", "f8", (2, 2)), ("Bd", "f8", (2,))])  # the low-pass at the current dt
+def constants_record(c: ControllerParams, J: np.ndarray) -> np.ndarray:
+    """What stays fixed over a run for one vehicle, generated from the parameters
+    (sanm_common.records.record_of): every numeric field of ``controller`` under its own
+    name (kR [N m], kOmega [N m s], b1d the desired heading [-, inertial], u_min [N], ...),
+    then the derived ones: ``J`` this vehicle's J_i (principal) [kg m^2], ``ff_on``
+    (attitude_feedforward == 'filtered'), Ad, Bd the low-pass at the current dt."""
+    return _rec.record_of(_rec.params_fields(c) + [
+        ("J", J), ("ff_on", c.attitude_feedforward == "filtered"), ("Ad", np.zeros((2, 2))), ("Bd", np.zeros(2))])
+
+
 MEMORY = np.dtype([("has_prev", "i8"),
                    ("Rc_prev", "f8", (3, 3)),                   # R_ic of the last period
                    ("Wc_f", "f8", (3,)), ("Wc_fd", "f8", (3,))])  # feedforward filter (y, y')
@@ -163,7 +167,7 @@ OUTPUTS = np.dtype([("f", "f8"), ("M", "f8", (3,)), ("R_c", "f8", (3, 3)), ("W_c
 @njit
 def _attitude_step(dt, R, W, u, constants, memory, outputs):
     """One period [dt s] for one vehicle: R (3,3) R_i body -> inertial, W (3,) Omega_i
-    [rad/s, body], u (3,) u_i [N, inertial]; the rest records of CONSTANTS / MEMORY /
+    [rad/s, body], u (3,) u_i [N, inertial]; the rest records of constants_record / MEMORY /
     OUTPUTS. Returns 0, or a status code (AttitudeArg) with nothing written."""
     A = AttitudeArg
     st = check_rotation(R, A.R) or check_finite(W, A.W) or check_finite(u, A.u)
@@ -180,7 +184,7 @@ def _attitude_step(dt, R, W, u, constants, memory, outputs):
     else:
         W_c[:] = 0.0
         W_cd[:] = 0.0
-    attitude_moment_to(R, W, R_c, W_c, W_cd, c.J, c.kR, c.kW, o.e_R, o.e_W, o.M)
+    attitude_moment_to(R, W, R_c, W_c, W_cd, c.J, c.kR, c.kOmega, o.e_R, o.e_W, o.M)
     # f = u . R e3
     o.f = u[0] * R[0, 2] + u[1] * R[1, 2] + u[2] * R[2, 2]
     o.b3_hold = 1.0 if held else 0.0
@@ -291,9 +295,7 @@ class AttitudeController(KernelController):
         self.vehicle_id = int(vehicle_id)
         self.J = np.ascontiguousarray(c.J_ref[self.vehicle_id])
         self._lp = LowPassCoefficients(c.attitude_ff_hz, c.attitude_ff_zeta)
-        k = self.constants = _rec.record(CONSTANTS)
-        k["J"], k["kR"], k["kW"], k["b1d"] = self.J, c.kR, c.kOmega, c.b1d
-        k["ff_on"], k["u_min"] = c.attitude_feedforward == "filtered", c.u_min
+        self.constants = constants_record(c, self.J)
         self._coef_of = None          # the Ad object the constants hold
         self._out_dtype = OUTPUTS
         self.reset()

@@ -125,13 +125,15 @@ def parallel_component_to(mu_d, q, w_perp, a, m, l, mu, u_par):
 
 
 @njit
-def normal_component_to(q, w_perp, e_q, e_w, w_d, w_d_dot, a, d_xi, m, l, kq, kw, u_perp):
+def normal_component_to(q, w_perp, e_q, e_w, w_d, w_d_dot, a, d_xi, c, u_perp):
     """Eq. (46) ui_normal, all cables (n,3) [N, inertial].
 
     u_perp = m l [q]x {-kq e_q - kw e_w - (q . w_d) q' - [q]x^2 w_d'} - m [q]x^2 a - Delta^perp
     with q' = w x q, [q]x^2 v = (q . v) q - v, Delta^perp = d_xi - (q . d_xi) q.
     q, w_perp [rad/s], e_q [-], e_w [rad/s], w_d [rad/s], w_d_dot [rad/s^2], a [m/s^2],
-    d_xi = Delta_bar_xi [N] : (n,3);  m (n,) [kg], l (n,) [m];  kq [1/s^2], kw [1/s]"""
+    d_xi = Delta_bar_xi [N] : (n,3);  ``c`` the constants (a record, or anything with
+    these fields): m_ref (n,) m_i [kg], l (n,) l_i [m], kq [1/s^2], kw [1/s]"""
+    m, l, kq, kw = c.m_ref, c.l, c.kq, c.kw
     for i in range(q.shape[0]):
         qx, qy, qz = q[i, 0], q[i, 1], q[i, 2]
         wx, wy, wz = w_perp[i, 0], w_perp[i, 1], w_perp[i, 2]
@@ -182,22 +184,17 @@ INPUT_NAMES = ("state.v0", "state.R0", "state.W0", "state.q", "state.w", "F_d", 
 CableArg = IntEnum("CableArg", CableInputs._fields)
 
 
-def constants_dtype(n: int) -> np.dtype:
-    """What stays fixed over a run: geometry, gains, modes."""
-    return np.dtype([("pinv", "f8", (3 * n, 6)),    # A^+ of the tension planner
-                     ("rho", "f8", (n, 3)),         # [m, body]
-                     ("m", "f8", (n,)),             # m_i [kg]
-                     ("l", "f8", (n,)),             # l_i [m]
-                     ("kq", "f8"), ("kw", "f8"),    # [1/s^2], [1/s]
-                     ("g", "f8"),                   # [m/s^2]
-                     ("ff_on", "i8"),               # cable_feedforward == 'filtered'
-                     ("acc_mode", "i8"),            # ACC_COMMAND | ACC_MODEL | ACC_FILTERED
-                     ("m0_ref", "f8"),              # m0' [kg]
-                     ("J0_ref", "f8", (3,)),        # J0' [kg m^2]
-                     ("mu_min", "f8"),              # [N]
-                     # the low-passes at the current dt (filters.lowpass_matrices; set by step())
-                     ("Ad_ff", "f8", (2, 2)), ("Bd_ff", "f8", (2,)),     # cable feedforward
-                     ("Ad_acc", "f8", (2, 2)), ("Bd_acc", "f8", (2,))])  # acceleration estimate
+def constants_record(c: ControllerParams, pinv: np.ndarray) -> np.ndarray:
+    """What stays fixed over a run, generated from the parameters (sanm_common.records
+    .record_of): every numeric field of ``controller`` under its own name (units as in
+    params.py), then the derived ones: ``pinv`` A^+ of the tension planner, ``ff_on``
+    (cable_feedforward == 'filtered'), ``acc_mode`` (ACC_COMMAND | ACC_MODEL |
+    ACC_FILTERED), and the low-passes at the current dt (filters.lowpass_matrices; set by
+    step()): Ad_ff, Bd_ff the cable feedforward's, Ad_acc, Bd_acc the acceleration estimate's."""
+    acc = {"command": ACC_COMMAND, "model": ACC_MODEL, "filtered": ACC_FILTERED}[c.accel_estimate]
+    return _rec.record_of(_rec.params_fields(c) + [
+        ("pinv", pinv), ("ff_on", c.cable_feedforward == "filtered"), ("acc_mode", acc),
+        ("Ad_ff", np.zeros((2, 2))), ("Bd_ff", np.zeros(2)), ("Ad_acc", np.zeros((2, 2))), ("Bd_acc", np.zeros(2))])
 
 
 def memory_dtype(n: int) -> np.dtype:
@@ -242,7 +239,7 @@ def _check_inputs(i, acc_mode):
 @njit
 def _cable_step(dt, i, constants, memory, outputs):
     """Tension planner + all cables, one period [dt s]: ``i`` a CableInputs, the rest
-    records of constants_dtype / memory_dtype / outputs_dtype. Returns 0, or a status
+    records of constants_record / memory_dtype / outputs_dtype. Returns 0, or a status
     code (_inputs.reject) with nothing written."""
     c, m, o = constants[0], memory[0], outputs[0]
     st = _check_inputs(i, c.acc_mode)
@@ -318,10 +315,9 @@ def _cable_step(dt, i, constants, memory, outputs):
         p = i.w[k, 0] * q[k, 0] + i.w[k, 1] * q[k, 1] + i.w[k, 2] * q[k, 2]
         for r in range(3):
             w_perp[k, r] = i.w[k, r] - p * q[k, r]
-    parallel_component_to(mu_d, q, w_perp, a, c.m, c.l, o.mu, o.u_par)
+    parallel_component_to(mu_d, q, w_perp, a, c.m_ref, c.l, o.mu, o.u_par)
     cable_errors_to(q, q_d, w_perp, w_d, o.e_q, o.e_w)
-    normal_component_to(q, w_perp, o.e_q, o.e_w, w_d, w_d_dot, a, i.d_xi, c.m, c.l, c.kq, c.kw,
-                        o.u_perp)
+    normal_component_to(q, w_perp, o.e_q, o.e_w, w_d, w_d_dot, a, i.d_xi, c, o.u_perp)
     for k in range(n):
         for r in range(3):
             o.u[k, r] = o.u_par[k, r] + o.u_perp[k, r]
@@ -379,12 +375,7 @@ class CableController(KernelController):
         self.pinv = tension_pinv(c.rho)
         self._ff = LowPassCoefficients(c.cable_ff_hz, c.cable_ff_zeta)
         self._acc = LowPassCoefficients(c.accel_filter_hz, c.accel_filter_zeta)
-        k = self.constants = _rec.record(constants_dtype(n))
-        k["pinv"], k["rho"], k["m"], k["l"] = self.pinv, c.rho, c.m_ref, c.l
-        k["kq"], k["kw"], k["g"] = c.kq, c.kw, c.g
-        k["ff_on"] = c.cable_feedforward == "filtered"
-        k["acc_mode"] = {"command": ACC_COMMAND, "model": ACC_MODEL, "filtered": ACC_FILTERED}[c.accel_estimate]
-        k["m0_ref"], k["J0_ref"], k["mu_min"] = c.m0_ref, c.J0_ref, c.mu_min
+        self.constants = constants_record(c, self.pinv)
         self._out_dtype = outputs_dtype(n)
         self._coef_of = (None, None)      # the (Ad_ff, Ad_acc) objects the constants hold
         self._zeros = np.zeros((n, 3))

@@ -61,18 +61,20 @@ def delta_R0_rate_to(s_R, h_R0, J0_ref, out):
 
 
 @njit
-def delta_xi_rate_to(q, y_x, s_R, R0, rho, J0_ref, m0_ref, m_ref, l, h_xi, cq,
-                     e_q, e_w, use_cable, out):
+def delta_xi_rate_to(q, y_x, s_R, R0, c, e_q, e_w, use_cable, out):
     """Eq. (27) integral compensations (re-derived): d/dt Delta_bar_xi [N/s, inertial], all i.
 
     q      : (n,3) cable directions q_i [-, inertial]
     y_x    : (3,) E_xj^T P_j B [m/s];  s_R : (3,) e_Omega0 + c_R e_R0 [rad/s, body]
-    R0     : (3,3) payload attitude (body -> inertial);  rho : (n,3) rho_i [m, body]
-    J0_ref : (3,) J0' [kg m^2];  m0_ref : m0' [kg];  m_ref : (n,) m_i' [kg];  l : (n,) l_i [m]
-    h_xi, cq : gains [-], [1/s]
+    R0     : (3,3) payload attitude (body -> inertial)
+    c      : the controller's constants (a record, payload_control.constants_record, or
+             anything with these fields): rho (n,3) rho_i [m, body], J0_ref (3,) J0'
+             [kg m^2], m0_ref m0' [kg], m_ref (n,) m_i' [kg], l (n,) l_i [m], gains
+             h_xi [-], cq [1/s]
     e_q, e_w : (n,3) cable errors of the previous cable step [-], [rad/s] (inertial)
     use_cable: False before the first cable step (cable part omitted)
     out    : (n,3) rates"""
+    rho, J0_ref, m0_ref, m_ref, l, h_xi, cq = c.rho, c.J0_ref, c.m0_ref, c.m_ref, c.l, c.h_xi, c.cq
     # body-frame J0'^-1 s_R, shared by all cables
     v0 = s_R[0] / J0_ref[0]
     v1 = s_R[1] / J0_ref[1]

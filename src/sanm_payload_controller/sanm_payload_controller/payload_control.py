@@ -46,16 +46,19 @@ from .rbf_slice import rbf_activation_to, rbf_output
 
 # ============================================================================ equation kernels
 @njit
-def payload_errors_to(x0, v0, R0, W0, xd, vd, Rd, Wd, Wd_dot, e_x, e_v, e_R, e_W, Wd_b, Wdd_b):
+def payload_errors_to(i, o, Wd_b, Wdd_b):
     """Eqs. (16)-(19) e_x0, e_v0, e_R0, e_Omega0 (all outputs written in place).
 
+    ``i`` (a :class:`PayloadInputs`, or anything with these fields):
     x0, v0 : (3,) payload position [m] / velocity [m/s], inertial
     R0     : (3,3) payload attitude, body -> inertial;  W0 : (3,) Omega0 [rad/s, body]
     xd, vd : (3,) x0d [m], x0d' [m/s] inertial;  Rd : (3,3) R0d
     Wd, Wd_dot : (3,) Omega0d [rad/s], Omega0d' [rad/s^2] in the R0d body frame
-    e_x [m], e_v [m/s] (inertial); e_R [-], e_W [rad/s] (payload body)
+    ``o`` (the outputs record): e_x [m], e_v [m/s] (inertial); e_R [-], e_W [rad/s] (payload body)
     Wd_b  : R0^T R0d Omega0d  [rad/s, body]  (reused by U_R)
     Wdd_b : R0^T R0d Omega0d' [rad/s^2, body]"""
+    x0, v0, R0, W0, xd, vd, Rd, Wd, Wd_dot = i.x0, i.v0, i.R0, i.W0, i.xd, i.vd, i.Rd, i.Wd, i.Wd_dot
+    e_x, e_v, e_R, e_W = o.e_x, o.e_v, o.e_R, o.e_W
     for j in range(3):
         e_x[j] = x0[j] - xd[j]
         e_v[j] = v0[j] - vd[j]
@@ -150,25 +153,20 @@ INPUT_NAMES = ("state.x0", "state.v0", "state.R0", "state.W0", "state.q", "ref.x
                "ref.R", "ref.W", "ref.W_dot", "cable_errors.e_q", "cable_errors.e_w")
 
 
-def constants_dtype(n: int, l: int) -> np.dtype:
-    """What stays fixed over a run (``l`` RBF nodes per slice); units as in params.py."""
-    v3 = ("f8", (3,))
-    return np.dtype([("g", "f8"), ("kp", *v3), ("kd", *v3), ("kR0", "f8"), ("kW0", "f8"),
-                     ("p12", *v3), ("p22", *v3),          # E_xj^T P_j B = p12 e_x + p22 e_v
-                     ("c_R", "f8"), ("m0_ref", "f8"), ("J0_ref", *v3),
-                     ("m_ref", "f8", (n,)), ("l", "f8", (n,)), ("rho", "f8", (n, 3)),
-                     ("h_x0", "f8"), ("h_R0", "f8"), ("h_xi", "f8"), ("cq", "f8"),
-                     ("gyro", "i8"), ("enabled", "i8"),   # gyro feedforward; SANM on
-                     ("eta_m", *v3), ("eta_J", *v3), ("s_m", *v3), ("s_J", *v3),
-                     ("m0_max", "f8"), ("J0_max", *v3), ("m0_min", "f8"), ("J0_min", *v3),
-                     ("x_centres", "f8", (3, 2, l)), ("x_widths", "f8", (3, l)),
-                     ("R_centres", "f8", (3, 2, l)), ("R_widths", "f8", (3, l)),
-                     ("gamma_x", *v3), ("gamma_R", *v3), ("r_x", *v3), ("r_R", *v3),
-                     # sanm.robust (robust_adaptation.py): kind code, remedy on the integral
-                     # terms, projection layer, the kind's leak gains, integral-term balls
-                     ("rb_kind", "i8"), ("rb_integral", "i8"), ("rb_eps", "f8"),
-                     ("lk_m", *v3), ("lk_J", *v3), ("lk_Wx", *v3), ("lk_WR", *v3), ("lk_d", "f8"),
-                     ("d_x0_max", "f8"), ("d_R0_max", "f8"), ("d_xi_max", "f8")])
+def constants_record(p: Params, p12, p22) -> np.ndarray:
+    """What stays fixed over a run, generated from the parameters (sanm_common.records
+    .record_of): every numeric field of ``controller``, ``sanm`` (but its ``l``, the
+    neurons per slice, which the arrays' shapes carry; ``controller.l`` is the cable
+    lengths) and ``sanm.robust``, under the params' own names (units as in params.py),
+    then what is derived from them: E_xj^T P_j B = p12 e_x + p22 e_v, the remedy's kind
+    code and the leak gains it uses (robust_adaptation.py)."""
+    c, s = p.controller, p.sanm
+    r = s.robust
+    return _rec.record_of(
+        _rec.params_fields(c) + _rec.params_fields(s, skip=("l",)) + _rec.params_fields(r)
+        + [("p12", p12), ("p22", p22), ("rb_kind", r.code),
+           ("lk_m", r.leak("m")), ("lk_J", r.leak("J")), ("lk_Wx", r.leak("W_x")),
+           ("lk_WR", r.leak("W_R")), ("lk_d", float(r.leak("delta")))])
 
 
 def memory_dtype(n: int, l: int) -> np.dtype:
@@ -212,7 +210,7 @@ def _norm(v):
 @njit
 def _payload_step(dt, i, constants, memory, outputs):
     """One payload-controller period [dt s]: ``i`` a PayloadInputs, the rest records of
-    constants_dtype / memory_dtype / outputs_dtype. Returns 0, or a status code
+    constants_record / memory_dtype / outputs_dtype. Returns 0, or a status code
     (_inputs.reject) with nothing written."""
     st = _check_inputs(i)
     if st != 0:
@@ -223,8 +221,7 @@ def _payload_step(dt, i, constants, memory, outputs):
     # ---- errors (Eqs. (16)-(19) e_x0 .. e_Omega0) and the slice drives
     Wd_b = np.empty(3)
     Wdd_b = np.empty(3)
-    payload_errors_to(i.x0, i.v0, i.R0, i.W0, i.xd, i.vd, i.Rd, i.Wd, i.Wd_dot, e_x, e_v, e_R, e_W,
-                      Wd_b, Wdd_b)
+    payload_errors_to(i, o, Wd_b, Wdd_b)
     y_x, s_R = o.y_x, o.s_R      # E_xj^T P_j B [m/s];  e_Omega0 + c_R e_R0 [rad/s]
     for j in range(3):
         y_x[j] = c.p12[j] * e_x[j] + c.p22[j] * e_v[j]
@@ -246,7 +243,7 @@ def _payload_step(dt, i, constants, memory, outputs):
             J_hat[j] = c.J0_ref[j]
     # ---- control laws
     translational_control_to(m_hat, c.kp, c.kd, e_x, e_v, i.ad, c.g, phi_x, o.U_x)
-    rotational_control_to(J_hat, c.kR0, c.kW0, e_R, e_W, i.W0, Wd_b, Wdd_b, phi_R, c.gyro, o.U_R)
+    rotational_control_to(J_hat, c.kR0, c.kOmega0, e_R, e_W, i.W0, Wd_b, Wdd_b, phi_R, c.gyro_feedforward, o.U_R)
     payload_wrench_to(o.U_x, o.U_R, m.delta_x0, m.delta_R0, m.delta_xi, i.q, c.rho, i.R0, o.F_d, o.M_d)
     # ---- the estimates used at this step
     for j in range(3):
@@ -261,34 +258,33 @@ def _payload_step(dt, i, constants, memory, outputs):
     o.W_R[:, :] = m.W_R
     # ---- explicit-Euler updates to step k+1 (the remedy of sanm.robust where chosen)
     kind = c.rb_kind if c.enabled else _rb.NONE
-    ikind = kind if c.rb_integral else _rb.NONE       # the integral terms: only if asked
+    ikind = kind if c.integral else _rb.NONE       # the integral terms: only if asked
     r3 = np.empty(3)
     delta_x0_rate_to(y_x, c.h_x0, c.m0_ref, r3)
     _rb.robust_vector_step(m.delta_x0, r3, dt, ikind, _rb.leak_rate(ikind, c.lk_d, _norm(y_x)),
-                           c.d_x0_max, c.rb_eps)
+                           c.delta_x0_max, c.epsilon)
     delta_R0_rate_to(s_R, c.h_R0, c.J0_ref, r3)
     _rb.robust_vector_step(m.delta_R0, r3, dt, ikind, _rb.leak_rate(ikind, c.lk_d, _norm(s_R)),
-                           c.d_R0_max, c.rb_eps)
+                           c.delta_R0_max, c.epsilon)
     rxi = np.empty((n, 3))
-    delta_xi_rate_to(i.q, y_x, s_R, i.R0, c.rho, c.J0_ref, c.m0_ref, c.m_ref, c.l, c.h_xi, c.cq,
-                     i.e_q_prev, i.e_w_prev, i.has_cable, rxi)
+    delta_xi_rate_to(i.q, y_x, s_R, i.R0, c, i.e_q_prev, i.e_w_prev, i.has_cable, rxi)
     for k in range(n):           # each cable's learning signal: its rate without h_xi
         _rb.robust_vector_step(m.delta_xi[k], rxi[k], dt, ikind,
-                               _rb.leak_rate(ikind, c.lk_d, _norm(rxi[k]) / c.h_xi), c.d_xi_max, c.rb_eps)
+                               _rb.leak_rate(ikind, c.lk_d, _norm(rxi[k]) / c.h_xi), c.delta_xi_max, c.epsilon)
     if c.enabled:
         for j in range(3):
             m.m_bar[j], case_m = _rb.robust_law_step(
                 m.m_bar[j], y_x[j] * o.U_x[j], c.eta_m[j], c.s_m[j], c.m0_max, c.m0_min, dt, kind,
-                _rb.leak_rate(kind, c.lk_m[j], y_x[j]), c.m0_ref, c.rb_eps)
+                _rb.leak_rate(kind, c.lk_m[j], y_x[j]), c.m0_ref, c.epsilon)
             m.J_bar[j], case_J = _rb.robust_law_step(
                 m.J_bar[j], s_R[j] * o.U_R[j], c.eta_J[j], c.s_J[j], c.J0_max[j], c.J0_min[j], dt, kind,
-                _rb.leak_rate(kind, c.lk_J[j], s_R[j]), c.J0_ref[j], c.rb_eps)
+                _rb.leak_rate(kind, c.lk_J[j], s_R[j]), c.J0_ref[j], c.epsilon)
             o.m_case[j] = case_m
             o.J_case[j] = case_J
             _rb.robust_weight_step(m.W_x[j], y_x[j], hx[j], c.gamma_x[j], c.r_x[j], dt, kind,
-                                   _rb.leak_rate(kind, c.lk_Wx[j], y_x[j]), c.rb_eps)
+                                   _rb.leak_rate(kind, c.lk_Wx[j], y_x[j]), c.epsilon)
             _rb.robust_weight_step(m.W_R[j], s_R[j], hR[j], c.gamma_R[j], c.r_R[j], dt, kind,
-                                   _rb.leak_rate(kind, c.lk_WR[j], s_R[j]), c.rb_eps)
+                                   _rb.leak_rate(kind, c.lk_WR[j], s_R[j]), c.epsilon)
     return 0
 
 
@@ -345,24 +341,7 @@ class PayloadController(KernelController):
         self.P = lyapunov_matrices(c.kp, c.kd, s.Q)
         p12, p22 = pb_coefficients(self.P)
         n, l = self.n, self.l
-        k = self.constants = _rec.record(constants_dtype(n, l))
-        for name, v in (("g", c.g), ("kp", c.kp), ("kd", c.kd), ("kR0", c.kR0), ("kW0", c.kOmega0),
-                        ("p12", p12), ("p22", p22), ("c_R", s.c_R), ("m0_ref", c.m0_ref),
-                        ("J0_ref", c.J0_ref), ("m_ref", c.m_ref), ("l", c.l), ("rho", c.rho),
-                        ("h_x0", c.h_x0), ("h_R0", c.h_R0), ("h_xi", c.h_xi), ("cq", c.cq),
-                        ("gyro", bool(c.gyro_feedforward)), ("enabled", bool(s.enabled)),
-                        ("eta_m", s.eta_m), ("eta_J", s.eta_J), ("s_m", s.s_m), ("s_J", s.s_J),
-                        ("m0_max", s.m0_max), ("J0_max", s.J0_max), ("m0_min", s.m0_min),
-                        ("J0_min", s.J0_min), ("x_centres", s.x_centres), ("x_widths", s.x_widths),
-                        ("R_centres", s.R_centres), ("R_widths", s.R_widths), ("gamma_x", s.gamma_x),
-                        ("gamma_R", s.gamma_R), ("r_x", s.r_x), ("r_R", s.r_R),
-                        ("rb_kind", s.robust.code), ("rb_integral", bool(s.robust.integral)),
-                        ("rb_eps", s.robust.epsilon), ("lk_m", s.robust.leak("m")),
-                        ("lk_J", s.robust.leak("J")), ("lk_Wx", s.robust.leak("W_x")),
-                        ("lk_WR", s.robust.leak("W_R")), ("lk_d", s.robust.leak("delta")),
-                        ("d_x0_max", s.robust.delta_x0_max), ("d_R0_max", s.robust.delta_R0_max),
-                        ("d_xi_max", s.robust.delta_xi_max)):
-            k[name] = v
+        self.constants = constants_record(p, p12, p22)
         self._out_dtype = outputs_dtype(n, l)
         self._zeros_n3 = np.zeros((n, 3))
         self.reset()
