@@ -21,3 +21,37 @@ def test_print_gives_one_ros2_run_command_per_process_and_starts_nothing(tmp_pat
         assert any(a.endswith("config/scenarios/group_b.yaml") for a in c)
     assert f"recorder.output:={bag}" in cmds[0]
     assert not bag.exists()
+
+
+def test_print_params_names_each_values_file_and_what_it_overrides(capsys):
+    """`run --print-params`: base_controller.yaml's sanm.gamma_x is overridden by the stable
+    overlay, and the line says so; a --set names itself over both."""
+    from sanm_bringup.run import main
+    assert main(["group_b", "--print-params"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].startswith("# the parameters of group_b (sanm), layered: config/base_sim.yaml -> "
+                             "config/base_controller.yaml -> config/scenarios/group_b.yaml -> "
+                             "config/overlays/stable.yaml -> --controller sanm")
+    line = next(ln for ln in out if ln.startswith("sanm.gamma_x = "))
+    assert line == ("sanm.gamma_x = [800.0, 800.0, 100.0]  # config/overlays/stable.yaml  "
+                    "(overrides [5000.0, 5000.0, 1000.0] from config/base_controller.yaml)")
+    assert "sim.control_rate = 400.0  # config/base_sim.yaml" in out     # not overridden: no clause
+    assert main(["group_b", "--print-params", "--set", "sanm.gamma_x:=[1.0, 2.0, 3.0]"]) == 0
+    line = next(ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("sanm.gamma_x = "))
+    assert line == ("sanm.gamma_x = [1.0, 2.0, 3.0]  # --set  (overrides [800.0, 800.0, 100.0] from "
+                    "config/overlays/stable.yaml, [5000.0, 5000.0, 1000.0] from config/base_controller.yaml)")
+
+
+def test_print_params_layers_give_what_the_run_gets():
+    """The printed layering's last values are the run's parameters (scenario_params and the
+    options run adds), for every parameter."""
+    from sanm_bringup.run import parameter_layers
+    from sanm_bringup.scenarios import scenario_params
+    from sanm_common.config import flatten, layer_sources
+    for controller, overlays in (("sanm", ("stable",)), ("baseline", ("stable", "no_remedy"))):
+        got = {k: v[-1][1] for k, v in layer_sources(parameter_layers("group_c", controller, {"sim.duration": 2.0},
+                                                                        overlays)).items()}
+        want = flatten(scenario_params("group_c", {"sanm": {"enabled": controller == "sanm"},
+                                                   "scenario": {"overlays": ",".join(overlays)},
+                                                   "sim": {"duration": 2.0}}, overlays))
+        assert got == want

@@ -29,6 +29,7 @@ import numpy as np
 
 from sanm_common.config import Tracked, check_known, count, number, positive, require, section
 from sanm_common.errors import ConfigError
+from sanm_common.sim import SimClock
 
 from .initial import hover_thrusts, inputs_on_reference, state_on_reference
 from .params import PlantParams
@@ -125,7 +126,7 @@ class PlantRunConfig:
         if status_dec < 1:
             raise ConfigError("sim.status_decimation must be >= 1")
         cfg = cls(
-            period=1.0 / _positive(sim, "control_rate", "sim"),
+            period=SimClock.from_params({"sim": sim}).dt,     # (the Tracked section: read)
             duration=check_duration(sim),
             mode=mode,
             lockstep_timeout=_positive(sim, "lockstep_timeout", "sim"),

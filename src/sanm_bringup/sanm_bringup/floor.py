@@ -35,6 +35,7 @@ from sanm_common import topics
 from sanm_common.cdr import Layout
 from sanm_common.lockstep import StepJoin
 from sanm_common.ros_params import data_qos, node_params
+from sanm_common.sim import SimClock
 from sanm_common.wire import type_name
 
 from .container import expand
@@ -93,7 +94,7 @@ class FloorNode(Node):
                          allow_undeclared_parameters=True, **kwargs)
         self.p = params or node_params(self)
         sim = self.p["sim"]
-        self.dt = 1.0 / float(sim["control_rate"])
+        self.dt = SimClock.from_params(self.p).dt
         self.qos = data_qos(int(sim["qos_depth"]))
         self.outputs = make_outputs(self)
         keys = range(len(inputs))

@@ -36,6 +36,7 @@ from cable_sim.scheduler import CommandHold
 from sanm_common.errors import InputRejected
 from sanm_common.link import LinkSpec
 from sanm_common.reference import Reference
+from sanm_common.sim import SimClock
 from sanm_common.so3 import attitude_error
 from sanm_payload_controller.attitude_control import AttitudeController
 from sanm_payload_controller.cable_control import CableController
@@ -110,7 +111,8 @@ class NumpyLoop:
         given the commands computed in it (e.g. :class:`CommandLink`)."""
         self.params = params
         self.link = link
-        self.dt = 1.0 / float(params["sim"]["control_rate"])
+        self.clock = SimClock.from_params(params)     # the period's one definition
+        self.dt = self.clock.dt
         state, f0, M0 = initial_condition(params)
         self.plant = Plant.from_config(params, state=state, control_period=self.dt)
         self.hold = CommandHold(f0, M0, float(params["sim"]["max_thrust"]), float(params["sim"]["max_moment"]))
@@ -259,7 +261,7 @@ class NumpyLoop:
         max_tension, saturation: cable_sim.limits); ``self.ending`` is None when the run
         completed. A slack cable does not end it."""
         self.ending = None
-        for _ in range(int(round(duration / self.dt))):
+        for _ in range(self.clock.steps(duration)):
             self.ending = self.checked_step(stop_err)
             if self.ending is not None:
                 break

@@ -62,6 +62,28 @@ def scenario_args(scenario: str, controller: str, recorder: bool, extra: dict | 
     return common, plant, n
 
 
+def parameter_layers(scenario: str, controller: str, extra: dict | None = None,
+                     overlays=DEFAULT_OVERLAYS) -> list[tuple[str, dict]]:
+    """[(source, nested parameters)] of a run, in the order its nodes layer them
+    (:func:`scenario_args`): base -> scenario -> overlays (each file, named relative to
+    the repository when it is inside it) -> what ``run`` itself sets (``--controller``,
+    the overlays' names) -> ``--set`` / ``--duration``."""
+    from sanm_common.config import load_params_file, nest
+
+    from .scenarios import repo_root
+    root = repo_root().resolve()
+    out = []
+    for f in scenario_files(scenario, overlays):
+        f = Path(f).resolve()
+        out.append((str(f.relative_to(root)) if f.is_relative_to(root) else str(f), load_params_file(f)))
+    out.append((f"--controller {controller}", {"sanm": {"enabled": controller == "sanm"},
+                                               "scenario": {"overlays": ",".join(overlays) or "none"}}))
+    if extra:
+        import yaml
+        out.append(("--set", nest({k: yaml.safe_load(v) if isinstance(v, str) else v for k, v in extra.items()})))
+    return out
+
+
 def node_commands(scenario: str, controller: str, bag: Path | None,
                   extra: dict | None = None, overlays=DEFAULT_OVERLAYS,
                   layout: str = DEFAULT_LAYOUT) -> list[Proc]:
@@ -349,6 +371,9 @@ def parser():
     ap.add_argument("--print", action="store_true",
                     help="print the run's commands (one process a line, as `ros2 run`) and exit: "
                          "to start them by hand, e.g. on two machines (docs/deployment.md)")
+    ap.add_argument("--print-params", action="store_true",
+                    help="print every parameter of the run with the file (or option) it comes from "
+                         "and what it overrides (base -> scenario -> overlays -> options), and exit")
     live_process.add_arguments(ap)
     return ap
 
@@ -382,6 +407,13 @@ def _main(a) -> int:
             extra["sim.duration"] = a.duration
         check_length(a.scenario, extra, a.overlay)
         bag = a.bag or Path("bags") / f"{Path(a.scenario).stem}_{a.controller}_{time.strftime('%Y%m%d-%H%M%S')}"
+        if a.print_params:
+            from sanm_common.config import format_layers, layer_sources
+            layers = parameter_layers(a.scenario, a.controller, extra, a.overlay)
+            print(f"# the parameters of {a.scenario} ({a.controller}), layered: "
+                  + " -> ".join(s for s, _ in layers))
+            print("\n".join(format_layers(layer_sources(layers))))
+            return 0
         if a.print:
             import shlex
             from .graph import ros2_run_cmd

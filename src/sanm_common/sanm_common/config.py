@@ -79,6 +79,32 @@ def load_params(paths: Iterable[str | Path]) -> dict:
     return out
 
 
+def layer_sources(layers: Iterable[tuple[str, Mapping]]) -> dict[str, list[tuple[str, Any]]]:
+    """{dotted parameter name: [(source, value), ...]} of ``layers`` [(source, nested params)]
+    in layering order: the last pair of a name is the value the run gets, the earlier ones
+    what it overrides (``run --print-params`` prints them, so an override is never silent)."""
+    out: dict[str, list[tuple[str, Any]]] = {}
+    for source, params in layers:
+        for name, value in flatten(params).items():
+            out.setdefault(name, []).append((source, value))
+    return out
+
+
+def format_layers(sources: Mapping[str, list[tuple[str, Any]]]) -> list[str]:
+    """One line per parameter, sorted: ``name = value  # source`` and, when a later layer
+    overrode earlier ones, ``(overrides <value> from <source>, ...)`` - the last first."""
+    lines = []
+    for name in sorted(sources):
+        chain = sources[name]
+        source, value = chain[-1]
+        line = f"{name} = {value!r}  # {source}"
+        over = [f"{v!r} from {s}" for s, v in reversed(chain[:-1])]
+        if over:
+            line += f"  (overrides {', '.join(over)})"
+        lines.append(line)
+    return lines
+
+
 def nest(flat: Mapping[str, Any]) -> dict:
     """``{'plant.m0': 1.0}`` -> ``{'plant': {'m0': 1.0}}`` (inverse of :func:`flatten`)."""
     out: dict = {}

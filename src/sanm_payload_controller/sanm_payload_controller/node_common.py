@@ -15,10 +15,11 @@ from typing import Callable
 from rclpy.node import Node
 
 from sanm_common.config import require, section
-from sanm_common.errors import ConfigError, InputRejected
+from sanm_common.errors import InputRejected
 from sanm_common.lockstep import StepJoin
 from sanm_common.ros_params import data_qos, node_params
 from sanm_common.ros_spin import run
+from sanm_common.sim import SimClock
 from sanm_common.run_end import RunEnd
 from sanm_common.wire import seconds, stamp_of
 
@@ -35,10 +36,10 @@ class LockstepControllerNode(Node):
                          allow_undeclared_parameters=True, **kwargs)
         self.params = node_params(self)
         sim = section(self.params, "sim")
-        rate = float(require(sim, "control_rate", "sim"))
-        if not rate > 0:
-            raise ConfigError(f"sim.control_rate must be > 0, got {rate}")
-        self.nominal_dt = 1.0 / rate
+        # the period's one definition (sanm_common.sim); compute() gets dt from the stamps
+        # (see _complete), this only for the first step and a stamp's step number
+        self.clock = SimClock.from_params(self.params)
+        self.nominal_dt = self.clock.dt
         self.qos = data_qos(int(require(sim, "qos_depth", "sim")))
         # lockstep: one step in flight, every input is used. realtime: the plant does not
         # wait, so inputs are taken latest-first (depth 1) instead of queueing a backlog
@@ -75,7 +76,7 @@ class LockstepControllerNode(Node):
 
     def step_at(self, sec: int, nsec: int) -> int:
         """Control step of a header stamp."""
-        return int(round(seconds(sec, nsec) / self.nominal_dt))
+        return self.clock.step_at(seconds(sec, nsec))
 
     def offer(self, key: str, step: int, msg) -> None:
         # a node whose name another holds answers nothing: inputs wait for its admission
@@ -86,6 +87,9 @@ class LockstepControllerNode(Node):
 
     def _complete(self, step: int, inputs: dict):
         t = self.input_time(inputs)
+        # dt from the stamps, as a controller on real time would: it differs from
+        # clock.dt in the last bits (sanm_common.sim), so the graph equals the ROS-free loop
+        # to 1e-10, not bit for bit (tests/integration)
         dt = self.nominal_dt if self.t_prev is None or t <= self.t_prev else t - self.t_prev
         try:
             out = self.compute(step, t, dt, inputs)
