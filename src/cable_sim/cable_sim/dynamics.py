@@ -102,7 +102,8 @@ from sanm_common import records
 
 from .disturbances import Disturbances, as_table
 from .params import PlantParams
-from .state import PlantState, hybrid_size, state_size
+from .state import OR0, OV0, OW0, OX0, PlantState, hybrid_size, state_size, vehicle_offsets
+from .tableaus import TABLEAUS
 
 from ._jit import njit
 
@@ -189,17 +190,12 @@ def eval_kernel(y, taut, f, M, table, row, constants, out):
     o = out[0]
     dy, T, acc, xdd, gap = o.dy, o.tension, o.acc, o.xdd, o.gap
     n = l.shape[0]
-    oq = 18
-    ow = oq + 3 * n
-    oR = ow + 3 * n
-    oW = oR + 9 * n
-    oX = oW + 3 * n
-    oV = oX + 3 * n
-    w0x, w0y, w0z = y[15], y[16], y[17]
+    oq, ow, oR, oW, oX, oV = vehicle_offsets(n)
+    w0x, w0y, w0z = y[OW0], y[OW0 + 1], y[OW0 + 2]
 
     # payload kinematics: x0_dot = v0, R0_dot = R0 [W0]x (row_r x W0, row-major)
     for k in range(3):
-        dy[k] = y[3 + k]
+        dy[OX0 + k] = y[OV0 + k]
     for r in range(3):
         a, b, c = y[6 + 3 * r], y[7 + 3 * r], y[8 + 3 * r]
         dy[6 + 3 * r] = b * w0z - c * w0y
@@ -279,8 +275,8 @@ def eval_kernel(y, taut, f, M, table, row, constants, out):
     ex, ey, ez = z[3], z[4], z[5]
     for k in range(6):
         acc[k] = z[k]
-    dy[3], dy[4], dy[5] = ax, ay, az
-    dy[15], dy[16], dy[17] = ex, ey, ez
+    dy[OV0], dy[OV0 + 1], dy[OV0 + 2] = ax, ay, az
+    dy[OW0], dy[OW0 + 1], dy[OW0 + 2] = ex, ey, ez
 
     for i in range(n):
         if taut[i] == 0:
@@ -397,7 +393,6 @@ def hybrid_of(y, params: PlantParams) -> tuple[np.ndarray, np.ndarray]:
 def _run(y, f, M, dist, params: PlantParams):
     n = params.n
     z, taut = hybrid_of(y, params)
-    from .integrators import TABLEAUS
     out = records.record(derivative_dtype(n))
     eval_kernel(z, taut, _f64(f, (n,)), _f64(M, (n, 3)), as_table(_dist_arrays(dist, n), n), 0,
                 plant_constants(params, TABLEAUS[params.integrator]), out)
@@ -412,11 +407,8 @@ def quad_kinematics_kernel(y, taut, rho, l, xq, vq):
     v_i = v0 + R0 (Omega0 x rho_i) - l_i (omega_i x q_i); slack, the vehicle's
     own x_i, v_i (cable_sim.state)."""
     n = l.shape[0]
-    oq = 18
-    ow = oq + 3 * n
-    oX = oq + 18 * n
-    oV = oX + 3 * n
-    w0x, w0y, w0z = y[15], y[16], y[17]
+    oq, ow, _, _, oX, oV = vehicle_offsets(n)
+    w0x, w0y, w0z = y[OW0], y[OW0 + 1], y[OW0 + 2]
     for i in range(n):
         if taut[i] == 0:
             for r in range(3):
@@ -431,7 +423,7 @@ def quad_kinematics_kernel(y, taut, rho, l, xq, vq):
         wx, wy, wz = y[ow + 3 * i], y[ow + 3 * i + 1], y[ow + 3 * i + 2]
         qd = (wy * qz - wz * qy, wz * qx - wx * qz, wx * qy - wy * qx)
         for r in range(3):
-            R0r = 6 + 3 * r
+            R0r = OR0 + 3 * r
             xq[i, r] = (y[r] + y[R0r] * px + y[R0r + 1] * py + y[R0r + 2] * pz
                         - l[i] * y[oq + 3 * i + r])
             vq[i, r] = y[3 + r] + y[R0r] * sx + y[R0r + 1] * sy + y[R0r + 2] * sz - l[i] * qd[r]
@@ -442,15 +434,14 @@ def _ends(y, i, rho, h, u):
     """h = C_i - x_i [m, I] and u = v_Ci - v_i [m/s, I] of a slack cable i (the vehicle's
     own x_i, v_i in the hybrid state y), written into h, u (3,) (Eq. (H3))."""
     n = rho.shape[0]
-    oX = 18 + 18 * n
-    oV = oX + 3 * n
-    w0x, w0y, w0z = y[15], y[16], y[17]
+    _, _, _, _, oX, oV = vehicle_offsets(n)
+    w0x, w0y, w0z = y[OW0], y[OW0 + 1], y[OW0 + 2]
     px, py, pz = rho[i, 0], rho[i, 1], rho[i, 2]
     sx = w0y * pz - w0z * py          # Omega0 x rho (body)
     sy = w0z * px - w0x * pz
     sz = w0x * py - w0y * px
     for r in range(3):
-        R0r = 6 + 3 * r
+        R0r = OR0 + 3 * r
         h[r] = y[r] + y[R0r] * px + y[R0r + 1] * py + y[R0r + 2] * pz - y[oX + 3 * i + r]
         u[r] = y[3 + r] + y[R0r] * sx + y[R0r + 1] * sy + y[R0r + 2] * sz - y[oV + 3 * i + r]
 
@@ -462,8 +453,7 @@ def refresh_slack_kernel(y, taut, rho):
     q_i = (C_i - x_i)/d_i, omega_i = q_i x (v_Ci - v_i)/d_i, d_i = |C_i - x_i|.
     Taut cables are left alone."""
     n = rho.shape[0]
-    oq = 18
-    ow = oq + 3 * n
+    oq, ow, _, _, _, _ = vehicle_offsets(n)
     h = np.empty(3)
     u = np.empty(3)
     for i in range(n):
@@ -544,8 +534,7 @@ def accelerations(y, f, M, dist, params: PlantParams) -> dict:
     """
     dy, T, acc, xdd = _run(y, f, M, dist, params)
     n = params.n
-    ow = 18 + 3 * n
-    oW = 18 + 15 * n
+    _, ow, _, oW, _, _ = vehicle_offsets(n)
     return {"dy": dy[:state_size(n)], "dz": dy, "tensions": T,
             "x0_ddot": acc[:3].copy(), "W0_dot": acc[3:].copy(),
             "x_ddot": xdd, "w_dot": dy[ow:ow + 3 * n].reshape(n, 3).copy(),

@@ -39,6 +39,7 @@ from __future__ import annotations
 import numpy as np
 
 from .params import PlantParams
+from .state import OR0, OV0, OW0, PAYLOAD_SIZE, offsets
 
 #: a slack cable within this fraction of its length that is closing on it takes part in
 #: an impact of another cable (simultaneous impacts: within ~1e-9 s of each other)
@@ -79,9 +80,9 @@ def lcp_murty(A: np.ndarray, b: np.ndarray, bilateral: np.ndarray | None = None)
 
 def _parts(z: np.ndarray, n: int):
     """Views of the hybrid state: x0, v0, R0, W0, q, w, xs, vs."""
-    oq, ow, oX, oV = 18, 18 + 3 * n, 18 + 18 * n, 18 + 21 * n
-    return (z[0:3], z[3:6], z[6:15].reshape(3, 3), z[15:18], z[oq:oq + 3 * n].reshape(n, 3),
-            z[ow:ow + 3 * n].reshape(n, 3), z[oX:oX + 3 * n].reshape(n, 3), z[oV:oV + 3 * n].reshape(n, 3))
+    o = offsets(n)
+    return (z[o["x0"]], z[o["v0"]], z[o["R0"]].reshape(3, 3), z[o["W0"]], z[o["q"]].reshape(n, 3),
+            z[o["w"]].reshape(n, 3), z[o["xs"]].reshape(n, 3), z[o["vs"]].reshape(n, 3))
 
 
 def attachment(z: np.ndarray, params: PlantParams) -> tuple[np.ndarray, np.ndarray]:
@@ -210,7 +211,7 @@ def momentum(z: np.ndarray, taut: np.ndarray, params: PlantParams) -> tuple[np.n
 
 def kinetic_energy(z: np.ndarray, taut: np.ndarray, params: PlantParams) -> float:
     """Kinetic energy [J] of the payload and the vehicles' translation."""
-    v0, W0 = z[3:6], z[15:18]
+    v0, W0 = z[OV0:OR0], z[OW0:PAYLOAD_SIZE]
     v = vehicles(z, taut, params)[1]
     return float(0.5 * params.m0 * v0 @ v0 + 0.5 * W0 @ params.J0 @ W0
                  + 0.5 * np.sum(params.m * np.sum(v * v, axis=1)))

@@ -24,8 +24,6 @@ Numba: kernels are ``@njit(cache=True)`` (see :mod:`cable_sim.dynamics`).
 """
 from __future__ import annotations
 
-from typing import NamedTuple
-
 import numpy as np
 
 from .disturbances import Disturbances, as_table, table_dtype
@@ -33,30 +31,10 @@ from .dynamics import (derivative_dtype, eval_kernel, hybrid_of, njit, plant_con
                        refresh_slack_kernel)
 from sanm_common import records
 from .params import PlantParams
+# the Butcher tableaus live in .tableaus (dynamics reads them too: no import cycle)
+from .state import OR0, vehicle_offsets
+from .tableaus import TABLEAUS, Tableau  # noqa: F401 (re-exported)
 
-
-class Tableau(NamedTuple):
-    """A Butcher tableau: A (S,S) strictly lower triangular, b (S,) weights, c (S,) nodes."""
-    A: np.ndarray
-    b: np.ndarray
-    c: np.ndarray
-
-
-_BS3 = Tableau(np.array([[0.0, 0.0, 0.0],
-                  [1.0 / 2.0, 0.0, 0.0],
-                  [0.0, 3.0 / 4.0, 0.0]]),
-        np.array([2.0 / 9.0, 1.0 / 3.0, 4.0 / 9.0]),
-        np.array([0.0, 1.0 / 2.0, 3.0 / 4.0]))
-_RK4 = Tableau(np.array([[0.0, 0.0, 0.0, 0.0],
-                  [1.0 / 2.0, 0.0, 0.0, 0.0],
-                  [0.0, 1.0 / 2.0, 0.0, 0.0],
-                  [0.0, 0.0, 1.0, 0.0]]),
-        np.array([1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0]),
-        np.array([0.0, 1.0 / 2.0, 1.0 / 2.0, 1.0]))
-TABLEAUS = {"ode3": _BS3, "rk4": _RK4}
-for _tab in TABLEAUS.values():
-    for _a in _tab:
-        _a.flags.writeable = False
 
 # Newton-Schulz polar iteration: stop when ||X^T X - I||_max is at rounding
 # level; from the O(h^p) drift of one step two iterations normally suffice,
@@ -114,10 +92,8 @@ def _orthonormalize(y, base):
 @njit(cache=True)
 def reproject_kernel(y, n):
     """Project the flat state onto SO(3) x S^2 (in place); see module docstring."""
-    _orthonormalize(y, 6)
-    oq = 18
-    ow = oq + 3 * n
-    oR = ow + 3 * n
+    _orthonormalize(y, OR0)
+    oq, ow, oR, _, _, _ = vehicle_offsets(n)
     for i in range(n):
         _orthonormalize(y, oR + 9 * i)
         a = oq + 3 * i
@@ -213,13 +189,14 @@ def integrate_kernel(y, taut, h, k0, nsteps, f, M, tables, constants, work, ypre
 def invariant_errors(y, n):
     """(max over i of | |q_i| - 1 |, max over R0, R_i of max |R^T R - I|) of the flat
     state y: how far the re-projection lets the state drift off S^2 and SO(3)."""
+    oq, _, oR, _, _, _ = vehicle_offsets(n)
     eq = 0.0
     for i in range(n):
-        a = 18 + 3 * i
+        a = oq + 3 * i
         eq = max(eq, abs(np.sqrt(y[a] ** 2 + y[a + 1] ** 2 + y[a + 2] ** 2) - 1.0))
     eR = 0.0
     for k in range(n + 1):
-        base = 6 if k == 0 else 18 + 6 * n + 9 * (k - 1)
+        base = OR0 if k == 0 else oR + 9 * (k - 1)
         for r in range(3):
             for c in range(3):
                 s = 0.0

@@ -34,7 +34,7 @@ from .initial import state_on_reference
 from .integrators import (GAP_TOL, integrate_kernel, invariant_errors, stage_times, zero_tables,
                           TABLEAUS)
 from .params import PlantParams
-from .state import PlantState, state_size
+from .state import PlantState, hybrid_size, state_size
 
 # a period counts as a multiple of physics_dt when within this relative
 # distance of one (periods are computed from rates, e.g. 1/400 s)
@@ -104,7 +104,7 @@ class Plant:
         self._dy, self._T, self._acc, self._xdd = d["dy"], d["tension"], d["acc"], d["xdd"]
         self._xq = np.empty((n, 3))
         self._vq = np.empty((n, 3))
-        self._zprev = np.empty(18 + 24 * n)
+        self._zprev = np.empty(hybrid_size(n))
         self._zero_n = readonly(np.zeros(n))
         self._d = np.empty(n)                # lengths d_i [m] and rates [m/s] (lengths_kernel)
         self._d_rate = np.empty(n)

@@ -36,7 +36,10 @@ while its cable is slack (Cartesian, so free flight is integrated exactly)::
     [ flat (18+18n) | x_i (3n) | v_i (3n) ]      (+ the taut flags, kept apart)
                       18+18n     18+21n
 
-The numba kernels in :mod:`cable_sim.dynamics` index these layouts directly.
+The offsets are defined here once (:data:`OX0` ... :data:`PAYLOAD_SIZE`,
+:data:`PER_VEHICLE`, :func:`vehicle_offsets`, a numba function the kernels of
+:mod:`cable_sim.dynamics` and :mod:`cable_sim.integrators` call); :func:`offsets`
+gives them as slices.
 """
 from __future__ import annotations
 
@@ -47,27 +50,52 @@ import numpy as np
 from sanm_common.errors import InputRejected
 from sanm_common.so3 import project_so3
 
+from ._jit import njit
 from .params import PlantParams
+
+
+#: offsets of x0, v0, R0 (row-major), Omega0 in the flat state, and the payload part's size
+OX0, OV0, OR0, OW0, PAYLOAD_SIZE = 0, 3, 6, 15, 18
+#: the per-vehicle blocks after the payload part, in order: (name, floats per vehicle);
+#: q .. W the flat state, xs, vs the hybrid vector's slack-flight states
+PER_VEHICLE = (("q", 3), ("w", 3), ("R", 9), ("W", 3), ("xs", 3), ("vs", 3))
+_FLAT_PER_VEHICLE = 18        # q .. W
+_HYBRID_PER_VEHICLE = 24      # q .. vs
+assert _FLAT_PER_VEHICLE == sum(k for _, k in PER_VEHICLE[:4])
+assert _HYBRID_PER_VEHICLE == sum(k for _, k in PER_VEHICLE)
+
+
+@njit(cache=True)
+def vehicle_offsets(n):
+    """(oq, ow, oR, oW, oX, oV): where each per-vehicle block (:data:`PER_VEHICLE`) starts
+    for ``n`` vehicles (vehicle i's q_i at oq + 3 i, R_i at oR + 9 i, ...)."""
+    oq = PAYLOAD_SIZE
+    ow = oq + 3 * n
+    oR = ow + 3 * n
+    oW = oR + 9 * n
+    oX = oW + 3 * n
+    oV = oX + 3 * n
+    return oq, ow, oR, oW, oX, oV
 
 
 def state_size(n: int) -> int:
     """Length of the flat state vector for n quadrotors."""
-    return 18 + 18 * n
+    return PAYLOAD_SIZE + _FLAT_PER_VEHICLE * n
 
 
 def hybrid_size(n: int) -> int:
     """Length of the hybrid vector the plant integrates (see module docstring)."""
-    return 18 + 24 * n
+    return PAYLOAD_SIZE + _HYBRID_PER_VEHICLE * n
 
 
 def offsets(n: int) -> dict[str, slice]:
     """Slices of each field in the flat state vector (see module docstring)."""
-    return {
-        "x0": slice(0, 3), "v0": slice(3, 6), "R0": slice(6, 15), "W0": slice(15, 18),
-        "q": slice(18, 18 + 3 * n), "w": slice(18 + 3 * n, 18 + 6 * n),
-        "R": slice(18 + 6 * n, 18 + 15 * n), "W": slice(18 + 15 * n, 18 + 18 * n),
-        "xs": slice(18 + 18 * n, 18 + 21 * n), "vs": slice(18 + 21 * n, 18 + 24 * n),
-    }
+    out = {"x0": slice(OX0, OV0), "v0": slice(OV0, OR0), "R0": slice(OR0, OW0), "W0": slice(OW0, PAYLOAD_SIZE)}
+    a = PAYLOAD_SIZE
+    for name, k in PER_VEHICLE:
+        out[name] = slice(a, a + k * n)
+        a += k * n
+    return out
 
 
 _SHAPES = {"x0": (3,), "v0": (3,), "R0": (3, 3), "W0": (3,)}

@@ -28,7 +28,7 @@ from .tf_frames import TfWriter
 from .tf_frames import prototype as tf_prototype
 from .plant import Plant
 from .run_config import PlantRunConfig
-from .state import offsets
+from .state import offsets, state_size
 
 
 class StepMessages:
@@ -77,7 +77,7 @@ class StepMessages:
         from tf2_msgs.msg import TFMessage
         self.o_tf = Outgoing(node, TFMessage, topics.TF, qos, tf_prototype(n))
         self.w_tf = TfWriter(self.o_tf, n)
-        S = 18 + 18 * n                                  # the flat state (cable_sim.state)
+        S = state_size(n)                                # the flat state (cable_sim.state)
         off = offsets(n)
         ix = {"y": np.arange(S)}
         pos = S
