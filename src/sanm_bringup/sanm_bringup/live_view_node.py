@@ -25,6 +25,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from sanm_common import topics
+from sanm_common.rclpy_internals import take
 from sanm_common.ros_params import node_params
 from sanm_common.ros_spin import run
 from sanm_common.typestore import typestore
@@ -114,8 +115,7 @@ class LiveViewNode(Node):
     def _poll(self) -> None:
         """(live.max_rate) forward each capped topic's newest message, if a new one came."""
         for sub, forward in list(self.subs.values()):
-            with sub.handle:
-                got = sub.handle.take_message(sub.msg_type, True)
+            got = take(sub)           # (a raw subscription: the bytes)
             if got is not None:
                 forward(got[0])
 

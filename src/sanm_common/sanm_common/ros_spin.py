@@ -256,21 +256,18 @@ class Sweep:
 
     def __call__(self) -> None:
         from rclpy.exceptions import InvalidHandle
-        from rclpy.subscription import Subscription
+
+        from .rclpy_internals import deliver, take
         for node in self.nodes:
             for sub in list(node.subscriptions):
                 n = 0
                 try:
-                    with sub.handle:
-                        while True:
-                            info = sub.handle.take_message(sub.msg_type, sub.raw)
-                            if info is None:
-                                break
-                            n += 1
-                            if sub._callback_type is Subscription.CallbackType.MessageOnly:
-                                sub.callback(info[0])
-                            else:
-                                sub.callback(*info)
+                    while True:
+                        info = take(sub)
+                        if info is None:
+                            break
+                        n += 1
+                        deliver(sub, info)
                 except InvalidHandle:
                     continue            # destroyed meanwhile
                 if n:
@@ -440,7 +437,7 @@ def run_nodes(factories: Iterable[Callable[[], object]], prog: str) -> int:
     leaves, destroy them and shut down - whatever happened."""
     import faulthandler
 
-    from . import liveliness
+    from . import liveliness, rclpy_internals
     from .errors import ConfigError, os_error_line
 
     # SIGUSR1 prints every thread's Python stack to stderr (the node's log), even when the
@@ -457,6 +454,7 @@ def run_nodes(factories: Iterable[Callable[[], object]], prog: str) -> int:
     why = None
     try:
         try:
+            rclpy_internals.check_version()     # another rclpy: one line here, not a failure later
             for factory in factories:
                 nodes.append(factory())
         except ConfigError as exc:

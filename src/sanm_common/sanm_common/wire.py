@@ -31,6 +31,7 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 from .cdr import Layout
+from .rclpy_internals import raw_publisher
 
 
 def type_name(cls) -> str:
@@ -51,10 +52,9 @@ class Outgoing:
         self.buf = self.layout.new_buffer()
         self.pub = node.create_publisher(cls, topic, qos)
         self.topic = topic
-        # rclpy's Publisher.publish(bytes) is `with handle: isinstance checks; publish_raw`; the
-        # pybind publisher's publish_raw is the same call without ~1 us of wrapper per message
-        # (rclpy 7.1.6; the plain path where that attribute does not exist)
-        self._raw = getattr(getattr(self.pub, "_Publisher__publisher", None), "publish_raw", self.pub.publish)
+        # rclpy's Publisher.publish(bytes) without ~1 us of wrapper per message
+        # (sanm_common.rclpy_internals: the version it was verified on)
+        self._raw = raw_publisher(self.pub)
 
     def floats(self, **named: str):
         """A :class:`sanm_common.cdr.Floats` accessor of this message (``write_flat(self.buf, v)``)."""
