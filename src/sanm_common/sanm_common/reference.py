@@ -166,10 +166,14 @@ class PaperCircle(Reference):
     kind = "paper_circle"
 
     def __init__(self, p: _Params) -> None:
+        self._read_circle(p)
+        self.height = p.num("height")
+
+    def _read_circle(self, p: _Params) -> None:
+        """The circle's own parameters (centre, radius, period, phase) and its rate w."""
         self.centre = p.vec("centre", 2)
         self.radius = p.num("radius", positive=True)
         self.period = p.num("period", positive=True)
-        self.height = p.num("height")
         self.phase = p.num("phase", 0.0)
         self.w = 2.0 * math.pi / self.period
 
@@ -214,16 +218,12 @@ class ClimbingCircle(PaperCircle):
     kind = "climbing_circle"
 
     def __init__(self, p: _Params) -> None:
-        self.centre = p.vec("centre", 2)
-        self.radius = p.num("radius", positive=True)
-        self.period = p.num("period", positive=True)
-        self.phase = p.num("phase", 0.0)
+        self._read_circle(p)
         self.z0 = p.num("z0")
         self.climb = p.num("climb")
         self.climb_start = p.num("climb_start", 0.0)
         self.climb_time = p.num("climb_time", positive=True)
         self.yaw = p.num("yaw", 0.0)
-        self.w = 2.0 * math.pi / self.period
 
     def _position(self, t: float) -> np.ndarray:
         P = self._circle(t)
