@@ -243,7 +243,8 @@ def _payload_step(dt, i, constants, memory, outputs):
             J_hat[j] = c.J0_ref[j]
     # ---- control laws
     translational_control_to(m_hat, c.kp, c.kd, e_x, e_v, i.ad, c.g, phi_x, o.U_x)
-    rotational_control_to(J_hat, c.kR0, c.kOmega0, e_R, e_W, i.W0, Wd_b, Wdd_b, phi_R, c.gyro_feedforward, o.U_R)
+    rotational_control_to(J_hat, c.kR0, c.kOmega0, e_R, e_W, i.W0, Wd_b, Wdd_b, phi_R, c.gyro_feedforward,
+                          o.U_R)
     payload_wrench_to(o.U_x, o.U_R, m.delta_x0, m.delta_R0, m.delta_xi, i.q, c.rho, i.R0, o.F_d, o.M_d)
     # ---- the estimates used at this step
     for j in range(3):
