@@ -86,3 +86,24 @@ def test_ros_integer_values_accepted():
     d = base_params()
     d["controller"]["kq"] = 100          # ROS keeps ints as ints
     assert ControllerParams.from_dict(d["controller"]).kq == 100.0
+
+
+def test_every_numeric_parameter_reaches_the_kernels_constants():
+    """The kernels' constants are generated from the typed params (records.params_fields):
+    a new gain is its params field, its YAML value and the kernel line that reads it; here
+    every numeric field is in the constants record of each controller, with its value."""
+    import dataclasses
+
+    from sanm_payload_controller import AttitudeController, CableController, PayloadController
+    p = Params.from_dict(base_params())
+    c, s = p.controller, p.sanm
+    pc, cc, ac = PayloadController(p), CableController(p.controller), AttitudeController(p.controller, 0)
+    sources = [(pc, c, ()), (pc, s, ("l",)), (pc, s.robust, ()), (cc, c, ()), (ac, c, ())]
+    for ctrl, params, skipped in sources:
+        names = ctrl.constants.dtype.names
+        for f in dataclasses.fields(params):
+            v = getattr(params, f.name)
+            if f.name in skipped or isinstance(v, (str, dict)) or dataclasses.is_dataclass(v):
+                continue
+            assert f.name in names, f"{type(params).__name__}.{f.name} is not in {type(ctrl).__name__}'s constants"
+            np.testing.assert_array_equal(ctrl.constants[0][f.name], v)
