@@ -55,3 +55,10 @@ def test_print_params_layers_give_what_the_run_gets():
                                                    "scenario": {"overlays": ",".join(overlays)},
                                                    "sim": {"duration": 2.0}}, overlays))
         assert got == want
+
+
+def test_print_params_bad_set_value_is_one_line(capsys):
+    from sanm_bringup.run import main
+    assert main(["group_b", "--print-params", "--set", "sanm.gamma_x:=[1, 2"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["sanm-run: --set sanm.gamma_x:=[1, 2: the value is not YAML (as ros2's -p reads it)"]

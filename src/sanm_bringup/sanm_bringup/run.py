@@ -80,7 +80,13 @@ def parameter_layers(scenario: str, controller: str, extra: dict | None = None,
                                                "scenario": {"overlays": ",".join(overlays) or "none"}}))
     if extra:
         import yaml
-        out.append(("--set", nest({k: yaml.safe_load(v) if isinstance(v, str) else v for k, v in extra.items()})))
+        values = {}
+        for k, v in extra.items():
+            try:
+                values[k] = yaml.safe_load(v) if isinstance(v, str) else v
+            except yaml.YAMLError:
+                raise ConfigError(f"--set {k}:={v}: the value is not YAML (as ros2's -p reads it)") from None
+        out.append(("--set", nest(values)))
     return out
 
 
