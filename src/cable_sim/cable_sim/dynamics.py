@@ -197,10 +197,10 @@ def eval_kernel(y, taut, f, M, table, row, constants, out):
     for k in range(3):
         dy[OX0 + k] = y[OV0 + k]
     for r in range(3):
-        a, b, c = y[6 + 3 * r], y[7 + 3 * r], y[8 + 3 * r]
-        dy[6 + 3 * r] = b * w0z - c * w0y
-        dy[7 + 3 * r] = c * w0x - a * w0z
-        dy[8 + 3 * r] = a * w0y - b * w0x
+        a, b, c = y[OR0 + 3 * r], y[OR0 + 1 + 3 * r], y[OR0 + 2 + 3 * r]
+        dy[OR0 + 3 * r] = b * w0z - c * w0y
+        dy[OR0 + 1 + 3 * r] = c * w0x - a * w0z
+        dy[OR0 + 2 + 3 * r] = a * w0y - b * w0x
 
     # payload external wrench (no cables)
     A = np.zeros((6, 6))
@@ -236,9 +236,9 @@ def eval_kernel(y, taut, f, M, table, row, constants, out):
         qx, qy, qz = y[oq + 3 * i], y[oq + 3 * i + 1], y[oq + 3 * i + 2]
         wx, wy, wz = y[ow + 3 * i], y[ow + 3 * i + 1], y[ow + 3 * i + 2]
         # d = R0^T q (payload body)
-        dx = y[6] * qx + y[9] * qy + y[12] * qz
-        dyy = y[7] * qx + y[10] * qy + y[13] * qz
-        dz = y[8] * qx + y[11] * qy + y[14] * qz
+        dx = y[OR0] * qx + y[OR0 + 3] * qy + y[OR0 + 6] * qz
+        dyy = y[OR0 + 1] * qx + y[OR0 + 4] * qy + y[OR0 + 7] * qz
+        dz = y[OR0 + 2] * qx + y[OR0 + 5] * qy + y[OR0 + 8] * qz
         px, py, pz = rho[i, 0], rho[i, 1], rho[i, 2]
         rx = py * dz - pz * dyy
         ry = pz * dx - px * dz
@@ -250,9 +250,9 @@ def eval_kernel(y, taut, f, M, table, row, constants, out):
         tx = w0y * sz - w0z * sy
         ty = w0z * sx - w0x * sz
         tz = w0x * sy - w0y * sx
-        cx = y[6] * tx + y[7] * ty + y[8] * tz
-        cy = y[9] * tx + y[10] * ty + y[11] * tz
-        cz = y[12] * tx + y[13] * ty + y[14] * tz
+        cx = y[OR0] * tx + y[OR0 + 1] * ty + y[OR0 + 2] * tz
+        cy = y[OR0 + 3] * tx + y[OR0 + 4] * ty + y[OR0 + 5] * tz
+        cz = y[OR0 + 6] * tx + y[OR0 + 7] * ty + y[OR0 + 8] * tz
         # |q_dot|^2 = |w x q|^2 (robust to a residual component of w along q)
         vx = wy * qz - wz * qy
         vy = wz * qx - wx * qz
@@ -293,9 +293,9 @@ def eval_kernel(y, taut, f, M, table, row, constants, out):
                 dy[oV + 3 * i + k] = a
             # gap l_i - |C_i - x_i| (the slack -> taut event function)
             px, py, pz = rho[i, 0], rho[i, 1], rho[i, 2]
-            hx = y[0] + y[6] * px + y[7] * py + y[8] * pz - y[oX + 3 * i]
-            hy = y[1] + y[9] * px + y[10] * py + y[11] * pz - y[oX + 3 * i + 1]
-            hz = y[2] + y[12] * px + y[13] * py + y[14] * pz - y[oX + 3 * i + 2]
+            hx = y[OX0] + y[OR0] * px + y[OR0 + 1] * py + y[OR0 + 2] * pz - y[oX + 3 * i]
+            hy = y[OX0 + 1] + y[OR0 + 3] * px + y[OR0 + 4] * py + y[OR0 + 5] * pz - y[oX + 3 * i + 1]
+            hz = y[OX0 + 2] + y[OR0 + 6] * px + y[OR0 + 7] * py + y[OR0 + 8] * pz - y[oX + 3 * i + 2]
             gap[i] = l[i] - np.sqrt(hx * hx + hy * hy + hz * hz)
         else:
             gap[i] = 0.0
@@ -312,9 +312,9 @@ def eval_kernel(y, taut, f, M, table, row, constants, out):
             sx = ey * pz - ez * py
             sy = ez * px - ex * pz
             sz = ex * py - ey * px
-            aix = ax + Cc[i, 0] + y[6] * sx + y[7] * sy + y[8] * sz
-            aiy = ay + Cc[i, 1] + y[9] * sx + y[10] * sy + y[11] * sz
-            aiz = az + g + Cc[i, 2] + y[12] * sx + y[13] * sy + y[14] * sz
+            aix = ax + Cc[i, 0] + y[OR0] * sx + y[OR0 + 1] * sy + y[OR0 + 2] * sz
+            aiy = ay + Cc[i, 1] + y[OR0 + 3] * sx + y[OR0 + 4] * sy + y[OR0 + 5] * sz
+            aiz = az + g + Cc[i, 2] + y[OR0 + 6] * sx + y[OR0 + 7] * sy + y[OR0 + 8] * sz
             # (W): omega_dot = q x (a_i - u_i / m_i) / l_i
             hx = aix - U[i, 0] / m[i]
             hy = aiy - U[i, 1] / m[i]
@@ -424,9 +424,9 @@ def quad_kinematics_kernel(y, taut, rho, l, xq, vq):
         qd = (wy * qz - wz * qy, wz * qx - wx * qz, wx * qy - wy * qx)
         for r in range(3):
             R0r = OR0 + 3 * r
-            xq[i, r] = (y[r] + y[R0r] * px + y[R0r + 1] * py + y[R0r + 2] * pz
+            xq[i, r] = (y[OX0 + r] + y[R0r] * px + y[R0r + 1] * py + y[R0r + 2] * pz
                         - l[i] * y[oq + 3 * i + r])
-            vq[i, r] = y[3 + r] + y[R0r] * sx + y[R0r + 1] * sy + y[R0r + 2] * sz - l[i] * qd[r]
+            vq[i, r] = y[OV0 + r] + y[R0r] * sx + y[R0r + 1] * sy + y[R0r + 2] * sz - l[i] * qd[r]
 
 
 @njit(cache=True)
@@ -442,8 +442,8 @@ def _ends(y, i, rho, h, u):
     sz = w0x * py - w0y * px
     for r in range(3):
         R0r = OR0 + 3 * r
-        h[r] = y[r] + y[R0r] * px + y[R0r + 1] * py + y[R0r + 2] * pz - y[oX + 3 * i + r]
-        u[r] = y[3 + r] + y[R0r] * sx + y[R0r + 1] * sy + y[R0r + 2] * sz - y[oV + 3 * i + r]
+        h[r] = y[OX0 + r] + y[R0r] * px + y[R0r + 1] * py + y[R0r + 2] * pz - y[oX + 3 * i + r]
+        u[r] = y[OV0 + r] + y[R0r] * sx + y[R0r + 1] * sy + y[R0r + 2] * sz - y[oV + 3 * i + r]
 
 
 @njit(cache=True)
