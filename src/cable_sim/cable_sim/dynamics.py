@@ -149,7 +149,7 @@ def constants_dtype(n: int, stages: int) -> np.dtype:
 
 def plant_constants(params: PlantParams, tableau) -> np.ndarray:
     """The record of :func:`constants_dtype` for ``params`` and the method ``tableau``
-    (an integrators.Tableau)."""
+    (a cable_sim.tableaus.Tableau)."""
     c = records.record(constants_dtype(params.n, tableau.b.size))
     for k, v in (("g", params.g), ("m0", params.m0), ("J0", params.J0), ("rho", params.rho),
                  ("l", params.l), ("m", params.m), ("J", params.J), ("Jinv", params.J_inv),
