@@ -87,14 +87,16 @@ def test_lower_priority_renices_every_thread():
     """A thread started before the call (as DDS's are, before any node) is reniced too."""
     import subprocess
     import sys
+    import os
+    want = min(19, os.getpriority(os.PRIO_PROCESS, 0) + 3)    # (the tests may run niced already)
     code = ("import os, threading, sys; from sanm_bringup.live.live_view import lower_priority; "
             "box = {}; go = threading.Event(); "
             "t = threading.Thread(target=lambda: (go.wait(5), box.update(n=os.getpriority(os.PRIO_PROCESS, "
             "threading.get_native_id())))); t.start(); "
-            "lower_priority(7); go.set(); t.join(); "
+            f"lower_priority({want}); go.set(); t.join(); "
             "print(box['n'], os.getpriority(os.PRIO_PROCESS, 0))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
-    assert out.stdout.split() == ["7", "7"], out.stderr[-500:]
+    assert out.stdout.split() == [str(want), str(want)], out.stderr[-500:]
 
 
 def test_servable():

@@ -102,7 +102,8 @@ from sanm_common import records
 
 from .disturbances import Disturbances, as_table
 from .params import PlantParams
-from .state import PlantState, hybrid_size, state_size
+from .state import OR0, OV0, OW0, OX0, PlantState, hybrid_size, state_size, vehicle_offsets
+from .tableaus import TABLEAUS
 
 from ._jit import njit
 
@@ -148,7 +149,7 @@ def constants_dtype(n: int, stages: int) -> np.dtype:
 
 def plant_constants(params: PlantParams, tableau) -> np.ndarray:
     """The record of :func:`constants_dtype` for ``params`` and the method ``tableau``
-    (an integrators.Tableau)."""
+    (a cable_sim.tableaus.Tableau)."""
     c = records.record(constants_dtype(params.n, tableau.b.size))
     for k, v in (("g", params.g), ("m0", params.m0), ("J0", params.J0), ("rho", params.rho),
                  ("l", params.l), ("m", params.m), ("J", params.J), ("Jinv", params.J_inv),
@@ -189,22 +190,17 @@ def eval_kernel(y, taut, f, M, table, row, constants, out):
     o = out[0]
     dy, T, acc, xdd, gap = o.dy, o.tension, o.acc, o.xdd, o.gap
     n = l.shape[0]
-    oq = 18
-    ow = oq + 3 * n
-    oR = ow + 3 * n
-    oW = oR + 9 * n
-    oX = oW + 3 * n
-    oV = oX + 3 * n
-    w0x, w0y, w0z = y[15], y[16], y[17]
+    oq, ow, oR, oW, oX, oV = vehicle_offsets(n)
+    w0x, w0y, w0z = y[OW0], y[OW0 + 1], y[OW0 + 2]
 
     # payload kinematics: x0_dot = v0, R0_dot = R0 [W0]x (row_r x W0, row-major)
     for k in range(3):
-        dy[k] = y[3 + k]
+        dy[OX0 + k] = y[OV0 + k]
     for r in range(3):
-        a, b, c = y[6 + 3 * r], y[7 + 3 * r], y[8 + 3 * r]
-        dy[6 + 3 * r] = b * w0z - c * w0y
-        dy[7 + 3 * r] = c * w0x - a * w0z
-        dy[8 + 3 * r] = a * w0y - b * w0x
+        a, b, c = y[OR0 + 3 * r], y[OR0 + 1 + 3 * r], y[OR0 + 2 + 3 * r]
+        dy[OR0 + 3 * r] = b * w0z - c * w0y
+        dy[OR0 + 1 + 3 * r] = c * w0x - a * w0z
+        dy[OR0 + 2 + 3 * r] = a * w0y - b * w0x
 
     # payload external wrench (no cables)
     A = np.zeros((6, 6))
@@ -240,9 +236,9 @@ def eval_kernel(y, taut, f, M, table, row, constants, out):
         qx, qy, qz = y[oq + 3 * i], y[oq + 3 * i + 1], y[oq + 3 * i + 2]
         wx, wy, wz = y[ow + 3 * i], y[ow + 3 * i + 1], y[ow + 3 * i + 2]
         # d = R0^T q (payload body)
-        dx = y[6] * qx + y[9] * qy + y[12] * qz
-        dyy = y[7] * qx + y[10] * qy + y[13] * qz
-        dz = y[8] * qx + y[11] * qy + y[14] * qz
+        dx = y[OR0] * qx + y[OR0 + 3] * qy + y[OR0 + 6] * qz
+        dyy = y[OR0 + 1] * qx + y[OR0 + 4] * qy + y[OR0 + 7] * qz
+        dz = y[OR0 + 2] * qx + y[OR0 + 5] * qy + y[OR0 + 8] * qz
         px, py, pz = rho[i, 0], rho[i, 1], rho[i, 2]
         rx = py * dz - pz * dyy
         ry = pz * dx - px * dz
@@ -254,9 +250,9 @@ def eval_kernel(y, taut, f, M, table, row, constants, out):
         tx = w0y * sz - w0z * sy
         ty = w0z * sx - w0x * sz
         tz = w0x * sy - w0y * sx
-        cx = y[6] * tx + y[7] * ty + y[8] * tz
-        cy = y[9] * tx + y[10] * ty + y[11] * tz
-        cz = y[12] * tx + y[13] * ty + y[14] * tz
+        cx = y[OR0] * tx + y[OR0 + 1] * ty + y[OR0 + 2] * tz
+        cy = y[OR0 + 3] * tx + y[OR0 + 4] * ty + y[OR0 + 5] * tz
+        cz = y[OR0 + 6] * tx + y[OR0 + 7] * ty + y[OR0 + 8] * tz
         # |q_dot|^2 = |w x q|^2 (robust to a residual component of w along q)
         vx = wy * qz - wz * qy
         vy = wz * qx - wx * qz
@@ -279,8 +275,8 @@ def eval_kernel(y, taut, f, M, table, row, constants, out):
     ex, ey, ez = z[3], z[4], z[5]
     for k in range(6):
         acc[k] = z[k]
-    dy[3], dy[4], dy[5] = ax, ay, az
-    dy[15], dy[16], dy[17] = ex, ey, ez
+    dy[OV0], dy[OV0 + 1], dy[OV0 + 2] = ax, ay, az
+    dy[OW0], dy[OW0 + 1], dy[OW0 + 2] = ex, ey, ez
 
     for i in range(n):
         if taut[i] == 0:
@@ -297,9 +293,9 @@ def eval_kernel(y, taut, f, M, table, row, constants, out):
                 dy[oV + 3 * i + k] = a
             # gap l_i - |C_i - x_i| (the slack -> taut event function)
             px, py, pz = rho[i, 0], rho[i, 1], rho[i, 2]
-            hx = y[0] + y[6] * px + y[7] * py + y[8] * pz - y[oX + 3 * i]
-            hy = y[1] + y[9] * px + y[10] * py + y[11] * pz - y[oX + 3 * i + 1]
-            hz = y[2] + y[12] * px + y[13] * py + y[14] * pz - y[oX + 3 * i + 2]
+            hx = y[OX0] + y[OR0] * px + y[OR0 + 1] * py + y[OR0 + 2] * pz - y[oX + 3 * i]
+            hy = y[OX0 + 1] + y[OR0 + 3] * px + y[OR0 + 4] * py + y[OR0 + 5] * pz - y[oX + 3 * i + 1]
+            hz = y[OX0 + 2] + y[OR0 + 6] * px + y[OR0 + 7] * py + y[OR0 + 8] * pz - y[oX + 3 * i + 2]
             gap[i] = l[i] - np.sqrt(hx * hx + hy * hy + hz * hz)
         else:
             gap[i] = 0.0
@@ -316,9 +312,9 @@ def eval_kernel(y, taut, f, M, table, row, constants, out):
             sx = ey * pz - ez * py
             sy = ez * px - ex * pz
             sz = ex * py - ey * px
-            aix = ax + Cc[i, 0] + y[6] * sx + y[7] * sy + y[8] * sz
-            aiy = ay + Cc[i, 1] + y[9] * sx + y[10] * sy + y[11] * sz
-            aiz = az + g + Cc[i, 2] + y[12] * sx + y[13] * sy + y[14] * sz
+            aix = ax + Cc[i, 0] + y[OR0] * sx + y[OR0 + 1] * sy + y[OR0 + 2] * sz
+            aiy = ay + Cc[i, 1] + y[OR0 + 3] * sx + y[OR0 + 4] * sy + y[OR0 + 5] * sz
+            aiz = az + g + Cc[i, 2] + y[OR0 + 6] * sx + y[OR0 + 7] * sy + y[OR0 + 8] * sz
             # (W): omega_dot = q x (a_i - u_i / m_i) / l_i
             hx = aix - U[i, 0] / m[i]
             hy = aiy - U[i, 1] / m[i]
@@ -397,7 +393,6 @@ def hybrid_of(y, params: PlantParams) -> tuple[np.ndarray, np.ndarray]:
 def _run(y, f, M, dist, params: PlantParams):
     n = params.n
     z, taut = hybrid_of(y, params)
-    from .integrators import TABLEAUS
     out = records.record(derivative_dtype(n))
     eval_kernel(z, taut, _f64(f, (n,)), _f64(M, (n, 3)), as_table(_dist_arrays(dist, n), n), 0,
                 plant_constants(params, TABLEAUS[params.integrator]), out)
@@ -412,11 +407,8 @@ def quad_kinematics_kernel(y, taut, rho, l, xq, vq):
     v_i = v0 + R0 (Omega0 x rho_i) - l_i (omega_i x q_i); slack, the vehicle's
     own x_i, v_i (cable_sim.state)."""
     n = l.shape[0]
-    oq = 18
-    ow = oq + 3 * n
-    oX = oq + 18 * n
-    oV = oX + 3 * n
-    w0x, w0y, w0z = y[15], y[16], y[17]
+    oq, ow, _, _, oX, oV = vehicle_offsets(n)
+    w0x, w0y, w0z = y[OW0], y[OW0 + 1], y[OW0 + 2]
     for i in range(n):
         if taut[i] == 0:
             for r in range(3):
@@ -431,10 +423,10 @@ def quad_kinematics_kernel(y, taut, rho, l, xq, vq):
         wx, wy, wz = y[ow + 3 * i], y[ow + 3 * i + 1], y[ow + 3 * i + 2]
         qd = (wy * qz - wz * qy, wz * qx - wx * qz, wx * qy - wy * qx)
         for r in range(3):
-            R0r = 6 + 3 * r
-            xq[i, r] = (y[r] + y[R0r] * px + y[R0r + 1] * py + y[R0r + 2] * pz
+            R0r = OR0 + 3 * r
+            xq[i, r] = (y[OX0 + r] + y[R0r] * px + y[R0r + 1] * py + y[R0r + 2] * pz
                         - l[i] * y[oq + 3 * i + r])
-            vq[i, r] = y[3 + r] + y[R0r] * sx + y[R0r + 1] * sy + y[R0r + 2] * sz - l[i] * qd[r]
+            vq[i, r] = y[OV0 + r] + y[R0r] * sx + y[R0r + 1] * sy + y[R0r + 2] * sz - l[i] * qd[r]
 
 
 @njit(cache=True)
@@ -442,17 +434,16 @@ def _ends(y, i, rho, h, u):
     """h = C_i - x_i [m, I] and u = v_Ci - v_i [m/s, I] of a slack cable i (the vehicle's
     own x_i, v_i in the hybrid state y), written into h, u (3,) (Eq. (H3))."""
     n = rho.shape[0]
-    oX = 18 + 18 * n
-    oV = oX + 3 * n
-    w0x, w0y, w0z = y[15], y[16], y[17]
+    _, _, _, _, oX, oV = vehicle_offsets(n)
+    w0x, w0y, w0z = y[OW0], y[OW0 + 1], y[OW0 + 2]
     px, py, pz = rho[i, 0], rho[i, 1], rho[i, 2]
     sx = w0y * pz - w0z * py          # Omega0 x rho (body)
     sy = w0z * px - w0x * pz
     sz = w0x * py - w0y * px
     for r in range(3):
-        R0r = 6 + 3 * r
-        h[r] = y[r] + y[R0r] * px + y[R0r + 1] * py + y[R0r + 2] * pz - y[oX + 3 * i + r]
-        u[r] = y[3 + r] + y[R0r] * sx + y[R0r + 1] * sy + y[R0r + 2] * sz - y[oV + 3 * i + r]
+        R0r = OR0 + 3 * r
+        h[r] = y[OX0 + r] + y[R0r] * px + y[R0r + 1] * py + y[R0r + 2] * pz - y[oX + 3 * i + r]
+        u[r] = y[OV0 + r] + y[R0r] * sx + y[R0r + 1] * sy + y[R0r + 2] * sz - y[oV + 3 * i + r]
 
 
 @njit(cache=True)
@@ -462,8 +453,7 @@ def refresh_slack_kernel(y, taut, rho):
     q_i = (C_i - x_i)/d_i, omega_i = q_i x (v_Ci - v_i)/d_i, d_i = |C_i - x_i|.
     Taut cables are left alone."""
     n = rho.shape[0]
-    oq = 18
-    ow = oq + 3 * n
+    oq, ow, _, _, _, _ = vehicle_offsets(n)
     h = np.empty(3)
     u = np.empty(3)
     for i in range(n):
@@ -544,8 +534,7 @@ def accelerations(y, f, M, dist, params: PlantParams) -> dict:
     """
     dy, T, acc, xdd = _run(y, f, M, dist, params)
     n = params.n
-    ow = 18 + 3 * n
-    oW = 18 + 15 * n
+    _, ow, _, oW, _, _ = vehicle_offsets(n)
     return {"dy": dy[:state_size(n)], "dz": dy, "tensions": T,
             "x0_ddot": acc[:3].copy(), "W0_dot": acc[3:].copy(),
             "x_ddot": xdd, "w_dot": dy[ow:ow + 3 * n].reshape(n, 3).copy(),

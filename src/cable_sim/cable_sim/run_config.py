@@ -29,6 +29,7 @@ import numpy as np
 
 from sanm_common.config import Tracked, check_known, count, number, positive, require, section
 from sanm_common.errors import ConfigError
+from sanm_common.sim import SimClock
 
 from .initial import hover_thrusts, inputs_on_reference, state_on_reference
 from .params import PlantParams
@@ -125,7 +126,7 @@ class PlantRunConfig:
         if status_dec < 1:
             raise ConfigError("sim.status_decimation must be >= 1")
         cfg = cls(
-            period=1.0 / _positive(sim, "control_rate", "sim"),
+            period=SimClock.from_params({"sim": sim}).dt,     # (the Tracked section: read)
             duration=check_duration(sim),
             mode=mode,
             lockstep_timeout=_positive(sim, "lockstep_timeout", "sim"),
@@ -155,7 +156,7 @@ class PlantRunConfig:
             # the ground-station <-> vehicle link runs in the ROS-free loop only so far; a graph
             # that ignored it would record a run that is not the one asked for
             raise ConfigError("link.uplink / link.downlink: the node graph does not apply the "
-                              "radio link yet (the ROS-free loop does: sanm_bringup.numpy_loop); "
+                              "radio link yet (the ROS-free loop does: sanm_bringup.analysis.numpy_loop); "
                               "use sim.realtime.latency / loss for the graph")
         if round(cfg.duration / cfg.period) < 1:
             raise ConfigError(f"sim.duration {cfg.duration:g} s is shorter than one control period "
