@@ -2,7 +2,7 @@
 ``sim.mode: realtime``, recorder on, RUNS runs of SIM_S s per layout, the
 existing geometric method (baseline: it tolerates a few steps of command delay,
 so a divergence here is the graph's, not the controller's; SANM does not
-tolerate even one step: scripts/check_delay_tolerance.py,
+tolerate even one step: studies/delay_tolerance.py,
 docs/performance.md). One figure a line:
 
 realtime_cmd_age_p99_steps_<L>   largest over the runs of the p99 held-command age

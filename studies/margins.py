@@ -23,7 +23,6 @@ of at least 10 ms (4 periods).
 """
 from __future__ import annotations
 
-import argparse
 import sys
 
 from sanm_bringup.margins import MAX_D, PERIOD, POINTS, config, delay_tolerance, margin, params_at
@@ -55,16 +54,25 @@ def table(configs: list[str], with_delay: bool, points=POINTS, out=sys.stdout, l
     return rows
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+def parser():
+    from _study import parser as study_parser
+    ap = study_parser("margins", __doc__)
     ap.add_argument("--configs", nargs="+", default=["baseline", "stable_v1", "stable"],
                     help="overlay names (SANM on) or 'baseline'")
     ap.add_argument("--delay", action="store_true", help="also the delay tolerance (slower)")
     ap.add_argument("--points", nargs="+", default=None, help="labels of POINTS to use")
     ap.add_argument("--out", default=None, help="also write the table to this file")
-    ap.add_argument("--lag", type=int, default=0,
+    ap.add_argument("--lag", type=int, default=0, bounds=(0, 1000),
                     help="[periods] linearise with this one-way downlink delay (the modes it moves)")
-    a = ap.parse_args(argv)
+    return ap
+
+
+def main(argv=None) -> int:
+    from _study import run as run_study
+    return run_study("margins", parser, lambda a: _main(a, argv), argv)
+
+
+def _main(a, argv) -> int:
     pts = POINTS if a.points is None else [p for p in POINTS if p[0] in a.points]
     if a.out:
         with open(a.out, "w") as fh:

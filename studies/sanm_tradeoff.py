@@ -18,7 +18,6 @@ project's own tools:
 """
 from __future__ import annotations
 
-import argparse
 import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -73,12 +72,21 @@ def evaluate(label: str, over: dict, with_margins: bool) -> dict:
     return res
 
 
+def parser():
+    from _study import parser as study_parser
+    ap = study_parser("sanm_tradeoff", __doc__)
+    ap.add_argument("--workers", type=int, default=2, bounds=(1, 256))
+    ap.add_argument("--out", default=None, help="write the table to this file (docs: docs/results/sanm_tradeoff.md)")
+    ap.add_argument("--figure", default=None, help="draw the figure to this file (docs: docs/figures/sanm_tradeoff.png)")
+    return ap
+
+
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--out", default=None)
-    ap.add_argument("--figure", default=None)
-    a = ap.parse_args(argv)
+    from _study import run as run_study
+    return run_study("sanm_tradeoff", parser, lambda a: _main(a, argv), argv)
+
+
+def _main(a, argv) -> int:
     stable = load_params_file(repo_root() / "config" / "overlays" / "stable.yaml")
     v1 = load_params_file(repo_root() / "config" / "overlays" / "stable_v1.yaml")
     jobs = [("baseline", {"sanm": {"enabled": False}}, False)] + [(lab, ov, True) for lab, ov in members(stable, v1)]

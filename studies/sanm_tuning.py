@@ -22,7 +22,6 @@ Per candidate, every figure from the project's own tools:
 """
 from __future__ import annotations
 
-import argparse
 import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -154,14 +153,23 @@ def table(results: list[dict], parts: tuple) -> str:
     return "\n".join(lines)
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("candidates", help="YAML: name -> sanm overrides")
+def parser():
+    from _study import parser as study_parser
+    ap = study_parser("sanm_tuning", __doc__)
+    ap.add_argument("candidates", help="YAML: name -> sanm overrides (e.g. studies/sanm_candidates.yaml)")
     ap.add_argument("--only", nargs="+", default=None)
     ap.add_argument("--parts", default=",".join(PARTS))
-    ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--out", default=None)
-    a = ap.parse_args(argv)
+    ap.add_argument("--workers", type=int, default=2, bounds=(1, 256))
+    ap.add_argument("--out", default=None, help="write the tables to this file (docs: docs/results/sanm_tuning.md)")
+    return ap
+
+
+def main(argv=None) -> int:
+    from _study import run as run_study
+    return run_study("sanm_tuning", parser, lambda a: _main(a, argv), argv)
+
+
+def _main(a, argv) -> int:
     cands = yaml.safe_load(open(a.candidates))
     for k, v in cands.items():
         if isinstance(v, dict) and set(v) == {"overlay"}:

@@ -9,7 +9,7 @@
 # rate gets the largest one-significant-digit factor (on the printed value) that lies at
 # least 1.4x inside the smallest stability boundary found at the hover / Group A / B / C
 # operating points (docs/closed_loop.md §5).
-# Every number quoted here is printed by bench/closed_loop_study.py.
+# Every number quoted here is printed by studies/closed_loop.py.
 /**:
   ros__parameters:
     # The shared cable parts this overlay used to set (cable_feedforward none, accel_estimate

@@ -107,3 +107,41 @@ def test_bag_info_into_a_closed_pipe_ends_quietly(tmp_path):
                        shell=True, executable="/bin/bash", capture_output=True, text=True, timeout=120)
     assert "Traceback" not in r.stderr and "Error" not in r.stderr, r.stderr
     assert r.stdout.strip() in ("0", "141"), r.stdout       # 0 if it wrote before `true` was gone
+
+
+# --- studies/: every study is `python studies/<name>.py [--help]` on the same checked parser ---
+
+STUDIES_DIR = Path(__file__).resolve().parents[2] / "studies"
+STUDIES = sorted(p.stem for p in STUDIES_DIR.glob("*.py") if not p.stem.startswith("_"))
+
+
+def _study(name):
+    if str(STUDIES_DIR) not in sys.path:
+        sys.path.insert(0, str(STUDIES_DIR))        # as `python studies/<name>.py` has it (for _study)
+    return importlib.import_module(name)
+
+
+def test_the_studies_are_found():
+    assert {"margins", "sanm_tuning", "sanm_tradeoff", "closed_loop", "delay_tolerance", "link_study",
+            "long_run", "paper_printed", "slack_limits", "slack_scenarios", "team_study"} <= set(STUDIES), STUDIES
+
+
+@pytest.mark.parametrize("name", STUDIES)
+def test_every_study_uses_the_checked_parser_and_refuses_absurd_numbers_in_one_line(name, capsys):
+    ap = _study(name).parser()
+    assert isinstance(ap, cli.ArgumentParser), name
+    positional = ["studies/sanm_candidates.yaml"] if name == "sanm_tuning" else []
+    for action in ap._actions:
+        if action.option_strings and getattr(action.type, "__name__", "") in ("int", "float"):
+            with pytest.raises(SystemExit) as e:
+                ap.parse_args(positional + [action.option_strings[0], "nan"])
+            assert e.value.code == 2
+            err = capsys.readouterr().err.strip().splitlines()
+            assert action.option_strings[0] in err[-1] and "Traceback" not in "\n".join(err), (name, err)
+
+
+@pytest.mark.parametrize("name", STUDIES)
+def test_every_study_answers_help(name):
+    r = subprocess.run([sys.executable, str(STUDIES_DIR / f"{name}.py"), "--help"], capture_output=True,
+                       text=True, timeout=120, cwd=STUDIES_DIR.parent)
+    assert r.returncode == 0 and r.stdout.startswith(f"usage: studies/{name}.py"), (r.stdout[-500:], r.stderr[-2000:])

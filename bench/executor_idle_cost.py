@@ -2,7 +2,7 @@
 """What an idle rclpy node costs its process on the EventsExecutor: the drive loop's
 period and a periodic timer (docs/performance.md section 8, session 8).
 
-    python scripts/executor_idle_cost.py [--seconds S]
+    python bench/executor_idle_cost.py [--seconds S]
 
 One bare node on a private domain, nothing published. For each drive period P
 (the loop of sanm_common.ros_spin: spin_until_future_complete with timeout P),

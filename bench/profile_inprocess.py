@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Where one in-process (`composed`) step goes: rclpy's native transport against the Python of the nodes.
 
-    python scripts/profile_inprocess.py [--seconds S] [--scenario NAME] [--top K]
+    python bench/profile_inprocess.py [--seconds S] [--scenario NAME] [--top K]
 
 Runs the whole graph in one process (sanm_bringup.inprocess, recorder on, the
 baseline) under py-spy (a sampling profiler: unlike cProfile it does not

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """How many control periods of command delay the closed loop tolerates (ROS-free).
 
-    python scripts/check_delay_tolerance.py [--duration 30] [--groups group_a group_b]
+    source scripts/env.sh && python studies/delay_tolerance.py [--duration 30] [--groups group_a group_b]
+        [--delays 0 1 2 3] [--out docs/results/delay_tolerance.txt]
 
 The ground-station chain computes the commands of step k from the state of
 step k (sanm_bringup.numpy_loop); here the plant applies the commands of
@@ -9,11 +10,11 @@ step k - d instead (d = 0: the lockstep timing; d = 1: one 2.5 ms period
 late, what a real-time step that misses its period gives). Prints one line
 per (group, controller, d): completed or the time it diverged, and the RMS
 position error. Results are the controllers' own, independent of the graph
-and of the machine; docs/performance.md quotes them.
+and of the machine; docs/performance.md and docs/link_study.md quote them
+(docs/results/delay_tolerance.txt, written by default).
 """
 from __future__ import annotations
 
-import argparse
 import sys
 
 import numpy as np
@@ -42,12 +43,26 @@ def run(group: str, sanm: bool, delay: int, duration: float) -> tuple[bool, floa
     return True, duration, float(np.sqrt(np.mean(np.square(err))))
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--duration", type=float, default=30.0)
+def parser():
+    from _study import add_out, parser as study_parser
+    ap = study_parser("delay_tolerance", __doc__)
+    ap.add_argument("--duration", type=float, default=30.0, bounds=(0, 1e5), open_low=True,
+                    help="[s] simulated per run (default 30)")
     ap.add_argument("--groups", nargs="+", default=["group_a", "group_b"])
-    ap.add_argument("--delays", nargs="+", type=int, default=[0, 1, 2, 3])
-    a = ap.parse_args(argv)
+    ap.add_argument("--delays", nargs="+", type=int, default=[0, 1, 2, 3], bounds=(0, 10000),
+                    help="[control periods] the command delays d to try")
+    add_out(ap, "docs/results/delay_tolerance.txt")
+    return ap
+
+
+def _main(a) -> int:
+    from _study import tee
+    with tee(a.out):
+        _table(a)
+    return 0
+
+
+def _table(a) -> None:
     print(f"{'group':8s} {'controller':10s} {'delay':>5s}  result                 RMS |e_x| [m]")
     for g in a.groups:
         for sanm in (False, True):
@@ -55,7 +70,11 @@ def main(argv=None) -> int:
                 ok, t, rms = run(g, sanm, d, a.duration)
                 res = f"completed {a.duration:.0f} s" if ok else f"diverged at t = {t:.2f} s"
                 print(f"{g:8s} {'sanm' if sanm else 'baseline':10s} {d:5d}  {res:22s} {rms:.4f}", flush=True)
-    return 0
+
+
+def main(argv=None) -> int:
+    from _study import run as run_study
+    return run_study("delay_tolerance", parser, _main, argv)
 
 
 if __name__ == "__main__":

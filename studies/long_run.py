@@ -1,28 +1,42 @@
 #!/usr/bin/env python3
 """How long each controller keeps the payload on its reference (ROS-free loop).
 
-    python scripts/check_long_run.py [--duration 600] [--groups group_a group_b]
+    source scripts/env.sh && python studies/long_run.py [--duration 600] [--groups group_a group_b]
+        [--out docs/results/long_run.txt]
 
 Runs sanm_bringup.numpy_loop (which the node graph reproduces) for each group
 and controller until --duration or the state diverges / the position error
 passes 50 m; one line each: completed or the time it ended, and the largest
-|e_x| before. The paper's runs are 30 s long; docs/closed_loop.md quotes this.
+|e_x| before. The paper's runs are 30 s long; docs/closed_loop.md and
+docs/reliability.md quote this (docs/results/long_run.txt, written by default).
 """
 from __future__ import annotations
 
-import argparse
 import sys
 
 import numpy as np
 
 
-def main(argv=None) -> int:
+def parser():
+    from _study import add_out, parser as study_parser
+    ap = study_parser("long_run", __doc__)
+    ap.add_argument("--duration", type=float, default=600.0, bounds=(0, 1e5), open_low=True,
+                    help="[s] simulated per run (default 600)")
+    ap.add_argument("--groups", nargs="+", default=["group_a", "group_b"])
+    add_out(ap, "docs/results/long_run.txt")
+    return ap
+
+
+def _main(a) -> int:
+    from _study import tee
+    with tee(a.out):
+        _table(a)
+    return 0
+
+
+def _table(a) -> None:
     from sanm_bringup.numpy_loop import NumpyLoop
     from sanm_bringup.scenarios import scenario_params
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--duration", type=float, default=600.0)
-    ap.add_argument("--groups", nargs="+", default=["group_a", "group_b"])
-    a = ap.parse_args(argv)
     for g in a.groups:
         for sanm in (False, True):
             loop = NumpyLoop(scenario_params(g, {"sanm": {"enabled": sanm}}))
@@ -43,7 +57,11 @@ def main(argv=None) -> int:
                         del v[:-10]
             print(f"{g:8s} {'sanm' if sanm else 'baseline':9s} {ended or f'completed {a.duration:.0f} s':40s} "
                   f"max |e_x| {worst:.4f} m", flush=True)
-    return 0
+
+
+def main(argv=None) -> int:
+    from _study import run as run_study
+    return run_study("long_run", parser, _main, argv)
 
 
 if __name__ == "__main__":

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Where an added vehicle's CPU goes, node by node: graph and floor, n = 3 and n = 12.
 
-    python scripts/team_cpu_by_node.py [--layout processes|split] [--rounds R] [--seconds S]
+    python bench/team_cpu_by_node.py [--layout processes|split] [--rounds R] [--seconds S]
 
 For each of R rounds, alternating, runs bench/bench_graph.py's measured graph
 run and floor run (SCHED_FIFO, recorder on, the baseline) of Group B (n = 3)

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Both controllers against latency and loss on the ground-station -> vehicle link (Group B).
 
-    python scripts/link_study.py [--duration 30] [--group group_b]
+    source scripts/env.sh && python studies/link_study.py [--duration 30] [--group group_b]
         [--latency-ms 0 2.5 5 10 20 50] [--loss 0 0.05 0.1 0.2] [--seed 1]
 
 The closed loop without ROS (sanm_bringup.numpy_loop: the node graph's math
@@ -14,7 +14,7 @@ integrates period k with each vehicle's latest delivered command (a vehicle
 without one keeps its previous; before the first, the initial hover
 command). Latencies are whole control periods (2.5 ms at 400 Hz), so the
 link's clock is the step index. What this leaves out: the graph's own
-compute and transport time (below one period in real time here, README
+compute and transport time (below one period in real time here, docs/results.md
 "Speed") and a delay on the vehicles -> ground-station direction.
 
 A run that passes 50 m of position error, or whose state stops being finite,
@@ -24,7 +24,6 @@ of the RMS position error, or the time of divergence).
 """
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from pathlib import Path
@@ -81,21 +80,33 @@ def figure(rows, latencies, losses, path: Path) -> None:
         ax.set_title(ctrl)
     fig.colorbar(im, ax=axes, label="RMS ||x0 - x0d|| [m]")
     fig.suptitle("Group B, ground station -> vehicle link: RMS position error, or grey: diverged at t "
-                 "(scripts/link_study.py)", y=1.02)
+                 "(studies/link_study.py)", y=1.02)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110, bbox_inches="tight")
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--duration", type=float, default=30.0, help="simulated s per run")
+def parser():
+    from _study import parser as study_parser
+    ap = study_parser("link_study", __doc__)
+    ap.add_argument("--duration", type=float, default=30.0, bounds=(0, 1e5), open_low=True,
+                    help="[s] simulated per run (default 30)")
     ap.add_argument("--group", default="group_b")
-    ap.add_argument("--latency-ms", nargs="+", type=float, default=[0, 2.5, 5, 10, 20, 50])
-    ap.add_argument("--loss", nargs="+", type=float, default=[0, 0.05, 0.1, 0.2])
-    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--latency-ms", nargs="+", type=float, default=[0, 2.5, 5, 10, 20, 50], bounds=(0, 1e5),
+                    help="[ms] one-way latencies, multiples of the 2.5 ms period")
+    ap.add_argument("--loss", nargs="+", type=float, default=[0, 0.05, 0.1, 0.2], bounds=(0, 1),
+                    help="loss probabilities in [0, 1)")
+    ap.add_argument("--seed", type=int, default=1, bounds=(0, 2**32 - 1))
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "results" / "link_study.txt")
     ap.add_argument("--figure", type=Path, default=ROOT / "docs" / "figures" / "link_study.png")
-    a = ap.parse_args(argv)
+    return ap
+
+
+def main(argv=None) -> int:
+    from _study import run as run_study
+    return run_study("link_study", parser, _main, argv)
+
+
+def _main(a) -> int:
     period_ms = 2.5
     for L in a.latency_ms:
         if L < 0 or abs(L / period_ms - round(L / period_ms)) > 1e-9:
@@ -105,7 +116,7 @@ def main(argv=None) -> int:
     if any(not 0 <= p < 1 for p in a.loss):
         print("link_study: --loss values must be probabilities in [0, 1)", file=sys.stderr)
         return 2
-    head = (f"# {a.group}, {a.duration:.0f} s per run, seed {a.seed}: `python scripts/link_study.py`\n"
+    head = (f"# {a.group}, {a.duration:.0f} s per run, seed {a.seed}: `python studies/link_study.py`\n"
             f"# {'controller':<9} {'latency ms':>10} {'loss':>5} {'lost':>6} {'rms e_x m':>10} {'max e_x m':>10}  result")
     lines, rows = [head], {}
     t0 = time.time()

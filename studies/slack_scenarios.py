@@ -2,24 +2,23 @@
 """Which gusts slacken a cable for >= 0.2 s and leave both controllers able to recover?
 (the search behind config/scenarios/slack_recovery.yaml, docs/scenarios.md)
 
-    (python scripts/slack_scenario_search.py; echo; python scripts/slack_scenario_search.py --no-limits) \
-        > docs/results/slack_scenarios.txt
+    source scripts/env.sh && python studies/slack_scenarios.py [--duration 30] [--limits both|on|off]
+        [--out docs/results/slack_scenarios.txt]
 
 ROS-free loop (sanm_bringup.numpy_loop), both controllers, the demo's overlays. Per
 candidate and controller: the ending (or completed), the longest time one cable stayed
 slack [s], the slack episodes, the largest tension [N] and position error [m], and the
 commands the plant rejected (beyond sim.max_moment: it holds the last valid one).
-``--no-limits`` switches off the run's limits (cable_sim.limits) to see whether a run
-that ends at one would have recovered (it then ends only at ||e_x|| > 3 m)."""
-import argparse
+``--limits off`` switches off the run's limits (cable_sim.limits) to see whether a run
+that ends at one would have recovered (it then ends only at ||e_x|| > 3 m); the default,
+``both``, prints the table with the limits on, then with them off, and writes the two
+to docs/results/slack_scenarios.txt (docs/scenarios.md quotes it)."""
+from __future__ import annotations
+
 import copy
 import sys
 
 import numpy as np
-
-from sanm_bringup.numpy_loop import NumpyLoop
-from sanm_bringup.scenarios import scenario_params
-from sanm_common.config import _deep_merge
 
 
 def pulse(channel, vec, t0, dur):
@@ -72,30 +71,54 @@ def longest_slack(taut: np.ndarray, dt: float) -> float:
     return best * dt
 
 
+def parser():
+    from _study import add_out, parser as study_parser
+    ap = study_parser("slack_scenarios", __doc__)
+    ap.add_argument("--duration", type=float, default=30.0, bounds=(0, 1e5), open_low=True,
+                    help="[s] simulated per run (default 30)")
+    ap.add_argument("--limits", choices=("both", "on", "off"), default="both",
+                    help="the run's limits on, off, or one table each (default)")
+    add_out(ap, "docs/results/slack_scenarios.txt")
+    return ap
+
+
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--duration", type=float, default=30.0)
-    ap.add_argument("--no-limits", action="store_true")
-    a = ap.parse_args(argv)
+    from _study import run as run_study
+    return run_study("slack_scenarios", parser, _main, argv)
+
+
+def _main(a) -> int:
+    from _study import tee
+    with tee(a.out):
+        for i, no_limits in enumerate({"both": (False, True), "on": (False,), "off": (True,)}[a.limits]):
+            if i:
+                print()
+            _table(a.duration, no_limits)
+    return 0
+
+
+def _table(duration: float, no_limits: bool) -> None:
+    from sanm_bringup.numpy_loop import NumpyLoop
+    from sanm_bringup.scenarios import scenario_params
+    from sanm_common.config import _deep_merge
     off = {"plant": {"saturation_time": 1e9, "collision_distance": 0.0, "cable": {"max_tension": 1e9}}}
-    print(f"duration {a.duration} s, stop_err 3 m, limits {'off' if a.no_limits else 'on (defaults)'}\n")
+    print(f"duration {duration} s, stop_err 3 m, limits {'off' if no_limits else 'on (defaults)'}\n")
     print("| candidate | controller | ending | longest slack [s] | slack episodes | max tension [N] | max ||e_x|| [m] "
           "| commands rejected |")
     print("|---|---|---|---|---|---|---|---|")
     for name, base, over in CANDIDATES:
         for sanm in (False, True):
             o = _deep_merge(copy.deepcopy(over), {"sanm": {"enabled": sanm}})
-            if a.no_limits:
+            if no_limits:
                 o = _deep_merge(o, copy.deepcopy(off))
             loop = NumpyLoop(scenario_params(base, o))
-            tr = loop.run(a.duration, stop_err=3.0)
+            tr = loop.run(duration, stop_err=3.0)
             e = loop.ending
             end = "completed" if e is None else f"{e.kind} at {e.t:.2f} s"
             print(f"| {name} | {'sanm' if sanm else 'baseline'} | {end} | {longest_slack(tr['taut'], loop.dt):.3f} | "
                   f"{loop.cable_summary()['slack_episodes']} | {float(tr['tension'].max()):.1f} | "
                   f"{float(np.linalg.norm(tr['e_x'], axis=1).max()):.3f} | {loop.cable_summary()['rejected_commands']} |",
                   flush=True)
-    return 0
 
 
 if __name__ == "__main__":

@@ -2,23 +2,25 @@
 """What the shipped scenarios do to the cables and the vehicles with the hybrid plant
 (the data behind the defaults of the run's limits, docs/equations.md §P7):
 
-    python scripts/slack_limits_study.py [--groups group_a ...] [--duration 30]
+    source scripts/env.sh && python studies/slack_limits.py [--groups group_a ...] [--duration 30]
+        [--out docs/results/slack_limits.txt]
 
 ROS-free loop (sanm_bringup.numpy_loop), both controllers, the demo's overlays. Per
 run: completed or the ending, slack episodes, slack time [s], largest impulse [N s],
 largest tension [N], commanded thrust range [N], longest time with the thrust of one
-vehicle below 0 N [s], smallest distance between two vehicles [m]."""
-import argparse
+vehicle below 0 N [s], smallest distance between two vehicles [m]. Writes
+docs/results/slack_limits.txt by default (docs/equations.md quotes it)."""
+from __future__ import annotations
+
 import sys
 import time
 
 import numpy as np
 
-from sanm_bringup.numpy_loop import NumpyLoop
-from sanm_bringup.scenarios import GROUPS, scenario_params
-
 
 def one(group: str, sanm: bool, duration: float) -> dict:
+    from sanm_bringup.numpy_loop import NumpyLoop
+    from sanm_bringup.scenarios import scenario_params
     loop = NumpyLoop(scenario_params(group, {"sanm": {"enabled": sanm}}))
     n = loop.n
     Tmax, fmin, fmax, dmin = 0.0, np.inf, -np.inf, np.inf
@@ -54,11 +56,30 @@ def one(group: str, sanm: bool, duration: float) -> dict:
             "wall_s": time.perf_counter() - t0}
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+def parser():
+    from _study import add_out, parser as study_parser
+    from sanm_bringup.scenarios import GROUPS
+    ap = study_parser("slack_limits", __doc__)
     ap.add_argument("--groups", nargs="+", default=list(GROUPS))
-    ap.add_argument("--duration", type=float, default=30.0)
-    a = ap.parse_args(argv)
+    ap.add_argument("--duration", type=float, default=30.0, bounds=(0, 1e5), open_low=True,
+                    help="[s] simulated per run (default 30)")
+    add_out(ap, "docs/results/slack_limits.txt")
+    return ap
+
+
+def main(argv=None) -> int:
+    from _study import run as run_study
+    return run_study("slack_limits", parser, _main, argv)
+
+
+def _main(a) -> int:
+    from _study import tee
+    with tee(a.out):
+        _table(a)
+    return 0
+
+
+def _table(a) -> None:
     print("| run | ending | slack episodes | slack time [s] | max impulse [N s] | max tension [N] | "
           "thrust [N] | longest f < 0 [s] | min vehicle distance [m] |")
     print("|---|---|---|---|---|---|---|---|---|")
@@ -68,7 +89,6 @@ def main(argv=None) -> int:
             print(f"| {r['run']} | {r['ending']} | {r['episodes']} | {r['slack_s']:.3f} | {r['max_impulse']:.3g} | "
                   f"{r['T_max']:.1f} | {r['f_min']:.1f} .. {r['f_max']:.1f} | {r['f_neg_s']:.3f} | {r['d_min']:.2f} |",
                   flush=True)
-    return 0
 
 
 if __name__ == "__main__":

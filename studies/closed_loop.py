@@ -1,9 +1,10 @@
 """Closed-loop stability study (docs/closed_loop.md): every number of that document.
 
-    source scripts/env.sh && python bench/closed_loop_study.py [--quick]
+    source scripts/env.sh && python studies/closed_loop.py [--quick] [--only model,rbf,...] [--out FILE]
 
 Prints markdown tables (a few minutes on one core; not run by the tests or by
-`make bench`). ``--quick`` skips the 60 s runs and the shared-part variants.
+`make bench`); docs/closed_loop.md quotes them. ``--quick`` skips the 60 s runs and the
+shared-part variants; ``--out FILE`` also writes what is printed to FILE.
 
 Configurations (all on top of base_sim + base_controller + the group's scenario file,
 every part that differs between them set explicitly here, so the defaults in
@@ -22,7 +23,6 @@ The baseline (sanm.enabled = false) never reads the SANM rates: "baseline P0" an
 """
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 import time
@@ -337,14 +337,31 @@ def section_justify(quick: bool):
         print(f"| {g[-1].upper()} | {name} | {fmt_run(r)} |", flush=True)
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true")
+def parser():
+    from _study import parser as study_parser
+    ap = study_parser("closed_loop", __doc__)
+    ap.add_argument("--quick", action="store_true", help="skip the 60 s runs and the shared-part variants")
     ap.add_argument("--only", default="", help="comma list: model,rbf,shared,tilt,rates,bounds,runs,candidate,justify")
-    a = ap.parse_args(argv)
+    ap.add_argument("--out", default="-", help="also write what is printed to this file (default '-': only print)")
+    return ap
+
+
+def main(argv=None) -> int:
+    from _study import run as run_study
+    return run_study("closed_loop", parser, _main, argv)
+
+
+def _main(a) -> int:
+    from _study import tee
+    with tee(a.out):
+        _study_all(a)
+    return 0
+
+
+def _study_all(a) -> None:
     only = set(a.only.split(",")) if a.only else None
     t0 = time.time()
-    print("# closed-loop study (bench/closed_loop_study.py)\n")
+    print("# closed-loop study (studies/closed_loop.py)\n")
     print("S =", STABLE)
     print("printed =", PRINTED)
     steps = [("model", section_reduced_model), ("rbf", section_rbf_gains),
@@ -357,7 +374,6 @@ def main(argv=None) -> int:
         if only is None or key in only:
             fn()
     print(f"\n(total {time.time() - t0:.0f} s)")
-    return 0
 
 
 if __name__ == "__main__":

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """SANM against the baseline as the team grows: Group B with n = 3, 6, 12.
 
-    python scripts/team_study.py [--duration S] [--out docs/results/team_rms.txt]
+    source scripts/env.sh && python studies/team_study.py [--duration S] [--out docs/results/team_rms.txt]
 
 Runs the ROS-free closed loop (sanm_bringup.numpy_loop, which the tests hold
 equal to the node graph, tests/integration/test_graph_matches_numpy_loop.py,
@@ -15,7 +15,6 @@ marked (NumpyLoop.run's ending).
 """
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from pathlib import Path
@@ -24,16 +23,26 @@ ROOT = Path(__file__).resolve().parents[1]
 TEAMS = (("group_b", 3), ("team_n6", 6), ("team_n12", 12))
 
 
+def parser():
+    from _study import parser as study_parser
+    ap = study_parser("team_study", __doc__)
+    ap.add_argument("--duration", type=float, default=None, bounds=(0, 1e5), open_low=True,
+                    help="[s] simulated (default: the scenario's)")
+    ap.add_argument("--out", type=Path, default=ROOT / "docs" / "results" / "team_rms.txt")
+    return ap
+
+
 def main(argv=None) -> int:
+    from _study import run as run_study
+    return run_study("team_study", parser, _main, argv)
+
+
+def _main(a) -> int:
     from sanm_bringup.metrics import trace_metrics
     from sanm_bringup.numpy_loop import NumpyLoop
     from sanm_bringup.scenarios import scenario_params
 
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--duration", type=float, default=None, help="simulated s (default: the scenario's)")
-    ap.add_argument("--out", type=Path, default=ROOT / "docs" / "results" / "team_rms.txt")
-    a = ap.parse_args(argv)
-    lines = ["# SANM vs baseline as the team grows (Group B family): `python scripts/team_study.py`",
+    lines = ["# SANM vs baseline as the team grows (Group B family): `python studies/team_study.py`",
              f"# {'scenario':<10} {'n':>3} {'controller':<9} {'sim s':>6} {'rms e_x m':>10} {'max e_x m':>10} "
              f"{'rms e_R':>9} {'min T N':>8} {'ms/step':>8}  note"]
     for name, n in TEAMS:

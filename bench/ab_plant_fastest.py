@@ -3,8 +3,8 @@
 the fastest of BLOCKS blocks of STEPS ``Plant.step`` + ``Plant.outputs()`` at 1 kHz
 with the Group B force (docs/performance.md §7, session 5).
 
-    for r in 1 2 3 4; do python scripts/ab_plant_fastest.py /tmp/before; python scripts/ab_plant_fastest.py .; done
-    python scripts/ab_plant_fastest.py ROOT --off-grid     # step at t0 + k dt (off the plant's grid)
+    for r in 1 2 3 4; do python bench/ab_plant_fastest.py /tmp/before; python bench/ab_plant_fastest.py .; done
+    python bench/ab_plant_fastest.py ROOT --off-grid     # step at t0 + k dt (off the plant's grid)
 
 Imports ROOT/src (and ROOT/bench/bench_plant.py's setup), so two checkouts can
 be timed alternately; prints one line ``ROOT grid|off-grid: <us> us``.

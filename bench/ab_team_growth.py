@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """A/B of the CPU an added vehicle costs in the `processes` layout, between two checkouts.
 
-    python scripts/ab_team_growth.py BEFORE_TREE AFTER_TREE [--pairs P] [--seconds S]
+    python bench/ab_team_growth.py BEFORE_TREE AFTER_TREE [--pairs P] [--seconds S]
 
 Each tree must be set up (`make setup`). For each of P pairs, alternating
 BEFORE then AFTER (the machine's speed drifts within minutes: only

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """CPU per thread of running node processes (docs/performance.md §8).
 
-    python scripts/thread_cpu.py PID [PID ...] [--seconds S]
+    python bench/thread_cpu.py PID [PID ...] [--seconds S]
 
 Samples /proc/<pid>/task/*/stat twice, S s apart (default 4), and prints per
 process the share of one core each thread name used (user + system), e.g. the

@@ -3,7 +3,7 @@
 for A/B comparisons between revisions (docs/performance.md §7).
 
     git worktree add /tmp/before <rev>
-    for r in 1 2 3; do python scripts/ab_kernel_steps.py /tmp/before; python scripts/ab_kernel_steps.py .; done
+    for r in 1 2 3; do python bench/ab_kernel_steps.py /tmp/before; python bench/ab_kernel_steps.py .; done
 
 Imports the packages from ``ROOT/src`` (not the installed workspace), so two
 checkouts can be timed alternately on the same machine; prints medians of 7
