@@ -10,6 +10,6 @@ fi
 source "$_sanm_root/.venv/bin/activate"
 source "$_sanm_root/ros2_ws/install/setup.bash"
 export SANM_ROOT="$_sanm_root"
-# DDS discovery stays on this host unless you set it (SUBNET: the LAN; README "Exposure")
+# DDS discovery stays on this host unless you set it (SUBNET: the LAN; docs/deployment.md)
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 unset _sanm_root

@@ -24,7 +24,7 @@ verbs:
   node    list
   bag     info <bag> | play <bag> [-r RATE] [--topics T ...] [-d DELAY]
 
-`ros2 <verb> --help` for each; no launch, no daemon: see the README ("Watch it live")."""
+`ros2 <verb> --help` for each; no launch, no daemon: see docs/usage.md ("Watch it live")."""
 
 
 def _real_ros2():

@@ -1,4 +1,4 @@
-"""config/foxglove/layout.json, the layout the README has the user open in Foxglove
+"""config/foxglove/layout.json, the layout docs/usage.md has the user open in Foxglove
 (Layouts -> Import from file): every panel in the arrangement is configured, the 3D
 panel shows the markers in the frame /tf publishes, and every plotted series names a
 topic of the graph and a numeric field its type has (the project's typestore)."""

@@ -228,7 +228,7 @@ def test_run_print_shows_the_live_view_command():
 
 @pytest.mark.slow
 def test_run_live_serves_the_run_and_its_end_until_ctrl_c(tmp_path):
-    """`python -m sanm_bringup.run <scenario> --live` as the README has it: the live view
+    """`python -m sanm_bringup.run <scenario> --live` as the README and docs/usage.md have it: the live view
     serves before the run starts, announces its end, and keeps serving until SIGINT."""
     import signal
     import subprocess

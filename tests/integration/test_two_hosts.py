@@ -1,6 +1,6 @@
 """Slow end-to-end: the vehicles and the ground station on two "hosts" joined by
 a network only. Two network namespaces joined by one veth pair stand in for two
-machines (README, "Two machines"): the vehicles process (plant + attitude
+machines (docs/usage.md, "Two machines"): the vehicles process (plant + attitude
 controllers) in one, the ground station (payload + cable controller) and the
 recorder in the other, Fast DDS restricted to UDPv4 (FASTDDS_BUILTIN_TRANSPORTS)
 so shared memory cannot carry the traffic, discovery opened to the subnet.

@@ -1,4 +1,4 @@
-"""sanm_bringup.metrics against hand-computed values (the README's results table).
+"""sanm_bringup.metrics against hand-computed values (docs/results.md's table).
 
 Every expected number below is worked out by hand in the comments (or by a plain
 formula written here, never by metrics.py's own helpers), on small synthetic traces

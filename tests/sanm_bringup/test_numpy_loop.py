@@ -18,7 +18,7 @@ def test_a_completed_run_has_no_ending():
 
 
 def test_the_printed_rates_end_group_a_when_the_loop_breaks():
-    """The paper's printed SANM rates break Group A (README): from t = 2.2 s their moments
+    """The paper's printed SANM rates break Group A (docs/results.md): from t = 2.2 s their moments
     pass sim.max_moment, the plant holds each vehicle's last valid command (as the plant
     node does), and at t ~ 2.5 s a tension passes plant.cable.max_tension; the run ends
     there with the reason, not with an exception."""
