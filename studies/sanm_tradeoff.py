@@ -76,8 +76,12 @@ def parser():
     from _study import parser as study_parser
     ap = study_parser("sanm_tradeoff", __doc__)
     ap.add_argument("--workers", type=int, default=2, bounds=(1, 256))
-    ap.add_argument("--out", default=None, help="write the table to this file (docs: docs/results/sanm_tradeoff.md)")
-    ap.add_argument("--figure", default=None, help="draw the figure to this file (docs: docs/figures/sanm_tradeoff.png)")
+    from _study import ROOT
+    ap.add_argument("--out", default=str(ROOT / "docs" / "results" / "sanm_tradeoff.md"),
+                    help="write the table to this file (default: docs/results/sanm_tradeoff.md, the file the docs "
+                         "quote; '-': only print)")
+    ap.add_argument("--figure", default=str(ROOT / "docs" / "figures" / "sanm_tradeoff.png"),
+                    help="draw the figure to this file (default: docs/figures/sanm_tradeoff.png; '-': none)")
     return ap
 
 
@@ -102,9 +106,9 @@ def _main(a, argv) -> int:
         lines.append(f"| {r['label']} | {z} | {r['rms_b']:.4f}{ratio} | {d} |")
     text = "\n".join(lines) + "\n"
     print(text)
-    if a.out:
+    if a.out != "-":
         Path(a.out).write_text(f"<!-- python studies/sanm_tradeoff.py {' '.join(argv or sys.argv[1:])} -->\n\n" + text)
-    if a.figure:
+    if a.figure != "-":
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
