@@ -268,7 +268,7 @@ def watch(node, fq_names, lease: float, on_gone: Callable[[str, str, str], None]
 
     # the grace is counted by a timer that runs only while a loss is pending: an idle
     # timer fire costs its process ~0.2 ms of CPU on the EventsExecutor
-    # (scripts/executor_idle_cost.py), and this one ran 20 times a second in every node
+    # (bench/executor_idle_cost.py), and this one ran 20 times a second in every node
     timer = node.create_timer(CHECK_PERIOD, check)
     timer.cancel()
     subs = []

@@ -27,7 +27,7 @@ topic                          type                       publisher -> subscribe
 
 The recorder takes every topic. The views for standard tools (/clock,
 /payload/odom, /tf, /payload/wrench, /sanm/markers) duplicate what a custom topic
-carries at full rate, so they run decimated (README, "Bags").
+carries at full rate, so they run decimated (docs/usage.md §5).
 """
 from __future__ import annotations
 
