@@ -104,8 +104,9 @@ class FloorNode(Node):
             self.join = StepJoin(keys, lambda step, _in: self.fire(step + out_shift), None)
         for j, (cls, topic, prototype, shift) in enumerate(inputs):
             read = _step_reader(cls, prototype, self.dt)
+            # inputs VOLATILE as the real nodes' are (data_qos: the writers and the recorder durable)
             self.create_subscription(cls, topic, lambda raw, r=read, s=shift, j=j: self._on(j, r(raw) + s),
-                                     self.qos, raw=True)
+                                     data_qos(int(sim["qos_depth"]), durable=False), raw=True)
 
     def _on(self, j: int, step: int) -> None:
         self.join.offer(j, step, None)
