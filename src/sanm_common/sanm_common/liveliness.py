@@ -241,6 +241,9 @@ def watch(node, fq_names, lease: float, on_gone: Callable[[str, str, str], None]
         now = time.monotonic()
         for name, (t, g, verb, detail) in list(pending.items()):
             if now - t >= g:
+                if detail == REMOVED and name not in reasons and node.count_publishers(alive_topic(name)) > 0:
+                    pending.pop(name)      # another writer of the name is still there
+                    continue
                 report(name, verb, reasons.get(name, detail))
         if not pending:
             timer.cancel()
@@ -280,8 +283,11 @@ def watch(node, fq_names, lease: float, on_gone: Callable[[str, str, str], None]
                         later(name, grace(), "went silent", "its process ended or hangs")
                 elif name not in displaced:
                     # the writer was removed: the node closed (its leaving message, when it
-                    # comes a moment later, names why); a second node's that left is not
-                    later(name, LEFT_GRACE, "left", "its process ended")
+                    # comes a moment later, names why); a second node's that left is not, nor
+                    # one removed while another writer of the name remains (checked when the
+                    # grace is over: a second graph's twin leaving while the member's
+                    # liveliness lapsed for a moment; that one's own events tell)
+                    later(name, LEFT_GRACE, "left", REMOVED)
             elif ev.alive_count > 0:
                 seen.add(name)
                 pending.pop(name, None)
@@ -355,3 +361,4 @@ CHECK_PERIOD = 0.05   # [s] how often a pending loss is looked at against its gr
 RUN_GRACE = 0.3       # [s] a node silent this long after its lease ran out is gone
 START_GRACE = 10.0    # [s] the same before the first step (JIT compiles, imports)
 LEFT_GRACE = 0.1      # [s] a removed writer counts as left after this (its leaving message names why)
+REMOVED = "its process ended"   # what is said of a node whose writer was removed without a word
