@@ -67,7 +67,8 @@ def test_a_node_that_leaves_ends_the_run_with_its_name(victim, sig, tmp_path):
         assert f"stopped by signal {sig}" in logs[victim], logs[victim][-1500:]
         del ended[victim]
     slow = {n: round(t, 2) for n, t in ended.items() if t > EXIT_S}
-    assert not slow, f"nodes took too long to end: {slow}"
+    assert not slow, f"nodes took too long to end: {slow}\n" + "\n".join(
+        f"--- {n}:\n{logs[n][-1500:]}" for n in slow)
     silent = KINDS[victim]
     # the plant (or, when the plant died, each node) names the silent node; everyone says why it ends
     for name in others:
