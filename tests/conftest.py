@@ -135,7 +135,7 @@ def pytest_sessionfinish(session, exitstatus):
               + "; ".join(f"{pid}: {cmd[:200]}" for pid, cmd in left.items()))
         session.exitstatus = pytest.ExitCode.TESTS_FAILED
     try:
-        from sanm_bringup.orchestration.graph import shm_clean
+        from sanm_bringup.orchestration.graph import shm_clean, shm_clean_orphan_ports
     except ImportError:           # (a tree of before issue 21: its tests of the new rules fail, not this)
         import shutil
         import subprocess
@@ -143,4 +143,8 @@ def pytest_sessionfinish(session, exitstatus):
         def shm_clean():
             if shutil.which("fastdds"):
                 subprocess.run([shutil.which("fastdds"), "shm", "clean"], capture_output=True, timeout=60)
+
+        def shm_clean_orphan_ports():
+            return []
     shm_clean()
+    shm_clean_orphan_ports()      # what fastdds shm clean cannot judge (no lock file beside the port)

@@ -59,3 +59,23 @@ def test_a_node_ends_when_its_launcher_is_killed(tmp_path):
             os.kill(child, signal.SIGKILL)
         except (ProcessLookupError, UnboundLocalError):
             pass
+
+
+def test_orphan_shm_ports_are_removed_and_used_ones_kept(tmp_path):
+    """A port file with no listener's lock file and no process mapping it goes (with its mutex);
+    one with a lock file, and one this process has mapped, stay."""
+    import mmap
+    from sanm_bringup.orchestration.graph import shm_clean_orphan_ports
+    for n in ("fastrtps_port101", "fastrtps_port102", "fastrtps_port103"):
+        (tmp_path / n).write_bytes(b"\0" * 4096)
+        (tmp_path / f"sem.{n}_mutex").write_bytes(b"\0" * 32)
+    (tmp_path / "fastrtps_port102_el").write_bytes(b"")          # a listener holds it
+    (tmp_path / "fastrtps_e41f4f5e61cb86db").write_bytes(b"\0")   # a segment: not a port, left alone
+    with open(tmp_path / "fastrtps_port103", "r+b") as fh:
+        mapped = mmap.mmap(fh.fileno(), 4096)                    # a process uses it
+        removed = shm_clean_orphan_ports(tmp_path)
+        mapped.close()
+    assert sorted(removed) == ["fastrtps_port101", "sem.fastrtps_port101_mutex"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "fastrtps_e41f4f5e61cb86db", "fastrtps_port102", "fastrtps_port102_el", "fastrtps_port103",
+        "sem.fastrtps_port102_mutex", "sem.fastrtps_port103_mutex"]

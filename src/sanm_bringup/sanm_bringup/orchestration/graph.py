@@ -164,6 +164,58 @@ def shm_clean() -> None:
         pass
 
 
+SHM_DIR = Path("/dev/shm")
+
+
+def shm_clean_orphan_ports(shm_dir: Path = SHM_DIR) -> list[str]:
+    """Remove the Fast DDS port files (``fastrtps_port<N>`` and its ``sem.fastrtps_port<N>_mutex``)
+    that nobody listens on and no process maps; returns the names removed.
+
+    A listening participant holds ``fastrtps_port<N>_el`` (or ``_sl``) beside its port;
+    ``fastdds shm clean`` judges a port by that lock file alone, so a port whose lock
+    file is gone while the port stays (what SIGKILLed runs leave: 12 files per killed
+    graph here, 640 after a day of tests) is never removed by it. Here a port without
+    a lock file is removed when no live process has it (or its mutex) mapped or open
+    (/proc/<pid>/maps, /proc/<pid>/fd). For the end of a test session, when no node of
+    it runs: a participant creating a port this instant could lose it."""
+    try:
+        names = set(os.listdir(shm_dir))
+    except OSError:
+        return []
+    ports = [n for n in names if n.startswith("fastrtps_port") and n[len("fastrtps_port"):].isdigit()
+             and f"{n}_el" not in names and f"{n}_sl" not in names]
+    if not ports:
+        return []
+    used: set[str] = set()
+    for pid in os.listdir("/proc"):
+        if not pid.isdigit():
+            continue
+        try:
+            with open(f"/proc/{pid}/maps") as fh:
+                used.update(line.split()[-1] for line in fh if str(shm_dir) in line)
+            for fd in os.listdir(f"/proc/{pid}/fd"):
+                try:
+                    used.add(os.readlink(f"/proc/{pid}/fd/{fd}"))
+                except OSError:
+                    pass
+        except OSError:
+            continue
+    removed = []
+    for n in ports:
+        files = [n, f"sem.{n}_mutex"]
+        if any(str(shm_dir / f) in used for f in files):
+            continue
+        for f in files:
+            try:
+                (shm_dir / f).unlink()
+                removed.append(f)
+            except FileNotFoundError:
+                pass
+            except OSError:
+                break
+    return removed
+
+
 class ProcessGraph(_Graph):
     """Nodes as separate OS processes on a private domain; always reaped."""
 
