@@ -37,9 +37,6 @@
       max_moment: 500.0
       linger: 0.5                # [s wall] keep publishing the final status before exiting
       realtime:
-        latency: [0.0]           # [s] injected command latency per vehicle (one value = all)
-        loss: [0.0]              # [-] command loss probability per vehicle
-        seed: 1
         arm_timeout: 2.0         # [s wall] real time starts once every vehicle answered step 0, or after this
     plant:
       n: 3                       # project default (Lee 2018 example; paper's conference version)
@@ -65,6 +62,35 @@
       collision_distance: 0.3    # [m] two vehicles closer than this (centre to centre) end the run
       max_position_error: 3.0    # [m] the payload farther than this from its reference ends the run
                                  #   (diverged; the sweeps' and long runs' stop_err)
+      actuator_delay: 0.0        # [s] ESC/motor latency: the rotors apply each command this much later
+                                 #   (one value or n; lockstep: whole periods; 0 = off). Not the radio link.
+    # the radio link between the ground station (payload + cable controllers) and the vehicles
+    # (sanm_common.link; docs/link_study.md). The ideal link below is the loop without one, bit for bit.
+    link:
+      seed: 1                    # [-] every loss / jitter draw comes from it (deterministic in lockstep)
+      uplink:                    # vehicle i's cable state (q_i, omega_i) and motion capture's payload sample
+                                 #   (x0, v0, R0, Omega0) -> the ground station: n + 1 endpoints
+        latency: 0.0             # [s] fixed one-way latency (one value or one per endpoint)
+        jitter: 0.0              # [s] mean extra delay per message, drawn from jitter_dist (>= 0)
+        jitter_dist: "uniform"   # uniform (U[0, 2 jitter]) | exponential | normal (|N(0, jitter)|)
+        model: "bernoulli"       # loss model: bernoulli (loss) | gilbert_elliott (bursts)
+        loss: 0.0                # [-] bernoulli: each message lost with this probability
+        p_gb: 0.0                # [-] gilbert_elliott: per message P(good -> bad)
+        p_bg: 1.0                # [-] gilbert_elliott: per message P(bad -> good) (mean burst 1 / p_bg)
+        loss_good: 0.0           # [-] gilbert_elliott: loss probability in the good state
+        loss_bad: 1.0            # [-] gilbert_elliott: loss probability in the bad state
+        order: "fifo"            # fifo (never overtakes) | reorder (as due; older arrivals dropped)
+      downlink:                  # ground station -> vehicle i: its cable command u_i (n endpoints)
+        latency: 0.0
+        jitter: 0.0
+        jitter_dist: "uniform"
+        model: "bernoulli"
+        loss: 0.0
+        p_gb: 0.0
+        p_bg: 1.0
+        loss_good: 0.0
+        loss_bad: 1.0
+        order: "fifo"
     initial:
       mode: "on_reference"       # on_reference | hover (closed-loop-findings point 4)
       x0: [0.0, 0.0, 1.0]        # [m] used by mode hover

@@ -1,6 +1,6 @@
 """The plant node's scheduler (cable_sim.scheduler) without ROS: lockstep join
-and timeout, start-up, realtime pacing and armed start, the link's latency and
-loss, command validation and hold, statistics. Wall times are arguments here:
+and timeout, start-up, realtime pacing and armed start, the actuator delay,
+command validation and hold, statistics. Wall times are arguments here:
 nothing sleeps."""
 from __future__ import annotations
 
@@ -14,6 +14,7 @@ import pytest
 from cable_sim import scheduler as sch
 from cable_sim.run_config import PlantRunConfig
 from sanm_common.config import load_params
+from sanm_common.errors import ConfigError
 
 CONFIG = Path(__file__).resolve().parents[2] / "config"
 N = 3
@@ -21,9 +22,10 @@ F0 = np.array([9.0, 9.5, 10.0])          # [N] the initial hold
 M0 = np.arange(9.0).reshape(3, 3) / 100  # [N m]
 
 
-def config(**sim) -> PlantRunConfig:
+def config(plant=None, **sim) -> PlantRunConfig:
     p = load_params([CONFIG / "base_sim.yaml"])
     p["sim"].update(sim)
+    p["plant"].update(plant or {})
     return PlantRunConfig.from_params(p)
 
 
@@ -33,10 +35,10 @@ def cmd(i: int, step: int, thrust=5.0, moment=(0.0, 0.0, 0.0), vehicle_id=None) 
             "step": step, "vehicle_id": i + 1 if vehicle_id is None else vehicle_id}
 
 
-def started(now=0.0, **sim) -> tuple[sch.Scheduler, list[str]]:
+def started(now=0.0, plant=None, **sim) -> tuple[sch.Scheduler, list[str]]:
     """A scheduler past start-up at ``now`` [s wall] (step 0 published then), and its warnings."""
     lines: list[str] = []
-    s = sch.Scheduler(config(start_delay=0.0, **sim), F0, M0, now, warn=lines.append)
+    s = sch.Scheduler(config(plant, start_delay=0.0, **sim), F0, M0, now, warn=lines.append)
     assert s.start_up(now, ready=True) == sch.PUBLISH and s.started
     s.t_sent = now
     return s, lines
@@ -86,8 +88,8 @@ def test_no_step_after_the_run_ended():
     assert [s.offer(i, cmd(i, 0)) for i in range(N)] == [False] * N
     s2, _ = started(mode="realtime")
     s2.finish(False, "y", 0.0)
-    s2.send(0, cmd(0, 0), 0.0)
-    assert not s2.link.queue
+    s2.send(0, cmd(0, 0, thrust=3.0), 0.0)
+    assert s2.hold.step[0] == -1 and s2.hold.f[0] == F0[0]
 
 
 def test_lockstep_timeout_names_exactly_the_silent_vehicles():
@@ -131,9 +133,9 @@ def test_start_up_waits_for_the_graph_then_the_start_delay():
 
 
 # -- realtime ------------------------------------------------------------------
-def rt(now=0.0, latency=(0.0, 0.0, 0.0), loss=(0.0, 0.0, 0.0), **sim):
-    return started(now, mode="realtime", realtime={"latency": list(latency), "loss": list(loss), "seed": 7,
-                                                     "arm_timeout": 2.0}, resend_period=0.25, **sim)
+def rt(now=0.0, actuator_delay=0.0, **sim):
+    return started(now, {"actuator_delay": actuator_delay}, mode="realtime", realtime={"arm_timeout": 2.0},
+                   resend_period=0.25, **sim)
 
 
 def test_realtime_starts_armed_once_every_vehicle_answered_step_0():
@@ -168,40 +170,42 @@ def test_realtime_arm_timeout_starts_with_the_initial_hold_of_the_silent():
     assert s.end_clause(True) == "; no command from every vehicle arrived"
 
 
-def test_command_is_applied_only_after_its_latency():
-    s, _ = rt(now=0.0, latency=(0.0, 0.05, 0.0))
+def test_realtime_actuator_delay_applies_each_held_command_that_much_later():
+    """plant.actuator_delay (ESC/motor latency) in real time: a command is held when it
+    arrives (checked at once) and the rotors apply it ``actuator_delay`` [s wall] later;
+    before that the initial hold; per vehicle."""
+    s, _ = rt(now=0.0, actuator_delay=[0.0, 0.05, 0.0])
     for i in range(N):
         s.send(i, cmd(i, 0, thrust=6.0), 1.0)
-    s.tick(1.0)
-    assert list(s.hold.f) == [6.0, F0[1], F0[2]]     # quad3's is queued behind quad2's (one FIFO)
-    s.tick(1.0499)
-    assert s.hold.f[1] == F0[1] and not s.armed
-    assert s.tick(1.0501) == sch.STEP
-    np.testing.assert_array_equal(s.hold.f, 6.0)
+    np.testing.assert_array_equal(s.hold.f, 6.0)             # held on arrival
+    f, M = s.applied(1.0)
+    np.testing.assert_array_equal(f, [6.0, F0[1], 6.0])      # quad2's rotors: 50 ms behind
+    assert s.applied(1.0499)[0][1] == F0[1]
+    np.testing.assert_array_equal(s.applied(1.0501)[0], 6.0)
+    np.testing.assert_array_equal(M, [[0.0] * 3, M0[1], [0.0] * 3])    # the moments likewise
 
 
-def test_loss_is_seeded_and_close_to_the_configured_rate():
-    def drops(seed, n=20000, loss=0.3):
-        link = sch.Link(np.zeros(N), np.array([0.0, loss, 0.9]), seed)
-        return np.array([[not link.send(i, {}, 0.0) for i in range(N)] for _ in range(n)])
-
-    a, b, c = drops(5), drops(5), drops(6)
-    np.testing.assert_array_equal(a, b)              # same seed, same drops
-    assert not np.array_equal(a[:, 1], c[:, 1])
-    assert not a[:, 0].any()                         # loss 0: nothing lost
-    assert abs(a[:, 1].mean() - 0.3) < 0.015         # 4.6 sigma of 20000 draws
-    assert abs(a[:, 2].mean() - 0.9) < 0.01
-    link = sch.Link(np.zeros(N), np.zeros(N), 0)
-    assert all(link.send(i, {}, 0.0) for i in range(N)) and len(link.queue) == N
-
-
-def test_scheduler_link_draws_from_sim_realtime_seed():
-    s, _ = rt(loss=(0.5, 0.5, 0.5))                  # seed 7
-    for k in range(50):
+def test_lockstep_actuator_delay_is_whole_periods_on_the_step_clock():
+    """In lockstep the delay is round(delay / period) steps: step k applies the commands
+    held at step k - d (the initial hold before); zero delay applies the hold itself."""
+    s, _ = started(plant={"actuator_delay": 0.0051})            # 2.04 periods at 400 Hz -> 2
+    got = []
+    for k in range(5):
         for i in range(N):
-            s.send(i, cmd(i, k), 0.0)
-    kept = np.flatnonzero(np.random.default_rng(7).random(50 * N) >= 0.5)
-    assert [(i, m["step"]) for _, i, m in s.link.queue] == [(j % N, j // N) for j in kept]
+            s.offer(i, cmd(i, k, thrust=1.0 + k))
+        got.append(s.applied(123.0)[0].copy())                  # (the wall time is ignored)
+        s.stepped(0.0, 0.0)
+    np.testing.assert_array_equal(np.array(got)[:, 0], [F0[0], F0[0], 1.0, 2.0, 3.0])
+    z, _ = started()
+    assert z.actuator is None and z.applied(0.0)[0] is z.hold.f
+
+
+def test_the_old_command_link_keys_are_refused_with_where_they_went():
+    for key in ("latency", "loss", "seed"):
+        with pytest.raises(ConfigError, match=f"sim.realtime.{key} is gone: .*link.uplink.*plant.actuator_delay"):
+            config(mode="realtime", realtime={key: [0.0]})
+    with pytest.raises(ConfigError, match="plant.actuator_delay must be"):
+        config(plant={"actuator_delay": -0.01})
 
 
 # -- validation and hold -------------------------------------------------------

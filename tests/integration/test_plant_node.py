@@ -106,10 +106,10 @@ def test_bad_parameter_named_at_startup(ros_graph):
         ros_graph.add(PlantNode, parameter_overrides=overrides(p))
 
 
-def test_realtime_mode_paced_by_wall_clock_with_latency_and_loss(ros_graph):
+def test_realtime_mode_paced_by_wall_clock_with_an_actuator_delay(ros_graph):
     """Real-time mode: the plant advances with the wall clock whether or not
-    commands come, holds each vehicle's latest delivered command, and drops /
-    delays commands as configured."""
+    commands come, holds each vehicle's latest command, and its rotors apply it
+    plant.actuator_delay later (vehicle 2: longer than the run: the initial hold)."""
     import time
     from cable_sim.plant_node import PlantNode
 
@@ -122,17 +122,18 @@ def test_realtime_mode_paced_by_wall_clock_with_latency_and_loss(ros_graph):
     ros_graph.add(Thrusters, 3)
     p = plant_params(3, mode="realtime", control_rate=100.0)
     p["sim"]["duration"] = 0.5
-    p["sim"]["realtime"] = {"latency": [0.0, 0.05, 0.0], "loss": [0.0, 0.0, 0.999999], "seed": 3}
+    p["plant"]["actuator_delay"] = [0.0, 5.0, 0.0]
     plant = ros_graph.add(PlantNode, parameter_overrides=overrides(p))
     t0 = time.monotonic()
     assert ros_graph.spin_until(lambda: plant.done, 20.0)
     wall = time.monotonic() - t0
     assert not plant.failed and plant.k == 50
     assert wall > 0.4                      # paced by the wall clock, not by the commands
-    assert plant.sched.hold.f[0] == 7.0 and plant.sched.hold.f[1] == 7.0
+    np.testing.assert_array_equal(plant.sched.hold.f, 7.0)
+    f, _ = plant.sched.applied(time.monotonic())
     from cable_sim.run_config import initial_condition
     f0 = initial_condition(p)[1]
-    assert plant.sched.hold.f[2] == f0[2] != 7.0  # every command of vehicle 3 was lost: initial hold
+    assert f[0] == f[2] == 7.0 and f[1] == f0[1] != 7.0      # quad2's rotors still apply the initial hold
 
 
 def test_markers_show_the_bodies_where_the_state_has_them(ros_graph):

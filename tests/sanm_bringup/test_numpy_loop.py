@@ -66,32 +66,31 @@ def test_each_limit_of_the_run_ends_it_with_its_kind(plant, kind, t_max):
     assert _loop("group_a").run(0.25) is not None
 
 
-def test_a_command_link_without_latency_or_loss_is_the_lockstep_loop():
-    """CommandLink(delay 0, loss 0) hands the plant each step's own commands: the
-    loop is bit-identical to the one without a link; with one step of delay it is not."""
+def test_an_actuator_delay_delays_what_the_rotors_apply_by_whole_periods():
+    """plant.actuator_delay in the ROS-free loop: zero is the loop without one, bit for
+    bit; 5 ms (2 periods) makes the rotors apply each held command two steps late."""
     import numpy as np
-    from cable_sim.run_config import initial_condition
-    from sanm_bringup.analysis.numpy_loop import CommandLink, NumpyLoop
-    from sanm_bringup.common.scenarios import scenario_params
-    p = scenario_params("group_b", {"sanm": {"enabled": True}})
-    _s, f0, M0 = initial_condition(p)
-    plain = NumpyLoop(p)
+    plain = _loop("group_b", {"sanm": {"enabled": True}})
     plain.run(0.25)
-    linked = NumpyLoop(p, link=CommandLink(3, 0, 0.0, 1, f0, M0))
-    linked.run(0.25)
-    np.testing.assert_array_equal(linked.plant.state_vector, plain.plant.state_vector)
-    late = CommandLink(3, 1, 0.2, 1, f0, M0)
-    delayed = NumpyLoop(p, link=late)
-    delayed.run(0.25)
-    assert not np.array_equal(delayed.plant.state_vector, plain.plant.state_vector)
-    assert late.sent == 300 and 0 < late.lost < 300
+    zero = _loop("group_b", {"sanm": {"enabled": True}, "plant": {"actuator_delay": 0.0}})
+    zero.run(0.25)
+    assert zero.actuator is None
+    np.testing.assert_array_equal(zero.plant.state_vector, plain.plant.state_vector)
+    late = _loop("group_b", {"sanm": {"enabled": True}, "plant": {"actuator_delay": 0.005}})
+    held = []
+    for _ in range(6):
+        late.step()
+        held.append((late.hold.f.copy(), late.applied_f.copy()))
+    for k in range(2, 6):
+        np.testing.assert_array_equal(held[k][1], held[k - 2][0])
+    assert not np.array_equal(late.plant.state_vector, _loop("group_b", {"sanm": {"enabled": True}}).plant.state_vector)
 
 
 def test_the_radio_link_sits_between_ground_station_and_vehicles():
     """link.* (sanm_common.link) in the ROS-free loop: an ideal link is the loop without one,
     bit for bit; a delay of d periods on the uplink or on the downlink gives the same loop
     once both ends hold real samples (the ground station acts on state k - d with the
-    reference of k - d either way); the plant node refuses a link it does not apply yet."""
+    reference of k - d either way)."""
     import numpy as np
     from cable_sim.run_config import PlantRunConfig
     from sanm_common.errors import ConfigError
@@ -107,8 +106,9 @@ def test_the_radio_link_sits_between_ground_station_and_vehicles():
     assert not np.array_equal(up.plant.state_vector, plain.plant.state_vector)
     # the true errors are recorded, not the ground station's delayed view
     np.testing.assert_allclose(a["e_x"][1:], b["e_x"][1:], rtol=0, atol=2e-3)
-    with pytest.raises(ConfigError, match="does not apply the radio link yet"):
-        PlantRunConfig.from_params(down.params)
+    PlantRunConfig.from_params(down.params)            # the graph applies it too (test_link_graph)
+    with pytest.raises(ConfigError, match="link.downlink.loss must be in"):
+        _loop("group_b", {"link": {"downlink": {"loss": 1.5}}})
 
 
 def test_the_plant_holds_the_last_valid_command_as_the_plant_node_does():

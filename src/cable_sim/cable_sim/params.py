@@ -190,7 +190,7 @@ class PlantParams:
         if not isinstance(d, Mapping):
             raise ConfigError(f"parameter section '{_WHERE}' must be a mapping")
         check_known(d, ("n", "g", "m0", "J0", "rho", "l", "m", "J", "physics_dt", "integrator", "cable",
-                        "thrust_range") + LIMIT_KEYS, _WHERE)
+                        "thrust_range", "actuator_delay") + LIMIT_KEYS, _WHERE)
         cable = d.get("cable", {})
         if not isinstance(cable, Mapping):
             raise ConfigError(f"parameter section '{_WHERE}.cable' must be a mapping")

@@ -104,12 +104,13 @@ class PlantNode(Node):
     def _advance(self) -> None:
         s, pl = self.sched, self.plant
         try:
-            pl.step(pl.t, s.hold.f, s.hold.M)
+            f, M = s.applied(time.monotonic())
+            pl.step(pl.t, f, M)
         except (InputRejected, PlantDiverged) as exc:
             self._finish(True, f"step {s.k}: {exc}" + s.end_clause(False))
             return
         last = s.stepped(time.monotonic(), time.perf_counter())
-        hit = self.limits.check(self._publish_step(), s.hold.f, pl.t, pl.state.x0)
+        hit = self.limits.check(self._publish_step(), f, pl.t, pl.state.x0)
         if hit is not None:
             self._finish(True, f"step {s.k}: {hit.kind} at t = {pl.t:.4f} s: {hit.detail}" + s.end_clause(False))
             return

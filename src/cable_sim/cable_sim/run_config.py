@@ -13,9 +13,11 @@ config/base.yaml; every value lives in config/):
   max_thrust [N], max_moment [N m]: commands beyond these (per vehicle, |f_i|, max |M_i|) are
   rejected like NaN ones (the attitude controllers reject setpoints |u_i| > max_thrust),
   status_decimation [steps], qos_depth [-], linger [s wall],
-  realtime.latency (n) [s], realtime.loss (n) [-], realtime.seed,
   realtime.arm_timeout [s wall] (real time starts when every vehicle answered
   step 0, or after this long).
+``plant.actuator_delay`` [s] (one value or n): ESC/motor latency between a held command
+and the rotors (cable_sim.scheduler.Scheduler.applied; 0 = off). The radio link is the
+``link`` section (sanm_common.link), applied by the controller nodes.
 ``initial.mode``: ``on_reference`` (payload on the reference at t = 0,
 moving with it, cables along the planned tension directions) or ``hover``
 (at rest at ``initial.x0`` [m, ENU], identity attitude).
@@ -39,12 +41,6 @@ def _positive(d: Mapping, key: str, where: str) -> float:
     name = f"{where}.{key}"
     v = number(require(d, key, where), name)
     positive(v, name)
-    return v
-
-
-def _seed(v, name: str) -> int:
-    if isinstance(v, bool) or not isinstance(v, int) or v < 0:
-        raise ConfigError(f"{name} must be an integer >= 0, got {v!r}")
     return v
 
 
@@ -99,9 +95,7 @@ class PlantRunConfig:
     max_moment: float
     qos_depth: int
     linger: float
-    rt_latency: np.ndarray
-    rt_loss: np.ndarray
-    rt_seed: int
+    actuator_delay: np.ndarray
     rt_arm_timeout: float
 
     @classmethod
@@ -112,16 +106,15 @@ class PlantRunConfig:
         if mode not in ("lockstep", "realtime"):
             raise ConfigError(f"sim.mode must be 'lockstep' or 'realtime', got '{mode}'")
         rt = Tracked(sim.get("realtime", {}) or {})
-        lat = np.asarray(rt.get("latency", [0.0] * n), dtype=float).reshape(-1)
-        loss = np.asarray(rt.get("loss", [0.0] * n), dtype=float).reshape(-1)
-        if lat.size == 1:
-            lat = np.full(n, lat[0])
-        if loss.size == 1:
-            loss = np.full(n, loss[0])
-        if lat.size != n or not np.all(np.isfinite(lat)) or np.any(lat < 0):
-            raise ConfigError(f"sim.realtime.latency must be {n} non-negative values [s]")
-        if loss.size != n or np.any(loss < 0) or np.any(loss >= 1):
-            raise ConfigError(f"sim.realtime.loss must be {n} probabilities in [0, 1)")
+        for old in ("latency", "loss", "seed"):
+            if old in rt:
+                raise ConfigError(f"sim.realtime.{old} is gone: the radio link is link.uplink / link.downlink "
+                                  "(applied between the ground station and the vehicles), the rotors' "
+                                  "delay plant.actuator_delay")
+        from sanm_common.link import delay_line
+        act = section(params, "plant").get("actuator_delay", 0.0)
+        delay_line(act, n, [None] * n)          # checks it (one clear line naming the key)
+        act = np.broadcast_to(np.asarray(act, dtype=float).reshape(-1), (n,)).copy()
         status_dec = _nonneg_int(sim, "status_decimation", "sim")
         if status_dec < 1:
             raise ConfigError("sim.status_decimation must be >= 1")
@@ -146,18 +139,13 @@ class PlantRunConfig:
             max_moment=_positive(sim, "max_moment", "sim"),
             qos_depth=max(1, _nonneg_int(sim, "qos_depth", "sim")),
             linger=float(sim.get("linger", 0.5)),
-            rt_latency=lat, rt_loss=loss, rt_seed=_seed(rt.get("seed", 0), "sim.realtime.seed"),
+            actuator_delay=act,
             rt_arm_timeout=_positive(rt, "arm_timeout", "sim.realtime") if "arm_timeout" in rt else 2.0,
         )
         sim.check_all_read("sim")
         rt.check_all_read("sim.realtime")
         from sanm_common.link import LinkSpec
-        if not LinkSpec.from_params(params, n).is_ideal:
-            # the ground-station <-> vehicle link runs in the ROS-free loop only so far; a graph
-            # that ignored it would record a run that is not the one asked for
-            raise ConfigError("link.uplink / link.downlink: the node graph does not apply the "
-                              "radio link yet (the ROS-free loop does: sanm_bringup.analysis.numpy_loop); "
-                              "use sim.realtime.latency / loss for the graph")
+        LinkSpec.from_params(params, n)          # a bad link section fails here too
         if round(cfg.duration / cfg.period) < 1:
             raise ConfigError(f"sim.duration {cfg.duration:g} s is shorter than one control period "
                               f"({cfg.period:g} s)")

@@ -13,11 +13,14 @@ Modes (``sim.mode``, parameters of :class:`cable_sim.run_config.PlantRunConfig`)
   repeats idempotently); a vehicle silent for ``sim.lockstep_timeout`` stops
   the run with one line naming the silent vehicles and the step.
 * ``realtime``: a step per wall-clock tick of ``1 / sim.control_rate`` with a
-  zero-order hold on each vehicle's latest delivered command. Commands pass
-  a :class:`Link` with per-vehicle latency ``sim.realtime.latency`` [s] and
-  loss probability ``sim.realtime.loss`` (seeded, ``sim.realtime.seed``).
-  Real time starts armed: once every vehicle answered step 0, or after
-  ``sim.realtime.arm_timeout``.
+  zero-order hold on each vehicle's latest command. Real time starts armed:
+  once every vehicle answered step 0, or after ``sim.realtime.arm_timeout``.
+
+In both modes the rotors apply the held commands through the actuator delay
+``plant.actuator_delay`` [s] (ESC/motor latency, off by default; lockstep: whole
+periods): :meth:`Scheduler.applied`. The radio link between the ground station
+and the vehicles is not here: its receiving ends are in the controller nodes
+(sanm_common.link, docs/link_study.md).
 
 Both modes start when the node reports its graph complete and
 ``sim.start_delay`` has passed. Every command is checked
@@ -28,12 +31,12 @@ vehicle's last valid command is held.
 """
 from __future__ import annotations
 
-from collections import deque
-from typing import Callable, Iterator, Mapping
+from typing import Callable, Mapping
 
 import numpy as np
 
 from sanm_common import topics
+from sanm_common.link import delay_line
 
 from .run_config import PlantRunConfig
 
@@ -87,31 +90,28 @@ class CommandHold:
         return True
 
 
-class Link:
-    """Injected per-vehicle latency ``latency`` (n) [s] and loss probability
-    ``loss`` (n) [-] (realtime mode); draws from ``np.random.default_rng(seed)``.
+class ActuatorDelay:
+    """``plant.actuator_delay`` [s] (one value or n): ESC/motor latency, the rotors apply
+    each vehicle's held command that much later (sanm_common.link.delay_line; lockstep:
+    whole periods, ``dt`` given). Before the delay first passes: ``f0`` (n) [N], ``M0``
+    (n, 3) [N m]. :meth:`of` is None when the delay is zero (the rotors apply the hold)."""
 
-    One FIFO for all vehicles: a command is delivered no earlier than its
-    latency, and never before a command sent ahead of it."""
+    def __init__(self, delay, f0, M0, dt: float | None = None):
+        self.n = n = len(f0)
+        self.line = delay_line(delay, n, [(float(f0[i]), np.array(M0[i], dtype=float)) for i in range(n)], dt)
 
-    def __init__(self, latency: np.ndarray, loss: np.ndarray, seed: int):
-        self.latency, self.loss = latency, loss
-        self.rng = np.random.default_rng(seed)
-        self.queue: deque = deque()          # (due [s wall], vehicle, command)
+    @classmethod
+    def of(cls, delay, f0, M0, dt: float | None = None) -> "ActuatorDelay | None":
+        return cls(delay, f0, M0, dt) if np.any(np.asarray(delay, dtype=float)) else None
 
-    def send(self, i: int, m: Mapping, now: float) -> bool:
-        """Vehicle ``i``'s command sent at ``now`` [s wall]; False when it was lost."""
-        if self.rng.random() < self.loss[i]:
-            return False
-        self.queue.append((now + self.latency[i], i, m))
-        return True
-
-    def due(self, now: float) -> Iterator[tuple[int, Mapping]]:
-        """Pop the (vehicle, command) pairs due by ``now`` [s wall]."""
-        q = self.queue
-        while q and q[0][0] <= now:
-            _, i, m = q.popleft()
-            yield i, m
+    def apply(self, f: np.ndarray, M: np.ndarray, now: float) -> tuple[np.ndarray, np.ndarray]:
+        """The held (f, M) enter at ``now`` (step or [s wall]); returns what the rotors apply."""
+        a = self.line
+        for i in range(self.n):
+            a.send(i, (float(f[i]), M[i].copy()), now)
+        a.poll(now)
+        return (np.array([a.latest(i)[0] for i in range(self.n)]),
+                np.array([a.latest(i)[1] for i in range(self.n)]))
 
 
 class Series:
@@ -181,7 +181,8 @@ def step_time_clause(walls, period: float) -> str:
 
 class Scheduler:
     """The run of one plant: start-up, the step k to integrate next, the held
-    commands (``hold``), the realtime link, the run's end and its statistics.
+    commands (``hold``) and what the rotors apply (:meth:`applied`), the run's end and
+    its statistics.
 
     ``f0`` (n) [N], ``M0`` (n, 3) [N m]: the initial hold; ``now`` [s wall]:
     construction (the start-up timeout counts from it); ``warn``: takes the
@@ -193,7 +194,9 @@ class Scheduler:
         self.hold = CommandHold(f0, M0, cfg.max_thrust, cfg.max_moment, warn)
         self.n = self.hold.f.size
         self.lockstep = cfg.mode == "lockstep"
-        self.link = Link(cfg.rt_latency, cfg.rt_loss, cfg.rt_seed)
+        #: the actuator delay (sanm_common.link.delay_line) between the held commands and the rotors
+        self.actuator = ActuatorDelay.of(cfg.actuator_delay, self.hold.f, self.hold.M,
+                                         cfg.period if self.lockstep else None)
         self.k = 0
         self.n_steps = int(round(cfg.duration / cfg.period))
         self.got: dict[int, Mapping] = {}      # lockstep: the commands of step k so far
@@ -243,29 +246,36 @@ class Scheduler:
         return True
 
     def send(self, i: int, m: Mapping, now: float) -> None:
-        """Realtime: vehicle ``i``'s command received at ``now`` [s wall], into the link."""
+        """Realtime: vehicle ``i``'s command received at ``now`` [s wall]: checked and held."""
         if not self.done:
-            self.link.send(i, m, now)
+            self.hold.accept(i, m)
+
+    def applied(self, now: float) -> tuple[np.ndarray, np.ndarray]:
+        """(f (n,) [N], M (n, 3) [N m]) the rotors apply in step k: the held commands, or
+        with ``plant.actuator_delay`` the ones held that long ago (lockstep: ``now`` is
+        ignored, the clock is the step k; realtime: ``now`` [s wall]). Before the delay has
+        passed once: the initial hold."""
+        h = self.hold
+        if self.actuator is None:
+            return h.f, h.M
+        return self.actuator.apply(h.f, h.M, self.k if self.lockstep else now)
 
     # -- the timer -----------------------------------------------------------
     def tick(self, now: float) -> int:
         """After start-up, the node's timer at ``now`` [s wall]. Lockstep (every
         ``sim.resend_period / 4``): STALLED after ``sim.lockstep_timeout`` without a
         step, PUBLISH (resend) after ``sim.resend_period`` without a publication.
-        Realtime (every period): deliver the due commands, then STEP, or while not
-        yet armed PUBLISH (resend step 0) / WAIT."""
+        Realtime (every period): STEP, or while not yet armed PUBLISH (resend step 0)
+        / WAIT."""
         cfg = self.cfg
         if self.lockstep:
             if now - self.t_progress > cfg.lockstep_timeout:
                 return STALLED
             return PUBLISH if now - self.t_sent > cfg.resend_period else WAIT
-        accept = self.hold.accept
-        for i, m in self.link.due(now):
-            accept(i, m)
         held = self.hold.step
         if not self.armed:
-            # real time starts once every vehicle answered step 0 (through the link's
-            # latency): the loop closes from its first step, as in lockstep, instead
+            # real time starts once every vehicle answered step 0: the loop closes from
+            # its first step, as in lockstep, instead
             # of running open-loop while the chain's first messages are under way
             if held.min() < 0 and now - self.t_progress <= cfg.rt_arm_timeout:
                 return PUBLISH if now - self.t_sent > cfg.resend_period else WAIT

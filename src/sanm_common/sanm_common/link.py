@@ -261,8 +261,31 @@ class LinkSpec:
 
     def channels(self, dt: float | None = None, up0=None, down0=None, t0: float = 0.0):
         """(uplink, downlink) Channels; ``dt`` given: on the lockstep clock (periods)."""
-        up, down = self.uplink, self.downlink
+        return (self.channel("uplink", dt, up0, t0), self.channel("downlink", dt, down0, t0))
+
+    def channel(self, direction: str, dt: float | None = None, initial=None, t0: float = 0.0) -> "Channel":
+        """One direction's Channel (``uplink`` | ``downlink``), seeded as in :meth:`channels`:
+        every receiving end built from the same spec draws the same losses and delays (the
+        ground station's two nodes see one uplink; vehicle i's node uses endpoint i of the
+        downlink, whose draws do not depend on the other endpoints' traffic)."""
+        spec = {"uplink": self.uplink, "downlink": self.downlink}[direction]
         if dt is not None:
-            up, down = up.in_periods(dt), down.in_periods(dt)
-        seeds = np.random.SeedSequence(self.seed).generate_state(2)
-        return (Channel(up, int(seeds[0]), up0, t0), Channel(down, int(seeds[1]), down0, t0))
+            spec = spec.in_periods(dt)
+        seed = np.random.SeedSequence(self.seed).generate_state(2)[0 if direction == "uplink" else 1]
+        return Channel(spec, int(seed), initial, t0)
+
+
+def delay_line(delay, m: int, initial: list, dt: float | None = None) -> Channel:
+    """A fixed delay of ``delay`` [s] (scalar or m values) on m endpoints, lossless, in order:
+    the plant's actuator delay (``plant.actuator_delay``, ESC/motor latency: the rotors
+    apply each vehicle's command that much later). ``initial``: what each endpoint holds
+    before the first delivery; ``dt`` given: on the lockstep clock (whole periods)."""
+    lat = floats(delay, "plant.actuator_delay", (1, m), broadcast=m)
+    lat = np.full(m, lat[0]) if lat.size == 1 else lat
+    if np.any(lat < 0) or np.any(lat > 10.0):
+        raise ConfigError(f"plant.actuator_delay must be in [0, 10] s, got {lat.tolist()}")
+    z = np.zeros(m)
+    spec = ChannelSpec(lat, z, loss=z, p_gb=z, p_bg=np.ones(m), loss_good=z, loss_bad=z)
+    if dt is not None:
+        spec = spec.in_periods(dt)
+    return Channel(spec, 0, initial, -np.inf)

@@ -21,7 +21,8 @@ The plant takes each vehicle's command as the plant node does (cable_sim.schedul
 .CommandHold): one that is not finite or passes ``sim.max_thrust`` / ``sim.max_moment``
 is rejected (counted: ``rejected_commands``) and the vehicle's last valid command is
 held, so a run whose controllers command absurd moments goes on in both as in the
-graph (e.g. slack_recovery).
+graph (e.g. slack_recovery); the rotors apply the held commands through the actuator
+delay ``plant.actuator_delay`` (cable_sim.scheduler.ActuatorDelay, off by default).
 """
 from __future__ import annotations
 
@@ -32,7 +33,7 @@ import numpy as np
 from cable_sim.limits import LimitMonitor, RunLimits
 from cable_sim.plant import Plant, PlantDiverged
 from cable_sim.run_config import initial_condition
-from cable_sim.scheduler import CommandHold
+from cable_sim.scheduler import ActuatorDelay, CommandHold
 from sanm_common.errors import InputRejected
 from sanm_common.link import LinkSpec
 from sanm_common.reference import Reference
@@ -64,29 +65,6 @@ class Ending:
     detail: str = ""
 
 
-class CommandLink:
-    """The plant's link model (cable_sim.scheduler.Link, as the plant applies it in
-    real-time mode) between the chain and the vehicles, on the loop's step clock:
-    the commands of step k leave at k; each vehicle's is lost with probability
-    ``loss`` or arrives ``delay`` steps later; the plant integrates step k with each
-    vehicle's latest delivered command (before the first, ``f0``, ``M0``: the plant
-    node's initial hold). ``lost`` / ``sent`` count the commands."""
-
-    def __init__(self, n: int, delay: int, loss: float, seed: int, f0, M0):
-        from cable_sim.scheduler import Link
-        self.link = Link(np.full(n, float(delay)), np.full(n, float(loss)), seed)
-        self.f, self.M = np.array(f0, dtype=float), np.array(M0, dtype=float)
-        self.lost = self.sent = 0
-
-    def __call__(self, k: int, f: np.ndarray, M: np.ndarray):
-        for i in range(len(f)):
-            self.sent += 1
-            self.lost += not self.link.send(i, (f[i], M[i].copy()), k)
-        for i, (fi, Mi) in self.link.due(k):
-            self.f[i], self.M[i] = fi, Mi
-        return self.f, self.M
-
-
 @dataclass
 class Trace:
     t: list = field(default_factory=list)
@@ -105,18 +83,16 @@ class Trace:
 
 
 class NumpyLoop:
-    def __init__(self, params: dict, link=None):
-        """``link``: None (the commands of step k reach the plant in step k, as in
-        lockstep), or ``link(k, f, M) -> (f, M)``: what the plant applies in step k
-        given the commands computed in it (e.g. :class:`CommandLink`)."""
+    def __init__(self, params: dict):
         self.params = params
-        self.link = link
         self.clock = SimClock.from_params(params)     # the period's one definition
         self.dt = self.clock.dt
         state, f0, M0 = initial_condition(params)
         self.plant = Plant.from_config(params, state=state, control_period=self.dt)
         self.hold = CommandHold(f0, M0, float(params["sim"]["max_thrust"]), float(params["sim"]["max_moment"]))
         self.n = self.plant.params.n
+        #: plant.actuator_delay on the step clock (None: off), after the plant's check as in the node
+        self.actuator = ActuatorDelay.of(params["plant"].get("actuator_delay", 0.0), f0, M0, self.dt)
         self.limits = LimitMonitor(RunLimits.from_dict(params["plant"]), self.n, self.dt)
         self.ref = Reference.from_dict(params["reference"])
         self.pc = PayloadController(params)
@@ -217,12 +193,12 @@ class NumpyLoop:
 
     def step(self) -> None:
         t, po, co, f, M = self.control()
-        if self.link is not None:
-            f, M = self.link(self.k, f, M)
         hold = self.hold
         for i in range(self.n):            # the plant node's check (CommandHold), in its order
             hold.accept(i, {"vehicle_id": i + 1, "thrust": f[i], "moment": M[i], "step": self.k})
         f, M = hold.f.copy(), hold.M.copy()
+        if self.actuator is not None:      # as cable_sim.scheduler.Scheduler.applied
+            f, M = self.actuator.apply(f, M, self.k)
         self.plant.step(self.plant.t, f, M)
         self.applied_f = f
         self.record(t, po, co)
