@@ -289,3 +289,77 @@ def delay_line(delay, m: int, initial: list, dt: float | None = None) -> Channel
     if dt is not None:
         spec = spec.in_periods(dt)
     return Channel(spec, 0, initial, -np.inf)
+
+
+class ReceivingEnd:
+    """One receiving end of the link inside a node (ROS-free; the graph's controller
+    nodes hold one): what arrives at ``now`` is sent into its :class:`Channel` at
+    ``now`` and the node acts on what the channel delivered by then. ``now``: the step
+    k in lockstep (``period`` [s] given: delays are whole periods, ages are reported in
+    seconds), the wall clock [s] in real time. Before anything was delivered an endpoint
+    holds the first sample that reached it (the start's state, known before the run),
+    as the ROS-free loop's ends do (sanm_bringup.analysis.numpy_loop)."""
+
+    def __init__(self, channel: Channel, period: float | None = None):
+        self.ch = channel
+        self.period = period
+
+    def deliver(self, i: int, sample: Any, now: float) -> Any:
+        """Endpoint ``i``'s ``sample`` (copied by the caller) leaves now; returns what the
+        receiver holds for ``i`` once everything due by ``now`` arrived."""
+        ch = self.ch
+        if ch.held[i] is None:
+            ch.held[i] = (-np.inf, sample)
+        ch.send(i, sample, now)
+        ch.poll(now)
+        return ch.held[i][1]
+
+    def age(self, i: int, now: float) -> float:
+        """[s] how old endpoint ``i``'s held sample is (0 at the start's seed)."""
+        h = self.ch.held[i]
+        if h is None or h[0] == -np.inf:
+            return 0.0
+        a = float(now - h[0])
+        return a * self.period if self.period is not None else a
+
+
+#: the ground station's uplink fields: vehicle i's (its cable), the payload's (motion capture)
+VEHICLE_FIELDS = ("q", "w")
+PAYLOAD_FIELDS = ("x0", "quat0", "v0", "W0", "sec", "nsec")
+
+
+class GroundStationUplink:
+    """The uplink's end at a ground-station node (payload or cable controller): the
+    state message of step k (a dict of arrays as sanm_common.wire.subscribe reads
+    SystemState; (n, 3) ``q``/``w`` and the payload's fields, whichever are there) goes
+    out endpoint by endpoint (vehicle i's cable state on endpoint i, the payload sample
+    on endpoint n, as LinkSpec defines them) and :meth:`view` returns the state the
+    ground station acts on: the newest delivered sample of each endpoint, with the
+    current message's ``step`` and stamp kept (what the node publishes is stamped with
+    the step it answers), and ``t_sample`` [s] the time the payload sample describes."""
+
+    def __init__(self, spec: LinkSpec, n: int, period: float | None):
+        self.n = n
+        self.end = ReceivingEnd(spec.channel("uplink", period), period)
+
+    def view(self, m: Mapping, now: float) -> tuple[dict, float]:
+        n, end = self.n, self.end
+        out = dict(m)
+        pay = {k: (np.array(m[k]) if isinstance(m[k], np.ndarray) else m[k]) for k in PAYLOAD_FIELDS if k in m}
+        pay = end.deliver(n, pay, now)
+        for k, v in pay.items():
+            if k not in ("sec", "nsec"):
+                out[k] = v
+        t_sample = pay["sec"] + pay["nsec"] * 1e-9          # (sanm_common.wire.seconds)
+        keys = [k for k in VEHICLE_FIELDS if k in m]
+        rows = {k: np.empty_like(m[k]) for k in keys}
+        for i in range(n):
+            got = end.deliver(i, tuple(m[k][i].copy() for k in keys), now)
+            for k, v in zip(keys, got):
+                rows[k][i] = v
+        out.update(rows)
+        return out, t_sample
+
+    def ages(self, now: float) -> np.ndarray:
+        """[s] (n + 1,) the held samples' ages: vehicles 1..n, then the payload."""
+        return np.array([self.end.age(i, now) for i in range(self.n + 1)])

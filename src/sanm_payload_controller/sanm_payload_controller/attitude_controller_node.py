@@ -11,6 +11,11 @@ every step; the step from the two inputs' bytes to the command's floats
 (gathering q_i, Omega_i and u_i, the checks, R_i from its quaternion, the
 controller, R_ic to a quaternion, scattering the floats into the command's
 buffer) is one compiled call, ``AttitudeController.command_wire``.
+
+The setpoint comes over the radio downlink (``link.downlink``, sanm_common.link): the
+node acts on the newest one its end delivered, on its own current state (the attitude
+loop never crosses the radio). Lockstep: the setpoint of step k leaves at step k; real
+time: when it arrives, and the node takes what was delivered at each odometry.
 """
 from __future__ import annotations
 
@@ -21,6 +26,7 @@ from nav_msgs.msg import Odometry
 from sanm_common import prototypes as proto
 from sanm_common import topics
 from sanm_common.errors import ConfigError
+from sanm_common.link import ReceivingEnd
 from sanm_common.wire import STAMP, Outgoing, seconds, subscribe
 from sanm_msgs.msg import CableSetpoint, QuadrotorCommand
 
@@ -54,13 +60,46 @@ class AttitudeControllerNode(LockstepControllerNode):
         # inputs as (float64 view, field elements, scalars) of their bytes (wire.Incoming.view)
         subscribe(self, Odometry, topics.ODOM, lambda v: self.offer("state", self.step_at(*v[2]), v), self.in_qos,
                   floats={"quat": "pose.pose.orientation", "W": "twist.twist.angular"}, scalars=STAMP, view=True)
-        subscribe(self, CableSetpoint, topics.CABLE_SETPOINT, lambda v: self.offer("setpoint", v[2][0], v),
+        #: this vehicle's end of the downlink (None: ideal), endpoint vid - 1
+        self.downlink = None if self.link.downlink.is_ideal else ReceivingEnd(
+            self.link.channel("downlink", self.link_period), self.link_period)
+        on_setpoint = lambda v: self.offer("setpoint", v[2][0], v)      # noqa: E731
+        if self.downlink is not None and self.realtime:
+            # real time: the setpoint leaves the ground station as it arrives here; each odometry
+            # (this vehicle's own rate) acts on the newest the link delivered by then
+            self.join.keys = ["state"]
+            on_setpoint = self._setpoint_sent
+        subscribe(self, CableSetpoint, topics.CABLE_SETPOINT, on_setpoint,
                   self.in_qos, floats={"u": "u"}, scalars={"step": "step"}, view=True)
+
+    def _setpoint_sent(self, v) -> None:
+        sample = (v[0].copy(), v[1], v[2])
+        ch = self.downlink.ch
+        if ch.held[self.vid - 1] is None:
+            ch.held[self.vid - 1] = (float("-inf"), sample)
+        ch.send(self.vid - 1, sample, self.link_now(0))
+
+    def receive(self, step: int, inputs: dict) -> bool:
+        """Replace this step's setpoint by the one the downlink delivered; False while none
+        has (real time, before the first setpoint arrived)."""
+        i, end = self.vid - 1, self.downlink
+        if not self.realtime:
+            sp = inputs["setpoint"]
+            inputs["setpoint"] = end.deliver(i, (sp[0].copy(), sp[1], sp[2]), step)
+            return True
+        end.ch.poll(self.link_now(step))
+        held = end.ch.held[i]
+        if held is None:
+            return False
+        inputs["setpoint"] = held[1]
+        return True
 
     def input_time(self, inputs) -> float:
         return seconds(*inputs["state"][2])
 
     def compute(self, step, t, dt, inputs):
+        if self.downlink is not None and not self.receive(step, inputs):
+            return None                        # no command has reached this vehicle yet
         (odom, odom_at, stamp), (sp, sp_at, _) = inputs["state"], inputs["setpoint"]
         self.ctrl.command_wire(t, dt, odom, odom_at, sp, sp_at, self._cmd_view, self._cmd_at, QUAT_TOL,
                                self.max_thrust, LABELS)

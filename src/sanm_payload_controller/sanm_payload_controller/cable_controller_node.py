@@ -32,6 +32,7 @@ _FIELDS = (("mu_d", "mu_d"), ("mu", "mu"), ("q_d", "q_d"), ("omega_d", "w_d"),
 class CableControllerNode(LockstepControllerNode):
     def __init__(self, **kwargs):
         super().__init__("cable_controller", ["state", "wrench"], **kwargs)
+        self.ground_station_uplink()      # it acts on the state the radio uplink delivered
         self.ctrl = CableController(self.params)
         self.ctrl.warm_up()     # JIT-compile before the graph starts stepping
         n = self.n = self.ctrl.n

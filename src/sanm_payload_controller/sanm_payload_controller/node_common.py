@@ -4,18 +4,23 @@ A :class:`LockstepControllerNode` declares every parameter of the scenario
 files, joins its inputs by control step (:class:`sanm_common.lockstep.StepJoin`),
 takes the time step from the message stamps (simulation time), calls its
 math object, and on :class:`InputRejected` logs one line and holds its last
-valid output (status HOLD) instead of publishing NaN. ``run_node`` is the
+valid output (status HOLD) instead of publishing NaN. The radio link (``link``
+section, sanm_common.link) has its receiving ends here: a ground-station node acts on
+the state its uplink end delivered (:class:`sanm_common.link.GroundStationUplink`), an
+attitude controller on the command its downlink end delivered. ``run_node`` is the
 ``main()`` of each executable: a bad parameter set is one line on stderr and
 exit code 2; Ctrl-C and external shutdown end it cleanly.
 """
 from __future__ import annotations
 
+import time
 from typing import Callable
 
 from rclpy.node import Node
 
 from sanm_common.config import require, section
 from sanm_common.errors import InputRejected
+from sanm_common.link import GroundStationUplink, LinkSpec
 from sanm_common.lockstep import StepJoin
 from sanm_common.ros_params import data_qos, node_params
 from sanm_common.ros_spin import run
@@ -54,6 +59,20 @@ class LockstepControllerNode(Node):
         self.t_prev: float | None = None
         self.held = None          # last valid output
         self.rejects = 0
+        #: the link (sanm_common.link); its ends' clock: the step in lockstep, the wall in real time
+        self.link = LinkSpec.from_params(self.params, int(require(section(self.params, "plant"), "n", "plant")))
+        self.link_period = None if self.realtime else self.nominal_dt
+        #: a ground-station node's uplink end (None: an ideal uplink, or a vehicle's node)
+        self.uplink: GroundStationUplink | None = None
+
+    def ground_station_uplink(self) -> None:
+        """Make this node a ground-station one: it acts on what the uplink delivered."""
+        if not self.link.uplink.is_ideal:
+            self.uplink = GroundStationUplink(self.link, self.link.uplink.latency.size - 1, self.link_period)
+
+    def link_now(self, step: int) -> float:
+        """The link ends' clock now: step ``step`` in lockstep, [s wall] in real time."""
+        return time.monotonic() if self.realtime else step
 
     def finished(self) -> bool:
         """The run this node served has ended (sanm_common.ros_spin ends the process)."""
@@ -92,8 +111,13 @@ class LockstepControllerNode(Node):
         # clock.dt in the last bits (sanm_common.sim), so the graph equals the ROS-free loop
         # to 1e-10, not bit for bit (tests/integration)
         dt = self.nominal_dt if self.t_prev is None or t <= self.t_prev else t - self.t_prev
+        t_act = t
+        if self.uplink is not None:
+            # the state the link delivered, and the time its payload sample describes (the
+            # reference is evaluated then); dt stays this node's own period
+            inputs["state"], t_act = self.uplink.view(inputs["state"], self.link_now(step))
         try:
-            out = self.compute(step, t, dt, inputs)
+            out = self.compute(step, t_act, dt, inputs)
         except InputRejected as exc:
             self.rejects += 1
             self.get_logger().warning(f"step {step}: input rejected ({exc}); holding the last valid output")

@@ -44,6 +44,7 @@ _DIAG = (("w_x", "W_x"), ("w_r", "W_R"), ("w_x_norm", "W_x_norm"), ("w_r_norm", 
 class PayloadControllerNode(LockstepControllerNode):
     def __init__(self, **kwargs):
         super().__init__("payload_controller", ["state", "cables"], **kwargs)
+        self.ground_station_uplink()      # it acts on the state the radio uplink delivered
         self.ctrl = PayloadController(self.params)
         self.ctrl.warm_up()     # JIT-compile before the graph starts stepping
         self.ref = Reference.from_dict(section(self.params, "reference"))
