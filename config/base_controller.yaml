@@ -54,6 +54,11 @@
       accel_filter_zeta: 1.0           # [-] project, equations.md §6F.3
       mu_min: 1.0e-3                   # [N] hold q_id below this ||mu_id|| (equations.md §5, §7)
       u_min: 1.0e-6                    # [N] hold b_i3 below this ||u_i|| (equations.md §6, §7)
+    # ---- delay compensation (not in the paper: delay_prediction.py, docs/equations.md §6D)
+    ground_station:
+      prediction: "none"               # none (the paper: act on the delivered state) | model (predict the present state, nominal model)
+      substeps: 2                      # [-] RK4 steps per control period of that prediction
+      max_horizon: 0.1                 # [s] longest prediction (uplink age + downlink latency); a longer one stops there
     sanm:
       enabled: true                    # false = paper baseline (Lee 2018 + integral terms)
       eta_m: [0.01, 0.01, 0.01]        # paper Sec. 5

@@ -17,6 +17,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/QuadrotorCommand.msg"
   "msg/Disturbances.msg"
   "msg/RunStatus.msg"
+  "msg/LinkStatus.msg"
   DEPENDENCIES std_msgs geometry_msgs
 )
 

@@ -39,3 +39,40 @@ def test_the_graph_with_a_link_reproduces_the_numpy_loop_with_it(group, sanm):
         extra = ch.sent - loop.up.sent
         assert set(extra.tolist()) <= {0, 1} and np.all(0 <= ch.lost - loop.up.lost) \
             and np.all(ch.lost - loop.up.lost <= extra), (name, ch.lost, loop.up.lost, extra)
+
+
+def test_a_bag_of_a_run_with_a_link_holds_its_ages_and_the_report_shows_them(tmp_path):
+    """Every step's sanm_msgs/LinkStatus on /link/uplink (the ground station's end: n + 1
+    endpoints) and /quad<i>/link (each vehicle's end), ages in whole periods in lockstep and
+    counts that match the loop's draws; `bag report`'s summary has the link's section."""
+    from sanm_bringup.bags.bagio import load_run
+    from sanm_bringup.bags.report import build_report
+    from sanm_bringup.common.scenarios import scenario_params
+    from sanm_bringup.orchestration.inprocess import run_inprocess
+    from sanm_common import topics
+
+    p = scenario_params("group_b", {"sim": {"duration": 0.25}, "sanm": {"enabled": False},
+                                    "link": {"seed": 2, "uplink": {"latency": 0.005},
+                                             "downlink": {"latency": 0.0025, "loss": 0.2}}})
+    bag = tmp_path / "bag"
+    r = run_inprocess(p, bag=bag)
+    assert r["done"] and not r["failed"], r["message"]
+    run = load_run(bag)
+    assert sorted(run["link"]) == sorted(topics.link_topics(3, True))
+    up = run["link"][topics.LINK_UPLINK]
+    steps = len(run["step"])
+    assert up["age"].shape[1] == 4 and up["age"].shape[0] >= steps
+    # 5 ms = 2 periods once the first samples arrived; the start's seed counts 0
+    np.testing.assert_allclose(up["age"][:2], 0.0)
+    np.testing.assert_allclose(up["age"][2:steps], 0.005, rtol=1e-12)
+    assert up["lost"].sum() == 0 and np.all(up["sent"] >= steps)
+    for i in (1, 2, 3):
+        d = run["link"][topics.quad_link(i)]
+        a = d["age"][:, 0]
+        first = int(np.argmax(a > 0))                                    # (before: the start's seed)
+        assert d["lost"][0] > 0 and first <= 5 and np.all(a[first:] >= 0.0025 - 1e-12)
+        assert a.max() >= 0.005                                           # a lost one ages the held one
+        assert np.all(np.isclose(a / 0.0025, np.round(a / 0.0025)))       # whole periods
+    build_report([bag], tmp_path / "report")
+    md = (tmp_path / "report" / "summary.md").read_text()
+    assert "## The radio link" in md and "/quad2/link" in md and "/link/uplink" in md

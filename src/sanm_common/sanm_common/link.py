@@ -304,15 +304,24 @@ class ReceivingEnd:
         self.ch = channel
         self.period = period
 
-    def deliver(self, i: int, sample: Any, now: float) -> Any:
-        """Endpoint ``i``'s ``sample`` (copied by the caller) leaves now; returns what the
-        receiver holds for ``i`` once everything due by ``now`` arrived."""
+    def send(self, i: int, sample: Any, now: float) -> None:
+        """Endpoint ``i``'s ``sample`` (copied by the caller) leaves now."""
         ch = self.ch
         if ch.held[i] is None:
             ch.held[i] = (-np.inf, sample)
         ch.send(i, sample, now)
-        ch.poll(now)
-        return ch.held[i][1]
+
+    def take(self, i: int, now: float) -> Any:
+        """What the receiver holds for endpoint ``i`` once everything due by ``now``
+        arrived (None before anything was sent)."""
+        self.ch.poll(now)
+        h = self.ch.held[i]
+        return None if h is None else h[1]
+
+    def deliver(self, i: int, sample: Any, now: float) -> Any:
+        """:meth:`send` then :meth:`take` (lockstep: the sample of step k leaves at k)."""
+        self.send(i, sample, now)
+        return self.take(i, now)
 
     def age(self, i: int, now: float) -> float:
         """[s] how old endpoint ``i``'s held sample is (0 at the start's seed)."""

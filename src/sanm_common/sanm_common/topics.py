@@ -23,7 +23,14 @@ topic                          type                       publisher -> subscribe
 /cable_setpoints               sanm_msgs/CableSetpoints   cable -> payload (k+1)      every step
 /quad<i>/cable_setpoint        sanm_msgs/CableSetpoint    cable -> attitude i         every step
 /quad<i>/command               sanm_msgs/QuadrotorCommand attitude i -> plant         every step
+/link/uplink                   sanm_msgs/LinkStatus       cable (the ground station's every step,
+                                                          end of the uplink)          with a link
+/quad<i>/link                  sanm_msgs/LinkStatus       attitude i (its end of the  every step,
+                                                          downlink)                   with a link
 =============================  =========================  ==========================  ============
+
+The two link topics exist only when a radio link is configured (``link`` section not
+ideal, sanm_common.link): the functions below take ``link`` (bool) for them.
 
 The recorder takes every topic. The views for standard tools (/clock,
 /payload/odom, /tf, /payload/wrench, /sanm/markers) duplicate what a custom topic
@@ -42,11 +49,12 @@ WRENCH_COMMAND = "/payload/wrench_command"
 DIAGNOSTICS = "/sanm/diagnostics"
 PAYLOAD_WRENCH = "/payload/wrench"
 CABLE_SETPOINTS = "/cable_setpoints"
+LINK_UPLINK = "/link/uplink"
 #: prefix of the liveliness beacons (sanm_common.liveliness: one topic per node, no data)
 ALIVE_PREFIX = "/sanm/alive"
 
 #: relative names inside a vehicle's namespace /quad<i> (the attitude controller's view)
-ODOM, CABLE_SETPOINT, COMMAND = "odom", "cable_setpoint", "command"
+ODOM, CABLE_SETPOINT, COMMAND, LINK = "odom", "cable_setpoint", "command", "link"
 
 
 def vehicle_ns(i: int) -> str:
@@ -66,28 +74,38 @@ def quad_command(i: int) -> str:
     return f"{vehicle_ns(i)}/{COMMAND}"
 
 
+def quad_link(i: int) -> str:
+    return f"{vehicle_ns(i)}/{LINK}"
+
+
+def link_topics(n: int, link: bool) -> list[str]:
+    """The link's diagnostic topics (none over an ideal link)."""
+    return [LINK_UPLINK] + [quad_link(i) for i in range(1, n + 1)] if link else []
+
+
 def _vehicle_topics(n: int) -> list[str]:
     """Each vehicle's odometry, cable setpoint and command, vehicle by vehicle."""
     return [t for i in range(1, n + 1) for t in (quad_odom(i), quad_cable_setpoint(i), quad_command(i))]
 
 
-def graph_topics(n: int) -> list[str]:
+def graph_topics(n: int, link: bool = False) -> list[str]:
     """Every topic of an n-quadrotor run: what a complete bag of it holds
     (the recorder waits for each before it lets the lockstep plant start)."""
     plant = [CLOCK, SYSTEM_STATE, DISTURBANCES, RUN_STATUS, PAYLOAD_ODOM, MARKERS, TF]
     payload = [WRENCH_COMMAND, DIAGNOSTICS, PAYLOAD_WRENCH]
     cable = [CABLE_SETPOINTS]
-    return plant + payload + cable + _vehicle_topics(n)
+    return plant + payload + cable + _vehicle_topics(n) + link_topics(n, link)
 
 
-def per_step_topics(n: int) -> list[str]:
+def per_step_topics(n: int, link: bool = False) -> list[str]:
     """The topics that carry one message per control step, stamped with the
     step's simulated time: a complete bag has each of them up to the stamp of
     the plant's last published state (the recorder waits for that at the end)."""
-    return [SYSTEM_STATE, DISTURBANCES, WRENCH_COMMAND, DIAGNOSTICS, CABLE_SETPOINTS] + _vehicle_topics(n)
+    return ([SYSTEM_STATE, DISTURBANCES, WRENCH_COMMAND, DIAGNOSTICS, CABLE_SETPOINTS] + _vehicle_topics(n)
+            + link_topics(n, link))
 
 
-def graph_topic_types(n: int) -> dict[str, str]:
+def graph_topic_types(n: int, link: bool = False) -> dict[str, str]:
     """Every topic of an n-quadrotor run -> its message type (``pkg/msg/Name``): the
     types the graph defines (the recorder subscribes with these, never with a
     stranger's type seen on the same topic)."""
@@ -100,6 +118,7 @@ def graph_topic_types(n: int) -> dict[str, str]:
     for i in range(1, n + 1):
         t.update({quad_odom(i): "nav_msgs/msg/Odometry", quad_cable_setpoint(i): "sanm_msgs/msg/CableSetpoint",
                   quad_command(i): "sanm_msgs/msg/QuadrotorCommand"})
+    t.update({topic: "sanm_msgs/msg/LinkStatus" for topic in link_topics(n, link)})
     return t
 
 
@@ -110,7 +129,7 @@ def msg_class(type_name: str):
     return getattr(importlib.import_module(f"{pkg}.msg"), name)
 
 
-def publishers(n: int) -> dict[str, str]:
+def publishers(n: int, link: bool = False) -> dict[str, str]:
     """Every topic of an n-quadrotor run -> the fully qualified name of the one node
     that publishes it (its role: a publisher of another node there is a stranger)."""
     plant, payload, cable = "/cable_sim", "/payload_controller", "/cable_controller"
@@ -120,4 +139,7 @@ def publishers(n: int) -> dict[str, str]:
     for i in range(1, n + 1):
         out.update({quad_odom(i): plant, quad_cable_setpoint(i): cable,
                     quad_command(i): f"{vehicle_ns(i)}/attitude_controller"})
+    if link:
+        out[LINK_UPLINK] = cable
+        out.update({quad_link(i): f"{vehicle_ns(i)}/attitude_controller" for i in range(1, n + 1)})
     return out

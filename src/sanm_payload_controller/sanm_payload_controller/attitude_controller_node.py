@@ -31,7 +31,7 @@ from sanm_common.wire import STAMP, Outgoing, seconds, subscribe
 from sanm_msgs.msg import CableSetpoint, QuadrotorCommand
 
 from .attitude_control import AttitudeController
-from .node_common import QUAT_TOL, LockstepControllerNode, run_node
+from .node_common import QUAT_TOL, LinkReport, LockstepControllerNode, run_node
 from .params import as_controller_params
 
 #: who a reject names: the odometry's quaternion, the cable setpoint, the thrust bound
@@ -60,9 +60,11 @@ class AttitudeControllerNode(LockstepControllerNode):
         # inputs as (float64 view, field elements, scalars) of their bytes (wire.Incoming.view)
         subscribe(self, Odometry, topics.ODOM, lambda v: self.offer("state", self.step_at(*v[2]), v), self.in_qos,
                   floats={"quat": "pose.pose.orientation", "W": "twist.twist.angular"}, scalars=STAMP, view=True)
-        #: this vehicle's end of the downlink (None: ideal), endpoint vid - 1
-        self.downlink = None if self.link.downlink.is_ideal else ReceivingEnd(
-            self.link.channel("downlink", self.link_period), self.link_period)
+        #: this vehicle's end of the downlink, endpoint vid - 1 (None: no link configured)
+        self.downlink = self.link_report = None
+        if not self.link.is_ideal:
+            self.downlink = ReceivingEnd(self.link.channel("downlink", self.link_period), self.link_period)
+            self.link_report = LinkReport(self, topics.LINK, 1, self.downlink, [vid - 1])
         on_setpoint = lambda v: self.offer("setpoint", v[2][0], v)      # noqa: E731
         if self.downlink is not None and self.realtime:
             # real time: the setpoint leaves the ground station as it arrives here; each odometry
@@ -73,11 +75,7 @@ class AttitudeControllerNode(LockstepControllerNode):
                   self.in_qos, floats={"u": "u"}, scalars={"step": "step"}, view=True)
 
     def _setpoint_sent(self, v) -> None:
-        sample = (v[0].copy(), v[1], v[2])
-        ch = self.downlink.ch
-        if ch.held[self.vid - 1] is None:
-            ch.held[self.vid - 1] = (float("-inf"), sample)
-        ch.send(self.vid - 1, sample, self.link_now(0))
+        self.downlink.send(self.vid - 1, (v[0].copy(), v[1], v[2]), self.link_now(0))
 
     def receive(self, step: int, inputs: dict) -> bool:
         """Replace this step's setpoint by the one the downlink delivered; False while none
@@ -87,11 +85,10 @@ class AttitudeControllerNode(LockstepControllerNode):
             sp = inputs["setpoint"]
             inputs["setpoint"] = end.deliver(i, (sp[0].copy(), sp[1], sp[2]), step)
             return True
-        end.ch.poll(self.link_now(step))
-        held = end.ch.held[i]
-        if held is None:
+        sp = end.take(i, self.link_now(step))
+        if sp is None:
             return False
-        inputs["setpoint"] = held[1]
+        inputs["setpoint"] = sp
         return True
 
     def input_time(self, inputs) -> float:
@@ -111,10 +108,14 @@ class AttitudeControllerNode(LockstepControllerNode):
 
     def _stamp(self, step, stamp, status) -> bool:
         self.w_cmd_s.write(self.o_cmd.buf, stamp[0], stamp[1], step, status)
+        if self.link_report is not None:
+            self.link_report.fill(step, stamp[0], stamp[1])
         return True
 
     def _publish_all(self, _out) -> None:
         self.o_cmd.publish()
+        if self.link_report is not None:
+            self.link_report.publish()
 
 
 def main(args=None) -> int:

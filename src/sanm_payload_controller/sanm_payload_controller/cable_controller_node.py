@@ -21,7 +21,7 @@ from sanm_common.wire import STAMP, Outgoing, subscribe
 from sanm_msgs.msg import CableSetpoint, CableSetpoints, PayloadWrenchCommand, SystemState
 
 from .cable_control import CableController
-from .node_common import LockstepControllerNode, run_node
+from .node_common import LinkReport, LockstepControllerNode, run_node
 
 #: CableSetpoint float fields <- CableController.update outputs (each (n, 3)), in this order
 _FIELDS = (("mu_d", "mu_d"), ("mu", "mu"), ("q_d", "q_d"), ("omega_d", "w_d"),
@@ -52,6 +52,9 @@ class CableControllerNode(LockstepControllerNode):
         self._all_ix = self.ctrl.packed_index([key for _, key in _FIELDS])
         self._one_ix = [self.ctrl.packed_index([key for _, key in _FIELDS], vehicle=i) for i in range(n)]
         self._R0 = np.empty((3, 3))
+        #: the ground station's end of the uplink as a diagnostic topic (with a link)
+        self.link_report = None if self.uplink is None else LinkReport(
+            self, topics.LINK_UPLINK, 0, self.uplink.end, list(range(n + 1)))
         subscribe(self, SystemState, topics.SYSTEM_STATE, lambda m: self.offer("state", m["step"], m),
                   self.in_qos, floats={"quat0": "payload_pose.orientation", "v0": "payload_twist.linear",
                                        "W0": "payload_twist.angular", "q": "cables[*].q",
@@ -87,6 +90,8 @@ class CableControllerNode(LockstepControllerNode):
 
     def _stamp(self, m, status) -> bool:
         sec, nsec, step = m["sec"], m["nsec"], m["step"]
+        if self.link_report is not None:
+            self.link_report.fill(step, sec, nsec)
         self.w_all_s.write(self.o_all.buf, sec, nsec, step, *((sec, nsec, step, status) * self.n))
         for o, w in zip(self.o_one, self.w_one_s):
             w.write(o.buf, sec, nsec, step, status)
@@ -96,6 +101,8 @@ class CableControllerNode(LockstepControllerNode):
         for o in self.o_one:
             o.publish()
         self.o_all.publish()
+        if self.link_report is not None:
+            self.link_report.publish()
 
 
 def main(args=None) -> int:

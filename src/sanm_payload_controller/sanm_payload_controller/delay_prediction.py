@@ -98,8 +98,9 @@ same order as the first 18 + 6n entries of the plant's flat state)::
     [ x0 (3) | v0 (3) | R0 (9) | W0 (3) | q (3n) | w (3n) ]
       0        3        6        15       18       18+3n
 
-Cost: 4 derivative evaluations per substep; one evaluation is a few hundred ns
-compiled, so a 10-period horizon at 2 substeps is ~20-30 us.
+Cost: 4 derivative evaluations per substep (~0.3 us each compiled) plus ~15 us of
+Python around the kernel: ~20 us for a 1-period horizon, ~45 us for 10 periods at 2
+substeps (2-core dev machine).
 """
 from __future__ import annotations
 
@@ -114,7 +115,6 @@ from sanm_common.config import Tracked, count, number, positive
 from sanm_common.errors import ConfigError, InputRejected
 from sanm_common.so3 import hat, project_so3
 
-from . import _inputs as _in
 from ._jit import njit     # (= sanm_common.jit.jit_for(__file__): this package's cache)
 from .params import ControllerParams, as_controller_params
 
@@ -216,12 +216,8 @@ def pack(state: Mapping) -> np.ndarray:
 
 
 def unpack(y: np.ndarray, n: int) -> dict:
-    """State dict (copies) of the flat state y."""
-    y = np.asarray(y, dtype=np.float64)
-    ow = OQ + 3 * n
-    return {"x0": y[OX0:OX0 + 3].copy(), "v0": y[OV0:OV0 + 3].copy(),
-            "R0": y[OR0:OR0 + 9].reshape(3, 3).copy(), "W0": y[OW0:OW0 + 3].copy(),
-            "q": y[OQ:ow].reshape(n, 3).copy(), "w": y[ow:ow + 3 * n].reshape(n, 3).copy()}
+    """State dict of the flat state y (views into one copy of it)."""
+    return _views(np.array(y, dtype=np.float64), n)
 
 
 def reduced_derivative(state: Mapping, u: np.ndarray, model: NominalModel) -> dict:
@@ -234,7 +230,7 @@ def reduced_derivative(state: Mapping, u: np.ndarray, model: NominalModel) -> di
     [rad/s^2, I]) plus ``tension`` (n,) T_i [N]. Readable vector form (the kernel,
     :func:`derivative_kernel`, is the same in scalar code).
     """
-    x0, v0, R0, W0 = (np.asarray(state[k], dtype=np.float64) for k in ("x0", "v0", "R0", "W0"))
+    v0, R0, W0 = (np.asarray(state[k], dtype=np.float64) for k in ("v0", "R0", "W0"))
     q, w = np.asarray(state["q"], dtype=np.float64), np.asarray(state["w"], dtype=np.float64)
     u = np.asarray(u, dtype=np.float64)
     g, m0, J0, m, l, rho = model.g, model.m0, np.asarray(model.J0), model.m, model.l, model.rho
@@ -588,10 +584,8 @@ class StatePredictor:
         self._steps = np.zeros(self.capacity, dtype=np.int64)
         self._size = 0            # slots in use
         self._head = 0            # the next slot to write
-        n, ow = self.n, OQ + 3 * self.n
-        self._layout = (("x0", (3,), slice(OX0, OX0 + 3)), ("v0", (3,), slice(OV0, OV0 + 3)),
-                        ("R0", (3, 3), slice(OR0, OR0 + 9)), ("W0", (3,), slice(OW0, OW0 + 3)),
-                        ("q", (n, 3), slice(OQ, ow)), ("w", (n, 3), slice(ow, ow + 3 * n)))
+        self._buf = np.empty(state_size(self.n))            # the kernel's state, packed
+        self._layout = tuple((k, v.shape, v) for k, v in _views(self._buf, self.n).items())
 
     @classmethod
     def from_params(cls, params: Mapping, dt: float | None = None) -> "StatePredictor":
@@ -694,21 +688,35 @@ class StatePredictor:
             raise InputRejected(f"predicted state is not finite (from t = {float(t_sample):.6g} s "
                                 f"over {float(np.sum(h)):.3g} s)")
         out = dict(state)
-        out.update(unpack(y, self.n))
+        out.update(_views(y.copy(), self.n))     # views of one fresh array: nobody else's
         return out
 
     def _packed(self, state: Mapping) -> np.ndarray:
-        """The flat state of ``state`` (a fresh array); InputRejected naming a missing,
-        mis-shaped or non-finite field."""
-        y = np.empty(state_size(self.n))
-        for k, shp, sl in self._layout:
-            if k not in state:
-                raise InputRejected(f"state.{k} is missing")
-            y[sl] = _in.array(state[k], shp, f"state.{k}").reshape(-1)
+        """``state`` packed into the predictor's buffer (returned); InputRejected naming a
+        missing, mis-shaped or non-finite field."""
+        for k, shp, view in self._layout:
+            try:
+                v = state[k]
+            except KeyError:
+                raise InputRejected(f"state.{k} is missing") from None
+            if np.shape(v) != shp:       # (assignment alone would broadcast a wrong shape)
+                raise InputRejected(f"state.{k} must have shape {shp}, got {np.shape(v)}")
+            try:
+                view[...] = v
+            except (TypeError, ValueError):
+                raise InputRejected(f"state.{k} is not numeric") from None
+        y = self._buf
         if not np.isfinite(y).all():
-            bad = next(k for k, _, sl in self._layout if not np.isfinite(y[sl]).all())
+            bad = next(k for k, _, view in self._layout if not np.isfinite(view).all())
             raise InputRejected(f"state.{bad} is not finite (NaN/inf)")
         return y
+
+
+def _views(y: np.ndarray, n: int) -> dict:
+    """{key of :data:`STATE_KEYS`: its view into the flat state y} (no copies)."""
+    ow = OQ + 3 * n
+    return {"x0": y[OX0:OX0 + 3], "v0": y[OV0:OV0 + 3], "R0": y[OR0:OR0 + 9].reshape(3, 3),
+            "W0": y[OW0:OW0 + 3], "q": y[OQ:ow].reshape(n, 3), "w": y[ow:ow + 3 * n].reshape(n, 3)}
 
 
 def _snap(x: float) -> float:

@@ -66,8 +66,9 @@ class LockstepControllerNode(Node):
         self.uplink: GroundStationUplink | None = None
 
     def ground_station_uplink(self) -> None:
-        """Make this node a ground-station one: it acts on what the uplink delivered."""
-        if not self.link.uplink.is_ideal:
+        """Make this node a ground-station one: it acts on what the uplink delivered (with
+        any link configured; an ideal direction delivers every sample as it is sent)."""
+        if not self.link.is_ideal:
             self.uplink = GroundStationUplink(self.link, self.link.uplink.latency.size - 1, self.link_period)
 
     def link_now(self, step: int) -> float:
@@ -147,3 +148,27 @@ class LockstepControllerNode(Node):
 def run_node(factory: Callable[[], Node], prog: str) -> int:
     """``main()`` of a controller executable (it serves until a signal)."""
     return run(factory, prog)
+
+
+class LinkReport:
+    """A receiving end's sanm_msgs/LinkStatus (topic ``topic``, endpoints ``endpoints`` of
+    ``end``: a sanm_common.link.ReceivingEnd), filled per step and published with the
+    node's other outputs. Only nodes with a link configured have one."""
+
+    def __init__(self, node: LockstepControllerNode, topic: str, direction: int, end, endpoints: list[int]):
+        from sanm_msgs.msg import LinkStatus
+        self.msg = LinkStatus(direction=direction)
+        self.msg.header.frame_id = "world"
+        self.end, self.endpoints, self.node = end, endpoints, node
+        self.pub = node.create_publisher(LinkStatus, topic, node.qos)
+
+    def fill(self, step: int, sec: int, nsec: int) -> None:
+        m, ch, ix = self.msg, self.end.ch, self.endpoints
+        now = self.node.link_now(step)
+        m.header.stamp.sec, m.header.stamp.nanosec, m.step = int(sec), int(nsec), int(step)
+        m.age = [self.end.age(i, now) for i in ix]
+        m.sent, m.lost = [int(ch.sent[i]) for i in ix], [int(ch.lost[i]) for i in ix]
+        m.delivered, m.stale = [int(ch.delivered[i]) for i in ix], [int(ch.stale[i]) for i in ix]
+
+    def publish(self) -> None:
+        self.pub.publish(self.msg)

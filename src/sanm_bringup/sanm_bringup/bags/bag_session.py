@@ -54,7 +54,7 @@ class BagSession:
         self.on_error = on_error
         self.error: str | None = None          # the one line of a failed write
         n = settings.n
-        self.complete = Completeness(topics.per_step_topics(n) if n is not None else (), topics.SYSTEM_STATE)
+        self.complete = Completeness(topics.per_step_topics(n, settings.link) if n is not None else (), topics.SYSTEM_STATE)
         self.drain = Drain(settings.drain_timeout)
         self.writer = BagWriter(self.out)
         custom = custom_data(params)

@@ -103,7 +103,9 @@ def load_run(path: str | Path) -> dict:
     phi_r (K,3), min_tension (K,), slack (K,) (some cable slack), per cable
     tension (K,n) [N], length (K,n) d_i [m], taut (K,n), impulse (K,n) [N s],
     status (last RunStatus fields, with the run's slack_episodes, slack_time [s] and
-    max_impulse [N s]), counts {topic: messages}.
+    max_impulse [N s]), counts {topic: messages}, link {topic: {age (K', m) [s],
+    sent, lost, delivered, stale (m,) at the end}} (the radio link's diagnostic topics,
+    sanm_msgs/LinkStatus; empty without a link).
     """
     from sanm_common.so3 import quat_to_rot
 
@@ -112,9 +114,13 @@ def load_run(path: str | Path) -> dict:
         meta = custom_data(reader)
         counts = {c.topic: c.msgcount for c in reader.connections}
         states, wrenches, cables, status = {}, {}, {}, None
+        link_topics = sorted(t for t in counts if t == topics.LINK_UPLINK or t.endswith("/" + topics.LINK))
+        links: dict = {t: {} for t in link_topics}
         for topic, _t, m in read_messages(reader, [topics.SYSTEM_STATE, topics.WRENCH_COMMAND,
-                                                   topics.CABLE_SETPOINTS, topics.RUN_STATUS]):
-            if topic == topics.SYSTEM_STATE:
+                                                   topics.CABLE_SETPOINTS, topics.RUN_STATUS] + link_topics):
+            if topic in links:
+                links[topic][m.step] = m
+            elif topic == topics.SYSTEM_STATE:
                 states[m.step] = m
             elif topic == topics.WRENCH_COMMAND:
                 wrenches[m.step] = m
@@ -147,7 +153,15 @@ def load_run(path: str | Path) -> dict:
         "min_tension": np.array([s.min_tension for s in S]),
         "slack": np.array([s.slack for s in S]),
         "status": None if status is None else status_fields(status),
+        "link": {},
     }
+    for topic, by_step in links.items():
+        if by_step:
+            ms = [by_step[k] for k in sorted(by_step)]
+            last = ms[-1]
+            out["link"][topic] = {"age": np.array([list(m.age) for m in ms]),
+                                  **{f: np.array(list(getattr(last, f))) for f in ("sent", "lost", "delivered",
+                                                                                  "stale")}}
     # per cable (bags of the two-sided plant's revisions have no taut, length, impulse:
     # taut, NaN, 0)
     for key, default, kind in (("tension", np.nan, float), ("length", np.nan, float), ("taut", True, bool),

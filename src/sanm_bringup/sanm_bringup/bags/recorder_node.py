@@ -61,7 +61,7 @@ class RecorderNode(Node):
             self._watch = liveliness.watch(self, [liveliness.PLANT] + liveliness.run_nodes(s.n, recorder=False),
                                            lease, lambda name, _verb, _why: self.lost.add("/" + name),
                                            grace=lambda: liveliness.RUN_GRACE)
-        self.owners = topics.publishers(s.n) if s.n is not None else {}
+        self.owners = topics.publishers(s.n, s.link) if s.n is not None else {}
         self.strangers: list[str] = []         # publishers on graph topics that are not the run's
         self._last_strangers = 0.0
         self.create_timer(s.discovery_period, self._discover)

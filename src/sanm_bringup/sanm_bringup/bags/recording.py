@@ -156,6 +156,7 @@ class RecorderSettings:
     discovery_period: float
     drain_timeout: float
     n: int | None
+    link: bool = False        # a radio link is configured: its diagnostic topics are the run's too
 
     @classmethod
     def from_params(cls, params: dict) -> "RecorderSettings":
@@ -169,15 +170,19 @@ class RecorderSettings:
         n = params.get("plant", {}).get("n")
         n = n if isinstance(n, int) and not isinstance(n, bool) else None
         gate = str(rec.get("gate_topic", topics.SYSTEM_STATE))
+        link = False
+        if n is not None:
+            from sanm_common.link import LinkSpec
+            link = not LinkSpec.from_params(params, n).is_ideal
         expect = rec.get("expect_topics")
         if expect is None and n is not None:
-            expect = topics.graph_topics(n)
+            expect = topics.graph_topics(n, link)
         return cls(output=out, only=[t for t in (rec.get("topics", []) or []) if t], gate=gate,
                    expect=[t for t in (expect or []) if t and t != gate],
                    depth=int(rec.get("qos_depth", 10000)), stop_on_done=bool(rec.get("stop_on_done", True)),
                    flush_period=float(rec.get("flush_period", 0.25)),
                    discovery_period=float(rec.get("discovery_period", 0.1)),
-                   drain_timeout=float(rec.get("drain_timeout", 5.0)), n=n)
+                   drain_timeout=float(rec.get("drain_timeout", 5.0)), n=n, link=link)
 
 
 def custom_data(params: dict) -> dict[str, str]:
@@ -205,7 +210,7 @@ class TopicChoice:
 
     def __init__(self, s: RecorderSettings, known_types) -> None:
         self.s = s
-        self.graph_types = topics.graph_topic_types(s.n) if s.n is not None else {}
+        self.graph_types = topics.graph_topic_types(s.n, s.link) if s.n is not None else {}
         self.known = known_types
         self.warned: set[tuple[str, str]] = set()
         self.unknown: set[str] = set()

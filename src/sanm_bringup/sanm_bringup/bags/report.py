@@ -123,12 +123,36 @@ def build_report(bags: list[Path], outdir: Path, skipped: list | None = None) ->
     md = ["| " + " | ".join(COLUMNS[:-1]) + " |", "|" + "---|" * (len(COLUMNS) - 1)]
     for r in rows:
         md.append("| " + " | ".join(_fmt(r[c]) for c in COLUMNS[:-1]) + " |")
+    link = link_table(rows, runs)
     (outdir / "summary.md").write_text(
         "# sanm-transport: comparison of the existing geometric method (baseline) and SANM\n\n"
         "Numbers computed from the recorded bags by `sanm_bringup.bags.report` "
         "(position error ||x0 - x0d|| [m], attitude error ||e_R0|| [-], cable direction error "
         "||e_qi|| [-], minimum cable tension [N]; `slack` = some cable went slack; its episodes, the time "
         "the cables spent slack (summed over the cables) [s] and the largest impact impulse [N s]).\n\n"
-        + "\n".join(md) + "\n\nFigures: " + ", ".join(sorted(p.name for p in outdir.glob("*.png"))) + "\n")
+        + "\n".join(md) + "\n" + link + "\nFigures: " + ", ".join(sorted(p.name for p in outdir.glob("*.png")))
+        + "\n")
 
     return rows
+
+
+def link_table(rows: list[dict], runs: dict) -> str:
+    """The radio link's statistics of the runs that had one (their sanm_msgs/LinkStatus
+    topics), as a Markdown section ("" when none had): per run and receiving end, the age
+    of the samples acted on (median, 99th percentile, max [ms]) and the messages lost."""
+    lines = []
+    for r in rows:
+        run = runs[(r["group"], r["controller"])]
+        for topic, d in run.get("link", {}).items():
+            a = 1e3 * d["age"].ravel()
+            sent, lost = int(d["sent"].sum()), int(d["lost"].sum())
+            lines.append(f"| {r['group']} | {r['controller']} | {topic} | {np.median(a):.3g} | "
+                         f"{np.percentile(a, 99):.3g} | {a.max():.3g} | {lost} / {sent} "
+                         f"({lost / max(sent, 1):.1%}) | {int(d['stale'].sum())} |")
+    if not lines:
+        return ""
+    return ("\n## The radio link\n\nAge of the samples each receiving end acted on (now - sent) and the "
+            "messages lost, from /link/uplink (the ground station's end: every vehicle's cable state and the "
+            "payload's sample) and /quad<i>/link (each vehicle's end of the downlink).\n\n"
+            "| group | controller | end | age median [ms] | age p99 [ms] | age max [ms] | lost / sent | stale |\n"
+            "|---|---|---|---|---|---|---|---|\n" + "\n".join(lines) + "\n")
