@@ -13,19 +13,22 @@ LINK = {"seed": 4,
                      "loss_good": 0.02, "loss_bad": 0.8}}
 
 
-@pytest.mark.parametrize("group, sanm", [("group_b", True)])
-def test_the_graph_with_a_link_reproduces_the_numpy_loop_with_it(group, sanm):
+@pytest.mark.parametrize("group, sanm, prediction", [("group_b", True, "none"), ("group_b", False, "model")])
+def test_the_graph_with_a_link_reproduces_the_numpy_loop_with_it(group, sanm, prediction):
+    """... with the ground station's delay compensation on or off."""
     from sanm_bringup.analysis.numpy_loop import NumpyLoop
     from sanm_bringup.common.scenarios import scenario_params
     from sanm_bringup.orchestration.inprocess import run_inprocess
 
     duration = 0.5
-    p = scenario_params(group, {"sim": {"duration": duration}, "sanm": {"enabled": sanm}, "link": LINK})
+    p = scenario_params(group, {"sim": {"duration": duration}, "sanm": {"enabled": sanm}, "link": LINK,
+                                "ground_station": {"prediction": prediction}})
     r = run_inprocess(p)
     assert r["done"] and not r["failed"], r["message"]
     loop = NumpyLoop(p)
     loop.run(duration)
     assert r["nodes"]["plant"].k == loop.k
+    assert (loop.predictor is not None) == (prediction == "model") == (r["nodes"]["cable"].predictor is not None)
     # the link did something: samples were lost on both sides and the run differs from an ideal one
     assert loop.up.lost.sum() > 0 and loop.down.lost.sum() > 0
     ideal = NumpyLoop(scenario_params(group, {"sim": {"duration": duration}, "sanm": {"enabled": sanm}}))

@@ -263,6 +263,13 @@ class LinkSpec:
         """(uplink, downlink) Channels; ``dt`` given: on the lockstep clock (periods)."""
         return (self.channel("uplink", dt, up0, t0), self.channel("downlink", dt, down0, t0))
 
+    def nominal_downlink_periods(self, dt: float) -> int:
+        """[periods] the downlink latency the ground station plans with (delay
+        compensation, sanm_payload_controller.delay_prediction): latency + the jitter's
+        mean, the slowest vehicle's, in whole control periods of ``dt`` [s]."""
+        s = self.downlink
+        return int(np.rint(np.max(s.latency + s.jitter) / dt)) if s.latency.size else 0
+
     def channel(self, direction: str, dt: float | None = None, initial=None, t0: float = 0.0) -> "Channel":
         """One direction's Channel (``uplink`` | ``downlink``), seeded as in :meth:`channels`:
         every receiving end built from the same spec draws the same losses and delays (the

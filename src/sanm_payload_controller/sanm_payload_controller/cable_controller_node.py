@@ -55,11 +55,13 @@ class CableControllerNode(LockstepControllerNode):
         #: the ground station's end of the uplink as a diagnostic topic (with a link)
         self.link_report = None if self.uplink is None else LinkReport(
             self, topics.LINK_UPLINK, 0, self.uplink.end, list(range(n + 1)))
+        state = {"quat0": "payload_pose.orientation", "v0": "payload_twist.linear",
+                 "W0": "payload_twist.angular", "q": "cables[*].q", "w": "cables[*].omega"}
+        if self.predictor is not None:
+            state["x0"] = "payload_pose.position"      # the prediction integrates x0 too
+            self._u_ix = self.ctrl.packed_index(["u"])
         subscribe(self, SystemState, topics.SYSTEM_STATE, lambda m: self.offer("state", m["step"], m),
-                  self.in_qos, floats={"quat0": "payload_pose.orientation", "v0": "payload_twist.linear",
-                                       "W0": "payload_twist.angular", "q": "cables[*].q",
-                                       "w": "cables[*].omega"},
-                  scalars={**STAMP, "step": "step"})
+                  self.in_qos, floats=state, scalars={**STAMP, "step": "step"})
         subscribe(self, PayloadWrenchCommand, topics.WRENCH_COMMAND, lambda m: self.offer("wrench", m["step"], m),
                   self.in_qos, floats={"F_d": "wrench.force", "M_d": "wrench.torque", "delta_xi": "delta_xi[*]",
                                        "U_x": "u_x", "U_R": "u_r", "m0_hat": "m0_hat", "J0_hat": "j0_hat"},
@@ -75,10 +77,15 @@ class CableControllerNode(LockstepControllerNode):
                                 f"= {self.n * self.max_thrust:g} N")
         quat_to_rot_to(m["quat0"], self._R0)
         s = {"v0": m["v0"], "R0": self._R0, "W0": m["W0"], "q": m["q"], "w": m["w"]}
+        if self.predictor is not None:
+            s["x0"] = m["x0"]
+            s, t = self.predict(s, t, self.t_now)
         # U_x, U_R and the SANM estimates feed the a_i acceleration estimate
         d_xi = w["delta_xi"]
         self.ctrl.step(t, dt, s, w["F_d"], w["M_d"], d_xi if d_xi.shape == (self.n, 3) else None, payload=w)
         packed = self.ctrl.packed.ravel()
+        if self.predictor is not None:
+            self.predictor.record_command(int(step), packed[self._u_ix].reshape(self.n, 3))
         self.w_all.write_flat(self.o_all.buf, packed[self._all_ix])
         for i in range(self.n):
             self.w_one[i].write_flat(self.o_one[i].buf, packed[self._one_ix[i]])

@@ -64,12 +64,28 @@ class LockstepControllerNode(Node):
         self.link_period = None if self.realtime else self.nominal_dt
         #: a ground-station node's uplink end (None: an ideal uplink, or a vehicle's node)
         self.uplink: GroundStationUplink | None = None
+        #: a ground-station node's delay compensation (ground_station.prediction: model), or None
+        self.predictor = None
+        self.delay_down = self.link.nominal_downlink_periods(self.nominal_dt)
 
     def ground_station_uplink(self) -> None:
         """Make this node a ground-station one: it acts on what the uplink delivered (with
         any link configured; an ideal direction delivers every sample as it is sent)."""
         if not self.link.is_ideal:
             self.uplink = GroundStationUplink(self.link, self.link.uplink.latency.size - 1, self.link_period)
+        from .delay_prediction import StatePredictor
+        pr = StatePredictor.from_params(self.params, self.nominal_dt)
+        self.predictor = pr if pr.enabled else None
+
+    def predict(self, s: dict, t_sample: float, t_now: float) -> tuple[dict, float]:
+        """(state, t) the controllers act on: with delay compensation the state predicted
+        for when this step's command will act (t_now + the downlink's nominal latency),
+        from the delivered sample of t_sample and the commands sent since (as the
+        ROS-free loop, sanm_bringup.analysis.numpy_loop); else ``s``, ``t_sample``."""
+        if self.predictor is None:
+            return s, t_sample
+        t_cmd = t_now + self.delay_down * self.nominal_dt
+        return self.predictor.predict(s, t_sample, t_cmd, self.delay_down), t_cmd
 
     def link_now(self, step: int) -> float:
         """The link ends' clock now: step ``step`` in lockstep, [s wall] in real time."""
@@ -113,6 +129,7 @@ class LockstepControllerNode(Node):
         # to 1e-10, not bit for bit (tests/integration)
         dt = self.nominal_dt if self.t_prev is None or t <= self.t_prev else t - self.t_prev
         t_act = t
+        self.t_now = t
         if self.uplink is not None:
             # the state the link delivered, and the time its payload sample describes (the
             # reference is evaluated then); dt stays this node's own period

@@ -81,12 +81,15 @@ class PayloadControllerNode(LockstepControllerNode):
         self._Rd = np.empty((1, 3, 3))
         self._qd = np.empty((1, 4))
         # -- inputs
-        subscribe(self, SystemState, topics.SYSTEM_STATE, lambda m: self.offer("state", m["step"], m),
-                  self.in_qos, floats={"x0": "payload_pose.position", "quat0": "payload_pose.orientation",
-                                       "v0": "payload_twist.linear", "W0": "payload_twist.angular",
-                                       "q": "cables[*].q"},
-                  scalars={**STAMP, "step": "step"})
+        state = {"x0": "payload_pose.position", "quat0": "payload_pose.orientation",
+                 "v0": "payload_twist.linear", "W0": "payload_twist.angular", "q": "cables[*].q"}
         cables = {"floats": {"e_q": "cables[*].e_q", "e_w": "cables[*].e_omega"}, "scalars": {"step": "step"}}
+        if self.predictor is not None:
+            # the prediction integrates the cables' omega_i too, with the commands u_i sent
+            state["w"] = "cables[*].omega"
+            cables["floats"]["u"] = "cables[*].u"
+        subscribe(self, SystemState, topics.SYSTEM_STATE, lambda m: self.offer("state", m["step"], m),
+                  self.in_qos, floats=state, scalars={**STAMP, "step": "step"})
         # the cable errors of step k-1 complete step k
         if self.realtime:
             # the plant does not wait for the chain: step k takes the latest cable errors
@@ -107,6 +110,11 @@ class PayloadControllerNode(LockstepControllerNode):
         s = {"x0": m["x0"], "v0": m["v0"], "R0": self._R0, "W0": m["W0"], "q": m["q"]}
         cab = self.latest_cables if self.realtime else inputs["cables"]
         errors = None if cab is None else (cab["e_q"], cab["e_w"])
+        if self.predictor is not None:
+            if cab is not None:          # the commands of the step before (the cable controller's)
+                self.predictor.record_command(int(cab["step"]), cab["u"])
+            s["w"] = m["w"]
+            s, t = self.predict(s, t, self.t_now)
         ref = self.ref.evaluate(t)
         self.ctrl.step(t, dt, s, ref, errors)
         # the three messages, filled now (published by _publish_all)

@@ -41,6 +41,7 @@ from sanm_common.sim import SimClock
 from sanm_common.so3 import attitude_error
 from sanm_payload_controller.attitude_control import AttitudeController
 from sanm_payload_controller.cable_control import CableController
+from sanm_payload_controller.delay_prediction import StatePredictor
 from sanm_payload_controller.payload_control import PayloadController
 
 
@@ -107,6 +108,11 @@ class NumpyLoop:
         self.up = self.down = None
         if not self.link_spec.is_ideal:
             self.up, self.down = self.link_spec.channels(self.dt, up0=self._uplink_samples())
+        #: the ground station's delay compensation (ground_station.prediction: model), or None
+        self.predictor = StatePredictor.from_params(params, self.dt)
+        if not self.predictor.enabled:
+            self.predictor = None
+        self.delay_down = self.link_spec.nominal_downlink_periods(self.dt)
 
     def state_dict(self) -> dict:
         st = self.plant.state
@@ -153,10 +159,19 @@ class NumpyLoop:
         nodes' order: returns (t, payload output, cable output, f (n,) [N], M (n,3) [N m])."""
         t = self.k * self.dt
         t_gs, s = self.ground_station_view()
+        pr = self.predictor
+        if pr is not None:
+            # the state when this command will act (now + the downlink's latency), from the
+            # delayed sample and the commands sent since (docs/equations.md 6D)
+            t_cmd = (self.k + self.delay_down) * self.dt
+            s = pr.predict(s, t_gs, t_cmd, self.delay_down)
+            t_gs = t_cmd
         ref = self.ref.evaluate(t_gs)
         po = self.pc.update(t_gs, self.dt, s, ref, self.cable_errors)
         co = self.cc.update(t_gs, self.dt, s, po["F_d"], po["M_d"], po["delta_xi"], payload=po)
         self.cable_errors = (co["e_q"], co["e_w"])
+        if pr is not None:
+            pr.record_command(self.k, co["u"])
         u = self.vehicle_commands(co["u"])
         st = self.plant.state
         if self.up is None:
