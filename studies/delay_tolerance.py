@@ -5,11 +5,13 @@
         [--delays 0 1 2 3] [--out docs/results/delay_tolerance.txt]
 
 The ground-station chain computes the commands of step k from the state of
-step k (sanm_bringup.analysis.numpy_loop); here the plant applies the commands of
-step k - d instead (d = 0: the lockstep timing; d = 1: one 2.5 ms period
-late, what a real-time step that misses its period gives). Prints one line
-per (group, controller, d): completed or the time it diverged, and the RMS
-position error. Results are the controllers' own, independent of the graph
+step k (sanm_bringup.analysis.numpy_loop); here the rotors apply the commands of
+step k - d instead (``plant.actuator_delay`` = d periods, the plant's ESC/motor
+delay: d = 0 the lockstep timing; d = 1 one 2.5 ms period late, what a real-time
+step that misses its period gives). The radio link between ground station and
+vehicles is studies/link_study.py's. Prints one line per (group, controller, d):
+completed or how and when the run ended (the plant's limits, or ||e_x|| > 50 m:
+diverged), and the RMS position error. Results are the controllers' own, independent of the graph
 and of the machine; docs/performance.md and docs/link_study.md quote them
 (docs/results/delay_tolerance.txt, written by default).
 """
@@ -17,30 +19,20 @@ from __future__ import annotations
 
 import sys
 
-import numpy as np
 
-
-def run(group: str, sanm: bool, delay: int, duration: float) -> tuple[bool, float, float]:
-    """(completed, time of divergence or duration [s], RMS ||e_x|| [m] while it ran)."""
+def run(group: str, sanm: bool, delay: int, duration: float) -> tuple[str, float, float]:
+    """(result: "completed" or the ending's kind, its time or the duration [s], RMS ||e_x||
+    [m] while it ran): the ROS-free loop with ``plant.actuator_delay`` = ``delay`` periods."""
+    from sanm_bringup.analysis.metrics import trace_metrics
     from sanm_bringup.analysis.numpy_loop import NumpyLoop
     from sanm_bringup.common.scenarios import scenario_params
-    loop = NumpyLoop(scenario_params(group, {"sanm": {"enabled": sanm}}))
-    hist: list = []
-    err = []
-    for _ in range(int(round(duration / loop.dt))):
-        t, po, _co, f, M = loop.control()
-        hist.append((f, M))
-        fd, Md = hist[max(0, len(hist) - 1 - delay)]
-        try:
-            loop.plant.step(loop.plant.t, fd, Md)
-        except Exception:               # PlantDiverged / InputRejected: the loop blew up
-            return False, t, float(np.sqrt(np.mean(np.square(err)))) if err else float("nan")
-        loop.k += 1
-        e = float(np.linalg.norm(po["e_x"]))
-        err.append(e)
-        if e > 50.0:
-            return False, t, float(np.sqrt(np.mean(np.square(err))))
-    return True, duration, float(np.sqrt(np.mean(np.square(err))))
+    p = scenario_params(group, {"sanm": {"enabled": sanm}})
+    dt = 1.0 / float(p["sim"]["control_rate"])
+    p["plant"]["actuator_delay"] = delay * dt
+    loop = NumpyLoop(p)
+    m = trace_metrics(loop.run(duration, stop_err=50.0), loop.dt)
+    end = loop.ending
+    return ("completed", duration, m["rms_pos_err_m"]) if end is None else (end.kind, end.t, m["rms_pos_err_m"])
 
 
 def parser():
@@ -63,13 +55,13 @@ def _main(a) -> int:
 
 
 def _table(a) -> None:
-    print(f"{'group':8s} {'controller':10s} {'delay':>5s}  result                 RMS |e_x| [m]")
+    print(f"{'group':8s} {'controller':10s} {'delay':>5s}  result                     RMS |e_x| [m]")
     for g in a.groups:
         for sanm in (False, True):
             for d in a.delays:
-                ok, t, rms = run(g, sanm, d, a.duration)
-                res = f"completed {a.duration:.0f} s" if ok else f"diverged at t = {t:.2f} s"
-                print(f"{g:8s} {'sanm' if sanm else 'baseline':10s} {d:5d}  {res:22s} {rms:.4f}", flush=True)
+                kind, t, rms = run(g, sanm, d, a.duration)
+                res = f"completed {a.duration:.0f} s" if kind == "completed" else f"{kind} at t = {t:.2f} s"
+                print(f"{g:8s} {'sanm' if sanm else 'baseline':10s} {d:5d}  {res:26s} {rms:.4f}", flush=True)
 
 
 def main(argv=None) -> int:

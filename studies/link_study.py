@@ -1,26 +1,30 @@
 #!/usr/bin/env python3
-"""Both controllers against latency and loss on the ground-station -> vehicle link (Group B).
+"""Both controllers against the radio link between the ground station and the vehicles (Group B).
 
     source scripts/env.sh && python studies/link_study.py [--duration 30] [--group group_b]
-        [--latency-ms 0 2.5 5 10 20 50] [--loss 0 0.05 0.1 0.2] [--seed 1]
+        [--latency-ms 0 5 10 15 20 30 40 50] [--jobs 2] [--part all|latency|loss] [--seed 1]
 
-The closed loop without ROS (sanm_bringup.analysis.numpy_loop: the node graph's math
-and order) with the plant's own link model between the chain and the
-vehicles (cable_sim.scheduler.Link, as the plant applies in real-time mode,
-``sim.realtime.latency`` / ``loss``): the commands computed from the state of
-step k are sent at t_k; each vehicle's command is lost with probability
-``loss`` (seeded draws, ``--seed``) or delivered ``latency`` later; the plant
-integrates period k with each vehicle's latest delivered command (a vehicle
-without one keeps its previous; before the first, the initial hover
-command). Latencies are whole control periods (2.5 ms at 400 Hz), so the
-link's clock is the step index. What this leaves out: the graph's own
-compute and transport time (below one period in real time here, docs/results.md
-"Speed") and a delay on the vehicles -> ground-station direction.
+The closed loop without ROS (sanm_bringup.analysis.numpy_loop: the node graph's math and
+order, and the graph's link: sanm_common.link, whose receiving ends are in the controller
+nodes) with the link at its place: the *uplink* carries each vehicle's cable state and the
+payload's motion-capture sample to the ground station, the *downlink* each vehicle's cable
+command u_i; the attitude loops act on their own state at full rate. Delays are whole
+control periods (2.5 ms at 400 Hz), deterministic from ``link.seed``.
 
-A run that passes 50 m of position error, or whose state stops being finite,
-is diverged at that time. Writes docs/results/link_study.txt (one line per
-run) and docs/figures/link_study.png (per controller a latency x loss grid
-of the RMS position error, or the time of divergence).
+Two parts, both controllers, the ground station's delay compensation off and on
+(``ground_station.prediction``: none | model, docs/equations.md 6D):
+
+* ``latency``: the total loop delay L (uplink + downlink) in 0..50 ms on three sides:
+  ``round trip`` (L/2 each way), ``uplink`` alone, ``downlink`` alone; no jitter, no loss.
+* ``loss``: a round trip of 0, 20 and 40 ms with jitter 0 or 2 ms each way (uniform, mean
+  2 ms) and loss 0, 10 %, 20 % or ``bursty`` (Gilbert-Elliott: P(good->bad) 0.02,
+  P(bad->good) 0.25, every message of a burst lost: 7.4 % on average in bursts of 4).
+
+A run ends early as the graph's would (the plant's limits, a controller's reject, or the
+payload farther than plant.max_position_error from its reference). Writes
+docs/results/link_study.txt (one line per run) and docs/figures/link_study.png (RMS
+position error against L per side; a cross where a run ended early, at the time axis
+on the right).
 """
 from __future__ import annotations
 
@@ -31,58 +35,103 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-BOUND = 50.0     # [m] position error at which a run counts as diverged
+SIDES = ("round trip", "uplink", "downlink")
+LOSSES = ("0", "0.1", "0.2", "bursty")
+BURSTY = {"model": "gilbert_elliott", "p_gb": 0.02, "p_bg": 0.25, "loss_good": 0.0, "loss_bad": 1.0}
 
 
-def run(group: str, sanm: bool, delay: int, loss: float, duration: float, seed: int) -> dict:
-    from cable_sim.run_config import initial_condition
+def link_of(side: str, L: float, jitter: float = 0.0, loss: str = "0", seed: int = 1) -> dict:
+    """The ``link`` section of one cell: total loop delay ``L`` [s] on ``side``, ``jitter``
+    [s] and ``loss`` on each side that has the delay (both for a round trip)."""
+    each = {"round trip": (L / 2, L / 2), "uplink": (L, 0.0), "downlink": (0.0, L)}[side]
+    out = {"seed": seed}
+    for direction, lat in zip(("uplink", "downlink"), each):
+        if side != "round trip" and lat == 0.0 and side != direction:
+            continue
+        d = {"latency": lat, "jitter": jitter}
+        d.update(BURSTY if loss == "bursty" else {"loss": float(loss)})
+        out[direction] = d
+    return out
+
+
+def run(cell: tuple) -> dict:
+    """One cell (group, sanm, prediction, side, L [s], jitter [s], loss, duration, seed)."""
+    group, sanm, prediction, side, L, jitter, loss, duration, seed = cell
     from sanm_bringup.analysis.metrics import trace_metrics
-    from sanm_bringup.analysis.numpy_loop import CommandLink, NumpyLoop
+    from sanm_bringup.analysis.numpy_loop import NumpyLoop
     from sanm_bringup.common.scenarios import scenario_params
-    params = scenario_params(group, {"sanm": {"enabled": sanm}})
-    _state0, f0, M0 = initial_condition(params)       # the plant node's initial hold
-    link = CommandLink(int(params["plant"]["n"]), delay, loss, seed, f0, M0)
-    loop = NumpyLoop(params, link=link)
-    m = trace_metrics(loop.run(duration, stop_err=BOUND), loop.dt)
+    params = scenario_params(group, {"sanm": {"enabled": sanm}, "ground_station": {"prediction": prediction},
+                                     "link": link_of(side, L, jitter, loss, seed)})
+    t0 = time.time()
+    loop = NumpyLoop(params)
+    m = trace_metrics(loop.run(duration, stop_err=float(params["plant"]["max_position_error"])), loop.dt)
     end = loop.ending
-    return {"diverged_at": None if end is None else end.t, "rms": m["rms_pos_err_m"], "max": m["max_pos_err_m"],
-            "why": "" if end is None else f"{end.kind}: {end.detail}"[:80], "lost": link.lost / max(link.sent, 1)}
+    lost = 0.0
+    if loop.up is not None:
+        sent = loop.up.sent.sum() + loop.down.sent.sum()
+        lost = float(loop.up.lost.sum() + loop.down.lost.sum()) / max(1, sent)
+    return {"ended_at": None if end is None else end.t, "why": "" if end is None else end.kind,
+            "rms": m["rms_pos_err_m"], "max": m["max_pos_err_m"], "lost": lost, "wall": time.time() - t0}
 
 
-def figure(rows, latencies, losses, path: Path) -> None:
-    """Per controller a latency x loss grid: the RMS position error of the runs that
-    completed (colour and text), the time of divergence of those that did not (grey)."""
+def cells(a) -> list[tuple]:
+    out = []
+    for sanm in (False, True):
+        for pred in ("none", "model"):
+            if a.part in ("all", "latency"):
+                for side in SIDES:
+                    for L in a.latency_ms:
+                        if L == 0 and side != "round trip":
+                            continue          # the same run as the round trip's
+                        out.append((a.group, sanm, pred, side, L / 1e3, 0.0, "0", a.duration, a.seed))
+            if a.part in ("all", "loss"):
+                for L in (0.0, 20.0, 40.0):
+                    for jitter in (0.0, 2.0):
+                        for loss in LOSSES:
+                            if jitter == 0.0 and loss == "0" and a.part == "all":
+                                continue      # in the latency part already
+                            out.append((a.group, sanm, pred, "round trip", L / 1e3, jitter / 1e3, loss,
+                                        a.duration, a.seed))
+    return out
+
+
+def line(cell: tuple, r: dict, duration: float) -> str:
+    _g, sanm, pred, side, L, jitter, loss, _d, _s = cell
+    res = f"completed {duration:g} s" if r["ended_at"] is None else f"{r['why']} at t = {r['ended_at']:.2f} s"
+    return (f"  {'sanm' if sanm else 'baseline':<9} {pred:<6} {side:<10} {1e3 * L:>5.1f} {1e3 * jitter:>6.1f} "
+            f"{loss:>6} {r['lost']:>6.3f} {r['rms']:>9.4f}  {res}")
+
+
+def figure(rows: dict, latencies: list, duration: float, path: Path) -> None:
+    """Per side the RMS position error against the total loop delay, one line per controller
+    and prediction; a run that ended early is a cross at the height of its RMS so far."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
-    done = [r["rms"] for r in rows.values() if r["diverged_at"] is None]
-    vmin, vmax = (min(done), max(done)) if done else (0.0, 1.0)
-    for ax, ctrl in zip(axes, ("baseline", "sanm")):
-        grid = np.full((len(losses), len(latencies)), np.nan)
-        for j, L in enumerate(latencies):
-            for i, p in enumerate(losses):
-                r = rows[ctrl, L, p]
-                dark = False
-                if r["diverged_at"] is None:
-                    grid[i, j] = r["rms"]
-                    txt = f"{r['rms']:.3f} m"
-                    dark = r["rms"] < (vmin + vmax) / 2
-                else:
-                    ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, color="0.8"))
-                    txt = f"div.\n{r['diverged_at']:.1f} s"
-                ax.text(j, i, txt, ha="center", va="center", fontsize=8, color="w" if dark else "k")
-        im = ax.imshow(grid, origin="lower", cmap="viridis", vmin=vmin, vmax=vmax, aspect="auto")
-        ax.set_xticks(range(len(latencies)), [f"{L:g}" for L in latencies])
-        ax.set_yticks(range(len(losses)), [f"{p:.0%}" for p in losses])
-        ax.set_xlabel("command latency [ms]")
-        ax.set_ylabel("command loss")
-        ax.set_title(ctrl)
-    fig.colorbar(im, ax=axes, label="RMS ||x0 - x0d|| [m]")
-    fig.suptitle("Group B, ground station -> vehicle link: RMS position error, or grey: diverged at t "
-                 "(studies/link_study.py)", y=1.02)
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4), sharey=True)
+    styles = {("baseline", "none"): ("C0", "--"), ("baseline", "model"): ("C0", "-"),
+              ("sanm", "none"): ("C1", "--"), ("sanm", "model"): ("C1", "-")}
+    for ax, side in zip(axes, SIDES):
+        for (ctrl, pred), (c, ls) in styles.items():
+            xs, ys, xx, yx = [], [], [], []
+            for L in latencies:
+                r = rows.get((ctrl, pred, "round trip" if L == 0 else side, L / 1e3, 0.0, "0"))
+                if r is None:
+                    continue
+                (xs if r["ended_at"] is None else xx).append(L)
+                (ys if r["ended_at"] is None else yx).append(r["rms"])
+            ax.plot(xs, ys, ls, color=c, marker="o", label=f"{ctrl}, prediction {pred}")
+            ax.plot(xx, yx, "x", color=c, markersize=9)
+        ax.set_title(f"{side}" + (" (half each way)" if side == "round trip" else " only"))
+        ax.set_xlabel("total loop delay [ms]")
+        ax.set_yscale("log")
+        ax.grid(True, alpha=0.3)
+    axes[0].set_ylabel(f"RMS ||x0 - x0d|| [m] ({duration:g} s; x: ended early)")
+    axes[0].legend(fontsize=8)
+    fig.suptitle("Group B, the radio link between ground station and vehicles (studies/link_study.py)")
+    fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110, bbox_inches="tight")
+    fig.savefig(path, dpi=110)
 
 
 def parser():
@@ -91,10 +140,11 @@ def parser():
     ap.add_argument("--duration", type=float, default=30.0, bounds=(0, 1e5), open_low=True,
                     help="[s] simulated per run (default 30)")
     ap.add_argument("--group", default="group_b")
-    ap.add_argument("--latency-ms", nargs="+", type=float, default=[0, 2.5, 5, 10, 20, 50], bounds=(0, 1e5),
-                    help="[ms] one-way latencies, multiples of the 2.5 ms period")
-    ap.add_argument("--loss", nargs="+", type=float, default=[0, 0.05, 0.1, 0.2], bounds=(0, 1),
-                    help="loss probabilities in [0, 1)")
+    ap.add_argument("--latency-ms", nargs="+", type=float, default=[0, 5, 10, 15, 20, 30, 40, 50],
+                    bounds=(0, 1e4), help="[ms] total loop delays (multiples of 5 ms: half a round trip "
+                                          "is whole 2.5 ms periods)")
+    ap.add_argument("--part", choices=("all", "latency", "loss"), default="all")
+    ap.add_argument("--jobs", type=int, default=2, bounds=(1, 64), help="processes (default 2)")
     ap.add_argument("--seed", type=int, default=1, bounds=(0, 2**32 - 1))
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "results" / "link_study.txt")
     ap.add_argument("--figure", type=Path, default=ROOT / "docs" / "figures" / "link_study.png")
@@ -107,33 +157,38 @@ def main(argv=None) -> int:
 
 
 def _main(a) -> int:
-    period_ms = 2.5
     for L in a.latency_ms:
-        if L < 0 or abs(L / period_ms - round(L / period_ms)) > 1e-9:
-            print(f"link_study: --latency-ms {L}: must be a non-negative multiple of the {period_ms} ms period",
-                  file=sys.stderr)
+        if abs(L / 5.0 - round(L / 5.0)) > 1e-9:
+            print(f"link_study: --latency-ms {L:g}: must be a multiple of 5 ms (half of it each way is "
+                  "whole 2.5 ms periods)", file=sys.stderr)
             return 2
-    if any(not 0 <= p < 1 for p in a.loss):
-        print("link_study: --loss values must be probabilities in [0, 1)", file=sys.stderr)
-        return 2
-    head = (f"# {a.group}, {a.duration:.0f} s per run, seed {a.seed}: `python studies/link_study.py`\n"
-            f"# {'controller':<9} {'latency ms':>10} {'loss':>5} {'lost':>6} {'rms e_x m':>10} {'max e_x m':>10}  result")
+    todo = cells(a)
+    head = (f"# {a.group}, {a.duration:g} s per run, link seed {a.seed}: `python studies/link_study.py"
+            f" --part {a.part}` ({len(todo)} runs)\n"
+            f"# L: total loop delay [ms]; jitter [ms] and loss on each delayed side; lost: the fraction of all "
+            f"messages lost\n"
+            f"# {'controller':<9} {'pred':<6} {'side':<10} {'L':>5} {'jitter':>6} {'loss':>6} {'lost':>6} "
+            f"{'rms e_x m':>9}  result")
     lines, rows = [head], {}
     t0 = time.time()
-    for sanm in (False, True):
-        ctrl = "sanm" if sanm else "baseline"
-        for L in a.latency_ms:
-            for p in a.loss:
-                r = run(a.group, sanm, int(round(L / period_ms)), p, a.duration, a.seed)
-                rows[ctrl, L, p] = r
-                res = (f"completed {a.duration:g} s" if r["diverged_at"] is None
-                       else f"diverged at t = {r['diverged_at']:.2f} s ({r['why']})")
-                mx = f"{r['max']:>10.4f}" if r["diverged_at"] is None else f"{'-':>10}"
-                lines.append(f"  {ctrl:<9} {L:>10.1f} {p:>5.2f} {r['lost']:>6.3f} {r['rms']:>10.4f} {mx}  {res}")
+    if a.jobs > 1:
+        import multiprocessing as mp
+        with mp.get_context("spawn").Pool(a.jobs) as pool:
+            results = pool.imap(run, todo)
+            for cell, r in zip(todo, results):
+                rows[("sanm" if cell[1] else "baseline", *cell[2:7])] = r
+                lines.append(line(cell, r, a.duration))
                 print(lines[-1], flush=True)
+    else:
+        for cell in todo:
+            r = run(cell)
+            rows[("sanm" if cell[1] else "baseline", *cell[2:7])] = r
+            lines.append(line(cell, r, a.duration))
+            print(lines[-1], flush=True)
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.write_text("\n".join(lines) + "\n")
-    figure(rows, a.latency_ms, a.loss, a.figure)
+    if a.part in ("all", "latency"):
+        figure(rows, a.latency_ms, a.duration, a.figure)
     print(f"{a.out}\n{a.figure}\n({time.time() - t0:.0f} s)")
     return 0
 

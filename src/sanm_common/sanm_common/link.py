@@ -305,11 +305,15 @@ class ReceivingEnd:
     k in lockstep (``period`` [s] given: delays are whole periods, ages are reported in
     seconds), the wall clock [s] in real time. Before anything was delivered an endpoint
     holds the first sample that reached it (the start's state, known before the run),
-    as the ROS-free loop's ends do (sanm_bringup.analysis.numpy_loop)."""
+    as the ROS-free loop's ends do (sanm_bringup.analysis.numpy_loop). ``slack`` [s]: in
+    real time a node acts once per tick of its own, so it takes what is due by the
+    nearest tick (now + half its period): the delay rounds to whole ticks as in lockstep,
+    instead of a tick's jitter adding a period to a latency of whole periods."""
 
-    def __init__(self, channel: Channel, period: float | None = None):
+    def __init__(self, channel: Channel, period: float | None = None, slack: float = 0.0):
         self.ch = channel
         self.period = period
+        self.slack = slack
 
     def send(self, i: int, sample: Any, now: float) -> None:
         """Endpoint ``i``'s ``sample`` (copied by the caller) leaves now."""
@@ -321,7 +325,7 @@ class ReceivingEnd:
     def take(self, i: int, now: float) -> Any:
         """What the receiver holds for endpoint ``i`` once everything due by ``now``
         arrived (None before anything was sent)."""
-        self.ch.poll(now)
+        self.ch.poll(now + self.slack)
         h = self.ch.held[i]
         return None if h is None else h[1]
 
@@ -354,9 +358,9 @@ class GroundStationUplink:
     current message's ``step`` and stamp kept (what the node publishes is stamped with
     the step it answers), and ``t_sample`` [s] the time the payload sample describes."""
 
-    def __init__(self, spec: LinkSpec, n: int, period: float | None):
+    def __init__(self, spec: LinkSpec, n: int, period: float | None, slack: float = 0.0):
         self.n = n
-        self.end = ReceivingEnd(spec.channel("uplink", period), period)
+        self.end = ReceivingEnd(spec.channel("uplink", period), period, slack)
 
     def view(self, m: Mapping, now: float) -> tuple[dict, float]:
         n, end = self.n, self.end

@@ -63,7 +63,8 @@ class AttitudeControllerNode(LockstepControllerNode):
         #: this vehicle's end of the downlink, endpoint vid - 1 (None: no link configured)
         self.downlink = self.link_report = None
         if not self.link.is_ideal:
-            self.downlink = ReceivingEnd(self.link.channel("downlink", self.link_period), self.link_period)
+            self.downlink = ReceivingEnd(self.link.channel("downlink", self.link_period), self.link_period,
+                                         self.link_slack)
             self.link_report = LinkReport(self, topics.LINK, 1, self.downlink, [vid - 1])
         on_setpoint = lambda v: self.offer("setpoint", v[2][0], v)      # noqa: E731
         if self.downlink is not None and self.realtime:

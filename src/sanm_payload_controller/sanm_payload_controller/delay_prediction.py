@@ -120,8 +120,12 @@ from .params import ControllerParams, as_controller_params
 
 #: ``ground_station.prediction`` values
 PREDICTION_MODES = ("none", "model")
+#: ``ground_station.correction`` values: no model-error estimate | a force on the payload |
+#: a force and a moment on the payload (module docstring, "Model-error estimate")
+CORRECTION_MODES = ("none", "force", "wrench")
 #: defaults of the ``ground_station`` section (config/base_controller.yaml; §6D)
-DEFAULTS = {"prediction": "none", "substeps": 2, "max_horizon": 0.1}
+DEFAULTS = {"prediction": "none", "substeps": 2, "max_horizon": 0.1,
+            "correction": "force", "correction_gain": 0.5}
 #: state keys the predictor reads and writes (others pass through untouched)
 STATE_KEYS = ("x0", "v0", "R0", "W0", "q", "w")
 
@@ -166,23 +170,40 @@ class NominalModel:
         return cls(g=float(c.g), m0=float(c.m0_ref), J0=c.J0_ref, m=c.m_ref, l=c.l, rho=c.rho)
 
     def constants(self) -> np.ndarray:
-        """The record the kernels read (fields g, m0, J0, m, l, rho; units as above)."""
+        """The record the kernels read (fields g, m0, J0, m, l, rho; units as above, and
+        the model-error estimate ``Fb`` (3,) [N, I], ``Mb`` (3,) [N m, B0] the payload
+        equation adds, zero here: :class:`StatePredictor` writes its own record's)."""
         return records.record_of([("g", self.g), ("m0", self.m0), ("J0", self.J0),
-                                  ("m", self.m), ("l", self.l), ("rho", self.rho)])
+                                  ("m", self.m), ("l", self.l), ("rho", self.rho),
+                                  ("Fb", np.zeros(3)), ("Mb", np.zeros(3))])
+
+    def mass_matrix(self, state: Mapping) -> np.ndarray:
+        """A (6,6) of Eq. (S): diag(m0' I3, J0') + sum_i m_i' G_i G_i^T at ``state`` (R0, q
+        read) - how the payload's (x0_ddot [m/s^2, I], Omega0_dot [rad/s^2, B0]) answer a
+        wrench (F [N, I], M [N m, B0]) added to the payload equation: d acc = A^-1 d wrench."""
+        R0, q = np.asarray(state["R0"], dtype=np.float64), np.asarray(state["q"], dtype=np.float64)
+        G = np.hstack([q, np.cross(self.rho, q @ R0)])
+        return np.diag(np.concatenate([np.full(3, self.m0), self.J0])) + G.T @ (self.m[:, None] * G)
 
 
 @dataclass(frozen=True)
 class GroundStationParams:
     """The ``ground_station`` section (config/base_controller.yaml):
 
-    prediction   ``none`` (act on the delivered state, the paper) | ``model`` (predict it)
-    substeps     RK4 steps per control period [-] (integer >= 1)
-    max_horizon  longest prediction [s] (>= 0); a longer one stops there
+    prediction       ``none`` (act on the delivered state, the paper) | ``model`` (predict it)
+    substeps         RK4 steps per control period [-] (integer >= 1)
+    max_horizon      longest prediction [s] (>= 0); a longer one stops there
+    correction       the model-error estimate of a ``model`` prediction: ``none`` | ``force``
+                     (F_b on the payload) | ``wrench`` (F_b and M_b)
+    correction_gain  k_b in (0, 1] [-]: the fraction of one sample interval's innovation
+                     the estimate takes up per new sample
     """
 
     prediction: str = DEFAULTS["prediction"]
     substeps: int = DEFAULTS["substeps"]
     max_horizon: float = DEFAULTS["max_horizon"]
+    correction: str = DEFAULTS["correction"]
+    correction_gain: float = DEFAULTS["correction_gain"]
 
     @classmethod
     def from_dict(cls, d: Any) -> "GroundStationParams":
@@ -202,8 +223,16 @@ class GroundStationParams:
         hmax = number(d["max_horizon"] if "max_horizon" in d else DEFAULTS["max_horizon"],
                       f"{w}.max_horizon")
         positive(hmax, f"{w}.max_horizon", strict=False)
+        corr = d["correction"] if "correction" in d else DEFAULTS["correction"]
+        if corr not in CORRECTION_MODES:
+            raise ConfigError(f"{w}.correction must be one of {list(CORRECTION_MODES)}, got {corr!r}")
+        kb = number(d["correction_gain"] if "correction_gain" in d else DEFAULTS["correction_gain"],
+                    f"{w}.correction_gain")
+        if not 0.0 < kb <= 1.0:
+            raise ConfigError(f"{w}.correction_gain must be in (0, 1], got {kb!r}")
         d.check_all_read(w)
-        return cls(prediction=str(mode), substeps=sub, max_horizon=hmax)
+        return cls(prediction=str(mode), substeps=sub, max_horizon=hmax, correction=str(corr),
+                   correction_gain=kb)
 
 
 # --------------------------------------------------------------------------- numpy twin
@@ -220,15 +249,17 @@ def unpack(y: np.ndarray, n: int) -> dict:
     return _views(np.array(y, dtype=np.float64), n)
 
 
-def reduced_derivative(state: Mapping, u: np.ndarray, model: NominalModel) -> dict:
+def reduced_derivative(state: Mapping, u: np.ndarray, model: NominalModel,
+                       bias: np.ndarray | None = None) -> dict:
     """Time derivative of the nominal model (module docstring, Eqs. (S), (T), (W)).
 
     state: dict x0, v0 [m, m/s, I], R0 [-, B0->I], W0 [rad/s, B0], q (n,3) [-, I],
     w (n,3) [rad/s, I]; u (n,3) thrust vectors [N, I]. Returns a dict of the
     derivatives under the same keys (x0: v0 [m/s]; v0: x0_ddot [m/s^2, I]; R0:
     R0_dot [1/s]; W0: Omega0_dot [rad/s^2, B0]; q: q_dot [1/s, I]; w: omega_dot
-    [rad/s^2, I]) plus ``tension`` (n,) T_i [N]. Readable vector form (the kernel,
-    :func:`derivative_kernel`, is the same in scalar code).
+    [rad/s^2, I]) plus ``tension`` (n,) T_i [N]. ``bias`` (6,): the model-error
+    estimate (F_b [N, I], M_b [N m, B0]) added to the payload equation (None: zero).
+    Readable vector form (the kernel, :func:`derivative_kernel`, is the same in scalar code).
     """
     v0, R0, W0 = (np.asarray(state[k], dtype=np.float64) for k in ("v0", "R0", "W0"))
     q, w = np.asarray(state["q"], dtype=np.float64), np.asarray(state["w"], dtype=np.float64)
@@ -243,6 +274,8 @@ def reduced_derivative(state: Mapping, u: np.ndarray, model: NominalModel) -> di
     G = np.hstack([q, r])                               # (n, 6)
     A = np.diag(np.concatenate([np.full(3, m0), J0])) + G.T @ (m[:, None] * G)
     rhs = np.concatenate([-m0 * g * E3, -np.cross(W0, J0 * W0)]) - G.T @ b
+    if bias is not None:
+        rhs = rhs + np.asarray(bias, dtype=np.float64)
     acc = np.linalg.solve(A, rhs)                       # (S)
     x0_ddot, W0_dot = acc[:3], acc[3:]
     T = m * (G @ acc) + b                               # (T)
@@ -260,10 +293,11 @@ def _renormalised(s: dict) -> dict:
 
 
 def predict_numpy(state: Mapping, h: np.ndarray, rows: np.ndarray, U: np.ndarray,
-                  model: NominalModel) -> dict:
+                  model: NominalModel, bias: np.ndarray | None = None) -> dict:
     """The readable twin of :func:`predict_kernel`: RK4 steps of size h[s] [s] (signed:
     h < 0 integrates backward) with the command U[rows[s]] (n,3) [N, I] held, the state
-    re-projected after each (module docstring). Returns the new state dict
+    re-projected after each (module docstring), ``bias`` (6,) the model-error estimate
+    (F_b, M_b) of :func:`reduced_derivative`. Returns the new state dict
     (:data:`STATE_KEYS`); the input is not modified."""
     s = {k: np.asarray(state[k], dtype=np.float64) for k in STATE_KEYS}
     keys = STATE_KEYS
@@ -273,10 +307,10 @@ def predict_numpy(state: Mapping, h: np.ndarray, rows: np.ndarray, U: np.ndarray
 
     for hs, row in zip(np.asarray(h, dtype=np.float64), np.asarray(rows)):
         u = U[row]
-        k1 = reduced_derivative(s, u, model)
-        k2 = reduced_derivative(add(s, k1, 0.5 * hs), u, model)
-        k3 = reduced_derivative(add(s, k2, 0.5 * hs), u, model)
-        k4 = reduced_derivative(add(s, k3, hs), u, model)
+        k1 = reduced_derivative(s, u, model, bias)
+        k2 = reduced_derivative(add(s, k1, 0.5 * hs), u, model, bias)
+        k3 = reduced_derivative(add(s, k2, 0.5 * hs), u, model, bias)
+        k4 = reduced_derivative(add(s, k3, hs), u, model, bias)
         s = _renormalised({key: s[key] + (hs / 6.0) * (k1[key] + 2.0 * k2[key] + 2.0 * k3[key]
                                                           + k4[key]) for key in keys})
     return s
@@ -354,6 +388,12 @@ def derivative_kernel(y, u, constants, work, dy):
     z[3] = -(w0y * jw2 - w0z * jw1)
     z[4] = -(w0z * jw0 - w0x * jw2)
     z[5] = -(w0x * jw1 - w0y * jw0)
+    Fb, Mb = c.Fb, c.Mb               # the model-error estimate (correction: force/wrench)
+    for k in range(3):                # (skipped when zero: correction none is today's, bit for bit)
+        if Fb[k] != 0.0:
+            z[k] += Fb[k]
+        if Mb[k] != 0.0:
+            z[3 + k] += Mb[k]
 
     for i in range(n):
         qx, qy, qz = y[oq + 3 * i], y[oq + 3 * i + 1], y[oq + 3 * i + 2]
@@ -551,7 +591,8 @@ def schedule_kernel(s, e, dt, substeps, delay_down, steps, head, size):
 class StatePredictor:
     """The ground station's delay compensation (module docstring; docs/equations.md §6D).
 
-    ``StatePredictor(model, dt, prediction="model", substeps=2, max_horizon=0.1)`` or
+    ``StatePredictor(model, dt, prediction="model", substeps=2, max_horizon=0.1,
+    correction=DEFAULTS["correction"], correction_gain=DEFAULTS["correction_gain"])`` or
     :meth:`from_params`. API:
 
     * :meth:`record_command` ``(step, u)`` - what the ground station sent at control
@@ -560,7 +601,9 @@ class StatePredictor:
       state at t_target predicted from the one sampled at t_sample.
     * :meth:`schedule` ``(t_sample, t_target, delay_down) -> (h, rows)`` - the RK4
       steps and commands :meth:`predict` integrates with (for tests and studies).
-    * :meth:`reset` - forget the commands.
+    * :meth:`reset` - forget the commands and the model-error estimate.
+    * :attr:`bias` - the model-error estimate (F_b [N, I], M_b [N m, B0]) (6,), zero with
+      correction ``none``; :meth:`predict` updates it on every new sample.
 
     ``dt`` [s] is the control period (``sim.control_rate``): the grid on which commands
     switch. Not thread-safe (one per ground station).
@@ -568,9 +611,12 @@ class StatePredictor:
 
     def __init__(self, model: NominalModel, dt: float, prediction: str = "model",
                  substeps: int = DEFAULTS["substeps"],
-                 max_horizon: float = DEFAULTS["max_horizon"]) -> None:
+                 max_horizon: float = DEFAULTS["max_horizon"],
+                 correction: str = DEFAULTS["correction"],
+                 correction_gain: float = DEFAULTS["correction_gain"]) -> None:
         gs = GroundStationParams.from_dict({"prediction": prediction, "substeps": substeps,
-                                            "max_horizon": max_horizon})
+                                            "max_horizon": max_horizon, "correction": correction,
+                                            "correction_gain": correction_gain})
         dt = float(dt)
         if not (math.isfinite(dt) and dt > 0.0):
             raise ConfigError(f"control period dt must be > 0, got {dt!r}")
@@ -586,6 +632,13 @@ class StatePredictor:
         self._head = 0            # the next slot to write
         self._buf = np.empty(state_size(self.n))            # the kernel's state, packed
         self._layout = tuple((k, v.shape, v) for k, v in _views(self._buf, self.n).items())
+        # the model-error estimate (module docstring): on with a model prediction only
+        self.correcting = self.enabled and gs.correction != "none"
+        self._bias_view = (self._constants[0]["Fb"], self._constants[0]["Mb"])   # the kernel's
+        self._first = 0           # the first step recorded since reset (the vehicles held it before)
+        self._ref = np.empty(state_size(self.n))            # the last new sample, packed
+        self._ref_t: float | None = None                    # its time [s] (None: none yet)
+        self.updates = 0          # innovations taken up since reset (tests, studies)
 
     @classmethod
     def from_params(cls, params: Mapping, dt: float | None = None) -> "StatePredictor":
@@ -597,12 +650,21 @@ class StatePredictor:
             from sanm_common.sim import SimClock
             dt = SimClock.from_params(params).dt
         return cls(NominalModel.from_controller(params), dt, gs.prediction, gs.substeps,
-                   gs.max_horizon)
+                   gs.max_horizon, gs.correction, gs.correction_gain)
 
     # ------------------------------------------------------------------ commands
     def reset(self) -> None:
-        """Forget every recorded command."""
+        """Forget every recorded command, the last sample and the model-error estimate."""
         self._size = self._head = 0
+        self._ref_t = None
+        self.updates = 0
+        for v in self._bias_view:
+            v[...] = 0.0
+
+    @property
+    def bias(self) -> np.ndarray:
+        """The model-error estimate (F_b (3,) [N, I], M_b (3,) [N m, B0]) as one (6,) copy."""
+        return np.concatenate(self._bias_view)
 
     def record_command(self, step: int, u) -> None:
         """Record the commands u (n,3) [N, I] the ground station sent at control step
@@ -627,6 +689,8 @@ class StatePredictor:
             if step < self._steps[last]:
                 raise InputRejected(f"command step {step} is older than the last recorded "
                                     f"({int(self._steps[last])})")
+        if not self._size:
+            self._first = step
         self._U[self._head] = u
         self._steps[self._head] = step
         self._head = (self._head + 1) % self.capacity
@@ -680,6 +744,9 @@ class StatePredictor:
         if isinstance(delay_down, bool) or not isinstance(delay_down, (int, np.integer)) \
                 or delay_down < 0:
             raise InputRejected(f"delay_down must be an integer >= 0 [periods], got {delay_down!r}")
+        if self.correcting and self._size and (self._ref_t is None
+                                               or float(t_sample) > self._ref_t + _GRID_TOL * self.dt):
+            self._observe(self._packed(state), float(t_sample), int(delay_down))
         h, rows = self.schedule(t_sample, t_target, delay_down)
         if h.size == 0:
             return state
@@ -690,6 +757,53 @@ class StatePredictor:
         out = dict(state)
         out.update(_views(y.copy(), self.n))     # views of one fresh array: nobody else's
         return out
+
+    def _observe(self, y: np.ndarray, t: float, delay_down: int) -> None:
+        """Take up the innovation of the new sample y (packed) of time t [s]: predict it
+        from the previous new sample with the commands in force and the present estimate,
+        and move the estimate by k_b times the wrench that would have cancelled the
+        velocity (force) / velocity and rate (wrench) innovation over that interval
+        (module docstring, "Model-error estimate"). y becomes the previous sample. No
+        update (only the new reference) for the first sample, an interval longer than
+        ``max_horizon``, one whose commands the ring no longer holds, or a non-finite
+        one-interval prediction."""
+        ref_t, self._ref_t = self._ref_t, t
+        y_meas = y.copy()
+        if ref_t is None:
+            self._ref[...] = y_meas
+            return
+        s, e = _snap(ref_t / self.dt), _snap(t / self.dt)
+        oldest = int(self._steps[(self._head - self._size) % self.capacity])
+        if (e - s) * self.dt > self.params.max_horizon + _GRID_TOL * self.dt or \
+                (oldest != self._first and math.floor(s + _GRID_TOL) - delay_down < oldest):
+            self._ref[...] = y_meas
+            return
+        h, rows = schedule_kernel(s, e, self.dt, self.params.substeps, delay_down, self._steps,
+                                  self._head, self._size)
+        y_pred = self._ref                          # advanced in place, then replaced
+        bad = predict_kernel(y_pred, h, rows, self._U, self._constants, self._work)
+        if not bad:
+            self._take_up(self.innovation(y_meas, y_pred), y_meas, t - ref_t)
+        self._ref[...] = y_meas
+
+    def innovation(self, y_meas: np.ndarray, y_pred: np.ndarray) -> np.ndarray:
+        """(v0 [m/s, I], Omega0 [rad/s, B0]) measured minus predicted (6,), of packed states."""
+        return np.concatenate([y_meas[OV0:OV0 + 3] - y_pred[OV0:OV0 + 3],
+                               y_meas[OW0:OW0 + 3] - y_pred[OW0:OW0 + 3]])
+
+    def _take_up(self, nu: np.ndarray, y: np.ndarray, interval: float) -> None:
+        """Estimate += k_b x the wrench that turns the innovation nu (6,) into zero over
+        ``interval`` [s] in the nominal model at the packed state y (Eq. (S)'s A)."""
+        A = self.model.mass_matrix(_views(y, self.n))
+        kb = self.params.correction_gain / interval
+        Fb, Mb = self._bias_view
+        if self.params.correction == "wrench":
+            d = kb * (A @ nu)
+            Fb += d[:3]
+            Mb += d[3:]
+        else:       # force only: the Schur complement of A's moment block (M_b stays 0)
+            Fb += kb * np.linalg.solve(np.linalg.inv(A)[:3, :3], nu[:3])
+        self.updates += 1
 
     def _packed(self, state: Mapping) -> np.ndarray:
         """``state`` packed into the predictor's buffer (returned); InputRejected naming a

@@ -62,6 +62,8 @@ class LockstepControllerNode(Node):
         #: the link (sanm_common.link); its ends' clock: the step in lockstep, the wall in real time
         self.link = LinkSpec.from_params(self.params, int(require(section(self.params, "plant"), "n", "plant")))
         self.link_period = None if self.realtime else self.nominal_dt
+        #: [s] real time: an end takes what is due by this node's nearest tick (link.ReceivingEnd)
+        self.link_slack = 0.5 * self.nominal_dt if self.realtime else 0.0
         #: a ground-station node's uplink end (None: an ideal uplink, or a vehicle's node)
         self.uplink: GroundStationUplink | None = None
         #: a ground-station node's delay compensation (ground_station.prediction: model), or None
@@ -72,7 +74,8 @@ class LockstepControllerNode(Node):
         """Make this node a ground-station one: it acts on what the uplink delivered (with
         any link configured; an ideal direction delivers every sample as it is sent)."""
         if not self.link.is_ideal:
-            self.uplink = GroundStationUplink(self.link, self.link.uplink.latency.size - 1, self.link_period)
+            self.uplink = GroundStationUplink(self.link, self.link.uplink.latency.size - 1, self.link_period,
+                                              self.link_slack)
         from .delay_prediction import StatePredictor
         pr = StatePredictor.from_params(self.params, self.nominal_dt)
         self.predictor = pr if pr.enabled else None
