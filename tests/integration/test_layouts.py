@@ -4,7 +4,9 @@ and twice in the same layout, records the same data: a lockstep run is
 deterministic, and how nodes are grouped into processes is a deployment
 choice that results must not depend on. Only /run_status carries wall-clock
 figures (real-time factor, step timing in its final message); every data
-topic must match byte for byte (docs/reliability.md)."""
+topic must match byte for byte (docs/reliability.md). The runs have a radio link with
+delay compensation: its receiving ends sit in the ground-station and vehicle nodes,
+wherever their processes are (the two sides of ``split`` are the link's two ends)."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -12,6 +14,9 @@ from pathlib import Path
 import pytest
 
 DURATION = 0.5      # [s] simulated
+#: latency both ways, loss on the downlink, the ground station predicting over them
+LINK = {"link.uplink.latency": 0.005, "link.downlink.latency": 0.0025, "link.downlink.loss": 0.1,
+        "ground_station.prediction": "model"}
 #: wall-clock figures (real-time factor, the plant's step timing) live on /run_status only
 WALL_CLOCK_TOPICS = {"/run_status"}
 
@@ -43,7 +48,7 @@ def bags(tmp_path_factory):
     for name in (*LAYOUTS, "processes#2"):       # the first layout again: a second, independent run
         layout = name.split("#")[0]
         res = run_scenario("group_b", "sanm", tmp / name / "bag", tmp / name / "logs", layout=layout,
-                           extra={"sim.duration": DURATION}, timeout=600.0)
+                           extra={"sim.duration": DURATION, **LINK}, timeout=600.0)
         assert res.ok, (name, res.message)
         out[name] = canonical(res.bag)
     return out
@@ -53,7 +58,7 @@ def bags(tmp_path_factory):
 def test_every_layout_records_the_same_data(bags):
     from sanm_common.topics import graph_topics
     ref = bags["composed"]
-    assert set(ref) == set(graph_topics(3)), sorted(set(graph_topics(3)) ^ set(ref))
+    assert set(ref) == set(graph_topics(3, link=True)), sorted(set(graph_topics(3, link=True)) ^ set(ref))
     steps = int(round(DURATION * 400)) + 1
     assert len(ref["/system_state"]) == steps
     for layout, got in bags.items():

@@ -106,6 +106,11 @@ _beacons: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 ACK_WAIT = 0.5
 #: [s wall] how long a beacon listens for an earlier hello of its name before its node takes part
 ADMIT_WAIT = 1.0
+#: [s wall] a displaced node stays at least this long after it found its role taken, and at
+#: most DISPLACED_WAIT, until every reader the graph shows on its beacon has matched it: its
+#: leaving must reach the run's plant, which names it (one that left before the plant had
+#: matched its beacon was never named)
+DISPLACED_LINGER, DISPLACED_WAIT = 1.0, 3.0
 
 
 class Beacon:
@@ -123,6 +128,7 @@ class Beacon:
         self._answered: set[str] = set()    # tokens of later nodes of this name, greeted again
         self._others: set[str] = set()      # tokens of every other node of this name heard of
         self._admitted = False
+        self._t_displaced = None            # [s, monotonic] when the role was found taken
         self._node = weakref.ref(node)      # (a strong one would keep the node in _beacons for ever)
         topic = self.topic = alive_topic(self.name)
         self.pub = node.create_publisher(String, topic, qos(lease))
@@ -149,6 +155,7 @@ class Beacon:
                 self.pub.publish(String(data=hello(self.token, self.t0)))
             return
         started = time.strftime("%H:%M:%S", time.localtime(other[0]))
+        self._t_displaced = time.monotonic()
         self.displaced = (f"another {self.name} {DISPLACED} (since {started}): this one "
                           "leaves (a role is taken once; a second graph needs its own ROS_DOMAIN_ID)")
         if self._on_displaced is not None:
@@ -176,11 +183,26 @@ class Beacon:
             return
         self.left = True
         from std_msgs.msg import String
+        if self._t_displaced is not None:
+            self._linger()
         self.pub.publish(String(data=leaving(self.token, why)))
         try:
             self.pub.wait_for_all_acked(Duration(seconds=ACK_WAIT))
         except Exception:
             pass
+
+
+    def _linger(self) -> None:
+        """A displaced node's wait before its leaving (DISPLACED_LINGER .. DISPLACED_WAIT s):
+        discovery goes on in DDS's own threads, so the graph's count of readers and the
+        writer's matches move without spinning."""
+        node = self._node()
+        while node is not None:
+            since = time.monotonic() - self._t_displaced
+            if since >= DISPLACED_WAIT or (since >= DISPLACED_LINGER and
+                                           self.pub.get_subscription_count() >= node.count_subscribers(self.topic)):
+                return
+            time.sleep(0.05)
 
 
 def beacon(node, lease: float, on_displaced: Callable[[str], None] | None = None) -> Beacon:
