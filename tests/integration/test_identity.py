@@ -32,11 +32,12 @@ def _by_step(bag, topic):
     return out
 
 
-# Known intermittent (about 1 run in 5 here): a whole second graph started beside a running one
-# races discovery - a second node can find its role taken and leave before the plant has matched
-# its beacon (the plant then never names it), and once the run's plant saw a second node's
-# "leaving ... finished" as its member's. A real failure fails all three tries; docs/status.md
-# (session 10) says what is known. Remove the rerun once these are understood.
+# Was intermittent (about 1 run in 5): a second node could find its role taken and leave
+# before the plant had matched its beacon, and the plant never named it; a displaced node now
+# lingers until the graph's readers matched it (liveliness.DISPLACED_LINGER): 6 of 6 runs
+# passed without a rerun (session 11). Seen once and not understood: the run's plant took a
+# second node's "leaving ... finished" as its member's. The reruns stay until that one is
+# (a real failure fails all three tries; docs/status.md).
 @pytest.mark.flaky(reruns=2, reruns_delay=2)
 @pytest.mark.slow
 def test_a_second_graph_on_the_runs_domain_is_kept_out(tmp_path):
