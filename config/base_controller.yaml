@@ -59,6 +59,8 @@
       prediction: "none"               # none (the paper: act on the delivered state) | model (predict the present state, nominal model)
       substeps: 2                      # [-] RK4 steps per control period of that prediction
       max_horizon: 0.1                 # [s] longest prediction (uplink age + downlink latency); a longer one stops there
+      correction: "force"              # with prediction model: none (the nominal model as is) | force (+ an estimate of the force on the payload it misses) | wrench (force + moment); equations.md §6D
+      correction_gain: 0.01            # [-] k_b in (0, 1]: fraction of each new sample's velocity innovation taken up (time constant ~ 2.5 ms / k_b = 0.25 s); 0.015+ loses 25 ms round trip (§6D)
     sanm:
       enabled: true                    # false = paper baseline (Lee 2018 + integral terms)
       eta_m: [0.01, 0.01, 0.01]        # paper Sec. 5

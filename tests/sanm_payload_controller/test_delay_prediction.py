@@ -9,7 +9,12 @@
 (d) the sign test: the same check fails for a predictor that integrates backward in
     time, and for one that applies the commands a period early or late;
 (e) prediction ``none``, a zero horizon, no command yet: the input itself, bit for bit;
-(f) bad configuration -> ConfigError (one line, naming the key); non-finite -> InputRejected.
+(f) bad configuration -> ConfigError (one line, naming the key); non-finite -> InputRejected;
+(g) the model-error estimate (``ground_station.correction``): the bias enters the payload
+    equation as the plant's Dx0 / DR0; driven by a Plant with a constant force (and moment)
+    the nominal model misses, or a heavier payload, the estimate converges to the missing
+    force and the prediction error drops far below the uncorrected one; the same check
+    fails with the innovation's sign flipped; correction ``none`` keeps the estimate zero.
 """
 from __future__ import annotations
 
@@ -19,6 +24,7 @@ import numpy as np
 import pytest
 
 from cable_sim import dynamics
+from cable_sim.disturbances import Disturbances
 from cable_sim.params import PlantParams
 from cable_sim.plant import Plant
 from cable_sim.run_config import initial_condition
@@ -84,7 +90,7 @@ def model(params):
 
 
 def predictor(params, **gs) -> StatePredictor:
-    sec = {"prediction": "model", "substeps": 2, "max_horizon": 0.1, **gs}
+    sec = {"prediction": "model", "substeps": 2, "max_horizon": 0.1, "correction": "none", **gs}
     return StatePredictor.from_params({**params, "ground_station": sec})
 
 
@@ -111,6 +117,18 @@ def test_reduced_derivative_equals_the_plant_with_equal_parameters(params, model
                           (dp.pack(ours), plant["dy"][:dp.state_size(n)])):
             np.testing.assert_allclose(got, want, rtol=0, atol=1e-9)
         dp.derivative_kernel(dp.pack(s), u, model.constants(), work, dy)
+        np.testing.assert_allclose(dy, plant["dy"][:dp.state_size(n)], rtol=0, atol=1e-9)
+        # the model-error estimate enters as the plant's payload force / moment
+        D = Disturbances.zeros(n)._replace(payload_force=rng.normal(scale=5.0, size=3),
+                                           payload_moment=rng.normal(scale=0.5, size=3))
+        bias = np.concatenate([D.payload_force, D.payload_moment])
+        plant = dynamics.accelerations(y, f, rng.normal(size=(n, 3)), D, pp)
+        ours = reduced_derivative(s, u, model, bias)
+        np.testing.assert_allclose(dp.pack(ours), plant["dy"][:dp.state_size(n)], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(ours["tension"], plant["tensions"], rtol=0, atol=1e-9)
+        c = model.constants()
+        c["Fb"], c["Mb"] = D.payload_force, D.payload_moment
+        dp.derivative_kernel(dp.pack(s), u, c, work, dy)
         np.testing.assert_allclose(dy, plant["dy"][:dp.state_size(n)], rtol=0, atol=1e-9)
 
 
@@ -152,6 +170,31 @@ def test_compiled_kernel_equals_the_numpy_twin(params, model):
             want = predict_numpy(s, h, rows, pr.commands, model)
             for k in STATE_KEYS:
                 np.testing.assert_allclose(got[k], want[k], rtol=0, atol=1e-12, err_msg=k)
+
+
+def test_compiled_kernel_equals_the_numpy_twin_with_a_bias(params, model):
+    n = model.n
+    rng = np.random.default_rng(8)
+    pr = predictor(params, correction="wrench", max_horizon=0.05)
+    for k in range(0, 30):
+        pr.record_command(k, rng.normal(size=(n, 3)) + [0.0, 0.0, 14.0])
+    Fb, Mb = pr._bias_view                       # (set by hand: no new sample below)
+    Fb[...], Mb[...] = [3.0, -2.0, -40.0], [0.3, -0.1, 0.2]
+    bias = pr.bias
+    dy = np.empty(dp.state_size(n))
+    work = records.record(dp.work_dtype(n))
+    s = random_state(rng, n)
+    u = pr.commands[3]
+    dp.derivative_kernel(dp.pack(s), u, pr._constants, work, dy)
+    np.testing.assert_allclose(dy, dp.pack(reduced_derivative(s, u, model, bias)), rtol=0, atol=1e-12)
+    assert not np.allclose(dy, dp.pack(reduced_derivative(s, u, model)), atol=1e-3)
+    for t_s, t_t, d in ((25 * pr.dt, 32 * pr.dt, 2), (24.37 * pr.dt, 31.81 * pr.dt, 1)):
+        h, rows = pr.schedule(t_s, t_t, d)
+        got = pr.predict(s, t_s, t_t, d)
+        want = predict_numpy(s, h, rows, pr.commands, model, bias)
+        for k in STATE_KEYS:
+            np.testing.assert_allclose(got[k], want[k], rtol=0, atol=1e-12, err_msg=k)
+    np.testing.assert_array_equal(pr.bias, bias)   # the first sample, then an older one: no update
 
 
 def test_schedule_covers_the_horizon_with_the_commands_in_force(params):
@@ -334,6 +377,10 @@ def test_shipped_config_is_off_and_equals_the_defaults(params):
 # --------------------------------------------------------------------------- (f) errors
 @pytest.mark.parametrize("section, key", [
     ({"prediction": "modle"}, "ground_station.prediction"),
+    ({"correction": "forse"}, "ground_station.correction"),
+    ({"correction_gain": 0.0}, "ground_station.correction_gain"),
+    ({"correction_gain": 1.5}, "ground_station.correction_gain"),
+    ({"correction_gain": "x"}, "ground_station.correction_gain"),
     ({"prediction": True}, "ground_station.prediction"),
     ({"substeps": 0}, "ground_station.substeps"),
     ({"substeps": 1.5}, "ground_station.substeps"),
@@ -380,3 +427,153 @@ def test_non_finite_input_and_result_are_rejected(params, model):
     pr.record_command(1, np.full((3, 3), 1e300))              # overflows the model
     with pytest.raises(InputRejected, match="predicted state is not finite"):
         pr.predict(s, 0.0, 0.01, 0)
+
+
+# --------------------------------------------------------------------------- (g) model-error estimate
+class DisturbedRun(NominalRun):
+    """:class:`NominalRun` with the plant differing from the nominal model: a constant
+    payload force / moment (the plant's Dx0, DR0) and/or a heavier payload."""
+
+    def __init__(self, params: dict, delay_down: int, periods: int, force=None, moment=None,
+                 m0=None):
+        p = {**params, "plant": dict(params["plant"]), "disturbances": dict(params["disturbances"])}
+        if force is not None:
+            p["disturbances"]["payload_force"] = {"type": "constant", "value": list(force)}
+        if moment is not None:
+            p["disturbances"]["payload_moment"] = {"type": "constant", "value": list(moment)}
+        if m0 is not None:
+            p["plant"]["m0"] = m0
+        super().__init__(p, delay_down, periods)
+
+
+def closed_run(pr: StatePredictor, run: NominalRun, age: int, start: int = 0):
+    """A ground station on the delayed samples of ``run``: at every step k it predicts from
+    the sample of k - age to k + d (as NumpyLoop.control) and records the command of step k.
+    Returns [(k, prediction error, stale error, bias)] from step ``start`` on."""
+    out = []
+    pr.reset()
+    for k in range(len(run.states) - run.d):
+        ks = max(k - age, 0)
+        sample, truth = run.states[ks], run.states[k + run.d]
+        pred = pr.predict(sample, ks * run.dt, (k + run.d) * run.dt, run.d)
+        pr.record_command(k, run.command(k))
+        if k >= start:
+            out.append((k, state_error(pred, truth), state_error(sample, truth), pr.bias))
+    return out
+
+
+F_TRUE = np.array([2.0, -1.5, -4.0])            # [N, I]: what the nominal model misses
+M_TRUE = np.array([0.15, -0.1, 0.05])           # [N m, B0]
+
+
+@pytest.fixture(scope="module", params=[0, 2], ids=["down0", "down2"])
+def forced_run(request, params):
+    return DisturbedRun(params, delay_down=request.param, periods=80, force=F_TRUE)
+
+
+def check_convergence(pr: StatePredictor, run: NominalRun, want: np.ndarray, age: int = 4,
+                      tol: float = 1e-3):
+    """The convergence check: after 40 samples the estimate equals ``want`` (6,) to ``tol``
+    and the prediction error is < 1e-3 of the uncorrected predictor's. Returns the two
+    errors (last 20 steps, summed)."""
+    try:
+        rows = closed_run(pr, run, age, start=60)
+    except InputRejected as exc:        # a runaway estimate makes the prediction blow up
+        raise AssertionError(f"estimate ran away: {exc}") from None
+    bias = rows[-1][3]
+    assert np.all(np.isfinite(bias)) and np.allclose(bias, want, rtol=0, atol=tol), \
+        f"estimate {np.round(bias, 4)} vs {want}"
+    off = StatePredictor(pr.model, pr.dt, "model", pr.params.substeps, pr.params.max_horizon, "none")
+    e_corr = sum(r[1] for r in rows)
+    e_none = sum(r[1] for r in closed_run(off, run, age, start=60))
+    assert e_corr < 1e-3 * e_none, (e_corr, e_none)
+    return e_corr, e_none
+
+
+def corrected(params, **gs) -> StatePredictor:
+    return predictor(params, **{"correction": "force", "correction_gain": 0.5, **gs})
+
+
+@pytest.mark.parametrize("gain", [0.5, 1.0])
+def test_the_estimate_converges_to_a_constant_force_the_model_misses(params, forced_run, gain):
+    pr = corrected(params, correction_gain=gain)
+    e_corr, e_none = check_convergence(pr, forced_run, np.concatenate([F_TRUE, np.zeros(3)]))
+    assert pr.updates > 60                       # every new sample taken up
+    # the uncorrected prediction is no better than a few mm/cm off over 6 periods here
+    assert e_none / 20 > 1e-3
+
+
+def test_wrench_estimates_a_constant_moment_too(params):
+    run = DisturbedRun(params, delay_down=2, periods=80, force=F_TRUE, moment=M_TRUE)
+    e_wrench, _ = check_convergence(corrected(params, correction="wrench"), run,
+                                    np.concatenate([F_TRUE, M_TRUE]))
+    # force only: F_b still close, M_b zero, the prediction far worse (the moment missed)
+    rows = closed_run(corrected(params, correction="force"), run, 4, start=60)
+    bias = rows[-1][3]
+    assert np.allclose(bias[:3], F_TRUE, atol=0.01) and np.array_equal(bias[3:], np.zeros(3))
+    assert sum(r[1] for r in rows) > 1e6 * e_wrench
+
+
+def test_a_heavier_payload_is_taken_up_as_its_missing_weight(params):
+    """True m0 = 1.5 kg against m0' = 1 kg: what the model misses is -(m0 - m0')(g e3 +
+    x0_ddot), mostly the extra weight; the estimate follows it and the prediction is far
+    better than the uncorrected one (not exact: the missing force varies with x0_ddot)."""
+    run = DisturbedRun(params, delay_down=2, periods=80, m0=1.5)
+    pr = corrected(params, correction_gain=1.0)
+    rows = closed_run(pr, run, 4, start=40)
+    Fz = np.array([r[3][2] for r in rows])
+    dm, g = 0.5, params["plant"]["g"]
+    assert abs(np.mean(Fz) + dm * g) < 0.05 * dm * g, np.mean(Fz)
+    off = corrected(params, correction="none")
+    e_corr = sum(r[1] for r in rows)
+    e_none = sum(r[1] for r in closed_run(off, run, 4, start=40))
+    assert e_corr < 0.1 * e_none, (e_corr, e_none)
+
+
+def test_a_flipped_innovation_sign_fails_the_convergence_check(params, forced_run, monkeypatch):
+    """The sign test of the estimate: with the innovation's sign flipped (predicted minus
+    measured) the estimate runs away from the missing force and the check fails."""
+    want = np.concatenate([F_TRUE, np.zeros(3)])
+    check_convergence(corrected(params), forced_run, want)             # right sign: passes
+    innovation = StatePredictor.innovation
+    monkeypatch.setattr(StatePredictor, "innovation", lambda self, a, b: -innovation(self, a, b))
+    with pytest.raises(AssertionError, match="estimate"):
+        check_convergence(corrected(params), forced_run, want)
+
+
+def test_correction_none_keeps_the_estimate_zero_and_the_predictions(params, forced_run):
+    off = corrected(params, correction="none")
+    rows = closed_run(off, forced_run, 4)
+    assert all(np.array_equal(r[3], np.zeros(6)) for r in rows) and off.updates == 0
+    # and its predictions are the kernel's with the nominal constants (no bias), bit for bit
+    pr = predictor(params)
+    pr.record_command(0, forced_run.command(0))
+    s = forced_run.states[3]
+    got = pr.predict(s, 3 * pr.dt, 9 * pr.dt, 2)
+    h, rows_ = pr.schedule(3 * pr.dt, 9 * pr.dt, 2)
+    y = dp.pack(s)
+    dp.predict_kernel(y, h, rows_, pr.commands, NominalModel.from_controller(params).constants(),
+                      records.record(dp.work_dtype(pr.n)))
+    assert np.array_equal(dp.pack(got), y)
+
+
+def test_the_estimate_waits_for_a_new_sample_and_skips_what_it_cannot_check(params, forced_run):
+    pr = corrected(params)
+    run = forced_run
+    for k in range(6):
+        pr.record_command(k, run.command(k))
+    pr.predict(run.states[2], 2 * run.dt, (6 + run.d) * run.dt, run.d)     # first: the reference
+    assert pr.updates == 0 and np.array_equal(pr.bias, np.zeros(6))
+    pr.predict(run.states[2], 2 * run.dt, (6 + run.d) * run.dt, run.d)     # the same sample again
+    pr.predict(run.states[1], 1 * run.dt, (6 + run.d) * run.dt, run.d)     # an older one
+    assert pr.updates == 0
+    pr.predict(run.states[3], 3 * run.dt, (6 + run.d) * run.dt, run.d)     # a new one
+    assert pr.updates == 1 and not np.array_equal(pr.bias, np.zeros(6))
+    b = pr.bias
+    # an interval longer than max_horizon: only the new reference
+    for k in range(6, 60):
+        pr.record_command(k, run.command(k))
+    pr.predict(run.states[50], 50 * run.dt, (60 + run.d) * run.dt, run.d)
+    assert pr.updates == 1 and np.array_equal(pr.bias, b)
+    pr.reset()
+    assert pr.updates == 0 and np.array_equal(pr.bias, np.zeros(6))

@@ -92,6 +92,37 @@ every recorded one, the newest (not sent yet: it will hold); for one older than 
 history, the oldest kept. With t_target = k dt + d_down dt (the time the command of
 step k arrives) every interval's command was sent before step k.
 
+Model-error estimate (``ground_station.correction``; docs/equations.md §6D)
+----------------------------------------------------------------------------
+The plant is not the nominal model (Group B: m0 = 5 kg against m0' = 1 kg, the paper's
+payload force, the vehicles' attitude lag), so the nominal prediction drifts. With
+``force`` the predictor keeps an estimate F_b (3,) [N, I] of the force on the payload the
+model misses; with ``wrench`` also M_b (3,) [N m, B0]. They enter the payload equation
+of (S) as the plant's Dx0, DR0 do (cable_sim.dynamics)::
+
+    rhs of (S) = (F_b - m0 g e3, M_b - Omega0 x J0 Omega0) - sum_i b_i G_i
+
+in every prediction, held constant over it. Update (a disturbance observer, the
+Smith predictor's model-error term written as a force): each time a sample newer than
+the last one arrives (t_n > t_{n-1}), the model predicts it from the previous new
+sample with the commands in force over [t_{n-1}, t_n] and the present estimate (a
+one-interval prediction) and takes up the innovation nu = measured - predicted of
+v0 [m/s, I] (and Omega0 [rad/s, B0]). To first order a wrench error dW held over
+Dt = t_n - t_{n-1} changes (v0, Omega0) by Dt A^-1 dW (A of (S) at the new sample), so::
+
+    force:   F_b      += k_b S nu_v / Dt,              S = ((A^-1)_vv)^-1   [kg]
+    wrench:  (F_b, M_b) += k_b A (nu_v, nu_Omega) / Dt
+
+S is the effective mass a force on the payload meets while the cables move with it
+(m0' plus the vehicles' masses along the cables: ~diag(1, 1, 4) kg for Group B's
+hanging cables). For a constant missing force the error shrinks by (1 - k_b) per new
+sample: k_b = 1 is deadbeat, smaller is a first-order low-pass of time constant
+~ Dt / k_b. No update for the first sample (the reference), a sample not newer than
+the reference, a zero-horizon call (nothing predicted), an interval longer than
+``max_horizon`` or whose commands the ring no longer holds (then only the new
+reference), or a non-finite one-interval prediction. ``none``: F_b = M_b = 0 and the
+kernel skips the terms (today's predictions, bit for bit).
+
 Layout of the flat state the kernels take (float64, length 18 + 6n, R0 row-major; the
 same order as the first 18 + 6n entries of the plant's flat state)::
 
@@ -100,7 +131,9 @@ same order as the first 18 + 6n entries of the plant's flat state)::
 
 Cost: 4 derivative evaluations per substep (~0.3 us each compiled) plus ~15 us of
 Python around the kernel: ~20 us for a 1-period horizon, ~45 us for 10 periods at 2
-substeps (2-core dev machine).
+substeps (2-core dev machine). The model-error estimate adds a one-interval prediction
+and a 6x6 solve per new sample: ~40-50 us (16-period horizon: ~50 us none, ~100 us
+force, measured on the loaded 2-core machine).
 """
 from __future__ import annotations
 
@@ -125,7 +158,7 @@ PREDICTION_MODES = ("none", "model")
 CORRECTION_MODES = ("none", "force", "wrench")
 #: defaults of the ``ground_station`` section (config/base_controller.yaml; §6D)
 DEFAULTS = {"prediction": "none", "substeps": 2, "max_horizon": 0.1,
-            "correction": "force", "correction_gain": 0.5}
+            "correction": "force", "correction_gain": 0.01}
 #: state keys the predictor reads and writes (others pass through untouched)
 STATE_KEYS = ("x0", "v0", "R0", "W0", "q", "w")
 
@@ -744,13 +777,13 @@ class StatePredictor:
         if isinstance(delay_down, bool) or not isinstance(delay_down, (int, np.integer)) \
                 or delay_down < 0:
             raise InputRejected(f"delay_down must be an integer >= 0 [periods], got {delay_down!r}")
-        if self.correcting and self._size and (self._ref_t is None
-                                               or float(t_sample) > self._ref_t + _GRID_TOL * self.dt):
-            self._observe(self._packed(state), float(t_sample), int(delay_down))
         h, rows = self.schedule(t_sample, t_target, delay_down)
         if h.size == 0:
             return state
         y = self._packed(state)
+        if self.correcting and (self._ref_t is None
+                                or float(t_sample) > self._ref_t + _GRID_TOL * self.dt):
+            self._observe(y, float(t_sample), int(delay_down))     # (y itself unchanged)
         if predict_kernel(y, h, rows, self._U, self._constants, self._work):
             raise InputRejected(f"predicted state is not finite (from t = {float(t_sample):.6g} s "
                                 f"over {float(np.sum(h)):.3g} s)")
@@ -839,7 +872,7 @@ def _snap(x: float) -> float:
     return float(r) if abs(x - r) < _GRID_TOL else x
 
 
-__all__ = ["NominalModel", "GroundStationParams", "StatePredictor", "PREDICTION_MODES",
+__all__ = ["NominalModel", "GroundStationParams", "StatePredictor", "PREDICTION_MODES", "CORRECTION_MODES",
            "DEFAULTS", "STATE_KEYS", "reduced_derivative", "predict_numpy", "predict_kernel",
            "derivative_kernel", "renormalise_kernel", "schedule_kernel", "pack", "unpack", "state_size",
            "work_dtype"]
