@@ -54,6 +54,9 @@
       accel_filter_zeta: 1.0           # [-] project, equations.md §6F.3
       mu_min: 1.0e-3                   # [N] hold q_id below this ||mu_id|| (equations.md §5, §7)
       u_min: 1.0e-6                    # [N] hold b_i3 below this ||u_i|| (equations.md §6, §7)
+      tension_floor: "off"             # off (the paper: mu_id as planned) | project (T_id = -q_i.mu_id kept in [tension_min, tension_max], q_id held below the floor; equations.md §5.1)
+      tension_min: 2.5                 # [N] project only: floor T_min (Groups A-F plan >= 3.27 N: untouched)
+      tension_max: 40.0                # [N] project only: cap (Groups A-F plan <= 9.2 N: untouched)
     # ---- delay compensation (not in the paper: delay_prediction.py, docs/equations.md §6D)
     ground_station:
       prediction: "none"               # none (the paper: act on the delivered state) | model (predict the present state, nominal model)

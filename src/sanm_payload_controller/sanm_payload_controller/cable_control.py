@@ -155,8 +155,47 @@ def normal_component_to(q, w_perp, e_q, e_w, w_d, w_d_dot, a, d_xi, c, u_perp):
         u_perp[i, 2] = ml * (qx * n1 - qy * n0) + m[i] * (a[i, 2] - pa * qz) - (d_xi[i, 2] - pd * qz)
 
 
+@njit
+def floor_tensions_to(q, R0, rho, t_min, t_max, mu_d, floored, dF, dM):
+    """Tension floor (docs/equations.md §5.1, not in the paper), in place on mu_d (n,3) [N, I].
+
+    T_i = -q_i . mu_id is the planned tension along the measured cable (q_i from the
+    vehicle to C_i). Where T_i < t_min: mu_id += (t_min - T_i)(-q_i), so that
+    -q_i . mu_id = t_min exactly, floored[i] = 1 (else 0). The per-cable change is the
+    Euclidean (least-squares) projection of the stacked mu_d onto {T_i >= t_min for all i}
+    (a product of half-spaces). Returns in dF (3,) [N, I] and dM (3,) [N m, payload body]
+    the wrench the projection added: sum dmu_i and sum rho_i x R0^T dmu_i; and T_i > t_max
+    is lowered to t_max the same way (not flagged: the direction stays well defined).
+    Returns the number of cables changed (0: mu_d, dF, dM untouched)."""
+    changed = 0
+    for k in range(q.shape[0]):
+        T = -(q[k, 0] * mu_d[k, 0] + q[k, 1] * mu_d[k, 1] + q[k, 2] * mu_d[k, 2])
+        if T < t_min or T > t_max:
+            floored[k] = 1.0 if T < t_min else 0.0
+            changed += 1
+            s = (t_min if T < t_min else t_max) - T
+            d0, d1, d2 = -s * q[k, 0], -s * q[k, 1], -s * q[k, 2]
+            mu_d[k, 0] += d0
+            mu_d[k, 1] += d1
+            mu_d[k, 2] += d2
+            dF[0] += d0
+            dF[1] += d1
+            dF[2] += d2
+            b0 = R0[0, 0] * d0 + R0[1, 0] * d1 + R0[2, 0] * d2          # R0^T dmu
+            b1 = R0[0, 1] * d0 + R0[1, 1] * d1 + R0[2, 1] * d2
+            b2 = R0[0, 2] * d0 + R0[1, 2] * d1 + R0[2, 2] * d2
+            dM[0] += rho[k, 1] * b2 - rho[k, 2] * b1
+            dM[1] += rho[k, 2] * b0 - rho[k, 0] * b2
+            dM[2] += rho[k, 0] * b1 - rho[k, 1] * b0
+        else:
+            floored[k] = 0.0
+    return changed
+
+
 # ============================================================================ kernel contract
 ACC_COMMAND, ACC_MODEL, ACC_FILTERED = 0, 1, 2
+#: controller.tension_floor -> constants floor_on
+FLOOR_MODES = {"off": 0, "project": 1}
 
 
 class CableInputs(NamedTuple):
@@ -194,6 +233,7 @@ def constants_record(c: ControllerParams, pinv: np.ndarray) -> np.ndarray:
     acc = {"command": ACC_COMMAND, "model": ACC_MODEL, "filtered": ACC_FILTERED}[c.accel_estimate]
     return _rec.record_of(_rec.params_fields(c) + [
         ("pinv", pinv), ("ff_on", c.cable_feedforward == "filtered"), ("acc_mode", acc),
+        ("floor_on", FLOOR_MODES[c.tension_floor]),
         ("Ad_ff", np.zeros((2, 2))), ("Bd_ff", np.zeros(2)), ("Ad_acc", np.zeros((2, 2))), ("Bd_acc", np.zeros(2))])
 
 
@@ -215,7 +255,7 @@ def outputs_dtype(n: int) -> np.dtype:
     """The outputs of a period, float64 only (see CableController for units)."""
     return np.dtype([(k, "f8", (n, 3)) for k in PACKED]
                     + [("x0_ddot_hat", "f8", (3,)), ("W0_dot_hat", "f8", (3,)),
-                       ("mu_d_norm", "f8", (n,)), ("q_d_hold", "f8", (n,))])
+                       ("mu_d_norm", "f8", (n,)), ("q_d_hold", "f8", (n,)), ("floored", "f8", (n,))])
 
 
 # ============================================================================ fused step
@@ -249,11 +289,22 @@ def _cable_step(dt, i, constants, memory, outputs):
     q, mu_d, q_d, w_d, w_d_dot, a = i.q, o.mu_d, o.q_d, o.w_d, o.w_d_dot, o.a
     # ---- Sec. 3.5 tension planner
     plan_tensions_to(c.pinv, i.R0, i.F_d, i.M_d, mu_d)
-    # ---- q_id = -mu_id/||mu_id|| (held when ||mu_id|| < mu_min)
+    # ---- tension floor (not in the paper, docs/equations.md §5.1): T_id = -q_i . mu_id
+    # below T_min is raised to it along q_i (the least-squares projection onto the
+    # cables' half-spaces) and q_id is held; dF [N, I], dM [N m, body] what that adds
+    dF = np.zeros(3)
+    dM = np.zeros(3)
+    n_floor = 0
+    if c.floor_on:
+        n_floor = floor_tensions_to(q, i.R0, c.rho, c.tension_min, c.tension_max, mu_d, o.floored, dF, dM)
+    else:
+        for k in range(n):
+            o.floored[k] = 0.0
+    # ---- q_id = -mu_id/||mu_id|| (held when ||mu_id|| < mu_min or the tension was floored)
     for k in range(n):
         nm = math.sqrt(mu_d[k, 0] ** 2 + mu_d[k, 1] ** 2 + mu_d[k, 2] ** 2)
         o.mu_d_norm[k] = nm
-        if nm >= c.mu_min:
+        if nm >= c.mu_min and o.floored[k] == 0.0:
             o.q_d_hold[k] = 0.0
             for r in range(3):
                 q_d[k, r] = -mu_d[k, r] / nm
@@ -308,6 +359,15 @@ def _cable_step(dt, i, constants, memory, outputs):
         W0_dot_hat[0] = (i.M_d[0] - (W0[1] * h2 - W0[2] * h1)) / J0[0]
         W0_dot_hat[1] = (i.M_d[1] - (W0[2] * h0 - W0[0] * h2)) / J0[1]
         W0_dot_hat[2] = (i.M_d[2] - (W0[0] * h1 - W0[1] * h0)) / J0[2]
+    # ---- the accelerations of the wrench actually planned (tension floor: + dF, dM)
+    if n_floor > 0 and c.acc_mode != ACC_FILTERED:
+        for r in range(3):
+            if c.acc_mode == ACC_COMMAND:
+                a0_hat[r] += dF[r] / i.m_hat[r]
+                W0_dot_hat[r] += dM[r] / i.J_hat[r]
+            else:
+                a0_hat[r] += dF[r] / c.m0_ref
+                W0_dot_hat[r] += dM[r] / c.J0_ref[r]
     attachment_acceleration_to(i.R0, W0, a0_hat, W0_dot_hat, c.rho, c.g, a)
     # ---- cable rates perpendicular to q (the parallel part does not move q)
     w_perp = np.empty((n, 3))
@@ -409,6 +469,7 @@ class CableController(KernelController):
         self.step(t, dt, state, F_d, M_d, delta_xi, payload)
         out = self.output_views()
         out["q_d_hold"] = out["q_d_hold"] != 0.0
+        out["floored"] = out["floored"] != 0.0
         return out
 
     def step(self, t: float, dt: float, state: Any, F_d, M_d, delta_xi=None, payload: Any = None) -> None:

@@ -41,6 +41,10 @@ Symbols (paper Sec. 3 / Sec. 5; ``'`` = reference-model value):
     accel_filter_hz, accel_filter_zeta  bandwidth [Hz] / damping [-] of that filter
     mu_min      ||mu_id|| below which q_id is held at its last value [N]
     u_min       ||u_i|| below which b_i3 is held at its last value [N]
+    tension_floor  'off' (the paper: mu_id as planned) or 'project' (a planned tension
+                along the measured cable below tension_min is raised to it and q_id held;
+                not in the paper, docs/equations.md §5.1)
+    tension_min T_min of tension_floor 'project' [N] (> 0)
 
 ``sanm`` section -> :class:`SanmParams`
     enabled     False = paper baseline (m0_bar = m0', J0_bar = J0', phi_bar = 0,
@@ -84,6 +88,7 @@ from sanm_common.errors import ConfigError
 CABLE_FF_MODES = ("filtered", "none")
 ATTITUDE_FF_MODES = ("filtered", "none")
 ACCEL_MODES = ("command", "model", "filtered")
+TENSION_FLOOR_MODES = ("off", "project")
 
 
 # --------------------------------------------------------------------------- parsing helpers
@@ -165,6 +170,9 @@ class ControllerParams:
     accel_filter_zeta: float
     mu_min: float
     u_min: float
+    tension_floor: str = "off"
+    tension_min: float = 0.5
+    tension_max: float = 1.0e9
 
     @classmethod
     def from_dict(cls, d: Mapping) -> "ControllerParams":
@@ -212,6 +220,12 @@ class ControllerParams:
         _positive(mu_min, f"{w}.mu_min")
         _positive(u_min, f"{w}.u_min")
         gyro = _bool(d, "gyro_feedforward", w, False)
+        tfloor = _choice(d, "tension_floor", w, TENSION_FLOOR_MODES, "off")
+        tmin = _scalar(d, "tension_min", w, 0.5)
+        _positive(tmin, f"{w}.tension_min")
+        tmax = _scalar(d, "tension_max", w, 1.0e9)
+        if not tmax > tmin:
+            raise ConfigError(f"{w}.tension_max = {tmax} must exceed tension_min = {tmin}")
         d.check_all_read(w)
         # Lyapunov condition of V_q (paper Sec. 4.2: Z > 0 for c_q small enough)
         kq, kw, cq = sc["kq"], sc["kw"], sc["cq"]
@@ -223,7 +237,7 @@ class ControllerParams:
                    J_ref=readonly(J_ref), rho=readonly(rho), l=readonly(l), kp=readonly(kp), kd=readonly(kd),
                    b1d=readonly(b1d / nb), gyro_feedforward=gyro,
                    cable_feedforward=cff, attitude_feedforward=aff, accel_estimate=acc,
-                   mu_min=mu_min, u_min=u_min, **sc, **filt)
+                   mu_min=mu_min, u_min=u_min, tension_floor=tfloor, tension_min=tmin, tension_max=tmax, **sc, **filt)
 
 
 # --------------------------------------------------------------------------- sanm
