@@ -20,6 +20,11 @@ Two parts, both controllers, the ground station's delay compensation off and on
   2 ms) and loss 0, 10 %, 20 % or ``bursty`` (Gilbert-Elliott: P(good->bad) 0.02,
   P(bad->good) 0.25, every message of a burst lost: 7.4 % on average in bursts of 4).
 
+* ``graph``: three cells again through the node graph in real time (``sim.mode:
+  realtime``, every node its own process, the link on the wall clock at its receiving
+  ends in the nodes), against the ROS-free loop's run of the same cell: same ending, RMS
+  within 10 % (``--graph-layout``; docs/results/link_study_graph.txt).
+
 A run ends early as the graph's would (the plant's limits, a controller's reject, or the
 payload farther than plant.max_position_error from its reference). Writes
 docs/results/link_study.txt (one line per run) and docs/figures/link_study.png (RMS
@@ -72,6 +77,65 @@ def run(cell: tuple) -> dict:
         lost = float(loop.up.lost.sum() + loop.down.lost.sum()) / max(1, sent)
     return {"ended_at": None if end is None else end.t, "why": "" if end is None else end.kind,
             "rms": m["rms_pos_err_m"], "max": m["max_pos_err_m"], "lost": lost, "wall": time.time() - t0}
+
+
+#: the graph part's cells: (sanm, prediction, side, L [s], jitter [s], loss)
+GRAPH_CELLS = ((False, "none", "round trip", 0.005, 0.0, "0.1"),
+               (True, "none", "uplink", 0.010, 0.0, "0"),
+               (False, "model", "uplink", 0.020, 0.0, "0"))
+
+
+def graph_run(cell: tuple, layout: str) -> dict:
+    """One cell through the node graph in real time (sanm_bringup.orchestration.run): its
+    ending and RMS from its bag, as the ROS-free cell's."""
+    import tempfile
+    from sanm_bringup.analysis.metrics import run_metrics
+    from sanm_bringup.bags.bagio import load_run
+    from sanm_bringup.orchestration.run import run_scenario
+    group, sanm, prediction, side, L, jitter, loss, duration, seed = cell
+    extra = {"sim.mode": "realtime", "sim.duration": duration, "ground_station.prediction": prediction}
+    for k, v in link_of(side, L, jitter, loss, seed).items():
+        for kk, vv in (v.items() if isinstance(v, dict) else [(None, v)]):
+            extra[f"link.{k}" + (f".{kk}" if kk else "")] = vv
+    tmp = Path(tempfile.mkdtemp(prefix="link_study_graph_"))
+    t0 = time.time()
+    res = run_scenario(group, "sanm" if sanm else "baseline", tmp / "bag", tmp / "logs", layout=layout,
+                       extra=extra, timeout=600.0 + 3 * duration)
+    m = run_metrics(load_run(tmp / "bag"))
+    kind = None
+    if not res.ok:
+        import re
+        hit = re.search(r"step \d+: (\w+) at t = ([0-9.]+) s", res.message)
+        kind = (hit.group(1), float(hit.group(2))) if hit else ("failed", m["sim_s"])
+    return {"ended_at": None if kind is None else kind[1], "why": "" if kind is None else kind[0],
+            "rms": m["rms_pos_err_m"], "max": m["max_pos_err_m"], "lost": float("nan"), "wall": time.time() - t0,
+            "message": res.message}
+
+
+def graph_part(a) -> int:
+    """The graph part: each GRAPH_CELLS cell in the ROS-free loop and through the graph."""
+    lines = [f"# {a.group}, {a.duration:g} s per run, link seed {a.seed}: `python studies/link_study.py --part "
+             f"graph --graph-layout {a.graph_layout}`: the node graph in real time against the ROS-free loop",
+             f"# {'controller':<9} {'pred':<6} {'side':<10} {'L':>5} {'jitter':>6} {'loss':>6}  "
+             f"{'loop rms':>9} {'graph rms':>9} {'ratio':>6}  loop result / graph result"]
+    for sanm, pred, side, L, jitter, loss in GRAPH_CELLS:
+        cell = (a.group, sanm, pred, side, L, jitter, loss, a.duration, a.seed)
+        lo, gr = run(cell), graph_run(cell, a.graph_layout)
+
+        def res(r):
+            return "completed" if r["ended_at"] is None else f"{r['why']} at {r['ended_at']:.2f} s"
+        same = (lo["ended_at"] is None) == (gr["ended_at"] is None) and lo["why"] == gr["why"]
+        ratio = gr["rms"] / lo["rms"] if lo["rms"] > 0 else float("nan")
+        verdict = "agree" if same and abs(ratio - 1.0) <= 0.10 else "DIFFER"
+        lines.append(f"  {'sanm' if sanm else 'baseline':<9} {pred:<6} {side:<10} {1e3 * L:>5.1f} "
+                     f"{1e3 * jitter:>6.1f} {loss:>6}  {lo['rms']:>9.4f} {gr['rms']:>9.4f} {ratio:>6.3f}  "
+                     f"{res(lo)} / {res(gr)}: {verdict}")
+        print(lines[-1], flush=True)
+    out = a.out.with_name("link_study_graph.txt") if a.out.name == "link_study.txt" else a.out
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text("\n".join(lines) + "\n")
+    print(out)
+    return 0
 
 
 def cells(a) -> list[tuple]:
@@ -143,7 +207,9 @@ def parser():
     ap.add_argument("--latency-ms", nargs="+", type=float, default=[0, 5, 10, 15, 20, 30, 40, 50],
                     bounds=(0, 1e4), help="[ms] total loop delays (multiples of 5 ms: half a round trip "
                                           "is whole 2.5 ms periods)")
-    ap.add_argument("--part", choices=("all", "latency", "loss"), default="all")
+    ap.add_argument("--part", choices=("all", "latency", "loss", "graph"), default="all")
+    ap.add_argument("--graph-layout", choices=("processes", "split", "composed"), default="processes",
+                    help="the graph part's process layout (default processes)")
     ap.add_argument("--jobs", type=int, default=2, bounds=(1, 64), help="processes (default 2)")
     ap.add_argument("--seed", type=int, default=1, bounds=(0, 2**32 - 1))
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "results" / "link_study.txt")
@@ -162,6 +228,8 @@ def _main(a) -> int:
             print(f"link_study: --latency-ms {L:g}: must be a multiple of 5 ms (half of it each way is "
                   "whole 2.5 ms periods)", file=sys.stderr)
             return 2
+    if a.part == "graph":
+        return graph_part(a)
     todo = cells(a)
     head = (f"# {a.group}, {a.duration:g} s per run, link seed {a.seed}: `python studies/link_study.py"
             f" --part {a.part}` ({len(todo)} runs)\n"

@@ -778,12 +778,15 @@ class StatePredictor:
                 or delay_down < 0:
             raise InputRejected(f"delay_down must be an integer >= 0 [periods], got {delay_down!r}")
         h, rows = self.schedule(t_sample, t_target, delay_down)
+        # the estimate follows every new sample, also one that needs no prediction now (a
+        # link whose delay varies - loss, jitter - predicts only now and then: an estimate
+        # updated only then lagged, and the predictions it corrected were the worse for it)
+        if self.correcting and (self._ref_t is None
+                                or float(t_sample) > self._ref_t + _GRID_TOL * self.dt):
+            self._observe(self._packed(state), float(t_sample), int(delay_down))   # (the packed y unchanged)
         if h.size == 0:
             return state
         y = self._packed(state)
-        if self.correcting and (self._ref_t is None
-                                or float(t_sample) > self._ref_t + _GRID_TOL * self.dt):
-            self._observe(y, float(t_sample), int(delay_down))     # (y itself unchanged)
         if predict_kernel(y, h, rows, self._U, self._constants, self._work):
             raise InputRejected(f"predicted state is not finite (from t = {float(t_sample):.6g} s "
                                 f"over {float(np.sum(h)):.3g} s)")
