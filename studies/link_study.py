@@ -21,8 +21,8 @@ Two parts, both controllers, the ground station's delay compensation off and on
   P(bad->good) 0.25, every message of a burst lost: 7.4 % on average in bursts of 4).
 
 * ``graph``: three cells again through the node graph in real time (``sim.mode:
-  realtime``, every node its own process, the link on the wall clock at its receiving
-  ends in the nodes), against the ROS-free loop's run of the same cell: same ending, RMS
+  realtime``, ``split``: the vehicles' and the ground station's processes, the link on
+  the wall clock at its receiving ends in the nodes), against the ROS-free loop's run of the same cell: same ending, RMS
   within 10 % (``--graph-layout``; docs/results/link_study_graph.txt).
 
 A run ends early as the graph's would (the plant's limits, a controller's reject, or the
@@ -81,7 +81,7 @@ def run(cell: tuple) -> dict:
 
 #: the graph part's cells: (sanm, prediction, side, L [s], jitter [s], loss)
 GRAPH_CELLS = ((False, "none", "round trip", 0.005, 0.0, "0.1"),
-               (True, "none", "uplink", 0.010, 0.0, "0"),
+               (True, "none", "downlink", 0.005, 0.0, "0.1"),
                (False, "model", "uplink", 0.020, 0.0, "0"))
 
 
@@ -208,8 +208,9 @@ def parser():
                     bounds=(0, 1e4), help="[ms] total loop delays (multiples of 5 ms: half a round trip "
                                           "is whole 2.5 ms periods)")
     ap.add_argument("--part", choices=("all", "latency", "loss", "graph"), default="all")
-    ap.add_argument("--graph-layout", choices=("processes", "split", "composed"), default="processes",
-                    help="the graph part's process layout (default processes)")
+    ap.add_argument("--graph-layout", choices=("processes", "split", "composed"), default="split",
+                    help="the graph part's process layout (default split: the link's two sides; in "
+                         "processes, 7 processes on 2 cores stall the chain for up to 150 ms here)")
     ap.add_argument("--jobs", type=int, default=2, bounds=(1, 64), help="processes (default 2)")
     ap.add_argument("--seed", type=int, default=1, bounds=(0, 2**32 - 1))
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "results" / "link_study.txt")

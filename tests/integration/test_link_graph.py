@@ -79,3 +79,36 @@ def test_a_bag_of_a_run_with_a_link_holds_its_ages_and_the_report_shows_them(tmp
     build_report([bag], tmp_path / "report")
     md = (tmp_path / "report" / "summary.md").read_text()
     assert "## The radio link" in md and "/quad2/link" in md and "/link/uplink" in md
+
+
+@pytest.mark.slow
+def test_the_graph_in_real_time_with_a_link_ends_as_the_loop_does(tmp_path):
+    """The node graph in real time (split: the vehicles' side and the ground station's, the
+    link's two ends) with a lossy round trip applied at the nodes' receiving ends on the wall
+    clock: the same ending as the ROS-free loop's run of that link (delays in whole periods,
+    draws from the seed) and the RMS position error within 10 % (issue 23; the study's graph
+    part: studies/link_study.py --part graph)."""
+    from sanm_bringup.analysis.metrics import run_metrics, trace_metrics
+    from sanm_bringup.analysis.numpy_loop import NumpyLoop
+    from sanm_bringup.bags.bagio import load_run
+    from sanm_bringup.common.scenarios import scenario_params
+    from sanm_bringup.orchestration.run import run_scenario
+    from sanm_common import topics
+
+    duration = 5.0
+    link = {"uplink": {"latency": 0.0025, "loss": 0.1}, "downlink": {"latency": 0.0025, "loss": 0.1}}
+    extra = {"sim.mode": "realtime", "sim.duration": duration,
+             **{f"link.{d}.{k}": v for d, kv in link.items() for k, v in kv.items()}}
+    res = run_scenario("group_b", "baseline", tmp_path / "bag", tmp_path / "logs", layout="split",
+                       extra=extra, timeout=600.0)
+    assert res.ok, res.message
+    run = load_run(res.bag)
+    graph_rms = run_metrics(run)["rms_pos_err_m"]
+    # the link did its work at the nodes: about 10 % lost on each side, ages of the latency and more
+    up = run["link"][topics.LINK_UPLINK]
+    assert 0.05 < up["lost"].sum() / up["sent"].sum() < 0.15
+    assert np.median(up["age"]) >= 0.0025 - 1e-4
+    loop = NumpyLoop(scenario_params("group_b", {"sanm": {"enabled": False}, "link": link}))
+    loop_rms = trace_metrics(loop.run(duration, stop_err=3.0), loop.dt)["rms_pos_err_m"]
+    assert loop.ending is None
+    assert abs(graph_rms / loop_rms - 1.0) <= 0.10, (graph_rms, loop_rms)
