@@ -128,3 +128,40 @@ def test_link_spec_from_params_and_bad_values():
                      ({"seed": -2}, "link.seed")):
         with pytest.raises(ConfigError, match=msg):
             LinkSpec.from_params({"link": bad}, 3)
+
+
+def test_the_ground_stations_uplink_end_composes_what_each_endpoint_delivered():
+    """GroundStationUplink: the view holds each endpoint's newest delivered sample (vehicle
+    i's cable state, the payload's fields and stamp), the message's own step and stamp, and
+    t_sample from the payload sample; before the first delivery, the first sample sent."""
+    import numpy as np
+    from sanm_common.link import GroundStationUplink, LinkSpec
+    n = 2
+    spec = LinkSpec.from_params({"link": {"uplink": {"latency": [0.0, 0.0025, 0.005]}}}, n)
+    end = GroundStationUplink(spec, n, 0.0025)
+
+    def msg(k):
+        return {"x0": np.full(3, float(k)), "quat0": np.array([0, 0, 0, 1.0]), "v0": np.zeros(3),
+                "W0": np.zeros(3), "q": np.array([[k, 0, -1.0], [k, 1.0, -1.0]]), "w": np.zeros((2, 3)),
+                "sec": 0, "nsec": int(k * 2.5e6), "step": k}
+    views = [end.view(msg(k), k) for k in range(4)]
+    v, t = views[3]
+    assert v["step"] == 3 and v["nsec"] == int(3 * 2.5e6)        # this step's own stamp
+    assert v["q"][0, 0] == 3 and v["q"][1, 0] == 2               # vehicle 1 at once, vehicle 2 one period late
+    assert v["x0"][0] == 1 and t == 1 * 2.5e-3                   # the payload two periods late
+    assert views[0][0]["x0"][0] == 0 and views[1][1] == 0.0       # before: the first sample
+    np.testing.assert_allclose(end.ages(3), [0.0, 0.0025, 0.005])
+
+
+def test_a_receiving_end_in_real_time_takes_what_is_due_by_its_nearest_tick():
+    """ReceivingEnd with slack (real time): a sample due within half a period of a tick is
+    taken at that tick, not one tick later (a latency of whole periods stays whole)."""
+    from sanm_common.link import LinkSpec, ReceivingEnd
+    spec = LinkSpec.from_params({"link": {"downlink": {"latency": 0.005}}}, 1)
+    exact = ReceivingEnd(spec.channel("downlink"), None, 0.0)
+    near = ReceivingEnd(spec.channel("downlink"), None, 0.00125)
+    for e in (exact, near):
+        e.send(0, "s", -0.01)           # (due at -0.005: held from the first take)
+        e.send(0, "a", 0.0)             # due at 0.005
+    assert exact.take(0, 0.00499) == "s" and near.take(0, 0.00499) == "a"
+    assert exact.take(0, 0.005) == "a"
