@@ -85,7 +85,7 @@ GRAPH_CELLS = ((False, "none", "round trip", 0.005, 0.0, "0.1"),
                (False, "model", "uplink", 0.020, 0.0, "0"))
 
 
-def graph_run(cell: tuple, layout: str) -> dict:
+def graph_run(cell: tuple, layout: str, rt_priority: int = 0) -> dict:
     """One cell through the node graph in real time (sanm_bringup.orchestration.run): its
     ending and RMS from its bag, as the ROS-free cell's."""
     import tempfile
@@ -100,7 +100,7 @@ def graph_run(cell: tuple, layout: str) -> dict:
     tmp = Path(tempfile.mkdtemp(prefix="link_study_graph_"))
     t0 = time.time()
     res = run_scenario(group, "sanm" if sanm else "baseline", tmp / "bag", tmp / "logs", layout=layout,
-                       extra=extra, timeout=600.0 + 3 * duration)
+                       extra=extra, timeout=600.0 + 3 * duration, rt_priority=rt_priority)
     m = run_metrics(load_run(tmp / "bag"))
     kind = None
     if not res.ok:
@@ -115,12 +115,13 @@ def graph_run(cell: tuple, layout: str) -> dict:
 def graph_part(a) -> int:
     """The graph part: each GRAPH_CELLS cell in the ROS-free loop and through the graph."""
     lines = [f"# {a.group}, {a.duration:g} s per run, link seed {a.seed}: `python studies/link_study.py --part "
-             f"graph --graph-layout {a.graph_layout}`: the node graph in real time against the ROS-free loop",
+             f"graph --graph-layout {a.graph_layout} --graph-rt-priority {a.graph_rt_priority}`: the node graph in "
+             f"real time against the ROS-free loop",
              f"# {'controller':<9} {'pred':<6} {'side':<10} {'L':>5} {'jitter':>6} {'loss':>6}  "
              f"{'loop rms':>9} {'graph rms':>9} {'ratio':>6}  loop result / graph result"]
     for sanm, pred, side, L, jitter, loss in GRAPH_CELLS:
         cell = (a.group, sanm, pred, side, L, jitter, loss, a.duration, a.seed)
-        lo, gr = run(cell), graph_run(cell, a.graph_layout)
+        lo, gr = run(cell), graph_run(cell, a.graph_layout, a.graph_rt_priority)
 
         def res(r):
             return "completed" if r["ended_at"] is None else f"{r['why']} at {r['ended_at']:.2f} s"
@@ -211,6 +212,8 @@ def parser():
     ap.add_argument("--graph-layout", choices=("processes", "split", "composed"), default="split",
                     help="the graph part's process layout (default split: the link's two sides; in "
                          "processes, 7 processes on 2 cores stall the chain for up to 150 ms here)")
+    ap.add_argument("--graph-rt-priority", type=int, default=0, bounds=(0, 99),
+                    help="SCHED_FIFO priority of the graph part's processes (0: the default scheduler)")
     ap.add_argument("--jobs", type=int, default=2, bounds=(1, 64), help="processes (default 2)")
     ap.add_argument("--seed", type=int, default=1, bounds=(0, 2**32 - 1))
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "results" / "link_study.txt")
