@@ -110,10 +110,12 @@ def soak(scenario: str, duration: float, layout: str, workdir: Path, sample: flo
     if res.bag is None or not res.ok:
         return checks
     checks += _bag_checks(res.bag, int(round(duration * rate)))
-    after = [(t, r) for t, r in samples if t >= min(WARMUP_SIM_S, duration / 2)]
+    # the samples while every process lived: one taken as the run's processes exit reads no
+    # RSS (the last sample of a 60 s soak once held none at all)
+    after = [(t, r) for t, r in samples if t >= min(WARMUP_SIM_S, duration / 2) and r and all(r.values())]
     if len(after) >= 2:
         first, last = after[0][1], after[-1][1]
-        worst = max(((last[n] - first[n]) / first[n], n) for n in first if first[n] and last.get(n))
+        worst = max(((last[n] - first[n]) / first[n], n) for n in first)
         checks.append((worst[0] < RSS_GROWTH_LIMIT,
                        f"memory: largest RSS growth after t = {after[0][0]:.0f} s: {100 * worst[0]:+.1f} % "
                        f"({worst[1]}; {len(samples)} samples; limit {100 * RSS_GROWTH_LIMIT:.0f} %)"))
