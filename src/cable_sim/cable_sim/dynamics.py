@@ -99,6 +99,7 @@ from typing import Any
 import numpy as np
 
 from sanm_common import records
+from sanm_common.linalg import chol_solve6
 
 from .disturbances import Disturbances, as_table
 from .params import PlantParams
@@ -106,32 +107,6 @@ from .state import OR0, OV0, OW0, OX0, PlantState, hybrid_size, state_size, vehi
 from .tableaus import TABLEAUS
 
 from ._jit import njit
-
-
-@njit(cache=True)
-def _chol_solve6(A, b):
-    """Solve A z = b in place (z -> b) for the 6x6 SPD matrix A (A overwritten)."""
-    for j in range(6):
-        s = A[j, j]
-        for k in range(j):
-            s -= A[j, k] * A[j, k]
-        d = np.sqrt(s)
-        A[j, j] = d
-        for i in range(j + 1, 6):
-            s = A[i, j]
-            for k in range(j):
-                s -= A[i, k] * A[j, k]
-            A[i, j] = s / d
-    for i in range(6):          # forward: L y = b
-        s = b[i]
-        for k in range(i):
-            s -= A[i, k] * b[k]
-        b[i] = s / A[i, i]
-    for i in range(5, -1, -1):  # backward: L^T z = y
-        s = b[i]
-        for k in range(i + 1, 6):
-            s -= A[k, i] * b[k]
-        b[i] = s / A[i, i]
 
 
 # ---------------------------------------------------------------------------
@@ -270,7 +245,7 @@ def eval_kernel(y, taut, f, M, table, row, constants, out):
         bb[i] = bi
         Cc[i, 0], Cc[i, 1], Cc[i, 2] = cx, cy, cz
 
-    _chol_solve6(A, z)
+    chol_solve6(A, z)
     ax, ay, az = z[0], z[1], z[2]
     ex, ey, ez = z[3], z[4], z[5]
     for k in range(6):

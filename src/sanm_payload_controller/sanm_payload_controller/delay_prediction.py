@@ -146,6 +146,7 @@ import numpy as np
 from sanm_common import records
 from sanm_common.config import Tracked, count, number, positive
 from sanm_common.errors import ConfigError, InputRejected
+from sanm_common.linalg import chol_solve6
 from sanm_common.so3 import hat, project_so3
 
 from ._jit import njit     # (= sanm_common.jit.jit_for(__file__): this package's cache)
@@ -359,32 +360,6 @@ def work_dtype(n: int) -> np.dtype:
 
 
 @njit(cache=True)
-def _chol_solve6(A, b):
-    """Solve A z = b in place (z -> b) for the 6x6 SPD matrix A (A overwritten)."""
-    for j in range(6):
-        s = A[j, j]
-        for k in range(j):
-            s -= A[j, k] * A[j, k]
-        d = np.sqrt(s)
-        A[j, j] = d
-        for i in range(j + 1, 6):
-            s = A[i, j]
-            for k in range(j):
-                s -= A[i, k] * A[j, k]
-            A[i, j] = s / d
-    for i in range(6):          # forward: L y = b
-        s = b[i]
-        for k in range(i):
-            s -= A[i, k] * b[k]
-        b[i] = s / A[i, i]
-    for i in range(5, -1, -1):  # backward: L^T z = y
-        s = b[i]
-        for k in range(i + 1, 6):
-            s -= A[k, i] * b[k]
-        b[i] = s / A[i, i]
-
-
-@njit(cache=True)
 def derivative_kernel(y, u, constants, work, dy):
     """dy = d/dt y of the nominal model (module docstring, Eqs. (S), (T), (W)).
 
@@ -466,7 +441,7 @@ def derivative_kernel(y, u, constants, work, dy):
         bb[i] = bi
         Cc[i, 0], Cc[i, 1], Cc[i, 2] = cx, cy, cz
 
-    _chol_solve6(A, z)
+    chol_solve6(A, z)
     ax, ay, az = z[0], z[1], z[2]
     ex, ey, ez = z[3], z[4], z[5]
     dy[OV0], dy[OV0 + 1], dy[OV0 + 2] = ax, ay, az
