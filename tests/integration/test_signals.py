@@ -6,6 +6,7 @@ closes the bag with the run end "stopped by signal ..." and exits non-zero."""
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -48,6 +49,18 @@ class Started:
             time.sleep(0.05)
         return phrase in self.text()
 
+    def wait_for_sim(self, pattern: str, timeout: float, lo: float = 0.5, hi: float = 60.0) -> bool:
+        """Wait until a progress line shows a simulated time in [lo, hi] s: the middle of the run.
+        (A lockstep run goes several times faster than real time and the launcher's monitor may
+        join /run_status late, so no particular sim-time string is ever guaranteed to be printed.)"""
+        t0 = time.monotonic()
+        rx = re.compile(pattern)
+        while self.p.poll() is None and time.monotonic() - t0 < timeout:
+            if any(lo <= float(m) <= hi for m in rx.findall(self.text())):
+                return True
+            time.sleep(0.05)
+        return False
+
 
 def _run_end(bag: Path) -> str:
     from sanm_bringup.bags.bagio import custom_data, open_reader
@@ -87,7 +100,7 @@ def test_a_signal_to_run_ends_every_node_and_closes_the_bag(layout, sig, tmp_pat
     bag = tmp_path / "bag"
     run = Started(RUN + ["group_a", "--controller", "baseline", "--duration", "120", "--layout", layout,
                          "--bag", str(bag), "--logs", str(tmp_path / "logs")], tmp_path)
-    assert run.wait_for("sim   1.", 180), run.text()[-2000:]
+    assert run.wait_for_sim(r"sim +(\d+\.\d+)/", 180), run.text()[-2000:]
     members = launched_by(run.p.pid)
     assert members, "no process of the run found"
     t_members, t_run = _end_all(run, members, getattr(signal, sig), run.p.pid)
@@ -106,7 +119,7 @@ def test_a_signal_to_demo_ends_its_runs(tmp_path):
     bags = tmp_path / "bags"
     demo = Started(DEMO + ["--groups", "group_a", "--controllers", "baseline", "--duration", "120", "--jobs", "1",
                            "--bags", str(bags), "--out", str(tmp_path / "report")], tmp_path)
-    assert demo.wait_for(" 1.", 180), demo.text()[-2000:]
+    assert demo.wait_for_sim(r"group_a/baseline +(\d+\.\d)s RTF", 180), demo.text()[-2000:]
     time.sleep(0.5)
     members = launched_by(demo.p.pid)
     assert members, "no process of the demo's run found"
