@@ -37,11 +37,6 @@ def _notice_time(log: str, silent: str):
     return None
 
 
-# Seen once in a full fresh-clone run (session 11), 5 of 5 alone: [payload_controller-SIGKILL],
-# the recorder logged "cable_sim went silent" (the plant's liveliness lapsed without its final
-# status or its leaving reaching the recorder) and never named payload_controller. Not
-# understood (docs/status.md); a real failure fails both tries.
-@pytest.mark.flaky(reruns=1, reruns_delay=2)
 @pytest.mark.slow
 @pytest.mark.parametrize("victim, sig", CASES, ids=[f"{v}-{s}" for v, s in CASES])
 def test_a_node_that_leaves_ends_the_run_with_its_name(victim, sig, tmp_path):

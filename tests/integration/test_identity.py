@@ -65,8 +65,11 @@ def test_a_second_graph_on_the_runs_domain_is_kept_out(tmp_path):
     for n, text in lines.items():
         assert "runs on this ROS domain" in text and "Traceback" not in text, (n, text[-1000:])
     assert not (tmp_path / "bag2").exists()                  # the second recorder kept nothing
-    assert res.ok, res.message
-    assert "a second /payload_controller" in plant_log and "a second /quad2/attitude_controller" in plant_log
+    # (on a failure: the plant's log and the second nodes' lines, to tell which message it took)
+    why = f"\n--- cable_sim:\n{plant_log[-3000:]}\n" + "\n".join(f"--- second {n}:\n{t[-800:]}"
+                                                             for n, t in lines.items())
+    assert res.ok, res.message + why
+    assert "a second /payload_controller" in plant_log and "a second /quad2/attitude_controller" in plant_log, why
     for topic in ("/payload/wrench_command", "/quad2/command", "/cable_setpoints"):
         steps = _by_step(res.bag, topic)
         assert sorted(steps) == list(range(len(steps))) and len(steps) >= DURATION * 400

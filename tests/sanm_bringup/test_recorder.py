@@ -275,3 +275,49 @@ def test_recorder_names_the_topics_a_bag_lacks_after_the_drain_timeout(ros_graph
     assert rec.counts["/cable_setpoints"] == 21
     assert _recording_verdict(tmp_path / "bag") == (
         "incomplete: the last state is at 0.1000 s; /cable_setpoints ends at 0.0500 s")
+
+
+def test_a_member_the_recorder_saw_go_is_named_when_the_plant_goes_silent_first(ros_graph, tmp_path, caplog):
+    """A node's SIGKILL can stall the plant's own sends, so that its liveliness lapses for the
+    recorder before its final status ("X went silent") gets through (seen in a full test run:
+    the bag said "failed: cable_sim went silent"). The recorder names the member it saw go
+    itself, in its log and as the cause in the bag's run end; its departures after a run's
+    end said by the plant are no news."""
+    from sanm_bringup.bags.bagio import custom_data, open_reader
+    from sanm_bringup.bags.recorder_node import RecorderNode
+
+    bag = tmp_path / "bag"
+    rec = ros_graph.add(RecorderNode, parameter_overrides=overrides(
+        {"recorder": {"output": str(bag)}, "plant": {"n": 3}, "scenario": {"name": "unit"}, "sanm": {"enabled": False},
+         "sim": {"liveliness_lease": 0.8}}))
+    ros_graph.start()
+    said = []
+    rec.get_logger().error = said.append            # (the node's own logger: rclpy's, not caplog's)
+    rec.run_end._on_gone("cable_sim", "went silent", "its process ended or hangs")
+    rec._on_gone("payload_controller", "went silent", "its process ended or hangs")
+    assert rec.run_end.by_silence                  # the plant's final word never came
+    rec.finish()
+    assert "payload_controller went silent (its process ended or hangs)" in said
+    r = open_reader(bag)
+    try:
+        end = custom_data(r)["sanm.run_end"]
+    finally:
+        r.close()
+    assert end == ("failed: payload_controller went silent: its process ended or hangs "
+                   "(then cable_sim went silent: its process ended or hangs)"), end
+
+
+def test_members_leaving_after_the_plants_final_status_are_not_said(ros_graph, tmp_path):
+    from sanm_bringup.bags.recorder_node import RecorderNode
+    from sanm_msgs.msg import RunStatus
+
+    rec = ros_graph.add(RecorderNode, parameter_overrides=overrides(
+        {"recorder": {"output": str(tmp_path / "bag")}, "plant": {"n": 3}, "scenario": {"name": "unit"},
+         "sanm": {"enabled": False}, "sim": {"liveliness_lease": 0.8}}))
+    ros_graph.start()
+    said = []
+    rec.get_logger().error = said.append
+    rec.run_end._on_status(RunStatus(state=RunStatus.STATE_DONE, message="completed"))
+    rec._on_gone("payload_controller", "left", "finished")
+    rec.finish()
+    assert said == [] and rec.departures == [] and "/payload_controller" in rec.lost

@@ -61,7 +61,7 @@ class AttitudeControllerNode(LockstepControllerNode):
         subscribe(self, Odometry, topics.ODOM, lambda v: self.offer("state", self.step_at(*v[2]), v), self.in_qos,
                   floats={"quat": "pose.pose.orientation", "W": "twist.twist.angular"}, scalars=STAMP, view=True)
         #: this vehicle's end of the downlink, endpoint vid - 1 (None: no link configured)
-        self.downlink = self.link_report = None
+        self.downlink = None
         if not self.link.is_ideal:
             self.downlink = ReceivingEnd(self.link.channel("downlink", self.link_period), self.link_period,
                                          self.link_slack)
@@ -109,14 +109,11 @@ class AttitudeControllerNode(LockstepControllerNode):
 
     def _stamp(self, step, stamp, status) -> bool:
         self.w_cmd_s.write(self.o_cmd.buf, stamp[0], stamp[1], step, status)
-        if self.link_report is not None:
-            self.link_report.fill(step, stamp[0], stamp[1])
+        self.report_link(step, stamp[0], stamp[1])
         return True
 
-    def _publish_all(self, _out) -> None:
+    def publish_outputs(self, _out) -> None:
         self.o_cmd.publish()
-        if self.link_report is not None:
-            self.link_report.publish()
 
 
 def main(args=None) -> int:

@@ -32,9 +32,7 @@ _FIELDS = (("mu_d", "mu_d"), ("mu", "mu"), ("q_d", "q_d"), ("omega_d", "w_d"),
 class CableControllerNode(LockstepControllerNode):
     def __init__(self, **kwargs):
         super().__init__("cable_controller", ["state", "wrench"], **kwargs)
-        self.ground_station_uplink()      # it acts on the state the radio uplink delivered
-        self.ctrl = CableController(self.params)
-        self.ctrl.warm_up()     # JIT-compile before the graph starts stepping
+        self.ctrl = self.ground_station(CableController)    # it acts on what the radio uplink delivered
         n = self.n = self.ctrl.n
         hdr = ("header.stamp.sec", "header.stamp.nanosec")
         self.o_all = Outgoing(self, CableSetpoints, topics.CABLE_SETPOINTS, self.qos, proto.cable_setpoints(n))
@@ -53,8 +51,8 @@ class CableControllerNode(LockstepControllerNode):
         self._one_ix = [self.ctrl.packed_index([key for _, key in _FIELDS], vehicle=i) for i in range(n)]
         self._R0 = np.empty((3, 3))
         #: the ground station's end of the uplink as a diagnostic topic (with a link)
-        self.link_report = None if self.uplink is None else LinkReport(
-            self, topics.LINK_UPLINK, 0, self.uplink.end, list(range(n + 1)))
+        if self.uplink is not None:
+            self.link_report = LinkReport(self, topics.LINK_UPLINK, 0, self.uplink.end, list(range(n + 1)))
         state = {"quat0": "payload_pose.orientation", "v0": "payload_twist.linear",
                  "W0": "payload_twist.angular", "q": "cables[*].q", "w": "cables[*].omega"}
         if self.predictor is not None:
@@ -97,19 +95,16 @@ class CableControllerNode(LockstepControllerNode):
 
     def _stamp(self, m, status) -> bool:
         sec, nsec, step = m["sec"], m["nsec"], m["step"]
-        if self.link_report is not None:
-            self.link_report.fill(step, sec, nsec)
+        self.report_link(step, sec, nsec)
         self.w_all_s.write(self.o_all.buf, sec, nsec, step, *((sec, nsec, step, status) * self.n))
         for o, w in zip(self.o_one, self.w_one_s):
             w.write(o.buf, sec, nsec, step, status)
         return True
 
-    def _publish_all(self, _out) -> None:
+    def publish_outputs(self, _out) -> None:
         for o in self.o_one:
             o.publish()
         self.o_all.publish()
-        if self.link_report is not None:
-            self.link_report.publish()
 
 
 def main(args=None) -> int:

@@ -69,6 +69,16 @@ class LockstepControllerNode(Node):
         #: a ground-station node's delay compensation (ground_station.prediction: model), or None
         self.predictor = None
         self.delay_down = self.link.nominal_downlink_periods(self.nominal_dt)
+        #: this node's receiving end as a sanm_msgs/LinkStatus topic (with a link), or None
+        self.link_report: LinkReport | None = None
+
+    def ground_station(self, controller_cls):
+        """Make this a ground-station node (:meth:`ground_station_uplink`) and return its
+        controller, ``controller_cls(params)``, JIT-compiled before the graph starts stepping."""
+        self.ground_station_uplink()
+        ctrl = controller_cls(self.params)
+        ctrl.warm_up()
+        return ctrl
 
     def ground_station_uplink(self) -> None:
         """Make this node a ground-station one: it acts on what the uplink delivered (with
@@ -161,8 +171,19 @@ class LockstepControllerNode(Node):
         """Messages to publish when this step's input was rejected."""
         raise NotImplementedError
 
-    def _publish_all(self, out) -> None:
+    def publish_outputs(self, out) -> None:
+        """Publish a completed step's messages (``out``: what compute/hold returned)."""
         raise NotImplementedError
+
+    def _publish_all(self, out) -> None:
+        self.publish_outputs(out)
+        if self.link_report is not None:
+            self.link_report.publish()
+
+    def report_link(self, step: int, sec: int, nsec: int) -> None:
+        """The receiving end's statistics of step ``step`` (stamp sec, nsec) into the LinkStatus."""
+        if self.link_report is not None:
+            self.link_report.fill(step, sec, nsec)
 
 
 def run_node(factory: Callable[[], Node], prog: str) -> int:

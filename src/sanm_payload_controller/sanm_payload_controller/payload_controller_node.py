@@ -44,9 +44,7 @@ _DIAG = (("w_x", "W_x"), ("w_r", "W_R"), ("w_x_norm", "W_x_norm"), ("w_r_norm", 
 class PayloadControllerNode(LockstepControllerNode):
     def __init__(self, **kwargs):
         super().__init__("payload_controller", ["state", "cables"], **kwargs)
-        self.ground_station_uplink()      # it acts on the state the radio uplink delivered
-        self.ctrl = PayloadController(self.params)
-        self.ctrl.warm_up()     # JIT-compile before the graph starts stepping
+        self.ctrl = self.ground_station(PayloadController)    # it acts on what the radio uplink delivered
         self.ref = Reference.from_dict(section(self.params, "reference"))
         self.sanm_enabled = bool(self.ctrl.params.sanm.enabled)
         c, sp = self.ctrl.params.controller, self.ctrl.params.sanm
@@ -117,7 +115,7 @@ class PayloadControllerNode(LockstepControllerNode):
             s, t = self.predict(s, t, self.t_now)
         ref = self.ref.evaluate(t)
         self.ctrl.step(t, dt, s, ref, errors)
-        # the three messages, filled now (published by _publish_all)
+        # the three messages, filled now (published by publish_outputs)
         sec, nsec = m["sec"], m["nsec"]
         buf = self.o_cmd.buf
         self._Rd[0] = ref["R"]
@@ -142,7 +140,7 @@ class PayloadControllerNode(LockstepControllerNode):
         self.w_cmd_s.write(self.o_cmd.buf, m["sec"], m["nsec"], m["step"], PayloadWrenchCommand.STATUS_HOLD)
         return (False, False)
 
-    def _publish_all(self, out) -> None:
+    def publish_outputs(self, out) -> None:
         valid, wrench = out
         self.o_cmd.publish()
         if valid:

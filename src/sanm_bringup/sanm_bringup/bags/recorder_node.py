@@ -56,11 +56,13 @@ class RecorderNode(Node):
         # who went silent: a killed node's publishers outlive it in DDS's view for its
         # participant lease (20 s), so the bag's end must not wait for them
         self.lost: set[str] = set()
+        #: "<name> <verb>: <why>" of each other member seen gone while the run was on (or after
+        #: the plant's silence ended it): the verdict's cause when the plant's final word never came
+        self.departures: list[str] = []
         lease = float(sim.get("liveliness_lease", 1.0))
         if lease > 0 and s.n is not None:
             self._watch = liveliness.watch(self, [liveliness.PLANT] + liveliness.run_nodes(s.n, recorder=False),
-                                           lease, lambda name, _verb, _why: self.lost.add("/" + name),
-                                           grace=lambda: liveliness.RUN_GRACE)
+                                           lease, self._on_gone, grace=lambda: liveliness.RUN_GRACE)
         self.owners = topics.publishers(s.n, s.link) if s.n is not None else {}
         self.strangers: list[str] = []         # publishers on graph topics that are not the run's
         self._last_strangers = 0.0
@@ -133,6 +135,17 @@ class RecorderNode(Node):
         """Per-step topics that may still complete (sanm_bringup.bags.recording.Completeness)."""
         return self.bag.complete.shortfall(self.run_end.final_stamp, self.subs, self._alive)
 
+    def _on_gone(self, name: str, verb: str, why: str) -> None:
+        """A member of the run left or went silent (its beacon, sanm_common.liveliness). Its
+        topics stop counting as alive; a crash, or a departure before the run's end, is said
+        here too: the plant names it as well, but a plant whose own sends stall after a
+        node's SIGKILL may go silent to this node before its final status gets through."""
+        self.lost.add("/" + name)
+        end = self.run_end
+        if name != liveliness.PLANT.lstrip("/") and (end.t_end is None or end.by_silence):
+            self.departures.append(f"{name} {verb}: {why}")
+            self.get_logger().error(f"{name} {verb} ({why})")
+
     def _on_bag_error(self, line: str) -> None:
         """The bag cannot be written (or its directory vanished): say so, leave the run at
         once (the plant ends it FAILED: ``recorder left ...: <line>``); the recorder then
@@ -165,6 +178,10 @@ class RecorderNode(Node):
         end = self.run_end
         run_end = end.verdict() if end.t_end is not None or self.bag.error is None else \
             f"failed: recorder left before the run's end: {self.bag.error}"
+        if end.by_silence and self.departures:
+            # the plant went silent and its final word never came: the first member this node
+            # saw gone is the likelier cause
+            run_end = f"failed: {self.departures[0]} (then {end.reason})"
         if self.strangers:
             self.bag.writer.set_custom_data("sanm.strangers", "\n".join(self.strangers))
         verdict = self.bag.close(end.final_stamp, run_end)
