@@ -1,11 +1,18 @@
-"""Speed of the sweep engine (issue #12). One figure a line:
+"""Speed of the sweep engine (issues #12, #25). One figure a line:
 
 numpy_loop_us_per_step          the ROS-free closed loop (a sweep's run), Group B, SANM on:
-                                wall time per control step, median of REPEATS runs of SIM_S s
-sweep_runs_per_min_<W>w         a grid sweep of RUNS runs of SIM_S s each (Group B family,
+                                wall time per control step, median of REPEATS runs of LOOP_S s
+sweep_runs_per_min_<W>w         a grid sweep of RUNS runs of SWEEP_S s each (Group B family,
                                 both controllers) on a LocalCluster of W worker processes,
-                                cluster start-up excluded
-sweep_speedup_<W>w              sweep_runs_per_min_<W>w / sweep_runs_per_min_1w
+                                started and with the kernels loaded on every worker (one short
+                                run of each controller there) before the clock starts
+sweep_scaling                   sweep_runs_per_min_<cores>w / sweep_runs_per_min_1w (goal >= 1.8
+                                on 2 cores)
+monte_carlo_1000_min            the shipped Monte Carlo (config/sweeps/monte_carlo.yaml) at 1000
+                                draws, both controllers, projected from this machine's measured
+                                rate: its first MC_SAMPLE runs (MC_SAMPLE / 2 draws, as the sweep
+                                makes them, early ends included) on <cores> warm workers; 1000
+                                draws x 2 controllers / that rate [min] (goal <= 15)
 
 W in 1 and the machine's cores. The machine is shared and noisy: compare the
 figures of one run.
@@ -21,9 +28,14 @@ from pathlib import Path
 
 import yaml
 
-SIM_S = 2.0
+LOOP_S = 2.0
 REPEATS = 3
-AXES = {"disturbances.payload_force.scale": {"grid": [0.5, 1.0]}, "plant.m0": {"grid": [4.0, 5.0]}}
+SWEEP_S = 10.0         # [s] simulated per run of the grid sweep
+#: 4 x 4 points x 2 controllers = 32 runs
+AXES = {"disturbances.payload_force.scale": {"grid": [0.5, 0.75, 1.0, 1.25]},
+        "plant.m0": {"grid": [4.0, 4.5, 5.0, 5.5]}}
+MC_SAMPLE = 32         # runs of the shipped Monte Carlo timed for its projection
+MC_DRAWS = 1000
 
 
 def loop_us_per_step() -> float:
@@ -35,29 +47,60 @@ def loop_us_per_step() -> float:
     for _ in range(REPEATS):
         loop = NumpyLoop(p)
         t0 = time.perf_counter()
-        tr = loop.run(SIM_S)
+        tr = loop.run(LOOP_S)
         out.append((time.perf_counter() - t0) / len(tr["t"]) * 1e6)
     return statistics.median(out)
 
 
-def sweep_rate(workers: int) -> float:
+def _warm() -> bool:
+    """On a worker: import the loop and load its compiled kernels (both controllers)."""
+    from sanm_bringup.analysis.numpy_loop import NumpyLoop
+    from sanm_bringup.common.scenarios import scenario_params
+    for sanm in (False, True):
+        NumpyLoop(scenario_params("group_b", {"sanm": {"enabled": sanm}})).run(0.05)
+    return True
+
+
+def timed_sweep(sw, workers: int, limit: int | None = None) -> tuple[int, float]:
+    """(runs made, wall [s]) of ``sw`` on ``workers`` warm worker processes."""
     from distributed import Client, LocalCluster
     from sanm_bringup.sweeps import sweep as sm
-    from sanm_bringup.sweeps import sweep_def as sd
-    d = {"name": "bench", "base": "group_b", "duration": SIM_S, "axes": AXES}
-    sw = sd.parse(d, yaml.safe_dump(d))
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
     client = Client(cluster)
     try:
-        client.run(lambda: __import__("sanm_bringup.analysis.numpy_loop"))      # imports on every worker first
+        client.wait_for_workers(workers)
+        assert all(client.run(_warm).values())          # every worker warm before the clock
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()
-            rows = sm.run_sweep(sw, Path(tmp) / "runs.parquet", client=client, quiet=True)
+            rows = sm.run_sweep(sw, Path(tmp) / "runs.parquet", client=client, quiet=True, limit=limit,
+                                force=True)
             wall = time.perf_counter() - t0
     finally:
         client.close()
         cluster.close()
-    return len(rows) / wall * 60.0
+    return len(rows), wall
+
+
+def grid_sweep():
+    from sanm_bringup.sweeps import sweep_def as sd
+    d = {"name": "bench", "base": "group_b", "duration": SWEEP_S, "axes": AXES}
+    return sd.parse(d, yaml.safe_dump(d))
+
+
+def sweep_rate(workers: int) -> float:
+    runs, wall = timed_sweep(grid_sweep(), workers)
+    return runs / wall * 60.0
+
+
+def monte_carlo_minutes(workers: int) -> float:
+    """The shipped Monte Carlo at MC_DRAWS draws, projected from its first MC_SAMPLE runs [min]."""
+    import dataclasses
+
+    from sanm_bringup.sweeps import sweep_def as sd
+    sw = sd.load("monte_carlo")
+    sw = dataclasses.replace(sw, draws=MC_DRAWS)
+    runs, wall = timed_sweep(sw, workers, limit=MC_SAMPLE)
+    return MC_DRAWS * len(sw.controllers) * wall / runs / 60.0
 
 
 def main() -> int:
@@ -70,7 +113,8 @@ def main() -> int:
     if cores > 1:
         many = sweep_rate(cores)
         print(f"sweep_runs_per_min_{cores}w: {many:.1f} runs/min", flush=True)
-        print(f"sweep_speedup_{cores}w: {many / one:.2f} x", flush=True)
+        print(f"sweep_scaling: {many / one:.2f} x", flush=True)
+    print(f"monte_carlo_1000_min: {monte_carlo_minutes(cores):.1f} min", flush=True)
     return 0
 
 
