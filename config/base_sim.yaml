@@ -108,3 +108,4 @@
       stop_on_done: true
       flush_period: 0.25         # [s wall] chunks go to disk this often: a killed recorder loses at most that
       drain_timeout: 5.0         # [s wall] longest wait after the run's end for every per-step topic to reach the last state
+      compress: true             # zstd chunk compression of the .mcap (run/demo --no-compress: false)

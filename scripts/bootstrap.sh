@@ -56,12 +56,18 @@ if [ ! -f ros2_ws/install/setup.bash ] || [ "$(cat ros2_ws/.sanm-build 2>/dev/nu
   # a full ROS install has tf2_msgs: src/tf2_msgs (its TFMessage only, for the wheels) must not shadow it
   skip=()
   if [ "$SANM_ROS" = system ] && [ -d /opt/ros/jazzy/share/tf2_msgs ]; then skip=(--packages-skip tf2_msgs); fi
+  built_after=$(mktemp)
   ( cd ros2_ws && colcon --log-base log build --symlink-install "${skip[@]}" \
       --event-handlers console_direct- \
       --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$VENV/bin/python" \
       > log/latest_build_output.txt 2>&1 ) || {
         echo "bootstrap: colcon build failed; last lines of ros2_ws/log/latest_build_output.txt:" >&2
         tail -n 30 ros2_ws/log/latest_build_output.txt >&2; exit 1; }
+  # an executable gone from a setup.py keeps its old script in install/ (the build only writes
+  # the current ones, every time): remove those this build did not write
+  find ros2_ws/install -mindepth 4 -maxdepth 4 -path '*/lib/*' -type f ! -newer "$built_after" \
+      -exec grep -l "EASY-INSTALL-ENTRY-SCRIPT" {} + 2>/dev/null | xargs -r rm -f
+  rm -f "$built_after"
   echo "$build_hash" > ros2_ws/.sanm-build
 fi
 log "ready in $(( $(date +%s) - t0 )) s (source scripts/env.sh to use it in a shell)"

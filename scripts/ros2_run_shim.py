@@ -103,5 +103,19 @@ def main(argv):
     os.execv(exe, cmd)
 
 
+def _quiet_on_closed_pipe(run):
+    """`ros2 --help | head`: the reader went away; no traceback, exit 141 (as SIGPIPE)."""
+    try:
+        code = run()
+        sys.stdout.flush()
+        return code
+    except BrokenPipeError:
+        try:
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        except OSError:
+            pass
+        return 141
+
+
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+    sys.exit(_quiet_on_closed_pipe(lambda: main(sys.argv[1:])))

@@ -1,7 +1,13 @@
 """What the studies share: the repository root, the project's checked parser
 (sanm_bringup.common.cli: bounded number options, bad input one line, exit 2), its guard
 (what a study raises is one line, exit 1), and output that goes to the terminal
-and to the file the docs quote (``--out``; ``--out -`` only prints).
+and to a file (``--out``; ``--out -`` only prints).
+
+Where: under ``reports/studies/`` (not versioned) unless told otherwise. The files
+the docs quote (docs/results/, docs/figures/) are written only when asked for by
+name - ``--out docs/results/<file>`` (and ``--figure docs/figures/<file>``), as
+each document's "how to regenerate" command says - so that trying a study never
+rewrites what the documents quote.
 
 Every study in this folder is ``python studies/<name>.py [--help]`` from the
 repository root with ``source scripts/env.sh`` done; each has ``parser()`` and
@@ -16,6 +22,14 @@ from pathlib import Path
 from typing import Callable, Iterator
 
 ROOT = Path(__file__).resolve().parents[1]
+#: where a study writes unless its --out / --figure say otherwise
+REPORTS = ROOT / "reports" / "studies"
+
+
+def default_path(docs_rel: str) -> Path:
+    """The default output of a study whose docs quote ``docs_rel`` (docs/results/x.txt):
+    reports/studies/x.txt."""
+    return REPORTS / Path(docs_rel).name
 
 
 def parser(prog: str, doc: str):
@@ -25,11 +39,24 @@ def parser(prog: str, doc: str):
                           formatter_class=argparse.RawDescriptionHelpFormatter)
 
 
-def add_out(ap, rel: str) -> None:
-    """``--out``: the file the docs quote (``rel``, under the repository root) by default."""
-    ap.add_argument("--out", default=str(ROOT / rel),
-                    help=f"write what is printed to this file too (default: {rel}, the file the docs quote; "
-                         "'-': only print)")
+def add_out(ap, rel: str, **kwargs) -> None:
+    """``--out``: reports/studies/<name> by default; ``rel`` is the file the docs quote
+    (docs/results/<name>), written when given as ``--out``. ``kwargs``: e.g. ``type=Path``
+    (then no ``-``)."""
+    _add_path(ap, "--out", rel, "write what is printed to this file too", "rewrites it", "only print", **kwargs)
+
+
+def add_figure(ap, rel: str, **kwargs) -> None:
+    """``--figure``: reports/studies/<name> by default; ``rel`` the figure the docs show."""
+    _add_path(ap, "--figure", rel, "draw the figure to this file", "redraws it", "none", **kwargs)
+
+
+def _add_path(ap, option: str, rel: str, what: str, then: str, dash: str, **kwargs) -> None:
+    default = default_path(rel)
+    path_typed = kwargs.get("type") is Path
+    ap.add_argument(option, default=default if path_typed else str(default),
+                    help=f"{what} (default: {default.relative_to(ROOT)}; the docs quote {rel}: "
+                         f"`{option} {rel}` {then}" + ("" if path_typed else f"; '-': {dash}") + ")", **kwargs)
 
 
 class _Tee:
@@ -66,5 +93,4 @@ def tee(out: str | None) -> Iterator[None]:
 def run(prog: str, make_parser: Callable, body: Callable, argv=None) -> int:
     """Parse ``argv`` with ``make_parser()`` and run ``body(args)`` under the project's guard."""
     from sanm_bringup.common.cli import guard
-    a = make_parser().parse_args(argv)
-    return guard(prog, lambda: body(a))
+    return guard(prog, lambda: body(make_parser().parse_args(argv)))

@@ -13,7 +13,8 @@ vehicles is studies/link_study.py's. Prints one line per (group, controller, d):
 completed or how and when the run ended (the plant's limits, or ||e_x|| > 50 m:
 diverged), and the RMS position error. Results are the controllers' own, independent of the graph
 and of the machine; docs/performance.md and docs/link_study.md quote them
-(docs/results/delay_tolerance.txt, written by default).
+(docs/results/delay_tolerance.txt: ``--out docs/results/delay_tolerance.txt``; by
+default the study writes reports/studies/delay_tolerance.txt).
 """
 from __future__ import annotations
 

@@ -27,9 +27,10 @@ Two parts, both controllers, the ground station's delay compensation off and on
 
 A run ends early as the graph's would (the plant's limits, a controller's reject, or the
 payload farther than plant.max_position_error from its reference). Writes
-docs/results/link_study.txt (one line per run) and docs/figures/link_study.png (RMS
+reports/studies/link_study.txt (one line per run) and reports/studies/link_study.png (RMS
 position error against L per side; a cross where a run ended early, at the time axis
-on the right).
+on the right); the docs quote docs/results/link_study.txt and docs/figures/link_study.png:
+``--out docs/results/link_study.txt --figure docs/figures/link_study.png``.
 """
 from __future__ import annotations
 
@@ -216,8 +217,9 @@ def parser():
                     help="SCHED_FIFO priority of the graph part's processes (0: the default scheduler)")
     ap.add_argument("--jobs", type=int, default=2, bounds=(1, 64), help="processes (default 2)")
     ap.add_argument("--seed", type=int, default=1, bounds=(0, 2**32 - 1))
-    ap.add_argument("--out", type=Path, default=ROOT / "docs" / "results" / "link_study.txt")
-    ap.add_argument("--figure", type=Path, default=ROOT / "docs" / "figures" / "link_study.png")
+    from _study import add_figure, add_out
+    add_out(ap, "docs/results/link_study.txt", type=Path)
+    add_figure(ap, "docs/figures/link_study.png", type=Path)
     return ap
 
 

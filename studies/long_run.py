@@ -8,7 +8,8 @@ Runs sanm_bringup.analysis.numpy_loop (which the node graph reproduces) for each
 and controller until --duration or the state diverges / the position error
 passes 50 m; one line each: completed or the time it ended, and the largest
 |e_x| before. The paper's runs are 30 s long; docs/closed_loop.md and
-docs/reliability.md quote this (docs/results/long_run.txt, written by default).
+docs/reliability.md quote this (docs/results/long_run.txt: ``--out
+docs/results/long_run.txt``; by default reports/studies/long_run.txt).
 """
 from __future__ import annotations
 

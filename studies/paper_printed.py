@@ -5,8 +5,8 @@ ROS-free loop: when and how each run ends.
 
     source scripts/env.sh && python studies/paper_printed.py [--out docs/results/paper_printed.txt]
 
-One line per group, quoted in docs/results.md (docs/results/paper_printed.txt,
-written by default).
+One line per group, quoted in docs/results.md (docs/results/paper_printed.txt:
+``--out docs/results/paper_printed.txt``; by default reports/studies/paper_printed.txt).
 """
 from __future__ import annotations
 

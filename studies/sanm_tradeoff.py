@@ -76,12 +76,9 @@ def parser():
     from _study import parser as study_parser
     ap = study_parser("sanm_tradeoff", __doc__)
     ap.add_argument("--workers", type=int, default=2, bounds=(1, 256))
-    from _study import ROOT
-    ap.add_argument("--out", default=str(ROOT / "docs" / "results" / "sanm_tradeoff.md"),
-                    help="write the table to this file (default: docs/results/sanm_tradeoff.md, the file the docs "
-                         "quote; '-': only print)")
-    ap.add_argument("--figure", default=str(ROOT / "docs" / "figures" / "sanm_tradeoff.png"),
-                    help="draw the figure to this file (default: docs/figures/sanm_tradeoff.png; '-': none)")
+    from _study import add_figure, add_out
+    add_out(ap, "docs/results/sanm_tradeoff.md")
+    add_figure(ap, "docs/figures/sanm_tradeoff.png")
     return ap
 
 
@@ -107,6 +104,7 @@ def _main(a, argv) -> int:
     text = "\n".join(lines) + "\n"
     print(text)
     if a.out != "-":
+        Path(a.out).parent.mkdir(parents=True, exist_ok=True)
         Path(a.out).write_text(f"<!-- python studies/sanm_tradeoff.py {' '.join(argv or sys.argv[1:])} -->\n\n" + text)
     if a.figure != "-":
         import matplotlib
@@ -132,6 +130,7 @@ def _main(a, argv) -> int:
             axx.grid(alpha=0.3)
         fig.suptitle("SANM: advantage against margins (s = 0: shipped stable.yaml, s = 1: stable_v1's rates)")
         fig.tight_layout()
+        Path(a.figure).parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(a.figure, dpi=150)
     return 0
 

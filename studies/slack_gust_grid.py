@@ -15,7 +15,8 @@ the commands the plant rejected. ``--moment-limit M`` [N m] > 0 runs the grid ag
 every commanded moment clipped to +-M per axis before the plant takes it (a vehicle's
 rotors give a bounded moment; the plant's sim.max_moment, 500 N m, rejects instead):
 does saturation instead of rejection let them recover? Writes
-docs/results/slack_gust_grid.txt."""
+reports/studies/slack_gust_grid.txt (the docs quote docs/results/slack_gust_grid.txt:
+``--out docs/results/slack_gust_grid.txt``)."""
 from __future__ import annotations
 
 import argparse

@@ -9,7 +9,8 @@ ROS-free loop (sanm_bringup.analysis.numpy_loop), both controllers, the demo's o
 run: completed or the ending, slack episodes, slack time [s], largest impulse [N s],
 largest tension [N], commanded thrust range [N], longest time with the thrust of one
 vehicle below 0 N [s], smallest distance between two vehicles [m]. Writes
-docs/results/slack_limits.txt by default (docs/equations.md quotes it)."""
+reports/studies/slack_limits.txt by default (docs/equations.md quotes
+docs/results/slack_limits.txt: ``--out docs/results/slack_limits.txt``)."""
 from __future__ import annotations
 
 import sys

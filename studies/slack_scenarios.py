@@ -12,7 +12,8 @@ commands the plant rejected (beyond sim.max_moment: it holds the last valid one)
 ``--limits off`` switches off the run's limits (cable_sim.limits) to see whether a run
 that ends at one would have recovered (it then ends only at ||e_x|| > 3 m); the default,
 ``both``, prints the table with the limits on, then with them off, and writes the two
-to docs/results/slack_scenarios.txt (docs/scenarios.md quotes it)."""
+to reports/studies/slack_scenarios.txt (docs/scenarios.md quotes
+docs/results/slack_scenarios.txt: ``--out docs/results/slack_scenarios.txt``)."""
 from __future__ import annotations
 
 import copy

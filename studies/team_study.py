@@ -7,7 +7,8 @@ Runs the ROS-free closed loop (sanm_bringup.analysis.numpy_loop, which the tests
 equal to the node graph, tests/integration/test_graph_matches_numpy_loop.py,
 n = 6 included) for group_b (n = 3) and team_n6 / team_n12
 (config/scenarios, sanm_bringup.team_scenarios), each controller, and
-writes one table: RMS and max payload position error [m], RMS attitude error
+writes one table (reports/studies/team_rms.txt; the docs quote
+docs/results/team_rms.txt: ``--out docs/results/team_rms.txt``): RMS and max payload position error [m], RMS attitude error
 ||e_R0|| [-] (paper Eqs. (16), (18), as the demo report's), the smallest
 cable tension [N], and the wall time per control step [ms]. A run whose
 position error passes 50 m, or whose state or input breaks, stops there and is
@@ -28,7 +29,8 @@ def parser():
     ap = study_parser("team_study", __doc__)
     ap.add_argument("--duration", type=float, default=None, bounds=(0, 1e5), open_low=True,
                     help="[s] simulated (default: the scenario's)")
-    ap.add_argument("--out", type=Path, default=ROOT / "docs" / "results" / "team_rms.txt")
+    from _study import add_out
+    add_out(ap, "docs/results/team_rms.txt", type=Path)
     return ap
 
 

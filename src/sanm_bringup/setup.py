@@ -19,7 +19,6 @@ setup(
     entry_points={"console_scripts": [
         "recorder = sanm_bringup.bags.recorder_node:main",
         "container = sanm_bringup.orchestration.container:main",
-        "smoke = sanm_bringup.orchestration.smoke:main",
         "bag = sanm_bringup.bags.bag_cli:main",
         "run = sanm_bringup.orchestration.run:main",
         "demo = sanm_bringup.orchestration.demo:main",

@@ -1,17 +1,23 @@
-"""`ros2 run` on the pip setup: a project node in a separate process, and
-clear errors for a missing package or executable."""
+"""A project node in a separate process on the pip setup, `ros2 run`'s clear errors
+for a missing package or executable, and which executables a user gets (the
+graph's tests start every node with `ros2 run`)."""
 from __future__ import annotations
 
 import subprocess
+import sys
 
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 
-def test_ros2_run_starts_node_in_other_process(ros_processes):
+#: the smoke node, for the project's own tests only (not installed for `ros2 run`)
+SMOKE = [sys.executable, "-m", "sanm_bringup.orchestration.smoke"]
+
+
+def test_a_node_in_another_process_answers(ros_processes):
     from sanm_msgs.msg import RunStatus
 
-    proc = ros_processes.run("sanm_bringup", "smoke")
+    proc = ros_processes.popen(SMOKE, "smoke")
     # talk to it from a node on the process graph's domain
     from sanm_bringup.orchestration.graph import InProcessGraph
     with InProcessGraph(domain=ros_processes.domain) as g:
@@ -47,3 +53,14 @@ def test_ros2_run_unknown_executable():
     assert r.returncode != 0
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and "'no_such_exe'" in lines[0] and "'cable_sim'" in lines[0]
+
+
+def test_the_smoke_node_is_not_a_users_executable():
+    """`smoke` is the tests' node: `ros2 run sanm_bringup smoke` is refused, and what
+    `ros2 run sanm_bringup` offers is the user's tools and nodes."""
+    r = _ros2_run("sanm_bringup", "smoke")
+    assert r.returncode != 0
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "No executable found: 'smoke'" in lines[0], lines
+    offered = lines[0].split("(executables of 'sanm_bringup': ")[1].rstrip(")").split(", ")
+    assert offered == ["bag", "container", "demo", "live_view", "long_runs", "recorder", "run", "sweep"], offered

@@ -11,6 +11,8 @@ import time
 
 import pytest
 
+#: the smallest project node, in a process of its own (not a `ros2 run` executable: setup.py)
+SMOKE = [sys.executable, "-m", "sanm_bringup.orchestration.smoke"]
 PROBE = "import sanm_common, os; print(os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE'))"
 
 
@@ -66,7 +68,7 @@ def test_a_killed_node_leaves_no_shared_memory_behind(tmp_path):
         except OSError:
             return set()
     with ProcessGraph(tmp_path) as g:
-        p = g.run("sanm_bringup", "smoke")
+        p = g.popen(SMOKE, "smoke")
         t0 = time.monotonic()
         while not own_segments(p.popen.pid) and time.monotonic() - t0 < 60:
             assert p.poll() is None, p.output()

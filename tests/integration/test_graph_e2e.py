@@ -19,14 +19,14 @@ def recorded_run(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("e2e")
     res = run_scenario("group_b", "sanm", tmp / "bag", tmp / "logs", extra={"sim.duration": DURATION},
                        timeout=600.0)
-    logs = {p.name: p.read_text()[-3000:] for p in (tmp / "logs").glob("*.log")}
+    logs = {p.name: p.read_text() for p in (tmp / "logs").glob("*.log")}
     return res, logs
 
 
 @pytest.mark.slow
 def test_run_completes_and_no_step_is_lost(recorded_run):
     res, logs = recorded_run
-    assert res.ok, (res.message, logs)
+    assert res.ok, (res.message, {k: v[-3000:] for k, v in logs.items()})
     from rosbags.highlevel import AnyReader
     from sanm_common.typestore import typestore
     steps = int(round(DURATION * RATE))
@@ -126,3 +126,19 @@ def test_bag_duration_is_the_simulated_time(recorded_run):
     assert start == 0, start
     assert abs((end - start) * 1e-9 - DURATION) <= 1.0 / RATE, (start, end)
     assert not late, late[:5]
+
+
+@pytest.mark.slow
+def test_every_node_logs_one_ready_line(recorded_run):
+    """Each node of the run says once, when it has joined the graph, who it is and for which
+    run (sanm_common.ready): the plant, the payload and cable controllers, one attitude
+    controller per vehicle, the recorder."""
+    import re
+    res, logs = recorded_run
+    lines = re.findall(r"\]: (ready: .*)$", "\n".join(logs.values()), re.M)
+    want = ["ready: /cable_sim (vehicle 1-3, scenario group_b, controller sanm)",
+            "ready: /cable_controller (vehicle -, scenario group_b, controller sanm)",
+            "ready: /payload_controller (vehicle -, scenario group_b, controller sanm)",
+            "ready: /recorder (vehicle -, scenario group_b, controller sanm)"] + \
+        [f"ready: /quad{i}/attitude_controller (vehicle {i}, scenario group_b, controller sanm)" for i in (1, 2, 3)]
+    assert sorted(lines) == sorted(want), lines

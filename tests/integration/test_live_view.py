@@ -222,9 +222,8 @@ def test_run_print_shows_the_live_view_command():
     r = subprocess.run([sys.executable, "-m", "sanm_bringup.run", "group_a", "--live", "--live-port", "9999",
                         "--print"], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
-    from sanm_bringup.common.scenarios import config_dir
     assert r.stdout.splitlines()[-2:] == [
-        "# live_view", f"ros2 run sanm_bringup live_view --ros-args --params-file {config_dir() / 'live.yaml'} "
+        "# live_view", 'ros2 run sanm_bringup live_view --ros-args --params-file "$SANM_ROOT"/config/live.yaml '
                        "-p live.host:=127.0.0.1 -p live.port:=9999"]
 
 

@@ -108,6 +108,7 @@ def test_a_signal_to_run_ends_every_node_and_closes_the_bag(layout, sig, tmp_pat
     assert t_members <= END_S, f"the run's processes took {t_members:.2f} s to end"
     assert run.p.returncode == 128 + getattr(signal, sig), (run.p.returncode, out[-1500:])
     assert "Traceback" not in out
+    assert "\r" not in out, "progress redrawn in place on a pipe (cli.Progress: whole lines there)"
     last = out.strip().splitlines()[-1]
     assert last.startswith("FAILED: stopped by signal " + sig), last
     end = _run_end(bag)
@@ -128,6 +129,7 @@ def test_a_signal_to_demo_ends_its_runs(tmp_path):
     assert t_members <= END_S, f"the run's processes took {t_members:.2f} s to end"
     assert demo.p.returncode == 128 + signal.SIGINT, (demo.p.returncode, out[-1500:])
     assert "Traceback" not in out and "sanm-demo: stopped by signal SIGINT" in out, out[-1500:]
+    assert "\r" not in out, "progress redrawn in place on a pipe (cli.Progress: whole lines there)"
     assert "stopped by signal" in _run_end(bags / "group_a_baseline")
 
 

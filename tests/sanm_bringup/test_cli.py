@@ -112,6 +112,92 @@ def test_bag_info_into_a_closed_pipe_ends_quietly(tmp_path):
     assert r.stdout.strip() in ("0", "141"), r.stdout       # 0 if it wrote before `true` was gone
 
 
+def _into_a_closed_pipe(argv, cwd=None):
+    """Run ``argv`` with its stdout a pipe whose reader is already gone (`| head` that has
+    exited): every write it makes fails (EPIPE). (returncode, stderr)."""
+    import os
+    r, w = os.pipe()
+    os.close(r)
+    try:
+        p = subprocess.run(argv, stdout=w, stderr=subprocess.PIPE, text=True, timeout=180, cwd=cwd)
+    finally:
+        os.close(w)
+    return p.returncode, p.stderr
+
+
+def _closed_pipe_cases(tmp_path_factory=None):
+    return [("bag_cli info", ["-m", "sanm_bringup.bag_cli", "info", "{bag}"]),
+            ("bag_cli --help", ["-m", "sanm_bringup.bag_cli", "--help"]),
+            ("run --print", ["-m", "sanm_bringup.run", "group_b", "--layout", "split", "--print"]),
+            ("run --print-params", ["-m", "sanm_bringup.run", "group_b", "--print-params"]),
+            ("run --help", ["-m", "sanm_bringup.run", "--help"]),
+            ("demo --help", ["-m", "sanm_bringup.demo", "--help"]),
+            ("sweep --help", ["-m", "sanm_bringup.sweep", "--help"]),
+            ("sweep report --help", ["-m", "sanm_bringup.sweep", "report", "--help"]),
+            ("long_runs --help", ["-m", "sanm_bringup.long_runs", "--help"]),
+            ("soak --help", ["-m", "sanm_bringup.soak", "--help"]),
+            ("team_scenarios", ["-m", "sanm_bringup.team_scenarios", "--out", "{tmp}/teams"]),
+            ("ros2 bag info", ["-m", "sanm_bringup.verbs.ros2_verbs", "bag", "info", "{bag}"]),
+            ("ros2 --help (the shim)", ["{shim}", "--help"])]
+
+
+@pytest.mark.parametrize("name, args", _closed_pipe_cases(), ids=[c[0] for c in _closed_pipe_cases()])
+def test_every_tool_into_a_closed_pipe_ends_quietly(name, args, tmp_path):
+    """`<tool> ... | head`: a reader that went away ends the tool with nothing on stderr
+    (no BrokenPipeError traceback, no "Exception ignored" from the interpreter's exit) and
+    141, as a shell reports a process ended by SIGPIPE - its output and --help alike (argparse
+    drops a failed write of its help itself: 0 then)."""
+    from tests.sanm_bringup.test_bag_cli import write_bag
+    bag = write_bag(tmp_path / "good")
+    shim = Path(__file__).resolve().parents[2] / "scripts" / "ros2_run_shim.py"
+    argv = [a.format(bag=bag, tmp=tmp_path, shim=shim) for a in args]
+    code, err = _into_a_closed_pipe([sys.executable] + argv, cwd=tmp_path)
+    assert err == "" and code in ((0, cli.CLOSED_PIPE) if "--help" in argv else (cli.CLOSED_PIPE,)), \
+        (code, err[-2000:])
+
+
+def test_progress_is_redrawn_on_a_terminal_and_a_line_every_few_seconds_elsewhere():
+    import io
+    t = [0.0]
+    tty = io.StringIO()
+    p = cli.Progress(tty, tty=True, clock=lambda: t[0])
+    for k in range(5):
+        t[0] += 0.1
+        p.update(f"  sim {k:6.2f}/30 s")
+    p.line("[1/2] done")
+    p.update("x")
+    p.end()
+    assert tty.getvalue() == ("\r  sim   0.00/30 s" + "".join(f"\r  sim {k:6.2f}/30 s" for k in range(1, 5))
+                              + "\r[1/2] done       \n" + "\rx" + "\n")
+    log = io.StringIO()
+    p = cli.Progress(log, tty=False, every=2.0, clock=lambda: t[0])
+    for k in range(50):                  # 5 s of updates every 0.1 s
+        t[0] = 10.0 + k / 10
+        p.update(f"  sim {k:6.2f}/30 s   ")
+    p.line("[1/2] done")
+    p.end()
+    lines = log.getvalue().split("\n")
+    assert "\r" not in log.getvalue()
+    assert lines == ["  sim   0.00/30 s", "  sim  20.00/30 s", "  sim  40.00/30 s", "[1/2] done", ""], lines
+
+
+def test_no_tool_draws_a_carriage_return_but_through_progress():
+    """A "\\r" in any string of the project's sources outside cli.Progress (and protocol
+    bytes) would be a progress line drawn by hand again: on a pipe, one endless line."""
+    import io
+    import re
+    import tokenize
+    root = Path(__file__).resolve().parents[2]
+    cr = re.compile(r"(?<!\\)\\r(?!\\n)")          # a carriage return escape, not of a CRLF
+    hits = []
+    for f in sorted(list((root / "src").rglob("*.py")) + list((root / "studies").glob("*.py"))
+                    + list((root / "bench").glob("*.py"))):
+        for tok in tokenize.generate_tokens(io.StringIO(f.read_text()).readline):
+            if tok.type == tokenize.STRING and cr.search(tok.string):
+                hits.append((str(f.relative_to(root)), tok.start[0]))
+    assert {h[0] for h in hits} == {"src/sanm_bringup/sanm_bringup/common/cli.py"} and len(hits) == 2, hits
+
+
 # --- studies/: every study is `python studies/<name>.py [--help]` on the same checked parser ---
 
 STUDIES_DIR = Path(__file__).resolve().parents[2] / "studies"
@@ -148,3 +234,41 @@ def test_every_study_answers_help(name):
     r = subprocess.run([sys.executable, str(STUDIES_DIR / f"{name}.py"), "--help"], capture_output=True,
                        text=True, timeout=120, cwd=STUDIES_DIR.parent)
     assert r.returncode == 0 and r.stdout.startswith(f"usage: studies/{name}.py"), (r.stdout[-500:], r.stderr[-2000:])
+
+
+@pytest.mark.parametrize("name", STUDIES)
+def test_every_study_into_a_closed_pipe_ends_quietly(name):
+    code, err = _into_a_closed_pipe([sys.executable, str(STUDIES_DIR / f"{name}.py"), "--help"], cwd=STUDIES_DIR.parent)
+    assert err == "" and code in (0, cli.CLOSED_PIPE), (code, err[-2000:])
+
+
+@pytest.mark.parametrize("name", STUDIES)
+def test_every_study_writes_under_reports_unless_told(name):
+    """A study's default --out / --figure is under reports/studies/ (not versioned): the
+    files the docs quote are written only when named (`--out docs/results/...`)."""
+    root = STUDIES_DIR.parent.resolve()
+    for action in _study(name).parser()._actions:
+        if action.option_strings and action.option_strings[0] in ("--out", "--figure") \
+                and action.default not in (None, "-"):
+            rel = Path(action.default).resolve().relative_to(root)
+            assert rel.parts[:2] == ("reports", "studies"), (name, action.option_strings[0], rel)
+
+
+def test_the_docs_regenerate_each_quoted_file_by_naming_it():
+    """docs/results.md's table of the studies: a command whose row says it writes a file of
+    docs/results/ or docs/figures/ names that file as its --out / --figure (the default
+    goes to reports/studies/)."""
+    import re
+    text = (STUDIES_DIR.parent / "docs" / "results.md").read_text()
+    rows = [ln for ln in text.splitlines() if ln.startswith("| `python studies/")]
+    assert len(rows) >= 10, rows
+    checked = 0
+    for row in rows:
+        cmd, writes = [c.strip() for c in row.strip("|").split("|")[:2]]
+        for f in re.findall(r"\(results/([\w./-]+)\)", writes):
+            assert f"--out docs/results/{f}" in cmd, row
+            checked += 1
+        for f in re.findall(r"`docs/figures/([\w./-]+)`", writes):
+            assert f"--figure docs/figures/{f}" in cmd, row
+            checked += 1
+    assert checked >= 10

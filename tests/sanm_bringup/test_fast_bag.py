@@ -1,4 +1,6 @@
-"""BagWriter (sanm_bringup.bags.fast_bag) writes the same bytes as rosbags' Writer.
+"""BagWriter (sanm_bringup.bags.fast_bag) writes the same bytes as rosbags' Writer,
+with zstd chunk compression (its default: rosbags' CompressionMode.STORAGE) and
+without (``compress=False``).
 
 Both writers replay the same script: several connections (one of them added
 mid-stream), random payload sizes (about 6 MiB, so several 1 MiB chunks and one
@@ -6,8 +8,9 @@ message bigger than a chunk), and timestamps that mostly increase but are
 sometimes equal and sometimes go backwards. The script also makes a few calls
 that BagWriter passes on to rosbags (a copy of a Connection, bytearray and
 memoryview payloads). The bags must be byte identical. They must also read back
-intact with rosbags' AnyReader and with the mcap library. The errors must be
-rosbags' own, and the version guard must fall back to plain rosbags.
+intact with rosbags' AnyReader and with the mcap library (Foxglove's reader),
+and a compressed bag's chunks must say zstd. The errors must be rosbags' own, and
+the version guard must fall back to plain rosbags.
 """
 from __future__ import annotations
 
@@ -17,6 +20,7 @@ from pathlib import Path
 import pytest
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
+from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
 
 from sanm_bringup.bags import fast_bag
 from sanm_bringup.bags.fast_bag import BagWriter
@@ -110,29 +114,39 @@ def _files(bag: Path) -> dict[str, bytes]:
     return {p.name: p.read_bytes() for p in sorted(bag.iterdir())}
 
 
-@pytest.fixture(scope="module")
-def bags(ts, tmp_path_factory):
-    """(ops, expected, plain bag, fast bag, Writer.write calls made by BagWriter)."""
+def rosbags_writer(path, compress: bool) -> Writer:
+    """rosbags' own Writer as BagWriter(path, compress) wraps it."""
+    w = Writer(path, version=9, storage_plugin=StoragePlugin.MCAP)
+    if compress:
+        w.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+    return w
+
+
+@pytest.fixture(scope="module", params=[True, False], ids=["zstd", "uncompressed"])
+def bags(ts, tmp_path_factory, request):
+    """(ops, expected, plain bag, fast bag, Writer.write calls made by BagWriter), with
+    chunk compression and without."""
+    compress = request.param
     ops, expected = _script(ts)
     root = tmp_path_factory.mktemp("fast_bag")
     plain, fast = root / "plain" / "bag", root / "fast" / "bag"
-    _replay(Writer(plain, version=9, storage_plugin=StoragePlugin.MCAP), ops, ts)
+    _replay(rosbags_writer(plain, compress), ops, ts)
 
     calls = []
     orig = Writer.write
     mp = pytest.MonkeyPatch()
     mp.setattr(Writer, "write", lambda self, *a: (calls.append(1), orig(self, *a))[1])
     try:
-        bw = BagWriter(fast)
+        bw = BagWriter(fast) if compress else BagWriter(fast, compress=False)   # (compressed by default)
         assert bw.fast
         _replay(bw, ops, ts)
     finally:
         mp.undo()
-    return ops, expected, plain, fast, len(calls)
+    return ops, expected, plain, fast, len(calls), compress
 
 
 def test_byte_identical_to_rosbags(bags):
-    ops, _, plain, fast, calls = bags
+    ops, _, plain, fast, calls, _ = bags
     a, b = _files(plain), _files(fast)
     assert sorted(a) == sorted(b) == ["bag.mcap", "metadata.yaml"]
     assert a["metadata.yaml"] == b["metadata.yaml"]
@@ -145,7 +159,7 @@ def test_reads_back_with_anyreader(bags, ts):
     from rosbags.highlevel import AnyReader
     from sanm_bringup.bags.bagio import custom_data
 
-    _, expected, _, fast, _ = bags
+    _, expected, _, fast, _, compress = bags
     with AnyReader([fast], default_typestore=ts) as reader:
         assert reader.message_count == N
         got = [(c.topic, t, raw) for c, t, raw in reader.messages()]
@@ -160,11 +174,15 @@ def test_reads_back_with_mcap(bags):
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
-    _, expected, _, fast, _ = bags
+    _, expected, _, fast, _, compress = bags
     with (fast / "bag.mcap").open("rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         summary = reader.get_summary()
         assert len(summary.chunk_indexes) >= 4  # several 1 MiB chunk boundaries crossed
+        assert {c.compression for c in summary.chunk_indexes} == {"zstd" if compress else ""}
+        if compress:     # (the payloads are hex strings: about half their bytes are redundant)
+            assert sum(c.compressed_size for c in summary.chunk_indexes) < \
+                0.7 * sum(c.uncompressed_size for c in summary.chunk_indexes)
         assert summary.statistics.message_count == N
         got = list(reader.iter_decoded_messages(log_time_order=False))  # file order = write order
     assert len(got) == N
@@ -206,12 +224,12 @@ def test_unknown_connection_and_closed_bag_raise(tmp_path, ts):
 
 
 def test_version_mismatch_falls_back_to_rosbags(bags, ts, tmp_path, monkeypatch):
-    ops, _, plain, _, _ = bags
+    ops, _, plain, _, _, compress = bags
     monkeypatch.setattr(fast_bag, "_installed_version", lambda: "0.12.0")
     calls = []
     orig = Writer.write
     monkeypatch.setattr(Writer, "write", lambda self, *a: (calls.append(1), orig(self, *a))[1])
-    bw = BagWriter(tmp_path / "bag")  # same directory name as the reference bag
+    bw = BagWriter(tmp_path / "bag", compress=compress)  # same directory name as the reference bag
     assert not bw.fast
     _replay(bw, ops, ts)
     assert len(calls) == N  # every message went through rosbags' Writer.write

@@ -50,7 +50,10 @@ def test_a_recorder_that_matches_late_still_records_from_the_first_message(ros_g
     rec.finish()
 
 
-def test_recorder_inprocess_roundtrip(ros_graph, tmp_path):
+@pytest.mark.parametrize("compress", [None, False], ids=["default (zstd)", "compress false"])
+def test_recorder_inprocess_roundtrip(ros_graph, tmp_path, compress):
+    """Also: the bag's chunks are zstd compressed by default, uncompressed with
+    recorder.compress false (run/demo --no-compress); both read alike."""
     from sanm_bringup.bags.recorder_node import RecorderNode
     from sanm_common.conversions import stamp
     from sanm_msgs.msg import CableState, SystemState
@@ -59,7 +62,8 @@ def test_recorder_inprocess_roundtrip(ros_graph, tmp_path):
     src = ros_graph.add(Node, "source")
     pub = src.create_publisher(SystemState, "/system_state", data_qos(1000))
     rec = ros_graph.add(RecorderNode, parameter_overrides=overrides(
-        {"recorder": {"output": str(bag), "qos_depth": 1000, "discovery_period": 0.05},
+        {"recorder": {"output": str(bag), "qos_depth": 1000, "discovery_period": 0.05,
+                      **({} if compress is None else {"compress": compress})},
          "scenario": {"name": "unit"}, "sanm": {"enabled": True}}))
     ros_graph.start()
     assert ros_graph.spin_until(lambda: pub.get_subscription_count() >= 1, 10.0)
@@ -94,6 +98,7 @@ def test_recorder_inprocess_roundtrip(ros_graph, tmp_path):
         assert reader.get_header().profile == "ros2"
         summary = reader.get_summary()
         assert summary.statistics.message_count == K
+        assert {c.compression for c in summary.chunk_indexes} == {"" if compress is False else "zstd"}
         schemas = {s.name: s for s in summary.schemas.values()}
         assert schemas["sanm_msgs/msg/SystemState"].encoding == "ros2msg"
         decoded = [m.step for _, _, _, m in reader.iter_decoded_messages(topics=["/system_state"])]

@@ -70,6 +70,14 @@ def test_settings_name_a_missing_or_existing_output(tmp_path):
         RecorderSettings.from_params({"recorder": {"output": str(tmp_path)}})
 
 
+def test_settings_compress_by_default_and_refuse_a_compress_that_is_not_a_bool(tmp_path):
+    out = {"output": str(tmp_path / "bag")}
+    assert RecorderSettings.from_params({"recorder": out}).compress is True
+    assert RecorderSettings.from_params({"recorder": {**out, "compress": False}}).compress is False
+    with pytest.raises(ConfigError, match="recorder.compress: true or false expected, got 'no'"):
+        RecorderSettings.from_params({"recorder": {**out, "compress": "no"}})
+
+
 def test_settings_expect_the_run_s_topics_but_the_gate(tmp_path):
     s = RecorderSettings.from_params({"recorder": {"output": str(tmp_path / "bag")}, "plant": {"n": 4}})
     assert s.n == 4 and s.gate == topics.SYSTEM_STATE

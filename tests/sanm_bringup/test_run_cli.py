@@ -1,7 +1,9 @@
 """`sanm_bringup.run --print`: the run's commands, to start by hand (docs/deployment.md)."""
 from __future__ import annotations
 
+import os
 import shlex
+from pathlib import Path
 
 
 def test_print_gives_one_ros2_run_command_per_process_and_starts_nothing(tmp_path, capsys):
@@ -9,6 +11,8 @@ def test_print_gives_one_ros2_run_command_per_process_and_starts_nothing(tmp_pat
     bag = tmp_path / "bag"
     assert main(["group_b", "--layout", "split", "--print", "--bag", str(bag), "--set", "sim.duration:=2.0"]) == 0
     lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith('# paths in the checkout as "$SANM_ROOT"/...')
+    lines = lines[1:]
     names = [ln[2:] for ln in lines if ln.startswith("# ")]
     cmds = [shlex.split(ln) for ln in lines if not ln.startswith("# ")]
     assert names == ["recorder", "ground_station", "vehicles"]
@@ -21,6 +25,32 @@ def test_print_gives_one_ros2_run_command_per_process_and_starts_nothing(tmp_pat
         assert any(a.endswith("config/scenarios/group_b.yaml") for a in c)
     assert f"recorder.output:={bag}" in cmds[0]
     assert not bag.exists()
+
+
+def test_print_names_the_checkout_by_sanm_root_so_another_machine_can_run_it(tmp_path, capsys, monkeypatch):
+    """`run --print`'s commands hold no path of this machine's checkout: each file in it is
+    "$SANM_ROOT"/<path in the checkout>, which a shell on another machine (its checkout
+    elsewhere, scripts/env.sh sourced) expands to its own copy of that file."""
+    import subprocess
+    from sanm_bringup.common.scenarios import repo_root
+    from sanm_bringup.orchestration.run import main
+    root = repo_root().resolve()
+    assert main(["group_b", "--layout", "split", "--print", "--live", "--bag", "bags/x"]) == 0
+    out = capsys.readouterr().out
+    assert str(root) not in out and os.environ["SANM_ROOT"] not in out, out
+    cmds = [ln for ln in out.splitlines() if not ln.startswith("#")]
+    files = [w for c in cmds for w in shlex.split(c) if w.startswith("$SANM_ROOT/")]
+    assert len(files) == 3 * 4 + 1 and all(f.endswith(".yaml") for f in files), files
+    # "another machine": a copy of the checkout's config/ elsewhere; the shell finds every file there
+    other = tmp_path / "elsewhere"
+    import shutil
+    shutil.copytree(root / "config", other / "config")
+    for c in cmds:
+        argv = subprocess.run(["bash", "-c", f'printf "%s\\n" {c}'], env=dict(os.environ, SANM_ROOT=str(other)),
+                              capture_output=True, text=True, check=True).stdout.splitlines()
+        given = [a for a in argv if a.endswith(".yaml")]
+        assert given and all(a.startswith(str(other) + "/config/") and Path(a).is_file() for a in given), given
+    assert "-p recorder.output:=bags/x" in cmds[0]         # a relative bag path stays as it was given
 
 
 def test_print_params_names_each_values_file_and_what_it_overrides(capsys):

@@ -684,3 +684,33 @@ def test_attitude_node_writes_the_controllers_command_floats_in_their_documented
     from sanm_payload_controller.attitude_control import COMMAND
     node = attitude_rig(ros_graph, params).node
     assert [(name, int(np.prod(node.w_cmd.shapes[name]))) for name in node.w_cmd.names] == list(COMMAND)
+
+
+# --------------------------------------------------------------------------- the ready line
+@pytest.mark.parametrize("lease", [0.8, 0.0], ids=["beacon", "no beacon"])
+@pytest.mark.parametrize("which", ["payload", "cable", "attitude"])
+def test_each_controller_logs_one_ready_line_once_it_joined(ros_graph, params, which, lease):
+    """One INFO line naming the node, its vehicle, scenario and controller, once its beacon
+    admitted it (sanm_common.ready; not before: a role another holds never logs it), or
+    at once without a beacon (sim.liveliness_lease 0); never again."""
+    import time
+    from sanm_common.liveliness import ADMIT_WAIT
+    p = copy.deepcopy(params)
+    p["sim"]["liveliness_lease"] = lease
+    ov = overrides(p) + (overrides({"vehicle_id": 2}) if which == "attitude" else [])
+    t0 = time.monotonic()
+    node = ros_graph.add(_node_class(which), parameter_overrides=ov,
+                         **({"namespace": "/quad2"} if which == "attitude" else {}))
+    lines = []
+    orig = node.get_logger().info
+    node.get_logger().info = lambda msg, *a, **k: (lines.append((time.monotonic(), msg)), orig(msg, *a, **k))
+    assert ros_graph.spin_until(lambda: any(m.startswith("ready: ") for _, m in lines), WAIT), lines
+    ros_graph.spin_until(lambda: False, 0.5)
+    ready = [(t, m) for t, m in lines if m.startswith("ready: ")]
+    name = {"payload": "/payload_controller", "cable": "/cable_controller",
+            "attitude": "/quad2/attitude_controller"}[which]
+    ctrl = "sanm" if p["sanm"]["enabled"] else "baseline"
+    assert [m for _, m in ready] == [f"ready: {name} (vehicle {2 if which == 'attitude' else '-'}, "
+                                     f"scenario {p['scenario']['name']}, controller {ctrl})"]
+    if lease > 0:      # admitted: ADMIT_WAIT after its hello
+        assert ready[0][0] - t0 >= ADMIT_WAIT

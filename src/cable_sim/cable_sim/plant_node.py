@@ -19,6 +19,7 @@ from rclpy.parameter import Parameter
 from sanm_common import liveliness, members, topics
 from sanm_common.errors import InputRejected
 from sanm_common.ros_params import data_qos, node_params
+from sanm_common.ready import Ready
 from sanm_common.ros_spin import run
 from sanm_common.wire import subscribe
 from sanm_msgs.msg import QuadrotorCommand, RunStatus
@@ -72,6 +73,7 @@ class PlantNode(Node):
                                            on_second=lambda _name, line: self.get_logger().warning(line),
                                            seen=self.seen)
         self.create_timer(cfg.resend_period / 4.0 if self.sched.lockstep else cfg.period, self._on_timer)
+        self.ready = Ready(self, params, self.beacon, vehicle=f"1-{n}" if n > 1 else "1")     # its one line once it joined
         self.get_logger().info(f"scenario '{msgs.scenario}' ({msgs.controller}), n = {n}, "
                                f"{cfg.mode} at {1.0 / cfg.period:.0f} Hz, {self.sched.n_steps} steps")
 

@@ -104,6 +104,11 @@ class RunEnd:
             # left: finished" of a completed run)
             self.by_silence = True
 
+    @property
+    def beacon(self):
+        """The node's beacon (None with ``sim.liveliness_lease`` 0)."""
+        return self._beacon
+
     def admitted(self) -> bool:
         """This node may take part in the run (its beacon: :meth:`liveliness.Beacon.admitted`)."""
         return self._beacon is None or self._beacon.admitted()

@@ -23,6 +23,7 @@ from sanm_common.errors import InputRejected
 from sanm_common.link import GroundStationUplink, LinkSpec
 from sanm_common.lockstep import StepJoin
 from sanm_common.ros_params import data_qos, node_params
+from sanm_common.ready import Ready
 from sanm_common.ros_spin import run
 from sanm_common.sim import SimClock
 from sanm_common.run_end import RunEnd
@@ -56,6 +57,9 @@ class LockstepControllerNode(Node):
         self.join = StepJoin(inputs, self._complete, self._publish_all)
         # the run's end (the plant's final status, or its silence) ends this node too
         self.run_end = RunEnd(self, sim)
+        # one line once this node has joined the graph (sanm_common.ready)
+        self.ready = Ready(self, self.params, self.run_end.beacon,
+                           vehicle=self.params.get("vehicle_id") if name == "attitude_controller" else None)
         self.t_prev: float | None = None
         self.held = None          # last valid output
         self.rejects = 0

@@ -3,7 +3,7 @@
     ros2 run sanm_bringup bag info   BAG
     ros2 run sanm_bringup bag play   BAG [--rate R] [--topics T ...]
     ros2 run sanm_bringup bag report BAG [BAG ...] [--out DIR]
-    ros2 run sanm_bringup bag reindex BAG       (a bag whose recorder was killed)
+    ros2 run sanm_bringup bag reindex BAG [--no-compress]   (a bag whose recorder was killed)
 
 (also ``python -m sanm_bringup.bag_cli ...``). Bad input - a missing bag, a
 bag of another project, a corrupt .mcap - gets one line on stderr and exit
@@ -120,7 +120,7 @@ def cmd_report(a) -> int:
 
 def cmd_reindex(a) -> int:
     from .reindex import reindex
-    r = reindex(a.bag)
+    r = reindex(a.bag, compress=not a.no_compress)
     tail = " (its last record was incomplete and is left out)" if r["truncated"] else ""
     skipped = f"; not rebuilt (unknown type): {', '.join(r['skipped_topics'])}" if r["skipped_topics"] else ""
     print(f"rebuilt {a.bag}: {r['messages']} messages on {r['topics']} topics{tail}{skipped}")
@@ -148,6 +148,8 @@ def parser():
     p.set_defaults(fn=cmd_report)
     p = sub.add_parser("reindex", help="rebuild a bag whose recorder did not close it")
     p.add_argument("bag")
+    p.add_argument("--no-compress", action="store_true",
+                   help="write the rebuilt .mcap's chunks uncompressed (default: zstd, as the recorder)")
     p.set_defaults(fn=cmd_reindex)
     return ap
 
@@ -159,15 +161,18 @@ PLAY_WAIT = (0.0, 3600.0)
 
 def main(argv=None) -> int:
     from ..common.cli import guard
-    a = parser().parse_args(argv)
 
-    def body() -> int:
+    def body(a) -> int:
         try:
             return a.fn(a)
         except BagError as exc:
             print(f"bag {a.cmd}: {exc}", file=sys.stderr)
             return 2
-    return guard(f"bag {a.cmd}", body)
+
+    def parse_and_run() -> int:       # (the parsing under the guard too: `bag --help | head`)
+        a = parser().parse_args(argv)
+        return guard(f"bag {a.cmd}", lambda: body(a))
+    return guard("bag", parse_and_run)
 
 
 if __name__ == "__main__":

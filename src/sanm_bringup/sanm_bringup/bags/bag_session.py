@@ -7,7 +7,8 @@ per-message write path, completeness and the close. The recorder node
   (:func:`sanm_bringup.bags.recording.stamp_reader`), so a bag's timeline is the
   simulation's; a type without one takes the latest stamp seen.
 * Written through :class:`sanm_bringup.bags.fast_bag.BagWriter` (rosbags' writer
-  with a faster per-message path, byte-identical files); :meth:`BagSession.flush`
+  with a faster per-message path, byte-identical files; zstd chunk compression
+  unless ``recorder.compress`` is false); :meth:`BagSession.flush`
   puts complete MCAP chunks on disk, so a crash loses at most what came since.
 * metadata.yaml ``custom_data``: scenario, controller, git revision, every
   parameter (:func:`sanm_bringup.bags.recording.custom_data`), also written into the
@@ -56,7 +57,7 @@ class BagSession:
         n = settings.n
         self.complete = Completeness(topics.per_step_topics(n, settings.link) if n is not None else (), topics.SYSTEM_STATE)
         self.drain = Drain(settings.drain_timeout)
-        self.writer = BagWriter(self.out)
+        self.writer = BagWriter(self.out, compress=settings.compress)
         custom = custom_data(params)
         for key, value in custom.items():
             self.writer.set_custom_data(key, value)

@@ -18,6 +18,18 @@ own ``close_chunk()`` when the chunk passes the same size threshold. The bytes
 on disk are identical to what plain rosbags writes
 (tests/sanm_bringup/test_fast_bag.py checks this).
 
+Compression: by default (``compress=True``) the bag's MCAP chunks are zstd
+compressed, MCAP's own chunk compression (rosbag2's MCAP storage writes the same
+with its zstd presets): rosbags' ``CompressionMode.STORAGE``, whose
+``close_chunk`` compresses each chunk as it closes (zstd's default level, 3),
+so the per-message path is the same either way, and the file is still
+byte-identical to rosbags' writer in the same mode. metadata.yaml says
+``compression_mode: ''`` (no rosbag2 file or message compression; the .mcap's
+chunk records name ``zstd``); every MCAP reader (rosbags' AnyReader, the
+``mcap`` library, Foxglove, ``ros2 bag``) decompresses chunks itself. The
+message index records after each chunk stay uncompressed (16 bytes a message).
+``compress=False``: uncompressed chunks.
+
 What it relies on: the internals of rosbags 0.11.9 (``DERIVED_FROM``), listed
 in ``_supported()`` and ``open()``. If the installed rosbags has another
 version, or lacks one of those attributes, the fast path is turned off and
@@ -39,7 +51,7 @@ from importlib.metadata import version as _dist_version
 
 import rosbags
 from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
-from rosbags.rosbag2.enums import CompressionMode
+from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
 from rosbags.rosbag2.storage_mcap import McapWriter, PendingChunk
 
 __all__ = ["BagWriter", "WriterError", "DERIVED_FROM"]
@@ -85,11 +97,14 @@ class BagWriter:
 
     ``writer`` is the wrapped rosbags Writer. ``fast`` is False when the
     rosbags version guard turned the specialisation off (see the module
-    docstring).
+    docstring). ``compress``: zstd chunk compression (the module docstring).
     """
 
-    def __init__(self, path) -> None:
+    def __init__(self, path, compress: bool = True) -> None:
         self.writer = Writer(path, version=9, storage_plugin=StoragePlugin.MCAP)
+        self.compress = bool(compress)
+        if self.compress:
+            self.writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
         self.fast = _supported(self.writer)
         self._storage: McapWriter | None = None  # set while open and on the fast path
         self._cids: dict[int, int] = {}  # id(Connection) -> connection id, for this writer's connections
@@ -103,7 +118,7 @@ class BagWriter:
         self.writer.open()
         st = self.writer.storage
         self.fast = (self.fast and type(st) is McapWriter
-                     and self.writer.compression_mode == CompressionMode.NONE
+                     and self.writer.compression_mode in (CompressionMode.NONE, CompressionMode.STORAGE)
                      and all(hasattr(st, a) for a in ("chunk", "channel_stats", "message_start_time",
                                                       "message_end_time")))
         if self.fast:

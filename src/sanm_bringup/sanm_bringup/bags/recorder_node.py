@@ -25,6 +25,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy, DurabilityPo
 
 from sanm_common import liveliness, members, topics
 from sanm_common.ros_params import data_qos, is_run_qos, node_params
+from sanm_common.ready import Ready
 from sanm_common.ros_spin import run
 from sanm_common.run_end import RunEnd
 from sanm_common.typestore import typestore
@@ -53,6 +54,7 @@ class RecorderNode(Node):
         self.create_timer(s.flush_period, self.bag.flush)
         sim = self.params.get("sim", {})
         self.run_end = RunEnd(self, sim)
+        self.ready = Ready(self, self.params, self.run_end.beacon)      # its one line once it joined
         # who went silent: a killed node's publishers outlive it in DDS's view for its
         # participant lease (20 s), so the bag's end must not wait for them
         self.lost: set[str] = set()

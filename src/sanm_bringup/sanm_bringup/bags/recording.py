@@ -145,7 +145,8 @@ class RecorderSettings:
     (chunks go to disk at least this often); ``discovery_period`` [s wall];
     ``drain_timeout`` [s wall] (longest wait for a complete bag after the run's
     end; longer than Fast DDS's 3 s heartbeat period, so that a lost sample has
-    time to be repaired)."""
+    time to be repaired); ``compress`` (default true): zstd chunk compression
+    (:mod:`sanm_bringup.bags.fast_bag`; ``run``/``demo --no-compress`` set it false)."""
     output: Path
     only: list
     gate: str
@@ -157,6 +158,7 @@ class RecorderSettings:
     drain_timeout: float
     n: int | None
     link: bool = False        # a radio link is configured: its diagnostic topics are the run's too
+    compress: bool = True     # zstd chunk compression
 
     @classmethod
     def from_params(cls, params: dict) -> "RecorderSettings":
@@ -174,6 +176,9 @@ class RecorderSettings:
         if n is not None:
             from sanm_common.link import LinkSpec
             link = not LinkSpec.from_params(params, n).is_ideal
+        compress = rec.get("compress", True)
+        if not isinstance(compress, bool):
+            raise ConfigError(f"recorder.compress: true or false expected, got {compress!r}")
         expect = rec.get("expect_topics")
         if expect is None and n is not None:
             expect = topics.graph_topics(n, link)
@@ -182,7 +187,7 @@ class RecorderSettings:
                    depth=int(rec.get("qos_depth", 10000)), stop_on_done=bool(rec.get("stop_on_done", True)),
                    flush_period=float(rec.get("flush_period", 0.25)),
                    discovery_period=float(rec.get("discovery_period", 0.1)),
-                   drain_timeout=float(rec.get("drain_timeout", 5.0)), n=n, link=link)
+                   drain_timeout=float(rec.get("drain_timeout", 5.0)), n=n, link=link, compress=compress)
 
 
 def custom_data(params: dict) -> dict[str, str]:

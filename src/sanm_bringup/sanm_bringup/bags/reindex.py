@@ -85,8 +85,9 @@ def custom_data_of(bag: Path, metadata: dict) -> dict:
     return out
 
 
-def reindex(bag: str | Path) -> dict:
-    """Rebuild ``bag`` (a directory with one .mcap) in place; returns a summary dict."""
+def reindex(bag: str | Path, compress: bool = True) -> dict:
+    """Rebuild ``bag`` (a directory with one .mcap) in place; returns a summary dict.
+    ``compress``: zstd chunks, as the recorder writes them (the scan reads either kind)."""
     from sanm_common.typestore import typestore
 
     from .fast_bag import BagWriter
@@ -111,7 +112,7 @@ def reindex(bag: str | Path) -> dict:
         shutil.rmtree(tmp_parent)
     tmp_parent.mkdir()
     out = tmp_parent / bag.name                 # the .mcap is named after its directory
-    w = BagWriter(out)
+    w = BagWriter(out, compress=compress)
     for k, v in sorted(custom.items()):
         w.set_custom_data(str(k), str(v))
     w.set_custom_data("sanm.reindexed", "true (bag reindex rebuilt it from its .mcap"

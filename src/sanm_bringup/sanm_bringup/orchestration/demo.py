@@ -48,6 +48,8 @@ def parser():
                          "see sanm_bringup.orchestration.layouts)")
     ap.add_argument("--rt-priority", type=int, default=DEFAULT_RT_PRIORITY, metavar="P", bounds=(0, 99),
                     help=f"SCHED_FIFO priority of every run's processes (default {DEFAULT_RT_PRIORITY}; 0 = off)")
+    ap.add_argument("--no-compress", action="store_true",
+                    help="write the bags' chunks uncompressed (default: zstd chunk compression)")
     live_process.add_arguments(ap)
     return ap
 
@@ -79,6 +81,11 @@ def _main(a) -> int:
         shutil.rmtree(a.bags)       # the demo's own bags: a fresh set every time
     a.bags.mkdir(parents=True)
     t0 = time.monotonic()
+    from ..common.cli import Progress
+    shown = Progress()
+    extra = {} if a.duration is None else {"sim.duration": a.duration}
+    if a.no_compress:
+        extra["recorder.compress"] = False
     lock = threading.Lock()
     live: dict[tuple[str, str], object] = {}
     results: dict[tuple[str, str], object] = {}
@@ -91,9 +98,8 @@ def _main(a) -> int:
             eta = max(0.0, elapsed / done * (len(runs) - done)) if done > 0 else float("nan")
             parts = [f"{g}/{c} {st.sim_time:4.1f}s RTF {st.real_time_factor:.2f}x" if st else f"{g}/{c} starting"
                      for (g, c), st in live.items()]
-            print(f"\r[{len(results)}/{len(runs)} done] " + " | ".join(parts)
-                  + f" | elapsed {_fmt_s(elapsed)} ETA {_fmt_s(eta) if eta == eta else '?'}   ",
-                  end="", flush=True)
+            shown.update(f"[{len(results)}/{len(runs)} done] " + " | ".join(parts)
+                         + f" | elapsed {_fmt_s(elapsed)} ETA {_fmt_s(eta) if eta == eta else '?'}")
 
     def one(run) -> None:
         g, c = run
@@ -112,7 +118,7 @@ def _main(a) -> int:
                 view = live_process.LiveProcess(a.bags / "logs" / f"{g}_{c}", a.live_host, a.live_port)
                 view.wait_ready()
             res = run_scenario(g, c, a.bags / f"{g}_{c}", a.bags / "logs" / f"{g}_{c}", progress=progress,
-                               extra=None if a.duration is None else {"sim.duration": a.duration},
+                               extra=extra or None,
                                overlays=a.overlay, layout=a.layout, rt_priority=a.rt_priority,
                                domain=view.domain if view else None)
         finally:
@@ -122,19 +128,21 @@ def _main(a) -> int:
                 live.pop(run, None)
         with lock:
             results[run] = res
-            print(f"\r[{len(results)}/{len(runs)}] {g:8s} {c:8s} {'done' if res.ok else 'FAILED'}: "
-                  f"{res.message} (wall {res.wall_s:.1f} s)" + " " * 40)
+            shown.line(f"[{len(results)}/{len(runs)}] {g:8s} {c:8s} {'done' if res.ok else 'FAILED'}: "
+                       f"{res.message} (wall {res.wall_s:.1f} s)")
 
     try:
         with ThreadPoolExecutor(max_workers=a.jobs) as pool:
             for f in [pool.submit(one, r) for r in runs]:
                 f.result()
     except ConfigError as exc:
-        print(f"\nsanm-demo: {exc}", file=sys.stderr)
+        shown.end()
+        print(f"sanm-demo: {exc}", file=sys.stderr)
         return 2
+    shown.end()
     if stopped_by() is not None:
         import signal
-        print(f"\nsanm-demo: stopped by signal {signal.Signals(stopped_by()).name}; "
+        print(f"sanm-demo: stopped by signal {signal.Signals(stopped_by()).name}; "
               f"{sum(r.ok for r in results.values())} of {len(runs)} runs completed, no report written",
               file=sys.stderr)
         return 128 + stopped_by()
@@ -149,7 +157,7 @@ def _main(a) -> int:
     sched = f"SCHED_FIFO {a.rt_priority}" if rt_available(a.rt_priority) else "default scheduler"
     (a.out / "demo_wall_time.txt").write_text(
         f"demo_wall_s: {wall:.1f} s for {len(runs)} runs, {a.jobs} at once, layout {a.layout}, {sched}\n")
-    print(f"\n{len(runs)} runs in {_fmt_s(wall)} (wall {wall:.1f} s, {a.jobs} at once, layout {a.layout}, {sched}); "
+    print(f"{len(runs)} runs in {_fmt_s(wall)} (wall {wall:.1f} s, {a.jobs} at once, layout {a.layout}, {sched}); "
           f"{sum(results[r].ok for r in runs)} completed")
     print(f"report: {a.out / 'summary.md'} (+ summary.csv, {len(list(a.out.glob('*.png')))} figures); "
           f"bags: {a.bags}/")

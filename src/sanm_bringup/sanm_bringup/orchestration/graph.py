@@ -134,6 +134,44 @@ def ros2_run_cmd(package: str, executable: str, args: Sequence[str] = (), ros_ar
     return ["ros2", "run", package, executable, *args] + (["--ros-args", *ros_args] if ros_args else [])
 
 
+#: how a printed command names the checkout: scripts/env.sh exports it on every machine
+ROOT_VAR = "SANM_ROOT"
+
+
+def portable_cmd(argv: Sequence[str], root=None) -> str:
+    """``argv`` as one shell line (``shlex.join``), every path inside the checkout (``root``,
+    default :func:`sanm_bringup.common.scenarios.repo_root`) written ``"$SANM_ROOT"/<path in
+    it>`` - a whole argument or the value of a ``name:=value`` - so that the line works on
+    another machine whose checkout lies elsewhere (``run --print``)."""
+    import shlex
+    from pathlib import Path
+
+    if root is None:
+        from ..common.scenarios import repo_root
+        root = repo_root()
+    roots = {str(Path(root)).rstrip("/"), str(Path(root).resolve()).rstrip("/")}
+
+    def inside(text: str) -> str | None:
+        for r in sorted(roots, key=len, reverse=True):
+            if text == r:
+                return f'"${ROOT_VAR}"'
+            if text.startswith(r + "/"):
+                return f'"${ROOT_VAR}"/' + shlex.quote(text[len(r) + 1:])
+        return None
+
+    out = []
+    for a in argv:
+        name, sep, value = a.partition(":=")
+        if sep and "/" not in name:
+            v = inside(value)
+            if v is not None:
+                out.append(shlex.quote(name + sep) + v)
+                continue
+        v = inside(a)
+        out.append(v if v is not None else shlex.quote(a))
+    return " ".join(out)
+
+
 class ManagedProcess:
     """One started process with its log file."""
 

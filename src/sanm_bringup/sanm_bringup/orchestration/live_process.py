@@ -47,9 +47,8 @@ def ros_args(host: str, port: int) -> tuple[str, ...]:
 
 def print_command(host: str, port: int) -> str:
     """The live view's command, as ``run --print`` prints each process."""
-    import shlex
-    from .graph import ros2_run_cmd
-    return f"# live_view\n{shlex.join(ros2_run_cmd('sanm_bringup', 'live_view', (), ros_args(host, port)))}"
+    from .graph import portable_cmd, ros2_run_cmd
+    return f"# live_view\n{portable_cmd(ros2_run_cmd('sanm_bringup', 'live_view', (), ros_args(host, port)))}"
 
 
 class LiveProcess:

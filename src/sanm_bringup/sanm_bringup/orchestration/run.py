@@ -374,9 +374,13 @@ def parser():
     ap.add_argument("--set", action="append", default=[], metavar="NAME:=VALUE",
                     help="one more parameter for every node, as ros2's -p (repeatable), "
                          "e.g. --set sim.mode:=realtime")
+    ap.add_argument("--no-compress", action="store_true",
+                    help="write the bag's chunks uncompressed (default: zstd chunk compression, "
+                         "recorder.compress)")
     ap.add_argument("--print", action="store_true",
-                    help="print the run's commands (one process a line, as `ros2 run`) and exit: "
-                         "to start them by hand, e.g. on two machines (docs/deployment.md)")
+                    help="print the run's commands (one process a line, as `ros2 run`; paths in the "
+                         "checkout as \"$SANM_ROOT\"/...) and exit: to start them by hand, e.g. on two "
+                         "machines (docs/deployment.md)")
     ap.add_argument("--print-params", action="store_true",
                     help="print every parameter of the run with the file (or option) it comes from "
                          "and what it overrides (base -> scenario -> overlays -> options), and exit")
@@ -400,8 +404,7 @@ def check_length(scenario: str, extra: dict, overlays=DEFAULT_OVERLAYS) -> None:
 
 def main(argv=None) -> int:
     from ..common.cli import guard
-    a = parser().parse_args(argv)
-    return guard("sanm-run", lambda: _main(a))
+    return guard("sanm-run", lambda: _main(parser().parse_args(argv)))
 
 
 def _main(a) -> int:
@@ -411,6 +414,8 @@ def _main(a) -> int:
         extra = parse_sets(a.set)
         if a.duration is not None:
             extra["sim.duration"] = a.duration
+        if a.no_compress:
+            extra["recorder.compress"] = False
         check_length(a.scenario, extra, a.overlay)
         bag = a.bag or Path("bags") / f"{Path(a.scenario).stem}_{a.controller}_{time.strftime('%Y%m%d-%H%M%S')}"
         if a.print_params:
@@ -421,10 +426,10 @@ def _main(a) -> int:
             print("\n".join(format_layers(layer_sources(layers))))
             return 0
         if a.print:
-            import shlex
-            from .graph import ros2_run_cmd
+            from .graph import portable_cmd, ros2_run_cmd
+            print("# paths in the checkout as \"$SANM_ROOT\"/... (scripts/env.sh sets it on each machine)")
             for c in node_commands(a.scenario, a.controller, bag, extra, a.overlay, a.layout):
-                print(f"# {c.name}\n{shlex.join(ros2_run_cmd(c.package, c.executable, c.args, c.ros_args))}")
+                print(f"# {c.name}\n{portable_cmd(ros2_run_cmd(c.package, c.executable, c.args, c.ros_args))}")
             if a.live:
                 print(live_process.print_command(a.live_host, a.live_port))
             return 0
@@ -433,18 +438,21 @@ def _main(a) -> int:
             print(f"live view: {live.wait_ready()} (Foxglove: Open connection -> Foxglove WebSocket); the run's "
                   f"ROS domain: {live.domain.domain_id} (ROS_DOMAIN_ID={live.domain.domain_id} ros2 topic list)",
                   flush=True)
+        from ..common.cli import Progress
+        shown = Progress()
         res = run_scenario(a.scenario, a.controller, bag, a.logs / bag.name, overlays=a.overlay, layout=a.layout,
                            rt_priority=a.rt_priority, domain=live.domain if live else None,
                            extra=extra,
-                           progress=lambda s, w: print(f"\r  sim {s.sim_time:6.2f}/{s.duration:.0f} s  "
-                                                       f"RTF {s.real_time_factor:5.2f}x", end="", flush=True))
+                           progress=lambda s, w: shown.update(f"  sim {s.sim_time:6.2f}/{s.duration:.0f} s  "
+                                                              f"RTF {s.real_time_factor:5.2f}x"))
+        shown.end()
     except ConfigError as exc:
         if live is not None:
             live.close()
         print(f"sanm-run: {exc}", file=sys.stderr)
         return 2
     bag_txt = f"; bag: {res.bag}" if res.bag is not None else ""
-    print(f"\n{'completed' if res.ok else 'FAILED'}: {res.message} (wall {res.wall_s:.1f} s){bag_txt}", flush=True)
+    print(f"{'completed' if res.ok else 'FAILED'}: {res.message} (wall {res.wall_s:.1f} s){bag_txt}", flush=True)
     if live is not None and stopped_by() is None:
         print(f"live view: still serving {live.url} (the run's end announced); Ctrl-C ends it", flush=True)
         try:

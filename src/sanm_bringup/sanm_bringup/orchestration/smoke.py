@@ -1,7 +1,9 @@
 """Smoke node: answers every RunStatus on ``ping`` with one on ``pong``.
 
 The smallest real node of the project; ``make demo`` used it before the
-graph existed, and tests use it to check ``ros2 run`` across processes.
+graph existed, and tests use it for a node in another process
+(``python -m sanm_bringup.orchestration.smoke``). Not a user's executable: it is
+not installed for ``ros2 run`` (setup.py; tests/harness/test_ros2_run.py).
 """
 from __future__ import annotations
 
@@ -27,4 +29,5 @@ def main(args=None) -> int:
 
 
 if __name__ == "__main__":
-    main()
+    import sys
+    sys.exit(main())

@@ -138,7 +138,7 @@ def _progress(done: int, total: int, t0: float, start_done: int) -> str:
     rate = (done - start_done) / el * 60.0 if el > 0 else 0.0
     eta = (total - done) / rate * 60.0 if rate > 0 else float("nan")
     eta_txt = f"{int(eta // 60)}:{int(eta % 60):02d}" if eta == eta else "-"
-    return f"\r  {done}/{total} runs  {rate:5.1f} runs/min  ETA {eta_txt}   "
+    return f"  {done}/{total} runs  {rate:5.1f} runs/min  ETA {eta_txt}"
 
 
 def run_sweep(sw: sd.Sweep, out: Path, client=None, workers: int | None = None, limit: int | None = None,
@@ -197,6 +197,8 @@ def run_sweep(sw: sd.Sweep, out: Path, client=None, workers: int | None = None, 
         for item in itertools.islice(todo, ahead - 1):
             submit(item)
         t0, start = time.monotonic(), len(rows)
+        from ..common.cli import Progress
+        shown = Progress()
         since = 0
         for fut in pending:
             i, p, c, k = futs.pop(fut)
@@ -215,7 +217,7 @@ def run_sweep(sw: sd.Sweep, out: Path, client=None, workers: int | None = None, 
                 write_rows(out, rows, sw)
                 since = 0
             if not quiet:
-                print(_progress(len(rows), total, t0, start), end="", flush=True)
+                shown.update(_progress(len(rows), total, t0, start))
     finally:
         try:
             write_rows(out, rows, sw)      # what is done is kept, also on Ctrl-C or a failure
@@ -224,7 +226,7 @@ def run_sweep(sw: sd.Sweep, out: Path, client=None, workers: int | None = None, 
                 client.close()
                 cluster.close()
     if not quiet:
-        print()
+        shown.end()
     return rows
 
 
@@ -251,8 +253,7 @@ def main(argv=None) -> int:
     if argv and argv[0] == "report":
         from .sweep_report import main as report_main
         return report_main(argv[1:])
-    a = parser().parse_args(argv)
-    return guard("sweep", lambda: _main(a))
+    return guard("sweep", lambda: _main(parser().parse_args(argv)))
 
 
 def _main(a) -> int:

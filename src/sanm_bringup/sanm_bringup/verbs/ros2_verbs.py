@@ -280,15 +280,20 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    from ..common.cli import guard
     argv = list(sys.argv[1:] if argv is None else argv)
-    try:
-        a = parser().parse_args(argv)
-        return a.fn(a)
-    except VerbError as exc:
-        print(str(exc), file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        return 0
+
+    def body() -> int:
+        try:
+            a = parser().parse_args(argv)
+            return a.fn(a)
+        except VerbError as exc:
+            print(str(exc), file=sys.stderr)
+            return 2
+        except KeyboardInterrupt:
+            return 0
+    # a closed pipe (`ros2 topic echo /x | head`) ends it quietly; a bug is one line
+    return guard(f"ros2 {argv[0] if argv else ''}".strip(), body)
 
 
 if __name__ == "__main__":
