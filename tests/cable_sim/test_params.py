@@ -100,7 +100,10 @@ def test_invalid_run_limits_name_the_parameter(key, value, name):
 
 
 def test_cable_and_limit_defaults():
-    from cable_sim.limits import RunLimits
+    from cable_sim.limits import DEFAULTS, RunLimits
+    assert DEFAULTS == {"collision_distance": 0.3, "max_tension": 200.0, "saturation_time": 0.5,
+                        "max_position_error": 3.0, "thrust_range": (0.0, 100.0)}
+    assert RunLimits() == RunLimits(**DEFAULTS) == RunLimits.from_dict({})
     p = PlantParams.from_dict(good())
     assert (p.restitution, p.min_rebound_speed, p.thrust_range) == (0.0, 1e-3, (0.0, 100.0))
     L = RunLimits.from_dict(good())

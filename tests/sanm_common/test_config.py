@@ -1,6 +1,6 @@
 import pytest
 
-from sanm_common.config import flatten, load_params, load_params_file, nest
+from sanm_common.config import field_defaults, flatten, load_params, load_params_file, nest
 from sanm_common.errors import ConfigError
 
 
@@ -62,3 +62,20 @@ def test_the_link_and_live_sections_are_sections():
     check_sections({"link": {"downlink": {"latency": 0.01}}, "live": {"port": 8765}, "sim": {}}, "f.yaml")
     with _pytest.raises(ConfigError, match="unknown section 'lnik'"):
         check_sections({"lnik": {}}, "f.yaml")
+
+
+def test_field_defaults_are_a_dataclass_defaults_in_field_order():
+    from dataclasses import dataclass
+
+    @dataclass(frozen=True)
+    class P:
+        b: float = 0.5
+        a: str = "x"
+
+    @dataclass(frozen=True)
+    class Q:
+        a: float
+
+    assert list(field_defaults(P).items()) == [("b", 0.5), ("a", "x")]
+    with pytest.raises(TypeError, match="Q.a has no default"):
+        field_defaults(Q)

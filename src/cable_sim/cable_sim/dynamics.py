@@ -86,7 +86,10 @@ The model is two-sided: T_i < 0 means a real cable would be slack.
 Implementation
 --------------
 The kernel :func:`eval_kernel` is scalar numba code (``@njit(cache=True)``)
-because small numpy calls cost ~1 us each. The first call in a fresh
+because small numpy calls cost ~1 us each. A taut cable's row of the 6x6 solve and its
+(T), (W) after it are the kernels of :mod:`sanm_common.taut_cables`, the 6x6 solve
+``sanm_common.linalg.chol_solve6``: the ground station's nominal model
+(sanm_payload_controller.delay_prediction) calls the same ones. The first call in a fresh
 checkout compiles the kernels (~5 s on the 2-core dev machine); later
 processes load them from numba's cache (``__pycache__`` beside this file,
 or numba's user cache directory if that is not writable; ~0.5 s). Without numba the
@@ -100,6 +103,8 @@ import numpy as np
 
 from sanm_common import records
 from sanm_common.linalg import chol_solve6
+from sanm_common.so3 import rotation_rate_to
+from sanm_common.taut_cables import add_cable_row, cable_rates
 
 from .disturbances import Disturbances, as_table
 from .params import PlantParams
@@ -171,11 +176,7 @@ def eval_kernel(y, taut, f, M, table, row, constants, out):
     # payload kinematics: x0_dot = v0, R0_dot = R0 [W0]x (row_r x W0, row-major)
     for k in range(3):
         dy[OX0 + k] = y[OV0 + k]
-    for r in range(3):
-        a, b, c = y[OR0 + 3 * r], y[OR0 + 1 + 3 * r], y[OR0 + 2 + 3 * r]
-        dy[OR0 + 3 * r] = b * w0z - c * w0y
-        dy[OR0 + 1 + 3 * r] = c * w0x - a * w0z
-        dy[OR0 + 2 + 3 * r] = a * w0y - b * w0x
+    rotation_rate_to(y, OR0, w0x, w0y, w0z, dy)
 
     # payload external wrench (no cables)
     A = np.zeros((6, 6))
@@ -194,7 +195,8 @@ def eval_kernel(y, taut, f, M, table, row, constants, out):
     z[4] -= w0z * jw0 - w0x * jw2
     z[5] -= w0x * jw1 - w0y * jw0
 
-    # per-cable terms: G_i = (q_i, r_i), b_i; keep u_i and c_i for after the solve.
+    # per-cable terms (sanm_common.taut_cables, shared with the ground station's nominal
+    # model): G_i = (q_i, r_i), b_i; keep u_i and c_i for after the solve.
     # A slack cable adds nothing: its constraint is dropped (H1).
     G = np.empty((n, 6))
     bb = np.empty(n)
@@ -208,42 +210,7 @@ def eval_kernel(y, taut, f, M, table, row, constants, out):
         U[i, 0], U[i, 1], U[i, 2] = ux, uy, uz
         if taut[i] == 0:
             continue
-        qx, qy, qz = y[oq + 3 * i], y[oq + 3 * i + 1], y[oq + 3 * i + 2]
-        wx, wy, wz = y[ow + 3 * i], y[ow + 3 * i + 1], y[ow + 3 * i + 2]
-        # d = R0^T q (payload body)
-        dx = y[OR0] * qx + y[OR0 + 3] * qy + y[OR0 + 6] * qz
-        dyy = y[OR0 + 1] * qx + y[OR0 + 4] * qy + y[OR0 + 7] * qz
-        dz = y[OR0 + 2] * qx + y[OR0 + 5] * qy + y[OR0 + 8] * qz
-        px, py, pz = rho[i, 0], rho[i, 1], rho[i, 2]
-        rx = py * dz - pz * dyy
-        ry = pz * dx - px * dz
-        rz = px * dyy - py * dx
-        # centripetal part of the C_i acceleration: R0 (W0 x (W0 x rho))
-        sx = w0y * pz - w0z * py
-        sy = w0z * px - w0x * pz
-        sz = w0x * py - w0y * px
-        tx = w0y * sz - w0z * sy
-        ty = w0z * sx - w0x * sz
-        tz = w0x * sy - w0y * sx
-        cx = y[OR0] * tx + y[OR0 + 1] * ty + y[OR0 + 2] * tz
-        cy = y[OR0 + 3] * tx + y[OR0 + 4] * ty + y[OR0 + 5] * tz
-        cz = y[OR0 + 6] * tx + y[OR0 + 7] * ty + y[OR0 + 8] * tz
-        # |q_dot|^2 = |w x q|^2 (robust to a residual component of w along q)
-        vx = wy * qz - wz * qy
-        vy = wz * qx - wx * qz
-        vz = wx * qy - wy * qx
-        qd2 = vx * vx + vy * vy + vz * vz
-        mi = m[i]
-        bi = (mi * (qx * cx + qy * cy + qz * (cz + g)) + mi * l[i] * qd2
-              - (qx * ux + qy * uy + qz * uz))
-        Gi = G[i]
-        Gi[0], Gi[1], Gi[2], Gi[3], Gi[4], Gi[5] = qx, qy, qz, rx, ry, rz
-        for a in range(6):
-            z[a] -= bi * Gi[a]
-            for c in range(6):
-                A[a, c] += mi * Gi[a] * Gi[c]
-        bb[i] = bi
-        Cc[i, 0], Cc[i, 1], Cc[i, 2] = cx, cy, cz
+        add_cable_row(y, oq, ow, i, rho, m, l, g, U, A, z, G, bb, Cc)     # (S), (T)
 
     chol_solve6(A, z)
     ax, ay, az = z[0], z[1], z[2]
@@ -277,32 +244,11 @@ def eval_kernel(y, taut, f, M, table, row, constants, out):
             for k in range(3):
                 dy[oX + 3 * i + k] = 0.0
                 dy[oV + 3 * i + k] = 0.0
-            Gi = G[i]
-            T[i] = m[i] * (Gi[0] * ax + Gi[1] * ay + Gi[2] * az
-                           + Gi[3] * ex + Gi[4] * ey + Gi[5] * ez) + bb[i]
-            qx, qy, qz = Gi[0], Gi[1], Gi[2]
+            T[i], aix, aiy, aiz = cable_rates(y, oq, ow, i, rho, m, l, g, U, z, G, bb, Cc, dy)
+            qx, qy, qz = G[i, 0], G[i, 1], G[i, 2]
             wx, wy, wz = y[ow + 3 * i], y[ow + 3 * i + 1], y[ow + 3 * i + 2]
-            px, py, pz = rho[i, 0], rho[i, 1], rho[i, 2]
-            # R0 (Omega0_dot x rho)
-            sx = ey * pz - ez * py
-            sy = ez * px - ex * pz
-            sz = ex * py - ey * px
-            aix = ax + Cc[i, 0] + y[OR0] * sx + y[OR0 + 1] * sy + y[OR0 + 2] * sz
-            aiy = ay + Cc[i, 1] + y[OR0 + 3] * sx + y[OR0 + 4] * sy + y[OR0 + 5] * sz
-            aiz = az + g + Cc[i, 2] + y[OR0 + 6] * sx + y[OR0 + 7] * sy + y[OR0 + 8] * sz
-            # (W): omega_dot = q x (a_i - u_i / m_i) / l_i
-            hx = aix - U[i, 0] / m[i]
-            hy = aiy - U[i, 1] / m[i]
-            hz = aiz - U[i, 2] / m[i]
-            il = 1.0 / l[i]
-            odx = (qy * hz - qz * hy) * il
-            ody = (qz * hx - qx * hz) * il
-            odz = (qx * hy - qy * hx) * il
-            vx = wy * qz - wz * qy          # q_dot = w x q
-            vy = wz * qx - wx * qz
-            vz = wx * qy - wy * qx
-            dy[oq + 3 * i], dy[oq + 3 * i + 1], dy[oq + 3 * i + 2] = vx, vy, vz
-            dy[ow + 3 * i], dy[ow + 3 * i + 1], dy[ow + 3 * i + 2] = odx, ody, odz
+            odx, ody, odz = dy[ow + 3 * i], dy[ow + 3 * i + 1], dy[ow + 3 * i + 2]    # (W)
+            vx, vy, vz = dy[oq + 3 * i], dy[oq + 3 * i + 1], dy[oq + 3 * i + 2]       # q_dot
             # xi_ddot = a_i - g e3 - l (omega_dot x q + w x q_dot)
             qddx = (ody * qz - odz * qy) + (wy * vz - wz * vy)
             qddy = (odz * qx - odx * qz) + (wz * vx - wx * vz)
@@ -314,11 +260,7 @@ def eval_kernel(y, taut, f, M, table, row, constants, out):
         # quadrotor attitude: R_dot = R [W]x, J W_dot = M - W x J W + DRi
         base = oR + 9 * i
         Wx, Wy, Wz = y[oW + 3 * i], y[oW + 3 * i + 1], y[oW + 3 * i + 2]
-        for r in range(3):
-            a, b, c = y[base + 3 * r], y[base + 3 * r + 1], y[base + 3 * r + 2]
-            dy[base + 3 * r] = b * Wz - c * Wy
-            dy[base + 3 * r + 1] = c * Wx - a * Wz
-            dy[base + 3 * r + 2] = a * Wy - b * Wx
+        rotation_rate_to(y, base, Wx, Wy, Wz, dy)
         Ji = J[i]
         j0 = Ji[0, 0] * Wx + Ji[0, 1] * Wy + Ji[0, 2] * Wz
         j1 = Ji[1, 0] * Wx + Ji[1, 1] * Wy + Ji[1, 2] * Wz

@@ -13,7 +13,9 @@ The state is integrated in its embedding (R as 9 numbers, q as 3) and
 re-projected after every step: R0, R_i onto SO(3) (polar factor, by
 Newton-Schulz iteration - the same matrix as the SVD projection of
 ``sanm_common.so3.project_so3`` for a nearly orthogonal input), q_i onto S^2,
-and the component of omega_i along q_i removed. The projection error is
+and the component of omega_i along q_i removed (the kernels
+``sanm_common.so3.polar_in_place`` and ``unit_and_tangent_in_place``, which the
+ground station's predictor calls too). The projection error is
 of the order of the local truncation error, so the method order is kept.
 
 Inputs are held (zero-order hold) over the step; disturbances are given as
@@ -30,17 +32,12 @@ from .disturbances import Disturbances, as_table, table_dtype
 from .dynamics import (derivative_dtype, eval_kernel, hybrid_of, njit, plant_constants,
                        refresh_slack_kernel)
 from sanm_common import records
+from sanm_common.so3 import polar_in_place, unit_and_tangent_in_place
 from .params import PlantParams
 # the Butcher tableaus live in .tableaus (dynamics reads them too: no import cycle)
 from .state import OR0, vehicle_offsets
 from .tableaus import TABLEAUS, Tableau  # noqa: F401 (re-exported)
 
-
-# Newton-Schulz polar iteration: stop when ||X^T X - I||_max is at rounding
-# level; from the O(h^p) drift of one step two iterations normally suffice,
-# the cap only guards against a state far off SO(3) (a blown-up step).
-_ORTHO_TOL = 8.0 * np.finfo(np.float64).eps
-_ORTHO_MAX_ITER = 20
 
 #: a slack cable is past its length when d_i - l_i > GAP_TOL l_i (rounding of |C_i - x_i|
 #: right after a taut -> slack switch, where d_i = l_i, stays far below it)
@@ -60,50 +57,14 @@ def stage_times(t: float, h: float, nsteps: int, method: str) -> np.ndarray:
 
 
 @njit(cache=True)
-def _orthonormalize(y, base):
-    """Polar factor of the row-major 3x3 block y[base:base+9], in place."""
-    X = np.empty((3, 3))
-    for r in range(3):
-        for c in range(3):
-            X[r, c] = y[base + 3 * r + c]
-    S = np.empty((3, 3))
-    for _ in range(_ORTHO_MAX_ITER):
-        err = 0.0
-        for r in range(3):            # S = X^T X - I
-            for c in range(3):
-                s = X[0, r] * X[0, c] + X[1, r] * X[1, c] + X[2, r] * X[2, c]
-                if r == c:
-                    s -= 1.0
-                S[r, c] = s
-                err = max(err, abs(s))
-        if err <= _ORTHO_TOL:
-            break
-        Y = np.empty((3, 3))          # X <- X (3I - X^T X)/2 = X (I - S/2)
-        for r in range(3):
-            for c in range(3):
-                Y[r, c] = X[r, c] - 0.5 * (X[r, 0] * S[0, c] + X[r, 1] * S[1, c]
-                                           + X[r, 2] * S[2, c])
-        X = Y
-    for r in range(3):
-        for c in range(3):
-            y[base + 3 * r + c] = X[r, c]
-
-
-@njit(cache=True)
 def reproject_kernel(y, n):
-    """Project the flat state onto SO(3) x S^2 (in place); see module docstring."""
-    _orthonormalize(y, OR0)
+    """Project the flat state onto SO(3) x S^2 (in place); see module docstring (the
+    kernels of sanm_common.so3, shared with the ground station's predictor)."""
+    polar_in_place(y, OR0)
     oq, ow, oR, _, _, _ = vehicle_offsets(n)
     for i in range(n):
-        _orthonormalize(y, oR + 9 * i)
-        a = oq + 3 * i
-        nq = np.sqrt(y[a] ** 2 + y[a + 1] ** 2 + y[a + 2] ** 2)
-        for k in range(3):
-            y[a + k] /= nq
-        b = ow + 3 * i
-        wq = y[b] * y[a] + y[b + 1] * y[a + 1] + y[b + 2] * y[a + 2]
-        for k in range(3):
-            y[b + k] -= wq * y[a + k]
+        polar_in_place(y, oR + 9 * i)
+        unit_and_tangent_in_place(y, oq + 3 * i, ow + 3 * i)
 
 
 @njit(cache=True)

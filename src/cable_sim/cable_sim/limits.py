@@ -28,22 +28,20 @@ from typing import Mapping
 
 import numpy as np
 
-from sanm_common.config import number
+from sanm_common.config import field_defaults, number
 from sanm_common.errors import ConfigError
 
 from .params import DEFAULT_THRUST_RANGE, parse_thrust_range
 
-DEFAULTS = {"collision_distance": 0.3, "max_tension": 200.0, "saturation_time": 0.5,
-            "max_position_error": 3.0, "thrust_range": DEFAULT_THRUST_RANGE}
-
 
 @dataclass(frozen=True)
 class RunLimits:
-    collision_distance: float = DEFAULTS["collision_distance"]
-    max_tension: float = DEFAULTS["max_tension"]
-    saturation_time: float = DEFAULTS["saturation_time"]
-    max_position_error: float = DEFAULTS["max_position_error"]
-    thrust_range: tuple = DEFAULTS["thrust_range"]
+    """The limits (module docstring); the defaults are the module's :data:`DEFAULTS`."""
+    collision_distance: float = 0.3         # [m]
+    max_tension: float = 200.0              # [N] (plant.cable.max_tension)
+    saturation_time: float = 0.5            # [s]
+    max_position_error: float = 3.0         # [m]
+    thrust_range: tuple = DEFAULT_THRUST_RANGE   # [N] (cable_sim.params)
 
     @classmethod
     def from_dict(cls, plant: Mapping) -> "RunLimits":
@@ -58,6 +56,10 @@ class RunLimits:
                 raise ConfigError(f"{name} must be a number >= 0, got {v!r}")
             vals[key] = float(v)
         return cls(thrust_range=parse_thrust_range(plant.get("thrust_range", DEFAULTS["thrust_range"])), **vals)
+
+
+#: {key: default} of the limits (config/base_sim.yaml has the same)
+DEFAULTS = field_defaults(RunLimits)
 
 
 def reference_of(params: Mapping):

@@ -36,9 +36,10 @@ while its cable is slack (Cartesian, so free flight is integrated exactly)::
     [ flat (18+18n) | x_i (3n) | v_i (3n) ]      (+ the taut flags, kept apart)
                       18+18n     18+21n
 
-The offsets are defined here once (:data:`OX0` ... :data:`PAYLOAD_SIZE`,
-:data:`PER_VEHICLE`, :func:`vehicle_offsets`, a numba function the kernels of
-:mod:`cable_sim.dynamics` and :mod:`cable_sim.integrators` call); :func:`offsets`
+The offsets are defined here once (:data:`PER_VEHICLE`, :func:`vehicle_offsets`, a
+numba function the kernels of :mod:`cable_sim.dynamics` and :mod:`cable_sim.integrators`
+call; the payload part's :data:`OX0` ... :data:`PAYLOAD_SIZE` in
+:mod:`sanm_common.taut_cables`, whose kernels read it, re-exported here); :func:`offsets`
 gives them as slices.
 """
 from __future__ import annotations
@@ -49,13 +50,15 @@ import numpy as np
 
 from sanm_common.errors import InputRejected
 from sanm_common.so3 import project_so3
+# offsets of x0, v0, R0 (row-major), Omega0 in the flat state, and the payload part's size:
+# the kernels of sanm_common.taut_cables read R0, Omega0 there (the ground station's
+# predictor's flat state has the same payload part)
+from sanm_common.taut_cables import OR0, OV0, OW0, OX0, PAYLOAD_SIZE
 
 from ._jit import njit
 from .params import PlantParams
 
 
-#: offsets of x0, v0, R0 (row-major), Omega0 in the flat state, and the payload part's size
-OX0, OV0, OR0, OW0, PAYLOAD_SIZE = 0, 3, 6, 15, 18
 #: the per-vehicle blocks after the payload part, in order: (name, floats per vehicle);
 #: q .. W the flat state, xs, vs the hybrid vector's slack-flight states
 PER_VEHICLE = (("q", 3), ("w", 3), ("R", 9), ("W", 3), ("xs", 3), ("vs", 3))

@@ -9,6 +9,7 @@ layered; later files override earlier ones, exactly as repeated
 from __future__ import annotations
 
 import copy
+import dataclasses
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
@@ -185,6 +186,19 @@ def readonly(a) -> np.ndarray:
     of the frozen parameter dataclasses)."""
     out = np.ascontiguousarray(a, dtype=np.float64).copy()
     out.flags.writeable = False
+    return out
+
+
+def field_defaults(cls) -> dict:
+    """{field: default} of a parameter dataclass, in field order: a section's defaults
+    written once, in the dataclass, and read as a dict (the module's ``DEFAULTS``, e.g.
+    cable_sim.limits, sanm_payload_controller.delay_prediction). TypeError for a field
+    without a default."""
+    out = {}
+    for f in dataclasses.fields(cls):
+        if f.default is dataclasses.MISSING:
+            raise TypeError(f"{cls.__name__}.{f.name} has no default")
+        out[f.name] = f.default
     return out
 
 

@@ -72,7 +72,12 @@ def purge_stale_cache(pkg: Path) -> bool:
 def jit_for(module_file: str) -> Callable:
     """The ``njit`` decorator for the package of ``module_file`` (call once per
     package, e.g. in its ``_jit.py``). Use as ``@njit`` or ``@njit(cache=True)``
-    (options are fixed here; the call form exists for readability)."""
+    (options are fixed here; the call form exists for readability). The one option
+    taken: ``@njit(inline="always")``, numba inlines the kernel into every compiled
+    caller (at numba's IR level: the same operations, no call) - for the small
+    per-cable kernels a caller runs in its loops (sanm_common.taut_cables: as calls
+    they cost the plant's compiled ODE3 step ~12 % (n = 12) and the ground station's
+    prediction kernel ~20 %; LLVM does not inline them by itself)."""
     pkg = Path(module_file).resolve().parent
     try:
         import numba
@@ -86,11 +91,13 @@ def jit_for(module_file: str) -> Callable:
         purge_stale_cache(pkg)
         _purged.add(pkg)
     compiled = numba.njit(cache=True, nogil=True, error_model="numpy")
+    inlined = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 
-    def njit(*args, **_kw):
+    def njit(*args, inline: str = "never", **_kw):
+        dec = inlined if inline == "always" else compiled
         if args and callable(args[0]):
-            return compiled(args[0])
-        return compiled
+            return dec(args[0])
+        return dec
     return njit
 
 

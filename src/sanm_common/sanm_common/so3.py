@@ -159,3 +159,78 @@ def so3_log(R):
     if a[0] * v[0] + a[1] * v[1] + a[2] * v[2] < 0.0:
         a = -a
     return a * th
+
+
+# -- kernels of the plant's and the ground station's equations of motion (cable_sim.dynamics,
+#    sanm_payload_controller.delay_prediction) --
+
+@njit(inline="always")
+def rotation_rate_to(y, base, wx, wy, wz, dy):
+    """R_dot = R [W]x [1/s] of the row-major R = y[base:base+9] [-] (body -> inertial) and
+    the body angular velocity W = (wx, wy, wz) [rad/s, body], into dy[base:base+9]
+    (row r of R_dot is row r of R cross W)."""
+    for r in range(3):
+        a, b, c = y[base + 3 * r], y[base + 1 + 3 * r], y[base + 2 + 3 * r]
+        dy[base + 3 * r] = b * wz - c * wy
+        dy[base + 1 + 3 * r] = c * wx - a * wz
+        dy[base + 2 + 3 * r] = a * wy - b * wx
+
+
+# -- in-place re-projection kernels of the integrators (the plant's cable_sim.integrators and
+#    the ground station's predictor, sanm_payload_controller.delay_prediction) --
+
+#: Newton-Schulz polar iteration: stop when max |X^T X - I| is at rounding level; from the
+#: O(h^p) drift of one integration step two iterations normally suffice, the cap only guards
+#: against a block far off SO(3) (a blown-up step)
+POLAR_TOL = 8.0 * np.finfo(np.float64).eps
+POLAR_MAX_ITER = 20
+
+
+@njit
+def polar_in_place(y, base):
+    """The polar factor of the row-major 3x3 block y[base:base+9] [-], written back in place.
+
+    Newton-Schulz iteration X <- X (3 I - X^T X) / 2 = X (I - S/2), S = X^T X - I, until
+    max |S| <= :data:`POLAR_TOL` (at most :data:`POLAR_MAX_ITER` times): the rotation
+    nearest to a nearly orthogonal block, the same matrix as :func:`project_so3` (SVD) to
+    rounding. ``err`` is never NaN (``max`` keeps its first argument when the comparison
+    is false, in numba as in Python), so ``err <= POLAR_TOL`` and ``not err > POLAR_TOL``
+    are the same test; a non-finite block stays non-finite (the caller rejects it)."""
+    X = np.empty((3, 3))
+    for r in range(3):
+        for c in range(3):
+            X[r, c] = y[base + 3 * r + c]
+    S = np.empty((3, 3))
+    for _ in range(POLAR_MAX_ITER):
+        err = 0.0
+        for r in range(3):            # S = X^T X - I
+            for c in range(3):
+                s = X[0, r] * X[0, c] + X[1, r] * X[1, c] + X[2, r] * X[2, c]
+                if r == c:
+                    s -= 1.0
+                S[r, c] = s
+                err = max(err, abs(s))
+        if err <= POLAR_TOL:
+            break
+        Y = np.empty((3, 3))          # X <- X (I - S/2) (a new Y: faster than a copy back)
+        for r in range(3):
+            for c in range(3):
+                Y[r, c] = X[r, c] - 0.5 * (X[r, 0] * S[0, c] + X[r, 1] * S[1, c]
+                                           + X[r, 2] * S[2, c])
+        X = Y
+    for r in range(3):
+        for c in range(3):
+            y[base + 3 * r + c] = X[r, c]
+
+
+@njit(inline="always")
+def unit_and_tangent_in_place(y, a, b):
+    """A cable's (q, omega) back onto S^2 x its tangent plane, in place: q = y[a:a+3] [-]
+    normalised, then omega = y[b:b+3] [rad/s] minus its part along q, omega - (omega . q) q
+    (so that q_dot = omega x q and omega . q = 0 hold again)."""
+    nq = np.sqrt(y[a] ** 2 + y[a + 1] ** 2 + y[a + 2] ** 2)
+    for k in range(3):
+        y[a + k] /= nq
+    wq = y[b] * y[a] + y[b + 1] * y[a + 1] + y[b + 2] * y[a + 2]
+    for k in range(3):
+        y[b + k] -= wq * y[a + k]

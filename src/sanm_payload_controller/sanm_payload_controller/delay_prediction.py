@@ -18,7 +18,10 @@ the ground station does not know them), no disturbances, every cable taut. It is
 plant of :mod:`cable_sim.dynamics` (T. Lee, IEEE TCST 26(1) 2018, Sec. II-III, in ENU;
 same conventions, derived from it term by term) with ``f_i R_i e3 + Dxi`` replaced by
 ``u_i`` and Dx0 = DR0 = phi_x = phi_R = 0. This module does not import cable_sim (the
-ground station does not depend on the plant simulator); tests compare the two.
+ground station does not depend on the plant simulator); tests compare the two. What the
+two kernels share lives in sanm_common: each taut cable's row of (S) and its (T), (W)
+after the solve (:mod:`sanm_common.taut_cables`), the 6x6 solve
+(``sanm_common.linalg.chol_solve6``) and the re-projection below (:mod:`sanm_common.so3`).
 
 Symbols (frames: inertial ENU ``I``, payload body ``B0``)
   x0, v0 (3,)   payload position [m, I], velocity [m/s, I]
@@ -77,9 +80,9 @@ an off-grid sample time get proportionally fewer, at least one) and the command 
 over each step (the vehicles hold it over a period). After every step the state is
 re-projected: R0 onto SO(3) by its polar factor (numpy twin: SVD,
 ``sanm_common.so3.project_so3``; kernel: Newton-Schulz iteration to rounding level,
-the same matrix for a nearly orthogonal input), q_i onto S^2 (normalised), and the
-component of omega_i along q_i removed. The projection error is of the order of the
-local truncation error, so the order is kept.
+``sanm_common.so3.polar_in_place``, the same matrix for a nearly orthogonal input), q_i
+onto S^2 (normalised), and the component of omega_i along q_i removed. The projection
+error is of the order of the local truncation error, so the order is kept.
 
 Which command when (:class:`StatePredictor`)
 --------------------------------------------
@@ -144,10 +147,14 @@ from typing import Any, Mapping
 import numpy as np
 
 from sanm_common import records
-from sanm_common.config import Tracked, count, number, positive
+from sanm_common.config import Tracked, count, field_defaults, number, positive
 from sanm_common.errors import ConfigError, InputRejected
 from sanm_common.linalg import chol_solve6
-from sanm_common.so3 import hat, project_so3
+from sanm_common.so3 import (hat, polar_in_place, project_so3, rotation_rate_to,
+                              unit_and_tangent_in_place)
+# offsets of the flat state (module docstring; the payload part is the plant's)
+from sanm_common.taut_cables import OR0, OV0, OW0, OX0, add_cable_row, cable_rates
+from sanm_common.taut_cables import PAYLOAD_SIZE as OQ
 
 from ._jit import njit     # (= sanm_common.jit.jit_for(__file__): this package's cache)
 from .params import ControllerParams, as_controller_params
@@ -157,20 +164,12 @@ PREDICTION_MODES = ("none", "model")
 #: ``ground_station.correction`` values: no model-error estimate | a force on the payload |
 #: a force and a moment on the payload (module docstring, "Model-error estimate")
 CORRECTION_MODES = ("none", "force", "wrench")
-#: defaults of the ``ground_station`` section (config/base_controller.yaml; §6D)
-DEFAULTS = {"prediction": "none", "substeps": 2, "max_horizon": 0.1,
-            "correction": "force", "correction_gain": 0.01}
 #: state keys the predictor reads and writes (others pass through untouched)
 STATE_KEYS = ("x0", "v0", "R0", "W0", "q", "w")
 
-# offsets of the flat state (module docstring)
-OX0, OV0, OR0, OW0, OQ = 0, 3, 6, 15, 18
 # times within this many control periods of a grid point are on it (graph stamps are
 # rounded to 1 ns = 4e-7 periods at 400 Hz; float k*dt is off by ~1e-16 relative)
 _GRID_TOL = 1e-6
-# Newton-Schulz polar iteration (as cable_sim.integrators): stop at rounding level
-_ORTHO_TOL = 8.0 * np.finfo(np.float64).eps
-_ORTHO_MAX_ITER = 20
 # extra ring slots beyond max_horizon/dt (off-grid samples, a re-sent step)
 _RING_SPARE = 4
 
@@ -233,11 +232,11 @@ class GroundStationParams:
                      the estimate takes up per new sample
     """
 
-    prediction: str = DEFAULTS["prediction"]
-    substeps: int = DEFAULTS["substeps"]
-    max_horizon: float = DEFAULTS["max_horizon"]
-    correction: str = DEFAULTS["correction"]
-    correction_gain: float = DEFAULTS["correction_gain"]
+    prediction: str = "none"
+    substeps: int = 2
+    max_horizon: float = 0.1
+    correction: str = "force"
+    correction_gain: float = 0.01
 
     @classmethod
     def from_dict(cls, d: Any) -> "GroundStationParams":
@@ -267,6 +266,10 @@ class GroundStationParams:
         d.check_all_read(w)
         return cls(prediction=str(mode), substeps=sub, max_horizon=hmax, correction=str(corr),
                    correction_gain=kb)
+
+
+#: defaults of the ``ground_station`` section (config/base_controller.yaml; §6D)
+DEFAULTS = field_defaults(GroundStationParams)
 
 
 # --------------------------------------------------------------------------- numpy twin
@@ -377,11 +380,7 @@ def derivative_kernel(y, u, constants, work, dy):
     # kinematics: x0_dot = v0, R0_dot = R0 [W0]x (row r: R0_r x W0)
     for k in range(3):
         dy[OX0 + k] = y[OV0 + k]
-    for r in range(3):
-        a, b, cc = y[OR0 + 3 * r], y[OR0 + 1 + 3 * r], y[OR0 + 2 + 3 * r]
-        dy[OR0 + 3 * r] = b * w0z - cc * w0y
-        dy[OR0 + 1 + 3 * r] = cc * w0x - a * w0z
-        dy[OR0 + 2 + 3 * r] = a * w0y - b * w0x
+    rotation_rate_to(y, OR0, w0x, w0y, w0z, dy)
 
     # (S): payload mass matrix and the wrench without cables
     for a_ in range(6):
@@ -403,43 +402,8 @@ def derivative_kernel(y, u, constants, work, dy):
         if Mb[k] != 0.0:
             z[3 + k] += Mb[k]
 
-    for i in range(n):
-        qx, qy, qz = y[oq + 3 * i], y[oq + 3 * i + 1], y[oq + 3 * i + 2]
-        wx, wy, wz = y[ow + 3 * i], y[ow + 3 * i + 1], y[ow + 3 * i + 2]
-        # d = R0^T q (payload body), r = rho x d
-        dx = y[OR0] * qx + y[OR0 + 3] * qy + y[OR0 + 6] * qz
-        dyy = y[OR0 + 1] * qx + y[OR0 + 4] * qy + y[OR0 + 7] * qz
-        dz = y[OR0 + 2] * qx + y[OR0 + 5] * qy + y[OR0 + 8] * qz
-        px, py, pz = rho[i, 0], rho[i, 1], rho[i, 2]
-        rx = py * dz - pz * dyy
-        ry = pz * dx - px * dz
-        rz = px * dyy - py * dx
-        # centripetal part of a_i: R0 (W0 x (W0 x rho))
-        sx = w0y * pz - w0z * py
-        sy = w0z * px - w0x * pz
-        sz = w0x * py - w0y * px
-        tx = w0y * sz - w0z * sy
-        ty = w0z * sx - w0x * sz
-        tz = w0x * sy - w0y * sx
-        cx = y[OR0] * tx + y[OR0 + 1] * ty + y[OR0 + 2] * tz
-        cy = y[OR0 + 3] * tx + y[OR0 + 4] * ty + y[OR0 + 5] * tz
-        cz = y[OR0 + 6] * tx + y[OR0 + 7] * ty + y[OR0 + 8] * tz
-        # |q_dot|^2 = |w x q|^2
-        vx = wy * qz - wz * qy
-        vy = wz * qx - wx * qz
-        vz = wx * qy - wy * qx
-        qd2 = vx * vx + vy * vy + vz * vz
-        mi = m[i]
-        bi = (mi * (qx * cx + qy * cy + qz * (cz + g)) + mi * l[i] * qd2
-              - (qx * u[i, 0] + qy * u[i, 1] + qz * u[i, 2]))
-        Gi = G[i]
-        Gi[0], Gi[1], Gi[2], Gi[3], Gi[4], Gi[5] = qx, qy, qz, rx, ry, rz
-        for a_ in range(6):
-            z[a_] -= bi * Gi[a_]
-            for b_ in range(6):
-                A[a_, b_] += mi * Gi[a_] * Gi[b_]
-        bb[i] = bi
-        Cc[i, 0], Cc[i, 1], Cc[i, 2] = cx, cy, cz
+    for i in range(n):                # (S), (T): the plant's kernel (sanm_common.taut_cables)
+        add_cable_row(y, oq, ow, i, rho, m, l, g, u, A, z, G, bb, Cc)
 
     chol_solve6(A, z)
     ax, ay, az = z[0], z[1], z[2]
@@ -447,76 +411,17 @@ def derivative_kernel(y, u, constants, work, dy):
     dy[OV0], dy[OV0 + 1], dy[OV0 + 2] = ax, ay, az
     dy[OW0], dy[OW0 + 1], dy[OW0 + 2] = ex, ey, ez
 
-    for i in range(n):
-        Gi = G[i]
-        T[i] = m[i] * (Gi[0] * ax + Gi[1] * ay + Gi[2] * az
-                       + Gi[3] * ex + Gi[4] * ey + Gi[5] * ez) + bb[i]      # (T)
-        qx, qy, qz = Gi[0], Gi[1], Gi[2]
-        wx, wy, wz = y[ow + 3 * i], y[ow + 3 * i + 1], y[ow + 3 * i + 2]
-        px, py, pz = rho[i, 0], rho[i, 1], rho[i, 2]
-        # a_i = x0_ddot + g e3 + centripetal + R0 (Omega0_dot x rho)
-        sx = ey * pz - ez * py
-        sy = ez * px - ex * pz
-        sz = ex * py - ey * px
-        hx = ax + Cc[i, 0] + y[OR0] * sx + y[OR0 + 1] * sy + y[OR0 + 2] * sz - u[i, 0] / m[i]
-        hy = ay + Cc[i, 1] + y[OR0 + 3] * sx + y[OR0 + 4] * sy + y[OR0 + 5] * sz - u[i, 1] / m[i]
-        hz = (az + g + Cc[i, 2] + y[OR0 + 6] * sx + y[OR0 + 7] * sy + y[OR0 + 8] * sz
-              - u[i, 2] / m[i])
-        il = 1.0 / l[i]
-        dy[ow + 3 * i] = (qy * hz - qz * hy) * il                          # (W)
-        dy[ow + 3 * i + 1] = (qz * hx - qx * hz) * il
-        dy[ow + 3 * i + 2] = (qx * hy - qy * hx) * il
-        dy[oq + 3 * i] = wy * qz - wz * qy                                 # q_dot = w x q
-        dy[oq + 3 * i + 1] = wz * qx - wx * qz
-        dy[oq + 3 * i + 2] = wx * qy - wy * qx
-
-
-@njit(cache=True)
-def _polar(y, base):
-    """Polar factor of the row-major 3x3 block y[base:base+9], in place (Newton-Schulz)."""
-    X = np.empty((3, 3))
-    Y = np.empty((3, 3))
-    S = np.empty((3, 3))
-    for r in range(3):
-        for c in range(3):
-            X[r, c] = y[base + 3 * r + c]
-    for _ in range(_ORTHO_MAX_ITER):
-        err = 0.0
-        for r in range(3):            # S = X^T X - I
-            for c in range(3):
-                s = X[0, r] * X[0, c] + X[1, r] * X[1, c] + X[2, r] * X[2, c]
-                if r == c:
-                    s -= 1.0
-                S[r, c] = s
-                err = max(err, abs(s))
-        if not err > _ORTHO_TOL:      # (also ends on NaN: the caller rejects it)
-            break
-        for r in range(3):            # X <- X (I - S/2)
-            for c in range(3):
-                Y[r, c] = X[r, c] - 0.5 * (X[r, 0] * S[0, c] + X[r, 1] * S[1, c]
-                                           + X[r, 2] * S[2, c])
-        for r in range(3):
-            for c in range(3):
-                X[r, c] = Y[r, c]
-    for r in range(3):
-        for c in range(3):
-            y[base + 3 * r + c] = X[r, c]
+    for i in range(n):                # (T), (W), q_dot = w x q
+        T[i], _, _, _ = cable_rates(y, oq, ow, i, rho, m, l, g, u, z, G, bb, Cc, dy)
 
 
 @njit(cache=True)
 def renormalise_kernel(y, n):
     """Project the flat state onto SO(3) x (S^2)^n in place (module docstring)."""
-    _polar(y, OR0)
+    polar_in_place(y, OR0)            # (the plant's kernels, sanm_common.so3)
     ow = OQ + 3 * n
     for i in range(n):
-        a = OQ + 3 * i
-        nq = np.sqrt(y[a] ** 2 + y[a + 1] ** 2 + y[a + 2] ** 2)
-        for k in range(3):
-            y[a + k] /= nq
-        b = ow + 3 * i
-        wq = y[b] * y[a] + y[b + 1] * y[a + 1] + y[b + 2] * y[a + 2]
-        for k in range(3):
-            y[b + k] -= wq * y[a + k]
+        unit_and_tangent_in_place(y, OQ + 3 * i, ow + 3 * i)
 
 
 @njit(cache=True)
