@@ -80,6 +80,46 @@ def test_bag_info_and_report_from_the_bag(recorded_run, tmp_path):
     assert r.returncode == 0, r.stderr
     csv = (out / "summary.csv").read_text().splitlines()
     assert csv[0].startswith("group,controller,completed") and csv[1].startswith("group_b,sanm,True")
+    # the figures of a recorded run: each in three formats, the PNG at 300 dpi
+    from PIL import Image
+    stems = ["group_b_cables", "group_b_path", "group_b_sanm_outputs", "group_b_tracking"]
+    assert sorted({p.stem for p in out.glob("*.png")}) == stems
+    for s in stems:
+        with Image.open(out / f"{s}.png") as im:
+            assert [round(v) for v in im.info["dpi"]] == [300, 300]
+        assert (out / f"{s}.pdf").read_bytes()[:5] == b"%PDF-" and b"<svg" in (out / f"{s}.svg").read_bytes()[:2000]
+
+
+@pytest.mark.slow
+def test_the_sanm_outputs_figure_draws_the_recorded_run_s_true_values(recorded_run):
+    """On a bag the graph recorded: the m_bar_0 plot's true line is the plant's m0 the
+    bag's parameters hold, and the phi_bar_x plot's applied line is the bag's own
+    /disturbances (Delta_x0 / m0 + phi_x), read here with rosbags directly."""
+    import numpy as np
+    import yaml
+    from rosbags.highlevel import AnyReader
+    from sanm_common.typestore import typestore
+    from sanm_bringup.bags import report as R
+    from sanm_bringup.bags.bagio import load_run
+    res, _ = recorded_run
+    bag = Path(res.bag)
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]["custom_data"]
+    m0 = float(yaml.safe_load(meta["sanm.parameters"])["plant"]["m0"])
+    assert m0 == 5.0                                   # config/scenarios/group_b.yaml
+    dist = {}
+    with AnyReader([bag], default_typestore=typestore()) as r:
+        for c, _t, raw in r.messages(connections=[c for c in r.connections if c.topic == "/disturbances"]):
+            m = r.deserialize(raw, c.msgtype)
+            dist[m.step] = m
+    run = load_run(bag)
+    fig = R.sanm_outputs_figure(run, R.SANM_OUTPUTS["group_b"], R.scenario_title(run))
+    assert " ".join(fig.get_suptitle().split()).startswith("Group B: model mismatch + paper Group B payload force")
+    lines = {ln.get_label(): ln for ln in fig.axes[0].get_lines()}
+    true = next(ln for lab, ln in lines.items() if lab.startswith("true $m_0$"))
+    assert np.all(true.get_ydata() == m0)
+    applied = {ln.get_label(): ln for ln in fig.axes[1].get_lines()}["applied $\\Delta_{x_0}/m_0 + \\phi_x$, $j = 1$"]
+    want = [dist[k].payload_force.x / m0 + dist[k].phi_x.x for k in run["step"]]
+    assert np.allclose(applied.get_ydata(), want, rtol=0, atol=1e-12) and np.ptp(want) > 0
 
 
 @pytest.mark.slow

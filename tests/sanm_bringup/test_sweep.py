@@ -94,9 +94,10 @@ def test_report_draws_the_maps_from_the_parquet_alone(client, tmp_path):
     lifted = [r for r in rows if r["slack_episodes"] > 0]
     assert lifted and all(r["plant.m0"] == 1.0 and r["disturbances.payload_force.scale"] == 1.0 for r in lifted)
     assert all(r["slack_time"] > 0.0 for r in lifted)
-    pngs = sorted(p.name for p in (tmp_path / "maps").glob("*.png"))
-    assert pngs == ["disturbances_payload_force_scale__plant_m0__rms_att_err.png",
-                    "disturbances_payload_force_scale__plant_m0__rms_pos_err_m.png"]
+    # every map as PNG, PDF and SVG (tests/sanm_bringup/test_figures.py: their dpi, scales, labels)
+    figs = sorted(p.name for p in (tmp_path / "maps").iterdir() if p.suffix in (".png", ".pdf", ".svg"))
+    assert figs == [f"disturbances_payload_force_scale__plant_m0__{m}.{e}"
+                    for m in ("rms_att_err", "rms_pos_err_m") for e in ("pdf", "png", "svg")]
     assert sweep_report.main([str(tmp_path / "nothing.parquet")]) == 2
 
 
@@ -125,7 +126,7 @@ def test_a_one_axis_sweep_reports_time_to_failure_and_takes_overlay_controllers(
     line = next(ln for ln in text.splitlines() if ln.startswith("| 40 |"))
     assert line.count("(div)") == 3, line
     assert "| 0 | completed | completed | completed |" in text
-    assert (tmp_path / "maps" / "time_to_failure.png").stat().st_size > 0
+    assert all((tmp_path / "maps" / f"time_to_failure.{e}").stat().st_size > 0 for e in ("png", "pdf", "svg"))
     with pytest.raises(Exception, match="unknown overlay 'nothing'"):
         _def(controllers=["sanm:nothing"])
 

@@ -55,3 +55,32 @@ def trace_metrics(trace: dict, dt: float) -> dict:
             "final_m0_hat": [float(v) for v in trace["m0_hat"][-1]] if k else [],
             "final_j0_hat": [float(v) for v in trace["J0_hat"][-1]] if k else [],
             "sim_s": k * dt}
+
+
+def true_values(run: dict) -> dict:
+    """What SANM's estimates estimate, from the run's own parameters and the plant's
+    ground truth (keys of bagio.load_run: params, dist_*): ``m0`` [kg] (NaN when the
+    bag has no parameters), ``J0_diag`` (3,) [kg m^2] (the diagonal of the plant's J0,
+    what J_bar_0^[j] estimates), and the disturbance the plant applied to the payload at
+    the acceleration level, as it enters paper Eqs. (1)-(2) and what phi_bar_x, phi_bar_R
+    cancel in Eqs. (22)-(23): ``phi_x`` (K,3) = Delta_x0 / m0 + phi_x [m/s^2, inertial]
+    and ``phi_r`` (K,3) = J0^-1 Delta_R0 + phi_R [rad/s^2, payload body] (NaN where a
+    step has no /disturbances message)."""
+    plant = (run.get("params") or {}).get("plant", {}) or {}
+    k = len(run["t"])
+    try:
+        m0 = float(plant["m0"])
+    except (KeyError, TypeError, ValueError):
+        m0 = float("nan")
+    J0 = np.full((3, 3), np.nan)
+    try:
+        v = np.asarray(plant["J0"], dtype=float).ravel()
+        J0 = np.diag(v) if v.size == 3 else v.reshape(3, 3)
+    except (KeyError, TypeError, ValueError):
+        pass
+    nan3 = np.full((k, 3), np.nan)
+    force, moment = run.get("dist_force", nan3), run.get("dist_moment", nan3)
+    phi_x, phi_r = run.get("dist_phi_x", nan3), run.get("dist_phi_r", nan3)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rot = np.linalg.solve(J0, moment.T).T if np.all(np.isfinite(J0)) else nan3
+        return {"m0": m0, "J0_diag": np.diag(J0).copy(), "phi_x": force / m0 + phi_x, "phi_r": rot + phi_r}

@@ -95,6 +95,17 @@ def last_status(reader) -> dict | None:
     return None if last is None else status_fields(last)
 
 
+def run_parameters(meta: dict) -> dict:
+    """The run's parameters (the nested dict the nodes ran with) from a bag's custom_data
+    (``sanm.parameters``, YAML); {} when the bag has none or it does not parse."""
+    import yaml
+    try:
+        params = yaml.safe_load(meta.get("sanm.parameters", "") or "")
+    except yaml.YAMLError:
+        return {}
+    return params if isinstance(params, dict) else {}
+
+
 def load_run(path: str | Path) -> dict:
     """Everything the report needs from one run's bag, as numpy arrays by step.
 
@@ -105,7 +116,11 @@ def load_run(path: str | Path) -> dict:
     status (last RunStatus fields, with the run's slack_episodes, slack_time [s] and
     max_impulse [N s]), counts {topic: messages}, link {topic: {age (K', m) [s],
     sent, lost, delivered, stale (m,) at the end}} (the radio link's diagnostic topics,
-    sanm_msgs/LinkStatus; empty without a link).
+    sanm_msgs/LinkStatus; empty without a link), params (the run's parameters, from
+    custom_data's sanm.parameters: :func:`run_parameters`), and the ground truth the
+    plant applied (/disturbances, by step; NaN where a step has none): dist_force
+    Delta_x0 (K,3) [N, inertial], dist_moment Delta_R0 (K,3) [N m, payload body],
+    dist_phi_x (K,3) [m/s^2, inertial], dist_phi_r (K,3) [rad/s^2, payload body].
     """
     from sanm_common.so3 import quat_to_rot
 
@@ -113,11 +128,12 @@ def load_run(path: str | Path) -> dict:
     try:
         meta = custom_data(reader)
         counts = {c.topic: c.msgcount for c in reader.connections}
-        states, wrenches, cables, status = {}, {}, {}, None
+        states, wrenches, cables, dists, status = {}, {}, {}, {}, None
         link_topics = sorted(t for t in counts if t == topics.LINK_UPLINK or t.endswith("/" + topics.LINK))
         links: dict = {t: {} for t in link_topics}
         for topic, _t, m in read_messages(reader, [topics.SYSTEM_STATE, topics.WRENCH_COMMAND,
-                                                   topics.CABLE_SETPOINTS, topics.RUN_STATUS] + link_topics):
+                                                   topics.CABLE_SETPOINTS, topics.RUN_STATUS,
+                                                   topics.DISTURBANCES] + link_topics):
             if topic in links:
                 links[topic][m.step] = m
             elif topic == topics.SYSTEM_STATE:
@@ -126,6 +142,8 @@ def load_run(path: str | Path) -> dict:
                 wrenches[m.step] = m
             elif topic == topics.CABLE_SETPOINTS:
                 cables[m.step] = m
+            elif topic == topics.DISTURBANCES:
+                dists[m.step] = m
             else:
                 status = m
     finally:
@@ -140,7 +158,7 @@ def load_run(path: str | Path) -> dict:
     S = [states[k] for k in steps]
     W = [wrenches[k] for k in steps]
     out = {
-        "meta": meta, "counts": counts, "step": np.array(steps),
+        "meta": meta, "params": run_parameters(meta), "counts": counts, "step": np.array(steps),
         "t": np.array([s.header.stamp.sec + 1e-9 * s.header.stamp.nanosec for s in S]),
         "x0": np.array([v3(s.payload_pose.position) for s in S]),
         "R0": np.array([quat(s.payload_pose.orientation) for s in S]),
@@ -167,6 +185,9 @@ def load_run(path: str | Path) -> dict:
     for key, default, kind in (("tension", np.nan, float), ("length", np.nan, float), ("taut", True, bool),
                                ("impulse", 0.0, float)):
         out[key] = np.array([[getattr(c, key, default) for c in s.cables] for s in S], dtype=kind)
+    for key, field in (("dist_force", "payload_force"), ("dist_moment", "payload_moment"),
+                       ("dist_phi_x", "phi_x"), ("dist_phi_r", "phi_r")):
+        out[key] = np.array([v3(getattr(dists[k], field)) if k in dists else [np.nan] * 3 for k in steps])
     csteps = [k for k in steps if k in cables]
     out["cable_step"] = np.array(csteps)
     out["e_q"] = np.array([[v3(c.e_q) for c in cables[k].cables] for k in csteps]) if csteps else np.zeros((0, 0, 3))

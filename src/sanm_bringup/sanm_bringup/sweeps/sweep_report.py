@@ -11,8 +11,10 @@ config/sweeps/time_to_failure.yaml): each controller's time to failure (the
 time its run ended early, or the run's length if it completed) against the axis,
 a figure and a table. Random (Monte Carlo) sweeps:
 the distribution of the ratio over the draws both methods completed, and the
-share of draws each method completed. PNGs and ``summary.md`` go to DIR
-(default: the Parquet file's folder).
+share of draws each method completed. The figures (PNG at 300 dpi, PDF and SVG,
+:mod:`sanm_bringup.common.figures`; the controllers' maps of a metric on one colour
+scale, the ratio's centred at 1) and ``summary.md`` go to DIR (default: the Parquet
+file's folder).
 """
 from __future__ import annotations
 
@@ -24,6 +26,7 @@ import numpy as np
 from sanm_common.errors import ConfigError
 
 from . import sweep_def as sd
+from ..common import figures as F
 
 _SHORT = {"diverged": "div", "non_finite": "nan", "rejected": "rej", "collision": "col",
           "max_tension": "T max", "saturation": "sat",
@@ -63,26 +66,87 @@ def _grid(rows, sw: sd.Sweep, ax_x: sd.Axis, ax_y: sd.Axis, ctrl: str, metric: s
         return np.where(cnt > 0, acc / np.maximum(cnt, 1), np.nan), ends
 
 
-def _heat(ax, grid, ends, ax_x, ax_y, title, log=True, cmap="viridis"):
+def axis_label(ax: sd.Axis) -> str:
+    """A sweep axis as an axis label: symbol and unit (figures.parameter_label)."""
+    return F.parameter_label(ax.name, ax.scale)
+
+
+def shared_norm(grids, log: bool = True):
+    """One colour scale for every controller's map of a metric: LogNorm (Normalize
+    when ``log`` is false or a value is <= 0) over the finite values of all ``grids``;
+    None when there is none."""
     import matplotlib.colors as mcolors
-    finite = grid[np.isfinite(grid)]
-    norm = None
-    if finite.size:
-        lo, hi = float(finite.min()), float(finite.max())
-        norm = mcolors.LogNorm(lo, hi) if log and lo > 0 and hi > lo else mcolors.Normalize(lo, hi if hi > lo else lo + 1)
+    finite = np.concatenate([np.asarray(g)[np.isfinite(g)] for g in grids]) if grids else np.array([])
+    if not finite.size:
+        return None
+    lo, hi = float(finite.min()), float(finite.max())
+    if log and lo > 0 and hi > lo:
+        return mcolors.LogNorm(lo, hi)
+    return mcolors.Normalize(lo, hi if hi > lo else lo + 1)
+
+
+def ratio_norm(ratio):
+    """The ratio map's diverging scale, centred at 1 (TwoSlopeNorm, vcenter 1) and
+    symmetric in the factor: from 1/r to r, r the largest of max(ratio) and 1/min(ratio)
+    (at least 1.05), so 0.5 and 2 are equally strong colours."""
+    import matplotlib.colors as mcolors
+    v = np.asarray(ratio)[np.isfinite(ratio)]
+    v = v[v > 0]
+    r = max(1.05, float(v.max()) if v.size else 1.0, float(1.0 / v.min()) if v.size else 1.0)
+    return mcolors.TwoSlopeNorm(vcenter=1.0, vmin=1.0 / r, vmax=r)
+
+
+def _heat(ax, grid, ends, ax_x, ax_y, title, norm, cmap="viridis"):
+    import matplotlib
     im = ax.imshow(grid, origin="lower", aspect="auto", cmap=cmap, norm=norm)
+    cm = matplotlib.colormaps[cmap]
     for i in range(grid.shape[0]):
         for j in range(grid.shape[1]):
             if ends[i][j]:
-                ax.text(j, i, ends[i][j], ha="center", va="center", fontsize=7, color="crimson")
+                ax.text(j, i, ends[i][j], ha="center", va="center", fontsize=6, color="crimson")
             elif np.isfinite(grid[i, j]):
-                ax.text(j, i, f"{grid[i, j]:.3g}", ha="center", va="center", fontsize=7, color="w")
+                rgb = cm(norm(grid[i, j]) if norm is not None else 0.5)[:3]
+                dark = 0.299 * rgb[0] + 0.587 * rgb[1] + 0.114 * rgb[2] < 0.5
+                ax.text(j, i, f"{grid[i, j]:.3g}", ha="center", va="center", fontsize=6,
+                        color="w" if dark else "k")
     ax.set_xticks(range(len(ax_x.args)), [f"{v:g}" for v in ax_x.args])
     ax.set_yticks(range(len(ax_y.args)), [f"{v:g}" for v in ax_y.args])
-    ax.set_xlabel(ax_x.name + (" (x base)" if ax_x.scale else ""))
-    ax.set_ylabel(ax_y.name + (" (x base)" if ax_y.scale else ""))
-    ax.set_title(title, fontsize=9)
+    ax.set_xlabel(axis_label(ax_x))
+    ax.set_ylabel(axis_label(ax_y))
+    ax.set_title(title)
+    ax.grid(False)
     return im
+
+
+def map_figure(grids: dict, ax_x: sd.Axis, ax_y: sd.Axis, metric: str, title: str):
+    """The maps of ``metric`` over the grid (``grids`` {controller: (values[y, x],
+    endings[y][x])}): one pane per controller on one shared colour scale with one
+    colour bar, and with exactly two controllers the ratio (second / first) on a
+    diverging scale centred at 1, its colour bar labelled."""
+    plt = F.pyplot()
+    ctrls = list(grids)
+    two = len(ctrls) == 2
+    fig, panes = plt.subplots(1, len(ctrls) + two, figsize=(3.6 * (len(ctrls) + two) + 1.0, 3.4),
+                              squeeze=False, layout="constrained")
+    panes = panes[0]
+    norm = shared_norm([g for g, _ in grids.values()])
+    label = F.LABEL.get(metric, metric)
+    im = None
+    for k, c in enumerate(ctrls):
+        g, e = grids[c]
+        im = _heat(panes[k], g, e, ax_x, ax_y, c, norm)
+    if im is not None:
+        fig.colorbar(im, ax=list(panes[:len(ctrls)]), label=label)
+    if two:
+        (gb, eb), (gs, es) = grids[ctrls[0]], grids[ctrls[1]]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            ratio = gs / gb
+        ends = [[es[i][j] or eb[i][j] for j in range(len(ax_x.args))] for i in range(len(ax_y.args))]
+        im = _heat(panes[-1], ratio, ends, ax_x, ax_y, f"{ctrls[1]} / {ctrls[0]}", ratio_norm(ratio), cmap="RdBu_r")
+        fig.colorbar(im, ax=panes[-1], label=f"ratio {ctrls[1]} / {ctrls[0]} of {label.split(' [')[0]} [-]"
+                     f"\n(< 1: {ctrls[1]} lower)")
+    F.suptitle(fig, title)
+    return fig
 
 
 def time_to_failure(row: dict, duration: float) -> float:
@@ -90,20 +154,17 @@ def time_to_failure(row: dict, duration: float) -> float:
     return float(duration) if row["completed"] else float(row["ending_t"])
 
 
-def _time_to_failure(rows, sw: sd.Sweep, ctrls, out: Path, plt) -> list[str]:
+def _time_to_failure(rows, sw: sd.Sweep, ctrls, out: Path) -> list[str]:
     """The one-axis sweep's figure (time to failure against the axis, per controller) and
     its table (markdown lines)."""
     ax = sw.axes[0]
     xs = list(ax.args)
     cell = {(r["controller"], r[ax.name]): r for r in rows}
     name = ax.name + (" (x base)" if ax.scale else "")
+    fig = time_to_failure_figure(rows, sw, ctrls)
     lines = [f"Time to failure [s] (the run's length, {sw.duration:g} s, if it completed; "
              "otherwise the ending's kind):", "",
              f"| {name} | " + " | ".join(ctrls) + " |", "|---|" + "---|" * len(ctrls)]
-    fig, a = plt.subplots(figsize=(6, 4))
-    for c in ctrls:
-        got = [(x, cell[(c, x)]) for x in xs if (c, x) in cell]
-        a.plot([x for x, _ in got], [time_to_failure(r, sw.duration) for _, r in got], "o-", label=c)
     for x in xs:
         txt = []
         for c in ctrls:
@@ -111,22 +172,49 @@ def _time_to_failure(rows, sw: sd.Sweep, ctrls, out: Path, plt) -> list[str]:
             txt.append("" if r is None else "completed" if r["completed"] else
                        f"{r['ending_t']:.1f} ({_SHORT.get(r['ending'], r['ending'])})")
         lines.append(f"| {x:g} | " + " | ".join(txt) + " |")
-    a.axhline(sw.duration, color="0.6", lw=0.8, ls="--")
-    a.set_xlabel(name)
-    a.set_ylabel("time to failure [s]")
+    F.save(fig, out, "time_to_failure")
+    return lines + ["", "![time to failure](time_to_failure.png) (also [pdf](time_to_failure.pdf), "
+                    "[svg](time_to_failure.svg))", ""]
+
+
+def time_to_failure_figure(rows, sw: sd.Sweep, ctrls):
+    """Time to failure [s] of every controller against the one axis (the run's length,
+    dashed, where it completed)."""
+    plt = F.pyplot()
+    ax = sw.axes[0]
+    cell = {(r["controller"], r[ax.name]): r for r in rows}
+    fig, a = plt.subplots(figsize=(5.0, 3.4))
+    for c in ctrls:
+        got = [(x, cell[(c, x)]) for x in ax.args if (c, x) in cell]
+        a.plot([x for x, _ in got], [time_to_failure(r, sw.duration) for _, r in got], "o-", label=c)
+    a.axhline(sw.duration, color="0.6", lw=0.8, ls="--", label=f"completed ({sw.duration:g} s)")
+    a.set_xlabel(axis_label(ax))
+    a.set_ylabel(F.LABEL["time_to_failure"])
     a.set_ylim(0, sw.duration * 1.05)
-    a.legend(fontsize=8)
-    a.set_title(f"{sw.name}: time to failure (dashed: completed)", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(out / "time_to_failure.png", dpi=100)
-    plt.close(fig)
-    return lines + ["", "![time to failure](time_to_failure.png)", ""]
+    a.legend()
+    F.suptitle(fig, sw.description or sw.name)
+    return fig
+
+
+def monte_carlo_figure(ratios, surv: dict, draws: int, title: str):
+    """The Monte Carlo sweep's figure: the distribution of the ratio sanm / baseline of
+    the RMS position error over the draws both completed (a line at 1), and the share
+    of draws each controller completed."""
+    plt = F.pyplot()
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(7.5, 3.2), layout="constrained")
+    if np.size(ratios):
+        a1.hist(ratios, bins=20)
+    a1.axvline(1.0, color="k", lw=0.8, ls="--")
+    a1.set_xlabel(r"ratio sanm / baseline of RMS $\|x_0 - x_{0,d}\|$ [-]")
+    a1.set_ylabel("draws both completed [-]")
+    a2.bar(list(surv), [100 * v for v in surv.values()])
+    a2.set_ylabel("draws completed [%]")
+    a2.set_ylim(0, 100)
+    F.suptitle(fig, f"{title} ({draws} draws)")
+    return fig
 
 
 def report(path: Path, out: Path | None = None) -> Path:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     sw, rows = load(path)
     out = out or path.parent
     out.mkdir(parents=True, exist_ok=True)
@@ -143,9 +231,17 @@ def report(path: Path, out: Path | None = None) -> Path:
                 kinds[r["ending"]] = kinds.get(r["ending"], 0) + 1
         ended = ", ".join(f"{k} {v}" for k, v in sorted(kinds.items())) or "none"
         lines.append(f"- {c}: {done} of {len(mine)} runs completed (ended early: {ended})")
-    lines.append("")
+    lines += ["", f"Every figure is written as PNG ({F.DPI} dpi), PDF and SVG.", ""]
+    with F.style():
+        lines += _figures(rows, sw, ctrls, out)
+    (out / "summary.md").write_text("\n".join(lines) + "\n")
+    return out / "summary.md"
+
+
+def _figures(rows, sw: sd.Sweep, ctrls, out: Path) -> list[str]:
+    lines: list[str] = []
     if not sw.random and len(sw.axes) == 1:
-        lines += _time_to_failure(rows, sw, ctrls, out, plt)
+        lines += _time_to_failure(rows, sw, ctrls, out)
     if not sw.random:
         axes = sw.axes
         pairs = [(axes[a], axes[b]) for a in range(len(axes)) for b in range(a + 1, len(axes))]
@@ -153,29 +249,13 @@ def report(path: Path, out: Path | None = None) -> Path:
             others = [a.name for a in axes if a not in (ax_x, ax_y)]
             tag = f"{ax_x.name}__{ax_y.name}".replace(".", "_")
             for metric in [m for m in ("rms_pos_err_m", "rms_att_err") if m in sw.metrics]:
-                fig, panes = plt.subplots(1, len(ctrls) + (len(ctrls) == 2), figsize=(5 * (len(ctrls) + 1), 4))
-                panes = np.atleast_1d(panes)
-                grids = {}
-                for k, c in enumerate(ctrls):
-                    g, e = _grid(rows, sw, ax_x, ax_y, c, metric)
-                    grids[c] = (g, e)
-                    im = _heat(panes[k], g, e, ax_x, ax_y, f"{c}: {metric}")
-                    fig.colorbar(im, ax=panes[k])
-                if len(ctrls) == 2:
-                    (gb, eb), (gs, es) = grids[ctrls[0]], grids[ctrls[1]]
-                    with np.errstate(invalid="ignore", divide="ignore"):
-                        ratio = gs / gb
-                    ends = [[es[i][j] or eb[i][j] for j in range(len(ax_x.args))] for i in range(len(ax_y.args))]
-                    im = _heat(panes[2], ratio, ends, ax_x, ax_y, f"{ctrls[1]} / {ctrls[0]}: {metric}", log=False,
-                               cmap="RdBu_r")
-                    fig.colorbar(im, ax=panes[2])
+                grids = {c: _grid(rows, sw, ax_x, ax_y, c, metric) for c in ctrls}
                 note = f" (averaged over {', '.join(others)})" if others else ""
-                fig.suptitle(f"{sw.name}: {metric}{note}; red: ended early (kind, time)", fontsize=10)
-                fig.tight_layout()
-                png = out / f"{tag}__{metric}.png"
-                fig.savefig(png, dpi=100)
-                plt.close(fig)
-                lines.append(f"![{metric}]({png.name})")
+                fig = map_figure(grids, ax_x, ax_y, metric,
+                                 f"{sw.description or sw.name}{note}\nred: ended early (kind, time)")
+                stem = f"{tag}__{metric}"
+                F.save(fig, out, stem)
+                lines.append(f"![{metric}]({stem}.png) (also [pdf]({stem}.pdf), [svg]({stem}.svg))")
         lines.append("")
     elif "baseline" in ctrls and "sanm" in ctrls:
         by = {}
@@ -185,25 +265,14 @@ def report(path: Path, out: Path | None = None) -> Path:
                 and d["sanm"]["completed"]]
         ratios = np.array([d["sanm"]["rms_pos_err_m"] / d["baseline"]["rms_pos_err_m"] for d in both])
         surv = {c: np.mean([d[c]["completed"] for d in by.values() if c in d]) for c in ctrls}
-        fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
-        if ratios.size:
-            a1.hist(ratios, bins=20)
-        a1.set_xlabel("RMS position error, sanm / baseline (draws both completed)")
-        a1.set_ylabel("draws")
-        a2.bar(list(surv), [100 * v for v in surv.values()])
-        a2.set_ylabel("draws completed [%]")
-        fig.suptitle(f"{sw.name}: {len(by)} draws")
-        fig.tight_layout()
-        fig.savefig(out / "monte_carlo.png", dpi=100)
-        plt.close(fig)
+        F.save(monte_carlo_figure(ratios, surv, len(by), sw.description or sw.name), out, "monte_carlo")
         if ratios.size:
             lines.append(f"Ratio sanm / baseline of the RMS position error over the {ratios.size} draws both "
                          f"completed: median {np.median(ratios):.3f}, 10-90 % {np.percentile(ratios, 10):.3f}-"
                          f"{np.percentile(ratios, 90):.3f}; sanm better in {np.mean(ratios < 1):.0%}.")
         lines.append("Draws completed: " + ", ".join(f"{c} {100 * v:.0f} %" for c, v in surv.items()) + ".")
-        lines += ["", "![monte carlo](monte_carlo.png)", ""]
-    (out / "summary.md").write_text("\n".join(lines) + "\n")
-    return out / "summary.md"
+        lines += ["", "![monte carlo](monte_carlo.png) (also [pdf](monte_carlo.pdf), [svg](monte_carlo.svg))", ""]
+    return lines
 
 
 def parser():
