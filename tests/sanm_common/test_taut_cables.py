@@ -49,7 +49,7 @@ def test_add_cable_row_is_the_numpy_reading_of_S(n, seed):
     A, z = A0.copy(), z0.copy()
     G, b, cen = np.empty((n, 6)), np.empty(n), np.empty((n, 3))
     for i in range(n):
-        add_cable_row(y, oq, ow, i, rho, m, l, G_ACC, u, A, z, G, b, cen)
+        add_cable_row(y, (oq, ow), i, (rho, m, l), G_ACC, u, A, z, (G, b, cen))
     Gn, bn, cn = _numpy_rows(R0, W0, q, w, rho, m, l, u)
     np.testing.assert_allclose(G, Gn, rtol=1e-13, atol=1e-13)
     np.testing.assert_allclose(b, bn, rtol=1e-12, atol=1e-12)
@@ -65,12 +65,12 @@ def test_cable_rates_are_the_numpy_reading_of_T_and_W(n, seed):
     G, b, cen = np.empty((n, 6)), np.empty(n), np.empty((n, 3))
     A, z = np.eye(6), np.zeros(6)
     for i in range(n):
-        add_cable_row(y, oq, ow, i, rho, m, l, G_ACC, u, A, z, G, b, cen)
+        add_cable_row(y, (oq, ow), i, (rho, m, l), G_ACC, u, A, z, (G, b, cen))
     acc = np.random.default_rng(seed + 20).normal(size=6)       # (x0_ddot, Omega0_dot)
     dy = np.full(y.size, np.nan)
     T, a = np.empty(n), np.empty((n, 3))
     for i in range(n):
-        T[i], a[i, 0], a[i, 1], a[i, 2] = cable_rates(y, oq, ow, i, rho, m, l, G_ACC, u, acc, G, b, cen, dy)
+        T[i], a[i, 0], a[i, 1], a[i, 2] = cable_rates(y, (oq, ow), i, (rho, m, l), G_ACC, u, acc, (G, b, cen), dy)
     # a_i = x0_ddot + g e3 + R0 [W0]x^2 rho_i - R0 [rho_i]x Omega0_dot
     a_n = acc[:3] + G_ACC * E3 + cen - np.cross(rho, acc[3:]) @ R0.T
     T_n = m * np.sum(q * a_n, axis=1) + m * l * np.sum(np.cross(w, q) ** 2, axis=1) - np.sum(q * u, axis=1)

@@ -210,7 +210,7 @@ def eval_kernel(y, taut, f, M, table, row, constants, out):
         U[i, 0], U[i, 1], U[i, 2] = ux, uy, uz
         if taut[i] == 0:
             continue
-        add_cable_row(y, oq, ow, i, rho, m, l, g, U, A, z, G, bb, Cc)     # (S), (T)
+        add_cable_row(y, (oq, ow), i, (rho, m, l), g, U, A, z, (G, bb, Cc))     # (S), (T)
 
     chol_solve6(A, z)
     ax, ay, az = z[0], z[1], z[2]
@@ -244,7 +244,7 @@ def eval_kernel(y, taut, f, M, table, row, constants, out):
             for k in range(3):
                 dy[oX + 3 * i + k] = 0.0
                 dy[oV + 3 * i + k] = 0.0
-            T[i], aix, aiy, aiz = cable_rates(y, oq, ow, i, rho, m, l, g, U, z, G, bb, Cc, dy)
+            T[i], aix, aiy, aiz = cable_rates(y, (oq, ow), i, (rho, m, l), g, U, z, (G, bb, Cc), dy)
             qx, qy, qz = G[i, 0], G[i, 1], G[i, 2]
             wx, wy, wz = y[ow + 3 * i], y[ow + 3 * i + 1], y[ow + 3 * i + 2]
             odx, ody, odz = dy[ow + 3 * i], dy[ow + 3 * i + 1], dy[ow + 3 * i + 2]    # (W)

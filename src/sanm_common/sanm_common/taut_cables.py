@@ -70,14 +70,18 @@ OX0, OV0, OR0, OW0, PAYLOAD_SIZE = 0, 3, 6, 15, 18
 
 
 @njit(inline="always")
-def add_cable_row(y, oq, ow, i, rho, m, l, g, u, A, z, G, b, cen):
+def add_cable_row(y, at, i, cab, g, u, A, z, keep):
     """Add taut cable i's terms to Eq. (S), in place.
 
-    In: y the flat state (R0, Omega0 at :data:`OR0`, :data:`OW0`; q_i at oq + 3 i [-, I],
-    omega_i at ow + 3 i [rad/s, I]); rho (n,3) [m, B0]; m (n,) [kg]; l (n,) [m]; g [m/s^2];
-    u (n,3) [N, I] (row i read). Out: A (6,6) += m_i G_i G_i^T [kg, kg m, kg m^2];
-    z (6,) -= b_i G_i [N, N m]; G[i] (6,) = G_i = (q_i [-], r_i [m]); b[i] = b_i [N];
-    cen[i] (3,) = R0 [Omega0]x^2 rho_i [m/s^2, I] (the centripetal part of a_i)."""
+    In: y the flat state (R0, Omega0 at :data:`OR0`, :data:`OW0`); at = (oq, ow): q_i at
+    oq + 3 i [-, I], omega_i at ow + 3 i [rad/s, I]; cab = (rho (n,3) [m, B0], m (n,) [kg],
+    l (n,) [m]) the cables and quadrotors; g [m/s^2]; u (n,3) [N, I] (row i read).
+    Out: A (6,6) += m_i G_i G_i^T [kg, kg m, kg m^2]; z (6,) -= b_i G_i [N, N m]; and in
+    keep = (G, b, cen) for after the solve: G[i] (6,) = G_i = (q_i [-], r_i [m]);
+    b[i] = b_i [N]; cen[i] (3,) = R0 [Omega0]x^2 rho_i [m/s^2, I] (a_i's centripetal part)."""
+    oq, ow = at
+    rho, m, l = cab
+    G, b, cen = keep
     w0x, w0y, w0z = y[OW0], y[OW0 + 1], y[OW0 + 2]
     qx, qy, qz = y[oq + 3 * i], y[oq + 3 * i + 1], y[oq + 3 * i + 2]
     wx, wy, wz = y[ow + 3 * i], y[ow + 3 * i + 1], y[ow + 3 * i + 2]
@@ -118,14 +122,17 @@ def add_cable_row(y, oq, ow, i, rho, m, l, g, u, A, z, G, b, cen):
 
 
 @njit(inline="always")
-def cable_rates(y, oq, ow, i, rho, m, l, g, u, acc, G, b, cen, dy):
+def cable_rates(y, at, i, cab, g, u, acc, keep, dy):
     """Taut cable i after the solve of Eq. (S): returns (T_i [N], a_i (3 floats) [m/s^2, I])
     and writes omega_i_dot (W) [rad/s^2, I] to dy[ow + 3 i:] and q_i_dot = omega_i x q_i
     [1/s, I] to dy[oq + 3 i:].
 
-    In: y, oq, ow, i, rho, m, l, g, u as :func:`add_cable_row`; acc (6,) the solution
-    (x0_ddot [m/s^2, I], Omega0_dot [rad/s^2, B0]); G, b, cen what :func:`add_cable_row`
-    kept for cable i."""
+    In: y, at = (oq, ow), i, cab = (rho, m, l), g, u as :func:`add_cable_row`; acc (6,) the
+    solution (x0_ddot [m/s^2, I], Omega0_dot [rad/s^2, B0]); keep = (G, b, cen) what
+    :func:`add_cable_row` kept for cable i."""
+    oq, ow = at
+    rho, m, l = cab
+    G, b, cen = keep
     ax, ay, az = acc[0], acc[1], acc[2]
     ex, ey, ez = acc[3], acc[4], acc[5]
     Gi = G[i]

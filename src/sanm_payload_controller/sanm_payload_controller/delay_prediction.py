@@ -403,7 +403,7 @@ def derivative_kernel(y, u, constants, work, dy):
             z[3 + k] += Mb[k]
 
     for i in range(n):                # (S), (T): the plant's kernel (sanm_common.taut_cables)
-        add_cable_row(y, oq, ow, i, rho, m, l, g, u, A, z, G, bb, Cc)
+        add_cable_row(y, (oq, ow), i, (rho, m, l), g, u, A, z, (G, bb, Cc))
 
     chol_solve6(A, z)
     ax, ay, az = z[0], z[1], z[2]
@@ -412,7 +412,7 @@ def derivative_kernel(y, u, constants, work, dy):
     dy[OW0], dy[OW0 + 1], dy[OW0 + 2] = ex, ey, ez
 
     for i in range(n):                # (T), (W), q_dot = w x q
-        T[i], _, _, _ = cable_rates(y, oq, ow, i, rho, m, l, g, u, z, G, bb, Cc, dy)
+        T[i], _, _, _ = cable_rates(y, (oq, ow), i, (rho, m, l), g, u, z, (G, bb, Cc), dy)
 
 
 @njit(cache=True)
