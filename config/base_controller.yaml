@@ -14,6 +14,12 @@
 /**:
   ros__parameters:
     controller:
+      # ---- the controller (sanm_common.run_params): baseline (the existing geometric method,
+      # Lee 2018 + integral terms) | sanm. "" = not told here: the payload controller runs sanm.
+      # Only the payload controller runs it, so `-p controller.kind:=baseline` on the ground
+      # station alone is enough; a node told another controller than the payload controller
+      # runs makes the plant refuse the run. (sanm.enabled: true|false, its older spelling, works too.)
+      kind: ""
       g: 9.81                          # [m/s^2] project; must equal plant.g
       # ---- reference model (paper Sec. 5)
       m0_ref: 1.0                      # m0' [kg] paper Sec. 5
@@ -65,7 +71,7 @@
       correction: "force"              # with prediction model: none (the nominal model as is) | force (+ an estimate of the force on the payload it misses) | wrench (force + moment); equations.md §6D
       correction_gain: 0.01            # [-] k_b in (0, 1]: fraction of each new sample's velocity innovation taken up (time constant ~ 2.5 ms / k_b = 0.25 s); 0.015+ loses 25 ms round trip (§6D)
     sanm:
-      enabled: true                    # false = paper baseline (Lee 2018 + integral terms)
+      # (enabled: not set here: controller.kind above chooses; sanm.enabled true|false is its older spelling)
       eta_m: [0.01, 0.01, 0.01]        # paper Sec. 5
       eta_J: [0.01, 0.01, 0.01]        # paper Sec. 5
       c_R: 0.1                         # [1/s] paper Sec. 5

@@ -18,6 +18,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Disturbances.msg"
   "msg/RunStatus.msg"
   "msg/LinkStatus.msg"
+  "msg/NodeParameters.msg"
   DEPENDENCIES std_msgs geometry_msgs
 )
 

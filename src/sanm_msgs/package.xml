@@ -3,7 +3,7 @@
 <package format="3">
   <name>sanm_msgs</name>
   <version>0.1.0</version>
-  <description>Interfaces of the sanm-transport node graph: system state, payload wrench with SANM breakdown, SANM diagnostics, cable setpoints, quadrotor commands, disturbances, run status.</description>
+  <description>Interfaces of the sanm-transport node graph: system state, payload wrench with SANM breakdown, SANM diagnostics, cable setpoints, quadrotor commands, disturbances, run status, each node's parameters.</description>
   <maintainer email="dev@sanm-transport.invalid">sanm-transport developers</maintainer>
   <license>Apache-2.0</license>
 

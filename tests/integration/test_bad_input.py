@@ -51,6 +51,16 @@ NODE_CASES = {
     "zero thrust bound": (node("cable_sim", "cable_sim_node", "-p", "sim.max_thrust:=0.0"), "sim.max_thrust"),
     "vehicle id beyond n": (node("sanm_payload_controller", "attitude_controller", "-p", "vehicle_id:=9"),
                             "vehicle_id"),
+    # the controller choice (sanm_common.run_params): any node refuses a bad one, the recorder
+    # before it makes its bag
+    "unknown controller": (node("sanm_payload_controller", "payload_controller", "-p", "controller.kind:=lqr"),
+                           "controller.kind must be one of baseline, sanm, got 'lqr'"),
+    "controller plug-in (not yet)": (node("sanm_payload_controller", "cable_controller",
+                                          "-p", "controller.kind:=mypkg.mod:Ctrl"), "not supported yet"),
+    "controller told twice, differently": (node("cable_sim", "cable_sim_node", "-p", "controller.kind:=baseline",
+                                                "-p", "sanm.enabled:=true"), "contradict each other"),
+    "recorder told an unknown controller": (node("sanm_bringup", "recorder", "-p", "controller.kind:=lqr",
+                                                 "-p", "recorder.output:=/tmp/sanm-never-made"), "controller.kind"),
     "missing params file": (["ros2", "run", "cable_sim", "cable_sim_node", "--ros-args", "--params-file",
                              "/nonexistent/params.yaml"], "cannot start ROS"),
     "recorder without output": (node("sanm_bringup", "recorder"), "recorder.output"),

@@ -19,6 +19,10 @@ LINK = {"link.uplink.latency": 0.005, "link.downlink.latency": 0.0025, "link.dow
         "ground_station.prediction": "model"}
 #: wall-clock figures (real-time factor, the plant's step timing) live on /run_status only
 WALL_CLOCK_TOPICS = {"/run_status"}
+#: each node's parameters (sanm_common.run_params) differ by layout and run where they should:
+#: the bag's path, the plant's wait (a composed process gives every node its options), the
+#: beacon tokens; compared by what they say (test_every_layout_runs_with_the_same_configuration)
+PER_RUN_TOPICS = {"/sanm/node_params"}
 
 
 def canonical(bag: Path) -> dict[str, list[bytes]]:
@@ -40,7 +44,8 @@ def canonical(bag: Path) -> dict[str, list[bytes]]:
 
 
 @pytest.fixture(scope="module")
-def bags(tmp_path_factory):
+def runs(tmp_path_factory) -> dict[str, Path]:
+    """Layout (and ``processes#2``) -> the bag of its run."""
     from sanm_bringup.orchestration.layouts import LAYOUTS
     from sanm_bringup.orchestration.run import run_scenario
     tmp = tmp_path_factory.mktemp("layouts")
@@ -50,8 +55,13 @@ def bags(tmp_path_factory):
         res = run_scenario("group_b", "sanm", tmp / name / "bag", tmp / name / "logs", layout=layout,
                            extra={"sim.duration": DURATION, **LINK}, timeout=600.0)
         assert res.ok, (name, res.message)
-        out[name] = canonical(res.bag)
+        out[name] = res.bag
     return out
+
+
+@pytest.fixture(scope="module")
+def bags(runs) -> dict[str, dict[str, list[bytes]]]:
+    return {name: canonical(bag) for name, bag in runs.items()}
 
 
 @pytest.mark.slow
@@ -63,7 +73,25 @@ def test_every_layout_records_the_same_data(bags):
     assert len(ref["/system_state"]) == steps
     for layout, got in bags.items():
         assert set(got) == set(ref), layout
-        for topic in sorted(set(ref) - WALL_CLOCK_TOPICS):
+        for topic in sorted(set(ref) - WALL_CLOCK_TOPICS - PER_RUN_TOPICS):
             assert len(got[topic]) == len(ref[topic]), (layout, topic)
             diff = [k for k, (a, b) in enumerate(zip(got[topic], ref[topic])) if a != b]
             assert not diff, f"{layout}: {topic} differs from composed at messages {diff[:5]}"
+
+
+@pytest.mark.slow
+def test_every_layout_runs_with_the_same_configuration(runs):
+    """Each layout's bag holds every node's parameters once, they agree, and the controller
+    and scenario they say are the same in every layout."""
+    from sanm_bringup.bags.bagio import open_reader, run_identity
+    from sanm_common.run_params import differences
+    said = {}
+    for layout, bag in runs.items():
+        r = open_reader(bag)
+        try:
+            who = run_identity(r)
+        finally:
+            r.close()
+        assert len(who["configs"]) == 7 and differences(who["configs"]) == [], layout
+        said[layout] = (who["controller"], who["scenario"], sorted(who["configs"]))
+    assert len(set(map(repr, said.values()))) == 1 and said["composed"][:2] == ("sanm", "group_b"), said

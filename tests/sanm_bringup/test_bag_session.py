@@ -36,7 +36,8 @@ def test_messages_are_logged_at_their_stamp_and_the_bag_reads_back(tmp_path):
     # a stampless String takes the latest stamp seen (that of the Clock just before it)
     assert got == [(topic, k * 10**9 + 5) for k in range(3) for topic in ("/clock", "/chatter")]
     assert meta["sanm.scenario"] == "unit" and meta["sanm.recording"] == "complete"
-    assert meta["sanm.run_end"] == "completed: unit" and meta["sanm.controller"] == "baseline"
+    # (a recorder told no controller does not guess one; no node's parameters came: it stays so)
+    assert meta["sanm.run_end"] == "completed: unit" and meta["sanm.controller"] == "unknown"
 
 
 def test_a_bag_short_of_the_last_state_says_so(tmp_path):

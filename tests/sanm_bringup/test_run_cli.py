@@ -51,7 +51,7 @@ def test_print_params_layers_give_what_the_run_gets():
     for controller, overlays in (("sanm", ("stable",)), ("baseline", ("stable", "no_remedy"))):
         got = {k: v[-1][1] for k, v in layer_sources(parameter_layers("group_c", controller, {"sim.duration": 2.0},
                                                                         overlays)).items()}
-        want = flatten(scenario_params("group_c", {"sanm": {"enabled": controller == "sanm"},
+        want = flatten(scenario_params("group_c", {"controller": {"kind": controller},
                                                    "scenario": {"overlays": ",".join(overlays)},
                                                    "sim": {"duration": 2.0}}, overlays))
         assert got == want

@@ -6,6 +6,14 @@ decimated, ``/payload/odom`` and ``/sanm/markers`` (cable_sim/step_messages.py);
 subscribes ``/quad<i>/command`` (sanm_msgs/QuadrotorCommand), i = 1..n.
 When to step and with which commands (lockstep or realtime, latency and loss,
 validation and hold, statistics) is :mod:`cable_sim.scheduler`, ROS-free.
+
+One run, one configuration (:mod:`sanm_common.run_params`): before step 0 the plant
+waits for the parameters (/sanm/node_params) of every member it knows of - each whose
+beacon it saw, each /system_state subscriber of the run, each vehicle it waits for -
+and compares them; when keys that must agree differ, it refuses the run: FAILED on
+/run_status with one line naming the keys and the nodes, so every node ends, and the
+bag says why. A member whose parameters come after the start and differ ends the run
+the same way.
 """
 from __future__ import annotations
 
@@ -16,7 +24,7 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from sanm_common import liveliness, members, topics
+from sanm_common import liveliness, members, run_params, topics
 from sanm_common.errors import InputRejected
 from sanm_common.ros_params import data_qos, node_params
 from sanm_common.ros_spin import run
@@ -37,7 +45,8 @@ class PlantNode(Node):
                          allow_undeclared_parameters=True, **kwargs)
         # the plant *is* the clock: it never follows /clock itself
         self.set_parameters([Parameter("use_sim_time", value=False)])
-        params = node_params(self)
+        params = self.params = node_params(self)
+        run_params.controller_choice(params)     # a bad controller choice: refused before anything is built
         cfg = self.cfg = PlantRunConfig.from_params(params)
         state0, f0, M0 = initial_condition(params)
         self.plant = Plant.from_config(params, state=state0, t=0.0, control_period=cfg.period)
@@ -62,6 +71,7 @@ class PlantNode(Node):
         # the run's owner watches every other node: one that goes silent ends the run
         self.beacon = None
         self.seen: set[str] = set()           # the members whose beacon was seen (the start-up wait names the rest)
+        self.members: dict = {}               # name -> (start, token) of the member of that name
         if cfg.liveliness_lease > 0:
             self.beacon = liveliness.beacon(self, cfg.liveliness_lease)
             msgs.token = self.beacon.token
@@ -70,9 +80,15 @@ class PlantNode(Node):
                                            grace=lambda: liveliness.RUN_GRACE if self.sched.started
                                            else liveliness.START_GRACE,
                                            on_second=lambda _name, line: self.get_logger().warning(line),
-                                           seen=self.seen)
+                                           seen=self.seen, members=self.members)
+        # every member's parameters (sanm_common.run_params): compared before step 0, and
+        # as they come after it
+        self.node_params_pub, self.config = run_params.announce(self, params)
+        self.configs = run_params.Collector(self, self._on_config)
+        self.compared: set[str] = set()       # the members whose parameters were compared
         self.create_timer(cfg.resend_period / 4.0 if self.sched.lockstep else cfg.period, self._on_timer)
-        self.get_logger().info(f"scenario '{msgs.scenario}' ({msgs.controller}), n = {n}, "
+        told = f" (told {self.config.controller})" if self.config.controller else ""
+        self.get_logger().info(f"scenario '{msgs.scenario}'{told}, n = {n}, "
                                f"{cfg.mode} at {1.0 / cfg.period:.0f} Hz, {self.sched.n_steps} steps")
 
     # the scheduler's state, as the tests and sanm_bringup read it (the rest: self.sched)
@@ -126,9 +142,15 @@ class PlantNode(Node):
             if s.repeat_final(now):
                 self._publish_status(RunStatus.STATE_FAILED if s.failed else RunStatus.STATE_DONE)
             return
-        # (a plant whose role another holds never starts: its beacon finds it out first)
-        act = s.tick(now) if s.started else s.start_up(
-            now, self.msgs.ready() and (self.beacon is None or self.beacon.admitted()))
+        if s.started:
+            act = s.tick(now)
+        else:
+            # (a plant whose role another holds never starts: its beacon finds it out first)
+            ready = self.msgs.ready() and (self.beacon is None or self.beacon.admitted())
+            ready = ready and self._parameters_agree()
+            if s.done:
+                return        # refused
+            act = s.start_up(now, ready)
         if act == sch.PUBLISH:
             self._publish_step()      # step 0, or a resend: lost during discovery? the graph answers repeats
         elif act == sch.STEP:
@@ -138,19 +160,84 @@ class PlantNode(Node):
         elif act == sch.INCOMPLETE:
             self._finish(True, self._incomplete())
 
+    def _takers(self, topic: str) -> list[str]:
+        return sorted({f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+                       for i in self.get_subscriptions_info_by_topic(topic)})
+
+    # -- one run, one configuration (sanm_common.run_params) -----------------
+    def _expected(self) -> set[str]:
+        """The members whose parameters the start waits for: each whose beacon was seen,
+        each member among the /system_state subscribers, each vehicle waited for."""
+        known = set(liveliness.run_nodes(self.n))
+        out = {m for m in self.seen if m in known}
+        out |= {m for m in self._takers(topics.SYSTEM_STATE) if m in known}
+        if self.cfg.wait_for_vehicles:
+            out |= {f"/quad{i}/attitude_controller" for i in range(1, self.n + 1)}
+        return out
+
+    def _run_configs(self) -> dict:
+        tokens = {name: m[1] for name, m in self.members.items()}
+        return {**self.configs.configs(tokens), self.config.node: self.config}
+
+    def _missing_configs(self) -> list[str]:
+        have = self._run_configs()
+        return sorted((m for m in self._expected() if m not in have), key=run_params.node_order)
+
+    def _parameters_agree(self) -> bool:
+        """Before step 0, the graph otherwise complete: True once every expected member's
+        parameters are in and agree; False while some are missing; on a disagreement the run
+        is refused (finished FAILED with the line) and False."""
+        if self._missing_configs():
+            return False
+        configs = self._run_configs()
+        diffs = run_params.differences(configs)
+        if diffs:
+            self._finish(True, "refused to start the run: " + run_params.refusal(diffs))
+            return False
+        if set(configs) != self.compared:
+            self.compared = set(configs)
+            controller, scenario = run_params.summary(configs)
+            if controller:
+                self.msgs.controller = controller
+            self.get_logger().info(f"the parameters of {len(configs)} node{'s' if len(configs) != 1 else ''} agree "
+                                   f"(scenario '{scenario}', "
+                                   f"controller {controller or 'unknown'}"
+                                   + (f", as {run_params.RUNNER} runs it" if run_params.RUNNER in configs else "")
+                                   + ")")
+        return True
+
+    def _on_config(self, cfg) -> None:
+        """A member's parameters after step 0 (before it the timer compares them): they
+        must agree with the others', or the run ends FAILED."""
+        s = self.sched
+        if not s.started or s.done or run_params.role_of(cfg.node) is None:
+            return
+        configs = self._run_configs()
+        if cfg.node not in configs or configs[cfg.node] is not cfg:
+            return                 # not the member of that name (a second graph's)
+        diffs = run_params.differences(configs)
+        if diffs:
+            self._finish(True, f"step {s.k}: the parameters of {cfg.node}, come after the start: "
+                               + run_params.refusal(diffs) + s.end_clause(False))
+        else:
+            self.compared.add(cfg.node)
+
     def _incomplete(self) -> str:
         """Who is missing, by role and vehicle, for the start-up timeout line."""
         cfg, msgs = self.cfg, self.msgs
-        def takers(topic: str) -> list[str]:
-            return sorted({f"{i.node_namespace.rstrip('/')}/{i.node_name}"
-                           for i in self.get_subscriptions_info_by_topic(topic)})
+        takers = self._takers
         subs = takers(topics.SYSTEM_STATE)
         # (the recorder takes every odometry too: a vehicle counts when its own controller does)
         no_odom = [i for i in range(1, self.n + 1) if cfg.wait_for_vehicles
                    and f"/quad{i}/attitude_controller" not in takers(topics.quad_odom(i))]
         never = [m for m in liveliness.run_nodes(self.n, recorder=cfg.min_state_subscribers >= 3) if m not in self.seen]
-        return members.graph_incomplete(cfg.startup_timeout, msgs.o_state.get_subscription_count(), subs,
+        line = members.graph_incomplete(cfg.startup_timeout, msgs.o_state.get_subscription_count(), subs,
                                         cfg.min_state_subscribers, no_odom, never, liveliness.peers(self))
+        quiet = [m for m in self._missing_configs() if m not in never]
+        if quiet and not no_odom and msgs.ready():
+            line += (f"; no parameters ({topics.NODE_PARAMS}) from {members.roles(quiet)} "
+                     "(a node of an earlier revision, or its messages lost)")
+        return line
 
     def _on_node_gone(self, name: str, verb: str, detail: str) -> None:
         if not self.sched.done:

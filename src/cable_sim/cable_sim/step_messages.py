@@ -33,12 +33,15 @@ from .state import offsets, state_size
 
 class StepMessages:
     """The publishers of the plant node ``node`` and the buffers that feed them;
-    ``params`` the run's parameters (the scenario's name and controller for /run_status)."""
+    ``params`` the run's parameters (the scenario's name for /run_status). Its
+    ``controller`` is what the plant was told ("" when nothing) until the plant node sets
+    the run's, that of the payload controller (sanm_common.run_params)."""
 
     def __init__(self, node, plant: Plant, cfg: PlantRunConfig, qos, params: dict):
+        from sanm_common.run_params import told
         self.plant, self.cfg = plant, cfg
         self.scenario = str(params.get("scenario", {}).get("name", "unnamed"))
-        self.controller = "sanm" if params.get("sanm", {}).get("enabled", False) else "baseline"
+        self.controller = told(params, runs=False)
         n = self.n = plant.params.n
         hdr = {"sec": "header.stamp.sec", "nsec": "header.stamp.nanosec"}
         self.o_clock = Outgoing(node, Clock, topics.CLOCK, qos, proto.clock())

@@ -81,16 +81,19 @@ def no_plant(timeout: float, peers: int | None, env=None) -> str:
     return f"no plant ({PLANT}) within {timeout:g} s: {why}"
 
 
-def strangers(topic: str, pubs: Iterable[tuple[str, bool]], owner: str) -> list[str]:
+def strangers(topic: str, pubs: Iterable[tuple[str, bool]], owner: str | tuple[str, ...]) -> list[str]:
     """One line per publisher of a graph ``topic`` that is not the run's: ``pubs`` is
     (its node's fully qualified name, it offers the run's QoS), ``owner`` the node whose
-    topic it is (:func:`sanm_common.topics.publishers`)."""
+    topic it is, or the nodes (a tuple: /sanm/node_params, every member's)
+    (:func:`sanm_common.topics.publishers`)."""
+    owners = (owner,) if isinstance(owner, str) else tuple(owner)
+    who = role(owners[0]) if len(owners) == 1 else "the run's members"
     out = []
     for fq, run_qos in sorted(set(pubs)):
         if not run_qos:
             out.append(f"{topic}: a publisher of {fq} without the run's QoS (liveliness MANUAL_BY_TOPIC) is "
                        "not connected: its messages are neither used nor recorded")
-        elif fq != owner:
-            out.append(f"{topic}: a publisher of {fq} with the run's QoS, where only {role(owner)} publishes: "
-                       "its messages cannot be told from the run's")
+        elif fq not in owners:
+            out.append(f"{topic}: a publisher of {fq} with the run's QoS, where only {who} publish"
+                       f"{'es' if len(owners) == 1 else ''}: its messages cannot be told from the run's")
     return out

@@ -27,10 +27,16 @@ topic                          type                       publisher -> subscribe
                                                           end of the uplink)          with a link
 /quad<i>/link                  sanm_msgs/LinkStatus       attitude i (its end of the  every step,
                                                           downlink)                   with a link
+/sanm/node_params              sanm_msgs/NodeParameters   every node -> plant,        once per node,
+                                                          recorder                    latched
 =============================  =========================  ==========================  ============
 
 The two link topics exist only when a radio link is configured (``link`` section not
 ideal, sanm_common.link): the functions below take ``link`` (bool) for them.
+
+/sanm/node_params has one writer per node, each TRANSIENT_LOCAL with depth 1: a reader
+that comes later gets every node's one message (sanm_common.run_params: the plant
+compares what must agree before it starts the run, the recorder keeps them in the bag).
 
 The recorder takes every topic. The views for standard tools (/clock,
 /payload/odom, /tf, /payload/wrench, /sanm/markers) duplicate what a custom topic
@@ -50,6 +56,8 @@ DIAGNOSTICS = "/sanm/diagnostics"
 PAYLOAD_WRENCH = "/payload/wrench"
 CABLE_SETPOINTS = "/cable_setpoints"
 LINK_UPLINK = "/link/uplink"
+#: every node's effective parameters, once and latched (sanm_common.run_params)
+NODE_PARAMS = "/sanm/node_params"
 #: prefix of the liveliness beacons (sanm_common.liveliness: one topic per node, no data)
 ALIVE_PREFIX = "/sanm/alive"
 
@@ -94,7 +102,7 @@ def graph_topics(n: int, link: bool = False) -> list[str]:
     plant = [CLOCK, SYSTEM_STATE, DISTURBANCES, RUN_STATUS, PAYLOAD_ODOM, MARKERS, TF]
     payload = [WRENCH_COMMAND, DIAGNOSTICS, PAYLOAD_WRENCH]
     cable = [CABLE_SETPOINTS]
-    return plant + payload + cable + _vehicle_topics(n) + link_topics(n, link)
+    return plant + payload + cable + _vehicle_topics(n) + link_topics(n, link) + [NODE_PARAMS]
 
 
 def per_step_topics(n: int, link: bool = False) -> list[str]:
@@ -114,7 +122,8 @@ def graph_topic_types(n: int, link: bool = False) -> dict[str, str]:
          PAYLOAD_ODOM: "nav_msgs/msg/Odometry", MARKERS: "visualization_msgs/msg/MarkerArray",
          TF: "tf2_msgs/msg/TFMessage",
          WRENCH_COMMAND: "sanm_msgs/msg/PayloadWrenchCommand", DIAGNOSTICS: "sanm_msgs/msg/SanmDiagnostics",
-         PAYLOAD_WRENCH: "geometry_msgs/msg/WrenchStamped", CABLE_SETPOINTS: "sanm_msgs/msg/CableSetpoints"}
+         PAYLOAD_WRENCH: "geometry_msgs/msg/WrenchStamped", CABLE_SETPOINTS: "sanm_msgs/msg/CableSetpoints",
+         NODE_PARAMS: "sanm_msgs/msg/NodeParameters"}
     for i in range(1, n + 1):
         t.update({quad_odom(i): "nav_msgs/msg/Odometry", quad_cable_setpoint(i): "sanm_msgs/msg/CableSetpoint",
                   quad_command(i): "sanm_msgs/msg/QuadrotorCommand"})
@@ -129,9 +138,10 @@ def msg_class(type_name: str):
     return getattr(importlib.import_module(f"{pkg}.msg"), name)
 
 
-def publishers(n: int, link: bool = False) -> dict[str, str]:
+def publishers(n: int, link: bool = False) -> dict[str, str | tuple[str, ...]]:
     """Every topic of an n-quadrotor run -> the fully qualified name of the one node
-    that publishes it (its role: a publisher of another node there is a stranger)."""
+    that publishes it (its role: a publisher of another node there is a stranger);
+    /sanm/node_params -> every member's name (each publishes its own parameters)."""
     plant, payload, cable = "/cable_sim", "/payload_controller", "/cable_controller"
     out = {t: plant for t in (CLOCK, SYSTEM_STATE, DISTURBANCES, RUN_STATUS, PAYLOAD_ODOM, MARKERS)}
     out.update({t: payload for t in (WRENCH_COMMAND, DIAGNOSTICS, PAYLOAD_WRENCH)})
@@ -142,4 +152,6 @@ def publishers(n: int, link: bool = False) -> dict[str, str]:
     if link:
         out[LINK_UPLINK] = cable
         out.update({quad_link(i): f"{vehicle_ns(i)}/attitude_controller" for i in range(1, n + 1)})
+    from .members import PLANT, run_nodes
+    out[NODE_PARAMS] = (PLANT, *run_nodes(n))
     return out

@@ -18,6 +18,7 @@ from typing import Callable
 
 from rclpy.node import Node
 
+from sanm_common import run_params
 from sanm_common.config import require, section
 from sanm_common.errors import InputRejected
 from sanm_common.link import GroundStationUplink, LinkSpec
@@ -35,6 +36,10 @@ QUAT_TOL = 1e-6    # [-] | |q| - 1 | accepted in a quaternion input (a double ro
 
 class LockstepControllerNode(Node):
     """Base of the payload, cable and attitude controller nodes."""
+
+    #: this node runs the controller the parameters choose (controller.kind): its
+    #: /sanm/node_params says which, and that is the run's (sanm_common.run_params)
+    RUNS_CONTROLLER = False
 
     def __init__(self, name: str, inputs: list[str], **kwargs):
         super().__init__(name, automatically_declare_parameters_from_overrides=True,
@@ -56,6 +61,9 @@ class LockstepControllerNode(Node):
         self.join = StepJoin(inputs, self._complete, self._publish_all)
         # the run's end (the plant's final status, or its silence) ends this node too
         self.run_end = RunEnd(self, sim)
+        # the parameters this node runs with, once and latched (the plant compares them, the
+        # recorder keeps them): before the controllers are built and JIT-compiled
+        self.node_params_pub, self.node_config = run_params.announce(self, self.params, self.RUNS_CONTROLLER)
         self.t_prev: float | None = None
         self.held = None          # last valid output
         self.rejects = 0

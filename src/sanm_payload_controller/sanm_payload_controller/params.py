@@ -12,6 +12,10 @@ parameter may also be given as one scalar (used for all three axes).
 Symbols (paper Sec. 3 / Sec. 5; ``'`` = reference-model value):
 
 ``controller`` section -> :class:`ControllerParams`
+    kind        the controller: ``baseline`` (the existing geometric method) or ``sanm``;
+                "" (the shipped files) = not told here: the payload controller runs
+                ``sanm`` (sanm_common.run_params: the choice, and why the ground station
+                alone needs it)
     g           gravitational acceleration, gravity is -g e3 [m/s^2]
     m0_ref      m0' payload reference mass [kg]
     J0_ref      J0' payload reference inertia, diagonal (3) [kg m^2, payload body]
@@ -47,7 +51,9 @@ Symbols (paper Sec. 3 / Sec. 5; ``'`` = reference-model value):
     tension_min T_min of tension_floor 'project' [N] (> 0)
 
 ``sanm`` section -> :class:`SanmParams`
-    enabled     False = paper baseline (m0_bar = m0', J0_bar = J0', phi_bar = 0,
+    enabled     (optional) the older spelling of ``controller.kind``: false = baseline, true =
+                sanm. :attr:`SanmParams.enabled` is what the payload controller runs:
+                SANM on, or the paper baseline (m0_bar = m0', J0_bar = J0', phi_bar = 0,
                 integral terms kept)
     eta_m, eta_J  adaptive-law constants eta (3 each): per step 1/m0_bar (1/J0_bar) moves by
                 dt chi/eta, chi = the slice drive (docs/equations.md §3.3)
@@ -84,6 +90,7 @@ import numpy as np
 
 from sanm_common.config import Tracked, floats, load_params_file, positive, readonly, section
 from sanm_common.errors import ConfigError
+from sanm_common.run_params import check_kind, controller_choice
 
 CABLE_FF_MODES = ("filtered", "none")
 ATTITUDE_FF_MODES = ("filtered", "none")
@@ -173,6 +180,7 @@ class ControllerParams:
     tension_floor: str = "off"
     tension_min: float = 0.5
     tension_max: float = 1.0e9
+    kind: str = ""            # controller.kind as given ("" = not told: Params.kind is the choice)
 
     @classmethod
     def from_dict(cls, d: Mapping) -> "ControllerParams":
@@ -180,6 +188,9 @@ class ControllerParams:
         if not isinstance(d, Mapping):
             raise ConfigError(f"parameter section '{w}' must be a mapping")
         d = Tracked(d)
+        kind = _get(d, "kind", w, "")
+        if kind not in ("", None):
+            check_kind(kind, f"{w}.kind")
         m_ref = _floats(d, "m_ref", w, tuple(range(1, 65)))
         n = int(m_ref.size)
         _positive(m_ref, f"{w}.m_ref")
@@ -237,7 +248,8 @@ class ControllerParams:
                    J_ref=readonly(J_ref), rho=readonly(rho), l=readonly(l), kp=readonly(kp), kd=readonly(kd),
                    b1d=readonly(b1d / nb), gyro_feedforward=gyro,
                    cable_feedforward=cff, attitude_feedforward=aff, accel_estimate=acc,
-                   mu_min=mu_min, u_min=u_min, tension_floor=tfloor, tension_min=tmin, tension_max=tmax, **sc, **filt)
+                   mu_min=mu_min, u_min=u_min, tension_floor=tfloor, tension_min=tmin, tension_max=tmax,
+                   kind=str(kind or ""), **sc, **filt)
 
 
 # --------------------------------------------------------------------------- sanm
@@ -278,7 +290,9 @@ class SanmParams:
     robust: RobustParams
 
     @classmethod
-    def from_dict(cls, d: Mapping, controller: ControllerParams) -> "SanmParams":
+    def from_dict(cls, d: Mapping, controller: ControllerParams, enabled: bool | None = None) -> "SanmParams":
+        """``enabled``: SANM on (the run's controller choice, :class:`Params`); None: the
+        section's own ``enabled`` (default true)."""
         w = "sanm"
         if not isinstance(d, Mapping):
             raise ConfigError(f"parameter section '{w}' must be a mapping")
@@ -330,7 +344,8 @@ class SanmParams:
             return np.full((3, l), raw[0]) if raw.size == 1 else raw.reshape(3, l)
 
         W_x0, W_R0 = winit("W_x_init"), winit("W_R_init")
-        enabled = _bool(d, "enabled", w)
+        own = _bool(d, "enabled", w, True)
+        enabled = own if enabled is None else bool(enabled)
         x_widths, R_widths = widths("rbf_x_widths"), widths("rbf_R_widths")
         robust = RobustParams.from_dict(d["robust"] if "robust" in d else None)
         d.check_all_read(w)
@@ -418,17 +433,22 @@ class RobustParams:
 # --------------------------------------------------------------------------- bundle
 @dataclass(frozen=True, eq=False)
 class Params:
-    """Both sections; :meth:`from_dict` takes the whole nested scenario dict."""
+    """Both sections; :meth:`from_dict` takes the whole nested scenario dict. ``kind``: the
+    controller these parameters run (``controller.kind``, or ``sanm.enabled``, or the
+    default: sanm_common.run_params.controller_choice); ``sanm.enabled`` says the same."""
 
     controller: ControllerParams
     sanm: SanmParams
+    kind: str = "sanm"
 
     @classmethod
     def from_dict(cls, d: Mapping) -> "Params":
         if isinstance(d, Params):
             return d
         ctrl = ControllerParams.from_dict(section(d, "controller"))
-        return cls(controller=ctrl, sanm=SanmParams.from_dict(section(d, "sanm"), ctrl))
+        kind = controller_choice(d).kind
+        return cls(controller=ctrl, sanm=SanmParams.from_dict(section(d, "sanm"), ctrl, enabled=kind == "sanm"),
+                   kind=kind)
 
     @classmethod
     def from_file(cls, path) -> "Params":

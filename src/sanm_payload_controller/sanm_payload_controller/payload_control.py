@@ -18,8 +18,9 @@ Equations (paper names; frames: inertial ENU ``I``, payload body ``B0``):
     M_d = U_R - Delta_bar_R0 - sum_i [rho_i]x R0^T Delta_bar_xi^par
                                                    (Eq. (25) Payload Rotational Control) [N m], B0
 
-``sanm.enabled = false`` is the paper's baseline: m_bar = m0', J_bar = J0',
-phi_bar = 0 (no weight or estimate updates), the integral terms are kept.
+``controller.kind = baseline`` (SanmParams.enabled false; ``sanm.enabled = false`` is its
+older spelling) is the paper's baseline: m_bar = m0', J_bar = J0', phi_bar = 0 (no weight
+or estimate updates), the integral terms are kept.
 Optional (``controller.gyro_feedforward``, default off = paper Remark 1):
 U_R += Omega0 x (J_bar Omega0).
 """

@@ -1,6 +1,8 @@
 """payload_controller node: state -> desired payload wrench {F_d, M_d} with
-SANM (paper Secs. 3.1-3.4); ``sanm.enabled: false`` is the existing
-geometric method (baseline).
+SANM (paper Secs. 3.1-3.4); ``controller.kind: baseline`` (or the older
+``sanm.enabled: false``) is the existing geometric method. It is the node that
+runs the controller: what it runs is the run's (its /sanm/node_params says it;
+sanm_common.run_params).
 
 Subscribes ``/system_state`` (step k) and ``/cable_setpoints`` (step k-1:
 the cable errors e_qi, e_omegai that the Delta_bar_xi law needs, one control
@@ -42,6 +44,8 @@ _DIAG = (("w_x", "W_x"), ("w_r", "W_R"), ("w_x_norm", "W_x_norm"), ("w_r_norm", 
 
 
 class PayloadControllerNode(LockstepControllerNode):
+    RUNS_CONTROLLER = True
+
     def __init__(self, **kwargs):
         super().__init__("payload_controller", ["state", "cables"], **kwargs)
         self.ctrl = self.ground_station(PayloadController)    # it acts on what the radio uplink delivered

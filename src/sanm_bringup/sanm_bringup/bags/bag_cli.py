@@ -4,6 +4,7 @@
     ros2 run sanm_bringup bag play   BAG [--rate R] [--topics T ...]
     ros2 run sanm_bringup bag report BAG [BAG ...] [--out DIR]
     ros2 run sanm_bringup bag reindex BAG       (a bag whose recorder was killed)
+    ros2 run sanm_bringup bag params BAG [--node NAME]   (each node's parameters)
 
 (also ``python -m sanm_bringup.bag_cli ...``). Bad input - a missing bag, a
 bag of another project, a corrupt .mcap - gets one line on stderr and exit
@@ -16,16 +17,33 @@ import sys
 import time
 from pathlib import Path
 
-from .bagio import BagError, custom_data, last_status, open_reader
+from .bagio import BagError, custom_data, last_status, open_reader, run_identity
+
+
+def _agreement(configs: dict) -> str:
+    """What ``bag info`` says of the nodes' parameters."""
+    from sanm_common import topics
+    from sanm_common.run_params import differences, refusal
+    if not configs:
+        return "not recorded per node (a bag of before issue 27: the recorder's own are in its metadata)"
+    diffs = differences(configs)
+    verdict = "the keys that must agree do" if not diffs else refusal(diffs)
+    return f"{len(configs)} nodes on {topics.NODE_PARAMS} (`bag params` prints them): {verdict}"
 
 
 def cmd_info(a) -> int:
     reader = open_reader(a.bag)
     try:
         meta = custom_data(reader)
+        who = run_identity(reader)
         dur = (reader.end_time - reader.start_time) * 1e-9 if reader.message_count else 0.0
         print(f"bag:        {a.bag}")
-        print(f"scenario:   {meta.get('sanm.scenario', '?')}   controller: {meta.get('sanm.controller', '?')}")
+        # the controller and scenario the nodes ran with (bagio.identity), never one node's word
+        said = ([] if who["configs"] or who["source"] == "metadata" else [f"from {who['source']}"]) \
+            + ([who["note"]] if who["note"] else [])
+        tail = f" ({'; '.join(said)})" if said else ""
+        print(f"scenario:   {who['scenario']}   controller: {who['controller']}{tail}")
+        print(f"parameters: {_agreement(who['configs'])}")
         print(f"revision:   {meta.get('sanm.git_revision', '?')}")
         print(f"duration:   {dur:.3f} s (simulation time)   messages: {reader.message_count}")
         if "sanm.run_end" in meta:
@@ -118,6 +136,33 @@ def cmd_report(a) -> int:
     return 1 if skipped else 0
 
 
+def cmd_params(a) -> int:
+    """Each node's parameters as recorded (/sanm/node_params): one line per node (name,
+    controller, hash), then whether the keys that must agree do; ``--node``: that node's YAML."""
+    from sanm_common.run_params import differences, node_order, refusal
+    reader = open_reader(a.bag)
+    try:
+        configs = run_identity(reader)["configs"]
+    finally:
+        reader.close()
+    if not configs:
+        raise BagError(f"{a.bag}: holds no node's parameters (a bag of before issue 27; `bag info` shows "
+                       "what its metadata says)")
+    if a.node:
+        name = a.node if a.node.startswith("/") else "/" + a.node
+        if name not in configs:
+            raise BagError(f"{a.bag}: no parameters of {name} (it has: {', '.join(sorted(configs, key=node_order))})")
+        print(configs[name].fields()["parameters"], end="")
+        return 0
+    w = max(len(n) for n in configs)
+    for name in sorted(configs, key=node_order):
+        c = configs[name]
+        print(f"{name:<{w}}  controller {c.controller or '-':<8}  sha256 {c.hash[:16]}")
+    diffs = differences(configs)
+    print("the keys that must agree do" if not diffs else refusal(diffs))
+    return 0
+
+
 def cmd_reindex(a) -> int:
     from .reindex import reindex
     r = reindex(a.bag)
@@ -149,6 +194,10 @@ def parser():
     p = sub.add_parser("reindex", help="rebuild a bag whose recorder did not close it")
     p.add_argument("bag")
     p.set_defaults(fn=cmd_reindex)
+    p = sub.add_parser("params", help="each node's parameters (/sanm/node_params), and whether they agree")
+    p.add_argument("bag")
+    p.add_argument("--node", default=None, help="print this node's parameters (YAML), e.g. /payload_controller")
+    p.set_defaults(fn=cmd_params)
     return ap
 
 

@@ -16,6 +16,11 @@ per-message write path, completeness and the close. The recorder node
   ``sanm.run_end`` and ``sanm.recording``: ``complete`` or ``incomplete: ...``
   naming the per-step topics that fall short
   (:class:`sanm_bringup.bags.recording.Completeness`).
+* Every node's parameters: the /sanm/node_params messages (one per node,
+  sanm_common.run_params) are recorded as any topic, and read here too: at the close
+  ``sanm.controller`` and ``sanm.scenario`` become what the nodes ran with (the payload
+  controller's controller, the scenario they name: :func:`sanm_common.run_params.summary`),
+  not the recorder's own word, and ``sanm.nodes`` lists each node's hash and controller.
 * The disk: a write that fails (disk full, a read-only file system) ends the
   bag at once - nothing more is written, metadata.yaml neither, so what is on
   disk (every chunk flushed before) is rebuilt by ``bag reindex`` - and
@@ -28,7 +33,7 @@ from __future__ import annotations
 import os
 from typing import Callable
 
-from sanm_common import topics
+from sanm_common import run_params, topics
 
 from .fast_bag import BagWriter
 from .recording import Completeness, Drain, RecorderSettings, custom_data, offered_qos, stamp_reader
@@ -69,6 +74,8 @@ class BagSession:
         self.total = 0                        # messages written
         self.closed = False
         self.last_t = 0                       # [ns] the latest stamp written
+        #: the nodes' parameters recorded so far: name -> token -> sanm_common.run_params.NodeConfig
+        self.configs: dict[str, dict[str, run_params.NodeConfig]] = {}
 
     def add(self, topic: str, ros_type: str) -> Callable[[bytes], None]:
         """A connection for ``topic``; returns its ``on_message(cdr_bytes)`` (stamp,
@@ -79,10 +86,13 @@ class BagSession:
         stamp = stamp_reader(self.ts, ros_type)
         write = self.writer.write
         last_stamp = self.complete.last
+        params = topic == topics.NODE_PARAMS and ros_type == "sanm_msgs/msg/NodeParameters"
 
         def on_message(data: bytes) -> None:
             if self.closed:
                 return
+            if params:
+                self._node_params(data)
             t = stamp(data)
             if t is None:
                 t = self.last_t
@@ -96,6 +106,35 @@ class BagSession:
             last_stamp[topic] = t
             self.total += 1
         return on_message
+
+    def _node_params(self, data: bytes) -> None:
+        """Keep a node's parameters (the first per name and token); a message that does not
+        decode is recorded all the same and left out here."""
+        try:
+            cfg = run_params.NodeConfig.of_message(self.ts.deserialize_cdr(data, "sanm_msgs/msg/NodeParameters"))
+        except Exception:        # noqa: BLE001 (rosbags raises several types for bad CDR)
+            return
+        self.configs.setdefault(cfg.node, {}).setdefault(cfg.token, cfg)
+
+    def node_configs(self, tokens: dict | None = None) -> dict[str, run_params.NodeConfig]:
+        """One recorded config per node (``tokens``: name -> the member's beacon token, when
+        known: :func:`sanm_common.run_params.pick`)."""
+        return run_params.pick(self.configs, tokens or {})
+
+    def _run_identity(self, tokens: dict | None) -> None:
+        """custom data from what the nodes ran with (module docstring)."""
+        configs = self.node_configs(tokens)
+        if not configs:
+            return
+        import yaml
+        controller, scenario = run_params.summary(configs)
+        if controller:
+            self.writer.set_custom_data("sanm.controller", controller)
+        if scenario:
+            self.writer.set_custom_data("sanm.scenario", scenario)
+        nodes = {name: {"hash": c.hash, "controller": c.controller, "token": c.token}
+                 for name, c in sorted(configs.items(), key=lambda kv: run_params.node_order(kv[0]))}
+        self.writer.set_custom_data("sanm.nodes", yaml.safe_dump(nodes, sort_keys=False))
 
     def flush(self) -> None:
         """Chunks to disk (a failure ends the bag: :meth:`_failed`); a vanished directory is
@@ -166,13 +205,15 @@ class BagSession:
         import shutil
         shutil.rmtree(self.out, ignore_errors=True)
 
-    def close(self, final_stamp: int | None, run_end: str | None) -> str | None:
+    def close(self, final_stamp: int | None, run_end: str | None, tokens: dict | None = None) -> str | None:
         """Close the bag (idempotent): chunk, summary, statistics, metadata.yaml with
-        ``run_end`` (the run's end as text, None: not seen). Returns the recording's
-        verdict (None when it was closed already)."""
+        ``run_end`` (the run's end as text, None: not seen) and the run's controller and
+        scenario from the nodes' parameters (``tokens``: :meth:`node_configs`). Returns the
+        recording's verdict (None when it was closed already)."""
         if self.closed:
             return None
         self.closed = True
+        self._run_identity(tokens)
         if run_end is not None:
             self.writer.set_custom_data("sanm.run_end", run_end)
         verdict = self.complete.verdict(final_stamp, self.conns)

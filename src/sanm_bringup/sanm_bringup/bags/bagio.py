@@ -62,6 +62,73 @@ def custom_data(reader) -> dict:
     return out
 
 
+def _tokens(meta: dict) -> dict:
+    """name -> the member's beacon token, from ``sanm.nodes`` (written at the close)."""
+    import yaml
+    try:
+        nodes = yaml.safe_load(meta.get("sanm.nodes", "")) or {}
+    except yaml.YAMLError:
+        return {}
+    return {str(k): str(v.get("token", "")) for k, v in nodes.items() if isinstance(v, dict)} \
+        if isinstance(nodes, dict) else {}
+
+
+def node_configs(reader, meta: dict | None = None) -> dict:
+    """The nodes' parameters the bag holds (/sanm/node_params; sanm_common.run_params):
+    fully qualified name -> NodeConfig, the members' own (by the tokens of ``sanm.nodes``)
+    when a name has several; {} for a bag without them (one of before issue 27)."""
+    from sanm_common.run_params import NodeConfig, pick
+    by_name: dict = {}
+    if any(c.topic == topics.NODE_PARAMS for c in reader.connections):
+        for _topic, _t, m in read_messages(reader, [topics.NODE_PARAMS]):
+            cfg = NodeConfig.of_message(m)
+            by_name.setdefault(cfg.node, {}).setdefault(cfg.token, cfg)
+    return pick(by_name, _tokens(meta if meta is not None else custom_data(reader)))
+
+
+def first_wrench_controller(reader) -> str | None:
+    """``sanm`` / ``baseline`` from the first /payload/wrench_command's ``sanm_enabled``
+    (what the payload controller ran), None without one."""
+    if not any(c.topic == topics.WRENCH_COMMAND for c in reader.connections):
+        return None
+    for _topic, _t, m in read_messages(reader, [topics.WRENCH_COMMAND]):
+        return "sanm" if m.sanm_enabled else "baseline"
+    return None
+
+
+def identity(meta: dict, configs: dict, wrench: str | None) -> dict:
+    """The run's controller and scenario, from what the nodes ran with: their parameters
+    (``configs``: :func:`node_configs`); a bag without them (before issue 27): the
+    controller from the payload controller's own messages (``wrench``:
+    :func:`first_wrench_controller`), the scenario from the metadata; else the metadata.
+    Returns controller, scenario, source (where from) and note (the metadata said another
+    controller: the recorder's word, which bags before issue 27 took from its own parameters)."""
+    from sanm_common.run_params import summary
+    controller = scenario = ""
+    if configs:
+        controller, scenario = summary(configs)
+        source = f"the nodes' parameters ({topics.NODE_PARAMS})"
+    elif wrench is not None:
+        controller, source = wrench, f"{topics.WRENCH_COMMAND}'s sanm_enabled"
+    else:
+        source = "metadata"
+    controller = controller or meta.get("sanm.controller", "?")
+    scenario = scenario or meta.get("sanm.scenario", "?")
+    said = meta.get("sanm.controller")
+    note = (f"the bag's metadata says {said}" if said and said not in (controller, "unknown") and source != "metadata"
+            else "")
+    return {"controller": controller, "scenario": scenario, "source": source, "note": note}
+
+
+def run_identity(reader) -> dict:
+    """:func:`identity` of an opened bag, with ``configs`` (its nodes' parameters)."""
+    meta = custom_data(reader)
+    configs = node_configs(reader, meta)
+    out = identity(meta, configs, None if configs else first_wrench_controller(reader))
+    out["configs"] = configs
+    return out
+
+
 def read_messages(reader, topics: list[str]):
     """Yield (topic, log_time_ns, msg) for ``topics`` (deserialized), in log order."""
     conns = [c for c in reader.connections if c.topic in topics]
@@ -98,7 +165,8 @@ def last_status(reader) -> dict | None:
 def load_run(path: str | Path) -> dict:
     """Everything the report needs from one run's bag, as numpy arrays by step.
 
-    Keys: meta (custom_data), step, t [s], x0 (K,3), x0d (K,3), R0 (K,3,3),
+    Keys: meta (custom_data), controller and scenario (what the nodes ran with:
+    :func:`identity`, with identity itself and configs, the nodes' parameters), step, t [s], x0 (K,3), x0d (K,3), R0 (K,3,3),
     R0d (K,3,3), e_q (K,n,3), m0_hat (K,3), j0_hat (K,3), phi_x (K,3),
     phi_r (K,3), min_tension (K,), slack (K,) (some cable slack), per cable
     tension (K,n) [N], length (K,n) d_i [m], taut (K,n), impulse (K,n) [N s],
@@ -109,16 +177,23 @@ def load_run(path: str | Path) -> dict:
     """
     from sanm_common.so3 import quat_to_rot
 
+    from sanm_common.run_params import NodeConfig, pick
+
     reader = open_reader(path)
     try:
         meta = custom_data(reader)
         counts = {c.topic: c.msgcount for c in reader.connections}
         states, wrenches, cables, status = {}, {}, {}, None
+        by_name: dict = {}
         link_topics = sorted(t for t in counts if t == topics.LINK_UPLINK or t.endswith("/" + topics.LINK))
         links: dict = {t: {} for t in link_topics}
         for topic, _t, m in read_messages(reader, [topics.SYSTEM_STATE, topics.WRENCH_COMMAND,
-                                                   topics.CABLE_SETPOINTS, topics.RUN_STATUS] + link_topics):
-            if topic in links:
+                                                   topics.CABLE_SETPOINTS, topics.RUN_STATUS,
+                                                   topics.NODE_PARAMS] + link_topics):
+            if topic == topics.NODE_PARAMS:
+                cfg = NodeConfig.of_message(m)
+                by_name.setdefault(cfg.node, {}).setdefault(cfg.token, cfg)
+            elif topic in links:
                 links[topic][m.step] = m
             elif topic == topics.SYSTEM_STATE:
                 states[m.step] = m
@@ -133,6 +208,9 @@ def load_run(path: str | Path) -> dict:
     steps = sorted(set(states) & set(wrenches))
     if not steps:
         raise BagError(f"{path}: bag holds no complete control step (state + wrench command)")
+    configs = pick(by_name, _tokens(meta))
+    first = wrenches[min(wrenches)]
+    ident = identity(meta, configs, "sanm" if first.sanm_enabled else "baseline")
 
     def quat(q):
         return quat_to_rot(np.array([q.x, q.y, q.z, q.w]))
@@ -141,6 +219,8 @@ def load_run(path: str | Path) -> dict:
     W = [wrenches[k] for k in steps]
     out = {
         "meta": meta, "counts": counts, "step": np.array(steps),
+        # what the nodes ran with (identity): the report's group and controller
+        "controller": ident["controller"], "scenario": ident["scenario"], "identity": ident, "configs": configs,
         "t": np.array([s.header.stamp.sec + 1e-9 * s.header.stamp.nanosec for s in S]),
         "x0": np.array([v3(s.payload_pose.position) for s in S]),
         "R0": np.array([quat(s.payload_pose.orientation) for s in S]),

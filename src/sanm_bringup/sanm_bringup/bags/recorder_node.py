@@ -23,7 +23,7 @@ import time
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy, DurabilityPolicy
 
-from sanm_common import liveliness, members, topics
+from sanm_common import liveliness, members, run_params, topics
 from sanm_common.ros_params import data_qos, is_run_qos, node_params
 from sanm_common.ros_spin import run
 from sanm_common.run_end import RunEnd
@@ -38,6 +38,7 @@ class RecorderNode(Node):
         super().__init__("recorder", automatically_declare_parameters_from_overrides=True,
                          allow_undeclared_parameters=True, **kwargs)
         self.params = node_params(self)
+        run_params.controller_choice(self.params)      # a bad controller choice: before the bag is made
         s = self.settings = RecorderSettings.from_params(self.params)
         self.bag = BagSession(s, self.params, typestore(), on_error=self._on_bag_error)
         self.out = s.output
@@ -59,10 +60,15 @@ class RecorderNode(Node):
         #: "<name> <verb>: <why>" of each other member seen gone while the run was on (or after
         #: the plant's silence ended it): the verdict's cause when the plant's final word never came
         self.departures: list[str] = []
+        #: name -> (start, token) of each member (their beacons): whose parameters are the run's
+        self.members: dict = {}
         lease = float(sim.get("liveliness_lease", 1.0))
         if lease > 0 and s.n is not None:
             self._watch = liveliness.watch(self, [liveliness.PLANT] + liveliness.run_nodes(s.n, recorder=False),
-                                           lease, self._on_gone, grace=lambda: liveliness.RUN_GRACE)
+                                           lease, self._on_gone, grace=lambda: liveliness.RUN_GRACE,
+                                           members=self.members)
+        # this node's own parameters, as every node's (sanm_common.run_params; recorded as theirs)
+        self.node_params_pub, self.node_config = run_params.announce(self, self.params)
         self.owners = topics.publishers(s.n, s.link) if s.n is not None else {}
         self.strangers: list[str] = []         # publishers on graph topics that are not the run's
         self._last_strangers = 0.0
@@ -184,7 +190,10 @@ class RecorderNode(Node):
             run_end = f"failed: {self.departures[0]} (then {end.reason})"
         if self.strangers:
             self.bag.writer.set_custom_data("sanm.strangers", "\n".join(self.strangers))
-        verdict = self.bag.close(end.final_stamp, run_end)
+        tokens = {name: m[1] for name, m in self.members.items()}
+        own = self.node_config
+        tokens[own.node] = own.token
+        verdict = self.bag.close(end.final_stamp, run_end, tokens)
         if verdict is None:
             return
         if self.bag.error is not None and verdict.startswith("not closed"):

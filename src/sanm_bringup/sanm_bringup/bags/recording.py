@@ -186,11 +186,16 @@ class RecorderSettings:
 
 
 def custom_data(params: dict) -> dict[str, str]:
-    """metadata.yaml ``custom_data`` of a run's bag: scenario, controller, git
-    revision, every parameter (YAML), project."""
+    """metadata.yaml ``custom_data`` of a run's bag as the recorder opens it: scenario,
+    controller, git revision, every parameter (YAML; the recorder's own), project. The
+    controller is what the recorder was told (``unknown`` when nothing): at the close
+    the bag takes the run's controller and scenario from what the nodes ran with
+    (:class:`sanm_bringup.bags.bag_session.BagSession`)."""
     import yaml
+
+    from sanm_common.run_params import told
     return {"sanm.scenario": str(params.get("scenario", {}).get("name", "unknown")),
-            "sanm.controller": "sanm" if params.get("sanm", {}).get("enabled", False) else "baseline",
+            "sanm.controller": told(params, runs=False) or "unknown",
             "sanm.git_revision": git_revision(),
             "sanm.parameters": yaml.safe_dump(params, sort_keys=True),
             "sanm.project": "sanm-transport"}

@@ -52,8 +52,9 @@ def build_report(bags: list[Path], outdir: Path, skipped: list | None = None) ->
                 raise
             skipped.append((bag, str(exc)))
             continue
-        meta = run["meta"]
-        key = (meta.get("sanm.scenario", Path(bag).name), meta.get("sanm.controller", "?"))
+        # what the nodes ran with (bagio.identity), never one node's say-so
+        scen = run["scenario"] if run["scenario"] not in ("", "?") else Path(bag).name
+        key = (scen, run["controller"])
         runs[key] = run
         m = run_metrics(run)
         rows.append({"group": key[0], "controller": key[1], **m, "bag": str(bag)})

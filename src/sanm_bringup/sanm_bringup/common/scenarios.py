@@ -4,7 +4,7 @@ A run = config/base_sim.yaml + config/base_controller.yaml +
 config/scenarios/<name>.yaml + config/overlays/<overlay>.yaml for each
 overlay (default: ``stable``, the documented stable configuration of the
 comparison, docs/closed_loop.md; ``paper_printed`` restores the paper's
-printed SANM rates) + per-run overrides such as sanm.enabled.
+printed SANM rates) + per-run overrides such as controller.kind.
 
 A controller is named ``baseline``, ``sanm`` (the default overlays) or
 ``sanm:<overlay>[+<overlay>...]`` (SANM with those overlays instead of the

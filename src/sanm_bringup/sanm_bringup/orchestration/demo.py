@@ -1,6 +1,6 @@
 """The main job (``make demo``): the paper's comparison groups A-F and
 ``slack_recovery`` (a gust that slackens the cables), each with
-the existing geometric method (baseline, ``sanm.enabled: false``) and SANM,
+the existing geometric method (baseline, ``controller.kind: baseline``) and SANM,
 every run a multi-process node graph recorded to a bag under ``bags/``,
 then the report in ``reports/latest/`` built from those bags alone.
 

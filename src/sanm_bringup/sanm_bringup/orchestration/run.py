@@ -53,7 +53,9 @@ def scenario_args(scenario: str, controller: str, recorder: bool, extra: dict | 
     files = []
     for f in scenario_files(scenario, overlays):
         files += ["--params-file", str(f)]
-    common = files + _p("sanm.enabled", controller == "sanm") + _p("scenario.overlays", ",".join(overlays) or "none")
+    # the controller: every node is told it (one would do: sanm_common.run_params), so each
+    # node's parameters and the bag say it alike
+    common = files + _p("controller.kind", controller) + _p("scenario.overlays", ",".join(overlays) or "none")
     for k, v in (extra or {}).items():
         common += _p(k, v)
     # the plant starts stepping once payload + cable controller + recorder subscribe
@@ -76,7 +78,7 @@ def parameter_layers(scenario: str, controller: str, extra: dict | None = None,
     for f in scenario_files(scenario, overlays):
         f = Path(f).resolve()
         out.append((str(f.relative_to(root)) if f.is_relative_to(root) else str(f), load_params_file(f)))
-    out.append((f"--controller {controller}", {"sanm": {"enabled": controller == "sanm"},
+    out.append((f"--controller {controller}", {"controller": {"kind": controller},
                                                "scenario": {"overlays": ",".join(overlays) or "none"}}))
     if extra:
         import yaml
