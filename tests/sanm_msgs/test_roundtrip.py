@@ -9,7 +9,7 @@ import pytest
 
 MSG_NAMES = ["CableState", "QuadrotorState", "SystemState", "PayloadWrenchCommand",
              "SanmDiagnostics", "CableSetpoint", "CableSetpoints", "QuadrotorCommand",
-             "Disturbances", "RunStatus"]
+             "Disturbances", "RunStatus", "NodeParameters"]
 
 
 def msg_class(name):
