@@ -20,9 +20,11 @@ from typing import Mapping
 PERIOD = 0.1
 
 
-def controller_label(params: Mapping) -> str:
-    """The controller a node's parameters select (``sanm.enabled``): ``sanm`` or ``baseline``."""
-    return "sanm" if (params.get("sanm", {}) or {}).get("enabled", False) else "baseline"
+def controller_label(params: Mapping, name: str) -> str:
+    """The controller node ``name``'s parameters select (sanm_common.run_params): the one the
+    payload controller runs, the one another node was told, or ``not told``."""
+    from .run_params import RUNNER, told
+    return told(params, name == RUNNER) or "not told"
 
 
 def ready_line(name: str, params: Mapping, vehicle=None) -> str:
@@ -30,7 +32,7 @@ def ready_line(name: str, params: Mapping, vehicle=None) -> str:
     ``vehicle``: its vehicle id, a range (the plant), or None (``-``)."""
     scenario = (params.get("scenario", {}) or {}).get("name", "unnamed")
     return (f"ready: {name} (vehicle {'-' if vehicle in (None, '') else vehicle}, scenario {scenario}, "
-            f"controller {controller_label(params)})")
+            f"controller {controller_label(params, name)})")
 
 
 class Ready:

@@ -18,6 +18,7 @@ from typing import Callable
 
 from rclpy.node import Node
 
+from sanm_common import run_params
 from sanm_common.config import require, section
 from sanm_common.errors import InputRejected
 from sanm_common.link import GroundStationUplink, LinkSpec
@@ -36,6 +37,10 @@ QUAT_TOL = 1e-6    # [-] | |q| - 1 | accepted in a quaternion input (a double ro
 
 class LockstepControllerNode(Node):
     """Base of the payload, cable and attitude controller nodes."""
+
+    #: this node runs the controller the parameters choose (controller.kind): its
+    #: /sanm/node_params says which, and that is the run's (sanm_common.run_params)
+    RUNS_CONTROLLER = False
 
     def __init__(self, name: str, inputs: list[str], **kwargs):
         super().__init__(name, automatically_declare_parameters_from_overrides=True,
@@ -60,6 +65,9 @@ class LockstepControllerNode(Node):
         # one line once this node has joined the graph (sanm_common.ready)
         self.ready = Ready(self, self.params, self.run_end.beacon,
                            vehicle=self.params.get("vehicle_id") if name == "attitude_controller" else None)
+        # the parameters this node runs with, once and latched (the plant compares them, the
+        # recorder keeps them): before the controllers are built and JIT-compiled
+        self.node_params_pub, self.node_config = run_params.announce(self, self.params, self.RUNS_CONTROLLER)
         self.t_prev: float | None = None
         self.held = None          # last valid output
         self.rejects = 0
