@@ -2,12 +2,13 @@
 
 numpy_loop_us_per_step          the ROS-free closed loop (a sweep's run), Group B, SANM on:
                                 wall time per control step, median of REPEATS runs of LOOP_S s
-sweep_runs_per_min_<W>w         a grid sweep of RUNS runs of SWEEP_S s each (Group B family,
+sweep_runs_per_min_<W>w         a grid sweep of 32 runs of SWEEP_S s each (Group B family,
                                 both controllers) on a LocalCluster of W worker processes,
                                 started and with the kernels loaded on every worker (one short
-                                run of each controller there) before the clock starts
-sweep_scaling                   sweep_runs_per_min_<cores>w / sweep_runs_per_min_1w (goal >= 1.8
-                                on 2 cores)
+                                run of each controller there) before the clock starts; median
+                                of ROUNDS rounds, 1 and <cores> workers alternating
+sweep_scaling                   the median of the rounds' ratios sweep_runs_per_min_<cores>w /
+                                sweep_runs_per_min_1w (goal >= 1.8 on 2 cores)
 monte_carlo_1000_min            the shipped Monte Carlo (config/sweeps/monte_carlo.yaml) at 1000
                                 draws, both controllers, projected from this machine's measured
                                 rate: its first MC_SAMPLE runs (MC_SAMPLE / 2 draws, as the sweep
@@ -34,6 +35,7 @@ SWEEP_S = 10.0         # [s] simulated per run of the grid sweep
 #: 4 x 4 points x 2 controllers = 32 runs
 AXES = {"disturbances.payload_force.scale": {"grid": [0.5, 0.75, 1.0, 1.25]},
         "plant.m0": {"grid": [4.0, 4.5, 5.0, 5.5]}}
+ROUNDS = 3             # alternating 1-worker / all-worker rounds of the grid sweep
 MC_SAMPLE = 32         # runs of the shipped Monte Carlo timed for its projection
 MC_DRAWS = 1000
 
@@ -108,12 +110,15 @@ def main() -> int:
     logging.getLogger("distributed").setLevel(logging.WARNING)
     print(f"numpy_loop_us_per_step: {loop_us_per_step():.1f} us", flush=True)
     cores = os.cpu_count() or 1
-    one = sweep_rate(1)
-    print(f"sweep_runs_per_min_1w: {one:.1f} runs/min", flush=True)
+    ones, manys = [], []
+    for _ in range(ROUNDS if cores > 1 else 1):       # alternating: the machine is shared
+        ones.append(sweep_rate(1))
+        if cores > 1:
+            manys.append(sweep_rate(cores))
+    print(f"sweep_runs_per_min_1w: {statistics.median(ones):.1f} runs/min", flush=True)
     if cores > 1:
-        many = sweep_rate(cores)
-        print(f"sweep_runs_per_min_{cores}w: {many:.1f} runs/min", flush=True)
-        print(f"sweep_scaling: {many / one:.2f} x", flush=True)
+        print(f"sweep_runs_per_min_{cores}w: {statistics.median(manys):.1f} runs/min", flush=True)
+        print(f"sweep_scaling: {statistics.median(m / o for m, o in zip(manys, ones)):.2f} x", flush=True)
     print(f"monte_carlo_1000_min: {monte_carlo_minutes(cores):.1f} min", flush=True)
     return 0
 
