@@ -126,7 +126,8 @@ def _study(name):
 
 def test_the_studies_are_found():
     assert {"margins", "sanm_tuning", "sanm_tradeoff", "closed_loop", "delay_tolerance", "link_study", "link_diagnosis",
-            "long_run", "paper_printed", "slack_limits", "slack_scenarios", "team_study"} <= set(STUDIES), STUDIES
+            "long_run", "paper_printed", "prediction_correction", "slack_limits", "slack_scenarios",
+            "team_study"} <= set(STUDIES), STUDIES
 
 
 @pytest.mark.parametrize("name", STUDIES)
