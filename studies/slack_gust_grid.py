@@ -5,7 +5,7 @@ controllers", docs/scenarios.md)
 
     source scripts/env.sh && python studies/slack_gust_grid.py \
         [--forces 10.5,11,11.5,12,13] [--durations 0.1,0.2,0.3,0.5] [--moment-limit 0 5 20]
-        [--tension-floor off|project --tension-min 2.5 --tension-max 40]
+        [--tension-floor off|project|both --tension-min 2.5 --tension-max 40]
 
 ROS-free loop (sanm_bringup.analysis.numpy_loop), both controllers, the demo's overlays,
 limits on. A step of F [N] up on the payload at t = 5 s for D [s] (Group A: a 1 kg
@@ -42,8 +42,9 @@ def parser():
     ap.add_argument("--durations", type=floats, default=floats("0.1,0.2,0.3,0.5"), help="[s] their lengths")
     ap.add_argument("--moment-limit", type=float, nargs="*", default=[0.0, 5.0, 20.0], bounds=(0, 1e4),
                     help="[N m] 0: the plant as shipped; > 0: moments clipped to +-M (default 0 5 20)")
-    ap.add_argument("--tension-floor", choices=("off", "project"), default="off",
-                    help="controller.tension_floor: off (the paper) | project (docs/equations.md §5.1)")
+    ap.add_argument("--tension-floor", choices=("off", "project", "both"), default="off",
+                    help="controller.tension_floor: off (the paper) | project (docs/equations.md §5.1) | "
+                         "both (project's grids, then off's: docs/results/slack_gust_grid.txt)")
     ap.add_argument("--tension-min", type=float, default=2.5, bounds=(1e-6, 1e4), help="[N] controller.tension_min")
     ap.add_argument("--tension-max", type=float, default=40.0, bounds=(1e-6, 1e6), help="[N] controller.tension_max")
     ap.add_argument("--duration", type=float, default=12.0, bounds=(5.5, 1e4), help="[s] simulated per run")
@@ -59,13 +60,16 @@ def main(argv=None) -> int:
 def _main(a) -> int:
     from _study import tee
     with tee(a.out):
-        ctrl = {"tension_floor": a.tension_floor, "tension_min": a.tension_min, "tension_max": a.tension_max}
-        floor = "off (the paper)" if a.tension_floor == "off" else \
-            f"project, T in [{a.tension_min:g}, {a.tension_max:g}] N"
-        print(f"Group A, upward gust on the payload at t = 5 s; {a.duration:g} s per run, stop_err 3 m, limits on; "
-              f"controller.tension_floor {floor}")
-        for mmax in a.moment_limit:
-            _grid(a.forces, a.durations, mmax, a.duration, ctrl)
+        for i, mode in enumerate(("project", "off") if a.tension_floor == "both" else (a.tension_floor,)):
+            ctrl = {"tension_floor": mode, "tension_min": a.tension_min, "tension_max": a.tension_max}
+            floor = "off (the paper)" if mode == "off" else f"project, T in [{a.tension_min:g}, {a.tension_max:g}] N"
+            if i:
+                print("\nThe same grid with controller.tension_floor off (the paper; the off path is bit for bit "
+                      "the code before the option existed):\n")
+            print(f"Group A, upward gust on the payload at t = 5 s; {a.duration:g} s per run, stop_err 3 m, "
+                  f"limits on; controller.tension_floor {floor}")
+            for mmax in a.moment_limit:
+                _grid(a.forces, a.durations, mmax, a.duration, ctrl)
     return 0
 
 
