@@ -119,6 +119,17 @@ def nest(flat: Mapping[str, Any]) -> dict:
     return out
 
 
+def at(tree: Mapping, dotted: str, missing: Any = None) -> Any:
+    """The value of ``tree`` at the dotted name (``plant.cable.restitution``), or
+    ``missing`` when a part of the name is not there."""
+    node: Any = tree
+    for part in dotted.split("."):
+        if not isinstance(node, Mapping) or part not in node:
+            return missing
+        node = node[part]
+    return node
+
+
 def flatten(nested: Mapping[str, Any], prefix: str = "") -> dict:
     """``{'plant': {'m0': 1.0}}`` -> ``{'plant.m0': 1.0}``."""
     out: dict = {}

@@ -32,6 +32,7 @@ import hashlib
 from dataclasses import dataclass
 from typing import Any, Iterable, Mapping
 
+from .config import at as config_at
 from .errors import ConfigError
 
 #: the controllers there are (controller.kind); a plug-in ``module:Class`` comes with issue 27 item 2
@@ -214,12 +215,7 @@ _MISSING = object()
 
 
 def _at(params: Mapping, dotted: str):
-    cur: Any = params
-    for part in dotted.split("."):
-        if not isinstance(cur, Mapping) or part not in cur:
-            return _MISSING
-        cur = cur[part]
-    return cur
+    return config_at(params, dotted, _MISSING)
 
 
 def _leaves(value, key: str) -> dict:

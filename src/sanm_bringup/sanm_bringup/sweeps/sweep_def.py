@@ -34,7 +34,7 @@ from typing import Any, Iterator, Mapping
 import numpy as np
 import yaml
 
-from sanm_common.config import _deep_merge, nest
+from sanm_common.config import _deep_merge, at, nest
 from sanm_common.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parents[4]
@@ -226,7 +226,7 @@ def overrides(sw: Sweep, point: Mapping[str, float], base_params: Mapping) -> di
         elif a.name == "team.cable_length":
             flat["plant.l"] = flat["controller.l"] = [v] * n
         elif a.scale:
-            base = _get(base_params, a.name)
+            base = at(base_params, a.name)
             flat[a.name] = ((np.asarray(base, dtype=float) * v).tolist() if isinstance(base, (list, tuple))
                             else (1.0 if base is None else float(base)) * v)
         else:
@@ -241,30 +241,23 @@ def check_names(sw: Sweep, base_params: Mapping) -> None:
     tree = copy.deepcopy(dict(base_params))
     for name, value in sw.fixed:
         parent = name.rsplit(".", 1)[0]
-        if "." not in name or (_get(tree, parent) is None and not name.startswith("disturbances.")):
+        if "." not in name or (at(tree, parent) is None and not name.startswith("disturbances.")):
             raise ConfigError(f"{sw.name}: fixed.{name}: no such parameter in scenario '{sw.base}'")
         _deep_merge(tree, nest({name: value}))
     for a in sw.axes:
         if a.name in GEOMETRY:
             continue
         parts = a.name.split(".")
-        ch = _get(tree, ".".join(parts[:2])) if parts[0] == "disturbances" else None
+        ch = at(tree, ".".join(parts[:2])) if parts[0] == "disturbances" else None
         live = isinstance(ch, Mapping) and ("components" in ch or ch.get("type", "none") != "none")
         if len(parts) == 3 and parts[2] == "scale" and ch is not None:
             if not live:
                 raise ConfigError(f"{sw.name}: axes.{a.name}: the channel has no signal in scenario "
                                   f"'{sw.base}' (a disturbance's scale needs the channel in the base or in fixed)")
             continue
-        if _get(tree, a.name) is None:
+        if at(tree, a.name) is None:
             raise ConfigError(f"{sw.name}: axes.{a.name}: no such parameter in scenario '{sw.base}'"
                               + (" (a disturbance's scale needs the channel in the base or in fixed)"
                                  if parts[0] == "disturbances" else ""))
 
 
-def _get(tree: Mapping, dotted: str):
-    node: Any = tree
-    for part in dotted.split("."):
-        if not isinstance(node, Mapping) or part not in node:
-            return None
-        node = node[part]
-    return node
