@@ -23,7 +23,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.integration.test_layouts import WALL_CLOCK_TOPICS, canonical
+from tests.integration.test_layouts import PER_RUN_TOPICS, WALL_CLOCK_TOPICS, canonical
 
 DURATION = 0.25          # [s] simulated
 SUBNET = 214             # 10.<SUBNET>.<k>.0/24, k per test
@@ -116,7 +116,7 @@ def _run_two_hosts(tmp: Path, hosts: TwoHosts, env_extra: dict, extra: dict, tim
 
 
 def _data(bag: Path) -> dict:
-    return {t: v for t, v in canonical(bag).items() if t not in WALL_CLOCK_TOPICS}
+    return {t: v for t, v in canonical(bag).items() if t not in WALL_CLOCK_TOPICS | PER_RUN_TOPICS}
 
 
 @pytest.fixture(scope="module")
