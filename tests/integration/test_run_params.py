@@ -183,8 +183,11 @@ def test_by_hand_split_layout_with_the_mismatch_is_refused_in_one_line(ros_proce
     assert not any("Traceback" in o for o in outs.values()), outs
     refusals = [ln for ln in outs["vehicles"].splitlines() if "[cable_sim]: refused to start the run" in ln]
     assert len(refusals) == 1, outs["vehicles"]
+    # the plant refuses as soon as the members it waits for disagree; the recorder (not one the
+    # plant waits for here) is named too when its parameters were in by then (a fresh clone's run:
+    # they were not)
     assert ("controller.kind / sanm.enabled: sanm at /payload_controller (which runs it); baseline at /cable_sim, "
-            "/quad1/attitude_controller, /quad2/attitude_controller, /quad3/attitude_controller, /recorder"
+            "/quad1/attitude_controller, /quad2/attitude_controller, /quad3/attitude_controller"
             in refusals[0]), refusals[0]
     r = _bag_cli("info", bag)
     assert r.returncode == 0 and "run end:    failed: refused to start the run" in r.stdout, r.stdout + r.stderr
