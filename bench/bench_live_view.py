@@ -87,6 +87,16 @@ class Client:
         self.thread.join(timeout=10)
 
 
+def phase_ms_per_step(run) -> float | None:
+    """[ms wall] per step of the running graph over one phase (its first SETTLE s left
+    out), or None when it did not step."""
+    time.sleep(SETTLE)
+    s0, w0 = run.mon.last.step, time.monotonic()
+    time.sleep(PHASE_S - SETTLE)
+    s1, w1 = run.mon.last.step, time.monotonic()
+    return None if s1 <= s0 else (w1 - w0) / (s1 - s0) * 1e3
+
+
 def measure(max_rate: float, nice: int | None = None) -> dict | None:
     """{"watched": [ms/step per phase], "alone": [...], "got": messages read}; None: failed (said why)."""
     from sanm_bringup.orchestration.live_process import LiveProcess, free_port
@@ -116,17 +126,14 @@ def measure(max_rate: float, nice: int | None = None) -> dict | None:
                     client.subscribed.wait(60)
                     if client.error is not None:
                         raise client.error
-                time.sleep(SETTLE)
-                s0, w0 = run.mon.last.step, time.monotonic()
-                time.sleep(PHASE_S - SETTLE)
-                s1, w1 = run.mon.last.step, time.monotonic()
+                ms = phase_ms_per_step(run)
                 if client is not None:
                     client.close()
                     got += client.got
-                if s1 <= s0:
+                if ms is None:
                     print(f"bench_live_view: the graph stopped stepping ({run.mon.last.message})", file=sys.stderr)
                     return None
-                samples[kind].append((w1 - w0) / (s1 - s0) * 1e3)
+                samples[kind].append(ms)
         finally:
             if run is not None:
                 run.close()

@@ -70,6 +70,7 @@
       max_horizon: 0.1                 # [s] longest prediction (uplink age + downlink latency); a longer one stops there
       correction: "force"              # with prediction model: none (the nominal model as is) | force (+ an estimate of the force on the payload it misses) | wrench (force + moment); equations.md §6D
       correction_gain: 0.01            # [-] k_b in (0, 1]: fraction of each new sample's velocity innovation taken up (time constant ~ 2.5 ms / k_b = 0.25 s); 0.015+ loses 25 ms round trip (§6D)
+      align: false                     # with prediction model: true = predict from one instant's samples (each cable sample sent with the held payload sample, else its newest older one); false = the newest of each endpoint. Measured to change no ending (equations.md §6D)
     sanm:
       # (enabled: not set here: controller.kind above chooses; sanm.enabled true|false is its older spelling)
       eta_m: [0.01, 0.01, 0.01]        # paper Sec. 5

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Why the ground station's delay compensation fails where it does (issue 23; docs/link_study.md).
 
-    source scripts/env.sh && python studies/link_diagnosis.py [--part all|loss|group_a|tilt|start|prediction]
+    source scripts/env.sh && python studies/link_diagnosis.py [--part all|loss|group_a|tilt|start|prediction|components]
         [--duration 30] [--trace-duration 10] [--jobs 2] [--out docs/results/link_diagnosis.txt]
 
 Each question is answered with the ROS-free loop (sanm_bringup.analysis.numpy_loop) and the
@@ -26,8 +26,16 @@ said):
 5. ``prediction``: how good the prediction is in the closed loop: the predicted state at
    t_target = (k + d_down) dt against the plant's then, and the delivered (stale) sample
    against the same, 20 ms round trip, per correction.
+6. ``components``: which predicted quantity ends the varying-delay runs, and two remedies
+   tried: the shipped prediction applied to some of the state only (the rest stale, as
+   delivered), ``ground_station.align: true`` (one instant's samples), and a thrust-lag
+   model (the commands the predictor integrates with low-passed, time constant 20 ms: each
+   vehicle's thrust vector assumed to follow its command with a first-order lag), and rates
+   blended across periods (v0, W0, w = adv + beta (predicted - adv), adv the previous
+   period's blended state advanced one period by the nominal model: a jump of the
+   prediction when the sample's age changes spread over ~1/beta periods), Group B.
 
-Parts 1-2 print one line per run (completed, or how and when it ended, and the RMS position
+Parts 1-2 and 6 print one line per run (completed, or how and when it ended, and the RMS position
 error; ``--duration``); parts 3-5 instrumented runs of ``--trace-duration`` (studies/
 _link_traces.py: what each trace holds), their definitions in their headers.
 """
@@ -67,6 +75,74 @@ def group_a_part(a) -> None:
                 link = {d: {"latency": L / 2, "jitter": j, "loss": p} for d in ("uplink", "downlink")}
                 print(f"group_a  {'sanm' if sanm else 'baseline':<9} {pred:<6} L {1e3 * L:4.0f} ms j {1e3 * j:3.1f} ms "
                       f"p {p:.1f}  {run('group_a', sanm, pred, link, a.duration)}", flush=True)
+
+
+#: part 6's settings: name -> (the predicted keys kept, align, thrust-lag time constant [s],
+#: beta: the rates (v0, W0, w) blended as rate = adv + beta (predicted - adv), adv the previous
+#: period's blended state advanced one period with the nominal model; 1 = the prediction as is)
+COMPONENT_SETTINGS = {
+    "shipped": (("x0", "v0", "R0", "W0", "q", "w"), False, 0.0, 1.0),
+    "no v0": (("x0", "R0", "W0", "q", "w"), False, 0.0, 1.0),
+    "x0 R0 q only": (("x0", "R0", "q"), False, 0.0, 1.0),
+    "x0 v0 only": (("x0", "v0"), False, 0.0, 1.0),
+    "align": (("x0", "v0", "R0", "W0", "q", "w"), True, 0.0, 1.0),
+    "lag 20 ms": (("x0", "v0", "R0", "W0", "q", "w"), False, 0.02, 1.0),
+    "rates b 0.3": (("x0", "v0", "R0", "W0", "q", "w"), False, 0.0, 0.3),
+    "rates b 0.1": (("x0", "v0", "R0", "W0", "q", "w"), False, 0.0, 0.1),
+}
+
+
+def component_run(sanm: bool, link: dict, setting: str, duration: float) -> str:
+    """One Group B run with the prediction changed as ``COMPONENT_SETTINGS[setting]`` says
+    (instrumented: the loop's predictor wrapped, nothing in the package changed)."""
+    from sanm_bringup.analysis.metrics import trace_metrics
+    from sanm_bringup.analysis.numpy_loop import NumpyLoop
+    from sanm_bringup.common.scenarios import scenario_params
+    from sanm_payload_controller.delay_prediction import _views, predict_kernel
+    keys, align, tau, beta = COMPONENT_SETTINGS[setting]
+    p = scenario_params("group_b", {"sanm": {"enabled": sanm}, "link": link,
+                                    "ground_station": {"prediction": "model", "align": align}})
+    loop = NumpyLoop(p)
+    pr = loop.predictor
+    predict, record = pr.predict, pr.record_command
+
+    prev = {"out": None, "t": None}
+
+    def partial(s, t_sample, t_target, delay_down=0):
+        out = dict(predict(s, t_sample, t_target, delay_down))
+        if beta < 1.0 and prev["out"] is not None and t_target > prev["t"]:
+            h, rows = pr.schedule(prev["t"], t_target, delay_down)
+            y = pr._packed(prev["out"]).copy()
+            if h.size and not predict_kernel(y, h, rows, pr._U, pr._constants, pr._work):
+                adv = _views(y, loop.n)
+                for k in ("v0", "W0", "w"):
+                    out[k] = adv[k] + beta * (out[k] - adv[k])
+        prev["out"], prev["t"] = out, t_target
+        return {k: (out[k] if k in keys else s[k]) for k in out}
+
+    lag = {"T": None, "a": 1.0 - np.exp(-loop.dt / tau) if tau > 0 else 1.0}
+
+    def lagged(step, u):
+        u = np.asarray(u, dtype=float)
+        lag["T"] = u.copy() if lag["T"] is None else lag["T"] + lag["a"] * (u - lag["T"])
+        record(step, lag["T"])
+
+    pr.predict, pr.record_command = partial, lagged
+    rms = trace_metrics(loop.run(duration, stop_err=float(p["plant"]["max_position_error"])), loop.dt)["rms_pos_err_m"]
+    e = loop.ending
+    return f"{rms:.4f}" if e is None else f"{e.kind}@{e.t:.2f}"
+
+
+def components_part(a) -> None:
+    print("# 6. Group B, prediction model (correction force 0.01) changed per column (COMPONENT_SETTINGS); round trip L "
+          "(half each way), jitter j and loss p each way; RMS [m] of a completed run, else how@when [s]")
+    print(f"# {'L ms':>4} {'j ms':>4} {'p':>4} {'controller':<9} " + " ".join(f"{k:>15}" for k in COMPONENT_SETTINGS))
+    for L, j, p in ((0.0, 0.0, 0.1), (0.0, 0.002, 0.0), (0.02, 0.0, 0.0), (0.02, 0.002, 0.1)):
+        link = {"seed": 1, **{d: {"latency": L / 2, "jitter": j, "loss": p} for d in ("uplink", "downlink")}}
+        for sanm in (False, True):
+            cells = [component_run(sanm, link, k, a.duration) for k in COMPONENT_SETTINGS]
+            print(f"  {1e3 * L:>4.0f} {1e3 * j:>4.1f} {p:>4.1f} {'sanm' if sanm else 'baseline':<9} "
+                  + " ".join(f"{c:>15}" for c in cells), flush=True)
 
 
 def _traced(cells: list, jobs: int) -> dict:
@@ -224,7 +300,7 @@ def prediction_part(a) -> None:
 
 
 PARTS = (("loss", loss_part), ("group_a", group_a_part), ("tilt", tilt_part), ("start", start_part),
-         ("prediction", prediction_part))
+         ("prediction", prediction_part), ("components", components_part))
 
 
 def parser():

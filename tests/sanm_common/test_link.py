@@ -153,6 +153,33 @@ def test_the_ground_stations_uplink_end_composes_what_each_endpoint_delivered():
     np.testing.assert_allclose(end.ages(3), [0.0, 0.0025, 0.005])
 
 
+def test_an_aligned_uplink_view_takes_each_cable_sample_of_the_payload_samples_instant():
+    """GroundStationUplink(keep > 0), ground_station.align: with the payload sample two
+    periods late, each vehicle's cable sample is the one sent with it (not the fresher one
+    the unaligned view holds); a cable sample lost at that instant gives its newest older
+    one (Channel.sample_at)."""
+    from sanm_common.link import GroundStationUplink, LinkSpec
+    n = 2
+    spec = LinkSpec.from_params({"link": {"uplink": {"latency": [0.0, 0.0025, 0.005]}}}, n)
+    plain, aligned = GroundStationUplink(spec, n, 0.0025), GroundStationUplink(spec, n, 0.0025, keep=6)
+
+    def msg(k):
+        return {"x0": np.full(3, float(k)), "quat0": np.array([0, 0, 0, 1.0]), "v0": np.zeros(3),
+                "W0": np.zeros(3), "q": np.array([[k, 0, -1.0], [k, 1.0, -1.0]]), "w": np.zeros((2, 3)),
+                "sec": 0, "nsec": int(k * 2.5e6), "step": k}
+    for k in range(5):
+        (vp, tp), (va, ta) = plain.view(msg(k), k), aligned.view(msg(k), k)
+    assert tp == ta == 2 * 2.5e-3 and va["x0"][0] == vp["x0"][0] == 2
+    assert vp["q"][:, 0].tolist() == [4, 3]          # the newest of each endpoint
+    assert va["q"][:, 0].tolist() == [2, 2]          # the payload sample's instant
+    ch = Channel(ChannelSpec.from_dict({"latency": 0.0}, 1, "u"), 1, keep=3)
+    for k, lost in ((0, False), (1, True), (2, False)):
+        if not lost:
+            ch.send(0, k, float(k))
+        ch.poll(float(k))
+    assert ch.sample_at(0, 1.0) == 0 and ch.sample_at(0, 2.0) == 2 and ch.sample_at(0, -1.0) == 0
+
+
 def test_a_receiving_end_in_real_time_takes_what_is_due_by_its_nearest_tick():
     """ReceivingEnd with slack (real time): a sample due within half a period of a tick is
     taken at that tick, not one tick later (a latency of whole periods stays whole)."""

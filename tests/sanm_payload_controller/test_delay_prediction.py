@@ -381,6 +381,8 @@ def test_shipped_config_is_off_and_equals_the_defaults(params):
     ({"correction_gain": 0.0}, "ground_station.correction_gain"),
     ({"correction_gain": 1.5}, "ground_station.correction_gain"),
     ({"correction_gain": "x"}, "ground_station.correction_gain"),
+    ({"align": "yes"}, "ground_station.align"),
+    ({"align": 1}, "ground_station.align"),
     ({"prediction": True}, "ground_station.prediction"),
     ({"substeps": 0}, "ground_station.substeps"),
     ({"substeps": 1.5}, "ground_station.substeps"),

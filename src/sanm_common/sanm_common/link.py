@@ -130,7 +130,8 @@ class Channel:
     """One direction of the link (module doc): ``send`` what leaves at ``now``,
     ``poll(now)`` what has arrived since; :meth:`latest` / :meth:`age` the receiver's view."""
 
-    def __init__(self, spec: ChannelSpec, seed: int, initial: list | None = None, t0: float = 0.0):
+    def __init__(self, spec: ChannelSpec, seed: int, initial: list | None = None, t0: float = 0.0,
+                 keep: int = 0):
         self.spec = spec
         self.m = m = len(spec.latency)
         ss = np.random.SeedSequence(int(seed))
@@ -141,6 +142,11 @@ class Channel:
         self._seq = 0
         #: the receiver's newest sample per endpoint: (t_sent, msg) or None
         self.held: list = [None if initial is None else (t0, initial[i]) for i in range(m)]
+        #: keep > 0: the last ``keep`` samples each receiver got, (t_sent, msg) oldest first
+        #: (:meth:`sample_at`: the ground station's aligned view)
+        self.history: list[deque] | None = None
+        if keep > 0:
+            self.history = [deque([] if h is None else [h], maxlen=keep) for h in self.held]
         self.sent = np.zeros(m, np.int64)
         self.lost = np.zeros(m, np.int64)
         self.delivered = np.zeros(m, np.int64)
@@ -210,6 +216,8 @@ class Channel:
                     self.stale[i] += 1
                     continue
                 self.held[i] = (t_sent, msg)
+                if self.history is not None:
+                    self.history[i].append(self.held[i])
                 self.delivered[i] += 1
                 got = True
             if got:
@@ -220,6 +228,18 @@ class Channel:
         """The newest sample endpoint ``i``'s receiver has (None before the first)."""
         h = self.held[i]
         return None if h is None else h[1]
+
+    def sample_at(self, i: int, t: float):
+        """Endpoint ``i``'s newest received sample sent at or before ``t`` (the receiver's
+        clock: what another endpoint's held sample was sent at), from the last ``keep``
+        (the channel's): the cable sample of the payload sample's instant when it arrived,
+        else the newest older one; the oldest kept when every kept one is newer; None
+        before the first. Needs ``keep`` > 0."""
+        hist = self.history[i]
+        for h in reversed(hist):
+            if h[0] <= t:
+                return h[1]
+        return hist[0][1] if hist else None
 
     def age(self, i: int, now: float) -> float:
         """now - send time of the held sample (inf before the first)."""
@@ -259,9 +279,10 @@ class LinkSpec:
     def is_ideal(self) -> bool:
         return self.uplink.is_ideal and self.downlink.is_ideal
 
-    def channels(self, dt: float | None = None, up0=None, down0=None, t0: float = 0.0):
-        """(uplink, downlink) Channels; ``dt`` given: on the lockstep clock (periods)."""
-        return (self.channel("uplink", dt, up0, t0), self.channel("downlink", dt, down0, t0))
+    def channels(self, dt: float | None = None, up0=None, down0=None, t0: float = 0.0, keep_up: int = 0):
+        """(uplink, downlink) Channels; ``dt`` given: on the lockstep clock (periods);
+        ``keep_up``: the uplink's receivers keep that many samples (Channel.sample_at)."""
+        return (self.channel("uplink", dt, up0, t0, keep_up), self.channel("downlink", dt, down0, t0))
 
     def nominal_downlink_periods(self, dt: float) -> int:
         """[periods] the downlink latency the ground station plans with (delay
@@ -270,7 +291,8 @@ class LinkSpec:
         s = self.downlink
         return int(np.rint(np.max(s.latency + s.jitter) / dt)) if s.latency.size else 0
 
-    def channel(self, direction: str, dt: float | None = None, initial=None, t0: float = 0.0) -> "Channel":
+    def channel(self, direction: str, dt: float | None = None, initial=None, t0: float = 0.0,
+                keep: int = 0) -> "Channel":
         """One direction's Channel (``uplink`` | ``downlink``), seeded as in :meth:`channels`:
         every receiving end built from the same spec draws the same losses and delays (the
         ground station's two nodes see one uplink; vehicle i's node uses endpoint i of the
@@ -279,7 +301,7 @@ class LinkSpec:
         if dt is not None:
             spec = spec.in_periods(dt)
         seed = np.random.SeedSequence(self.seed).generate_state(2)[0 if direction == "uplink" else 1]
-        return Channel(spec, int(seed), initial, t0)
+        return Channel(spec, int(seed), initial, t0, keep)
 
 
 def delay_line(delay, m: int, initial: list, dt: float | None = None) -> Channel:
@@ -320,6 +342,8 @@ class ReceivingEnd:
         ch = self.ch
         if ch.held[i] is None:
             ch.held[i] = (-np.inf, sample)
+            if ch.history is not None:
+                ch.history[i].append(ch.held[i])
         ch.send(i, sample, now)
 
     def take(self, i: int, now: float) -> Any:
@@ -358,9 +382,11 @@ class GroundStationUplink:
     current message's ``step`` and stamp kept (what the node publishes is stamped with
     the step it answers), and ``t_sample`` [s] the time the payload sample describes."""
 
-    def __init__(self, spec: LinkSpec, n: int, period: float | None, slack: float = 0.0):
+    def __init__(self, spec: LinkSpec, n: int, period: float | None, slack: float = 0.0, keep: int = 0):
         self.n = n
-        self.end = ReceivingEnd(spec.channel("uplink", period), period, slack)
+        #: keep > 0: the view is aligned (each cable sample from the payload sample's instant)
+        self.aligned = keep > 0
+        self.end = ReceivingEnd(spec.channel("uplink", period, keep=keep), period, slack)
 
     def view(self, m: Mapping, now: float) -> tuple[dict, float]:
         n, end = self.n, self.end
@@ -373,8 +399,11 @@ class GroundStationUplink:
         t_sample = pay["sec"] + pay["nsec"] * 1e-9          # (sanm_common.wire.seconds)
         keys = [k for k in VEHICLE_FIELDS if k in m]
         rows = {k: np.empty_like(m[k]) for k in keys}
+        t_ref = end.ch.held[n][0]       # when the payload sample was sent (the link's clock)
         for i in range(n):
             got = end.deliver(i, tuple(m[k][i].copy() for k in keys), now)
+            if self.aligned:
+                got = end.ch.sample_at(i, t_ref)
             for k, v in zip(keys, got):
                 rows[k][i] = v
         out.update(rows)

@@ -230,6 +230,10 @@ class GroundStationParams:
                      (F_b on the payload) | ``wrench`` (F_b and M_b)
     correction_gain  k_b in (0, 1] [-]: the fraction of one sample interval's innovation
                      the estimate takes up per new sample
+    align            with ``model``: predict from one instant's samples (each cable sample the
+                     one sent with the payload sample held, else its newest older one:
+                     sanm_common.link.Channel.sample_at) | false (the newest of each, the
+                     default: aligning was measured to change no ending, §6D)
     """
 
     prediction: str = "none"
@@ -237,6 +241,7 @@ class GroundStationParams:
     max_horizon: float = 0.1
     correction: str = "force"
     correction_gain: float = 0.01
+    align: bool = False
 
     @classmethod
     def from_dict(cls, d: Any) -> "GroundStationParams":
@@ -263,9 +268,12 @@ class GroundStationParams:
                     f"{w}.correction_gain")
         if not 0.0 < kb <= 1.0:
             raise ConfigError(f"{w}.correction_gain must be in (0, 1], got {kb!r}")
+        align = d["align"] if "align" in d else DEFAULTS["align"]
+        if not isinstance(align, bool):
+            raise ConfigError(f"{w}.align must be true or false, got {align!r}")
         d.check_all_read(w)
         return cls(prediction=str(mode), substeps=sub, max_horizon=hmax, correction=str(corr),
-                   correction_gain=kb)
+                   correction_gain=kb, align=align)
 
 
 #: defaults of the ``ground_station`` section (config/base_controller.yaml; §6D)
@@ -526,10 +534,11 @@ class StatePredictor:
                  substeps: int = DEFAULTS["substeps"],
                  max_horizon: float = DEFAULTS["max_horizon"],
                  correction: str = DEFAULTS["correction"],
-                 correction_gain: float = DEFAULTS["correction_gain"]) -> None:
+                 correction_gain: float = DEFAULTS["correction_gain"],
+                 align: bool = DEFAULTS["align"]) -> None:
         gs = GroundStationParams.from_dict({"prediction": prediction, "substeps": substeps,
                                             "max_horizon": max_horizon, "correction": correction,
-                                            "correction_gain": correction_gain})
+                                            "correction_gain": correction_gain, "align": align})
         dt = float(dt)
         if not (math.isfinite(dt) and dt > 0.0):
             raise ConfigError(f"control period dt must be > 0, got {dt!r}")
@@ -563,7 +572,13 @@ class StatePredictor:
             from sanm_common.sim import SimClock
             dt = SimClock.from_params(params).dt
         return cls(NominalModel.from_controller(params), dt, gs.prediction, gs.substeps,
-                   gs.max_horizon, gs.correction, gs.correction_gain)
+                   gs.max_horizon, gs.correction, gs.correction_gain, gs.align)
+
+    @property
+    def uplink_keep(self) -> int:
+        """How many samples per endpoint the ground station's uplink end keeps for an
+        aligned view (``align``; sanm_common.link.GroundStationUplink), 0: not aligned."""
+        return self.capacity if self.enabled and self.params.align else 0
 
     # ------------------------------------------------------------------ commands
     def reset(self) -> None:

@@ -95,12 +95,12 @@ class LockstepControllerNode(Node):
     def ground_station_uplink(self) -> None:
         """Make this node a ground-station one: it acts on what the uplink delivered (with
         any link configured; an ideal direction delivers every sample as it is sent)."""
-        if not self.link.is_ideal:
-            self.uplink = GroundStationUplink(self.link, self.link.uplink.latency.size - 1, self.link_period,
-                                              self.link_slack)
         from .delay_prediction import StatePredictor
         pr = StatePredictor.from_params(self.params, self.nominal_dt)
         self.predictor = pr if pr.enabled else None
+        if not self.link.is_ideal:
+            self.uplink = GroundStationUplink(self.link, self.link.uplink.latency.size - 1, self.link_period,
+                                              self.link_slack, keep=pr.uplink_keep)
 
     def predict(self, s: dict, t_sample: float, t_now: float) -> tuple[dict, float]:
         """(state, t) the controllers act on: with delay compensation the state predicted

@@ -106,10 +106,13 @@ class NumpyLoop:
         self.link_spec = LinkSpec.from_params(params, self.n)
         #: (uplink, downlink) sanm_common.link.Channel on the step clock, or None (ideal)
         self.up = self.down = None
-        if not self.link_spec.is_ideal:
-            self.up, self.down = self.link_spec.channels(self.dt, up0=self._uplink_samples())
         #: the ground station's delay compensation (ground_station.prediction: model), or None
         self.predictor = StatePredictor.from_params(params, self.dt)
+        #: the uplink's samples kept per endpoint for an aligned view (0: the newest of each)
+        self.up_keep = self.predictor.uplink_keep
+        if not self.link_spec.is_ideal:
+            self.up, self.down = self.link_spec.channels(self.dt, up0=self._uplink_samples(),
+                                                         keep_up=self.up_keep)
         if not self.predictor.enabled:
             self.predictor = None
         self.delay_down = self.link_spec.nominal_downlink_periods(self.dt)
@@ -137,8 +140,13 @@ class NumpyLoop:
             self.up.send(i, m, self.k)
         self.up.poll(self.k)
         x0, v0, R0, W0, t = self.up.latest(self.n)
-        q = np.array([self.up.latest(i)[0] for i in range(self.n)])
-        w = np.array([self.up.latest(i)[1] for i in range(self.n)])
+        if self.up_keep:            # one instant's samples (GroundStationUplink, aligned)
+            t_ref = self.up.held[self.n][0]
+            cab = [self.up.sample_at(i, t_ref) for i in range(self.n)]
+        else:
+            cab = [self.up.latest(i) for i in range(self.n)]
+        q = np.array([c[0] for c in cab])
+        w = np.array([c[1] for c in cab])
         return t, {"x0": x0, "v0": v0, "R0": R0, "W0": W0, "q": q, "w": w}
 
     def vehicle_commands(self, u: np.ndarray) -> np.ndarray:
