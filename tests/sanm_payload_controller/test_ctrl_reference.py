@@ -96,3 +96,22 @@ def test_config_errors():
         Reference.from_dict(d)
     r = Reference.from_dict({"type": "hover", "params": {"position": [1, 2, 3]}})
     np.testing.assert_array_equal(r.evaluate(5)["x"], [1, 2, 3])
+
+
+@pytest.mark.parametrize("kind", TYPES)
+def test_the_compiled_twin_is_evaluate_bit_for_bit(kind):
+    """reference_to (the ROS-free loop's compiled path) gives what Reference.evaluate does,
+    to the bit, over three laps of every trajectory (smooth_box: both lap phases; the climb
+    before, during and after it); a kind without a twin says so (None)."""
+    from sanm_common.reference import reference_to
+    ref = _ref(kind)
+    c = ref.kernel_constants()
+    P, R, W, Wd = np.empty((5, 3)), np.empty((3, 3)), np.empty(3), np.empty(3)
+    for k in range(0, 14000, 13):
+        t = k * 0.0025
+        e = ref.evaluate(t)
+        assert reference_to(t, c, P, R, W, Wd) == 0
+        for name, got in (("x", P[0]), ("v", P[1]), ("a", P[2]), ("j", P[3]), ("s", P[4]),
+                          ("R", R), ("W", W), ("W_dot", Wd)):
+            np.testing.assert_array_equal(got, e[name], err_msg=f"{kind} {name} t={t}")
+    assert Reference.kernel_constants(ref) is None          # the base class: no twin

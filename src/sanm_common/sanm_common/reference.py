@@ -39,6 +39,12 @@ Trajectories
 sigma is the C^4 "smoothstep" 126 s^5 - 420 s^6 + 540 s^7 - 315 s^8 + 70 s^9 on
 [0, 1] (0 before, 1 after): derivatives 1..4 vanish at both ends, so every
 trajectory here has continuous position derivatives up to the 4th.
+
+Compiled twin: :func:`reference_to` evaluates the same formulas in one numba call from
+:meth:`Reference.kernel_constants` (a record, :data:`KERNEL_DTYPE`), operation for
+operation as the classes here (the same libm calls, ``x ** k`` as ``pow``): the ROS-free
+loop's compiled path (sanm_bringup.analysis.loop_kernel) calls it every period;
+tests/sanm_common/test_reference.py holds it equal to :meth:`Reference.evaluate`.
 """
 from __future__ import annotations
 
@@ -49,6 +55,7 @@ import numpy as np
 
 from .config import Tracked, check_known
 from .errors import ConfigError
+from .jit import njit
 
 _SIG = (0.0, 0.0, 0.0, 0.0, 0.0, 126.0, -420.0, 540.0, -315.0, 70.0)
 
@@ -142,6 +149,11 @@ class Reference:
     def _position(self, t: float) -> np.ndarray:  # pragma: no cover
         raise NotImplementedError
 
+    def kernel_constants(self) -> np.ndarray | None:
+        """The record :func:`reference_to` evaluates this trajectory from (:data:`KERNEL_DTYPE`),
+        or None when it has no compiled twin (a subclass defined elsewhere)."""
+        return None
+
     @staticmethod
     def from_dict(d: Mapping) -> "Reference":
         if not isinstance(d, Mapping):
@@ -211,6 +223,13 @@ class PaperCircle(Reference):
         psidd = (Nd * D - N * Dd) / (D * D)
         return _rz(psi), np.array([0.0, 0.0, psid]), np.array([0.0, 0.0, psidd])
 
+    def _circle_fields(self) -> dict:
+        return {"centre": self.centre, "radius": self.radius, "phase": self.phase, "w": self.w,
+                "w_pow": _powers(self.w)}
+
+    def kernel_constants(self) -> np.ndarray:
+        return _kernel_record(PAPER_CIRCLE, height=self.height, **self._circle_fields())
+
 
 class ClimbingCircle(PaperCircle):
     """Circle with a smooth climb; fixed attitude Rz(yaw)."""
@@ -232,6 +251,10 @@ class ClimbingCircle(PaperCircle):
         return P
 
     _attitude = Reference._attitude
+
+    def kernel_constants(self) -> np.ndarray:
+        return _kernel_record(CLIMBING_CIRCLE, z0=self.z0, yaw=self.yaw, **_climb_fields(self),
+                              **self._circle_fields())
 
 
 class FigureEight(Reference):
@@ -263,6 +286,11 @@ class FigureEight(Reference):
         P[:, 2] = self._sin(self.dz, w, self.z_phase, t)
         P[0] += (self.centre[0], self.centre[1], self.z0)
         return P
+
+    def kernel_constants(self) -> np.ndarray:
+        return _kernel_record(FIGURE_EIGHT, centre=self.centre, ax=self.ax, ay=self.ay, dz=self.dz,
+                              z_phase=self.z_phase, z0=self.z0, yaw=self.yaw, w=self.w,
+                              w_pow=_powers(self.w), w2_pow=_powers(2.0 * self.w))
 
 
 class SmoothBox(Reference):
@@ -308,6 +336,11 @@ class SmoothBox(Reference):
         P[0, 2] += self.z0
         return P
 
+    def kernel_constants(self) -> np.ndarray:
+        return _kernel_record(SMOOTH_BOX, corner=self.corner, width=self.width, depth=self.depth,
+                              edge_time=self.edge_time, edge_pow=_powers(self.edge_time), step=self.step,
+                              lap=self.lap, z0=self.z0, yaw=self.yaw, **_climb_fields(self))
+
 
 class Hover(Reference):
     """Constant position, fixed attitude."""
@@ -323,8 +356,199 @@ class Hover(Reference):
         P[0] = self.position
         return P
 
+    def kernel_constants(self) -> np.ndarray:
+        return _kernel_record(HOVER, position=self.position, yaw=self.yaw)
+
 
 _TYPES = {c.kind: c for c in (PaperCircle, ClimbingCircle, FigureEight, SmoothBox, Hover)}
 
 __all__ = ["Reference", "PaperCircle", "ClimbingCircle", "FigureEight", "SmoothBox", "Hover",
-           "smoothstep9"]
+           "smoothstep9", "reference_to", "KERNEL_DTYPE"]
+
+
+# ============================================================================ the compiled twin
+#: the trajectory kinds of :data:`KERNEL_DTYPE`'s ``kind``
+PAPER_CIRCLE, CLIMBING_CIRCLE, FIGURE_EIGHT, SMOOTH_BOX, HOVER = range(5)
+
+#: what :func:`reference_to` reads (units as the classes' parameters: [m], [s], [rad],
+#: [rad/s]); a kind reads its own fields, the others stay 0. ``*_pow`` (5,): the powers
+#: x**0 .. x**4 of w [rad/s], 2 w (figure_eight's y), edge_time [s] as Python computes
+#: them (``x ** k``); ``climb_pow`` those of climb_time; ``sig`` (5, 10) the
+#: coefficients of sigma and its four derivatives (:func:`smoothstep9`), highest last.
+KERNEL_DTYPE = np.dtype([
+    ("kind", "i8"), ("centre", "f8", (2,)), ("radius", "f8"), ("phase", "f8"), ("w", "f8"),
+    ("w_pow", "f8", (5,)), ("w2_pow", "f8", (5,)), ("height", "f8"), ("z0", "f8"), ("yaw", "f8"),
+    ("climb", "f8"), ("climb_start", "f8"), ("climb_time", "f8"), ("climb_pow", "f8", (5,)),
+    ("ax", "f8"), ("ay", "f8"), ("dz", "f8"), ("z_phase", "f8"),
+    ("corner", "f8", (2,)), ("width", "f8"), ("depth", "f8"), ("edge_time", "f8"), ("edge_pow", "f8", (5,)),
+    ("step", "f8"), ("lap", "f8"), ("position", "f8", (3,)), ("sig", "f8", (5, 10))])
+
+
+def _sig_table() -> np.ndarray:
+    """The coefficient lists smoothstep9 evaluates, derived the same way (zero padded)."""
+    tab = np.zeros((5, 10))
+    coef = list(_SIG)
+    for d in range(5):
+        tab[d, :len(coef)] = coef
+        coef = [k * coef[k] for k in range(1, len(coef))]
+    return tab
+
+
+def _powers(x: float) -> np.ndarray:
+    return np.array([x ** k for k in range(5)])
+
+
+def _climb_fields(ref) -> dict:
+    return {"climb": ref.climb, "climb_start": ref.climb_start, "climb_time": ref.climb_time,
+            "climb_pow": _powers(ref.climb_time)}
+
+
+def _kernel_record(kind: int, **fields) -> np.ndarray:
+    from .records import record
+    rec = record(KERNEL_DTYPE)
+    rec["kind"] = kind
+    rec["sig"] = _sig_table()
+    for k, v in fields.items():
+        rec[k] = v
+    return rec
+
+
+@njit
+def _smoothstep_to(tau, sig, s):
+    """smoothstep9: sigma(tau) and its four derivatives into s (5,)."""
+    if tau <= 0.0:
+        for d in range(5):
+            s[d] = 0.0
+        return
+    if tau >= 1.0:
+        s[0] = 1.0
+        for d in range(1, 5):
+            s[d] = 0.0
+        return
+    for d in range(5):
+        acc = 0.0
+        for j in range(9, -1, -1):
+            acc = acc * tau + sig[d, j]
+        s[d] = acc
+
+
+@njit
+def _smooth_offset_to(t, start, duration, amount, dpow, sig, s, out):
+    """_smooth_offset: amount sigma((t - start)/duration) and its 4 time derivatives into
+    out (5,) (``dpow`` the powers of duration, ``s`` (5,) scratch)."""
+    _smoothstep_to((t - start) / duration, sig, s)
+    for k in range(5):
+        out[k] = amount * s[k] / dpow[k]
+
+
+@njit
+def _circle_to(t, c, P):
+    """PaperCircle._circle into P (5,3) (columns 0, 1)."""
+    r = c.radius
+    w, w2, w3, w4 = c.w, c.w_pow[2], c.w_pow[3], c.w_pow[4]
+    th = w * t + c.phase
+    cs, sn = math.cos(th), math.sin(th)
+    P[0, 0], P[0, 1] = r * cs, r * sn
+    P[1, 0], P[1, 1] = -r * w * sn, r * w * cs
+    P[2, 0], P[2, 1] = -r * w2 * cs, -r * w2 * sn
+    P[3, 0], P[3, 1] = r * w3 * sn, -r * w3 * cs
+    P[4, 0], P[4, 1] = r * w4 * cs, r * w4 * sn
+    P[0, 0] += c.centre[0]
+    P[0, 1] += c.centre[1]
+
+
+@njit
+def _sin_to(A, kpow, k, ph, t, P, col):
+    """FigureEight._sin: A sin(k t + ph) and its 4 derivatives into P[:, col]."""
+    for n in range(5):
+        P[n, col] = A * kpow[n] * math.sin(k * t + ph + n * math.pi / 2)
+
+
+@njit
+def _lap_to(t, c, s, col, P):
+    """SmoothBox._lap(t) added into P (columns 0, 1; ``col`` (5,), ``s`` (5,) scratch)."""
+    T, S = c.edge_time, c.step
+    a = np.empty(5)
+    _smooth_offset_to(t, 0.0, T, c.width, c.edge_pow, c.sig, s, a)
+    _smooth_offset_to(t, 2.0 * S, T, c.width, c.edge_pow, c.sig, s, col)
+    for k in range(5):
+        P[k, 0] += a[k] - col[k]
+    _smooth_offset_to(t, S, T, c.depth, c.edge_pow, c.sig, s, a)
+    _smooth_offset_to(t, 3.0 * S, T, c.depth, c.edge_pow, c.sig, s, col)
+    for k in range(5):
+        P[k, 1] += a[k] - col[k]
+
+
+@njit
+def _rz_to(psi, R):
+    cs, sn = math.cos(psi), math.sin(psi)
+    R[0, 0], R[0, 1], R[0, 2] = cs, -sn, 0.0
+    R[1, 0], R[1, 1], R[1, 2] = sn, cs, 0.0
+    R[2, 0], R[2, 1], R[2, 2] = 0.0, 0.0, 1.0
+
+
+@njit
+def _climb_to(t, c, s, col, P):
+    """P[:, 2] = z0 + climb sigma((t - climb_start)/climb_time) and its derivatives."""
+    _smooth_offset_to(t, c.climb_start, c.climb_time, c.climb, c.climb_pow, c.sig, s, col)
+    for k in range(5):
+        P[k, 2] = col[k]
+    P[0, 2] += c.z0
+
+
+@njit
+def reference_to(t, constants, P, R, W, W_dot):
+    """:meth:`Reference.evaluate` at t [s] compiled, from ``constants`` (the record of
+    :meth:`Reference.kernel_constants`): P (5,3) x0d and its four time derivatives [m, m/s,
+    m/s^2, m/s^3, m/s^4, inertial], R (3,3) R0d, W (3,) Omega0d [rad/s], W_dot (3,)
+    Omega0d' [rad/s^2] (R0d body), written in place. Returns 0, or 1 when paper_circle's
+    heading is undefined (zero velocity: evaluate raises ValueError; nothing valid written)."""
+    c = constants[0]
+    kind = c.kind
+    for k in range(5):
+        for j in range(3):
+            P[k, j] = 0.0
+    s = np.empty(5)
+    col = np.empty(5)
+    if kind == PAPER_CIRCLE or kind == CLIMBING_CIRCLE:
+        _circle_to(t, c, P)
+        if kind == PAPER_CIRCLE:
+            P[0, 2] = c.height
+        else:
+            _climb_to(t, c, s, col, P)
+    elif kind == FIGURE_EIGHT:
+        _sin_to(c.ax, c.w_pow, c.w, 0.0, t, P, 0)
+        _sin_to(c.ay, c.w2_pow, 2.0 * c.w, 0.0, t, P, 1)
+        _sin_to(c.dz, c.w_pow, c.w, c.z_phase, t, P, 2)
+        P[0, 0] += c.centre[0]
+        P[0, 1] += c.centre[1]
+        P[0, 2] += c.z0
+    elif kind == SMOOTH_BOX:
+        k = max(0, math.floor(t / c.lap))
+        _lap_to(t - k * c.lap, c, s, col, P)
+        if k >= 1:                                          # tail of the previous lap
+            _lap_to(t - (k - 1) * c.lap, c, s, col, P)
+        P[0, 0] += c.corner[0]
+        P[0, 1] += c.corner[1]
+        _climb_to(t, c, s, col, P)
+    else:
+        for j in range(3):
+            P[0, j] = c.position[j]
+    for j in range(3):
+        W[j] = 0.0
+        W_dot[j] = 0.0
+    if kind != PAPER_CIRCLE:
+        _rz_to(c.yaw, R)
+        return 0
+    # PaperCircle._attitude: R0d = Rz(psi), psi = atan2(y', x')
+    vx, vy, ax, ay, jx, jy = P[1, 0], P[1, 1], P[2, 0], P[2, 1], P[3, 0], P[3, 1]
+    D = vx * vx + vy * vy
+    if D <= 0.0:
+        return 1
+    N = vx * ay - vy * ax
+    Nd = vx * jy - vy * jx
+    Dd = 2.0 * (vx * ax + vy * ay)
+    _rz_to(math.atan2(vy, vx), R)
+    W[2] = N / D
+    W_dot[2] = (Nd * D - N * Dd) / (D * D)
+    return 0
