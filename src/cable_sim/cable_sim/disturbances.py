@@ -566,6 +566,14 @@ class DisturbanceSchedule:
         a = (k - self._first) * self.rows
         return self._table[a:a + self.rows + int(end)]
 
+    def block_of(self, k: int) -> tuple[np.ndarray, int]:
+        """(the cached table holding period k, its first period ``first``): period j's rows
+        start at (j - first) * rows, for first <= j < first + block, and the row after the
+        last period's is the next period's start (what :meth:`tables` and :meth:`now` return
+        views of)."""
+        self._ensure(k)
+        return self._table, self._first
+
     def now(self, k: int) -> np.ndarray:
         """The one-row table at t_k (stage 0 of period k); k may be one past the cached block."""
         if k - self._first == self.block:

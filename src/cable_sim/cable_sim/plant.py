@@ -34,6 +34,7 @@ from .initial import state_on_reference
 from .integrators import (GAP_TOL, integrate_kernel, invariant_errors, stage_times, zero_tables,
                           TABLEAUS)
 from .params import PlantParams
+from .period_kernel import PERIOD_STATE, PlantArrays
 from .state import PlantState, hybrid_size, state_size
 
 # a period counts as a multiple of physics_dt when within this relative
@@ -109,6 +110,8 @@ class Plant:
         self._d = np.empty(n)                # lengths d_i [m] and rates [m/s] (lengths_kernel)
         self._d_rate = np.empty(n)
         self._S = state_size(n)
+        self._zc = np.empty(hybrid_size(n))       # the compiled period's trial state
+        self._period = records.record(PERIOD_STATE)
         #: a list of the cable events (dicts, see :meth:`_log`) when not None (tests, studies)
         self.event_log: list | None = None
         if state is None:   # payload at rest at the origin, cables as planned
@@ -435,6 +438,47 @@ class Plant:
                 tally.log.append({"t": t_ev, "kind": "slack", "cables": np.array([i]), "tension": float(T[i]),
                                   "after": (z.copy(), taut.copy())})
         raise PlantDiverged(f"the cable modes did not settle at t = {t_ev} s")
+
+    # -- the compiled period (cable_sim.period_kernel) ------------------------------
+    def period_arrays(self) -> PlantArrays | None:
+        """The arrays :func:`cable_sim.period_kernel.taut_period` steps this plant on (its
+        own, with its scalars copied into ``state``), or None when the next period is not
+        one it takes (a cable slack now, or off the control grid: :meth:`step` then). Hand
+        the result to :meth:`end_periods` before the plant is used again: a Python step
+        replaces the arrays (take them again after one)."""
+        if not (self._all_taut and self._on_grid):
+            return None
+        s = self._period
+        s["t"], s["k"], s["tmin_step"], s["tmin_run"] = self.t, self.k, self._tmin_step, self._tmin_run
+        s["slack_ever"], s["max_q_error"], s["max_R_error"] = self._slack_ever, self.max_q_error, self.max_R_error
+        return PlantArrays(self._z, self._taut, self._constants, self._work, self._deriv, self._zprev, self._zc,
+                           self.params.rho, self.params.l, self._xq, self._vq, self._f.copy(), self._M.copy(),
+                           self._period)
+
+    def end_periods(self, p: PlantArrays) -> None:
+        """The scalars and the held command after the compiled periods on ``p`` (of
+        :meth:`period_arrays`; the arrays were stepped in place), as :meth:`step` leaves
+        them after an all-taut period."""
+        s = p.state
+        if int(s["k"][0]) == self.k:
+            return                                 # no period was taken
+        self.t, self.k = float(s["t"][0]), int(s["k"][0])
+        self._tmin_step, self._tmin_run = float(s["tmin_step"][0]), float(s["tmin_run"][0])
+        self._slack_ever = bool(s["slack_ever"][0])
+        self.max_q_error, self.max_R_error = float(s["max_q_error"][0]), float(s["max_R_error"][0])
+        self._f, self._M = p.f.copy(), p.M.copy()
+        self._impulse = self._zero_n
+
+    def period_tables(self, k: int) -> tuple[np.ndarray, int, int, int]:
+        """(table, first, stride, last): the disturbance table of control periods first ..
+        last - 1 around period ``k``, period j's stage rows and its end at (j - first) *
+        stride .. + stages + 1 (the rows :meth:`step` takes on the control grid); stride 0
+        with no disturbances (one zero table for every period)."""
+        rows = self._nsub * self._tab.b.size
+        if self.disturbances.is_zero:
+            return self._zeros(rows + 1), k, 0, 2 ** 62
+        table, first = self._schedule.block_of(k)
+        return table, first, rows, first + self._schedule.block
 
     def hold(self, f, M) -> None:
         """Set the held command (f (n,) [N], M (n,3) [N m]) that :meth:`outputs`

@@ -76,13 +76,17 @@ class CommandHold:
                     f"{self.max_moment:g} N m")
         return None
 
+    @staticmethod
+    def rejected_line(i: int, m: Mapping, why: str) -> str:
+        """The warning of vehicle ``i``'s command ``m`` rejected for ``why``."""
+        return f"rejected command for quad{i + 1} at step {m['step']}: {why}; holding its last valid command"
+
     def accept(self, i: int, m: Mapping) -> bool:
         """Hold the command if it is valid; else count it, warn, keep the old one."""
         why = self.reason(i, m)
         if why is not None:
             self.rejected += 1
-            self.warn(f"rejected command for quad{i + 1} at step {m['step']}: {why}; "
-                      "holding its last valid command")
+            self.warn(self.rejected_line(i, m, why))
             return False
         self.f[i] = m["thrust"]
         self.M[i] = m["moment"]

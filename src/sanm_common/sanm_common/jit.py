@@ -15,7 +15,9 @@ edit of ``cable_sim/dynamics.py`` did not reach the compiled integrator).
 the calling package *and* of ``sanm_common`` (whose kernels the packages
 inline) and deletes the package's numba cache files when the hash changed.
 Only files in the package's own ``__pycache__`` are touched; failures (a
-read-only install) are ignored, numba then recompiles.
+read-only install) are ignored, numba then recompiles. A package whose kernels call
+another package's (sanm_bringup.analysis.loop_kernel: the plant's and the
+controllers') names those with ``also``: their sources enter its hash too.
 """
 from __future__ import annotations
 
@@ -39,18 +41,19 @@ def _compiled() -> bool:
 COMPILED = _compiled()
 
 
-def _sources_digest(pkg: Path) -> str:
+def _sources_digest(pkg: Path, also: tuple[Path, ...] = ()) -> str:
     h = hashlib.sha1()
-    for d in dict.fromkeys([pkg, _COMMON]):
+    for d in dict.fromkeys([pkg, _COMMON, *also]):
         for p in sorted(d.glob("*.py")):
             h.update(str(p.relative_to(d.parent)).encode())
             h.update(p.read_bytes())
     return h.hexdigest()
 
 
-def purge_stale_cache(pkg: Path) -> bool:
-    """Delete ``pkg/__pycache__``'s numba files when a source changed; True if it did."""
-    digest = _sources_digest(pkg)
+def purge_stale_cache(pkg: Path, also: tuple[Path, ...] = ()) -> bool:
+    """Delete ``pkg/__pycache__``'s numba files when a source changed (of ``pkg``,
+    sanm_common or the directories ``also``); True if it did."""
+    digest = _sources_digest(pkg, also)
     cache = pkg / "__pycache__"
     stamp = cache / "numba-sources.sha1"
     try:
@@ -69,9 +72,10 @@ def purge_stale_cache(pkg: Path) -> bool:
     return True
 
 
-def jit_for(module_file: str) -> Callable:
+def jit_for(module_file: str, also: tuple[str, ...] = ()) -> Callable:
     """The ``njit`` decorator for the package of ``module_file`` (call once per
-    package, e.g. in its ``_jit.py``). Use as ``@njit`` or ``@njit(cache=True)``
+    package, e.g. in its ``_jit.py``; ``also``: the importable names of the packages whose
+    kernels its kernels call, hashed with it). Use as ``@njit`` or ``@njit(cache=True)``
     (options are fixed here; the call form exists for readability). The one option
     taken: ``@njit(inline="always")``, numba inlines the kernel into every compiled
     caller (at numba's IR level: the same operations, no call) - for the small
@@ -88,7 +92,9 @@ def jit_for(module_file: str) -> Callable:
             return lambda fn: fn
         return plain
     if pkg not in _purged:
-        purge_stale_cache(pkg)
+        import importlib.util
+        dirs = tuple(Path(importlib.util.find_spec(m).origin).resolve().parent for m in also)
+        purge_stale_cache(pkg, dirs)
         _purged.add(pkg)
     compiled = numba.njit(cache=True, nogil=True, error_model="numpy")
     inlined = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")

@@ -498,14 +498,19 @@ class CableController(KernelController):
             J_hat = A(fld(payload, "J0_hat", "payload"), (3,), "payload.J0_hat")
         else:
             U_x = U_R = m_hat = J_hat = self._ones3
+        self._filter_at(dt)
+        self._run(_cable_step, (dt, CableInputs(v0, R0, W0, q, w, F_d, M_d, d_xi, U_x, U_R, m_hat, J_hat)),
+                  INPUT_NAMES)
+
+    def _filter_at(self, dt: float) -> None:
+        """The low-passes' coefficients at ``dt`` [s] in the constants (once per dt; the
+        compiled loop sets them before its periods, sanm_bringup.analysis.loop_kernel)."""
         Ad_ff, Bd_ff = self._ff.get(dt)
         Ad_acc, Bd_acc = self._acc.get(dt)
         if Ad_ff is not self._coef_of[0] or Ad_acc is not self._coef_of[1]:   # dt changed
             k = self.constants
             k["Ad_ff"], k["Bd_ff"], k["Ad_acc"], k["Bd_acc"] = Ad_ff, Bd_ff, Ad_acc, Bd_acc
             self._coef_of = (Ad_ff, Ad_acc)
-        self._run(_cable_step, (dt, CableInputs(v0, R0, W0, q, w, F_d, M_d, d_xi, U_x, U_R, m_hat, J_hat)),
-                  INPUT_NAMES)
 
     @property
     def mu_norm(self) -> np.ndarray:
