@@ -276,33 +276,43 @@ def run_periods(k1, cfg, limits, plant, dist, ref, ctl, hold, out_of_range, trac
 
 
 # ============================================================================ the Python side
+#: the NumpyLoop methods whose work the compiled path does itself (a subclass that changes
+#: one of them runs the Python loop)
+PERIOD_METHODS = ("step", "control", "record", "checked_step", "ground_station_view", "vehicle_commands",
+                  "state_dict", "_integrate", "_checked", "_ending_after")
+
+
 def fallback_reason(loop) -> str:
     """Why ``loop`` (a NumpyLoop) runs its Python loop rather than this compiled path, or
     "" when this path covers it (module docstring)."""
+    from cable_sim.limits import LimitMonitor
     from cable_sim.plant import Plant
+    from cable_sim.scheduler import CommandHold
     from sanm_common.jit import COMPILED
     from sanm_payload_controller.attitude_control import AttitudeController
     from sanm_payload_controller.cable_control import CableController
     from sanm_payload_controller.payload_control import PayloadController
     from .numpy_loop import NumpyLoop
     if not COMPILED:
-        return "numba is disabled (NUMBA_DISABLE_JIT)"
+        return "numba disabled (NUMBA_DISABLE_JIT)"
     if loop.up is not None or loop.down is not None:
-        return "the radio link is not ideal (link.*)"
+        return "a radio link that is not ideal (link.*)"
     if loop.predictor is not None:
-        return "the ground station predicts (ground_station.prediction)"
+        return "the ground station's prediction (ground_station.prediction)"
     if loop.actuator is not None:
         return "an actuator delay (plant.actuator_delay)"
     kinds = ((loop.pc, PayloadController), (loop.cc, CableController), (loop.plant, Plant),
-             *((a, AttitudeController) for a in loop.ac))
+             (loop.hold, CommandHold), (loop.limits, LimitMonitor), *((a, AttitudeController) for a in loop.ac))
     for obj, cls in kinds:
         if type(obj) is not cls:
-            return f"{type(obj).__name__} is not the shipped {cls.__name__}"
-    for name in ("step", "control", "record", "checked_step", "ground_station_view", "vehicle_commands"):
+            return f"a {type(obj).__name__} for the shipped {cls.__name__}"
+    for name in PERIOD_METHODS:
         if getattr(type(loop), name) is not getattr(NumpyLoop, name):
-            return f"{type(loop).__name__} overrides NumpyLoop.{name}"
+            return f"{type(loop).__name__}, which overrides NumpyLoop.{name}"
+    if loop.limits.reference is not None:
+        return "a position bound in the limit monitor (LimitMonitor.reference)"
     if loop.ref.kernel_constants() is None:
-        return f"the reference {type(loop.ref).__name__} has no compiled twin"
+        return f"the reference {type(loop.ref).__name__}, which has no compiled twin"
     return ""
 
 

@@ -26,6 +26,7 @@ delay ``plant.actuator_delay`` (cable_sim.scheduler.ActuatorDelay, off by defaul
 """
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -84,8 +85,11 @@ class Trace:
 
 
 class NumpyLoop:
-    def __init__(self, params: dict):
-        self.params = params
+    def __init__(self, params: dict, engine: str = "auto"):
+        if engine not in ENGINES:
+            raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
+        self.params, self.engine = params, engine
+        self.path, self.fallback = None, ""     # of the last run() (see run)
         self.clock = SimClock.from_params(params)     # the period's one definition
         self.dt = self.clock.dt
         state, f0, M0 = initial_condition(params)
@@ -211,7 +215,12 @@ class NumpyLoop:
         hold = self.hold
         for i in range(self.n):            # the plant node's check (CommandHold), in its order
             hold.accept(i, {"vehicle_id": i + 1, "thrust": f[i], "moment": M[i], "step": self.k})
-        f, M = hold.f.copy(), hold.M.copy()
+        self._integrate(t, po, co)
+
+    def _integrate(self, t: float, po: dict, co: dict) -> None:
+        """The rest of :meth:`step` once the hold has taken the period's commands: the
+        rotors apply the held ones, the plant integrates the period, the trace records it."""
+        f, M = self.hold.f.copy(), self.hold.M.copy()
         if self.actuator is not None:      # as cable_sim.scheduler.Scheduler.applied
             f, M = self.actuator.apply(f, M, self.k)
         self.plant.step(self.plant.t, f, M)
@@ -229,17 +238,27 @@ class NumpyLoop:
     def checked_step(self, stop_err: float = 50.0) -> Ending | None:
         """One :meth:`step`; the :class:`Ending` when the run must stop there (see :meth:`run`),
         else None."""
+        return self._checked(self.step, stop_err)
+
+    def _checked(self, period, stop_err: float) -> Ending | None:
+        """:meth:`checked_step` of ``period()`` (:meth:`step`, or its rest when the compiled
+        path handed a period over: sanm_bringup.analysis.loop_kernel)."""
         t = self.k * self.dt
         try:
-            self.step()
+            period()
         except PlantDiverged as exc:
             return Ending("non_finite", t, str(exc))
         except InputRejected as exc:
             return Ending("rejected", t, str(exc))
-        e = float(np.linalg.norm(self.trace.e_x[-1]))
+        return self._ending_after(t, self.trace.e_x[-1], self.outputs, self.applied_f, stop_err)
+
+    def _ending_after(self, t: float, e_x, outputs, f, stop_err: float) -> Ending | None:
+        """The ending of the run after the period of time ``t`` [s] just integrated (e_x (3,)
+        its error [m], ``outputs`` the plant's, ``f`` (n,) the thrusts applied [N]), or None."""
+        e = float(np.linalg.norm(e_x))
         if not e <= stop_err:
             return Ending("diverged", t, f"||e_x|| = {e:.3g} m > {stop_err:g} m")
-        hit = self.limits.check(self.outputs, self.applied_f)       # (the period just integrated)
+        hit = self.limits.check(outputs, f)       # (the period just integrated)
         if hit is not None:
             return Ending(hit.kind, self.plant.t, hit.detail)
         return None
@@ -250,10 +269,44 @@ class NumpyLoop:
         ``stop_err`` [m] or is not finite, the plant's state stops being finite, a
         controller rejects its input, or a limit of the run is passed (collision,
         max_tension, saturation: cable_sim.limits); ``self.ending`` is None when the run
-        completed. A slack cable does not end it."""
+        completed. A slack cable does not end it.
+
+        The periods run compiled (sanm_bringup.analysis.loop_kernel, the same math and
+        results to rounding) when that path covers the run, else by :meth:`checked_step`;
+        ``self.path`` says which ("compiled" or "python"), ``self.fallback`` why not compiled
+        ("" when compiled; logged once per reason). The engine ``python`` always takes the
+        readable loop, ``compiled`` refuses (ValueError) a run the compiled path does not cover."""
+        from . import loop_kernel
         self.ending = None
-        for _ in range(self.clock.steps(duration)):
+        steps = self.clock.steps(duration)
+        self.fallback = "NumpyLoop(engine='python')" if self.engine == "python" \
+            else loop_kernel.fallback_reason(self)
+        if not self.fallback:
+            self.path = "compiled"
+            run = loop_kernel.CompiledRun(self, steps, stop_err)
+            self.ending = run.run()
+            return run.arrays()
+        if self.engine == "compiled":
+            raise ValueError(f"the compiled loop does not cover this run: {self.fallback}")
+        self.path = "python"
+        if self.engine == "auto":
+            _log_fallback(self.fallback)
+        for _ in range(steps):
             self.ending = self.checked_step(stop_err)
             if self.ending is not None:
                 break
         return self.trace.arrays()
+
+
+#: NumpyLoop(engine=...): ``auto`` the compiled path where it covers the run, ``python`` the
+#: readable loop always, ``compiled`` the compiled path or a ValueError
+ENGINES = ("auto", "python", "compiled")
+_LOG = logging.getLogger(__name__)
+_logged: set[str] = set()
+
+
+def _log_fallback(reason: str) -> None:
+    """One INFO line per reason and process: a run took the Python loop, and why."""
+    if reason not in _logged:
+        _logged.add(reason)
+        _LOG.info("the ROS-free loop runs its Python path (%s is not covered by the compiled one)", reason)
