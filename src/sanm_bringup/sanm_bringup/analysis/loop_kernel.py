@@ -451,6 +451,7 @@ class CompiledRun:
         from .numpy_loop import Trace
         loop = self.loop
         r = loop.k - int(self.io[IO_BASE])
+        loop.python_periods += 1
         loop.trace = Trace()
         ending = period()
         if loop.trace.t:

@@ -89,7 +89,7 @@ class NumpyLoop:
         if engine not in ENGINES:
             raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
         self.params, self.engine = params, engine
-        self.path, self.fallback = None, ""     # of the last run() (see run)
+        self.path, self.fallback, self.python_periods = None, "", 0     # of the last run() (see run)
         self.clock = SimClock.from_params(params)     # the period's one definition
         self.dt = self.clock.dt
         state, f0, M0 = initial_condition(params)
@@ -274,10 +274,12 @@ class NumpyLoop:
         The periods run compiled (sanm_bringup.analysis.loop_kernel, the same math and
         results to rounding) when that path covers the run, else by :meth:`checked_step`;
         ``self.path`` says which ("compiled" or "python"), ``self.fallback`` why not compiled
-        ("" when compiled; logged once per reason). The engine ``python`` always takes the
+        ("" when compiled; logged once per reason), ``self.python_periods`` how many periods
+        the Python loop took (the compiled path hands some over: loop_kernel). The engine ``python`` always takes the
         readable loop, ``compiled`` refuses (ValueError) a run the compiled path does not cover."""
         from . import loop_kernel
         self.ending = None
+        self.python_periods = 0
         steps = self.clock.steps(duration)
         self.fallback = "NumpyLoop(engine='python')" if self.engine == "python" \
             else loop_kernel.fallback_reason(self)
@@ -292,6 +294,7 @@ class NumpyLoop:
         if self.engine == "auto":
             _log_fallback(self.fallback)
         for _ in range(steps):
+            self.python_periods += 1
             self.ending = self.checked_step(stop_err)
             if self.ending is not None:
                 break
