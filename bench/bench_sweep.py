@@ -1,7 +1,12 @@
 """Speed of the sweep engine (issues #12, #25). One figure a line:
 
-numpy_loop_us_per_step          the ROS-free closed loop (a sweep's run), Group B, SANM on:
-                                wall time per control step, median of REPEATS runs of LOOP_S s
+numpy_loop_us_per_step          the ROS-free closed loop (a sweep's run), Group B, SANM on, its
+                                compiled path (sanm_bringup.analysis.loop_kernel): wall time per
+                                control step, median of REPEATS runs of LOOP_S s (one process: one core)
+numpy_loop_rtf                  its real-time factor: the control period / numpy_loop_us_per_step
+                                (issue 25: goal >= 40, must >= 20)
+numpy_loop_python_us_per_step   the same runs on the readable Python loop (NumpyLoop(engine="python"),
+                                the fallback for what the compiled path does not cover)
 sweep_runs_per_min_<W>w         a grid sweep of 32 runs of SWEEP_S s each (Group B family,
                                 both controllers) on a LocalCluster of W worker processes,
                                 started and with the kernels loaded on every worker (one short
@@ -30,7 +35,7 @@ from pathlib import Path
 import yaml
 
 LOOP_S = 2.0
-REPEATS = 3
+REPEATS = 5
 SWEEP_S = 10.0         # [s] simulated per run of the grid sweep
 #: 4 x 4 points x 2 controllers = 32 runs
 AXES = {"disturbances.payload_force.scale": {"grid": [0.5, 0.75, 1.0, 1.25]},
@@ -40,18 +45,20 @@ MC_SAMPLE = 32         # runs of the shipped Monte Carlo timed for its projectio
 MC_DRAWS = 1000
 
 
-def loop_us_per_step() -> float:
+def loop_us_per_step(engine: str = "auto") -> tuple[float, float]:
+    """(wall time per control step [us], the control period [s]) of the loop on ``engine``."""
     from sanm_bringup.analysis.numpy_loop import NumpyLoop
     from sanm_bringup.common.scenarios import scenario_params
     p = scenario_params("group_b", {"sanm": {"enabled": True}})
-    NumpyLoop(p).run(0.05)                        # compile / load the kernels
+    NumpyLoop(p, engine=engine).run(0.05)         # compile / load the kernels
     out = []
     for _ in range(REPEATS):
-        loop = NumpyLoop(p)
+        loop = NumpyLoop(p, engine=engine)
         t0 = time.perf_counter()
         tr = loop.run(LOOP_S)
         out.append((time.perf_counter() - t0) / len(tr["t"]) * 1e6)
-    return statistics.median(out)
+        assert loop.path == ("python" if engine == "python" else "compiled"), loop.fallback
+    return statistics.median(out), loop.dt
 
 
 def _warm() -> bool:
@@ -108,7 +115,10 @@ def monte_carlo_minutes(workers: int) -> float:
 def main() -> int:
     import logging
     logging.getLogger("distributed").setLevel(logging.WARNING)
-    print(f"numpy_loop_us_per_step: {loop_us_per_step():.1f} us", flush=True)
+    us, dt = loop_us_per_step("compiled")
+    print(f"numpy_loop_us_per_step: {us:.1f} us", flush=True)
+    print(f"numpy_loop_rtf: {dt * 1e6 / us:.1f} x", flush=True)
+    print(f"numpy_loop_python_us_per_step: {loop_us_per_step('python')[0]:.1f} us", flush=True)
     cores = os.cpu_count() or 1
     ones, manys = [], []
     for _ in range(ROUNDS if cores > 1 else 1):       # alternating: the machine is shared

@@ -220,18 +220,13 @@ class _SumOfSines:
         # with cos(w d), sin(w d) cached per offset set, costs 2 * 3 * n_sines sines per
         # call instead of len(t) * 3 * n_sines (same values to rounding).
         self._cache: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+        self._block_cache: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}   # (:meth:`block`'s)
 
     def __call__(self, t: np.ndarray) -> np.ndarray:
         t = np.asarray(t, dtype=float)
         t0 = t[0]
         d = t - t0
-        key = d.tobytes()
-        cs = self._cache.get(key)
-        if cs is None:
-            if len(self._cache) > 8:
-                self._cache.clear()
-            wd = d[:, None, None] * self.w[None]
-            cs = self._cache[key] = (np.cos(wd), np.sin(wd))
+        cs = _cos_sin(self._cache, d, lambda: d[:, None, None] * self.w[None])
         a = self.w * t0 + self.phase
         return (np.einsum("ak,tak->ta", self.amp * np.sin(a), cs[0])
                 + np.einsum("ak,tak->ta", self.amp * np.cos(a), cs[1]))
@@ -242,17 +237,31 @@ class _SumOfSines:
         sin/cos(w t_b + phase) advanced from b to b+1 by one rotation instead of
         new sines (re-anchored exactly every :data:`_ANCHOR` periods, so the
         rounding drift stays below ~1e-14 relative); the sums over the sinusoids
-        are one matrix product per axis."""
+        are one matrix product per axis, with cos/sin(w offsets) kept per offset set."""
         t_base = np.ascontiguousarray(t_base, dtype=float)
         ps = np.empty((3, t_base.size, self.w.shape[1]))     # amp sin(w t_b + phase)
         pc = np.empty_like(ps)                               # amp cos(w t_b + phase)
         _noise_phasors(t_base, self.w, self.phase, self.amp, _ANCHOR, ps, pc)
-        wd = self.w[:, :, None] * offsets[None, None, :]     # (3, K, S)
-        out = np.matmul(ps, np.cos(wd)) + np.matmul(pc, np.sin(wd))   # (3, B, S)
+        # (3, K, S) angles w offsets: the plant's offsets are the same every block
+        cs = _cos_sin(self._block_cache, offsets, lambda: self.w[:, :, None] * offsets[None, None, :])
+        out = np.matmul(ps, cs[0]) + np.matmul(pc, cs[1])   # (3, B, S)
         return np.ascontiguousarray(out.transpose(1, 2, 0)).reshape(-1, 3)
 
 
 _ANCHOR = 64     # [control periods] exact sines at every 64th period of a noise block
+
+
+def _cos_sin(cache: dict, d: np.ndarray, angles) -> tuple[np.ndarray, np.ndarray]:
+    """(cos, sin) of ``angles()`` for the time offsets ``d``, from ``cache`` (keyed on d's
+    bytes; a few sets kept)."""
+    key = d.tobytes()
+    cs = cache.get(key)
+    if cs is None:
+        if len(cache) > 8:
+            cache.clear()
+        wd = angles()
+        cs = cache[key] = (np.cos(wd), np.sin(wd))
+    return cs
 
 
 @njit(cache=True)
