@@ -161,3 +161,17 @@ def test_a_subclass_that_changes_a_step_runs_in_python():
     assert loop.path == "python" and loop.fallback == "Louder, which overrides NumpyLoop.record"
     assert fallback_reason(StudyLoop(scenario_params("group_b"))) == "StudyLoop, which overrides NumpyLoop.step"
     assert fallback_reason(NumpyLoop(scenario_params("group_b"))) == ""
+
+
+def test_the_loop_goes_on_from_a_compiled_run():
+    """After run() the loop's objects are the run's state: a Python step and a second run
+    go on from it as after a Python run, and the trace holds every period since the start."""
+    c, p = _loop("group_b", {"sanm": {"enabled": True}}), _loop("group_b", {"sanm": {"enabled": True}}, engine="python")
+    for loop in (c, p):
+        loop.run(0.5)
+        loop.step()
+    np.testing.assert_array_equal(c.errors[0], p.errors[0])
+    np.testing.assert_array_equal(c.applied_f, p.applied_f)
+    a, b = c.run(0.5), p.run(0.5)
+    assert c.path == "compiled" and len(a["t"]) == 401 and a["t"][200] == pytest.approx(0.5)
+    assert _worst(a, b)[0] <= TOL and _worst(_state(c), _state(p))[0] <= TOL

@@ -27,9 +27,14 @@ hybrid event location); a controller's reject, the run's end (diverged or a limi
 lines are Python's) and a rejected command when someone listens to the hold's warnings.
 
 Not covered at all (NumpyLoop.run's Python loop, :func:`fallback_reason` says which): a
-radio link that is not ideal, the ground station's prediction, an actuator delay,
-controller or plant classes other than the shipped ones (plug-ins), a NumpyLoop subclass
-that changes a step, a reference without a compiled twin, numba disabled.
+radio link that is not ideal (its channels' queues and draws are Python objects), the
+ground station's prediction, an actuator delay, controller, plant, command-hold or
+limit-monitor classes other than the shipped ones (plug-ins), a limit monitor with a
+position bound, a NumpyLoop subclass that changes a period (:data:`PERIOD_METHODS`), a
+reference without a compiled twin, numba disabled. After a run the loop's objects hold
+the run's state (plant, hold, limits, controllers' memory and step counts, k, the cable
+errors, ``errors`` and ``applied_f``); the controllers' ``outputs`` are those of the last
+period Python took, if any.
 
 Units and frames as in NumpyLoop: t [s], dt [s] the control period, e_x [m, inertial],
 e_R [-, payload body], tensions [N], thrusts [N].
@@ -41,15 +46,21 @@ from typing import NamedTuple
 
 import numpy as np
 
+from cable_sim.limits import LimitMonitor
 from cable_sim.period_kernel import HoldArrays, hold_commands, limit_hit, taut_period
+from cable_sim.plant import Plant
+from cable_sim.scheduler import CommandHold, _ignore
 from cable_sim.state import OR0, OV0, OW0, OX0, vehicle_offsets
 from sanm_common import records
+from sanm_common.jit import COMPILED
 from sanm_common.reference import reference_to
-from sanm_payload_controller.attitude_control import _attitude_step
-from sanm_payload_controller.cable_control import CableInputs, _cable_step
-from sanm_payload_controller.payload_control import PayloadInputs, _payload_step
+from sanm_payload_controller import _inputs, attitude_control, cable_control, payload_control
+from sanm_payload_controller.attitude_control import AttitudeController, _attitude_step
+from sanm_payload_controller.cable_control import CableController, CableInputs, _cable_step
+from sanm_payload_controller.payload_control import PayloadController, PayloadInputs, _payload_step
 
 from ._jit import njit
+from .numpy_loop import Ending, NumpyLoop, Trace
 
 
 class Status(IntEnum):
@@ -285,14 +296,6 @@ PERIOD_METHODS = ("step", "control", "record", "checked_step", "ground_station_v
 def fallback_reason(loop) -> str:
     """Why ``loop`` (a NumpyLoop) runs its Python loop rather than this compiled path, or
     "" when this path covers it (module docstring)."""
-    from cable_sim.limits import LimitMonitor
-    from cable_sim.plant import Plant
-    from cable_sim.scheduler import CommandHold
-    from sanm_common.jit import COMPILED
-    from sanm_payload_controller.attitude_control import AttitudeController
-    from sanm_payload_controller.cable_control import CableController
-    from sanm_payload_controller.payload_control import PayloadController
-    from .numpy_loop import NumpyLoop
     if not COMPILED:
         return "numba disabled (NUMBA_DISABLE_JIT)"
     if loop.up is not None or loop.down is not None:
@@ -318,7 +321,6 @@ def fallback_reason(loop) -> str:
 
 def loop_record(loop, stop_err: float) -> np.ndarray:
     """The run's constants (LOOP_FIELDS) of ``loop``."""
-    from cable_sim.scheduler import _ignore
     p = loop.plant
     return records.record_of([
         ("dt", loop.dt), ("h", p.params.physics_dt), ("nsub", p._nsub), ("stop_err", float(stop_err)),
@@ -368,9 +370,14 @@ class CompiledRun:
         if ce is not None:
             self.e_q[:], self.e_w[:] = ce
 
-    def _write_back(self, p) -> None:
+    def _write_back(self, p, k0: int) -> None:
+        """The loop's objects after a block that started at period ``k0`` (class docstring)."""
         loop, io = self.loop, self.io
         loop.plant.end_periods(p)
+        if io[IO_K] > k0:                        # compiled periods ran: the last one's errors, command
+            r = int(io[IO_ROWS]) - 1
+            loop.errors = (self.trace.e_x[r].copy(), self.trace.e_R[r].copy())
+            loop.applied_f = loop.hold.f.copy()
         loop.hold.rejected += int(io[IO_REJECTED])
         io[IO_REJECTED] = 0
         for obj, c in zip((loop.pc, loop.cc, *loop.ac), self.counts):
@@ -388,8 +395,11 @@ class CompiledRun:
 
     # ------------------------------------------------------------------ the run
     def run(self):
-        """The periods up to the run's end; returns the Ending (or None)."""
+        """The periods up to the run's end; returns the Ending (or None). The trace's rows
+        end in ``loop.trace_done`` (NumpyLoop.trace_arrays), ``loop.trace`` empty."""
         loop, io = self.loop, self.io
+        if loop.trace.t:                         # the rows before, in order
+            loop.trace_done.append(loop.trace.arrays())
         ending = None
         while ending is None and loop.k < self.k_end:
             p = loop.plant.period_arrays()
@@ -402,14 +412,14 @@ class CompiledRun:
             hold = HoldArrays(loop.hold.f, loop.hold.M, loop.hold.step, self.f_in, self.M_in, self.flags)
             run_periods(min(self.k_end, last), self.cfg, self.limits, p, Disturbances(table, first, stride),
                         self.ref, self._controllers(), hold, loop.limits._out_of_range, self.trace, io)
-            self._write_back(p)
+            self._write_back(p, loop.k)
             ending = self._after(Status(int(io[IO_STATUS])))
+        loop.trace = Trace()
+        loop.trace_done.append(self.arrays())
         return ending
 
     def _after(self, status: Status):
         """What the Python loop does after the block returned with ``status``."""
-        from sanm_payload_controller import _inputs, attitude_control, cable_control, payload_control
-        from .numpy_loop import Ending
         loop, io = self.loop, self.io
         ran = status in (Status.DIVERGED, Status.LIMIT, Status.HELD)      # (period k ran)
         k = int(io[IO_K]) - ran
@@ -448,7 +458,6 @@ class CompiledRun:
     def _python_period(self, period):
         """One period of the Python loop (``period()`` returns its Ending or None), its
         trace row moved into the arrays."""
-        from .numpy_loop import Trace
         loop = self.loop
         r = loop.k - int(self.io[IO_BASE])
         loop.python_periods += 1

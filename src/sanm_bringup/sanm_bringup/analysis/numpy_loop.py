@@ -23,6 +23,18 @@ is rejected (counted: ``rejected_commands``) and the vehicle's last valid comman
 held, so a run whose controllers command absurd moments goes on in both as in the
 graph (e.g. slack_recovery); the rotors apply the held commands through the actuator
 delay ``plant.actuator_delay`` (cable_sim.scheduler.ActuatorDelay, off by default).
+
+This module is the readable definition. :meth:`NumpyLoop.run` steps its periods in
+compiled code instead (sanm_bringup.analysis.loop_kernel: the same kernels in the same
+order, a block of periods a call, the trace in preallocated arrays;
+tests/sanm_bringup/test_loop_kernel.py holds the two equal) whenever that path covers
+the run, and hands single periods back to the code here where it does not (a slack
+cable, a cable event, a run's ending). Runs with a radio link that is not ideal, the
+ground station's prediction, an actuator delay, controller, plant, hold or limit classes
+other than the shipped ones, a subclass that changes a period (e.g. linearize.StudyLoop),
+a reference without a compiled twin or numba disabled run here throughout
+(``NumpyLoop.fallback`` says why, logged once per reason). :meth:`NumpyLoop.step` and
+:meth:`NumpyLoop.checked_step` are always this module's.
 """
 from __future__ import annotations
 
@@ -106,6 +118,9 @@ class NumpyLoop:
         self.k = 0
         self.cable_errors = None
         self.trace = Trace()
+        #: the trace's arrays of the periods compiled runs took, in order, before self.trace's
+        #: rows (:meth:`trace_arrays` joins them; loop_kernel.CompiledRun)
+        self.trace_done: list[dict] = []
         self.ending: Ending | None = None
         self.link_spec = LinkSpec.from_params(params, self.n)
         #: (uplink, downlink) sanm_common.link.Channel on the step clock, or None (ideal)
@@ -287,7 +302,7 @@ class NumpyLoop:
             self.path = "compiled"
             run = loop_kernel.CompiledRun(self, steps, stop_err)
             self.ending = run.run()
-            return run.arrays()
+            return self.trace_arrays()
         if self.engine == "compiled":
             raise ValueError(f"the compiled loop does not cover this run: {self.fallback}")
         self.path = "python"
@@ -298,7 +313,17 @@ class NumpyLoop:
             self.ending = self.checked_step(stop_err)
             if self.ending is not None:
                 break
-        return self.trace.arrays()
+        return self.trace_arrays()
+
+    def trace_arrays(self) -> dict:
+        """The trace's arrays of every period since the start (:class:`Trace`'s fields, one
+        row a period), those of compiled runs (``trace_done``) included."""
+        if not self.trace_done:
+            return self.trace.arrays()
+        chunks = self.trace_done + ([self.trace.arrays()] if self.trace.t else [])
+        if len(chunks) == 1:
+            return dict(chunks[0])
+        return {k: np.concatenate([c[k] for c in chunks]) for k in chunks[0]}
 
 
 #: NumpyLoop(engine=...): ``auto`` the compiled path where it covers the run, ``python`` the
