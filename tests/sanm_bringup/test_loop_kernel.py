@@ -89,6 +89,14 @@ def test_the_compiled_loop_is_the_python_loop(group, seconds, sanm):
     _assert_equal(c, p)
 
 
+def test_a_larger_team():
+    """n = 6 (team_n6; tests/integration/test_graph_matches_numpy_loop.py runs it too: the
+    kernel compiled for n = 6 is cached once)."""
+    c, p = _both("team_n6", 0.5, {"sanm": {"enabled": True}})
+    assert c[0].n == 6 and c[0].python_periods == 0
+    _assert_equal(c, p)
+
+
 def test_periods_with_slack_cables_and_events_are_handed_over():
     """A 200 N push up unloads the cables (test_numpy_loop's case): periods that start slack
     and those with a cable event run in Python, the rest compiled; the run ends at a limit."""
