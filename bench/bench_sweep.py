@@ -21,7 +21,7 @@ monte_carlo_1000_min            the shipped Monte Carlo (config/sweeps/monte_car
                                 draws x 2 controllers / that rate [min] (goal <= 15)
 
 W in 1 and the machine's cores. The machine is shared and noisy: compare the
-figures of one run.
+figures of one run. ``python bench/bench_sweep.py --loop``: the numpy_loop_* lines only.
 """
 from __future__ import annotations
 
@@ -119,6 +119,8 @@ def main() -> int:
     print(f"numpy_loop_us_per_step: {us:.1f} us", flush=True)
     print(f"numpy_loop_rtf: {dt * 1e6 / us:.1f} x", flush=True)
     print(f"numpy_loop_python_us_per_step: {loop_us_per_step('python')[0]:.1f} us", flush=True)
+    if "--loop" in sys.argv[1:]:                      # the loop's figures only
+        return 0
     cores = os.cpu_count() or 1
     ones, manys = [], []
     for _ in range(ROUNDS if cores > 1 else 1):       # alternating: the machine is shared
