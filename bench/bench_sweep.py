@@ -112,14 +112,18 @@ def monte_carlo_minutes(workers: int) -> float:
     return MC_DRAWS * len(sw.controllers) * wall / runs / 60.0
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
+    import argparse
     import logging
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--loop", action="store_true", help="the numpy_loop_* figures only (no sweeps)")
+    args = ap.parse_args(argv)
     logging.getLogger("distributed").setLevel(logging.WARNING)
     us, dt = loop_us_per_step("compiled")
     print(f"numpy_loop_us_per_step: {us:.1f} us", flush=True)
     print(f"numpy_loop_rtf: {dt * 1e6 / us:.1f} x", flush=True)
     print(f"numpy_loop_python_us_per_step: {loop_us_per_step('python')[0]:.1f} us", flush=True)
-    if "--loop" in sys.argv[1:]:                      # the loop's figures only
+    if args.loop:
         return 0
     cores = os.cpu_count() or 1
     ones, manys = [], []
