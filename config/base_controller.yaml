@@ -15,11 +15,17 @@
   ros__parameters:
     controller:
       # ---- the controller (sanm_common.run_params): baseline (the existing geometric method,
-      # Lee 2018 + integral terms) | sanm. "" = not told here: the payload controller runs sanm.
+      # Lee 2018 + integral terms) | sanm | a plug-in of the payload wrench stage,
+      # package.module:Class or path/to/file.py:Class (docs/plugins.md). "" = not told here:
+      # the payload controller runs sanm.
       # Only the payload controller runs it, so `-p controller.kind:=baseline` on the ground
       # station alone is enough; a node told another controller than the payload controller
       # runs makes the plant refuse the run. (sanm.enabled: true|false, its older spelling, works too.)
       kind: ""
+      # the cable stage: "" = the built-in tension planner + cable controller, or a plug-in
+      # (package.module:Class | path/to/file.py:Class, docs/plugins.md); the payload and the
+      # cable controller must agree on it (give it to both, or to every node)
+      cable_kind: ""
       g: 9.81                          # [m/s^2] project; must equal plant.g
       # ---- reference model (paper Sec. 5)
       m0_ref: 1.0                      # m0' [kg] paper Sec. 5
@@ -156,3 +162,14 @@
       hover:
         position: [0.0, 0.0, 1.0]
         yaw: 0.0
+    # ---- controller plug-ins' own parameters (docs/plugins.md): one subsection per plug-in,
+    # read by the plug-in alone (what a section holds is the plug-in's business)
+    plugins:
+      # the example plug-in sanm_payload_controller.examples.pd_wrench:PDWrench (a plain PD +
+      # gravity feedforward wrench, not the paper's): F_d = m0' (-kp e_x - kd e_v + x0d'' + g e3),
+      # M_d = J0' (-kR e_R - kW e_Omega) with the nominal m0', J0' of controller above
+      pd_wrench:
+        kp: [20.0, 20.0, 1000.0]       # [1/s^2] per inertial axis (the baseline's kp)
+        kd: [10.0, 10.0, 200.0]        # [1/s] per inertial axis (the baseline's kd)
+        kR: 20.0                       # [1/s^2] attitude (the baseline's kR0)
+        kW: 10.0                       # [1/s] angular rate (the baseline's kOmega0)

@@ -56,10 +56,11 @@ def load_params_file(path: str | Path) -> dict:
 
 #: the top-level sections of the run's parameters (config/base_*.yaml; ``link``: the radio
 #: link, sanm_common.link, absent = ideal; ``live``: the live view's, sanm_bringup.live.live_view;
-#: ``ground_station``: its delay compensation, sanm_payload_controller.delay_prediction);
+#: ``ground_station``: its delay compensation, sanm_payload_controller.delay_prediction;
+#: ``plugins``: the controller plug-ins' own parameters, sanm_payload_controller.plugins);
 #: anything else in a scenario file is a misspelling that every node would ignore
-SECTIONS = ("controller", "disturbances", "ground_station", "initial", "link", "live", "plant", "recorder",
-            "reference", "sanm", "scenario", "sim")
+SECTIONS = ("controller", "disturbances", "ground_station", "initial", "link", "live", "plant", "plugins",
+            "recorder", "reference", "sanm", "scenario", "sim")
 #: top-level parameters a node may also have: its own (vehicle_id) and ROS' own
 NODE_PARAMETERS = ("vehicle_id", "use_sim_time", "start_type_description_service", "qos_overrides")
 

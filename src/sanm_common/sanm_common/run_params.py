@@ -12,9 +12,15 @@ whose nodes disagree on a key of :data:`MUST_AGREE`, in one line naming the keys
 nodes (:func:`refusal`).
 
 **The controller choice** (:func:`controller_choice`) is ``controller.kind``: ``baseline``
-(the existing geometric method, Lee 2018) or ``sanm`` (:data:`CONTROLLER_KINDS`; a later
-``module:Class`` plug-in goes through :func:`check_kind`). Only the payload controller
-runs it, so it is the payload controller's to know: ``-p controller.kind:=baseline`` on
+(the existing geometric method, Lee 2018), ``sanm`` (:data:`CONTROLLER_KINDS`) or a
+plug-in of the payload wrench stage named ``package.module:Class`` (importable) or
+``path/to/file.py:Class`` (:func:`check_kind` checks the form only; the payload controller
+loads it: sanm_payload_controller.plugins, docs/plugins.md). ``controller.cable_kind``
+(default "": the built-in cable controller) names a plug-in of the cable stage the same
+way; the cable controller runs it, and it is part of the run's controller label
+(:attr:`Choice.label`: ``<kind>+cable=<cable_kind>``), so the payload and the cable
+controller must agree on it (:data:`MUST_AGREE`). Only the payload controller
+runs the payload stage, so it is the payload controller's to know: ``-p controller.kind:=baseline`` on
 the ground station alone is enough, and a node that was told no controller has no say.
 The shipped files tell none (``controller.kind: ""``); a node told none runs, as the
 payload controller, :data:`DEFAULT_CONTROLLER`. ``sanm.enabled`` (true = sanm, false =
@@ -29,26 +35,77 @@ Pure Python except :func:`announce` and :class:`Collector` (rclpy, imported ther
 from __future__ import annotations
 
 import hashlib
+import re
 from dataclasses import dataclass
 from typing import Any, Iterable, Mapping
 
 from .config import at as config_at
 from .errors import ConfigError
 
-#: the controllers there are (controller.kind); a plug-in ``module:Class`` comes with issue 27 item 2
+#: the built-in controllers (controller.kind); a plug-in is ``module:Class`` (:func:`check_kind`)
 CONTROLLER_KINDS = ("baseline", "sanm")
 #: what the payload controller runs when it was told no controller
 DEFAULT_CONTROLLER = "sanm"
+#: between the payload stage and the cable stage in a run's controller label (:attr:`Choice.label`)
+CABLE_TAG = "+cable="
+
+_IDENT = r"[A-Za-z_][A-Za-z0-9_]*"
+_PLUGIN = re.compile(rf"(?P<where>{_IDENT}(?:\.{_IDENT})*|[^:]*\.py):(?P<cls>{_IDENT}(?:\.{_IDENT})*)")
+
+
+def plugin_parts(kind: str) -> tuple[str, str] | None:
+    """(module or file, class) of a plug-in name ``package.module:Class`` or
+    ``path/to/file.py:Class``; None for anything else (``baseline``, ``sanm``, a typo)."""
+    m = _PLUGIN.fullmatch(kind) if isinstance(kind, str) else None
+    return (m.group("where"), m.group("cls")) if m else None
+
+
+def is_plugin(kind: Any) -> bool:
+    """``kind`` names a plug-in (:func:`plugin_parts`), not a built-in controller."""
+    return plugin_parts(kind) is not None
 
 
 def check_kind(kind: Any, where: str = "controller.kind") -> str:
-    """``kind`` as a controller name; ConfigError naming ``where`` for anything else."""
-    if not isinstance(kind, str) or kind not in CONTROLLER_KINDS:
-        if isinstance(kind, str) and ":" in kind:
-            raise ConfigError(f"{where} = {kind!r}: controller plug-ins (module:Class) are not supported yet "
-                              f"(controllers: {', '.join(CONTROLLER_KINDS)})")
-        raise ConfigError(f"{where} must be one of {', '.join(CONTROLLER_KINDS)}, got {kind!r}")
-    return kind
+    """``kind`` as a controller name: a built-in one or a plug-in's ``module:Class`` /
+    ``file.py:Class`` (its form only: loading it is the payload controller's); ConfigError
+    naming ``where`` for anything else."""
+    if isinstance(kind, str) and (kind in CONTROLLER_KINDS or is_plugin(kind)):
+        return kind
+    if isinstance(kind, str) and ":" in kind:
+        raise ConfigError(f"{where} = {kind!r} is no plug-in name: give package.module:Class (importable) "
+                          "or path/to/file.py:Class")
+    raise ConfigError(f"{where} must be one of {', '.join(CONTROLLER_KINDS)} or a plug-in's "
+                      f"package.module:Class, got {kind!r}")
+
+
+def check_cable_kind(kind: Any, where: str = "controller.cable_kind") -> str:
+    """``kind`` as the cable stage: "" (the built-in cable controller) or a plug-in's
+    ``module:Class`` / ``file.py:Class``; ConfigError naming ``where`` for anything else."""
+    if kind in ("", None):
+        return ""
+    if is_plugin(kind):
+        return kind
+    raise ConfigError(f"{where} must be \"\" (the built-in cable controller) or a plug-in's "
+                      f"package.module:Class (or path/to/file.py:Class), got {kind!r}")
+
+
+def label_of(kind: str, cable: str = "") -> str:
+    """A run's controller label: ``kind``, with a cable plug-in ``kind+cable=<cable>``."""
+    return f"{kind}{CABLE_TAG}{cable}" if cable else kind
+
+
+def split_label(label: str) -> tuple[str, str]:
+    """(controller.kind, controller.cable_kind) of a controller label (:func:`label_of`)."""
+    kind, _, cable = label.partition(CABLE_TAG)
+    return kind, cable
+
+
+def short_label(label: str) -> str:
+    """A controller label for a legend, a pane's title or a file name: a plug-in by its
+    class name (``pkg.mod:PDWrench`` -> ``PDWrench``), a cable plug-in after a ``+``."""
+    kind, cable = split_label(label)
+    parts = [plugin_parts(k)[1] if is_plugin(k) else k for k in (kind, cable) if k]
+    return "+".join(parts)
 
 
 @dataclass(frozen=True)
@@ -59,10 +116,18 @@ class Choice:
 
     kind: str
     source: str | None
+    #: controller.cable_kind: "" the built-in cable controller, else a plug-in's name
+    cable: str = ""
 
     @property
     def stated(self) -> bool:
         return self.source is not None
+
+    @property
+    def label(self) -> str:
+        """The controller label (:func:`label_of`): what NodeParameters.controller, the
+        plant's status, ``bag info`` and the sweeps call the run's controller."""
+        return label_of(self.kind, self.cable)
 
 
 def controller_choice(params: Mapping) -> Choice:
@@ -72,17 +137,19 @@ def controller_choice(params: Mapping) -> Choice:
     sanm = params.get("sanm") if isinstance(params.get("sanm"), Mapping) else {}
     kind = ctrl.get("kind", "")
     kind = None if kind in ("", None) else check_kind(kind)
+    cable = check_cable_kind(ctrl.get("cable_kind", ""))
     enabled = sanm.get("enabled")
     if enabled is not None and not isinstance(enabled, bool):
         raise ConfigError(f"sanm.enabled must be true or false, got {enabled!r}")
     if kind is not None:
-        if enabled is not None and enabled != (kind == "sanm"):
+        # (a plug-in is not SANM: sanm.enabled true contradicts it, false does not)
+        if enabled is not None and enabled != (kind == "sanm") and not (is_plugin(kind) and not enabled):
             raise ConfigError(f"controller.kind = {kind!r} and sanm.enabled = {str(enabled).lower()} contradict "
                               "each other: give controller.kind alone (sanm.enabled is its older spelling)")
-        return Choice(kind, "controller.kind")
+        return Choice(kind, "controller.kind", cable)
     if enabled is not None:
-        return Choice("sanm" if enabled else "baseline", "sanm.enabled")
-    return Choice(DEFAULT_CONTROLLER, None)
+        return Choice("sanm" if enabled else "baseline", "sanm.enabled", cable)
+    return Choice(DEFAULT_CONTROLLER, None, cable)
 
 
 # -- a node's parameters as text -------------------------------------------------------
@@ -144,7 +211,7 @@ def told(params: Mapping, runs: bool) -> str:
     """NodeParameters.controller of a node: the controller it runs (``runs``: the payload
     controller) or was told, "" when it was told none."""
     c = controller_choice(params)
-    return c.kind if runs or c.stated else ""
+    return c.label if runs or c.stated else ""
 
 
 # -- who reads what ----------------------------------------------------------------------
@@ -209,6 +276,8 @@ MUST_AGREE: tuple[Agree, ...] = (
     Agree("link", (PAYLOAD, CABLE, ATTITUDE, RECORDER), "the radio link: its receiving ends, the ground "
                                                         "station's prediction of it, the recorder's expected topics"),
     Agree("ground_station", (PAYLOAD, CABLE), "the ground station's delay compensation: both its nodes predict"),
+    Agree("controller.cable_kind", (PAYLOAD, CABLE), "the cable stage: the cable controller runs it, the payload "
+                                                     "controller's label (the run's) names it"),
 )
 
 _MISSING = object()

@@ -392,6 +392,46 @@ def _cable_step(dt, i, constants, memory, outputs):
     return 0
 
 
+def cable_inputs(n: int, t, dt, state: Any, wrench: tuple, payload: Any, need_payload: bool,
+                 zeros_n3: np.ndarray, ones3: np.ndarray) -> tuple[float, CableInputs]:
+    """(dt [s], :class:`CableInputs`) of one period's arguments of
+    :meth:`CableController.update` (``wrench``: (F_d, M_d, delta_xi or None);
+    ``need_payload``: the payload's U_x, U_R, m0_hat, J0_hat are read, else ``ones3``
+    stands for them; ``zeros_n3``: delta_xi None); InputRejected naming the input for a
+    missing key or a wrong shape (the values are checked by the kernel)."""
+    _in.scalar(t, "t")
+    dt = _in.scalar(dt, "dt", positive=True)
+    A, fld = _in.array, _in.field
+    v0 = A(fld(state, "v0", "state"), (3,), "state.v0")
+    R0 = A(fld(state, "R0", "state"), (3, 3), "state.R0")
+    W0 = A(fld(state, "W0", "state"), (3,), "state.W0")
+    q = A(fld(state, "q", "state"), (n, 3), "state.q")
+    w = A(fld(state, "w", "state"), (n, 3), "state.w")
+    F_d, M_d, delta_xi = wrench
+    F_d = A(F_d, (3,), "F_d")
+    M_d = A(M_d, (3,), "M_d")
+    d_xi = zeros_n3 if delta_xi is None else A(delta_xi, (n, 3), "delta_xi")
+    if need_payload:
+        if payload is None:
+            raise InputRejected("controller.accel_estimate = 'command' needs payload= (the "
+                                "payload controller's output or a mapping with U_x, U_R, "
+                                "m0_hat, J0_hat)")
+        U_x = A(fld(payload, "U_x", "payload"), (3,), "payload.U_x")
+        U_R = A(fld(payload, "U_R", "payload"), (3,), "payload.U_R")
+        m_hat = A(fld(payload, "m0_hat", "payload"), (3,), "payload.m0_hat")
+        J_hat = A(fld(payload, "J0_hat", "payload"), (3,), "payload.J0_hat")
+    else:
+        U_x = U_R = m_hat = J_hat = ones3
+    return dt, CableInputs(v0, R0, W0, q, w, F_d, M_d, d_xi, U_x, U_R, m_hat, J_hat)
+
+
+@njit
+def check_cable_inputs(i, command: bool) -> int:
+    """:func:`_check_inputs` of the cable kernel for a plug-in's adapter (``command``: check the
+    payload's U_x, U_R, m0_hat, J0_hat too): 0 or the status code."""
+    return _check_inputs(i, ACC_COMMAND if command else ACC_MODEL)
+
+
 # ============================================================================ controller class
 class CableController(KernelController):
     """Tension planner + cable controllers of all n cables (paper Secs. 3.5, 3.6).
@@ -475,37 +515,15 @@ class CableController(KernelController):
     def step(self, t: float, dt: float, state: Any, F_d, M_d, delta_xi=None, payload: Any = None) -> None:
         """:meth:`update` without building the output dict: the outputs are in
         ``self.outputs`` (a record of outputs_dtype) and flat in ``self.packed``."""
-        _in.scalar(t, "t")
-        dt = _in.scalar(dt, "dt", positive=True)
-        n = self.n
-        A, fld = _in.array, _in.field
-        v0 = A(fld(state, "v0", "state"), (3,), "state.v0")
-        R0 = A(fld(state, "R0", "state"), (3, 3), "state.R0")
-        W0 = A(fld(state, "W0", "state"), (3,), "state.W0")
-        q = A(fld(state, "q", "state"), (n, 3), "state.q")
-        w = A(fld(state, "w", "state"), (n, 3), "state.w")
-        F_d = A(F_d, (3,), "F_d")
-        M_d = A(M_d, (3,), "M_d")
-        d_xi = self._zeros if delta_xi is None else A(delta_xi, (n, 3), "delta_xi")
-        if self._accel_command:
-            if payload is None:
-                raise InputRejected("controller.accel_estimate = 'command' needs payload= (the "
-                                    "payload controller's output or a mapping with U_x, U_R, "
-                                    "m0_hat, J0_hat)")
-            U_x = A(fld(payload, "U_x", "payload"), (3,), "payload.U_x")
-            U_R = A(fld(payload, "U_R", "payload"), (3,), "payload.U_R")
-            m_hat = A(fld(payload, "m0_hat", "payload"), (3,), "payload.m0_hat")
-            J_hat = A(fld(payload, "J0_hat", "payload"), (3,), "payload.J0_hat")
-        else:
-            U_x = U_R = m_hat = J_hat = self._ones3
+        dt, i = cable_inputs(self.n, t, dt, state, (F_d, M_d, delta_xi), payload, self._accel_command,
+                             self._zeros, self._ones3)
         Ad_ff, Bd_ff = self._ff.get(dt)
         Ad_acc, Bd_acc = self._acc.get(dt)
         if Ad_ff is not self._coef_of[0] or Ad_acc is not self._coef_of[1]:   # dt changed
             k = self.constants
             k["Ad_ff"], k["Bd_ff"], k["Ad_acc"], k["Bd_acc"] = Ad_ff, Bd_ff, Ad_acc, Bd_acc
             self._coef_of = (Ad_ff, Ad_acc)
-        self._run(_cable_step, (dt, CableInputs(v0, R0, W0, q, w, F_d, M_d, d_xi, U_x, U_R, m_hat, J_hat)),
-                  INPUT_NAMES)
+        self._run(_cable_step, (dt, i), INPUT_NAMES)
 
     @property
     def mu_norm(self) -> np.ndarray:

@@ -1,4 +1,5 @@
-"""cable_controller node: tension planner + cable control (paper Secs. 3.5, 3.6).
+"""cable_controller node: tension planner + cable control (paper Secs. 3.5, 3.6), or
+the plug-in ``controller.cable_kind`` names (sanm_payload_controller.plugins: loaded here).
 
 Subscribes ``/system_state`` and ``/payload/wrench_command`` (same step k);
 publishes ``/cable_setpoints`` (all cables; the payload controller's
@@ -20,8 +21,8 @@ from sanm_common.so3 import quat_to_rot_to
 from sanm_common.wire import STAMP, Outgoing, subscribe
 from sanm_msgs.msg import CableSetpoint, CableSetpoints, PayloadWrenchCommand, SystemState
 
-from .cable_control import CableController
 from .node_common import LinkReport, LockstepControllerNode, run_node
+from .plugins import cable_controller
 
 #: CableSetpoint float fields <- CableController.update outputs (each (n, 3)), in this order
 _FIELDS = (("mu_d", "mu_d"), ("mu", "mu"), ("q_d", "q_d"), ("omega_d", "w_d"),
@@ -32,7 +33,8 @@ _FIELDS = (("mu_d", "mu_d"), ("mu", "mu"), ("q_d", "q_d"), ("omega_d", "w_d"),
 class CableControllerNode(LockstepControllerNode):
     def __init__(self, **kwargs):
         super().__init__("cable_controller", ["state", "wrench"], **kwargs)
-        self.ctrl = self.ground_station(CableController)    # it acts on what the radio uplink delivered
+        # the built-in or a plug-in; it acts on what the radio uplink delivered
+        self.ctrl = self.ground_station(cable_controller)
         n = self.n = self.ctrl.n
         hdr = ("header.stamp.sec", "header.stamp.nanosec")
         self.o_all = Outgoing(self, CableSetpoints, topics.CABLE_SETPOINTS, self.qos, proto.cable_setpoints(n))

@@ -38,8 +38,9 @@ QUAT_TOL = 1e-6    # [-] | |q| - 1 | accepted in a quaternion input (a double ro
 class LockstepControllerNode(Node):
     """Base of the payload, cable and attitude controller nodes."""
 
-    #: this node runs the controller the parameters choose (controller.kind): its
-    #: /sanm/node_params says which, and that is the run's (sanm_common.run_params)
+    #: this node runs the controller the parameters choose (controller.kind: built-in or a
+    #: plug-in, sanm_payload_controller.plugins): its /sanm/node_params says which (its label,
+    #: with controller.cable_kind), and that is the run's (sanm_common.run_params)
     RUNS_CONTROLLER = False
 
     def __init__(self, name: str, inputs: list[str], **kwargs):
@@ -84,11 +85,13 @@ class LockstepControllerNode(Node):
         #: this node's receiving end as a sanm_msgs/LinkStatus topic (with a link), or None
         self.link_report: LinkReport | None = None
 
-    def ground_station(self, controller_cls):
+    def ground_station(self, make_controller):
         """Make this a ground-station node (:meth:`ground_station_uplink`) and return its
-        controller, ``controller_cls(params)``, JIT-compiled before the graph starts stepping."""
+        controller, ``make_controller(params)`` (a class, or sanm_payload_controller.plugins'
+        choice of built-in or plug-in: a plug-in that cannot be loaded is a ConfigError, the
+        node's one line and exit 2), JIT-compiled before the graph starts stepping."""
         self.ground_station_uplink()
-        ctrl = controller_cls(self.params)
+        ctrl = make_controller(self.params)
         ctrl.warm_up()
         return ctrl
 

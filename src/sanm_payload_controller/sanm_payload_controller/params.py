@@ -12,10 +12,14 @@ parameter may also be given as one scalar (used for all three axes).
 Symbols (paper Sec. 3 / Sec. 5; ``'`` = reference-model value):
 
 ``controller`` section -> :class:`ControllerParams`
-    kind        the controller: ``baseline`` (the existing geometric method) or ``sanm``;
+    kind        the controller: ``baseline`` (the existing geometric method), ``sanm``, or a
+                plug-in of the payload wrench stage, ``package.module:Class`` or
+                ``path/to/file.py:Class`` (sanm_payload_controller.plugins, docs/plugins.md);
                 "" (the shipped files) = not told here: the payload controller runs
                 ``sanm`` (sanm_common.run_params: the choice, and why the ground station
                 alone needs it)
+    cable_kind  the cable stage: "" (the built-in tension planner + cable controller) or a
+                plug-in, ``package.module:Class`` / ``path/to/file.py:Class``
     g           gravitational acceleration, gravity is -g e3 [m/s^2]
     m0_ref      m0' payload reference mass [kg]
     J0_ref      J0' payload reference inertia, diagonal (3) [kg m^2, payload body]
@@ -90,7 +94,7 @@ import numpy as np
 
 from sanm_common.config import Tracked, floats, load_params_file, positive, readonly, section
 from sanm_common.errors import ConfigError
-from sanm_common.run_params import check_kind, controller_choice
+from sanm_common.run_params import check_cable_kind, check_kind, controller_choice
 
 CABLE_FF_MODES = ("filtered", "none")
 ATTITUDE_FF_MODES = ("filtered", "none")
@@ -181,6 +185,7 @@ class ControllerParams:
     tension_min: float = 0.5
     tension_max: float = 1.0e9
     kind: str = ""            # controller.kind as given ("" = not told: Params.kind is the choice)
+    cable_kind: str = ""      # controller.cable_kind: "" = the built-in cable controller, else a plug-in
 
     @classmethod
     def from_dict(cls, d: Mapping) -> "ControllerParams":
@@ -191,6 +196,7 @@ class ControllerParams:
         kind = _get(d, "kind", w, "")
         if kind not in ("", None):
             check_kind(kind, f"{w}.kind")
+        cable_kind = check_cable_kind(_get(d, "cable_kind", w, ""), f"{w}.cable_kind")
         m_ref = _floats(d, "m_ref", w, tuple(range(1, 65)))
         n = int(m_ref.size)
         _positive(m_ref, f"{w}.m_ref")
@@ -249,7 +255,7 @@ class ControllerParams:
                    b1d=readonly(b1d / nb), gyro_feedforward=gyro,
                    cable_feedforward=cff, attitude_feedforward=aff, accel_estimate=acc,
                    mu_min=mu_min, u_min=u_min, tension_floor=tfloor, tension_min=tmin, tension_max=tmax,
-                   kind=str(kind or ""), **sc, **filt)
+                   kind=str(kind or ""), cable_kind=cable_kind, **sc, **filt)
 
 
 # --------------------------------------------------------------------------- sanm
@@ -435,7 +441,9 @@ class RobustParams:
 class Params:
     """Both sections; :meth:`from_dict` takes the whole nested scenario dict. ``kind``: the
     controller these parameters run (``controller.kind``, or ``sanm.enabled``, or the
-    default: sanm_common.run_params.controller_choice); ``sanm.enabled`` says the same."""
+    default: sanm_common.run_params.controller_choice); ``sanm.enabled`` says the same
+    (false for a plug-in: the payload controller then runs sanm_payload_controller.plugins'
+    adapter, and the SANM section only sizes its outputs)."""
 
     controller: ControllerParams
     sanm: SanmParams

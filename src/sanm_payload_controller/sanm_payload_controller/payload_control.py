@@ -290,6 +290,69 @@ def _payload_step(dt, i, constants, memory, outputs):
     return 0
 
 
+def payload_inputs(n: int, t, dt, state: Any, ref: Any, cable_errors, zeros_n3: np.ndarray
+                   ) -> tuple[float, PayloadInputs]:
+    """(dt [s], :class:`PayloadInputs`) of one period's arguments of
+    :meth:`PayloadController.update` (``zeros_n3``: (n,3) zeros, the cable errors of the
+    first step); InputRejected naming the input for a missing key or a wrong shape (the
+    values are checked by the kernel: :func:`_check_inputs`)."""
+    _in.scalar(t, "t")
+    dt = _in.scalar(dt, "dt", positive=True)
+    A = _in.array
+    fld = _in.field
+    x0 = A(fld(state, "x0", "state"), (3,), "state.x0")
+    v0 = A(fld(state, "v0", "state"), (3,), "state.v0")
+    R0 = A(fld(state, "R0", "state"), (3, 3), "state.R0")
+    W0 = A(fld(state, "W0", "state"), (3,), "state.W0")
+    q = A(fld(state, "q", "state"), (n, 3), "state.q")
+    xd = A(fld(ref, "x", "ref"), (3,), "ref.x")
+    vd = A(fld(ref, "v", "ref"), (3,), "ref.v")
+    ad = A(fld(ref, "a", "ref"), (3,), "ref.a")
+    Rd = A(fld(ref, "R", "ref"), (3, 3), "ref.R")
+    Wd = A(fld(ref, "W", "ref"), (3,), "ref.W")
+    Wdd = A(fld(ref, "W_dot", "ref"), (3,), "ref.W_dot")
+    if cable_errors is None:
+        e_q = e_w = zeros_n3
+        has_cable = False
+    else:
+        try:
+            e_q_raw, e_w_raw = cable_errors
+        except (TypeError, ValueError):
+            raise InputRejected("cable_errors must be a pair (e_q, e_w) or None") from None
+        e_q = A(e_q_raw, (n, 3), "cable_errors.e_q")
+        e_w = A(e_w_raw, (n, 3), "cable_errors.e_w")
+        has_cable = True
+    return dt, PayloadInputs(x0, v0, R0, W0, q, xd, vd, ad, Rd, Wd, Wdd, e_q, e_w, has_cable)
+
+
+@njit
+def plugin_prelude(i, m0_ref, J0_ref, outputs):
+    """What a plug-in of the payload wrench stage does not compute (sanm_payload_controller
+    .plugins): checks the inputs as :func:`_payload_step` does (returns its status code,
+    nothing written, or 0), writes e_x, e_v, e_R, e_W (Eqs. (16)-(19), the existing error
+    code), m0_hat = m0' [kg], J0_hat = J0_ref (3,) [kg m^2], and zeros every SANM output
+    (U_x, U_R, F_d, M_d too: the adapter writes the plug-in's)."""
+    st = _check_inputs(i)
+    if st != 0:
+        return st
+    o = outputs[0]
+    Wd_b = np.empty(3)
+    Wdd_b = np.empty(3)
+    payload_errors_to(i, o, Wd_b, Wdd_b)
+    for j in range(3):
+        o.F_d[j] = o.M_d[j] = o.U_x[j] = o.U_R[j] = 0.0
+        o.delta_x0[j] = o.delta_R0[j] = o.phi_x[j] = o.phi_R[j] = 0.0
+        o.W_x_norm[j] = o.W_R_norm[j] = o.y_x[j] = o.s_R[j] = o.m_case[j] = o.J_case[j] = 0.0
+        o.m0_hat[j] = m0_ref
+        o.J0_hat[j] = J0_ref[j]
+    o.delta_xi[:, :] = 0.0
+    o.W_x[:, :] = 0.0
+    o.W_R[:, :] = 0.0
+    o.h_x[:, :] = 0.0
+    o.h_R[:, :] = 0.0
+    return 0
+
+
 # ============================================================================ controller class
 class PayloadController(KernelController):
     """Ground-station payload controller: {F_d, M_d} with SANM (paper Secs. 3.1-3.4).
@@ -391,35 +454,8 @@ class PayloadController(KernelController):
         """:meth:`update` without building the output dict: the outputs are in
         ``self.outputs`` (a record of outputs_dtype), flat in ``self.packed``
         (:meth:`packed_index`), the switching cases in ``self.cases``."""
-        _in.scalar(t, "t")
-        dt = _in.scalar(dt, "dt", positive=True)
-        n = self.n
-        A = _in.array
-        fld = _in.field
-        x0 = A(fld(state, "x0", "state"), (3,), "state.x0")
-        v0 = A(fld(state, "v0", "state"), (3,), "state.v0")
-        R0 = A(fld(state, "R0", "state"), (3, 3), "state.R0")
-        W0 = A(fld(state, "W0", "state"), (3,), "state.W0")
-        q = A(fld(state, "q", "state"), (n, 3), "state.q")
-        xd = A(fld(ref, "x", "ref"), (3,), "ref.x")
-        vd = A(fld(ref, "v", "ref"), (3,), "ref.v")
-        ad = A(fld(ref, "a", "ref"), (3,), "ref.a")
-        Rd = A(fld(ref, "R", "ref"), (3, 3), "ref.R")
-        Wd = A(fld(ref, "W", "ref"), (3,), "ref.W")
-        Wdd = A(fld(ref, "W_dot", "ref"), (3,), "ref.W_dot")
-        if cable_errors is None:
-            e_q = e_w = self._zeros_n3
-            has_cable = False
-        else:
-            try:
-                e_q_raw, e_w_raw = cable_errors
-            except (TypeError, ValueError):
-                raise InputRejected("cable_errors must be a pair (e_q, e_w) or None") from None
-            e_q = A(e_q_raw, (n, 3), "cable_errors.e_q")
-            e_w = A(e_w_raw, (n, 3), "cable_errors.e_w")
-            has_cable = True
-        self._run(_payload_step, (dt, PayloadInputs(x0, v0, R0, W0, q, xd, vd, ad, Rd, Wd, Wdd, e_q, e_w,
-                                                    has_cable)), INPUT_NAMES)
+        dt, i = payload_inputs(self.n, t, dt, state, ref, cable_errors, self._zeros_n3)
+        self._run(_payload_step, (dt, i), INPUT_NAMES)
 
     @property
     def cases(self) -> np.ndarray:

@@ -1,8 +1,9 @@
 """payload_controller node: state -> desired payload wrench {F_d, M_d} with
 SANM (paper Secs. 3.1-3.4); ``controller.kind: baseline`` (or the older
-``sanm.enabled: false``) is the existing geometric method. It is the node that
-runs the controller: what it runs is the run's (its /sanm/node_params says it;
-sanm_common.run_params).
+``sanm.enabled: false``) is the existing geometric method, ``controller.kind:
+package.module:Class`` a plug-in (sanm_payload_controller.plugins: loaded here, in
+whichever process runs this node). It is the node that runs the controller: what it
+runs is the run's (its /sanm/node_params says it; sanm_common.run_params).
 
 Subscribes ``/system_state`` (step k) and ``/cable_setpoints`` (step k-1:
 the cable errors e_qi, e_omegai that the Delta_bar_xi law needs, one control
@@ -30,7 +31,7 @@ from sanm_common.wire import STAMP, Outgoing, subscribe
 from sanm_msgs.msg import CableSetpoints, PayloadWrenchCommand, SanmDiagnostics, SystemState
 
 from .node_common import LockstepControllerNode, run_node
-from .payload_control import PayloadController
+from .plugins import payload_controller
 
 #: /payload/wrench_command float fields <- PayloadController.update outputs (in this order)
 _CMD = (("wrench.force", "F_d"), ("wrench.torque", "M_d"), ("u_x", "U_x"), ("u_r", "U_R"),
@@ -48,7 +49,8 @@ class PayloadControllerNode(LockstepControllerNode):
 
     def __init__(self, **kwargs):
         super().__init__("payload_controller", ["state", "cables"], **kwargs)
-        self.ctrl = self.ground_station(PayloadController)    # it acts on what the radio uplink delivered
+        # SANM, the baseline or a plug-in; it acts on what the radio uplink delivered
+        self.ctrl = self.ground_station(payload_controller)
         self.ref = Reference.from_dict(section(self.params, "reference"))
         self.sanm_enabled = bool(self.ctrl.params.sanm.enabled)
         c, sp = self.ctrl.params.controller, self.ctrl.params.sanm

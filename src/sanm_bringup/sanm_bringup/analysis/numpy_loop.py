@@ -40,9 +40,8 @@ from sanm_common.reference import Reference
 from sanm_common.sim import SimClock
 from sanm_common.so3 import attitude_error
 from sanm_payload_controller.attitude_control import AttitudeController
-from sanm_payload_controller.cable_control import CableController
 from sanm_payload_controller.delay_prediction import StatePredictor
-from sanm_payload_controller.payload_control import PayloadController
+from sanm_payload_controller.plugins import cable_controller, payload_controller
 
 
 #: the kinds of :class:`Ending` (docs/equations.md §P7; a slack cable is not one: the plant models it)
@@ -96,8 +95,10 @@ class NumpyLoop:
         self.actuator = ActuatorDelay.of(params["plant"].get("actuator_delay", 0.0), f0, M0, self.dt)
         self.limits = LimitMonitor(RunLimits.from_dict(params["plant"]), self.n, self.dt)
         self.ref = Reference.from_dict(params["reference"])
-        self.pc = PayloadController(params)
-        self.cc = CableController(params)
+        # the stages the parameters choose: SANM / the baseline / a plug-in (controller.kind), the
+        # built-in cable controller or a plug-in (controller.cable_kind): sanm_payload_controller.plugins
+        self.pc = payload_controller(params)
+        self.cc = cable_controller(params)
         self.ac = [AttitudeController(params, i) for i in range(self.n)]
         self.k = 0
         self.cable_errors = None
