@@ -54,9 +54,21 @@ NODE_CASES = {
     # the controller choice (sanm_common.run_params): any node refuses a bad one, the recorder
     # before it makes its bag
     "unknown controller": (node("sanm_payload_controller", "payload_controller", "-p", "controller.kind:=lqr"),
-                           "controller.kind must be one of baseline, sanm, got 'lqr'"),
-    "controller plug-in (not yet)": (node("sanm_payload_controller", "cable_controller",
-                                          "-p", "controller.kind:=mypkg.mod:Ctrl"), "not supported yet"),
+                           "controller.kind must be one of baseline, sanm or a plug-in's package.module:Class, "
+                           "got 'lqr'"),
+    # a controller plug-in (sanm_payload_controller.plugins) that cannot be loaded: the node that
+    # runs it (the payload controller; the cable controller for controller.cable_kind) says why
+    "controller plug-in not found": (node("sanm_payload_controller", "payload_controller",
+                                          "-p", "controller.kind:=mypkg.mod:Ctrl"),
+                                     "controller.kind = 'mypkg.mod:Ctrl': no module named 'mypkg'"),
+    "controller plug-in without the class": (node("sanm_payload_controller", "payload_controller", "-p",
+                                                  "controller.kind:=sanm_payload_controller.examples.pd_wrench:PD"),
+                                             "pd_wrench has no 'PD'"),
+    "cable plug-in not found": (node("sanm_payload_controller", "cable_controller",
+                                     "-p", "controller.cable_kind:=mypkg.cab:Cable"),
+                                "controller.cable_kind = 'mypkg.cab:Cable': no module named 'mypkg'"),
+    "controller plug-in name malformed": (node("cable_sim", "cable_sim_node", "-p", "controller.kind:=my-pkg:Ctrl"),
+                                          "is no plug-in name"),
     "controller told twice, differently": (node("cable_sim", "cable_sim_node", "-p", "controller.kind:=baseline",
                                                 "-p", "sanm.enabled:=true"), "contradict each other"),
     "recorder told an unknown controller": (node("sanm_bringup", "recorder", "-p", "controller.kind:=lqr",
@@ -109,6 +121,8 @@ RUN_CASES = {
     "unknown overlay": (RUN + ["group_a", "--overlay", "nope"], "unknown overlay"),
     "malformed --set": (RUN + ["group_a", "--set", "sim.duration=1"], "--set"),
     "unknown layout": (RUN + ["group_a", "--layout", "everywhere"], "invalid choice"),
+    # a plug-in that cannot be loaded: before any process starts
+    "plug-in not found": (RUN + ["group_a", "--controller", "mypkg.mod:Ctrl"], "no module named 'mypkg'"),
     # was a wrong message naming a bag that did not exist
     "duration nan": (RUN + ["group_a", "--duration", "nan"], "--duration"),
     # was accepted: 4e14 steps, no bound, the disk filled

@@ -63,8 +63,12 @@ def test_controller_kind_and_its_older_spelling(base, flat, want):
 
 
 @pytest.mark.parametrize("flat, phrase", [
-    ({"controller__kind": "lqr"}, "controller.kind must be one of baseline, sanm, got 'lqr'"),
-    ({"controller__kind": "mypkg.mod:Ctrl"}, "plug-ins (module:Class) are not supported yet"),
+    ({"controller__kind": "lqr"}, "controller.kind must be one of baseline, sanm or a plug-in's "
+                                  "package.module:Class, got 'lqr'"),
+    ({"controller__kind": "mypkg.mod:"}, "controller.kind = 'mypkg.mod:' is no plug-in name"),
+    ({"controller__kind": "my pkg:Ctrl"}, "is no plug-in name"),
+    ({"controller__kind": "mypkg.mod:Ctrl", "sanm__enabled": True}, "contradict each other"),
+    ({"controller__cable_kind": "lqr"}, "controller.cable_kind must be"),
     ({"controller__kind": "baseline", "sanm__enabled": True}, "contradict each other"),
     ({"sanm__enabled": "yes"}, "sanm.enabled must be true or false"),
 ])
@@ -73,10 +77,58 @@ def test_a_bad_choice_is_a_config_error_naming_it(base, flat, phrase):
         rp.controller_choice(_with(base, **flat))
 
 
+@pytest.mark.parametrize("kind, parts", [
+    ("mypkg.mod:Ctrl", ("mypkg.mod", "Ctrl")),
+    ("mine:Outer.Inner", ("mine", "Outer.Inner")),
+    ("plugins/my_pd.py:MyPD", ("plugins/my_pd.py", "MyPD")),
+    ("/abs/path/to/x.py:X", ("/abs/path/to/x.py", "X")),
+])
+def test_a_plugin_is_named_by_module_or_file_and_class(base, kind, parts):
+    """The form only (loading it is the payload controller's: sanm_payload_controller.plugins);
+    the label a plug-in run carries is its name, and with a cable plug-in both."""
+    assert rp.plugin_parts(kind) == parts and rp.is_plugin(kind)
+    c = rp.controller_choice(_with(base, controller__kind=kind))
+    assert c == rp.Choice(kind, "controller.kind") and c.label == kind
+    assert rp.told(_with(base, controller__kind=kind), runs=False) == kind
+    with_cable = _with(base, controller__kind=kind, controller__cable_kind="cab.les:Mine")
+    assert rp.told(with_cable, runs=True) == f"{kind}+cable=cab.les:Mine"
+    assert rp.split_label(rp.told(with_cable, runs=True)) == (kind, "cab.les:Mine")
+    assert rp.controller_choice(_with(base, controller__kind=kind, sanm__enabled=False)).kind == kind
+    assert rp.short_label(rp.told(with_cable, runs=True)) == f"{parts[1]}+Mine"
+
+
+def test_sanm_colon_overlay_and_the_builtins_are_no_plugins():
+    for name in ("sanm", "baseline", "sanm:stable", "sanm:stable+no_remedy", ""):
+        assert not rp.is_plugin(name) and rp.short_label(name) == name
+
+
+def test_the_cable_stage_must_agree_between_the_ground_station_nodes(base):
+    """controller.cable_kind on the cable controller alone: the payload controller's label
+    (the run's) would not name the cable stage that ran - refused; on both, the run's label
+    names it and nothing differs."""
+    cab = _with(base, controller__cable_kind="cab.les:Mine")
+    diffs = rp.differences(_run(base, {"/cable_controller": cab}))
+    assert [d.key for d in diffs] == ["controller.cable_kind"]
+    assert dict((n, v) for v, ns in diffs[0].values for n in ns) == {"/payload_controller": "''",
+                                                                        "/cable_controller": "'cab.les:Mine'"}
+    both = _run(base, {"/cable_controller": cab, "/payload_controller": cab})
+    assert rp.differences(both) == [] and rp.summary(both) == ("sanm+cable=cab.les:Mine", "group_b")
+
+
+def test_a_plugin_on_the_ground_station_alone_is_the_runs_and_a_node_told_otherwise_refuses(base):
+    kind = "mypkg.mod:Ctrl"
+    gs = _with(base, controller__kind=kind)
+    configs = _run(base, {"/payload_controller": gs, "/cable_controller": gs})
+    assert rp.differences(configs) == [] and rp.summary(configs) == (kind, "group_b")
+    told = _with(base, controller__kind="sanm")
+    d, = rp.differences(_run(base, {"/payload_controller": gs, "/recorder": told}))
+    assert d.key == "controller.kind" and d.values == ((kind, ("/payload_controller",)), ("sanm", ("/recorder",)))
+
+
 def test_the_payload_controllers_params_run_what_the_choice_says(base):
     from sanm_payload_controller.params import Params
     for flat, kind in (({}, "sanm"), ({"controller__kind": "baseline"}, "baseline"),
-                       ({"sanm__enabled": False}, "baseline")):
+                       ({"sanm__enabled": False}, "baseline"), ({"controller__kind": "mypkg.mod:Ctrl"}, "mypkg.mod:Ctrl")):
         p = Params.from_dict(_with(base, **flat))
         assert p.kind == kind and p.sanm.enabled == (kind == "sanm")
 

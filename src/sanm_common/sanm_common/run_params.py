@@ -57,7 +57,9 @@ def plugin_parts(kind: str) -> tuple[str, str] | None:
     """(module or file, class) of a plug-in name ``package.module:Class`` or
     ``path/to/file.py:Class``; None for anything else (``baseline``, ``sanm``, a typo)."""
     m = _PLUGIN.fullmatch(kind) if isinstance(kind, str) else None
-    return (m.group("where"), m.group("cls")) if m else None
+    if m is None or m.group("where") == "sanm":     # (sanm:<overlay> is the sweeps' SANM with overlays)
+        return None
+    return m.group("where"), m.group("cls")
 
 
 def is_plugin(kind: Any) -> bool:

@@ -3,8 +3,8 @@ cable stage, loaded by name from the parameters (docs/plugins.md walks through o
 
 Which stage runs what (sanm_common.run_params):
 
-* ``controller.kind: package.module:Class`` (importable, e.g.
-  ``sanm_payload_controller.examples.pd_wrench:PDWrench``) or ``path/to/file.py:Class``
+* ``controller.kind: package.module:Class`` (importable from PYTHONPATH or the current
+  directory, e.g. ``sanm_payload_controller.examples.pd_wrench:PDWrench``) or ``path/to/file.py:Class``
   (a path relative to the process's current directory, or absolute) replaces the payload
   wrench stage {F_d, M_d} (SANM or the baseline, :class:`~.payload_control.PayloadController`)
   by the class's :meth:`PayloadStage.update`.
@@ -184,6 +184,12 @@ def _import_file(path: str, where: str, spec: str):
 
 
 def _import_module(mod: str, where: str, spec: str):
+    # importable from PYTHONPATH or the current directory, alike in every process: `python -m`
+    # puts the current directory on sys.path, a node started by `ros2 run` does not
+    import os
+    cwd = os.getcwd()
+    if cwd not in sys.path and "" not in sys.path:
+        sys.path.append(cwd)
     try:
         return importlib.import_module(mod)
     except ModuleNotFoundError as exc:

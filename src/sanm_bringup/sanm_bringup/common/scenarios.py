@@ -6,11 +6,14 @@ overlay (default: ``stable``, the documented stable configuration of the
 comparison, docs/closed_loop.md; ``paper_printed`` restores the paper's
 printed SANM rates) + per-run overrides such as controller.kind.
 
-A controller is named ``baseline``, ``sanm`` (the default overlays) or
+A controller is named ``baseline``, ``sanm`` (the default overlays),
 ``sanm:<overlay>[+<overlay>...]`` (SANM with those overlays instead of the
-default, e.g. ``sanm:stable_v1``, ``sanm:stable+no_remedy``):
-:func:`controller_config` is what such a name means, for every tool that takes one
-(long_runs, sweeps).
+default, e.g. ``sanm:stable_v1``, ``sanm:stable+no_remedy``) or a plug-in of the
+payload wrench stage, ``package.module:Class`` / ``path/to/file.py:Class`` (the default
+overlays; sanm_payload_controller.plugins); any of them may end in
+``+cable=<package.module:Class>``, a plug-in of the cable stage (the run's controller
+label, sanm_common.run_params.label_of): :func:`controller_config` is what such a name
+means, for every tool that takes one (long_runs, sweeps).
 """
 from __future__ import annotations
 
@@ -29,16 +32,23 @@ DEFAULT_OVERLAYS = ("stable",)
 
 def controller_config(controller: str) -> tuple[dict, tuple]:
     """(overrides, overlays) of a controller name (module doc); ConfigError names a bad one
-    (an unknown overlay included)."""
-    if controller == "baseline":
-        return {"sanm": {"enabled": False}}, DEFAULT_OVERLAYS
-    if controller == "sanm":
-        return {"sanm": {"enabled": True}}, DEFAULT_OVERLAYS
-    if controller.startswith("sanm:") and len(controller) > 5:
-        overlays = tuple(controller[5:].split("+"))
+    (an unknown overlay included; a plug-in's form only: loading it is the loop's)."""
+    from sanm_common.run_params import check_cable_kind, is_plugin, split_label
+    name, cable = split_label(str(controller))
+    over: dict = {"controller": {"cable_kind": check_cable_kind(cable, f"'{controller}': the cable plug-in")}} \
+        if cable else {}
+    if name == "baseline":
+        return {**over, "sanm": {"enabled": False}}, DEFAULT_OVERLAYS
+    if name == "sanm":
+        return {**over, "sanm": {"enabled": True}}, DEFAULT_OVERLAYS
+    if name.startswith("sanm:") and len(name) > 5:
+        overlays = tuple(name[5:].split("+"))
         overlay_files(overlays)
-        return {"sanm": {"enabled": True}}, overlays
-    raise ConfigError(f"unknown controller '{controller}' (baseline, sanm or sanm:<overlay>[+<overlay>...])")
+        return {**over, "sanm": {"enabled": True}}, overlays
+    if is_plugin(name):
+        return {"controller": {**over.get("controller", {}), "kind": name}}, DEFAULT_OVERLAYS
+    raise ConfigError(f"unknown controller '{controller}' (baseline, sanm, sanm:<overlay>[+<overlay>...] or a "
+                      "plug-in package.module:Class, each optionally +cable=package.module:Class)")
 
 
 def repo_root() -> Path:

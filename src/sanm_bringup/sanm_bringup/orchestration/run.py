@@ -45,6 +45,41 @@ def _p(name: str, value) -> list[str]:
     return ["-p", f"{name}:={value}"]
 
 
+def controller_sections(controller: str) -> dict:
+    """The ``controller`` parameters of a controller label (sanm_common.run_params.label_of:
+    ``kind`` or ``kind+cable=<cable plug-in>``): kind, and cable_kind when it names one."""
+    from sanm_common.run_params import split_label
+    kind, cable = split_label(controller)
+    return {"kind": kind, **({"cable_kind": cable} if cable else {})}
+
+
+def _controller_args(controller: str) -> list[str]:
+    return [a for k, v in controller_sections(controller).items() for a in _p(f"controller.{k}", v)]
+
+
+def controller_arg(value: str) -> str:
+    """``--controller``: baseline, sanm or a plug-in (``package.module:Class`` or
+    ``path/to/file.py:Class``, optionally ``+cable=<package.module:Class>``); checked here and
+    loaded once, so a plug-in that cannot be is one line before any process starts."""
+    import argparse
+
+    from sanm_common.run_params import check_cable_kind, check_kind, is_plugin, split_label
+    kind, cable = split_label(value)
+    try:
+        check_kind(kind, "--controller")
+        if cable:
+            check_cable_kind(cable, "--controller (+cable=)")
+        if is_plugin(kind) or cable:
+            from sanm_payload_controller.plugins import load_class
+            if is_plugin(kind):
+                load_class(kind, "--controller")
+            if cable:
+                load_class(cable, "--controller (+cable=)")
+    except ConfigError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return value
+
+
 def scenario_args(scenario: str, controller: str, recorder: bool, extra: dict | None = None,
                   overlays=DEFAULT_OVERLAYS) -> tuple[list[str], list[str], int]:
     """(every node's ros args, the plant's extra ones, n) of one run."""
@@ -55,7 +90,7 @@ def scenario_args(scenario: str, controller: str, recorder: bool, extra: dict | 
         files += ["--params-file", str(f)]
     # the controller: every node is told it (one would do: sanm_common.run_params), so each
     # node's parameters and the bag say it alike
-    common = files + _p("controller.kind", controller) + _p("scenario.overlays", ",".join(overlays) or "none")
+    common = files + _controller_args(controller) + _p("scenario.overlays", ",".join(overlays) or "none")
     for k, v in (extra or {}).items():
         common += _p(k, v)
     # the plant starts stepping once payload + cable controller + recorder subscribe
@@ -78,7 +113,7 @@ def parameter_layers(scenario: str, controller: str, extra: dict | None = None,
     for f in scenario_files(scenario, overlays):
         f = Path(f).resolve()
         out.append((str(f.relative_to(root)) if f.is_relative_to(root) else str(f), load_params_file(f)))
-    out.append((f"--controller {controller}", {"controller": {"kind": controller},
+    out.append((f"--controller {controller}", {"controller": controller_sections(controller),
                                                "scenario": {"overlays": ",".join(overlays) or "none"}}))
     if extra:
         import yaml
@@ -360,7 +395,9 @@ def parser():
     from ..common.cli import ArgumentParser
     ap = ArgumentParser(prog="sanm-run", description=__doc__.split("\n\n")[0])
     ap.add_argument("scenario", help="scenario name (config/scenarios/<name>.yaml) or a yaml path")
-    ap.add_argument("--controller", choices=("sanm", "baseline"), default="sanm")
+    ap.add_argument("--controller", type=controller_arg, default="sanm", metavar="CONTROLLER",
+                    help="sanm (default), baseline, or a plug-in: package.module:Class or path/to/file.py:Class "
+                         "(docs/plugins.md), optionally +cable=package.module:Class (a cable-stage plug-in)")
     ap.add_argument("--bag", type=Path, default=None, help="bag directory to create")
     ap.add_argument("--logs", type=Path, default=Path("bags/logs"))
     ap.add_argument("--overlay", nargs="*", default=list(DEFAULT_OVERLAYS),
@@ -419,7 +456,8 @@ def _main(a) -> int:
         if a.no_compress:
             extra["recorder.compress"] = False
         check_length(a.scenario, extra, a.overlay)
-        bag = a.bag or Path("bags") / f"{Path(a.scenario).stem}_{a.controller}_{time.strftime('%Y%m%d-%H%M%S')}"
+        from sanm_common.run_params import short_label
+        bag = a.bag or Path("bags") / f"{Path(a.scenario).stem}_{short_label(a.controller)}_{time.strftime('%Y%m%d-%H%M%S')}"
         if a.print_params:
             from sanm_common.config import format_layers, layer_sources
             layers = parameter_layers(a.scenario, a.controller, extra, a.overlay)

@@ -1,11 +1,14 @@
-"""Robustness sweeps of SANM against the baseline on Dask distributed.
+"""Robustness sweeps of SANM against the baseline (and any controller plug-in) on Dask distributed.
 
     ros2 run sanm_bringup sweep <definition> [--out FILE.parquet] [--scheduler tcp://host:8786]
                                               [--workers N] [--limit K]
     ros2 run sanm_bringup sweep report <FILE.parquet> [--out DIR]
     (or python -m sanm_bringup.sweep ...)
 
-``<definition>``: a name in config/sweeps/ or a YAML path (sanm_bringup.sweeps.sweep_def).
+``<definition>``: a name in config/sweeps/ or a YAML path (sanm_bringup.sweeps.sweep_def); its
+``controllers`` may name plug-ins (``package.module:Class``, ``path/to/file.py:Class``: loaded
+on every worker, so importable there; a file path is relative to the directory the sweep is
+started in, which a LocalCluster's workers share: give an absolute one for a remote scheduler).
 Every (point, controller) is one run of the ROS-free closed loop
 (sanm_bringup.analysis.numpy_loop, which the tests hold equal to the node graph) on a
 Dask cluster: a LocalCluster of ``--workers`` processes on this machine by
@@ -168,9 +171,11 @@ def run_sweep(sw: sd.Sweep, out: Path, client=None, workers: int | None = None, 
     if first is None:
         return rows
     total = len(rows) + (missing if limit is None else min(limit, missing))
-    # one point checked here first: a bad parameter name is one line, not a cluster of tracebacks
+    # one point checked here first, with every controller: a bad parameter name or a plug-in that
+    # cannot be loaded (sanm_payload_controller.plugins) is one line, not a cluster of tracebacks
     from ..analysis.numpy_loop import NumpyLoop
-    NumpyLoop(scenario_params(sw.base, *_with_controller(first[2], first[3])))
+    for c in sw.controllers:
+        NumpyLoop(scenario_params(sw.base, *_with_controller(first[2], c)))
     check_writable(out)
     rev = git_revision()
     own = client is None

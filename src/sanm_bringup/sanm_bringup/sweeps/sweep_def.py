@@ -118,8 +118,8 @@ def parse(d: Any, text: str = "", where: str = "sweep") -> Sweep:
             raise ConfigError(f"{where}: missing '{key}'")
     controllers = tuple(str(c) for c in d.get("controllers", CONTROLLERS))
     if not controllers or len(set(controllers)) != len(controllers):
-        raise ConfigError(f"{where}.controllers: {list(controllers)!r} (expected distinct names: baseline, sanm "
-                          "or sanm:<overlay>[+<overlay>...])")
+        raise ConfigError(f"{where}.controllers: {list(controllers)!r} (expected distinct names: baseline, sanm, "
+                          "sanm:<overlay>[+<overlay>...] or a plug-in package.module:Class)")
     from ..common.scenarios import controller_config
     for c in controllers:
         try:

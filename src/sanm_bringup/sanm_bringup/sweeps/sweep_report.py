@@ -3,15 +3,16 @@
 Grid sweeps, per pair of axes (the other axes at each of their values in
 turn would multiply the figures; sweeps shipped here have two axes, a third
 is averaged over and said so): heatmaps of each controller's RMS position
-and attitude error, of their ratio (SANM / baseline), and each controller's
+and attitude error, of each other controller's ratio to the baseline (SANM / baseline,
+<plug-in> / baseline; to the first controller when the baseline was not swept), and each controller's
 boundary: the cells whose run ended early (diverged, non-finite, rejected, or a
 limit of the run: collision, max tension, thrust saturation; numpy_loop.ENDINGS)
 are marked with the kind and the time. A grid sweep of one axis (e.g.
 config/sweeps/time_to_failure.yaml): each controller's time to failure (the
 time its run ended early, or the run's length if it completed) against the axis,
 a figure and a table. Random (Monte Carlo) sweeps:
-the distribution of the ratio over the draws both methods completed, and the
-share of draws each method completed. The figures (PNG at 300 dpi, PDF and SVG,
+the distribution of each ratio to the baseline over the draws both completed, and the
+share of draws each controller completed. The figures (PNG at 300 dpi, PDF and SVG,
 :mod:`sanm_bringup.common.figures`; the controllers' maps of a metric on one colour
 scale, the ratio's centred at 1) and ``summary.md`` go to DIR (default: the Parquet
 file's folder).
@@ -118,33 +119,55 @@ def _heat(ax, grid, ends, ax_x, ax_y, title, norm, cmap="viridis"):
     return im
 
 
+def reference_of(ctrls) -> str:
+    """The controller the ratio maps compare every other with: ``baseline`` when it was
+    swept (the existing method: SANM and any plug-in each against it), else the first."""
+    ctrls = list(ctrls)
+    return "baseline" if "baseline" in ctrls else ctrls[0]
+
+
 def map_figure(grids: dict, ax_x: sd.Axis, ax_y: sd.Axis, metric: str, title: str):
     """The maps of ``metric`` over the grid (``grids`` {controller: (values[y, x],
     endings[y][x])}): one pane per controller on one shared colour scale with one
-    colour bar, and with exactly two controllers the ratio (second / first) on a
-    diverging scale centred at 1, its colour bar labelled."""
+    colour bar, then, with two controllers or more, the ratio of each other controller to
+    the reference (:func:`reference_of`) on one diverging scale centred at 1, its colour
+    bar labelled. Panes are titled by the controllers' short names (a plug-in by its class:
+    sanm_common.run_params.short_label)."""
+    from sanm_common.run_params import short_label
     plt = F.pyplot()
     ctrls = list(grids)
-    two = len(ctrls) == 2
-    fig, panes = plt.subplots(1, len(ctrls) + two, figsize=(3.6 * (len(ctrls) + two) + 1.0, 3.4),
-                              squeeze=False, layout="constrained")
+    ref = reference_of(ctrls)
+    others = [c for c in ctrls if c != ref] if len(ctrls) > 1 else []
+    npanes = len(ctrls) + len(others)
+    fig, panes = plt.subplots(1, npanes, figsize=(3.6 * npanes + 1.0, 3.4), squeeze=False, layout="constrained")
     panes = panes[0]
     norm = shared_norm([g for g, _ in grids.values()])
     label = F.LABEL.get(metric, metric)
     im = None
     for k, c in enumerate(ctrls):
         g, e = grids[c]
-        im = _heat(panes[k], g, e, ax_x, ax_y, c, norm)
+        im = _heat(panes[k], g, e, ax_x, ax_y, short_label(c), norm)
     if im is not None:
         fig.colorbar(im, ax=list(panes[:len(ctrls)]), label=label)
-    if two:
-        (gb, eb), (gs, es) = grids[ctrls[0]], grids[ctrls[1]]
-        with np.errstate(invalid="ignore", divide="ignore"):
-            ratio = gs / gb
-        ends = [[es[i][j] or eb[i][j] for j in range(len(ax_x.args))] for i in range(len(ax_y.args))]
-        im = _heat(panes[-1], ratio, ends, ax_x, ax_y, f"{ctrls[1]} / {ctrls[0]}", ratio_norm(ratio), cmap="RdBu_r")
-        fig.colorbar(im, ax=panes[-1], label=f"ratio {ctrls[1]} / {ctrls[0]} of {label.split(' [')[0]} [-]"
-                     f"\n(< 1: {ctrls[1]} lower)")
+    if not others:
+        F.suptitle(fig, title)
+        return fig
+    gr, er = grids[ref]
+    ratios = {}
+    with np.errstate(invalid="ignore", divide="ignore"):
+        for c in others:
+            ratios[c] = grids[c][0] / gr
+    rnorm = ratio_norm(np.concatenate([r.ravel() for r in ratios.values()]))
+    for k, c in enumerate(others):
+        ec = grids[c][1]
+        ends = [[ec[i][j] or er[i][j] for j in range(len(ax_x.args))] for i in range(len(ax_y.args))]
+        im = _heat(panes[len(ctrls) + k], ratios[c], ends, ax_x, ax_y, f"{short_label(c)} / {short_label(ref)}",
+                   rnorm, cmap="RdBu_r")
+    what = label.split(" [")[0]
+    rlabel = (f"ratio {short_label(others[0])} / {short_label(ref)} of {what} [-]\n(< 1: {short_label(others[0])} "
+              "lower)" if len(others) == 1 else
+              f"ratio to {short_label(ref)} of {what} [-]\n(< 1: lower than {short_label(ref)})")
+    fig.colorbar(im, ax=list(panes[len(ctrls):]), label=rlabel)
     F.suptitle(fig, title)
     return fig
 
@@ -196,18 +219,24 @@ def time_to_failure_figure(rows, sw: sd.Sweep, ctrls):
     return fig
 
 
-def monte_carlo_figure(ratios, surv: dict, draws: int, title: str):
-    """The Monte Carlo sweep's figure: the distribution of the ratio sanm / baseline of
-    the RMS position error over the draws both completed (a line at 1), and the share
-    of draws each controller completed."""
+def monte_carlo_figure(ratios: dict, surv: dict, draws: int, title: str, ref: str = "baseline"):
+    """The Monte Carlo sweep's figure: the distribution of the ratio <controller> / ``ref``
+    of the RMS position error over the draws both completed (``ratios`` {controller:
+    array}, one histogram each; a line at 1), and the share of draws each controller
+    completed (``surv`` {controller: fraction})."""
+    from sanm_common.run_params import short_label
     plt = F.pyplot()
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(7.5, 3.2), layout="constrained")
-    if np.size(ratios):
-        a1.hist(ratios, bins=20)
+    for c, r in ratios.items():
+        if np.size(r):
+            a1.hist(r, bins=20, alpha=0.6 if len(ratios) > 1 else 1.0, label=short_label(c))
+    if len(ratios) > 1:
+        a1.legend()
     a1.axvline(1.0, color="k", lw=0.8, ls="--")
-    a1.set_xlabel(r"ratio sanm / baseline of RMS $\|x_0 - x_{0,d}\|$ [-]")
+    what = short_label(next(iter(ratios))) if len(ratios) == 1 else "controller"
+    a1.set_xlabel(rf"ratio {what} / {short_label(ref)} of RMS $\|x_0 - x_{{0,d}}\|$ [-]")
     a1.set_ylabel("draws both completed [-]")
-    a2.bar(list(surv), [100 * v for v in surv.values()])
+    a2.bar([short_label(c) for c in surv], [100 * v for v in surv.values()])
     a2.set_ylabel("draws completed [%]")
     a2.set_ylim(0, 100)
     F.suptitle(fig, f"{title} ({draws} draws)")
@@ -257,19 +286,22 @@ def _figures(rows, sw: sd.Sweep, ctrls, out: Path) -> list[str]:
                 F.save(fig, out, stem)
                 lines.append(f"![{metric}]({stem}.png) (also [pdf]({stem}.pdf), [svg]({stem}.svg))")
         lines.append("")
-    elif "baseline" in ctrls and "sanm" in ctrls:
+    elif len(ctrls) > 1:
         by = {}
         for r in rows:
             by.setdefault(r["point"], {})[r["controller"]] = r
-        both = [d for d in by.values() if "baseline" in d and "sanm" in d and d["baseline"]["completed"]
-                and d["sanm"]["completed"]]
-        ratios = np.array([d["sanm"]["rms_pos_err_m"] / d["baseline"]["rms_pos_err_m"] for d in both])
+        ref = reference_of(ctrls)
+        ratios = {}
+        for c in [c for c in ctrls if c != ref]:
+            both = [d for d in by.values() if ref in d and c in d and d[ref]["completed"] and d[c]["completed"]]
+            ratios[c] = np.array([d[c]["rms_pos_err_m"] / d[ref]["rms_pos_err_m"] for d in both])
         surv = {c: np.mean([d[c]["completed"] for d in by.values() if c in d]) for c in ctrls}
-        F.save(monte_carlo_figure(ratios, surv, len(by), sw.description or sw.name), out, "monte_carlo")
-        if ratios.size:
-            lines.append(f"Ratio sanm / baseline of the RMS position error over the {ratios.size} draws both "
-                         f"completed: median {np.median(ratios):.3f}, 10-90 % {np.percentile(ratios, 10):.3f}-"
-                         f"{np.percentile(ratios, 90):.3f}; sanm better in {np.mean(ratios < 1):.0%}.")
+        F.save(monte_carlo_figure(ratios, surv, len(by), sw.description or sw.name, ref), out, "monte_carlo")
+        for c, r in ratios.items():
+            if r.size:
+                lines.append(f"Ratio {c} / {ref} of the RMS position error over the {r.size} draws both "
+                             f"completed: median {np.median(r):.3f}, 10-90 % {np.percentile(r, 10):.3f}-"
+                             f"{np.percentile(r, 90):.3f}; {c} better in {np.mean(r < 1):.0%}.")
         lines.append("Draws completed: " + ", ".join(f"{c} {100 * v:.0f} %" for c, v in surv.items()) + ".")
         lines += ["", "![monte carlo](monte_carlo.png) (also [pdf](monte_carlo.pdf), [svg](monte_carlo.svg))", ""]
     return lines
