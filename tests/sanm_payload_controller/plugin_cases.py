@@ -59,7 +59,7 @@ class FailsLater(PDWrench):
             if own["how"] == "nan":
                 return {"F_d": np.array([0.0, np.nan, 9.81]), "M_d": np.zeros(3)}
             return {"F_d": np.zeros(2), "M_d": np.zeros(3)}
-        return super().update(t, dt, state, reference, cable_errors)
+        return super().update(t, state, reference)
 
 
 class Raises:
@@ -115,8 +115,6 @@ class Mutates(Fixed):
 
 class Records(Fixed):
     """Keeps what it was given: the params' sections, each step's inputs."""
-
-    seen: list = []
 
     def __init__(self, params):
         super().__init__(params)

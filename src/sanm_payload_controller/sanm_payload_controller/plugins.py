@@ -23,7 +23,8 @@ chain, the messages and the bags need that a plug-in does not give (each choice 
 
 **Loading** (:func:`load_class`) is one :class:`~sanm_common.errors.ConfigError` line, never
 a traceback: no such module or file, the module raising on import, no such class, not a
-class, no ``update`` method, ``__init__`` raising. Then the adapter *probes* the contract:
+class, no ``update`` method, ``__init__`` raising, an ``update`` taking neither form of the
+stage's arguments. Then the adapter *probes* the contract:
 a throw-away instance (so ``__init__`` must not have effects beyond its instance) gets one
 ``update`` at the reference's start (t = 0, the payload on its reference at rest, cables
 vertical); its raising or returning a wrong key, shape or a non-finite value is a
@@ -68,7 +69,10 @@ class PayloadStage(Protocol):
     truth (module docstring), e.g. ``params["controller"]["m0_ref"]`` (m0' [kg]),
     ``params["plugins"]["<name>"]`` (its own).
 
-    ``update(t, dt, state, reference, cable_errors) -> dict``, once per control period:
+    ``update(t, state, reference) -> dict``, once per control period, or, for a plug-in that
+    wants the control period and the cable stage's errors too, ``update(t, dt, state,
+    reference, cable_errors) -> dict`` (the adapter calls the form the method's signature
+    takes, :func:`update_arity`; another signature is a ConfigError at loading):
 
     Inputs (numpy float64 arrays, copies)
         t            sim time [s] (the time the state describes; with the link's delay
@@ -103,8 +107,7 @@ class PayloadStage(Protocol):
 
     def __init__(self, params: dict) -> None: ...
 
-    def update(self, t: float, dt: float, state: dict, reference: dict,
-               cable_errors: tuple | None) -> Mapping[str, Any]: ...
+    def update(self, t: float, state: dict, reference: dict) -> Mapping[str, Any]: ...
 
 
 @runtime_checkable
@@ -114,7 +117,8 @@ class CableStage(Protocol):
 
     ``Class(params)`` as :class:`PayloadStage`.
 
-    ``update(t, dt, state, F_d, M_d, payload) -> dict``, once per control period:
+    ``update(t, state, F_d, M_d) -> dict``, once per control period, or ``update(t, dt,
+    state, F_d, M_d, payload) -> dict`` (as :class:`PayloadStage`, the form its signature takes):
 
     Inputs (numpy float64 arrays, copies)
         t, dt        sim time [s], control period [s] (> 0)
@@ -142,8 +146,7 @@ class CableStage(Protocol):
 
     def __init__(self, params: dict) -> None: ...
 
-    def update(self, t: float, dt: float, state: dict, F_d: np.ndarray, M_d: np.ndarray,
-               payload: dict) -> Mapping[str, Any]: ...
+    def update(self, t: float, state: dict, F_d: np.ndarray, M_d: np.ndarray) -> Mapping[str, Any]: ...
 
 
 # ============================================================================ loading
@@ -224,6 +227,24 @@ def load_class(spec: str, where: str = "controller.kind") -> type:
     return obj
 
 
+def update_arity(plugin: Any, forms: Mapping[int, str], spec: str, where: str) -> int:
+    """The number of positional arguments ``plugin.update`` takes, the largest key of ``forms``
+    it can be called with; ConfigError in one line naming the forms when it takes none."""
+    import inspect
+    try:
+        sig = inspect.signature(plugin.update)
+    except (TypeError, ValueError):
+        return max(forms)                      # (a builtin or C callable: the full form, as documented)
+    for k in sorted(forms, reverse=True):
+        try:
+            sig.bind(*range(k))
+            return k
+        except TypeError:
+            continue
+    want = " or ".join(f"update(self, {forms[k]})" for k in sorted(forms))
+    raise ConfigError(f"{where} = {spec!r}: {type(plugin).__name__}.update{sig} cannot be called as {want}")
+
+
 def instantiate(cls: type, spec: str, params: Mapping, where: str):
     """``cls(plugin_params(params))``; ConfigError in one line when it raises."""
     try:
@@ -280,29 +301,34 @@ class _Plugin(KernelController):
     kind: str
     where: str
 
+    #: the forms of ``update`` the stage accepts: {number of positional arguments: their names}
+    FORMS: dict[int, str]
+
     def _load(self, params: Mapping, probe) -> None:
-        """Load ``self.kind``, probe it (``probe()``: one step of the adapter on a fresh
-        instance; an InputRejected there is a ConfigError), then keep a fresh instance."""
+        """Load ``self.kind``, check its ``update``'s arguments against :attr:`FORMS`, probe it
+        (``probe()``: one step of the adapter on a fresh instance; an InputRejected there is a
+        ConfigError), then keep a fresh instance."""
         if not isinstance(params, Mapping):
             raise ConfigError(f"{self.where} = {self.kind!r}: a plug-in needs the nested parameters (a dict)")
+        self._params = params
         self.cls = load_class(self.kind, self.where)
-        self.plugin = instantiate(self.cls, self.kind, params, self.where)
-        self.steps = 0
+        self.reset()
+        #: the number of positional arguments the plug-in's update takes (a key of FORMS)
+        self.arity = update_arity(self.plugin, self.FORMS, self.kind, self.where)
         try:
             probe()
         except InputRejected as exc:
             raise ConfigError(f"{self.where} = {self.kind!r}: the first update at the reference's start (a "
                               f"probe on a throw-away instance) failed: {exc}") from None
-        self.plugin = instantiate(self.cls, self.kind, params, self.where)
-        self.__dict__.pop("_fresh", None)
-        self.steps = 0
+        self.reset()
+        self.__dict__.pop("_fresh", None)       # (the probe's outputs are no last valid output)
 
     def warm_up(self) -> None:
         """Nothing left to do: loading probed the plug-in (and compiled the adapter's kernels)."""
 
     def reset(self) -> None:
-        """A fresh instance of the plug-in (its state is its own)."""
-        self.plugin = self.cls(self._plugin_params)
+        """A fresh instance of the plug-in (its state is its own), given fresh parameters."""
+        self.plugin = instantiate(self.cls, self.kind, self._params, self.where)
         self.steps = 0
 
 
@@ -339,6 +365,7 @@ class PluginPayloadController(_Plugin):
     """
 
     where = "controller.kind"
+    FORMS = {3: "t, state, reference", 5: "t, dt, state, reference, cable_errors"}
 
     def __init__(self, params: Mapping, kind: str | None = None) -> None:
         p = as_params(params)
@@ -349,7 +376,6 @@ class PluginPayloadController(_Plugin):
         self._out_dtype = _pc.outputs_dtype(self.n, self.l)
         self._zeros_n3 = np.zeros((self.n, 3))
         self._m0, self._J0 = float(c.m0_ref), np.array(c.J0_ref, dtype=float)
-        self._plugin_params = plugin_params(params) if isinstance(params, Mapping) else {}
 
         def probe():
             dt, state, ref = _start(params, self.n)
@@ -381,7 +407,8 @@ class PluginPayloadController(_Plugin):
         ref = {"x": i.xd.copy(), "v": i.vd.copy(), "a": i.ad.copy(), "R": i.Rd.copy(), "W": i.Wd.copy(),
                "W_dot": i.Wd_dot.copy()}
         errors = (i.e_q_prev.copy(), i.e_w_prev.copy()) if i.has_cable else None
-        res = _call(self.kind, self.plugin.update, t, dt, state, ref, errors)
+        args = (t, dt, state, ref, errors) if self.arity == 5 else (t, state, ref)
+        res = _call(self.kind, self.plugin.update, *args)
         k, n = self.kind, self.n
         F = _required(res, "F_d", (3,), k)
         M = _required(res, "M_d", (3,), k)
@@ -410,6 +437,7 @@ class PluginCableController(_Plugin):
     """
 
     where = "controller.cable_kind"
+    FORMS = {4: "t, state, F_d, M_d", 6: "t, dt, state, F_d, M_d, payload"}
     PACKED = _cc.PACKED
 
     def __init__(self, params: Mapping, kind: str | None = None) -> None:
@@ -422,7 +450,6 @@ class PluginCableController(_Plugin):
         self._out_dtype = _cc.outputs_dtype(n)
         self._zeros = np.zeros((n, 3))
         self._ones3 = np.ones(3)
-        self._plugin_params = plugin_params(params) if isinstance(params, Mapping) else {}
 
         def probe():
             dt, state, _ref = _start(params, n)
@@ -452,7 +479,8 @@ class PluginCableController(_Plugin):
         state = {"v0": i.v0.copy(), "R0": i.R0.copy(), "W0": i.W0.copy(), "q": i.q.copy(), "w": i.w.copy()}
         payload = {"F_d": i.F_d.copy(), "M_d": i.M_d.copy(), "delta_xi": i.d_xi.copy(), "U_x": i.U_x.copy(),
                    "U_R": i.U_R.copy(), "m0_hat": i.m_hat.copy(), "J0_hat": i.J_hat.copy()}
-        res = _call(k, self.plugin.update, t, dt, state, i.F_d.copy(), i.M_d.copy(), payload)
+        F, M = i.F_d.copy(), i.M_d.copy()
+        res = _call(k, self.plugin.update, *((t, dt, state, F, M, payload) if self.arity == 6 else (t, state, F, M)))
         u = _required(res, "u", (n, 3), k)
         mu_d, q_d, w_d, w_d_dot = (_value(res, key, (n, 3), k) for key in ("mu_d", "q_d", "w_d", "w_d_dot"))
         o = outputs[0]
@@ -502,4 +530,4 @@ def cable_controller(params: Mapping):
 
 
 __all__ = ["PayloadStage", "CableStage", "PluginPayloadController", "PluginCableController", "load_class",
-           "plugin_params", "payload_controller", "cable_controller", "HIDDEN_SECTIONS"]
+           "update_arity", "plugin_params", "payload_controller", "cable_controller", "HIDDEN_SECTIONS"]

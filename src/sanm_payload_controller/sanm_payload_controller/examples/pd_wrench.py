@@ -34,7 +34,7 @@ class PDWrench:
         if not (np.all(self.kp > 0) and np.all(self.kd > 0) and self.kR > 0 and self.kW > 0):
             raise ValueError("plugins.pd_wrench: every gain must be > 0")
 
-    def update(self, t, dt, state, reference, cable_errors) -> dict:
+    def update(self, t, state, reference) -> dict:
         x0, v0, R0, W0 = state["x0"], state["v0"], state["R0"], state["W0"]
         xd, vd, ad, Rd, Wd = reference["x"], reference["v"], reference["a"], reference["R"], reference["W"]
         e_x, e_v = x0 - xd, v0 - vd                                   # [m], [m/s] inertial
