@@ -78,6 +78,25 @@ class RaisesInInit:
         return {}
 
 
+class TwoArgs(Raises):
+    """update takes neither form of the payload stage's arguments."""
+
+    def update(self, t, state):
+        return {"F_d": np.zeros(3), "M_d": np.zeros(3)}
+
+
+class ShortForm(Fixed):
+    """update(t, state, reference) (the form without dt and the cable errors): keeps t."""
+
+    def __init__(self, params):
+        super().__init__(params)
+        self.calls = []
+
+    def update(self, t, state, reference):
+        self.calls.append(t)
+        return {"F_d": self.F, "M_d": self.M}
+
+
 class NoUpdate:
     def __init__(self, params):
         pass
@@ -155,3 +174,18 @@ class CableNaN(CableDelegate):
         u = super().update(t, dt, state, F_d, M_d, payload)["u"].copy()
         u[0, 0] = np.nan
         return {"u": u}
+
+
+class CableShortForm(CableDelegate):
+    """update(t, state, F_d, M_d): the built-in's u for the nominal payload (no payload dict)."""
+
+    def __init__(self, params):
+        super().__init__(params)
+        c = params["controller"]
+        self.dt = 1.0 / float(params["sim"]["control_rate"])      # [s]
+        self.nominal = {"U_x": None, "U_R": None, "m0_hat": np.full(3, c["m0_ref"]),
+                        "J0_hat": np.asarray(c["J0_ref"], dtype=float)}
+
+    def update(self, t, state, F_d, M_d):
+        payload = {**self.nominal, "U_x": F_d, "U_R": M_d}
+        return {"u": self.cc.update(t, self.dt, state, F_d, M_d, None, payload=payload)["u"]}

@@ -57,6 +57,9 @@ LOAD_CASES = {
     "no M_d": (cases.kind("NoMoment"), "update returned no 'M_d'"),
     "wrong shape": (cases.kind("WrongShape"), "update returned M_d of shape (4,), expected (3,)"),
     "mass not > 0": (cases.kind("NegativeMass"), "update returned m0_hat that is not > 0"),
+    "update's arguments": (cases.kind("TwoArgs"), "TwoArgs.update(t, state) cannot be called as "
+                                                  "update(self, t, state, reference) or "
+                                                  "update(self, t, dt, state, reference, cable_errors)"),
     "a module's typo": ("sanm_payload_controller.examples.pd_wrench:PDwrench", "has no 'PDwrench'"),
 }
 
@@ -99,7 +102,49 @@ def test_a_relative_file_path_is_from_the_current_directory_and_module_names_too
         assert out["F_d"].tolist() == [0.0, 0.0, 1.5], kind
 
 
+def test_an_absolute_file_path_and_a_path_with_a_tilde_load(base, tmp_path, monkeypatch):
+    (tmp_path / "abs_mine.py").write_text(
+        "import numpy as np\nclass Mine:\n    def __init__(self, params): pass\n"
+        "    def update(self, t, state, reference):\n"
+        "        return {'F_d': np.array([0.0, 0.0, 2.5]), 'M_d': np.zeros(3)}\n")
+    monkeypatch.setenv("HOME", str(tmp_path))
+    for kind in (f"{tmp_path / 'abs_mine.py'}:Mine", "~/abs_mine.py:Mine"):
+        pc = pl.payload_controller(_with(base, kind))
+        assert pc.update(0.0, 0.0025, _state(), _ref(base, 0.0))["F_d"].tolist() == [0.0, 0.0, 2.5], kind
+
+
+def test_a_module_plugin_from_the_current_directory_without_it_on_sys_path(base, tmp_path, monkeypatch):
+    """A node started by `ros2 run` has no "" on sys.path: the loader puts the current
+    directory there, so `controller.kind: mine_cwd:Mine` loads as `python -m` would."""
+    import sys
+    (tmp_path / "mine_cwd.py").write_text(
+        "import numpy as np\nclass Mine:\n    def __init__(self, params): pass\n"
+        "    def update(self, t, state, reference):\n"
+        "        return {'F_d': np.array([0.0, 0.0, 3.5]), 'M_d': np.zeros(3)}\n")
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sys, "path", [p for p in sys.path if p not in ("", str(tmp_path))])
+    pc = pl.payload_controller(_with(base, "mine_cwd:Mine"))
+    assert pc.update(0.0, 0.0025, _state(), _ref(base, 0.0))["F_d"].tolist() == [0.0, 0.0, 3.5]
+    assert str(tmp_path) in sys.path
+
+
 # ---- the payload adapter -----------------------------------------------------------------
+def test_both_forms_of_update_are_called_with_their_arguments(base):
+    """update(t, state, reference) gets t and no dt / cable errors; the full form gets all
+    (test_the_plugin_gets_copies_and_no_plant_truth); both give the same outputs."""
+    F, M = [1.0, -2.0, 30.0], [0.1, 0.2, -0.3]
+    short = pl.payload_controller(_with(base, cases.kind("ShortForm"), F=F, M=M))
+    full = pl.payload_controller(_with(base, cases.kind("Fixed"), F=F, M=M))
+    assert (short.arity, full.arity) == (3, 5)
+    errors = (np.zeros((3, 3)), np.ones((3, 3)))
+    a = short.update(0.5, 0.0025, _state(), _ref(base), errors)
+    b = full.update(0.5, 0.0025, _state(), _ref(base), errors)
+    assert short.plugin.calls == [0.5]
+    for k in b:
+        np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+
+
+
 def test_the_adapter_computes_the_errors_and_fills_the_nominal_model(base):
     """e_x, e_v, e_R, e_W are the built-in's (the same error code); m0_hat, J0_hat the
     nominal m0', J0'; U_x = F_d, U_R = M_d; every SANM output zero; F_d, M_d the plug-in's."""
@@ -202,6 +247,36 @@ def test_pd_wrench_is_pd_plus_gravity_on_the_nominal_model(base):
     assert isinstance(pc.plugin, pl.PayloadStage)
 
 
+def test_pd_wrench_holds_a_heavier_payload_under_gravity_at_the_offset_its_model_predicts():
+    """The example in the ROS-free closed loop (plant, cable and attitude controllers as the
+    nodes run them): a 3 kg payload against the nominal m0' = 1 kg, at rest 1 cm below a
+    hover reference. The PD lifts it and holds it, without integral action, at the
+    steady-state offset of its nominal model: the cable stage feeds the vehicles (masses
+    m_i, sum M_q) forward with the acceleration the model predicts, U_x / m0' - g, so at rest
+    m0 g = F_d,z + M_q (F_d,z / m0' - g) with F_d,z = m0' (g - kp_z e_z), i.e.
+    e_z = -((m0 + M_q) / (m0' + M_q) - 1) g / kp_z (-4.905 mm here); no horizontal drift,
+    no attitude error, the cables taut throughout and no command refused."""
+    from sanm_bringup.analysis.numpy_loop import NumpyLoop
+    from sanm_bringup.common.scenarios import scenario_params
+    m0 = 3.0
+    p = scenario_params("group_a", {"controller": {"kind": PD}, "reference": {"type": "hover"},
+                                    "plant": {"m0": m0}, "initial": {"mode": "hover", "x0": [0.0, 0.0, 0.99]}})
+    c, g, Mq = p["controller"], p["plant"]["g"], sum(p["plant"]["m"])
+    want = -((m0 + Mq) / (c["m0_ref"] + Mq) - 1.0) * g / p["plugins"]["pd_wrench"]["kp"][2]
+    loop = NumpyLoop(p)
+    assert isinstance(loop.pc, pl.PluginPayloadController)
+    tr = loop.run(4.0)
+    assert loop.ending is None, loop.ending
+    e = tr["e_x"]
+    assert e[0, 2] == pytest.approx(-0.01)
+    assert e[-1, 2] == pytest.approx(want, rel=1e-4), (e[-1], want)
+    assert np.abs(e[:, :2]).max() < 1e-9 and np.abs(tr["e_R"]).max() < 1e-9
+    assert tr["taut"].all() and tr["min_T"].min() > 5.0
+    assert loop.cable_summary()["rejected_commands"] == 0
+    # the payload rises monotonically to the offset (the PD's poles are real: kd^2 > 4 kp)
+    assert np.all(np.diff(e[:, 2]) >= -1e-12)
+
+
 def test_pd_wrench_refuses_a_bad_gain_in_one_line(base):
     p = _with(base, PD)
     p["plugins"]["pd_wrench"]["kR"] = -1.0
@@ -256,6 +331,22 @@ def test_a_cable_plugin_that_is_the_builtin_gives_the_builtins_run(base, cls):
     np.testing.assert_allclose(a.plant.state_vector, b.plant.state_vector, rtol=0, atol=1e-12)
     np.testing.assert_allclose(a.cable_errors[0], b.cable_errors[0], rtol=0, atol=1e-12)
     np.testing.assert_allclose(a.pc.estimates["m0_bar"], b.pc.estimates["m0_bar"], rtol=0, atol=1e-12)
+
+
+def test_a_cable_plugin_of_the_short_form_gives_the_builtins_run(base):
+    """update(t, state, F_d, M_d): with a fixed payload wrench (the adapter's nominal model)
+    the closed loop is the built-in cable controller's, over 40 steps."""
+    from sanm_bringup.analysis.numpy_loop import NumpyLoop
+    F, M = [0.5, -0.4, 12.0], [0.05, -0.02, 0.01]
+    a = NumpyLoop(_with(base, cases.kind("Fixed"), cable=cases.kind("CableShortForm"), F=F, M=M))
+    b = NumpyLoop(_with(base, cases.kind("Fixed"), F=F, M=M))
+    assert a.cc.arity == 4
+    a.run(0.1)
+    b.run(0.1)
+    assert a.ending is None and b.ending is None and a.k == b.k == 40
+    np.testing.assert_allclose(a.plant.state_vector, b.plant.state_vector, rtol=0, atol=1e-12)
+    assert np.linalg.norm(a.plant.state_vector - NumpyLoop(_with(base, cases.kind("Fixed"), F=F, M=M))
+                          .plant.state_vector) > 1e-3          # (the run moved the state)
 
 
 def test_a_cable_plugin_returning_nan_is_rejected_and_a_bad_one_is_one_line(base):
