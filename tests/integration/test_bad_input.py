@@ -13,6 +13,8 @@ from tests.conftest import CONFIG
 
 FILES = ["--params-file", str(CONFIG / "base_sim.yaml"), "--params-file", str(CONFIG / "base_controller.yaml"),
          "--params-file", str(CONFIG / "scenarios" / "group_b.yaml")]
+#: the controller plug-ins of the tests (tests/sanm_payload_controller/plugin_cases.py), by file
+CASES = Path(__file__).resolve().parents[1] / "sanm_payload_controller" / "plugin_cases.py"
 
 
 def one_line_error(cmd, phrase: str, code: int = 2, env=None, cwd=None) -> str:
@@ -64,6 +66,9 @@ NODE_CASES = {
     "controller plug-in without the class": (node("sanm_payload_controller", "payload_controller", "-p",
                                                   "controller.kind:=sanm_payload_controller.examples.pd_wrench:PD"),
                                              "pd_wrench has no 'PD'"),
+    "controller plug-in returning NaN": (node("sanm_payload_controller", "payload_controller",
+                                              "-p", f"controller.kind:={CASES}:ReturnsNaN"),
+                                         "update returned F_d that is not finite (NaN/inf)"),
     "cable plug-in not found": (node("sanm_payload_controller", "cable_controller",
                                      "-p", "controller.cable_kind:=mypkg.cab:Cable"),
                                 "controller.cable_kind = 'mypkg.cab:Cable': no module named 'mypkg'"),
@@ -116,6 +121,16 @@ def test_noise_seed_below_zero_in_a_scenario(tmp_path):
 
 
 RUN = [sys.executable, "-m", "sanm_bringup.run"]
+#: ``run --controller <CASES>:<class>``: a plug-in that cannot be loaded or called, refused
+#: before any process starts (sanm_payload_controller.plugins) - case: (class, phrase)
+PLUGIN_RUN_CASES = {
+    "plug-in without the class": ("Nope", "plugin_cases.py has no 'Nope'"),
+    "plug-in without update()": ("NoUpdate", "class NoUpdate has no update() method"),
+    "plug-in's update of another signature": ("TwoArgs", "TwoArgs.update(t, state) cannot be called as"),
+    "plug-in's __init__ raising": ("RaisesInInit", "RaisesInInit(params) raised KeyError: 'plugins.case.gain'"),
+    "plug-in returning a wrong shape": ("WrongShape", "update returned M_d of shape (4,), expected (3,)"),
+    "plug-in returning NaN": ("ReturnsNaN", "update returned F_d that is not finite (NaN/inf)"),
+}
 RUN_CASES = {
     "unknown scenario": (RUN + ["group_z"], "unknown scenario"),
     "unknown overlay": (RUN + ["group_a", "--overlay", "nope"], "unknown overlay"),
@@ -123,6 +138,11 @@ RUN_CASES = {
     "unknown layout": (RUN + ["group_a", "--layout", "everywhere"], "invalid choice"),
     # a plug-in that cannot be loaded: before any process starts
     "plug-in not found": (RUN + ["group_a", "--controller", "mypkg.mod:Ctrl"], "no module named 'mypkg'"),
+    "plug-in file not found": (RUN + ["group_a", "--controller", "mine.py:Mine"], "no such file"),
+    **{case: (RUN + ["group_a", "--controller", f"{CASES}:{cls}"], phrase)
+       for case, (cls, phrase) in PLUGIN_RUN_CASES.items()},
+    "cable plug-in returning NaN": (RUN + ["group_a", "--controller", f"sanm+cable={CASES}:CableNaN"],
+                                    "controller.cable_kind"),
     # was a wrong message naming a bag that did not exist
     "duration nan": (RUN + ["group_a", "--duration", "nan"], "--duration"),
     # was accepted: 4e14 steps, no bound, the disk filled

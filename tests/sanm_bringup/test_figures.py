@@ -333,6 +333,42 @@ def test_the_sweep_maps_share_one_scale_and_the_ratio_is_centred_at_1(tmp_path):
     F.pyplot().close("all")
 
 
+def test_three_controllers_each_against_the_baseline_and_the_plugin_against_sanm_too(tmp_path):
+    """Baseline, SANM and a plug-in (made-up errors: x1.0, x0.9, x1.2): the controllers' maps on
+    one scale in the first row; SANM / baseline, plug-in / baseline and plug-in / SANM in the
+    second, on one diverging scale centred at 1; summary.md says each ratio."""
+    from sanm_bringup.sweeps import sweep_report as SR
+    pd = "sanm_payload_controller.examples.pd_wrench:PDWrench"
+    sw, path = _sweep(tmp_path, {"disturbances.payload_force.scale": {"grid": [0.0, 1.0]},
+                                 "plant.m0": {"grid": [1.0, 5.0]}}, controllers=("baseline", "sanm", pd))
+    assert SR.ratio_pairs(sw.controllers) == [("sanm", "baseline"), (pd, "baseline"), (pd, "sanm")]
+    text = SR.report(path, tmp_path / "maps").read_text()
+    for s in F.figure_list(tmp_path / "maps"):
+        check_three_formats(tmp_path / "maps", s)
+    for (num, den), want in ((("sanm", "baseline"), "0.900"), ((pd, "baseline"), "1.200"), ((pd, "sanm"), "1.333")):
+        assert (f"Ratio {num} / {den} of the RMS position error over the 4 points both completed: median {want}, "
+                f"10-90 % {want}-{want}; {num} better in {'100' if want < '1' else '0'}%.") in text, text
+    ax_x, ax_y = sw.axes
+    _sw, rows = SR.load(path)
+    grids = {c: SR._grid(rows, sw, ax_x, ax_y, c, "rms_pos_err_m") for c in sw.controllers}
+    fig = SR.map_figure(grids, ax_x, ax_y, "rms_pos_err_m", "t")
+    panes = [ax for ax in fig.axes if ax.images]
+    assert [ax.get_title() for ax in panes] == ["baseline", "sanm", "PDWrench", "sanm / baseline",
+                                                "PDWrench / baseline", "PDWrench / sanm"]
+    maps, ratios = panes[:3], panes[3:]
+    assert len({(ax.images[0].norm.vmin, ax.images[0].norm.vmax) for ax in maps}) == 1
+    assert len({(ax.images[0].norm.vmin, ax.images[0].norm.vmax) for ax in ratios}) == 1
+    n = ratios[0].images[0].norm
+    assert n.vcenter == 1.0 and math.isclose(n.vmin * n.vmax, 1.0) and math.isclose(n.vmax, 4.0 / 3.0)
+    for ax, want in zip(ratios, (0.9, 1.2, 4.0 / 3.0)):
+        assert np.allclose(np.ma.filled(ax.images[0].get_array(), np.nan), want)
+        assert ax.images[0].cmap.name == "RdBu_r"
+    assert maps[0].get_subplotspec().rowspan.start == 0 and ratios[0].get_subplotspec().rowspan.start == 1
+    labels = sorted(ax.get_ylabel() for ax in fig.axes if not ax.images and ax.get_visible())
+    assert labels == [r"RMS $\|x_0 - x_{0,d}\|$ [m]", "ratio of RMS $\\|x_0 - x_{0,d}\\|$ [-]\n(< 1: the first named lower)"]
+    F.pyplot().close("all")
+
+
 def test_the_ratio_scale_is_centred_at_1_even_when_one_side_is_empty():
     from sanm_bringup.sweeps import sweep_report as SR
     for r in (np.array([[0.5, 0.8]]), np.array([[1.2, 3.0]]), np.array([[np.nan, np.nan]])):

@@ -6,6 +6,7 @@ import os
 import signal
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -129,6 +130,65 @@ def test_a_one_axis_sweep_reports_time_to_failure_and_takes_overlay_controllers(
     assert all((tmp_path / "maps" / f"time_to_failure.{e}").stat().st_size > 0 for e in ("png", "pdf", "svg"))
     with pytest.raises(Exception, match="unknown overlay 'nothing'"):
         _def(controllers=["sanm:nothing"])
+
+
+#: a user's plug-in in a file of its own (the example PD with a gain of its own), as docs/plugins.md has one
+MINE = """import numpy as np
+from sanm_payload_controller.examples.pd_wrench import PDWrench
+
+
+class Mine(PDWrench):
+    def update(self, t, state, reference):
+        out = super().update(t, state, reference)
+        return {"F_d": out["F_d"] * GAIN, "M_d": out["M_d"]}
+
+
+GAIN = {gain}
+"""
+
+
+def test_a_plugin_file_is_swept_with_the_baseline_and_sanm_and_its_edit_is_not_mixed_in(client, tmp_path,
+                                                                                        monkeypatch):
+    """``controllers: [baseline, sanm, mine.py:Mine]`` started in the plug-in's directory (the
+    workers' own is another): each (point, controller) once, labelled as the definition gives
+    it; the plug-in's numbers are the ROS-free loop's; the report's ratios name all three
+    pairs; after an edit of mine.py the results file is refused, not resumed."""
+    from sanm_bringup.sweeps import sweep_report
+    (tmp_path / "mine.py").write_text(MINE.replace("{gain}", "1.0"))
+    monkeypatch.chdir(tmp_path)
+    sw = _def(controllers=["baseline", "sanm", "mine.py:Mine"])
+    out = tmp_path / "runs.parquet"
+    rows = sweep_mod.run_sweep(sw, out, client=client, quiet=True)
+    assert sorted((r["point"], r["controller"]) for r in rows) == sorted(
+        (i, c) for i in range(4) for c in ("baseline", "sanm", "mine.py:Mine"))
+    assert sweep_mod.read_plugin_sources(out).keys() == {"mine.py:Mine"}
+    mine = {r["point"]: r for r in rows if r["controller"] == "mine.py:Mine"}
+    base = {r["point"]: r for r in rows if r["controller"] == "baseline"}
+    assert all(r["completed"] for r in mine.values())
+    # the example PD is the baseline without its integral terms: close to it, not it
+    assert all(r["rms_pos_err_m"] != base[i]["rms_pos_err_m"] for i, r in mine.items())
+    ov = sd.overrides(sw, sd.points(sw)[3], __import__("sanm_bringup.common.scenarios").common.scenarios.scenario_params("group_b"))
+    assert sweep_mod.run_one("group_b", ov, "mine.py:Mine", 0.25, 3.0)["rms_pos_err_m"] == mine[3]["rms_pos_err_m"]
+    text = sweep_report.report(out, tmp_path / "maps").read_text()
+    for num, den in (("sanm", "baseline"), ("mine.py:Mine", "baseline"), ("mine.py:Mine", "sanm")):
+        assert f"Ratio {num} / {den} of the RMS position error over the 4 points both completed" in text, text
+    assert "- mine.py:Mine: 4 of 4 runs completed" in text
+    (tmp_path / "mine.py").write_text(MINE.replace("{gain}", "1.01"))
+    with pytest.raises(Exception, match=r"holds runs of another version of mine.py:Mine \(its source file changed"):
+        sweep_mod.run_sweep(sw, out, client=client, quiet=True)
+
+
+def test_a_plugin_that_fails_in_a_sweep_is_a_rejected_run_not_a_failed_sweep(client, tmp_path):
+    """The plug-in raises from t = 0.1 s: each of its runs ends ``rejected`` there, naming it;
+    the other controllers' runs are whole."""
+    cases = str(Path(__file__).resolve().parents[1] / "sanm_payload_controller" / "plugin_cases.py")
+    sw = _def(controllers=["baseline", f"{cases}:FailsLater"],
+              fixed={"plugins.case.t_fail": 0.1, "plugins.case.how": "nan"})
+    rows = sweep_mod.run_sweep(sw, tmp_path / "runs.parquet", client=client, quiet=True)
+    bad = [r for r in rows if r["controller"] != "baseline"]
+    assert len(bad) == 4 and all(r["ending"] == "rejected" and r["ending_t"] == pytest.approx(0.1) for r in bad)
+    assert all("FailsLater: update returned F_d that is not finite" in r["ending_detail"] for r in bad)
+    assert all(r["completed"] for r in rows if r["controller"] == "baseline")
 
 
 def test_a_point_through_the_node_graph_gives_the_same_metrics():

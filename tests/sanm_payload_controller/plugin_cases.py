@@ -117,6 +117,11 @@ class WrongShape(Raises):
         return {"F_d": np.zeros(3), "M_d": np.zeros(4)}
 
 
+class ReturnsNaN(Raises):
+    def update(self, t, state, reference):
+        return {"F_d": np.array([0.0, 0.0, np.nan]), "M_d": np.zeros(3)}
+
+
 class NegativeMass(Raises):
     def update(self, t, dt, state, reference, cable_errors):
         return {"F_d": np.zeros(3), "M_d": np.zeros(3), "m0_hat": -np.ones(3)}

@@ -56,6 +56,7 @@ LOAD_CASES = {
     "returns a list": (cases.kind("ReturnsList"), "update returned a list, not a dict"),
     "no M_d": (cases.kind("NoMoment"), "update returned no 'M_d'"),
     "wrong shape": (cases.kind("WrongShape"), "update returned M_d of shape (4,), expected (3,)"),
+    "NaN": (cases.kind("ReturnsNaN"), "update returned F_d that is not finite (NaN/inf)"),
     "mass not > 0": (cases.kind("NegativeMass"), "update returned m0_hat that is not > 0"),
     "update's arguments": (cases.kind("TwoArgs"), "TwoArgs.update(t, state) cannot be called as "
                                                   "update(self, t, state, reference) or "

@@ -227,6 +227,26 @@ def load_class(spec: str, where: str = "controller.kind") -> type:
     return obj
 
 
+def source_digest(spec: str, where: str = "controller.kind") -> str:
+    """A hash (16 hex digits) of the source of the plug-in ``spec`` names: the file (or the
+    module's file) the name points to and the file that defines the class, when another:
+    what the sweeps keep beside their results, so results made with another version of a
+    plug-in are not taken for this one's. ConfigError as :func:`load_class`."""
+    import hashlib
+    import inspect
+    cls = load_class(spec, where)
+    src, _cls_name = plugin_parts(spec)
+    named = (Path(src).expanduser() if src.endswith(".py") else Path(getattr(sys.modules.get(src), "__file__", "")))
+    h = hashlib.sha256()
+    try:
+        files = dict.fromkeys(str(Path(f).resolve()) for f in (named, inspect.getsourcefile(cls) or named))
+        for f in files:
+            h.update(Path(f).read_bytes())
+    except (OSError, TypeError) as exc:
+        raise ConfigError(f"{where} = {spec!r}: cannot read the source of {cls.__name__} ({_one_line(exc)})") from None
+    return h.hexdigest()[:16]
+
+
 def update_arity(plugin: Any, forms: Mapping[int, str], spec: str, where: str) -> int:
     """The number of positional arguments ``plugin.update`` takes, the largest key of ``forms``
     it can be called with; ConfigError in one line naming the forms when it takes none."""
@@ -530,4 +550,4 @@ def cable_controller(params: Mapping):
 
 
 __all__ = ["PayloadStage", "CableStage", "PluginPayloadController", "PluginCableController", "load_class",
-           "update_arity", "plugin_params", "payload_controller", "cable_controller", "HIDDEN_SECTIONS"]
+           "update_arity", "source_digest", "plugin_params", "payload_controller", "cable_controller", "HIDDEN_SECTIONS"]

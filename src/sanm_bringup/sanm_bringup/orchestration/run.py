@@ -59,25 +59,39 @@ def _controller_args(controller: str) -> list[str]:
 
 def controller_arg(value: str) -> str:
     """``--controller``: baseline, sanm or a plug-in (``package.module:Class`` or
-    ``path/to/file.py:Class``, optionally ``+cable=<package.module:Class>``); checked here and
-    loaded once, so a plug-in that cannot be is one line before any process starts."""
+    ``path/to/file.py:Class``, optionally ``+cable=<package.module:Class>``); its form checked
+    here (loading it is :func:`check_plugins`')."""
     import argparse
 
-    from sanm_common.run_params import check_cable_kind, check_kind, is_plugin, split_label
+    from sanm_common.run_params import check_cable_kind, check_kind, split_label
     kind, cable = split_label(value)
     try:
         check_kind(kind, "--controller")
         if cable:
             check_cable_kind(cable, "--controller (+cable=)")
-        if is_plugin(kind) or cable:
-            from sanm_payload_controller.plugins import load_class
-            if is_plugin(kind):
-                load_class(kind, "--controller")
-            if cable:
-                load_class(cable, "--controller (+cable=)")
     except ConfigError as exc:
         raise argparse.ArgumentTypeError(str(exc)) from None
     return value
+
+
+def check_plugins(scenario: str, controller: str, extra: dict | None = None, overlays=DEFAULT_OVERLAYS) -> None:
+    """Load and probe the controller's plug-ins (sanm_payload_controller.plugins) here, with
+    the run's parameters, as its payload (cable) controller will: a plug-in that cannot be
+    imported, constructed or called is one ConfigError line before any process starts, not
+    a node's exit in the middle of the graph's start-up. Nothing for a built-in controller."""
+    from sanm_common.config import _deep_merge
+    from sanm_common.run_params import is_plugin, split_label
+    kind, cable = split_label(controller)
+    if not (is_plugin(kind) or cable):
+        return
+    from sanm_payload_controller.plugins import cable_controller, payload_controller
+    params: dict = {}
+    for _source, layer in parameter_layers(scenario, controller, extra, overlays):
+        _deep_merge(params, layer)
+    if is_plugin(kind):
+        payload_controller(params)
+    if cable:
+        cable_controller(params)
 
 
 def scenario_args(scenario: str, controller: str, recorder: bool, extra: dict | None = None,
@@ -456,6 +470,7 @@ def _main(a) -> int:
         if a.no_compress:
             extra["recorder.compress"] = False
         check_length(a.scenario, extra, a.overlay)
+        check_plugins(a.scenario, a.controller, extra, a.overlay)
         from sanm_common.run_params import short_label
         bag = a.bag or Path("bags") / f"{Path(a.scenario).stem}_{short_label(a.controller)}_{time.strftime('%Y%m%d-%H%M%S')}"
         if a.print_params:

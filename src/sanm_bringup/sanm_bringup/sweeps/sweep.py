@@ -6,9 +6,10 @@
     (or python -m sanm_bringup.sweep ...)
 
 ``<definition>``: a name in config/sweeps/ or a YAML path (sanm_bringup.sweeps.sweep_def); its
-``controllers`` may name plug-ins (``package.module:Class``, ``path/to/file.py:Class``: loaded
-on every worker, so importable there; a file path is relative to the directory the sweep is
-started in, which a LocalCluster's workers share: give an absolute one for a remote scheduler).
+``controllers`` may name plug-ins (``package.module:Class``, ``path/to/file.py:Class``,
+docs/plugins.md), loaded on every worker: a file path relative to the directory the sweep is
+started in (the workers are given it absolute), a module importable there or from the
+directory the sweep is started in (a remote scheduler's workers need the same paths).
 Every (point, controller) is one run of the ROS-free closed loop
 (sanm_bringup.analysis.numpy_loop, which the tests hold equal to the node graph) on a
 Dask cluster: a LocalCluster of ``--workers`` processes on this machine by
@@ -28,7 +29,9 @@ definition's metrics, ``completed``, ``ending`` (kind or ""), ``ending_t`` [s],
 ``run_key``. The file's schema metadata holds the definition itself. A sweep
 stopped and started again does only the runs missing from the file (the file
 is rewritten every few results, atomically); a file of another definition is
-refused. A worker that dies has its runs redone by Dask (``retries``).
+refused, and so is a file made with another version of a plug-in it names (the hash of
+the plug-in's source file is kept beside the definition). A worker that dies has its runs
+redone by Dask (``retries``).
 """
 from __future__ import annotations
 
@@ -49,9 +52,13 @@ MAX_POINTS = 10_000          # points a sweep may have without --force (--max-po
 IN_FLIGHT = 4                # runs handed to each worker ahead of their results (the rest wait here)
 
 
-def run_one(base: str, overrides: dict, controller: str, duration: float, stop_err: float) -> dict:
+def run_one(base: str, overrides: dict, controller: str, duration: float, stop_err: float,
+            cwd: str | None = None) -> dict:
     """One run (on a worker): the metrics of the closed loop of ``base`` with
-    ``overrides`` and ``controller`` for ``duration`` [s]."""
+    ``overrides`` and ``controller`` for ``duration`` [s]. ``cwd``: the directory the sweep
+    was started in, where a plug-in ``module:Class`` is looked for too (:func:`on_workers`)."""
+    if cwd and cwd not in sys.path:
+        sys.path.append(cwd)
     from ..analysis.metrics import trace_metrics
     from ..analysis.numpy_loop import NumpyLoop
     from ..common.scenarios import scenario_params
@@ -67,12 +74,27 @@ def run_one(base: str, overrides: dict, controller: str, duration: float, stop_e
 
 def _with_controller(overrides: dict, controller: str) -> tuple[dict, tuple]:
     """(a copy of a point's overrides with the controller's, the controller's overlays):
-    ``baseline``, ``sanm`` or ``sanm:<overlay>[+...]`` (sanm_bringup.common.scenarios.controller_config)."""
+    ``baseline``, ``sanm``, ``sanm:<overlay>[+...]`` or a plug-in (sanm_bringup.common.scenarios.controller_config)."""
     import copy
     from sanm_common.config import _deep_merge
     from ..common.scenarios import controller_config
     over, overlays = controller_config(controller)
     return _deep_merge(copy.deepcopy(overrides), over), overlays
+
+
+def on_workers(controller: str, cwd: str) -> str:
+    """The controller label a worker is given: a plug-in file's relative path made absolute
+    from ``cwd`` (the directory the sweep was started in; a worker's may be another). The
+    rows keep the label as the definition gives it."""
+    from sanm_common.run_params import label_of, plugin_parts, split_label
+
+    def absolute(name: str) -> str:
+        parts = plugin_parts(name)
+        if parts is None or not parts[0].endswith(".py"):
+            return name
+        path = Path(parts[0]).expanduser()
+        return f"{path if path.is_absolute() else Path(cwd) / path}:{parts[1]}"
+    return label_of(*(absolute(k) if k else k for k in split_label(controller)))
 
 
 def run_key(sw: sd.Sweep, point: int, controller: str) -> str:
@@ -89,13 +111,53 @@ def read_rows(path: Path) -> tuple[list[dict], str | None]:
     return t.to_pylist(), (meta.get(b"sanm.sweep_hash") or b"").decode() or None
 
 
-def write_rows(path: Path, rows: list[dict], sw: sd.Sweep) -> None:
-    """All rows to ``path`` (a temporary file renamed over it: never a half-written file)."""
+def plugin_sources(controllers) -> dict[str, str]:
+    """{plug-in name: the hash of its class's source file} of every plug-in the
+    ``controllers`` name (payload and cable stage; sanm_payload_controller.plugins.source_digest);
+    {} for built-in controllers only."""
+    from sanm_common.run_params import is_plugin, split_label
+    names = sorted({k for c in controllers for k in split_label(c) if is_plugin(k)})
+    if not names:
+        return {}
+    from sanm_payload_controller.plugins import source_digest
+    return {k: source_digest(k, "controllers") for k in names}
+
+
+def read_plugin_sources(path: Path) -> dict[str, str]:
+    """The plug-in sources (:func:`plugin_sources`) a results file was made with ({} for none
+    or a file of before they were kept)."""
+    import json
+
+    import pyarrow.parquet as pq
+    raw = (pq.read_schema(path).metadata or {}).get(b"sanm.plugin_sources")
+    return json.loads(raw.decode()) if raw else {}
+
+
+def check_plugin_sources(out: Path, rows: list, sources: dict) -> None:
+    """A results file holding runs of a plug-in whose source has changed since is refused
+    (ConfigError naming the plug-in): resuming would mix two versions of it in one map."""
+    if not rows or not sources:
+        return
+    old = read_plugin_sources(out)
+    changed = sorted(k for k, v in sources.items() if k in old and old[k] != v)
+    if changed:
+        raise ConfigError(f"{out} holds runs of another version of {', '.join(changed)} (its source file changed "
+                          f"since); choose another --out, or delete {out} to run the sweep again")
+
+
+def write_rows(path: Path, rows: list[dict], sw: sd.Sweep, sources: dict | None = None) -> None:
+    """All rows to ``path`` (a temporary file renamed over it: never a half-written file), with
+    the definition and the plug-in ``sources`` (:func:`plugin_sources`) in its metadata."""
+    import json
+
     import pyarrow as pa
     import pyarrow.parquet as pq
     t = pa.Table.from_pylist(rows)
-    t = t.replace_schema_metadata({b"sanm.sweep": sw.text.encode(), b"sanm.sweep_hash": sw.digest.encode(),
-                                   b"sanm.sweep_name": sw.name.encode()})
+    meta = {b"sanm.sweep": sw.text.encode(), b"sanm.sweep_hash": sw.digest.encode(),
+            b"sanm.sweep_name": sw.name.encode()}
+    if sources:
+        meta[b"sanm.plugin_sources"] = json.dumps(sources, sort_keys=True).encode()
+    t = t.replace_schema_metadata(meta)
     tmp = path.with_suffix(".parquet.tmp")
     try:
         pq.write_table(t, tmp)
@@ -162,6 +224,8 @@ def run_sweep(sw: sd.Sweep, out: Path, client=None, workers: int | None = None, 
     if digest is not None and digest != sw.digest:
         raise ConfigError(f"{out} holds the results of another definition (hash {digest}, this one "
                           f"{sw.digest}); choose another --out")
+    sources = plugin_sources(sw.controllers)
+    check_plugin_sources(out, rows, sources)
     have = {r["run_key"] for r in rows}
     base_params = scenario_params(sw.base)
     sd.check_names(sw, base_params)
@@ -191,10 +255,12 @@ def run_sweep(sw: sd.Sweep, out: Path, client=None, workers: int | None = None, 
         futs: dict = {}
         pending = as_completed()
 
+        cwd = os.getcwd()
+
         def submit(item) -> None:
             i, p, ov, c, k = item
-            f = client.submit(run_one, sw.base, ov, c, sw.duration, sw.stop_err, key=f"sanm-run-{k}",
-                              pure=False, retries=RETRIES)
+            f = client.submit(run_one, sw.base, ov, on_workers(c, cwd), sw.duration, sw.stop_err, cwd,
+                              key=f"sanm-run-{k}", pure=False, retries=RETRIES)
             futs[f] = (i, p, c, k)
             pending.add(f)
         ahead = IN_FLIGHT * max(1, len(client.scheduler_info().get("workers", {})))
@@ -219,13 +285,13 @@ def run_sweep(sw: sd.Sweep, out: Path, client=None, workers: int | None = None, 
             rows.append(row)
             since += 1
             if since >= CHECKPOINT_EVERY:
-                write_rows(out, rows, sw)
+                write_rows(out, rows, sw, sources)
                 since = 0
             if not quiet:
                 shown.update(_progress(len(rows), total, t0, start))
     finally:
         try:
-            write_rows(out, rows, sw)      # what is done is kept, also on Ctrl-C or a failure
+            write_rows(out, rows, sw, sources)      # what is done is kept, also on Ctrl-C or a failure
         finally:
             if own:
                 client.close()

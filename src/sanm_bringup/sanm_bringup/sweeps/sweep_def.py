@@ -17,6 +17,8 @@ and controller alike) and ``team.cable_length`` [m].
 
 ``fixed`` (a mapping of dotted name -> value) changes the base scenario at
 every point (e.g. a disturbance the base lacks, whose ``scale`` an axis varies).
+``controllers`` may name controller plug-ins (docs/plugins.md); an axis or a ``fixed``
+name ``plugins.<name>.<key>`` is a plug-in's own parameter, which the base need not have.
 
 Everything here is ROS- and Dask-free: :func:`load`, :func:`points` and
 :func:`overrides` are what the runner (:mod:`sanm_bringup.sweeps.sweep`) and the
@@ -237,15 +239,17 @@ def overrides(sw: Sweep, point: Mapping[str, float], base_params: Mapping) -> di
 def check_names(sw: Sweep, base_params: Mapping) -> None:
     """Every axis and ``fixed`` name is a parameter of the base scenario (or the
     geometry, or a disturbance channel's ``scale``/``type``); ConfigError naming the
-    first that is not (a misspelt name would otherwise vary nothing)."""
+    first that is not (a misspelt name would otherwise vary nothing). A name under
+    ``plugins.<name>.`` is a controller plug-in's own parameter (docs/plugins.md): the
+    plug-in reads it, so it passes whether the base has it or not."""
     tree = copy.deepcopy(dict(base_params))
     for name, value in sw.fixed:
         parent = name.rsplit(".", 1)[0]
-        if "." not in name or (at(tree, parent) is None and not name.startswith("disturbances.")):
+        if "." not in name or (at(tree, parent) is None and not name.startswith(("disturbances.", "plugins."))):
             raise ConfigError(f"{sw.name}: fixed.{name}: no such parameter in scenario '{sw.base}'")
         _deep_merge(tree, nest({name: value}))
     for a in sw.axes:
-        if a.name in GEOMETRY:
+        if a.name in GEOMETRY or (a.name.startswith("plugins.") and a.name.count(".") >= 2 and not a.scale):
             continue
         parts = a.name.split(".")
         ch = at(tree, ".".join(parts[:2])) if parts[0] == "disturbances" else None

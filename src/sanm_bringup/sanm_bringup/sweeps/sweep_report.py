@@ -3,18 +3,20 @@
 Grid sweeps, per pair of axes (the other axes at each of their values in
 turn would multiply the figures; sweeps shipped here have two axes, a third
 is averaged over and said so): heatmaps of each controller's RMS position
-and attitude error, of each other controller's ratio to the baseline (SANM / baseline,
-<plug-in> / baseline; to the first controller when the baseline was not swept), and each controller's
+and attitude error, of the ratios :func:`ratio_pairs` names (every controller against
+the baseline, or the first controller when the baseline was not swept; a third
+controller, e.g. a plug-in, against SANM too), and each controller's
 boundary: the cells whose run ended early (diverged, non-finite, rejected, or a
 limit of the run: collision, max tension, thrust saturation; numpy_loop.ENDINGS)
-are marked with the kind and the time. A grid sweep of one axis (e.g.
+are marked with the kind and the time; summary.md gives each ratio's median over the
+points both completed. A grid sweep of one axis (e.g.
 config/sweeps/time_to_failure.yaml): each controller's time to failure (the
 time its run ended early, or the run's length if it completed) against the axis,
 a figure and a table. Random (Monte Carlo) sweeps:
-the distribution of each ratio to the baseline over the draws both completed, and the
+the distribution of each ratio over the draws both completed, and the
 share of draws each controller completed. The figures (PNG at 300 dpi, PDF and SVG,
 :mod:`sanm_bringup.common.figures`; the controllers' maps of a metric on one colour
-scale, the ratio's centred at 1) and ``summary.md`` go to DIR (default: the Parquet
+scale, the ratios' centred at 1) and ``summary.md`` go to DIR (default: the Parquet
 file's folder).
 """
 from __future__ import annotations
@@ -126,48 +128,87 @@ def reference_of(ctrls) -> str:
     return "baseline" if "baseline" in ctrls else ctrls[0]
 
 
+def ratio_pairs(ctrls) -> list[tuple[str, str]]:
+    """The (numerator, denominator) pairs a sweep's ratios compare: every controller against
+    the reference (:func:`reference_of`), then, when SANM was swept and is not the reference,
+    every third controller (a plug-in, a SANM variant) against SANM too. Baseline, SANM and a
+    plug-in: SANM / baseline, plug-in / baseline, plug-in / SANM."""
+    ctrls = list(ctrls)
+    if len(ctrls) < 2:
+        return []
+    ref = reference_of(ctrls)
+    pairs = [(c, ref) for c in ctrls if c != ref]
+    if "sanm" in ctrls and ref != "sanm":
+        pairs += [(c, "sanm") for c in ctrls if c not in (ref, "sanm")]
+    return pairs
+
+
+#: a metric in a sentence of summary.md
+_IN_WORDS = {"rms_pos_err_m": "the RMS position error", "rms_att_err": "the RMS attitude error"}
+
+
+def ratio_lines(rows, pairs, metric: str = "rms_pos_err_m", where: str = "points") -> list[str]:
+    """One summary line per pair (:func:`ratio_pairs`): the ratio of ``metric`` over the points
+    both controllers completed (median, 10-90 %, the share where the numerator is lower)."""
+    by: dict = {}
+    for r in rows:
+        by.setdefault(r["point"], {})[r["controller"]] = r
+    what = _IN_WORDS.get(metric, metric)
+    lines = []
+    for num, den in pairs:
+        both = [d for d in by.values() if num in d and den in d and d[num]["completed"] and d[den]["completed"]]
+        r = np.array([d[num][metric] / d[den][metric] for d in both])
+        if r.size:
+            lines.append(f"Ratio {num} / {den} of {what} over the {r.size} {where} both completed: median "
+                         f"{np.median(r):.3f}, 10-90 % {np.percentile(r, 10):.3f}-{np.percentile(r, 90):.3f}; "
+                         f"{num} better in {np.mean(r < 1):.0%}.")
+        else:
+            lines.append(f"Ratio {num} / {den} of {what}: no {where} both completed.")
+    return lines
+
+
 def map_figure(grids: dict, ax_x: sd.Axis, ax_y: sd.Axis, metric: str, title: str):
     """The maps of ``metric`` over the grid (``grids`` {controller: (values[y, x],
     endings[y][x])}): one pane per controller on one shared colour scale with one
-    colour bar, then, with two controllers or more, the ratio of each other controller to
-    the reference (:func:`reference_of`) on one diverging scale centred at 1, its colour
-    bar labelled. Panes are titled by the controllers' short names (a plug-in by its class:
+    colour bar, then the ratio of each pair of :func:`ratio_pairs` (two controllers: the
+    second / the first; baseline, SANM and a plug-in: SANM / baseline, plug-in / baseline,
+    plug-in / SANM, in a second row) on one diverging scale centred at 1, its colour bar
+    labelled. Panes are titled by the controllers' short names (a plug-in by its class:
     sanm_common.run_params.short_label)."""
     from sanm_common.run_params import short_label
     plt = F.pyplot()
     ctrls = list(grids)
-    ref = reference_of(ctrls)
-    others = [c for c in ctrls if c != ref] if len(ctrls) > 1 else []
-    npanes = len(ctrls) + len(others)
-    fig, panes = plt.subplots(1, npanes, figsize=(3.6 * npanes + 1.0, 3.4), squeeze=False, layout="constrained")
-    panes = panes[0]
+    pairs = ratio_pairs(ctrls)
+    rows2 = len(pairs) > 1
+    ncols = max(len(ctrls), len(pairs)) if rows2 else len(ctrls) + len(pairs)
+    fig, panes = plt.subplots(1 + rows2, ncols, figsize=(3.6 * ncols + 1.0, 3.4 * (1 + rows2)), squeeze=False,
+                              layout="constrained")
+    top = list(panes[0][:len(ctrls)])
+    low = list(panes[1][:len(pairs)]) if rows2 else list(panes[0][len(ctrls):])
+    for ax in [a for row in panes for a in row if a not in top and a not in low]:
+        ax.set_visible(False)
     norm = shared_norm([g for g, _ in grids.values()])
     label = F.LABEL.get(metric, metric)
     im = None
-    for k, c in enumerate(ctrls):
+    for ax, c in zip(top, ctrls):
         g, e = grids[c]
-        im = _heat(panes[k], g, e, ax_x, ax_y, short_label(c), norm)
+        im = _heat(ax, g, e, ax_x, ax_y, short_label(c), norm)
     if im is not None:
-        fig.colorbar(im, ax=list(panes[:len(ctrls)]), label=label)
-    if not others:
-        F.suptitle(fig, title)
-        return fig
-    gr, er = grids[ref]
-    ratios = {}
-    with np.errstate(invalid="ignore", divide="ignore"):
-        for c in others:
-            ratios[c] = grids[c][0] / gr
-    rnorm = ratio_norm(np.concatenate([r.ravel() for r in ratios.values()]))
-    for k, c in enumerate(others):
-        ec = grids[c][1]
-        ends = [[ec[i][j] or er[i][j] for j in range(len(ax_x.args))] for i in range(len(ax_y.args))]
-        im = _heat(panes[len(ctrls) + k], ratios[c], ends, ax_x, ax_y, f"{short_label(c)} / {short_label(ref)}",
-                   rnorm, cmap="RdBu_r")
-    what = label.split(" [")[0]
-    rlabel = (f"ratio {short_label(others[0])} / {short_label(ref)} of {what} [-]\n(< 1: {short_label(others[0])} "
-              "lower)" if len(others) == 1 else
-              f"ratio to {short_label(ref)} of {what} [-]\n(< 1: lower than {short_label(ref)})")
-    fig.colorbar(im, ax=list(panes[len(ctrls):]), label=rlabel)
+        fig.colorbar(im, ax=top, label=label)
+    if pairs:
+        with np.errstate(invalid="ignore", divide="ignore"):
+            ratios = [grids[num][0] / grids[den][0] for num, den in pairs]
+        rnorm = ratio_norm(np.concatenate([r.ravel() for r in ratios]))
+        for ax, (num, den), ratio in zip(low, pairs, ratios):
+            en, ed = grids[num][1], grids[den][1]
+            ends = [[en[i][j] or ed[i][j] for j in range(len(ax_x.args))] for i in range(len(ax_y.args))]
+            im = _heat(ax, ratio, ends, ax_x, ax_y, f"{short_label(num)} / {short_label(den)}", rnorm,
+                       cmap="RdBu_r")
+        what = label.split(" [")[0]
+        num, den = (short_label(c) for c in pairs[0])
+        rlabel = (f"ratio {num} / {den} of {what} [-]\n(< 1: {num} lower)" if len(pairs) == 1 else
+                  f"ratio of {what} [-]\n(< 1: the first named lower)")
+        fig.colorbar(im, ax=low, label=rlabel)
     F.suptitle(fig, title)
     return fig
 
@@ -203,13 +244,14 @@ def _time_to_failure(rows, sw: sd.Sweep, ctrls, out: Path) -> list[str]:
 def time_to_failure_figure(rows, sw: sd.Sweep, ctrls):
     """Time to failure [s] of every controller against the one axis (the run's length,
     dashed, where it completed)."""
+    from sanm_common.run_params import short_label
     plt = F.pyplot()
     ax = sw.axes[0]
     cell = {(r["controller"], r[ax.name]): r for r in rows}
     fig, a = plt.subplots(figsize=(5.0, 3.4))
     for c in ctrls:
         got = [(x, cell[(c, x)]) for x in ax.args if (c, x) in cell]
-        a.plot([x for x, _ in got], [time_to_failure(r, sw.duration) for _, r in got], "o-", label=c)
+        a.plot([x for x, _ in got], [time_to_failure(r, sw.duration) for _, r in got], "o-", label=short_label(c))
     a.axhline(sw.duration, color="0.6", lw=0.8, ls="--", label=f"completed ({sw.duration:g} s)")
     a.set_xlabel(axis_label(ax))
     a.set_ylabel(F.LABEL["time_to_failure"])
@@ -219,22 +261,23 @@ def time_to_failure_figure(rows, sw: sd.Sweep, ctrls):
     return fig
 
 
-def monte_carlo_figure(ratios: dict, surv: dict, draws: int, title: str, ref: str = "baseline"):
-    """The Monte Carlo sweep's figure: the distribution of the ratio <controller> / ``ref``
-    of the RMS position error over the draws both completed (``ratios`` {controller:
-    array}, one histogram each; a line at 1), and the share of draws each controller
-    completed (``surv`` {controller: fraction})."""
+def monte_carlo_figure(ratios: dict, surv: dict, draws: int, title: str):
+    """The Monte Carlo sweep's figure: the distribution of each ratio of the RMS position
+    error over the draws both controllers completed (``ratios`` {(numerator, denominator):
+    array}, :func:`ratio_pairs`; one histogram each, a line at 1), and the share of draws
+    each controller completed (``surv`` {controller: fraction})."""
     from sanm_common.run_params import short_label
     plt = F.pyplot()
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(7.5, 3.2), layout="constrained")
-    for c, r in ratios.items():
+    names = {pair: f"{short_label(pair[0])} / {short_label(pair[1])}" for pair in ratios}
+    for pair, r in ratios.items():
         if np.size(r):
-            a1.hist(r, bins=20, alpha=0.6 if len(ratios) > 1 else 1.0, label=short_label(c))
+            a1.hist(r, bins=20, alpha=0.6 if len(ratios) > 1 else 1.0, label=names[pair])
     if len(ratios) > 1:
         a1.legend()
     a1.axvline(1.0, color="k", lw=0.8, ls="--")
-    what = short_label(next(iter(ratios))) if len(ratios) == 1 else "controller"
-    a1.set_xlabel(rf"ratio {what} / {short_label(ref)} of RMS $\|x_0 - x_{{0,d}}\|$ [-]")
+    what = names[next(iter(ratios))] if len(ratios) == 1 else "ratio"
+    a1.set_xlabel(rf"{'ratio ' if len(ratios) == 1 else ''}{what} of RMS $\|x_0 - x_{{0,d}}\|$ [-]")
     a1.set_ylabel("draws both completed [-]")
     a2.bar([short_label(c) for c in surv], [100 * v for v in surv.values()])
     a2.set_ylabel("draws completed [%]")
@@ -272,6 +315,8 @@ def _figures(rows, sw: sd.Sweep, ctrls, out: Path) -> list[str]:
     if not sw.random and len(sw.axes) == 1:
         lines += _time_to_failure(rows, sw, ctrls, out)
     if not sw.random:
+        if len(ctrls) > 1 and "rms_pos_err_m" in sw.metrics:
+            lines += ratio_lines(rows, ratio_pairs(ctrls)) + [""]
         axes = sw.axes
         pairs = [(axes[a], axes[b]) for a in range(len(axes)) for b in range(a + 1, len(axes))]
         for ax_x, ax_y in pairs:
@@ -290,18 +335,13 @@ def _figures(rows, sw: sd.Sweep, ctrls, out: Path) -> list[str]:
         by = {}
         for r in rows:
             by.setdefault(r["point"], {})[r["controller"]] = r
-        ref = reference_of(ctrls)
         ratios = {}
-        for c in [c for c in ctrls if c != ref]:
-            both = [d for d in by.values() if ref in d and c in d and d[ref]["completed"] and d[c]["completed"]]
-            ratios[c] = np.array([d[c]["rms_pos_err_m"] / d[ref]["rms_pos_err_m"] for d in both])
+        for num, den in ratio_pairs(ctrls):
+            both = [d for d in by.values() if num in d and den in d and d[num]["completed"] and d[den]["completed"]]
+            ratios[(num, den)] = np.array([d[num]["rms_pos_err_m"] / d[den]["rms_pos_err_m"] for d in both])
         surv = {c: np.mean([d[c]["completed"] for d in by.values() if c in d]) for c in ctrls}
-        F.save(monte_carlo_figure(ratios, surv, len(by), sw.description or sw.name, ref), out, "monte_carlo")
-        for c, r in ratios.items():
-            if r.size:
-                lines.append(f"Ratio {c} / {ref} of the RMS position error over the {r.size} draws both "
-                             f"completed: median {np.median(r):.3f}, 10-90 % {np.percentile(r, 10):.3f}-"
-                             f"{np.percentile(r, 90):.3f}; {c} better in {np.mean(r < 1):.0%}.")
+        F.save(monte_carlo_figure(ratios, surv, len(by), sw.description or sw.name), out, "monte_carlo")
+        lines += ratio_lines(rows, list(ratios), where="draws")
         lines.append("Draws completed: " + ", ".join(f"{c} {100 * v:.0f} %" for c, v in surv.items()) + ".")
         lines += ["", "![monte carlo](monte_carlo.png) (also [pdf](monte_carlo.pdf), [svg](monte_carlo.svg))", ""]
     return lines
