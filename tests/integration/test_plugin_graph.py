@@ -1,7 +1,8 @@
 """A controller plug-in (sanm_payload_controller.plugins) in the node graph: the example
 PDWrench run by the real nodes equals the ROS-free loop and its bag is labelled with the
-plug-in's name (in this process, and as the `processes` layout's separate processes); a
-plug-in that fails mid-run is a logged reject and the payload controller's hold, not a crash."""
+plug-in's name (in this process, and, a user's file named by a relative path, in each
+layout's processes); a plug-in that fails mid-run is a logged reject and the payload
+controller's hold, not a crash."""
 from __future__ import annotations
 
 import subprocess
@@ -13,6 +14,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "sanm_payload_controller"))
 import plugin_cases as cases  # noqa: E402
+from sanm_bringup.orchestration.layouts import LAYOUTS  # noqa: E402
 
 PD = "sanm_payload_controller.examples.pd_wrench:PDWrench"
 
@@ -79,14 +81,22 @@ def test_a_plugin_that_fails_mid_run_is_rejected_and_held_by_the_node(tmp_path):
     assert r["nodes"]["plant"].k == 80
 
 
+#: a user's plug-in file, the example PD by another name (docs/plugins.md has the reader write one)
+MINE = "from sanm_payload_controller.examples.pd_wrench import PDWrench\n\n\nclass Mine(PDWrench):\n    pass\n"
+
+
 @pytest.mark.slow
-def test_the_example_plugin_in_the_processes_layout(tmp_path):
-    """`run --controller <plug-in> --layout processes`: one process per node, the plug-in
-    loaded in the payload controller's; completed, and the bag says the plug-in's name."""
+@pytest.mark.parametrize("layout", LAYOUTS)
+def test_a_plugin_file_in_every_layout(tmp_path, layout):
+    """`run --controller mine.py:Mine --layout L` for each layout (one process per node, the two
+    sides of the link, all in one), the plug-in a file of the user's named by a path relative to
+    the directory `run` starts in: it is loaded in whichever process runs the payload controller;
+    completed, and the bag says its name."""
+    (tmp_path / "mine.py").write_text(MINE)
     bag = tmp_path / "bag"
-    r = subprocess.run([sys.executable, "-m", "sanm_bringup.run", "group_b", "--controller", PD, "--layout",
-                        "processes", "--duration", "0.25", "--bag", str(bag), "--logs", str(tmp_path / "logs")],
-                       capture_output=True, text=True, timeout=600)
+    r = subprocess.run([sys.executable, "-m", "sanm_bringup.run", "group_b", "--controller", "mine.py:Mine",
+                        "--layout", layout, "--duration", "0.25", "--bag", str(bag), "--logs", str(tmp_path / "logs")],
+                       capture_output=True, text=True, timeout=600, cwd=tmp_path)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     assert r.stdout.strip().splitlines()[-1].startswith("completed:"), r.stdout
-    assert f"controller: {PD}\n" in _bag_info(bag)
+    assert "controller: mine.py:Mine\n" in _bag_info(bag)
