@@ -6,13 +6,19 @@ plugin_loop_us_per_step          the ROS-free closed loop (sanm_bringup.analysis
                                  sanm_payload_controller.examples.pd_wrench:PDWrench (plain numpy,
                                  called through sanm_payload_controller.plugins' adapter): wall time
                                  per control step, median of REPEATS runs of LOOP_S s
-compiled_loop_us_per_step        the same loop with the built-in baseline (the compiled numba kernel
-                                 of the same kind of law: PD + gravity feedforward + integral terms)
-plugin_loop_ratio                the median of the repeats' ratios plugin / compiled (runs alternate,
-                                 so both see the same load: the machine is shared)
+compiled_loop_us_per_step        the same loop with the built-in baseline (a law of the same kind:
+                                 PD + gravity feedforward + integral terms), on the path it takes:
+                                 the whole period compiled (sanm_bringup.analysis.loop_kernel)
+python_loop_us_per_step          the built-in baseline on the Python loop (NumpyLoop(engine="python"):
+                                 its numba kernels called per stage, the path a plug-in's run takes)
+plugin_loop_ratio                the median of the repeats' ratios plugin / compiled: what a sweep of
+                                 the plug-in costs against the built-in controllers' sweep
+plugin_stage_ratio               the median of the ratios plugin / python: the plug-in stage's own
+                                 cost on the same loop (the runs alternate, so each ratio's two
+                                 sides see the same load: the machine is shared)
 
-A sweep's run is this loop, so the ratio is what a sweep of the plug-in costs against the
-built-in controllers (bench/bench_sweep.py: runs per minute).
+A plug-in run falls back to the Python loop (docs/performance.md §10), so plugin_loop_ratio is
+mostly that path against the compiled one (bench/bench_sweep.py: runs per minute).
 """
 from __future__ import annotations
 
@@ -30,10 +36,10 @@ def _params(kind: str) -> dict:
     return scenario_params("group_b", {"controller": {"kind": kind}})
 
 
-def us_per_step(params: dict) -> float:
+def us_per_step(params: dict, engine: str = "auto") -> float:
     """Wall time per control step [us] of one LOOP_S s run of the ROS-free loop."""
     from sanm_bringup.analysis.numpy_loop import NumpyLoop
-    loop = NumpyLoop(params)
+    loop = NumpyLoop(params, engine=engine)
     t0 = time.perf_counter()
     tr = loop.run(LOOP_S)
     wall = time.perf_counter() - t0
@@ -47,13 +53,16 @@ def main() -> int:
     plugin, compiled = _params(PD), _params("baseline")
     for p in (plugin, compiled):
         NumpyLoop(p).run(0.05)                    # compile / load the kernels
-    pl, co = [], []
+    pl, co, py = [], [], []
     for _ in range(REPEATS):
         pl.append(us_per_step(plugin))
         co.append(us_per_step(compiled))
+        py.append(us_per_step(compiled, engine="python"))
     print(f"plugin_loop_us_per_step: {statistics.median(pl):.1f} us", flush=True)
     print(f"compiled_loop_us_per_step: {statistics.median(co):.1f} us", flush=True)
+    print(f"python_loop_us_per_step: {statistics.median(py):.1f} us", flush=True)
     print(f"plugin_loop_ratio: {statistics.median(a / b for a, b in zip(pl, co)):.2f} x", flush=True)
+    print(f"plugin_stage_ratio: {statistics.median(a / b for a, b in zip(pl, py)):.2f} x", flush=True)
     return 0
 
 
