@@ -33,7 +33,9 @@ said):
    vehicle's thrust vector assumed to follow its command with a first-order lag), and rates
    blended across periods (v0, W0, w = adv + beta (predicted - adv), adv the previous
    period's blended state advanced one period by the nominal model: a jump of the
-   prediction when the sample's age changes spread over ~1/beta periods), Group B.
+   prediction when the sample's age changes spread over ~1/beta periods), and, as an oracle,
+   the predictor's model given the plant's true payload mass and inertia; Group B, loss and
+   jitter on both directions and on each alone.
 
 Parts 1-2 and 6 print one line per run (completed, or how and when it ended, and the RMS position
 error; ``--duration``); parts 3-5 instrumented runs of ``--trace-duration`` (studies/
@@ -79,16 +81,18 @@ def group_a_part(a) -> None:
 
 #: part 6's settings: name -> (the predicted keys kept, align, thrust-lag time constant [s],
 #: beta: the rates (v0, W0, w) blended as rate = adv + beta (predicted - adv), adv the previous
-#: period's blended state advanced one period with the nominal model; 1 = the prediction as is)
+#: period's blended state advanced one period with the nominal model; 1 = the prediction as is,
+#: oracle: the predictor's model given the plant's true m0, J0 - an oracle, not a remedy)
 COMPONENT_SETTINGS = {
-    "shipped": (("x0", "v0", "R0", "W0", "q", "w"), False, 0.0, 1.0),
-    "no v0": (("x0", "R0", "W0", "q", "w"), False, 0.0, 1.0),
-    "x0 R0 q only": (("x0", "R0", "q"), False, 0.0, 1.0),
-    "x0 v0 only": (("x0", "v0"), False, 0.0, 1.0),
-    "align": (("x0", "v0", "R0", "W0", "q", "w"), True, 0.0, 1.0),
-    "lag 20 ms": (("x0", "v0", "R0", "W0", "q", "w"), False, 0.02, 1.0),
-    "rates b 0.3": (("x0", "v0", "R0", "W0", "q", "w"), False, 0.0, 0.3),
-    "rates b 0.1": (("x0", "v0", "R0", "W0", "q", "w"), False, 0.0, 0.1),
+    "shipped": (("x0", "v0", "R0", "W0", "q", "w"), False, 0.0, 1.0, False),
+    "no v0": (("x0", "R0", "W0", "q", "w"), False, 0.0, 1.0, False),
+    "x0 R0 q only": (("x0", "R0", "q"), False, 0.0, 1.0, False),
+    "x0 v0 only": (("x0", "v0"), False, 0.0, 1.0, False),
+    "align": (("x0", "v0", "R0", "W0", "q", "w"), True, 0.0, 1.0, False),
+    "lag 20 ms": (("x0", "v0", "R0", "W0", "q", "w"), False, 0.02, 1.0, False),
+    "rates b 0.3": (("x0", "v0", "R0", "W0", "q", "w"), False, 0.0, 0.3, False),
+    "rates b 0.1": (("x0", "v0", "R0", "W0", "q", "w"), False, 0.0, 0.1, False),
+    "true m0 J0": (("x0", "v0", "R0", "W0", "q", "w"), False, 0.0, 1.0, True),
 }
 
 
@@ -99,11 +103,14 @@ def component_run(sanm: bool, link: dict, setting: str, duration: float) -> str:
     from sanm_bringup.analysis.numpy_loop import NumpyLoop
     from sanm_bringup.common.scenarios import scenario_params
     from sanm_payload_controller.delay_prediction import _views, predict_kernel
-    keys, align, tau, beta = COMPONENT_SETTINGS[setting]
+    keys, align, tau, beta, oracle = COMPONENT_SETTINGS[setting]
     p = scenario_params("group_b", {"sanm": {"enabled": sanm}, "link": link,
                                     "ground_station": {"prediction": "model", "align": align}})
     loop = NumpyLoop(p)
     pr = loop.predictor
+    if oracle:
+        pr._constants["m0"] = float(p["plant"]["m0"])
+        pr._constants["J0"] = np.asarray(p["plant"]["J0"], dtype=float)
     predict, record = pr.predict, pr.record_command
 
     prev = {"out": None, "t": None}
@@ -135,13 +142,16 @@ def component_run(sanm: bool, link: dict, setting: str, duration: float) -> str:
 
 def components_part(a) -> None:
     print("# 6. Group B, prediction model (correction force 0.01) changed per column (COMPONENT_SETTINGS); round trip L "
-          "(half each way), jitter j and loss p each way; RMS [m] of a completed run, else how@when [s]")
-    print(f"# {'L ms':>4} {'j ms':>4} {'p':>4} {'controller':<9} " + " ".join(f"{k:>15}" for k in COMPONENT_SETTINGS))
-    for L, j, p in ((0.0, 0.0, 0.1), (0.0, 0.002, 0.0), (0.02, 0.0, 0.0), (0.02, 0.002, 0.1)):
-        link = {"seed": 1, **{d: {"latency": L / 2, "jitter": j, "loss": p} for d in ("uplink", "downlink")}}
+          "(half each way), jitter j and loss p on the link's directions dir (both, or the uplink / downlink alone); "
+          "RMS [m] of a completed run, else how@when [s]")
+    print(f"# {'L ms':>4} {'j ms':>4} {'p':>4} {'dir':<5} {'controller':<9} " + " ".join(f"{k:>15}" for k in COMPONENT_SETTINGS))
+    for L, j, p, where in ((0.0, 0.0, 0.1, "both"), (0.0, 0.0, 0.1, "up"), (0.0, 0.0, 0.1, "down"),
+                           (0.0, 0.002, 0.0, "both"), (0.02, 0.0, 0.0, "both"), (0.02, 0.002, 0.1, "both")):
+        dirs = ("uplink", "downlink") if where == "both" else (where + "link",)
+        link = {"seed": 1, **{d: {"latency": L / 2, "jitter": j, "loss": p} for d in dirs}}
         for sanm in (False, True):
             cells = [component_run(sanm, link, k, a.duration) for k in COMPONENT_SETTINGS]
-            print(f"  {1e3 * L:>4.0f} {1e3 * j:>4.1f} {p:>4.1f} {'sanm' if sanm else 'baseline':<9} "
+            print(f"  {1e3 * L:>4.0f} {1e3 * j:>4.1f} {p:>4.1f} {where:<5} {'sanm' if sanm else 'baseline':<9} "
                   + " ".join(f"{c:>15}" for c in cells), flush=True)
 
 
