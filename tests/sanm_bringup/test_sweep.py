@@ -47,6 +47,7 @@ def test_every_run_once_into_parquet_and_a_restart_does_only_what_is_missing(cli
     r = next(r for r in rows if r["point"] == 3 and r["controller"] == "sanm")
     assert r["disturbances.payload_force.scale"] == 1.0 and r["plant.m0"] == 5.0
     assert r["completed"] and r["ending"] == "" and r["sweep_hash"] == sw.digest and r["wall_s"] > 0
+    assert r["loop_fallback"] == "" and r["python_periods"] == 0       # Group B, all taut: compiled whole
     # the same run directly: the engine adds nothing to the numbers
     ov = sd.overrides(sw, sd.points(sw)[3], __import__("sanm_bringup.common.scenarios").common.scenarios.scenario_params("group_b"))
     assert sweep_mod.run_one("group_b", ov, "sanm", 0.25, 3.0)["rms_pos_err_m"] == r["rms_pos_err_m"]

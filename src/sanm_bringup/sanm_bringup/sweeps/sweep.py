@@ -21,7 +21,8 @@ Results: one Parquet row per run (default reports/sweeps/<name>/runs.parquet):
 the point's parameters (by dotted name), ``point``, ``controller``, the
 definition's metrics, ``completed``, ``ending`` (kind or ""), ``ending_t`` [s],
 ``slack_episodes``, ``slack_time`` [s], ``max_impulse`` [N s] (NumpyLoop.cable_summary),
-``wall_s``, ``git_revision``, ``sweep_hash`` (of the definition's text), and
+``wall_s``, ``loop_fallback`` (why the run took the Python loop, "" when it ran compiled:
+NumpyLoop.fallback), ``python_periods`` (periods a compiled run handed to Python), ``git_revision``, ``sweep_hash`` (of the definition's text), and
 ``run_key``. The file's schema metadata holds the definition itself. A sweep
 stopped and started again does only the runs missing from the file (the file
 is rewritten every few results, atomically); a file of another definition is
@@ -59,7 +60,8 @@ def run_one(base: str, overrides: dict, controller: str, duration: float, stop_e
     end = loop.ending
     return {**trace_metrics(tr, loop.dt), **loop.cable_summary(), "completed": end is None,
             "ending": "" if end is None else end.kind, "ending_t": float("nan") if end is None else end.t,
-            "ending_detail": "" if end is None else end.detail, "wall_s": time.perf_counter() - t0}
+            "ending_detail": "" if end is None else end.detail, "wall_s": time.perf_counter() - t0,
+            "loop_fallback": loop.fallback, "python_periods": loop.python_periods}
 
 
 def _with_controller(overrides: dict, controller: str) -> tuple[dict, tuple]:
@@ -209,7 +211,8 @@ def run_sweep(sw: sd.Sweep, out: Path, client=None, workers: int | None = None, 
             row = {**{name: float(v) for name, v in p.items()}, "point": i, "controller": c}
             row.update({m: res[m] for m in sw.metrics})
             row.update({key: res[key] for key in ("completed", "ending", "ending_t", "ending_detail", "wall_s",
-                                                  "slack_episodes", "slack_time", "max_impulse")})
+                                                  "slack_episodes", "slack_time", "max_impulse",
+                                                  "loop_fallback", "python_periods")})
             row.update({"git_revision": rev, "sweep_hash": sw.digest, "run_key": k})
             rows.append(row)
             since += 1
