@@ -1,11 +1,11 @@
-# All of the above at once: 200 random draws (seeded), Group B.
+# All of the above at once: 1000 random draws (seeded), Group B.
 name: monte_carlo
-description: "200 draws over force and moment amplitude, payload mass and inertia, attachment radius and cable length"
+description: "1000 draws over force and moment amplitude, payload mass and inertia, attachment radius and cable length"
 base: group_b
 controllers: [baseline, sanm]
 duration: 30.0
 stop_err: 3.0
-draws: 200
+draws: 1000
 seed: 7
 axes:
   disturbances.payload_force.scale: {uniform: [0.0, 3.0]}
