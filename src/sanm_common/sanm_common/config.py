@@ -28,6 +28,11 @@ def _deep_merge(base: dict, over: Mapping) -> dict:
     return base
 
 
+#: yaml.safe_load's loader, libyaml's C build when PyYAML has it (the same documents, ~10x
+#: faster: every sweep run reads the four parameter files, ~30 ms of a 10 s run's ~150 ms)
+_SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
 def load_params_file(path: str | Path) -> dict:
     """Parameters of one ROS 2 params file, as a nested dict.
 
@@ -37,7 +42,7 @@ def load_params_file(path: str | Path) -> dict:
     if not p.is_file():
         raise ConfigError(f"parameter file not found: {p}")
     try:
-        doc = yaml.safe_load(p.read_text())
+        doc = yaml.load(p.read_text(), Loader=_SAFE_LOADER)
     except yaml.YAMLError as exc:
         raise ConfigError(f"{p}: not valid YAML ({str(exc).splitlines()[0]})") from None
     if not isinstance(doc, dict):
