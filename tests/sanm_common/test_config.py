@@ -79,3 +79,16 @@ def test_field_defaults_are_a_dataclass_defaults_in_field_order():
     assert list(field_defaults(P).items()) == [("b", 0.5), ("a", "x")]
     with pytest.raises(TypeError, match="Q.a has no default"):
         field_defaults(Q)
+
+
+def test_the_fast_loader_reads_every_config_file_as_the_pure_python_one():
+    """load_params_file's loader (libyaml's CSafeLoader where PyYAML has it) gives every
+    file under config/ exactly the document yaml.SafeLoader gives."""
+    import yaml
+    from pathlib import Path
+    from sanm_common import config
+    files = sorted((Path(__file__).resolve().parents[2] / "config").rglob("*.yaml"))
+    assert files
+    for f in files:
+        text = f.read_text()
+        assert yaml.load(text, Loader=config._SAFE_LOADER) == yaml.load(text, Loader=yaml.SafeLoader), f
