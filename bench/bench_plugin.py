@@ -24,10 +24,11 @@ from __future__ import annotations
 
 import statistics
 import sys
-import time
+from pathlib import Path
 
-LOOP_S = 2.0           # [s] simulated per run
-REPEATS = 5
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_sweep import REPEATS, timed_loop  # noqa: E402  (the same LOOP_S s runs)
+
 PD = "sanm_payload_controller.examples.pd_wrench:PDWrench"
 
 
@@ -38,14 +39,7 @@ def _params(kind: str) -> dict:
 
 def us_per_step(params: dict, engine: str = "auto") -> float:
     """Wall time per control step [us] of one LOOP_S s run of the ROS-free loop."""
-    from sanm_bringup.analysis.numpy_loop import NumpyLoop
-    loop = NumpyLoop(params, engine=engine)
-    t0 = time.perf_counter()
-    tr = loop.run(LOOP_S)
-    wall = time.perf_counter() - t0
-    if loop.ending is not None:
-        raise SystemExit(f"bench_plugin: the run ended early ({loop.ending})")
-    return wall / len(tr["t"]) * 1e6
+    return timed_loop(params, engine)[0]
 
 
 def main() -> int:
@@ -58,11 +52,10 @@ def main() -> int:
         pl.append(us_per_step(plugin))
         co.append(us_per_step(compiled))
         py.append(us_per_step(compiled, engine="python"))
-    print(f"plugin_loop_us_per_step: {statistics.median(pl):.1f} us", flush=True)
-    print(f"compiled_loop_us_per_step: {statistics.median(co):.1f} us", flush=True)
-    print(f"python_loop_us_per_step: {statistics.median(py):.1f} us", flush=True)
-    print(f"plugin_loop_ratio: {statistics.median(a / b for a, b in zip(pl, co)):.2f} x", flush=True)
-    print(f"plugin_stage_ratio: {statistics.median(a / b for a, b in zip(pl, py)):.2f} x", flush=True)
+    for name, v in (("plugin", pl), ("compiled", co), ("python", py)):
+        print(f"{name}_loop_us_per_step: {statistics.median(v):.1f} us", flush=True)
+    for name, v in (("loop", co), ("stage", py)):
+        print(f"plugin_{name}_ratio: {statistics.median(a / b for a, b in zip(pl, v)):.2f} x", flush=True)
     return 0
 
 

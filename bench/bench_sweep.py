@@ -45,6 +45,19 @@ MC_SAMPLE = 32         # runs of the shipped Monte Carlo timed for its projectio
 MC_DRAWS = 1000
 
 
+def timed_loop(params: dict, engine: str = "auto"):
+    """(wall time per control step [us], the loop) of one LOOP_S s run of the ROS-free loop
+    on ``engine`` (bench_plugin's runs too); SystemExit when the run ended early."""
+    from sanm_bringup.analysis.numpy_loop import NumpyLoop
+    loop = NumpyLoop(params, engine=engine)
+    t0 = time.perf_counter()
+    tr = loop.run(LOOP_S)
+    wall = time.perf_counter() - t0
+    if loop.ending is not None:
+        raise SystemExit(f"{Path(sys.argv[0]).stem}: the run ended early ({loop.ending})")
+    return wall / len(tr["t"]) * 1e6, loop
+
+
 def loop_us_per_step(engine: str = "auto") -> tuple[float, float]:
     """(wall time per control step [us], the control period [s]) of the loop on ``engine``."""
     from sanm_bringup.analysis.numpy_loop import NumpyLoop
@@ -53,10 +66,8 @@ def loop_us_per_step(engine: str = "auto") -> tuple[float, float]:
     NumpyLoop(p, engine=engine).run(0.05)         # compile / load the kernels
     out = []
     for _ in range(REPEATS):
-        loop = NumpyLoop(p, engine=engine)
-        t0 = time.perf_counter()
-        tr = loop.run(LOOP_S)
-        out.append((time.perf_counter() - t0) / len(tr["t"]) * 1e6)
+        us, loop = timed_loop(p, engine)
+        out.append(us)
         assert loop.path == ("python" if engine == "python" else "compiled"), loop.fallback
     return statistics.median(out), loop.dt
 
