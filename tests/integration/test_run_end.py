@@ -98,3 +98,34 @@ def test_teardown_cannot_hang(tmp_path):
     assert took < TEARDOWN_LIMIT + 10, took
     assert r.returncode == 3, (r.returncode, r.stderr)
     assert "shutdown took longer than" in r.stderr.strip().splitlines()[-1], r.stderr
+
+
+def test_teardown_stuck_in_a_c_call_holding_the_gil_cannot_hang(tmp_path):
+    """A teardown stuck in a C call that holds the GIL (rcl_node_fini was seen to, in CI, for
+    over 10 s), where the Python timer cannot fire: faulthandler's thread ends the process
+    ros_spin.GIL_FREE_MARGIN s after TEARDOWN_LIMIT, status 1, with every thread's stack."""
+    script = tmp_path / "hang_gil.py"
+    script.write_text(textwrap.dedent("""
+        import ctypes, sys
+        from rclpy.node import Node
+        from sanm_common import ros_spin
+
+        class Hangs(Node):
+            def __init__(self):
+                super().__init__("hangs_holding_the_gil")
+            def finished(self):
+                return True
+            def destroy_node(self):
+                ctypes.PyDLL(None).sleep(120)   # libc sleep(3) through PyDLL: the GIL stays held
+
+        sys.exit(ros_spin.run_nodes([Hangs], "hangs"))
+    """))
+    from sanm_common.ros_spin import GIL_FREE_MARGIN, TEARDOWN_LIMIT
+    t0 = time.monotonic()
+    r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=60)
+    took = time.monotonic() - t0
+    assert r.returncode == 1, (r.returncode, r.stderr)
+    assert "Timeout (" in r.stderr and "destroy_node" in r.stderr, r.stderr
+    assert "shutdown took longer than" not in r.stderr, r.stderr     # (the Python timer never ran)
+    # process start-up (imports, DDS) comes on top of the teardown's bound
+    assert took < TEARDOWN_LIMIT + GIL_FREE_MARGIN + 4.0, took

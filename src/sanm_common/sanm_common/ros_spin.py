@@ -56,6 +56,7 @@ import select
 import signal
 import sys
 import threading
+import time
 from typing import Callable, Iterable, Sequence
 
 import rclpy
@@ -370,17 +371,33 @@ def apply_rt_priority(prog: str) -> None:
             pass
 
 
-#: [s wall] longest a process may take to tear down DDS after its nodes closed
-TEARDOWN_LIMIT = 5.0
+#: [s wall] longest a process may take to tear down DDS after its nodes closed (a normal
+#: teardown takes 0.1-0.4 s, also with both cores busy)
+TEARDOWN_LIMIT = 3.0
+#: [s wall] after TEARDOWN_LIMIT, how much longer a teardown stuck in a C call that holds the
+#: GIL (where the Python timer cannot fire) may take before faulthandler's thread ends it
+GIL_FREE_MARGIN = 0.5
 #: [s wall] longest a process may take from the end of its spin to its exit, whatever hangs
-LEAVE_LIMIT = TEARDOWN_LIMIT + 5.0
+LEAVE_LIMIT = TEARDOWN_LIMIT + 7.0
+
+
+_leave_deadline: list[float] = []    # [s, monotonic] when faulthandler ends a leaving process
 
 
 def _guard_teardown(prog: str, code: int) -> None:
     """Shutdown never hangs: from here on a second SIGINT/SIGTERM, or TEARDOWN_LIMIT s
     (Fast DDS participant teardown has been seen to spin for minutes), end the process
-    at once. What had to be saved (the recorder's bag) was closed before."""
+    at once. What had to be saved (the recorder's bag) was closed before.
+
+    A C call that hangs holding the GIL (rcl_node_fini was seen to, for over 10 s, in
+    ``destroy_node``) keeps the Python timer from firing: faulthandler's own thread is
+    re-armed to end the process (status 1, every thread's stack printed) GIL_FREE_MARGIN
+    s after it, never later than LEAVE_LIMIT from the end of the spin."""
+    import faulthandler
     import threading
+
+    left = _leave_deadline[0] - time.monotonic() if _leave_deadline else LEAVE_LIMIT
+    faulthandler.dump_traceback_later(max(0.1, min(left, TEARDOWN_LIMIT + GIL_FREE_MARGIN)), exit=True)
 
     def hard_exit(why: str) -> None:
         print(f"{prog}: {why}; exiting without finishing the ROS teardown", file=sys.stderr, flush=True)
@@ -474,6 +491,7 @@ def run_nodes(factories: Iterable[Callable[[], object]], prog: str) -> int:
         # while the main thread holds the GIL in a stuck C call): faulthandler's own thread
         # prints every thread's stack and exits 1 if leaving takes longer than LEAVE_LIMIT
         faulthandler.dump_traceback_later(LEAVE_LIMIT, exit=True)
+        _leave_deadline[:] = [time.monotonic() + LEAVE_LIMIT]
         if why is not None:
             _departing.append(why)
             # a refusal's own code; an error's 1; a signal or the launcher's end: as the nodes
