@@ -46,7 +46,9 @@ DISCOVERY_ENV = ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_STATIC_P
 def discovery(env=None) -> str:
     """This side's discovery settings in one clause."""
     env = os.environ if env is None else env
-    return "this side: " + ", ".join(f"{k}={env[k]}" if env.get(k) else f"{k} unset" for k in DISCOVERY_ENV)
+    profiles = env.get("FASTRTPS_DEFAULT_PROFILES_FILE")     # (sanm_common's LOCALHOST over UDP sets it)
+    return "this side: " + ", ".join([f"{k}={env[k]}" if env.get(k) else f"{k} unset" for k in DISCOVERY_ENV]
+                                     + ([f"FASTRTPS_DEFAULT_PROFILES_FILE={profiles}"] if profiles else []))
 
 
 def absent(never: list[str], peers: int | None, env=None) -> str:

@@ -280,10 +280,13 @@ class ProcessGraph(_Graph):
         return self.popen(ros2_run_cmd(package, executable, args, ros_args), name or executable, prefix)
 
     def popen(self, cmd: Iterable[str], name: str, prefix: Sequence[str] = ()) -> ManagedProcess:
-        log = self.logdir / f"{name}.log"
+        from sanm_common import localhost_over_udp
+        env = dict(self.env)
+        localhost_over_udp(env)     # (the DDS transport as the range this process is given asks: also
+        log = self.logdir / f"{name}.log"   # for a non-Python one, e.g. `fastdds discovery`)
         fh = open(log, "w")
         p = subprocess.Popen(self.prefix + list(prefix) + list(cmd), stdout=fh, stderr=subprocess.STDOUT,
-                             stdin=subprocess.DEVNULL, env=self.env, start_new_session=True)
+                             stdin=subprocess.DEVNULL, env=env, start_new_session=True)
         fh.close()
         mp = ManagedProcess(name, p, log)
         self.procs.append(mp)
