@@ -14,6 +14,12 @@
       <!-- participants a host's graph may hold: 12 vehicles + plant, ground station nodes,
            recorder, monitors, live view, ros2 CLI daemon (LOCALHOST mode uses 32) -->
       <maxInitialPeersRange>64</maxInitialPeersRange>
+      <!-- [bytes] socket buffers: with the default 208 KiB the receive buffers of a busy
+           process overflowed (11951 datagrams dropped, /proc/net/snmp RcvbufErrors, in the
+           two runs of tests/integration/test_identity.py: a second graph on the domain);
+           the kernel caps them at net.core.rmem_max / wmem_max -->
+      <sendBufferSize>1048576</sendBufferSize>
+      <receiveBufferSize>4194304</receiveBufferSize>
     </transport_descriptor>
   </transport_descriptors>
   <participant profile_name="sanm_localhost_udp" is_default_profile="true">
