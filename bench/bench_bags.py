@@ -10,8 +10,12 @@ bag_mb_30s_<c>                 size of the bag directory (.mcap + metadata.yaml)
                                compress less, so this figure depends on the machine's load
 bag_compression_ratio          bag_mb_30s_uncompressed / bag_mb_30s_zstd
 bag_mb_30s_<c>_replayed        the same run's messages written again without ROS (below),
-                               chunks closed at 1 MiB and by a flush every 4000 messages
-                               (0.25 s wall at RTF ~3.5): the size on an unloaded machine
+                               chunks closed at 1 MiB and by a flush every FLUSH_STEPS
+                               steps (0.25 s wall at RTF ~3.5): the size on an unloaded
+                               machine, whatever the load (scripts/bag_topic_sizes.py
+                               --replay writes any bag this way)
+bag_goal_fraction_30s_zstd     bag_mb_30s_zstd_replayed / GOAL_MB (issue 27: a 30 s bag is
+                               at most a third of the 88 MB it was; <= 1 meets it)
 recorder_cpu_us_per_step_<c>   CPU time of the recorder's process (all its threads: DDS'
                                receive, the write path, the chunks' compression) per
                                lockstep step, steady state (after the first fifth), in the
@@ -39,6 +43,8 @@ RATE = 400.0          # [Hz] Group B's control rate
 RUNS = 1              # graph runs of each kind
 REPEATS = 3           # write-path replays of each kind
 LAYOUT = "split"
+FLUSH_STEPS = 270     # [steps] the recorder's flush (0.25 s wall) at RTF ~3.5, in the replays
+GOAL_MB = 88.0 / 3    # [MB] issue 27's 30 s bag
 
 
 def bag_bytes(bag: Path) -> int:
@@ -84,11 +90,13 @@ def messages(bag: Path) -> list[tuple[str, str, bytes]]:
     return out
 
 
-def write_path(msgs, compress: bool, tmp: Path) -> tuple[float, float]:
-    """(CPU [us] per step of BagSession's per-message path and close for ``msgs``, the
-    bag's size [MB])."""
+def write_path(msgs, compress: bool, tmp: Path, steps: float = SIM_S * RATE) -> tuple[float, float]:
+    """(CPU [us] per step (of ``steps``) of BagSession's per-message path and close for
+    ``msgs`` (:func:`messages`), the bag's size [MB]); a flush after every FLUSH_STEPS-th
+    /system_state, as the recorder's timer would at RTF ~3.5."""
     from sanm_bringup.bags.bag_session import BagSession
     from sanm_bringup.bags.recording import RecorderSettings
+    from sanm_common.topics import SYSTEM_STATE
     from sanm_common.typestore import typestore
     ts = typestore()
     params = {"recorder": {"output": str(tmp / f"w_{compress}_{time.monotonic_ns()}"), "compress": compress},
@@ -98,15 +106,18 @@ def write_path(msgs, compress: bool, tmp: Path) -> tuple[float, float]:
     for topic, ros_type, _ in msgs:
         if topic not in on:
             on[topic] = bag.add(topic, ros_type)
-    calls = [(on[t], d) for t, _, d in msgs]
+    calls = [(on[t], d, t == SYSTEM_STATE) for t, _, d in msgs]
+    states = 0
     t0 = time.process_time()
-    for i, (f, d) in enumerate(calls):
+    for f, d, state in calls:
         f(d)
-        if i % 4000 == 3999:     # the recorder's flush: every 0.25 s wall, ~270 steps at RTF ~3.5
-            bag.flush()
+        if state:
+            states += 1
+            if states % FLUSH_STEPS == 0:
+                bag.flush()
     bag.close(None, None)
     cpu = time.process_time() - t0
-    return 1e6 * cpu / (SIM_S * RATE), bag_bytes(bag.out) / 1e6
+    return 1e6 * cpu / steps, bag_bytes(bag.out) / 1e6
 
 
 def main() -> int:
@@ -129,6 +140,8 @@ def main() -> int:
             got = [write_path(msgs, compress, tmp) for _ in range(REPEATS)]
             print(f"bag_mb_30s_{name}_replayed: {got[0][1]:.1f} MB")
             print(f"bag_write_cpu_us_per_step_{name}: {statistics.median(us for us, _ in got):.1f} us")
+            if compress:
+                print(f"bag_goal_fraction_30s_zstd: {got[0][1] / GOAL_MB:.3f} x")
     return 0
 
 

@@ -220,8 +220,8 @@ def make_floor(kind: str, vid: int | None, params: dict, **kwargs):
     """The stand-in of one node kind (``container`` part names)."""
     from geometry_msgs.msg import WrenchStamped
     from nav_msgs.msg import Odometry
-    from sanm_msgs.msg import (CableSetpoint, CableSetpoints, PayloadWrenchCommand, QuadrotorCommand,
-                               RunStatus, SanmDiagnostics, SystemState)
+    from sanm_msgs.msg import (CableSetpoints, PayloadWrenchCommand, QuadrotorCommand, RunStatus,
+                               SanmDiagnostics, SystemState, VehicleSetpoint)
     n = int(params["plant"]["n"])
     sim = params["sim"]
     if kind == "plant":
@@ -233,7 +233,8 @@ def make_floor(kind: str, vid: int | None, params: dict, **kwargs):
         def outs(node):
             return [_Out(node, PayloadWrenchCommand, topics.WRENCH_COMMAND, node.qos,
                          proto.wrench_command(n, bool(sp.enabled))),
-                    _Out(node, SanmDiagnostics, topics.DIAGNOSTICS, node.qos, proto.diagnostics(sp.l, sp.r_x, sp.r_R)),
+                    _Out(node, SanmDiagnostics, topics.DIAGNOSTICS, node.qos, proto.diagnostics(sp.l, sp.r_x, sp.r_R),
+                         int(sim.get("diagnostics_decimation", 1))),
                     _Out(node, WrenchStamped, topics.PAYLOAD_WRENCH, node.qos, proto.payload_wrench(),
                          int(sim["wrench_decimation"]))]
         node = FloorNode("payload_controller", params,
@@ -243,7 +244,8 @@ def make_floor(kind: str, vid: int | None, params: dict, **kwargs):
         return node
     if kind == "cable_controller":
         def outs(node):
-            return ([_Out(node, CableSetpoint, topics.quad_cable_setpoint(i + 1), node.qos, proto.cable_setpoint(i + 1))
+            return ([_Out(node, VehicleSetpoint, topics.quad_cable_setpoint(i + 1), node.qos,
+                          proto.vehicle_setpoint(i + 1))
                      for i in range(n)]
                     + [_Out(node, CableSetpoints, topics.CABLE_SETPOINTS, node.qos, proto.cable_setpoints(n))])
         return FloorNode("cable_controller", params,
@@ -255,7 +257,7 @@ def make_floor(kind: str, vid: int | None, params: dict, **kwargs):
             return [_Out(node, QuadrotorCommand, topics.COMMAND, node.qos, proto.command(vid))]
         return FloorNode("attitude_controller", params,
                          [(Odometry, topics.ODOM, proto.odometry(f"quad{vid}"), 0),
-                          (CableSetpoint, topics.CABLE_SETPOINT, proto.cable_setpoint(vid), 0)],
+                          (VehicleSetpoint, topics.CABLE_SETPOINT, proto.vehicle_setpoint(vid), 0)],
                          outs, namespace=topics.vehicle_ns(vid), **kwargs)
     # recorder: every topic, raw, plus its own /run_status subscription (as the recorder has)
     node = FloorNode("recorder", params, [], lambda node: [], **kwargs)

@@ -26,6 +26,10 @@
       marker_decimation: 20      # [steps] /sanm/markers (Foxglove/RViz MarkerArray) every 20 steps (20 Hz); 0 = off
       clock_decimation: 4        # [steps] /clock every 4 steps (100 Hz; every message carries its sim time); 0 = off
       wrench_decimation: 4       # [steps] /payload/wrench (WrenchStamped view of /payload/wrench_command) every 4 steps; 0 = off
+      # [steps, >= 1] /sanm/diagnostics (SANM's weights, activations, slices: read by no node nor by the report)
+      # every 10 steps (40 Hz) and at the run's last step (its final values): 15 % of a 30 s bag at every
+      # step, 2 % at 10 (docs/equations.md §7, docs/performance.md §9)
+      diagnostics_decimation: 10
       status_decimation: 40      # [steps] /run_status every 40 steps (10 Hz) + on state change
       qos_depth: 1000            # [-] KEEP_LAST depth of data topics (recorder never falls off)
       liveliness_lease: 0.8      # [s] a node whose process died is noticed within ~1.5 leases (0 = off)

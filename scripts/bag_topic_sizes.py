@@ -1,13 +1,21 @@
 #!/usr/bin/env python3
 """Where a bag's bytes go, per topic (issue 27's bag size; docs/status.md).
 
-    python scripts/bag_topic_sizes.py BAG [--level 3]
+    python scripts/bag_topic_sizes.py BAG [--level 3] [--every TOPIC=K ...] [--drop TOPIC ...] [--replay]
 
 BAG: a rosbag2 directory (its .mcap files) or one .mcap. Per topic: messages, payload bytes
 and the zstd size of the topic's payloads compressed as one stream at ``--level`` (the
 recorder compresses chunks that interleave topics, so the sum is an estimate of each topic's
 share, not the file's size), largest first; then the totals, the message index's 16 bytes a
 message, and the file size. Read with the mcap library (decompresses zstd chunks itself).
+
+``--every TOPIC=K``: count only TOPIC's messages of every K-th step and its last (what a
+decimation of K would record; by the messages' ``step`` field); ``--drop TOPIC``: none of
+TOPIC's (a topic's share of the file: the replayed size without it; zstd finds a topic that
+repeats another's bytes in the same chunk, which the per-topic estimate does not). ``--replay``: also write the
+messages counted again through the recorder's write path with zstd chunks as
+bench/bench_bags.py's ``bag_mb_30s_zstd_replayed`` does (chunks as at RTF ~3.5, whatever the
+load the bag was recorded under) and print that file's size.
 """
 from __future__ import annotations
 
@@ -21,7 +29,18 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="bag_topic_sizes", description=__doc__.splitlines()[0])
     ap.add_argument("bag", type=Path)
     ap.add_argument("--level", type=int, default=3, help="zstd level of the estimate (default 3, the recorder's)")
+    ap.add_argument("--every", action="append", default=[], metavar="TOPIC=K",
+                    help="only TOPIC's messages of every K-th step and the last (repeatable)")
+    ap.add_argument("--drop", action="append", default=[], metavar="TOPIC", help="leave TOPIC out (repeatable)")
+    ap.add_argument("--replay", action="store_true", help="write the messages again as bench_bags does: its size")
     a = ap.parse_args(argv)
+    try:
+        every = {t: int(k) for t, _, k in (e.rpartition("=") for e in a.every)}
+        if any(k < 1 or not t for t, k in every.items()):
+            raise ValueError
+    except ValueError:
+        print(f"bag_topic_sizes: --every takes TOPIC=K with K >= 1, got {a.every}", file=sys.stderr)
+        return 2
     from mcap.reader import make_reader
     import zstandard
     files = sorted(a.bag.glob("*.mcap")) if a.bag.is_dir() else [a.bag]
@@ -29,14 +48,21 @@ def main(argv=None) -> int:
         print(f"bag_topic_sizes: no .mcap file at {a.bag}", file=sys.stderr)
         return 2
     data: dict[str, list[bytes]] = collections.defaultdict(list)
+    order: list[tuple[str, str, bytes]] = []       # (topic, type, cdr) in file order
     try:
         for f in files:
             with open(f, "rb") as fh:
-                for _, ch, m in make_reader(fh).iter_messages():
+                for sc, ch, m in make_reader(fh).iter_messages(log_time_order=False):
                     data[ch.topic].append(m.data)
+                    order.append((ch.topic, sc.name, m.data))
     except Exception as e:      # a truncated or foreign file: one line
         print(f"bag_topic_sizes: cannot read {f}: {e}", file=sys.stderr)
         return 2
+    if every or a.drop:
+        order = decimated([m for m in order if m[0] not in a.drop], every)
+        data = collections.defaultdict(list)
+        for t, _, d in order:
+            data[t].append(d)
     z = zstandard.ZstdCompressor(level=a.level)
     rows = sorted(((len(z.compress(b"".join(v))), sum(map(len, v)), len(v), t) for t, v in data.items()),
                   reverse=True)
@@ -47,7 +73,26 @@ def main(argv=None) -> int:
     msgs = sum(r[2] for r in rows)
     print(f"{'total':<32} {msgs:>7} {sum(r[1] for r in rows):>10} {total_z:>10}")
     print(f"message index: {16 * msgs} bytes; file(s): {sum(f.stat().st_size for f in files)} bytes")
+    if a.replay:
+        import tempfile
+        sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "bench"))
+        from bench_bags import write_path
+        with tempfile.TemporaryDirectory() as tmp:
+            _cpu, mb = write_path(order, True, Path(tmp))
+        print(f"replayed (zstd, chunks as at RTF ~3.5): {mb * 1e6:.0f} bytes = {mb:.2f} MB")
     return 0
+
+
+def decimated(order: list, every: dict[str, int]) -> list:
+    """``order`` with only every K-th step's message and the last of each topic of ``every``
+    (topic -> K; the step from the message's ``step`` field, decoded with the project's
+    typestore)."""
+    from sanm_common.typestore import typestore
+    ts = typestore()
+    step = {i: ts.deserialize_cdr(d, ty).step for i, (t, ty, d) in enumerate(order) if t in every}
+    last = {t: max(i for i in step if order[i][0] == t) for t in every if any(order[i][0] == t for i in step)}
+    return [m for i, m in enumerate(order)
+            if i not in step or step[i] % every[m[0]] == 0 or i == last.get(m[0])]
 
 
 if __name__ == "__main__":

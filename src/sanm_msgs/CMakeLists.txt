@@ -14,6 +14,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/SanmDiagnostics.msg"
   "msg/CableSetpoint.msg"
   "msg/CableSetpoints.msg"
+  "msg/VehicleSetpoint.msg"
   "msg/QuadrotorCommand.msg"
   "msg/Disturbances.msg"
   "msg/RunStatus.msg"

@@ -1,6 +1,7 @@
 """Slow end-to-end: one short run of the multi-process graph (every node its
 own `ros2 run` process, as a user's terminals) recorded to a bag; the bag
-holds every step of state, wrench, cable setpoints and commands, and every
+holds every step of state, wrench, cable setpoints and commands, the SANM
+diagnostics every sim.diagnostics_decimation steps and at the last, and every
 message decodes with rosbags' AnyReader and with the mcap ros2 decoder."""
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-DURATION = 1.0      # [s] simulated
+DURATION = 1.0025   # [s] simulated: 401 steps, the last not a sim.diagnostics_decimation-th
 RATE = 400.0
 
 
@@ -39,12 +40,17 @@ def test_run_completes_and_no_step_is_lost(recorded_run):
     want = ["/system_state", "/payload/wrench_command", "/sanm/diagnostics", "/cable_setpoints",
             "/disturbances"] + [f"/quad{i}/command" for i in (1, 2, 3)] + \
            [f"/quad{i}/cable_setpoint" for i in (1, 2, 3)]
+    from sanm_bringup.common.scenarios import scenario_params
+    k_diag = int(scenario_params("group_b", {})["sim"]["diagnostics_decimation"])
+    assert steps % k_diag != 0          # (DURATION: the last step is not a k-th one)
     for topic in want:
         got = per_topic.get(topic, Counter())
         # states k = 0..steps, and the controllers answer every one of them (also the
         # final state, after which the plant stops); a step is recorded twice only if
         # the plant resent it while the graph was still discovering itself (start-up)
         expect = set(range(steps + 1))
+        if topic == "/sanm/diagnostics":     # every k-th step, and the last (its final values)
+            expect = set(range(0, steps + 1, k_diag)) | {steps}
         assert set(got) == expect, f"{topic}: missing steps {sorted(expect - set(got))[:10]}"
         assert all(k < 5 for k, v in got.items() if v > 1), f"{topic}: duplicated steps"
 

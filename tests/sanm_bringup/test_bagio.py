@@ -1,5 +1,6 @@
 """sanm_bringup.bags.bagio: the run's controller and scenario come from what the nodes ran
-with, and a bag written before issue 27 (no /sanm/node_params) still reads.
+with, and a bag written before issue 27 (no /sanm/node_params; sanm_msgs/CableSetpoint on
+/quad<i>/cable_setpoint, before the downlink's VehicleSetpoint) still reads and replays.
 
 ``data/mislabelled_before_issue27.tar.gz`` (23 kB) is such a bag, made by revision acabef0
 (before this change): group_b, 3 steps, the recorder and the vehicles given
@@ -63,3 +64,28 @@ def test_a_bag_of_before_issue_27_still_reads_and_says_what_its_controller_ran(o
     assert run["controller"] == "sanm" and run["configs"] == {} and run["meta"]["sanm.controller"] == "baseline"
     r = _cli("params", old_bag)
     assert r.returncode == 2 and "holds no node's parameters" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_a_bag_of_before_the_downlink_message_replays_its_vehicle_setpoints_as_recorded(old_bag):
+    """``bag play`` republishes each topic with the type the bag recorded: an old bag's
+    /quad<i>/cable_setpoint as sanm_msgs/CableSetpoint (today's graph sends VehicleSetpoint),
+    every message of it (on a private ROS domain)."""
+    import os
+    from sanm_bringup.bags.bagio import open_reader
+    from sanm_bringup.orchestration.domain import DomainLease
+    reader = open_reader(old_bag)
+    try:
+        conns = {c.topic: c for c in reader.connections}
+    finally:
+        reader.close()
+    old = [f"/quad{i}/cable_setpoint" for i in (1, 2, 3)]
+    assert {conns[t].msgtype for t in old} == {"sanm_msgs/msg/CableSetpoint"}
+    lease = DomainLease()
+    try:
+        env = {**os.environ, "ROS_DOMAIN_ID": str(lease.domain_id)}
+        r = subprocess.run([sys.executable, "-m", "sanm_bringup.bag_cli", "play", str(old_bag), "--rate", "10",
+                            "--wait", "0", "--topics", *old], capture_output=True, text=True, timeout=120, env=env)
+    finally:
+        lease.release()
+    assert r.returncode == 0, r.stderr
+    assert f"played {sum(conns[t].msgcount for t in old)} messages" in r.stdout, r.stdout

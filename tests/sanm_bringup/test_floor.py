@@ -17,7 +17,7 @@ def test_an_attitude_stand_in_answers_the_plants_resend_of_its_last_step(ros_gra
     from sanm_common import prototypes as proto
     from sanm_common import topics
     from sanm_common.ros_params import data_qos
-    from sanm_msgs.msg import CableSetpoint, QuadrotorCommand
+    from sanm_msgs.msg import QuadrotorCommand, VehicleSetpoint
 
     p = _params()
     dt = 1.0 / float(p["sim"]["control_rate"])
@@ -25,7 +25,7 @@ def test_an_attitude_stand_in_answers_the_plants_resend_of_its_last_step(ros_gra
     probe = ros_graph.add(Node, "probe")
     # (the run's QoS: a publisher of the default QoS is not connected to a node of the run)
     odom = _Out(probe, Odometry, "/quad1/odom", data_qos(100), proto.odometry("quad1"))
-    setpoint = _Out(probe, CableSetpoint, "/quad1/cable_setpoint", data_qos(100), proto.cable_setpoint(1))
+    setpoint = _Out(probe, VehicleSetpoint, "/quad1/cable_setpoint", data_qos(100), proto.vehicle_setpoint(1))
     got = []
     probe.create_subscription(QuadrotorCommand, "/quad1/command", got.append, 100, raw=True)
     ros_graph.start()

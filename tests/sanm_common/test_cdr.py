@@ -40,6 +40,7 @@ TYPES = [
     "sanm_msgs/msg/SanmDiagnostics",
     "sanm_msgs/msg/CableSetpoints",
     "sanm_msgs/msg/CableSetpoint",
+    "sanm_msgs/msg/VehicleSetpoint",
     "sanm_msgs/msg/QuadrotorCommand",
     "sanm_msgs/msg/RunStatus",
     "nav_msgs/msg/Odometry",

@@ -8,7 +8,7 @@ import random
 import pytest
 
 MSG_NAMES = ["CableState", "QuadrotorState", "SystemState", "PayloadWrenchCommand",
-             "SanmDiagnostics", "CableSetpoint", "CableSetpoints", "QuadrotorCommand",
+             "SanmDiagnostics", "CableSetpoint", "CableSetpoints", "VehicleSetpoint", "QuadrotorCommand",
              "Disturbances", "RunStatus", "NodeParameters"]
 
 

@@ -253,15 +253,15 @@ def test_command_rejects_leave_everything_untouched(q, u, match):
 
 # ------------------------------------------------------------- the node's step on the wire
 def _wire(vid=3):
-    """Odometry, CableSetpoint and QuadrotorCommand buffers of the node's shapes, their
+    """Odometry, VehicleSetpoint and QuadrotorCommand buffers of the node's shapes, their
     float accessors (as the node makes them) and the command's float view and indices."""
     from nav_msgs.msg import Odometry
     from sanm_common import prototypes as proto
     from sanm_common.cdr import Layout
     from sanm_common.wire import type_name
-    from sanm_msgs.msg import CableSetpoint, QuadrotorCommand
+    from sanm_msgs.msg import QuadrotorCommand, VehicleSetpoint
     lo = Layout.of(type_name(Odometry), proto.odometry(f"quad{vid}"))
-    ls = Layout.of(type_name(CableSetpoint), proto.cable_setpoint(vid))
+    ls = Layout.of(type_name(VehicleSetpoint), proto.vehicle_setpoint(vid))
     lc = Layout.of(type_name(QuadrotorCommand), proto.command(vid))
     fo = lo.floats(quat="pose.pose.orientation", W="twist.twist.angular")
     fs = ls.floats(u="u")

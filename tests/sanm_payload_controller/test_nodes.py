@@ -21,8 +21,11 @@ Covered, for each node:
    STATUS_OK, step and header stamp of the input, every number finite, the
    key values equal to the ROS-free loop's (F_d; u_i; f_i, M_i). Payload
    controller: /payload/wrench has frame_id "payload" and is F_d in the
-   payload frame, /sanm/diagnostics has non-empty weights/activations.
-2. NaN in a run-time input (SystemState; Odometry or CableSetpoint for the
+   payload frame, /sanm/diagnostics has non-empty weights/activations (every
+   sim.diagnostics_decimation steps and the run's last step). Cable controller:
+   /quad<i>/cable_setpoint is u_i, step, stamp and status of vehicle i's row of
+   /cable_setpoints.
+2. NaN in a run-time input (SystemState; Odometry or VehicleSetpoint for the
    attitude controller): a STATUS_HOLD output for that step whose numbers
    are all finite and equal to the last valid output's (before any valid
    step: the documented initial hold, e.g. the reference model's weight
@@ -78,9 +81,10 @@ class Period:
 
 
 def scenario_params() -> dict:
-    """The scenario with /payload/wrench at full rate (its decimation has a test of its own)."""
+    """The scenario with /payload/wrench and /sanm/diagnostics at full rate (their decimations
+    have tests of their own)."""
     from sanm_bringup.common.scenarios import scenario_params as load
-    return load(SCENARIO, {"sanm": {"enabled": True}, "sim": {"wrench_decimation": 1}})
+    return load(SCENARIO, {"sanm": {"enabled": True}, "sim": {"wrench_decimation": 1, "diagnostics_decimation": 1}})
 
 
 @pytest.fixture(scope="module")
@@ -168,10 +172,20 @@ def odom_msg(p: Period, i: int, nan_omega: bool = False):
 
 
 def setpoint_msg(p: Period, i: int, nan_u: bool = False):
-    m = copy.deepcopy(cable_setpoints_msg(p).cables[i])
+    """/quad<i+1>/cable_setpoint of period p (sanm_msgs/VehicleSetpoint: vehicle i's u_i)."""
+    from sanm_msgs.msg import VehicleSetpoint
+    c = cable_setpoints_msg(p).cables[i]
+    m = VehicleSetpoint(header=c.header, step=c.step, vehicle_id=c.vehicle_id, u=copy.deepcopy(c.u), status=c.status)
     if nan_u:
         m.u.x = math.nan
     return m
+
+
+def is_row_of(one, c) -> bool:
+    """The per-vehicle setpoint ``one`` (VehicleSetpoint) carries what its row ``c`` of
+    /cable_setpoints (CableSetpoint) says the vehicle needs: stamp, step, id, u, status."""
+    return (same_stamp(one.header, c.header) and one.header.frame_id == c.header.frame_id
+            and (one.step, one.vehicle_id, one.status) == (c.step, c.vehicle_id, c.status) and one.u == c.u)
 
 
 # --------------------------------------------------------------------------- messages
@@ -278,12 +292,12 @@ def payload_inputs(trace, k: int, state=None) -> list:
 
 
 def cable_rig(graph, params) -> Rig:
-    from sanm_msgs.msg import CableSetpoint, CableSetpoints, PayloadWrenchCommand, SystemState
+    from sanm_msgs.msg import CableSetpoints, PayloadWrenchCommand, SystemState, VehicleSetpoint
     from sanm_payload_controller.cable_controller_node import CableControllerNode
     node = graph.add(CableControllerNode, parameter_overrides=overrides(params))
     n = int(params["plant"]["n"])
     subs = {"all": (CableSetpoints, "/cable_setpoints")}
-    subs.update({f"quad{i}": (CableSetpoint, f"/quad{i}/cable_setpoint") for i in range(1, n + 1)})
+    subs.update({f"quad{i}": (VehicleSetpoint, f"/quad{i}/cable_setpoint") for i in range(1, n + 1)})
     probe = graph.add(Probe, {"state": (SystemState, "/system_state"),
                               "wrench": (PayloadWrenchCommand, "/payload/wrench_command")}, subs)
     rig = Rig(graph, node, probe, "all")
@@ -300,12 +314,12 @@ VEHICLE = 2              # the attitude controller under test: /quad2 (index 1)
 
 def attitude_rig(graph, params, vid: int = VEHICLE) -> Rig:
     from nav_msgs.msg import Odometry
-    from sanm_msgs.msg import CableSetpoint, QuadrotorCommand
+    from sanm_msgs.msg import QuadrotorCommand, VehicleSetpoint
     from sanm_payload_controller.attitude_controller_node import AttitudeControllerNode
     ns = f"/quad{vid}"
     node = graph.add(AttitudeControllerNode, namespace=ns,
                      parameter_overrides=overrides(params) + overrides({"vehicle_id": vid}))
-    probe = graph.add(Probe, {"odom": (Odometry, f"{ns}/odom"), "setpoint": (CableSetpoint, f"{ns}/cable_setpoint")},
+    probe = graph.add(Probe, {"odom": (Odometry, f"{ns}/odom"), "setpoint": (VehicleSetpoint, f"{ns}/cable_setpoint")},
                       {"cmd": (QuadrotorCommand, f"{ns}/command")})
     return Rig(graph, node, probe, "cmd")
 
@@ -373,7 +387,7 @@ def test_cable_controller_one_ok_output_per_step(ros_graph, params, trace):
             assert c.vehicle_id == i + 1 and c.step == p.k and c.status == CableSetpoint.STATUS_OK
             assert same_stamp(c.header, p.state.header)
             one = rig.got[f"quad{i + 1}"][p.k]
-            assert one == c                    # the per-vehicle copy is the same setpoint
+            assert is_row_of(one, c)           # the vehicle's u_i of the same setpoint
         np.testing.assert_allclose(cv.arrs([c.u for c in msg.cables]), p.co["u"], rtol=RTOL, atol=ATOL)
         np.testing.assert_allclose(cv.arrs([c.e_q for c in msg.cables]), p.co["e_q"], rtol=RTOL, atol=ATOL)
         np.testing.assert_allclose(cv.arrs([c.mu_d for c in msg.cables]), p.co["mu_d"], rtol=RTOL, atol=ATOL)
@@ -412,6 +426,51 @@ def test_payload_controller_standard_wrench_is_decimated(ros_graph, trace):
     assert [(m.header.stamp.sec, m.header.stamp.nanosec) for m in rig.got["wrench"]] == \
         [(trace[k].state.header.stamp.sec, trace[k].state.header.stamp.nanosec) for k in want]
     assert [m.step for m in rig.got["cmd"]] == list(range(STEPS))
+
+
+def run_done(stamp):
+    """The plant's final status (sanm_msgs/RunStatus DONE) for its last state's ``stamp``."""
+    from sanm_msgs.msg import RunStatus
+    m = RunStatus(state=RunStatus.STATE_DONE, message="completed")
+    m.header.stamp = stamp
+    return m
+
+
+@pytest.mark.parametrize("status_first", [False, True], ids=["state-first", "status-first"])
+def test_payload_controller_diagnostics_are_decimated_and_end_on_the_last_step(ros_graph, trace, status_first):
+    """/sanm/diagnostics goes out every sim.diagnostics_decimation steps, and for the run's
+    last step (that of the plant's final status) whichever of its state and the status
+    comes first: the bag ends on the final values, equal to the ROS-free loop's."""
+    from sanm_msgs.msg import RunStatus
+    params = scenario_params()
+    params["sim"]["diagnostics_decimation"] = 4
+    rig = payload_rig(ros_graph, params)
+    done = rig.probe.create_publisher(RunStatus, "/run_status", data_qos(10))
+    assert ros_graph.spin_until(lambda: done.get_subscription_count() >= 1, WAIT)
+    last = trace[-1]
+    for p in trace:
+        if status_first and p is last:
+            done.publish(run_done(last.state.header.stamp))
+            assert ros_graph.spin_until(lambda: rig.node.run_end.final_stamp is not None, WAIT)
+        rig.send(payload_inputs(trace, p.k))
+    if not status_first:
+        assert ros_graph.spin_until(lambda: len(rig.got["diag"]) >= 2, WAIT)
+        assert [m.step for m in rig.got["diag"]] == [0, 4]   # step 5 held back: not a 4th step
+        done.publish(run_done(last.state.header.stamp))
+    assert ros_graph.spin_until(lambda: len(rig.got["diag"]) >= 3, WAIT)
+    assert [m.step for m in rig.got["diag"]] == [0, 4, last.k]
+    final = rig.got["diag"][-1]
+    assert same_stamp(final.header, last.state.header)
+    np.testing.assert_allclose(np.asarray(final.w_x), np.ravel(last.po["W_x"]), rtol=RTOL, atol=ATOL)
+    assert [m.step for m in rig.got["cmd"]] == list(range(STEPS))
+
+
+def test_payload_controller_refuses_a_diagnostics_decimation_of_zero(ros_graph):
+    from sanm_payload_controller.payload_controller_node import PayloadControllerNode
+    params = scenario_params()
+    params["sim"]["diagnostics_decimation"] = 0
+    with pytest.raises(ConfigError, match="sim.diagnostics_decimation must be >= 1"):
+        ros_graph.add(PayloadControllerNode, parameter_overrides=overrides(params))
 
 
 # --------------------------------------------------------------------------- 2. NaN input -> HOLD
@@ -474,7 +533,7 @@ def test_cable_controller_holds_on_nan_state(ros_graph, params, trace):
     for i, key in enumerate(keys):
         assert [m.step for m in rig.got[key]] == list(range(5))
         for k in range(5):
-            assert rig.got[key][k] == out[k].cables[i]
+            assert is_row_of(rig.got[key][k], out[k].cables[i])
 
 
 def test_attitude_controller_holds_on_nan_odometry_and_setpoint(ros_graph, params, trace):

@@ -9,6 +9,8 @@ config/base.yaml; every value lives in config/):
   min_state_subscribers [-], wait_for_vehicles (bool), odometry_decimation [steps, 0 = off],
   marker_decimation [steps, 0 = off], clock_decimation [steps, 0 = off],
   wrench_decimation [steps, 0 = off] (read by the payload controller: /payload/wrench),
+  diagnostics_decimation [steps, >= 1; default 1] (read by the payload controller:
+  /sanm/diagnostics, and at the run's end),
   liveliness_lease [s] (sanm_common.liveliness; 0 = off), exit_on_done (read by the other nodes),
   max_thrust [N], max_moment [N m]: commands beyond these (per vehicle, |f_i|, max |M_i|) are
   rejected like NaN ones (the attitude controllers reject setpoints |u_i| > max_thrust),
@@ -88,6 +90,7 @@ class PlantRunConfig:
     marker_decimation: int
     clock_decimation: int
     wrench_decimation: int
+    diagnostics_decimation: int
     status_decimation: int
     liveliness_lease: float
     exit_on_done: bool
@@ -132,6 +135,7 @@ class PlantRunConfig:
             marker_decimation=_nonneg_int(sim, "marker_decimation", "sim"),
             clock_decimation=_nonneg_int(sim, "clock_decimation", "sim"),
             wrench_decimation=_nonneg_int(sim, "wrench_decimation", "sim"),
+            diagnostics_decimation=count(sim.get("diagnostics_decimation", 1), "sim.diagnostics_decimation"),
             status_decimation=status_dec,
             liveliness_lease=_nonneg(sim, "liveliness_lease", "sim"),
             exit_on_done=_bool(sim, "exit_on_done", "sim"),

@@ -15,7 +15,7 @@ from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 
 from sanm_msgs.msg import (CableSetpoint, CableSetpoints, CableState, Disturbances, PayloadWrenchCommand,
-                           QuadrotorCommand, QuadrotorState, SanmDiagnostics, SystemState)
+                           QuadrotorCommand, QuadrotorState, SanmDiagnostics, SystemState, VehicleSetpoint)
 
 WORLD = "world"       # header.frame_id of the graph's messages: the inertial ENU frame
 PAYLOAD = "payload"   # the payload body frame (/payload/wrench, child of /payload/odom)
@@ -68,6 +68,12 @@ def cable_setpoint(vehicle_id: int) -> CableSetpoint:
 
 def cable_setpoints(n: int) -> CableSetpoints:
     return _framed(CableSetpoints(cables=[cable_setpoint(i + 1) for i in range(n)]))
+
+
+def vehicle_setpoint(vehicle_id: int) -> VehicleSetpoint:
+    """/quad<i>/cable_setpoint: the downlink's u_i (the cable controller's other outputs
+    are on /cable_setpoints alone)."""
+    return _framed(VehicleSetpoint(vehicle_id=int(vehicle_id)))
 
 
 def command(vehicle_id: int) -> QuadrotorCommand:

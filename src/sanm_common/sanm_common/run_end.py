@@ -59,6 +59,16 @@ class RunEnd:
         # a plant that never comes ends the wait too (sim.startup_timeout), saying why it may not
         self.startup_timeout = float(sim.get("startup_timeout", 120.0))
         self._startup = node.create_timer(self.startup_timeout, self._on_startup_timeout)
+        self._on_end: list = []
+
+    def on_end(self, callback) -> None:
+        """Call ``callback()`` once, when the run ends (the plant's final status, its
+        silence or no plant at all); before the linger, so what it publishes is recorded."""
+        self._on_end.append(callback)
+
+    def _ended(self) -> None:
+        for callback in self._on_end:
+            callback()
 
     def from_the_plant(self, m) -> bool:
         """The status comes from the run's plant: its header.frame_id is the token of the
@@ -77,6 +87,7 @@ class RunEnd:
             line = members.no_plant(self.startup_timeout, liveliness.peers(self.node))
             self.node.get_logger().error(line)
             self.failed, self.reason, self.t_end = True, line, time.monotonic()
+            self._ended()
 
     def _on_status(self, m) -> None:
         if not self.from_the_plant(m):
@@ -93,11 +104,13 @@ class RunEnd:
             self.failed, self.reason, self.by_silence = failed, m.message, False
             if self.t_end is None:
                 self.t_end = time.monotonic()
+                self._ended()
 
     def _on_gone(self, name: str, verb: str, detail: str) -> None:
         if self.t_end is None:
             self.node.get_logger().error(f"{name} {verb} ({detail}); the run is over")
             self.failed, self.reason, self.t_end = True, f"{name} {verb}: {detail}", time.monotonic()
+            self._ended()
             # the plant's final status may still come: after a silence the plant may still be
             # alive, and after its leaving the status it sent before may arrive later (two
             # writers: DDS keeps no order between them; seen as a recorder's "failed: cable_sim

@@ -17,11 +17,13 @@ topic                          type                       publisher -> subscribe
 /run_status                    sanm_msgs/RunStatus        plant -> recorder, run      sim.status_decimation
 /payload/wrench_command        sanm_msgs/PayloadWrench-   payload -> cable            every step
                                Command
-/sanm/diagnostics              sanm_msgs/SanmDiagnostics  payload                     every step
-/payload/wrench                geometry_msgs/             payload (standard view)     controller.wrench_decimation
+/sanm/diagnostics              sanm_msgs/SanmDiagnostics  payload                     sim.diagnostics_decimation
+                                                                                      + the run's last step
+/payload/wrench                geometry_msgs/             payload (standard view)     sim.wrench_decimation
                                WrenchStamped
 /cable_setpoints               sanm_msgs/CableSetpoints   cable -> payload (k+1)      every step
-/quad<i>/cable_setpoint        sanm_msgs/CableSetpoint    cable -> attitude i         every step
+/quad<i>/cable_setpoint        sanm_msgs/VehicleSetpoint  cable -> attitude i (u_i:   every step
+                                                          the downlink)
 /quad<i>/command               sanm_msgs/QuadrotorCommand attitude i -> plant         every step
 /link/uplink                   sanm_msgs/LinkStatus       cable (the ground station's every step,
                                                           end of the uplink)          with a link
@@ -125,7 +127,7 @@ def graph_topic_types(n: int, link: bool = False) -> dict[str, str]:
          PAYLOAD_WRENCH: "geometry_msgs/msg/WrenchStamped", CABLE_SETPOINTS: "sanm_msgs/msg/CableSetpoints",
          NODE_PARAMS: "sanm_msgs/msg/NodeParameters"}
     for i in range(1, n + 1):
-        t.update({quad_odom(i): "nav_msgs/msg/Odometry", quad_cable_setpoint(i): "sanm_msgs/msg/CableSetpoint",
+        t.update({quad_odom(i): "nav_msgs/msg/Odometry", quad_cable_setpoint(i): "sanm_msgs/msg/VehicleSetpoint",
                   quad_command(i): "sanm_msgs/msg/QuadrotorCommand"})
     t.update({topic: "sanm_msgs/msg/LinkStatus" for topic in link_topics(n, link)})
     return t

@@ -3,8 +3,8 @@
 and the namespace ``/quad<i>`` (``-r __ns:=/quad<i>``).
 
 Subscribes ``odom`` (nav_msgs/Odometry, this vehicle's state feed from the
-plant: R_i and Omega_i [rad/s, body]) and ``cable_setpoint`` (u_i of the same
-step; steps are matched by stamp); publishes ``command`` (sanm_msgs/QuadrotorCommand:
+plant: R_i and Omega_i [rad/s, body]) and ``cable_setpoint`` (sanm_msgs/VehicleSetpoint:
+u_i [N, inertial ENU] of the same step; steps are matched by stamp); publishes ``command`` (sanm_msgs/QuadrotorCommand:
 f_i, M_i, and R_ic, Omega_ic, e_Ri, e_Omegai for diagnostics). Fixed-layout
 message path (:mod:`sanm_common.wire`): the command is one buffer refilled
 every step; the step from the two inputs' bytes to the command's floats
@@ -28,7 +28,7 @@ from sanm_common import topics
 from sanm_common.errors import ConfigError
 from sanm_common.link import ReceivingEnd
 from sanm_common.wire import STAMP, Outgoing, seconds, subscribe
-from sanm_msgs.msg import CableSetpoint, QuadrotorCommand
+from sanm_msgs.msg import QuadrotorCommand, VehicleSetpoint
 
 from .attitude_control import AttitudeController
 from .node_common import QUAT_TOL, LinkReport, LockstepControllerNode, run_node
@@ -72,7 +72,7 @@ class AttitudeControllerNode(LockstepControllerNode):
             # (this vehicle's own rate) acts on the newest the link delivered by then
             self.join.keys = ["state"]
             on_setpoint = self._setpoint_sent
-        subscribe(self, CableSetpoint, topics.CABLE_SETPOINT, on_setpoint,
+        subscribe(self, VehicleSetpoint, topics.CABLE_SETPOINT, on_setpoint,
                   self.in_qos, floats={"u": "u"}, scalars={"step": "step"}, view=True)
 
     def _setpoint_sent(self, v) -> None:

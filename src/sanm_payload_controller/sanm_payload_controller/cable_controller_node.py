@@ -2,11 +2,12 @@
 the plug-in ``controller.cable_kind`` names (sanm_payload_controller.plugins: loaded here).
 
 Subscribes ``/system_state`` and ``/payload/wrench_command`` (same step k);
-publishes ``/cable_setpoints`` (all cables; the payload controller's
+publishes ``/cable_setpoints`` (every output of every cable; the payload controller's
 Delta_bar_xi law and the recorder use it) and ``/quad<i>/cable_setpoint``
-(sanm_msgs/CableSetpoint) for each vehicle i = 1..n. Fixed-layout message
-path (:mod:`sanm_common.wire`): inputs arrive as arrays, the n + 1 outgoing
-messages are buffers made once and refilled every step.
+(sanm_msgs/VehicleSetpoint: u_i [N, inertial ENU] and the status, what vehicle i's
+attitude controller acts on; the downlink's payload) for each vehicle i = 1..n.
+Fixed-layout message path (:mod:`sanm_common.wire`): inputs arrive as arrays, the
+n + 1 outgoing messages are buffers made once and refilled every step.
 """
 from __future__ import annotations
 
@@ -19,7 +20,7 @@ from sanm_common import topics
 from sanm_common.errors import InputRejected
 from sanm_common.so3 import quat_to_rot_to
 from sanm_common.wire import STAMP, Outgoing, subscribe
-from sanm_msgs.msg import CableSetpoint, CableSetpoints, PayloadWrenchCommand, SystemState
+from sanm_msgs.msg import CableSetpoint, CableSetpoints, PayloadWrenchCommand, SystemState, VehicleSetpoint
 
 from .node_common import LinkReport, LockstepControllerNode, run_node
 from .plugins import cable_controller
@@ -43,14 +44,14 @@ class CableControllerNode(LockstepControllerNode):
         self.w_all_s = self.o_all.scalars(*hdr, "step", *[p for i in range(n) for p in (
             f"cables[{i}].header.stamp.sec", f"cables[{i}].header.stamp.nanosec", f"cables[{i}].step",
             f"cables[{i}].status")])
-        self.o_one = [Outgoing(self, CableSetpoint, topics.quad_cable_setpoint(i + 1), self.qos,
-                               proto.cable_setpoint(i + 1))
+        self.o_one = [Outgoing(self, VehicleSetpoint, topics.quad_cable_setpoint(i + 1), self.qos,
+                               proto.vehicle_setpoint(i + 1))
                       for i in range(n)]
-        self.w_one = [o.floats(**{key: field for field, key in _FIELDS}) for o in self.o_one]
+        self.w_one = [o.floats(u="u") for o in self.o_one]
         self.w_one_s = [o.scalars(*hdr, "step", "status") for o in self.o_one]
         # each message's floats in one gather from the controller's packed output buffer
         self._all_ix = self.ctrl.packed_index([key for _, key in _FIELDS])
-        self._one_ix = [self.ctrl.packed_index([key for _, key in _FIELDS], vehicle=i) for i in range(n)]
+        self._one_ix = [self.ctrl.packed_index(["u"], vehicle=i) for i in range(n)]
         self._R0 = np.empty((3, 3))
         #: the ground station's end of the uplink as a diagnostic topic (with a link)
         if self.uplink is not None:

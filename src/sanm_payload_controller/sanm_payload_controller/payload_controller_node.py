@@ -8,9 +8,11 @@ runs is the run's (its /sanm/node_params says it; sanm_common.run_params).
 Subscribes ``/system_state`` (step k) and ``/cable_setpoints`` (step k-1:
 the cable errors e_qi, e_omegai that the Delta_bar_xi law needs, one control
 period old because the cable controller is another node). Publishes
-``/payload/wrench_command`` (sanm_msgs/PayloadWrenchCommand), ``/sanm/diagnostics``
-(sanm_msgs/SanmDiagnostics) and, every ``sim.wrench_decimation`` steps,
-``/payload/wrench`` (geometry_msgs/WrenchStamped, force and torque in the
+``/payload/wrench_command`` (sanm_msgs/PayloadWrenchCommand) every step,
+``/sanm/diagnostics`` (sanm_msgs/SanmDiagnostics) every ``sim.diagnostics_decimation``
+steps and at the run's end (the last step it computed, so the final values are exact:
+:meth:`PayloadControllerNode._diagnostics_due`) and, every ``sim.wrench_decimation``
+steps, ``/payload/wrench`` (geometry_msgs/WrenchStamped, force and torque in the
 payload frame: a view for standard tools). Messages go over the
 fixed-layout path of :mod:`sanm_common.wire`: inputs arrive as arrays, the
 three outgoing messages are buffers made once and refilled every step.
@@ -25,6 +27,7 @@ from geometry_msgs.msg import WrenchStamped
 from sanm_common import prototypes as proto
 from sanm_common import topics
 from sanm_common.config import count, section
+from sanm_common.errors import ConfigError
 from sanm_common.reference import Reference
 from sanm_common.so3 import quat_to_rot_to, rots_to_quats
 from sanm_common.wire import STAMP, Outgoing, subscribe
@@ -55,8 +58,16 @@ class PayloadControllerNode(LockstepControllerNode):
         self.sanm_enabled = bool(self.ctrl.params.sanm.enabled)
         c, sp = self.ctrl.params.controller, self.ctrl.params.sanm
         n, l = self.ctrl.n, self.ctrl.l
-        self.wrench_decimation = count(section(self.params, "sim").get("wrench_decimation", 1),
-                                       "sim.wrench_decimation")
+        sim = section(self.params, "sim")
+        self.wrench_decimation = count(sim.get("wrench_decimation", 1), "sim.wrench_decimation")
+        #: [steps] /sanm/diagnostics every this many steps (>= 1), and the run's last
+        self.diagnostics_decimation = count(sim.get("diagnostics_decimation", 1), "sim.diagnostics_decimation")
+        if self.diagnostics_decimation < 1:
+            raise ConfigError("sim.diagnostics_decimation must be >= 1 [steps] (a per-step topic the "
+                              f"recorder waits for at the run's end), got {self.diagnostics_decimation}")
+        #: [ns] stamp of the diagnostics in the buffer that are not published yet (None: none)
+        self._diag_unsent: int | None = None
+        self.run_end.on_end(self._flush_diagnostics)
         # -- outgoing messages
         self.o_cmd = Outgoing(self, PayloadWrenchCommand, topics.WRENCH_COMMAND, self.qos,
                               proto.wrench_command(n, self.sanm_enabled))
@@ -133,11 +144,29 @@ class PayloadControllerNode(LockstepControllerNode):
         buf = self.o_diag.buf
         self.w_diag.write_flat(buf, packed[self._diag_ix])
         self.w_diag_s.write(buf, sec, nsec, step, *self.ctrl.cases.tolist())
+        diag = self._diagnostics_due(step, sec * 1_000_000_000 + nsec)
         wrench = self.wrench_decimation and step % self.wrench_decimation == 0
         if wrench:
             self.w_wrench.write_flat(self.o_wrench.buf, np.concatenate((self._R0.T @ cmd[0:3], cmd[3:6])))
             self.w_wrench_s.write(self.o_wrench.buf, sec, nsec)
-        return (True, wrench)
+        return (diag, wrench)
+
+    def _diagnostics_due(self, step: int, stamp: int) -> bool:
+        """Does this step's /sanm/diagnostics (stamp [ns]) go out now? Every
+        ``sim.diagnostics_decimation``-th step, and the run's last: the step of the
+        plant's final status when it came first (else :meth:`_flush_diagnostics`
+        publishes it when it comes), so the bag ends on the final values."""
+        final = self.run_end.final_stamp
+        due = step % self.diagnostics_decimation == 0 or (final is not None and stamp >= final)
+        self._diag_unsent = None if due else stamp
+        return due
+
+    def _flush_diagnostics(self) -> None:
+        """At the run's end (sanm_common.run_end.RunEnd.on_end): the diagnostics of the
+        last step computed, if decimation held them back."""
+        if self._diag_unsent is not None:
+            self._diag_unsent = None
+            self.o_diag.publish()
 
     def hold(self, step, t, inputs):
         # the command buffer still holds the last valid wrench (the hover wrench before any);
@@ -147,9 +176,9 @@ class PayloadControllerNode(LockstepControllerNode):
         return (False, False)
 
     def publish_outputs(self, out) -> None:
-        valid, wrench = out
+        diag, wrench = out
         self.o_cmd.publish()
-        if valid:
+        if diag:
             self.o_diag.publish()
         if wrench:
             self.o_wrench.publish()
