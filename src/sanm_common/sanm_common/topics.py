@@ -108,9 +108,10 @@ def graph_topics(n: int, link: bool = False) -> list[str]:
 
 
 def per_step_topics(n: int, link: bool = False) -> list[str]:
-    """The topics that carry one message per control step, stamped with the
-    step's simulated time: a complete bag has each of them up to the stamp of
-    the plant's last published state (the recorder waits for that at the end)."""
+    """The topics that carry one message per control step (/sanm/diagnostics: per
+    sim.diagnostics_decimation steps, and always the last), stamped with the step's
+    simulated time: a complete bag has each of them up to the stamp of the plant's
+    last published state (the recorder waits for that at the end)."""
     return ([SYSTEM_STATE, DISTURBANCES, WRENCH_COMMAND, DIAGNOSTICS, CABLE_SETPOINTS] + _vehicle_topics(n)
             + link_topics(n, link))
 
