@@ -44,3 +44,41 @@ def test_a_missing_bag_is_one_line_and_exit_2(tmp_path, capsys):
     assert _tool().main([str(tmp_path / "nothing")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "no .mcap file" in err[0]
+
+
+def _setpoint_bag(path, steps: int):
+    """A bag of /quad1/cable_setpoint (steps 0..steps-1) and /other (one message a step)."""
+    ts = typestore()
+    T, name = ts.types, "sanm_msgs/msg/VehicleSetpoint"
+    bw = BagWriter(path)
+    bw.open()
+    sp = bw.add_connection("/quad1/cable_setpoint", name, typestore=ts)
+    other = bw.add_connection("/other", "std_msgs/msg/String", typestore=ts)
+    for k in range(steps):
+        msg = ts.types[name](header=T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](sec=0, nanosec=k),
+                                                             frame_id="world"),
+                             step=k, vehicle_id=1, u=T["geometry_msgs/msg/Vector3"](x=0.0, y=0.0, z=9.81 * k), status=0)
+        bw.write(sp, k + 1, bytes(ts.serialize_cdr(msg, name)))
+        bw.write(other, k + 1, bytes(ts.serialize_cdr(ts.types["std_msgs/msg/String"](data="x" * k),
+                                                      "std_msgs/msg/String")))
+    bw.close()
+
+
+def _counts(out: str) -> dict[str, int]:
+    return {r[0]: int(r[1]) for r in (ln.split() for ln in out.splitlines()[1:]) if r and r[0].startswith("/")}
+
+
+def test_every_keeps_each_kth_step_and_the_last_and_drop_leaves_a_topic_out(tmp_path, capsys):
+    _setpoint_bag(tmp_path / "bag", 10)
+    assert _tool().main([str(tmp_path / "bag"), "--every", "/quad1/cable_setpoint=4"]) == 0
+    assert _counts(capsys.readouterr().out) == {"/quad1/cable_setpoint": 4, "/other": 10}   # 0, 4, 8, 9
+    assert _tool().main([str(tmp_path / "bag"), "--drop", "/other", "--replay"]) == 0
+    out = capsys.readouterr().out
+    assert _counts(out) == {"/quad1/cable_setpoint": 10}
+    assert "replayed (zstd, chunks as at RTF ~3.5): " in out.splitlines()[-1]
+
+
+def test_every_needs_topic_equals_a_positive_k(tmp_path, capsys):
+    _setpoint_bag(tmp_path / "bag", 2)
+    assert _tool().main([str(tmp_path / "bag"), "--every", "/quad1/cable_setpoint=0"]) == 2
+    assert "--every takes TOPIC=K with K >= 1" in capsys.readouterr().err
