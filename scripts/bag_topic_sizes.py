@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Where a bag's bytes go, per topic (issue 27's bag size; docs/status.md).
 
-    python scripts/bag_topic_sizes.py BAG [--level 3] [--every TOPIC=K ...] [--drop TOPIC ...] [--replay]
+    python scripts/bag_topic_sizes.py BAG [--level 3] [--every TOPIC=K ...] [--drop TOPIC ...]
+                                      [--zero TOPIC=FIELD,... ...] [--replay]
 
 BAG: a rosbag2 directory (its .mcap files) or one .mcap. Per topic: messages, payload bytes
 and the zstd size of the topic's payloads compressed as one stream at ``--level`` (the
@@ -12,7 +13,10 @@ message, and the file size. Read with the mcap library (decompresses zstd chunks
 ``--every TOPIC=K``: count only TOPIC's messages of every K-th step and its last (what a
 decimation of K would record; by the messages' ``step`` field); ``--drop TOPIC``: none of
 TOPIC's (a topic's share of the file: the replayed size without it; zstd finds a topic that
-repeats another's bytes in the same chunk, which the per-topic estimate does not). ``--replay``: also write the
+repeats another's bytes in the same chunk, which the per-topic estimate does not);
+``--zero TOPIC=FIELD,...``: TOPIC's float64 fields FIELD (sanm_common.cdr paths, e.g.
+``cables[*].mu``) set to 0 (about what a message without them would add: zeros cost zstd
+almost nothing). ``--replay``: also write the
 messages counted again through the recorder's write path with zstd chunks as
 bench/bench_bags.py's ``bag_mb_30s_zstd_replayed`` does (chunks as at RTF ~3.5, whatever the
 load the bag was recorded under) and print that file's size.
@@ -32,6 +36,8 @@ def main(argv=None) -> int:
     ap.add_argument("--every", action="append", default=[], metavar="TOPIC=K",
                     help="only TOPIC's messages of every K-th step and the last (repeatable)")
     ap.add_argument("--drop", action="append", default=[], metavar="TOPIC", help="leave TOPIC out (repeatable)")
+    ap.add_argument("--zero", action="append", default=[], metavar="TOPIC=FIELD,...",
+                    help="set TOPIC's float64 FIELDs to 0 (repeatable)")
     ap.add_argument("--replay", action="store_true", help="write the messages again as bench_bags does: its size")
     a = ap.parse_args(argv)
     try:
@@ -60,6 +66,9 @@ def main(argv=None) -> int:
         return 2
     if every or a.drop:
         order = decimated([m for m in order if m[0] not in a.drop], every)
+    if a.zero:
+        order = zeroed(order, {t: f.split(",") for t, _, f in (z.partition("=") for z in a.zero)})
+    if every or a.drop or a.zero:
         data = collections.defaultdict(list)
         for t, _, d in order:
             data[t].append(d)
@@ -81,6 +90,22 @@ def main(argv=None) -> int:
             _cpu, mb = write_path(order, True, Path(tmp))
         print(f"replayed (zstd, chunks as at RTF ~3.5): {mb * 1e6:.0f} bytes = {mb:.2f} MB")
     return 0
+
+
+def zeroed(order: list, fields: dict[str, list[str]]) -> list:
+    """``order`` with the float64 ``fields`` (topic -> cdr paths) of each topic's messages
+    set to 0 (layouts from the project's typestore: sanm_common.cdr)."""
+    import numpy as np
+    from sanm_common.cdr import Layout
+    out = []
+    for t, ty, d in order:
+        if t in fields:
+            fl = Layout.for_bytes(ty, d).floats(**{f"f{i}": p for i, p in enumerate(fields[t])})
+            buf = bytearray(d)
+            fl.write_flat(buf, np.zeros(fl.index.size))
+            d = bytes(buf)
+        out.append((t, ty, d))
+    return out
 
 
 def decimated(order: list, every: dict[str, int]) -> list:

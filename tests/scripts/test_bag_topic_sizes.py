@@ -82,3 +82,16 @@ def test_every_needs_topic_equals_a_positive_k(tmp_path, capsys):
     _setpoint_bag(tmp_path / "bag", 2)
     assert _tool().main([str(tmp_path / "bag"), "--every", "/quad1/cable_setpoint=0"]) == 2
     assert "--every takes TOPIC=K with K >= 1" in capsys.readouterr().err
+
+
+def test_zero_sets_the_named_float_fields_to_zero(tmp_path):
+    _setpoint_bag(tmp_path / "bag", 3)
+    tool, ts = _tool(), typestore()
+    name = "sanm_msgs/msg/VehicleSetpoint"
+    order = [("/quad1/cable_setpoint", name, bytes(ts.serialize_cdr(ts.types[name](
+        header=ts.types["std_msgs/msg/Header"](stamp=ts.types["builtin_interfaces/msg/Time"](sec=1, nanosec=2),
+                                               frame_id="world"),
+        step=7, vehicle_id=2, u=ts.types["geometry_msgs/msg/Vector3"](x=1.0, y=2.0, z=3.0), status=1), name)))]
+    (_t, _ty, d), = tool.zeroed(order, {"/quad1/cable_setpoint": ["u.y", "u.z"]})
+    m = ts.deserialize_cdr(d, name)
+    assert (m.u.x, m.u.y, m.u.z, m.step, m.vehicle_id, m.status) == (1.0, 0.0, 0.0, 7, 2, 1)
