@@ -109,7 +109,10 @@ def soak(scenario: str, duration: float, layout: str, workdir: Path, sample: flo
         checks.append((False, "invariants: the plant reported none"))
     if res.bag is None or not res.ok:
         return checks
-    checks += _bag_checks(res.bag, int(round(duration * rate)))
+    from ..common.scenarios import scenario_params
+    sim = scenario_params(scenario, {"sim": {"duration": duration}})["sim"]
+    checks += _bag_checks(res.bag, int(round(duration * rate)),
+                          {topics.DIAGNOSTICS: int(sim.get("diagnostics_decimation", 1))})
     # the samples while every process lived: one taken as the run's processes exit reads no
     # RSS (the last sample of a 60 s soak once held none at all)
     after = [(t, r) for t, r in samples if t >= min(WARMUP_SIM_S, duration / 2) and r and all(r.values())]
@@ -124,7 +127,9 @@ def soak(scenario: str, duration: float, layout: str, workdir: Path, sample: flo
     return checks
 
 
-def _bag_checks(bag: Path, steps: int) -> list[tuple[bool, str]]:
+def _bag_checks(bag: Path, steps: int, decimated: dict[str, int]) -> list[tuple[bool, str]]:
+    """The bag's checks; ``decimated``: topic -> k for the per-step topics sent every k-th
+    step and at the run's last (sim.diagnostics_decimation)."""
     from rosbags.highlevel import AnyReader
     from sanm_common.typestore import typestore
 
@@ -155,8 +160,9 @@ def _bag_checks(bag: Path, steps: int) -> list[tuple[bool, str]]:
             if hasattr(msg, "step"):
                 seen.setdefault(c.topic, set()).add(int(msg.step))
     out = [(not bad, "no NaN/inf in any message" if not bad else f"NaN/inf in {bad}")]
-    missing = {t: steps + 1 - len(s) for t, s in seen.items()
-               if t != topics.RUN_STATUS and set(range(steps + 1)) - s}
+    def due(t: str) -> set[int]:
+        return set(range(0, steps + 1, decimated.get(t, 1))) | {steps}
+    missing = {t: len(due(t) - s) for t, s in seen.items() if t != topics.RUN_STATUS and due(t) - s}
     out.append((not missing, f"no message lost: every step 0..{steps} on {len(seen) - 1} per-step topics"
                 if not missing else f"steps missing: {missing}"))
     short = {t: c for t, c in counts.items() if t.endswith("/odom") and t != "/payload/odom" and c < steps + 1}
