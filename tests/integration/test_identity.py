@@ -87,7 +87,7 @@ def test_strangers_on_graph_topics_are_named_and_kept_out(tmp_path):
     from sanm_msgs.msg import QuadrotorCommand, RunStatus
     from std_msgs.msg import String
     run = GraphRun("group_a", "baseline", tmp_path / "bag", tmp_path / "logs", layout="processes",
-                   extra={"sim.duration": 4.0}).start()
+                   extra={"sim.duration": 8.0}).start()
     try:
         assert run.wait_until(0.3) is not None
         with InProcessGraph(domain=run.graph.domain) as g:
@@ -98,7 +98,9 @@ def test_strangers_on_graph_topics_are_named_and_kept_out(tmp_path):
             typed = node.create_publisher(String, "/disturbances", qos)
             g.start()
             t0 = time.monotonic()
-            while time.monotonic() - t0 < 3.0 and run.procs["cable_sim"].poll() is None:
+            # the stranger stays to the run's end: naming it waits on discovery over UDP, which
+            # may take seconds for the last pair of participants
+            while time.monotonic() - t0 < 120.0 and run.procs["cable_sim"].poll() is None:
                 last = run.mon.last
                 k = int(last.step) + 1 if last is not None else 0
                 for j in range(k, k + 40):

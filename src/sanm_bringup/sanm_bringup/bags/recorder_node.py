@@ -96,7 +96,8 @@ class RecorderNode(Node):
             if topic not in self.subs:
                 self._subscribe(topic, ros_type)
         strangers_due = now - self._last_strangers >= 1.0
-        for topic, types in self.get_topic_names_and_types():
+        names = self.get_topic_names_and_types()
+        for topic, types in names:
             if topic in self.subs:
                 self.choice.check_types(topic, types)
                 ros_type = None
@@ -104,23 +105,25 @@ class RecorderNode(Node):
                 ros_type = self.choice.discovered(topic, types, self.gate.open)
             if ros_type is not None:
                 self._subscribe(topic, ros_type)
-            if strangers_due and topic in self.owners:
-                self._strangers(topic)
         if strangers_due:
+            self._name_strangers(names)
             self._last_strangers = now
         for line in self.choice.warnings:
             self.get_logger().warning(line)
         self.choice.warnings.clear()
 
-    def _strangers(self, topic: str) -> None:
+    def _name_strangers(self, names=None) -> None:
         """Name (once) each publisher of a graph topic that is not the run's
         (sanm_common.members.strangers); the bag lists them (``sanm.strangers``)."""
-        pubs = [(f"{i.node_namespace.rstrip('/')}/{i.node_name}", is_run_qos(i.qos_profile))
-                for i in self.get_publishers_info_by_topic(topic)]
-        for line in members.strangers(topic, pubs, self.owners[topic]):
-            if line not in self.strangers:
-                self.strangers.append(line)
-                self.get_logger().warning(line)
+        for topic, _types in (self.get_topic_names_and_types() if names is None else names):
+            if topic not in self.owners:
+                continue
+            pubs = [(f"{i.node_namespace.rstrip('/')}/{i.node_name}", is_run_qos(i.qos_profile))
+                    for i in self.get_publishers_info_by_topic(topic)]
+            for line in members.strangers(topic, pubs, self.owners[topic]):
+                if line not in self.strangers:
+                    self.strangers.append(line)
+                    self.get_logger().warning(line)
 
     def _subscribe(self, topic: str, ros_type: str) -> None:
         qos = self.run_qos if topic in self.choice.graph_types else self.qos
@@ -190,6 +193,11 @@ class RecorderNode(Node):
             # the plant went silent and its final word never came: the first member this node
             # saw gone is the likelier cause
             run_end = f"failed: {self.departures[0]} (then {end.reason})"
+        if not self.bag.closed:
+            try:            # a stranger seen since the last once-a-second look is named too
+                self._name_strangers()
+            except Exception as exc:    # the graph may be gone already (a signal): the bag still closes
+                self.get_logger().warning(f"no last look for strangers: {exc}")
         if self.strangers:
             self.bag.writer.set_custom_data("sanm.strangers", "\n".join(self.strangers))
         tokens = {name: m[1] for name, m in self.members.items()}
