@@ -113,3 +113,7 @@
       flush_period: 0.25         # [s wall] chunks go to disk this often: a killed recorder loses at most that
       drain_timeout: 5.0         # [s wall] longest wait after the run's end for every per-step topic to reach the last state
       compress: true             # zstd chunk compression of the .mcap (run/demo --no-compress: false)
+      # topics not recorded (re.search, as `ros2 bag record --exclude-regex`; "" = record every
+      # topic): the per-vehicle views that repeat an aggregate the bag holds, /quad<i>/odom
+      # (/system_state's vehicle i) and /quad<i>/cable_setpoint (/cable_setpoints' row i)
+      exclude_regex: "^/quad[0-9]+/(odom|cable_setpoint)$"

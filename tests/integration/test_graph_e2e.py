@@ -14,6 +14,17 @@ DURATION = 1.0025   # [s] simulated: 401 steps, the last not a sim.diagnostics_d
 RATE = 400.0
 
 
+def recorded_per_step_topics() -> list[str]:
+    """The per-step topics of a 3-vehicle run the shipped recorder records (it leaves out
+    the per-vehicle views recorder.exclude_regex names)."""
+    import re
+
+    from sanm_bringup.common.scenarios import scenario_params
+    from sanm_common.topics import per_step_topics
+    left_out = re.compile(scenario_params("group_b")["recorder"]["exclude_regex"])
+    return [t for t in per_step_topics(3) if not left_out.search(t)]
+
+
 @pytest.fixture(scope="module")
 def recorded_run(tmp_path_factory):
     from sanm_bringup.orchestration.run import run_scenario
@@ -37,9 +48,10 @@ def test_run_completes_and_no_step_is_lost(recorded_run):
             m = r.deserialize(raw, c.msgtype)        # every message decodes
             if hasattr(m, "step"):
                 per_topic.setdefault(c.topic, Counter())[m.step] += 1
-    want = ["/system_state", "/payload/wrench_command", "/sanm/diagnostics", "/cable_setpoints",
-            "/disturbances"] + [f"/quad{i}/command" for i in (1, 2, 3)] + \
-           [f"/quad{i}/cable_setpoint" for i in (1, 2, 3)]
+    want = recorded_per_step_topics()
+    assert set(want) == {"/system_state", "/payload/wrench_command", "/sanm/diagnostics", "/cable_setpoints",
+                         "/disturbances"} | {f"/quad{i}/command" for i in (1, 2, 3)}
+    assert not set(per_topic) & {f"/quad{i}/{v}" for i in (1, 2, 3) for v in ("odom", "cable_setpoint")}
     from sanm_bringup.common.scenarios import scenario_params
     k_diag = int(scenario_params("group_b", {})["sim"]["diagnostics_decimation"])
     assert steps % k_diag != 0          # (DURATION: the last step is not a k-th one)
@@ -67,7 +79,8 @@ def test_bag_decodes_with_mcap_ros2_reader(recorded_run):
         total = reader.get_summary().statistics.message_count
         for _schema, _channel, _message, decoded in reader.iter_decoded_messages():
             n += 1
-    assert n == total and n > 10 * DURATION * RATE
+    every_step = [t for t in recorded_per_step_topics() if t != "/sanm/diagnostics"]
+    assert n == total and n > len(every_step) * DURATION * RATE
 
 
 @pytest.mark.slow

@@ -114,6 +114,7 @@ def live_run(tmp_path_factory):
     bag = tmp_path_factory.mktemp("live") / "bag"
     params = scenario_params("group_b")
     params["sim"]["duration"] = DURATION
+    params["recorder"]["exclude_regex"] = ""     # every topic in the bag: each served one is compared
     out: dict = {}
     with InProcessGraph(executor="events") as g:
         lv = g.add(LiveViewNode, parameter_overrides=overrides(

@@ -91,3 +91,12 @@ def test_unknown_scenario_for_run_and_demo():
     assert "unknown scenario 'group_zz'" in line and "group_a" in line
     line = one_line_error(run("sanm_bringup.demo", "--groups", "group_zz"))
     assert "group_zz" in line
+
+
+def test_bag_info_says_which_topics_the_recorder_left_out():
+    import yaml
+    from sanm_bringup.bags.bag_cli import _excluded
+    said = lambda rec: _excluded({"sanm.parameters": yaml.safe_dump({"recorder": rec})})
+    assert said({"exclude_regex": "^/quad[0-9]+/odom$"}) == "^/quad[0-9]+/odom$"
+    assert said({"exclude_regex": ""}) == "" and said({}) == ""          # every topic; a bag of before
+    assert _excluded({}) == "" and _excluded({"sanm.parameters": "{not yaml"}) == ""

@@ -3,6 +3,8 @@
 topics it takes (TopicChoice) and its gate (Gate); all without ROS."""
 from __future__ import annotations
 
+import re
+
 import pytest
 
 from sanm_bringup.bags.recording import Completeness, Drain, Gate, RecorderSettings, TopicChoice
@@ -84,6 +86,36 @@ def test_settings_expect_the_run_s_topics_but_the_gate(tmp_path):
     assert set(s.expect) == set(topics.graph_topics(4)) - {topics.SYSTEM_STATE}
     bare = RecorderSettings.from_params({"recorder": {"output": str(tmp_path / "b2")}})
     assert bare.n is None and bare.expect == []
+
+
+def test_settings_exclude_the_regex_s_topics_and_do_not_wait_for_them(tmp_path):
+    from sanm_bringup.common.scenarios import scenario_params
+    shipped = scenario_params("group_b")["recorder"]["exclude_regex"]
+    s = RecorderSettings.from_params({"recorder": {"output": str(tmp_path / "bag"), "exclude_regex": shipped},
+                                      "plant": {"n": 3}})
+    left = {topics.quad_odom(i) for i in (1, 2, 3)} | {topics.quad_cable_setpoint(i) for i in (1, 2, 3)}
+    assert set(s.expect) == set(topics.graph_topics(3)) - {topics.SYSTEM_STATE} - left
+    assert not any(s.wanted(t) for t in left) and s.wanted(topics.quad_command(1)) and s.wanted("/cable_setpoints")
+    assert not s.wanted("/quad12/odom") and s.wanted("/quad1/odometry")
+    every = RecorderSettings.from_params({"recorder": {"output": str(tmp_path / "b2"), "exclude_regex": ""},
+                                          "plant": {"n": 3}})
+    assert every.exclude is None and set(every.expect) == set(topics.graph_topics(3)) - {topics.SYSTEM_STATE}
+    overlay = scenario_params("group_b", overlays=("stable", "record_all"))     # config/overlays/record_all.yaml
+    rec = RecorderSettings.from_params({**overlay, "recorder": {**overlay["recorder"], "output": str(tmp_path / "b3")}})
+    assert rec.exclude is None and all(rec.wanted(t) for t in left)
+
+
+def test_settings_wait_only_for_the_topics_they_record(tmp_path):
+    only = [topics.SYSTEM_STATE, topics.quad_command(1)]
+    s = RecorderSettings.from_params({"recorder": {"output": str(tmp_path / "bag"), "topics": only}, "plant": {"n": 3}})
+    assert s.expect == [topics.quad_command(1)]
+
+
+@pytest.mark.parametrize("bad, line", [("(", "recorder.exclude_regex: not a regular expression"),
+                                       (3, "recorder.exclude_regex: a regular expression (a string) expected, got 3")])
+def test_settings_name_an_exclude_regex_that_is_not_one(tmp_path, bad, line):
+    with pytest.raises(ConfigError, match=re.escape(line)):
+        RecorderSettings.from_params({"recorder": {"output": str(tmp_path / "bag"), "exclude_regex": bad}})
 
 
 def _choice(tmp_path, **rec):

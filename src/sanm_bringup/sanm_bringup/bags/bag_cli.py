@@ -59,9 +59,23 @@ def cmd_info(a) -> int:
         w = max((len(c.topic) for c in reader.connections), default=10)
         for c in sorted(reader.connections, key=lambda c: c.topic):
             print(f"  {c.topic:<{w}}  {c.msgcount:>8}  {c.msgtype}")
+        left_out = _excluded(meta)
+        if left_out:
+            print(f"not recorded: topics matching {left_out!r} (recorder.exclude_regex)")
     finally:
         reader.close()
     return 0
+
+
+def _excluded(meta: dict) -> str:
+    """The recorder's ``exclude_regex`` as its parameters in the bag's metadata say ('' for none,
+    or a bag of before it)."""
+    import yaml
+    try:
+        rec = (yaml.safe_load(meta.get("sanm.parameters", "")) or {}).get("recorder", {}) or {}
+    except (yaml.YAMLError, AttributeError):
+        return ""
+    return str(rec.get("exclude_regex") or "")
 
 
 def cmd_play(a) -> int:

@@ -60,7 +60,8 @@ class BagSession:
         self.on_error = on_error
         self.error: str | None = None          # the one line of a failed write
         n = settings.n
-        self.complete = Completeness(topics.per_step_topics(n, settings.link) if n is not None else (), topics.SYSTEM_STATE)
+        self.complete = Completeness([t for t in topics.per_step_topics(n, settings.link) if settings.wanted(t)]
+                                     if n is not None else (), topics.SYSTEM_STATE)
         self.drain = Drain(settings.drain_timeout)
         self.writer = BagWriter(self.out, compress=settings.compress)
         custom = custom_data(params)

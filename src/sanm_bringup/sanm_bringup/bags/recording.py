@@ -11,6 +11,7 @@ subscriptions; ``bag reindex`` uses :func:`offered_qos` too.
 """
 from __future__ import annotations
 
+import re
 import struct
 import subprocess
 from dataclasses import dataclass
@@ -146,7 +147,13 @@ class RecorderSettings:
     ``drain_timeout`` [s wall] (longest wait for a complete bag after the run's
     end; longer than Fast DDS's 3 s heartbeat period, so that a lost sample has
     time to be repaired); ``compress`` (default true): zstd chunk compression
-    (:mod:`sanm_bringup.bags.fast_bag`; ``run``/``demo --no-compress`` set it false)."""
+    (:mod:`sanm_bringup.bags.fast_bag`; ``run``/``demo --no-compress`` set it false);
+    ``exclude_regex`` (``exclude``): topics it matches (``re.search``, as ``ros2 bag
+    record --exclude-regex``) are not recorded, nor waited for; ``""`` records every topic.
+    The shipped value leaves out the per-vehicle views that repeat an aggregate the bag
+    holds (docs/performance.md §9): ``/quad<i>/odom`` (``/system_state``'s vehicle i, the
+    velocity in the body frame) and ``/quad<i>/cable_setpoint`` (``/cable_setpoints``' u_i
+    and status)."""
     output: Path
     only: list
     gate: str
@@ -159,6 +166,11 @@ class RecorderSettings:
     n: int | None
     link: bool = False        # a radio link is configured: its diagnostic topics are the run's too
     compress: bool = True     # zstd chunk compression
+    exclude: "re.Pattern | None" = None     # topics not recorded (recorder.exclude_regex)
+
+    def wanted(self, topic: str) -> bool:
+        """``topic`` is recorded: in ``topics`` (when given) and not ``exclude``d."""
+        return (not self.only or topic in self.only) and not (self.exclude is not None and self.exclude.search(topic))
 
     @classmethod
     def from_params(cls, params: dict) -> "RecorderSettings":
@@ -179,15 +191,25 @@ class RecorderSettings:
         compress = rec.get("compress", True)
         if not isinstance(compress, bool):
             raise ConfigError(f"recorder.compress: true or false expected, got {compress!r}")
+        pattern = rec.get("exclude_regex", "")
+        if pattern is not None and not isinstance(pattern, str):
+            raise ConfigError(f"recorder.exclude_regex: a regular expression (a string) expected, got {pattern!r}")
+        try:
+            exclude = re.compile(pattern) if pattern else None
+        except re.error as exc:
+            raise ConfigError(f"recorder.exclude_regex: not a regular expression ({exc}): {pattern!r}") from None
         expect = rec.get("expect_topics")
         if expect is None and n is not None:
             expect = topics.graph_topics(n, link)
-        return cls(output=out, only=[t for t in (rec.get("topics", []) or []) if t], gate=gate,
-                   expect=[t for t in (expect or []) if t and t != gate],
-                   depth=int(rec.get("qos_depth", 10000)), stop_on_done=bool(rec.get("stop_on_done", True)),
-                   flush_period=float(rec.get("flush_period", 0.25)),
-                   discovery_period=float(rec.get("discovery_period", 0.1)),
-                   drain_timeout=float(rec.get("drain_timeout", 5.0)), n=n, link=link, compress=compress)
+        s = cls(output=out, only=[t for t in (rec.get("topics", []) or []) if t], gate=gate, expect=[],
+                depth=int(rec.get("qos_depth", 10000)), stop_on_done=bool(rec.get("stop_on_done", True)),
+                flush_period=float(rec.get("flush_period", 0.25)),
+                discovery_period=float(rec.get("discovery_period", 0.1)),
+                drain_timeout=float(rec.get("drain_timeout", 5.0)), n=n, link=link, compress=compress,
+                exclude=exclude)
+        # the gate waits only for topics it records (one it never subscribes would hold it shut)
+        s.expect = [t for t in (expect or []) if t and t != gate and s.wanted(t)]
+        return s
 
 
 def custom_data(params: dict) -> dict[str, str]:
@@ -226,13 +248,10 @@ class TopicChoice:
         self.unknown: set[str] = set()
         self.warnings: list[str] = []
 
-    def _wanted(self, topic: str) -> bool:
-        return not self.s.only or topic in self.s.only
-
     def named(self, gate_open: bool) -> list[tuple[str, str]]:
         """[(topic, type)] of the run's own topics to subscribe now."""
         names = self.s.expect + ([self.s.gate] if gate_open else [])
-        return [(t, self.graph_types[t]) for t in names if t in self.graph_types and self._wanted(t)]
+        return [(t, self.graph_types[t]) for t in names if t in self.graph_types and self.s.wanted(t)]
 
     def check_types(self, topic: str, types: list[str]) -> None:
         """A warning (once per topic and type) for a publisher of another type on a graph
@@ -250,7 +269,7 @@ class TopicChoice:
 
     def discovered(self, topic: str, types: list[str], gate_open: bool) -> str | None:
         """The type to record a discovered ``topic`` (publishers' ``types``) as, or None (not now)."""
-        if not self._wanted(topic) or topic in self.unknown or (topic == self.s.gate and not gate_open):
+        if not self.s.wanted(topic) or topic in self.unknown or (topic == self.s.gate and not gate_open):
             return None
         if (topic in ("/rosout", "/parameter_events") or topic.startswith(topics.ALIVE_PREFIX + "/")) and not self.s.only:
             return None
