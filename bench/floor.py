@@ -127,6 +127,7 @@ class FloorPlant(FloorNode):
 
         n = int(params["plant"]["n"])
         sim = params["sim"]
+        dec = topics.Decimations.from_sim(sim)
 
         def outputs(node):
             q = node.qos
@@ -141,11 +142,11 @@ class FloorPlant(FloorNode):
             outs += [_Out(node, Odometry, topics.quad_odom(i + 1), q, proto.odometry(f"quad{i + 1}"))
                      for i in range(n)]
             outs += [_Out(node, Disturbances, topics.DISTURBANCES, q, proto.disturbances(n)),
-                     _Out(node, Clock, topics.CLOCK, q, proto.clock(), int(sim["clock_decimation"])),
+                     _Out(node, Clock, topics.CLOCK, q, proto.clock(), dec.clock),
                      _Out(node, Odometry, topics.PAYLOAD_ODOM, q, proto.odometry("payload"),
-                          int(sim["odometry_decimation"])),
-                     _Out(node, TFMessage, topics.TF, q, tf_prototype(n), int(sim["odometry_decimation"])),
-                     _Out(node, MarkerArray, topics.MARKERS, q, markers, int(sim["marker_decimation"])),
+                          dec.odometry),
+                     _Out(node, TFMessage, topics.TF, q, tf_prototype(n), dec.odometry),
+                     _Out(node, MarkerArray, topics.MARKERS, q, markers, dec.marker),
                      _Out(node, RunStatus, topics.RUN_STATUS, q, _status_prototype(), int(sim["status_decimation"]))]
             node.o_state, node.o_odoms = outs[0], outs[1:1 + n]
             node.o_status = outs[-1]
@@ -224,6 +225,7 @@ def make_floor(kind: str, vid: int | None, params: dict, **kwargs):
                                SanmDiagnostics, SystemState, VehicleSetpoint)
     n = int(params["plant"]["n"])
     sim = params["sim"]
+    dec = topics.Decimations.from_sim(sim)
     if kind == "plant":
         return FloorPlant(params, **kwargs)
     if kind == "payload_controller":
@@ -234,9 +236,9 @@ def make_floor(kind: str, vid: int | None, params: dict, **kwargs):
             return [_Out(node, PayloadWrenchCommand, topics.WRENCH_COMMAND, node.qos,
                          proto.wrench_command(n, bool(sp.enabled))),
                     _Out(node, SanmDiagnostics, topics.DIAGNOSTICS, node.qos, proto.diagnostics(sp.l, sp.r_x, sp.r_R),
-                         int(sim.get("diagnostics_decimation", 1))),
+                         dec.diagnostics),
                     _Out(node, WrenchStamped, topics.PAYLOAD_WRENCH, node.qos, proto.payload_wrench(),
-                         int(sim["wrench_decimation"]))]
+                         dec.wrench)]
         node = FloorNode("payload_controller", params,
                          [(SystemState, topics.SYSTEM_STATE, proto.system_state(n), 0),
                           (CableSetpoints, topics.CABLE_SETPOINTS, proto.cable_setpoints(n), 1)], outs, **kwargs)

@@ -94,3 +94,13 @@ def run(prog: str, make_parser: Callable, body: Callable, argv=None) -> int:
     """Parse ``argv`` with ``make_parser()`` and run ``body(args)`` under the project's guard."""
     from sanm_bringup.common.cli import guard
     return guard(prog, lambda: body(make_parser().parse_args(argv)))
+
+
+def run_table(prog: str, make_parser: Callable, table: Callable, argv=None) -> int:
+    """:func:`run` of a study that prints a table: ``table(args)`` with what it prints
+    teed to ``args.out`` (:func:`tee`)."""
+    def body(a) -> int:
+        with tee(a.out):
+            table(a)
+        return 0
+    return run(prog, make_parser, body, argv)

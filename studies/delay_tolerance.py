@@ -48,12 +48,6 @@ def parser():
     return ap
 
 
-def _main(a) -> int:
-    from _study import tee
-    with tee(a.out):
-        _table(a)
-    return 0
-
 
 def _table(a) -> None:
     print(f"{'group':8s} {'controller':10s} {'delay':>5s}  result                     RMS |e_x| [m]")
@@ -66,8 +60,8 @@ def _table(a) -> None:
 
 
 def main(argv=None) -> int:
-    from _study import run as run_study
-    return run_study("delay_tolerance", parser, _main, argv)
+    from _study import run_table
+    return run_table("delay_tolerance", parser, _table, argv)
 
 
 if __name__ == "__main__":

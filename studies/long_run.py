@@ -28,12 +28,6 @@ def parser():
     return ap
 
 
-def _main(a) -> int:
-    from _study import tee
-    with tee(a.out):
-        _table(a)
-    return 0
-
 
 def _table(a) -> None:
     from sanm_bringup.analysis.numpy_loop import NumpyLoop
@@ -61,8 +55,8 @@ def _table(a) -> None:
 
 
 def main(argv=None) -> int:
-    from _study import run as run_study
-    return run_study("long_run", parser, _main, argv)
+    from _study import run_table
+    return run_table("long_run", parser, _table, argv)
 
 
 if __name__ == "__main__":

@@ -69,15 +69,9 @@ def parser():
 
 
 def main(argv=None) -> int:
-    from _study import run as run_study
-    return run_study("slack_limits", parser, _main, argv)
+    from _study import run_table
+    return run_table("slack_limits", parser, _table, argv)
 
-
-def _main(a) -> int:
-    from _study import tee
-    with tee(a.out):
-        _table(a)
-    return 0
 
 
 def _table(a) -> None:

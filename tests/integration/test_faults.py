@@ -8,33 +8,18 @@ opens with `bag info` and rosbags' AnyReader (after `bag reindex` when the
 recorder itself was killed)."""
 from __future__ import annotations
 
-import re
-import signal
 import time
 
 import pytest
 
-#: the process that leaves -> the name the others must give
-KINDS = {"cable_sim": "cable_sim", "payload_controller": "payload_controller",
-         "cable_controller": "cable_controller", "attitude_controller_2": "quad2/attitude_controller",
-         "recorder": "recorder"}
+from sanm_bringup.orchestration.departures import KINDS, notice_time, wait_ended
+
 #: (victim, signal): every node kind killed; the plant, the recorder and two controllers signalled
 CASES = [(v, "SIGKILL") for v in KINDS] + [("cable_sim", "SIGTERM"), ("cable_sim", "SIGINT"),
                                           ("recorder", "SIGTERM"), ("payload_controller", "SIGINT"),
                                           ("attitude_controller_2", "SIGTERM")]
 NOTICE_S = 2.0           # [s wall] the issue's bound for noticing
 EXIT_S = 6.0             # [s wall] noticing + linger + DDS teardown (bounded by ros_spin.TEARDOWN_LIMIT)
-_STAMP = re.compile(r"\[(?:ERROR|WARN|INFO)\] \[(\d+\.\d+)\] \[[^\]]+\]: (.*)")
-
-
-def _notice_time(log: str, silent: str):
-    """Wall time [s, epoch] of the first log line naming ``silent`` as gone."""
-    for line in log.splitlines():
-        m = _STAMP.search(line)
-        if m and silent in m.group(2) and any(w in m.group(2) for w in ("went silent", "ended by", " left ",
-                                                                          "stopped by signal")):
-            return float(m.group(1))
-    return None
 
 
 @pytest.mark.slow
@@ -42,28 +27,16 @@ def _notice_time(log: str, silent: str):
 def test_a_node_that_leaves_ends_the_run_with_its_name(victim, sig, tmp_path):
     from rosbags.highlevel import AnyReader
     from sanm_bringup.bags import bag_cli
-    from sanm_bringup.orchestration.run import GraphRun
+    from sanm_bringup.orchestration.departures import leave_once
     from sanm_common.typestore import typestore
 
-    run = GraphRun("group_a", "baseline", tmp_path / "bag", tmp_path / "logs", layout="processes",
-                   extra={"sim.duration": 60.0}).start()
-    try:
-        last = run.wait_until(0.5)
-        assert last is not None and last.sim_time >= 0.5, "the run never got going"
-        step_at_kill = int(run.mon.last.step)
-        t_kill_epoch = time.time()
-        t_kill = time.monotonic()
-        run.kill(victim, getattr(signal, sig))
-        ended = _wait_ended(run, t_kill)
-        logs = {name: p.output() for name, p in run.procs.items()}
-        res = run.wait(timeout=30)
-    finally:
-        run.close()
-    others = [n for n in run.procs if n != victim]
+    d = leave_once(victim, sig, tmp_path / "bag", tmp_path / "logs")
+    ended, logs = dict(d.ended), d.logs
+    others = list(d.notice)
     assert set(others) <= set(ended), f"still running 30 s after the kill: {set(others) - set(ended)}"
     if sig != "SIGKILL":      # the signalled node itself ends at once, non-zero, and says why
         assert victim in ended and ended[victim] <= EXIT_S, f"{victim} did not end by itself"
-        assert run.procs[victim].poll() == 1, (run.procs[victim].poll(), logs[victim][-1500:])
+        assert d.codes[victim] == 1, (d.codes[victim], logs[victim][-1500:])
         assert f"stopped by signal {sig}" in logs[victim], logs[victim][-1500:]
         del ended[victim]
     slow = {n: round(t, 2) for n, t in ended.items() if t > EXIT_S}
@@ -71,25 +44,24 @@ def test_a_node_that_leaves_ends_the_run_with_its_name(victim, sig, tmp_path):
         f"--- {n}:\n{logs[n][-1500:]}" for n in slow)
     silent = KINDS[victim]
     # the plant (or, when the plant died, each node) names the silent node; everyone says why it ends
-    for name in others:
-        t_notice = _notice_time(logs[name], silent)
+    for name, t_notice in d.notice.items():
         assert t_notice is not None, f"{name} never said that {silent} went silent:\n{logs[name][-1500:]}"
-        assert t_notice - t_kill_epoch <= NOTICE_S, f"{name} noticed after {t_notice - t_kill_epoch:.2f} s"
-    assert not res.ok and silent in res.message.replace("ended by SIGKILL", "went silent"), res.message
+        assert t_notice <= NOTICE_S, f"{name} noticed after {t_notice:.2f} s"
+    assert not d.ok and silent in d.message.replace("ended by SIGKILL", "went silent"), d.message
     # the bag: every step up to the fault, readable by the standard readers
     killed_recorder = victim == "recorder" and sig == "SIGKILL"
     if killed_recorder:
-        assert bag_cli.main(["info", str(res.bag)]) == 2      # one line: use reindex
-        assert bag_cli.main(["reindex", str(res.bag)]) == 0
-    assert bag_cli.main(["info", str(res.bag)]) == 0
+        assert bag_cli.main(["info", str(d.bag)]) == 2      # one line: use reindex
+        assert bag_cli.main(["reindex", str(d.bag)]) == 0
+    assert bag_cli.main(["info", str(d.bag)]) == 0
     if not killed_recorder:       # the bag says how the run ended, never "completed"
         from sanm_bringup.bags.bagio import custom_data, open_reader
-        r = open_reader(res.bag)
+        r = open_reader(d.bag)
         end = custom_data(r).get("sanm.run_end", "")
         r.close()
         assert end.startswith("failed: ") and silent in end, end
     steps: dict[str, list[int]] = {}
-    with AnyReader([res.bag], default_typestore=typestore()) as r:
+    with AnyReader([d.bag], default_typestore=typestore()) as r:
         for c, _t, raw in r.messages():
             if c.topic in ("/system_state", "/payload/wrench_command", "/cable_setpoints", "/quad1/command"):
                 steps.setdefault(c.topic, []).append(r.deserialize(raw, c.msgtype).step)
@@ -99,10 +71,10 @@ def test_a_node_that_leaves_ends_the_run_with_its_name(victim, sig, tmp_path):
     if killed_recorder:
         # what reached the disk: the recorder puts its chunks there every recorder.flush_period
         # (0.25 s of wall time, a few hundred steps at most)
-        assert max(steps["/system_state"]) >= step_at_kill - 400, (max(steps["/system_state"]), step_at_kill)
+        assert max(steps["/system_state"]) >= d.step_at_kill - 400, (max(steps["/system_state"]), d.step_at_kill)
     else:
         # every step up to the fault (the run's last status came at most 40 steps before it)
-        assert max(steps["/system_state"]) >= step_at_kill, (max(steps["/system_state"]), step_at_kill)
+        assert max(steps["/system_state"]) >= d.step_at_kill, (max(steps["/system_state"]), d.step_at_kill)
 
 
 def _steps(bag) -> list[int]:
@@ -113,21 +85,9 @@ def _steps(bag) -> list[int]:
                        if c.topic == "/system_state"})
 
 
-def _wait_ended(run, t0: float, timeout: float = 30.0) -> dict[str, float]:
-    """Wait (at most ``timeout`` s) until every process of ``run`` ended: name -> seconds
-    from ``t0`` [monotonic] until it had."""
-    ended: dict[str, float] = {}
-    while len(ended) < len(run.procs) and time.monotonic() - t0 < timeout:
-        for name, p in run.procs.items():
-            if name not in ended and p.poll() is not None:
-                ended[name] = time.monotonic() - t0
-        time.sleep(0.02)
-    return ended
-
-
 def _ended_within(run, limit: float) -> dict[str, float]:
     """Every process of ``run`` ends within ``limit`` s (asserted): name -> seconds it took."""
-    ended = _wait_ended(run, time.monotonic())
+    ended = wait_ended(run, time.monotonic())
     assert len(ended) == len(run.procs), f"still running: {set(run.procs) - set(ended)}"
     slow = {n: round(t, 2) for n, t in ended.items() if t > limit}
     assert not slow, f"took too long to end: {slow}"

@@ -6,11 +6,9 @@ config/base.yaml; every value lives in config/):
   control_rate [Hz], duration [s], max_duration [s] (the longest duration accepted:
   :func:`check_duration`), mode (lockstep|realtime),
   lockstep_timeout [s wall], startup_timeout [s wall], resend_period [s wall], start_delay [s wall],
-  min_state_subscribers [-], wait_for_vehicles (bool), odometry_decimation [steps, 0 = off],
-  marker_decimation [steps, 0 = off], clock_decimation [steps, 0 = off],
-  wrench_decimation [steps, 0 = off] (read by the payload controller: /payload/wrench),
-  diagnostics_decimation [steps, >= 1; default 1] (read by the payload controller:
-  /sanm/diagnostics, and at the run's end),
+  min_state_subscribers [-], wait_for_vehicles (bool), odometry_decimation,
+  marker_decimation, clock_decimation, wrench_decimation, diagnostics_decimation [steps]
+  (sanm_common.topics.Decimations; the last two are the payload controller's),
   liveliness_lease [s] (sanm_common.liveliness; 0 = off), exit_on_done (read by the other nodes),
   max_thrust [N], max_moment [N m]: commands beyond these (per vehicle, |f_i|, max |M_i|) are
   rejected like NaN ones (the attitude controllers reject setpoints |u_i| > max_thrust),
@@ -34,6 +32,7 @@ import numpy as np
 from sanm_common.config import Tracked, check_known, count, number, positive, require, section
 from sanm_common.errors import ConfigError
 from sanm_common.sim import SimClock
+from sanm_common.topics import Decimations
 
 from .initial import hover_thrusts, inputs_on_reference, state_on_reference
 from .params import PlantParams
@@ -86,11 +85,9 @@ class PlantRunConfig:
     start_delay: float
     min_state_subscribers: int
     wait_for_vehicles: bool
-    odometry_decimation: int
-    marker_decimation: int
-    clock_decimation: int
-    wrench_decimation: int
-    diagnostics_decimation: int
+    #: [steps] the decimated topics (sanm_common.topics.Decimations: the plant's /clock,
+    #: /payload/odom and /tf, /sanm/markers; the payload controller's two, checked here too)
+    decimation: Decimations
     status_decimation: int
     liveliness_lease: float
     exit_on_done: bool
@@ -131,11 +128,7 @@ class PlantRunConfig:
             start_delay=float(require(sim, "start_delay", "sim")),
             min_state_subscribers=_nonneg_int(sim, "min_state_subscribers", "sim"),
             wait_for_vehicles=bool(require(sim, "wait_for_vehicles", "sim")),
-            odometry_decimation=_nonneg_int(sim, "odometry_decimation", "sim"),
-            marker_decimation=_nonneg_int(sim, "marker_decimation", "sim"),
-            clock_decimation=_nonneg_int(sim, "clock_decimation", "sim"),
-            wrench_decimation=_nonneg_int(sim, "wrench_decimation", "sim"),
-            diagnostics_decimation=count(sim.get("diagnostics_decimation", 1), "sim.diagnostics_decimation"),
+            decimation=Decimations.from_sim(sim),
             status_decimation=status_dec,
             liveliness_lease=_nonneg(sim, "liveliness_lease", "sim"),
             exit_on_done=_bool(sim, "exit_on_done", "sim"),

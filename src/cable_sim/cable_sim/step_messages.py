@@ -143,17 +143,17 @@ class StepMessages:
         self.w_dist.write_flat(dm.buf, out["disturbances_flat"])    # Dx0, DR0, Dxi, DRi, phi_x, phi_R
         self.w_dist_s.write(dm.buf, sec, nsec, k)
         dm.publish()
-        if cfg.clock_decimation and k % cfg.clock_decimation == 0:
+        if cfg.decimation.clock and k % cfg.decimation.clock == 0:
             self.w_clock.write(self.o_clock.buf, sec, nsec)
             self.o_clock.publish()
-        if cfg.odometry_decimation and k % cfg.odometry_decimation == 0:
+        if cfg.decimation.odometry and k % cfg.decimation.odometry == 0:
             o = self.o_odom0
             self.w_odom.write_flat(o.buf, src[self._ix_odom0])
             self.w_odom_s.write(o.buf, sec, nsec)
             o.publish()
             self.w_tf.fill(sec, nsec, src[self._ix_tf])
             self.o_tf.publish()
-        if cfg.marker_decimation and k % cfg.marker_decimation == 0:
+        if cfg.decimation.marker and k % cfg.decimation.marker == 0:
             self.w_markers.fill(sec, nsec, y[0:3], self._quats[0], rots[0], out["quad_positions"], self._quats[1:],
                                 rots[1:], ~out["taut"])
             self.o_markers.publish()

@@ -40,11 +40,16 @@ ideal, sanm_common.link): the functions below take ``link`` (bool) for them.
 that comes later gets every node's one message (sanm_common.run_params: the plant
 compares what must agree before it starts the run, the recorder keeps them in the bag).
 
-The recorder takes every topic. The views for standard tools (/clock,
+The recorder takes every topic but those ``recorder.exclude_regex`` names (as shipped:
+/quad<i>/odom and /quad<i>/cable_setpoint, which repeat /system_state and
+/cable_setpoints; docs/usage.md §5). The views for standard tools (/clock,
 /payload/odom, /tf, /payload/wrench, /sanm/markers) duplicate what a custom topic
 carries at full rate, so they run decimated (docs/usage.md §5).
 """
 from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping
 
 SYSTEM_STATE = "/system_state"
 DISTURBANCES = "/disturbances"
@@ -158,3 +163,36 @@ def publishers(n: int, link: bool = False) -> dict[str, str | tuple[str, ...]]:
     from .members import PLANT, run_nodes
     out[NODE_PARAMS] = (PLANT, *run_nodes(n))
     return out
+
+
+@dataclass(frozen=True)
+class Decimations:
+    """[steps] Every how many control steps each decimated topic goes out (the ``sim``
+    keys of the table above; the one parser of them): ``clock`` (/clock), ``odometry``
+    (/payload/odom and /tf), ``marker`` (/sanm/markers), ``wrench`` (/payload/wrench),
+    each 0 = never; ``diagnostics`` (/sanm/diagnostics, default 1) >= 1, and always at the
+    run's last step as well (a per-step topic the recorder waits for at the end)."""
+    clock: int
+    odometry: int
+    marker: int
+    wrench: int
+    diagnostics: int = 1
+
+    @classmethod
+    def from_sim(cls, sim: Mapping) -> "Decimations":
+        """From the ``sim`` section (a Tracked one records the keys as read); ConfigError
+        naming the key that is missing or not a count."""
+        from .config import count, require
+        from .errors import ConfigError
+        views = {f: count(require(sim, f"{f}_decimation", "sim"), f"sim.{f}_decimation")
+                 for f in ("clock", "odometry", "marker", "wrench")}
+        d = cls(**views, diagnostics=count(sim.get("diagnostics_decimation", 1), "sim.diagnostics_decimation"))
+        if d.diagnostics < 1:
+            raise ConfigError("sim.diagnostics_decimation must be >= 1 [steps] (a per-step topic the "
+                              f"recorder waits for at the run's end), got {d.diagnostics}")
+        return d
+
+    def by_topic(self) -> dict[str, int]:
+        """Topic -> its decimation (0: not published)."""
+        return {CLOCK: self.clock, PAYLOAD_ODOM: self.odometry, TF: self.odometry, MARKERS: self.marker,
+                PAYLOAD_WRENCH: self.wrench, DIAGNOSTICS: self.diagnostics}

@@ -26,8 +26,7 @@ from geometry_msgs.msg import WrenchStamped
 
 from sanm_common import prototypes as proto
 from sanm_common import topics
-from sanm_common.config import count, section
-from sanm_common.errors import ConfigError
+from sanm_common.config import section
 from sanm_common.reference import Reference
 from sanm_common.so3 import quat_to_rot_to, rots_to_quats
 from sanm_common.wire import STAMP, Outgoing, subscribe
@@ -59,12 +58,10 @@ class PayloadControllerNode(LockstepControllerNode):
         c, sp = self.ctrl.params.controller, self.ctrl.params.sanm
         n, l = self.ctrl.n, self.ctrl.l
         sim = section(self.params, "sim")
-        self.wrench_decimation = count(sim.get("wrench_decimation", 1), "sim.wrench_decimation")
-        #: [steps] /sanm/diagnostics every this many steps (>= 1), and the run's last
-        self.diagnostics_decimation = count(sim.get("diagnostics_decimation", 1), "sim.diagnostics_decimation")
-        if self.diagnostics_decimation < 1:
-            raise ConfigError("sim.diagnostics_decimation must be >= 1 [steps] (a per-step topic the "
-                              f"recorder waits for at the run's end), got {self.diagnostics_decimation}")
+        dec = topics.Decimations.from_sim(sim)
+        #: [steps] /payload/wrench every this many (0: never); /sanm/diagnostics every this
+        #: many (>= 1), and the run's last
+        self.wrench_decimation, self.diagnostics_decimation = dec.wrench, dec.diagnostics
         #: [ns] stamp of the diagnostics in the buffer that are not published yet (None: none)
         self._diag_unsent: int | None = None
         self.run_end.on_end(self._flush_diagnostics)

@@ -110,9 +110,9 @@ def soak(scenario: str, duration: float, layout: str, workdir: Path, sample: flo
     if res.bag is None or not res.ok:
         return checks
     from ..common.scenarios import scenario_params
-    sim = scenario_params(scenario, {"sim": {"duration": duration}})["sim"]
-    checks += _bag_checks(res.bag, int(round(duration * rate)),
-                          {topics.DIAGNOSTICS: int(sim.get("diagnostics_decimation", 1))})
+    params = scenario_params(scenario, {"sim": {"duration": duration}})
+    checks += _bag_checks(res.bag, int(round(duration * rate)), topics.Decimations.from_sim(params["sim"]),
+                          int(params["plant"]["n"]))
     # the samples while every process lived: one taken as the run's processes exit reads no
     # RSS (the last sample of a 60 s soak once held none at all)
     after = [(t, r) for t, r in samples if t >= min(WARMUP_SIM_S, duration / 2) and r and all(r.values())]
@@ -127,9 +127,9 @@ def soak(scenario: str, duration: float, layout: str, workdir: Path, sample: flo
     return checks
 
 
-def _bag_checks(bag: Path, steps: int, decimated: dict[str, int]) -> list[tuple[bool, str]]:
-    """The bag's checks; ``decimated``: topic -> k for the per-step topics sent every k-th
-    step and at the run's last (sim.diagnostics_decimation)."""
+def _bag_checks(bag: Path, steps: int, dec: "topics.Decimations", n: int) -> list[tuple[bool, str]]:
+    """The bag's checks; ``dec``: the run's decimations (/sanm/diagnostics every k-th step
+    and at the run's last; the views every k-th step)."""
     from rosbags.highlevel import AnyReader
     from sanm_common.typestore import typestore
 
@@ -149,6 +149,8 @@ def _bag_checks(bag: Path, steps: int, decimated: dict[str, int]) -> list[tuple[
     bad: dict[str, int] = {}
     seen: dict[str, set] = {}
     counts: dict[str, int] = {}
+    vehicles: set[int] = set()
+    n_vehicles = int(n)
     with AnyReader([bag], default_typestore=typestore()) as r:
         for c, _t, raw in r.messages():
             msg = r.deserialize(raw, c.msgtype)
@@ -159,15 +161,21 @@ def _bag_checks(bag: Path, steps: int, decimated: dict[str, int]) -> list[tuple[
             counts[c.topic] = counts.get(c.topic, 0) + 1
             if hasattr(msg, "step"):
                 seen.setdefault(c.topic, set()).add(int(msg.step))
+            if c.topic == topics.SYSTEM_STATE:
+                vehicles.add(len(msg.quadrotors))
     out = [(not bad, "no NaN/inf in any message" if not bad else f"NaN/inf in {bad}")]
+    decimated = {topics.DIAGNOSTICS: dec.diagnostics}
+
     def due(t: str) -> set[int]:
         return set(range(0, steps + 1, decimated.get(t, 1))) | {steps}
     missing = {t: len(due(t) - s) for t, s in seen.items() if t != topics.RUN_STATUS and due(t) - s}
     out.append((not missing, f"no message lost: every step 0..{steps} on {len(seen) - 1} per-step topics"
                 if not missing else f"steps missing: {missing}"))
-    short = {t: c for t, c in counts.items() if t.endswith("/odom") and t != "/payload/odom" and c < steps + 1}
-    out.append((not short, "every vehicle's odometry at every step" if not short else f"odometry short: {short}"))
-    views = {"/clock": 4, "/payload/odom": 4, "/payload/wrench": 4, "/sanm/markers": 20}
+    # every vehicle in every state (the recorder leaves out /quad<i>/odom, which repeats it)
+    out.append((vehicles == {n_vehicles} and n_vehicles > 0,
+                f"every vehicle in every state ({n_vehicles})" if vehicles == {n_vehicles} and n_vehicles > 0
+                else f"vehicles per state: {sorted(vehicles)}"))
+    views = {t: d for t, d in dec.by_topic().items() if d > 0 and t != topics.DIAGNOSTICS}
     wrong = {t: (counts.get(t, 0), steps // d + 1) for t, d in views.items() if counts.get(t, 0) < steps // d + 1}
     out.append((not wrong, "views at their rates" if not wrong else f"views short: {wrong}"))
     return out
