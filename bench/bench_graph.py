@@ -143,6 +143,12 @@ def graph_run(layout: str, measure: bool = False, scenario: str = SCENARIO, sim_
                 raise
 
 
+#: the recorder takes every topic of the graph, as the floor's recorder stand-in does
+#: (bench/floor.py), and the bag's counts are then the graph's messages (the shipped
+#: recorder.exclude_regex leaves out /quad<i>/odom and /quad<i>/cable_setpoint)
+EVERY_TOPIC = {"recorder.exclude_regex": "''"}
+
+
 def _graph_run(layout: str, measure: bool, scenario: str, sim_s: float) -> dict:
     from rosbags.highlevel import AnyReader
     from sanm_bringup.orchestration.run import run_scenario
@@ -161,7 +167,7 @@ def _graph_run(layout: str, measure: bool, scenario: str, sim_s: float) -> dict:
 
     with tempfile.TemporaryDirectory() as tmp:
         res = run_scenario(scenario, "baseline", Path(tmp) / "bag", Path(tmp) / "logs", layout=layout,
-                           extra={"sim.duration": sim_s}, monitor=mons, progress=progress,
+                           extra={"sim.duration": sim_s, **EVERY_TOPIC}, monitor=mons, progress=progress,
                            rt_priority=RT_PRIORITY)
         if not res.ok:
             raise RuntimeError(f"graph run failed ({layout}): {res.message}")

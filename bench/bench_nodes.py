@@ -25,7 +25,9 @@ def recorded_inputs(tmp: Path) -> dict[str, list[bytes]]:
     from rosbags.highlevel import AnyReader
     from sanm_bringup.orchestration.inprocess import run_inprocess
     from sanm_bringup.common.scenarios import scenario_params
-    p = scenario_params("group_b", {"sim": {"duration": SIM_S}, "sanm": {"enabled": True}})
+    # every topic recorded: the attitude controller's inputs are the per-vehicle views
+    p = scenario_params("group_b", {"sim": {"duration": SIM_S}, "sanm": {"enabled": True},
+                                    "recorder": {"exclude_regex": ""}})
     r = run_inprocess(p, bag=tmp / "bag")
     if not r["done"] or r["failed"]:
         raise RuntimeError(f"recording run failed: {r['message']}")
@@ -48,6 +50,22 @@ def per_step_us(node, feeds) -> float:
                 cb(seq[k])
         ts.append(time.perf_counter_ns() - t0)
     return statistics.median(ts[n // 5:]) / 1e3
+
+
+def _count_answers(node):
+    """A function returning how many steps ``node`` answered since now: a controller's
+    published outputs, the plant's steps taken."""
+    if hasattr(node, "publish_outputs"):
+        calls = [0]
+        inner = node.publish_outputs
+
+        def counted(out):
+            calls[0] += 1
+            return inner(out)
+        node.publish_outputs = counted
+        return lambda: calls[0]
+    k0 = node.k
+    return lambda: node.k - k0
 
 
 def main() -> int:
@@ -81,7 +99,15 @@ def main() -> int:
         with InProcessGraph(executor="events") as g:
             kw = {"namespace": T.vehicle_ns(1)} if extra else {}
             node = g.add(cls, parameter_overrides=ov + overrides(extra), **kw)
+            # a controller answers nothing before its admission (sanm_common.liveliness,
+            # ADMIT_WAIT after its hello): inputs before it would be dropped unmeasured
+            run_end = getattr(node, "run_end", None)
+            if run_end is not None and not g.spin_here_until(run_end.admitted, timeout=10.0):
+                raise RuntimeError(f"{name}: not admitted within 10 s")
+            answered = _count_answers(node)
             out[name] = per_step_us(node, feeds)
+            if answered() < min(len(seq) for _, seq in feeds) // 2:
+                raise RuntimeError(f"{name}: answered {answered()} of the steps fed: not measured")
     for name, us in out.items():
         print(f"{name}_msg_us: {us:.1f} us")
     return 0
