@@ -173,7 +173,7 @@ def run_parameters(meta: dict) -> dict:
     return params if isinstance(params, dict) else {}
 
 
-def load_run(path: str | Path) -> dict:
+def load_run(path: str | Path, fast: bool = True) -> dict:
     """Everything the report needs from one run's bag, as numpy arrays by step.
 
     Keys: meta (custom_data), controller and scenario (what the nodes ran with:
@@ -189,66 +189,71 @@ def load_run(path: str | Path) -> dict:
     plant applied (/disturbances, by step; NaN where a step has none): dist_force
     Delta_x0 (K,3) [N, inertial], dist_moment Delta_R0 (K,3) [N m, payload body],
     dist_phi_x (K,3) [m/s^2, inertial], dist_phi_r (K,3) [rad/s^2, payload body].
+    The per-step topics are read as columns (:mod:`sanm_bringup.bags.columns`: one numpy
+    table of their CDR bytes; ``fast=False``: rosbags' objects, the readable twin).
     """
+    from sanm_common.run_params import NodeConfig, pick
     from sanm_common.so3 import quat_to_rot
 
-    from sanm_common.run_params import NodeConfig, pick
+    from .columns import columns
 
+    big = {topics.SYSTEM_STATE: [], topics.WRENCH_COMMAND: [], topics.CABLE_SETPOINTS: [], topics.DISTURBANCES: []}
     reader = open_reader(path)
     try:
         meta = custom_data(reader)
         counts = {c.topic: c.msgcount for c in reader.connections}
-        states, wrenches, cables, dists, status = {}, {}, {}, {}, None
+        types = {c.topic: c.msgtype for c in reader.connections}
+        status = None
         by_name: dict = {}
         link_topics = sorted(t for t in counts if t == topics.LINK_UPLINK or t.endswith("/" + topics.LINK))
         links: dict = {t: {} for t in link_topics}
-        for topic, _t, m in read_messages(reader, [topics.SYSTEM_STATE, topics.WRENCH_COMMAND,
-                                                   topics.CABLE_SETPOINTS, topics.RUN_STATUS,
-                                                   topics.DISTURBANCES, topics.NODE_PARAMS] + link_topics):
-            if topic == topics.NODE_PARAMS:
-                cfg = NodeConfig.of_message(m)
-                by_name.setdefault(cfg.node, {}).setdefault(cfg.token, cfg)
-            elif topic in links:
-                links[topic][m.step] = m
-            elif topic == topics.SYSTEM_STATE:
-                states[m.step] = m
-            elif topic == topics.WRENCH_COMMAND:
-                wrenches[m.step] = m
-            elif topic == topics.CABLE_SETPOINTS:
-                cables[m.step] = m
-            elif topic == topics.DISTURBANCES:
-                dists[m.step] = m
-            else:
-                status = m
+        conns = [c for c in reader.connections if c.topic in big or c.topic in links
+                 or c.topic in (topics.RUN_STATUS, topics.NODE_PARAMS)]
+        try:
+            for conn, _t, raw in reader.messages(connections=conns):
+                if conn.topic in big:        # (decoded below, a topic at once: bagio.columns)
+                    big[conn.topic].append(raw)
+                    continue
+                m = reader.deserialize(raw, conn.msgtype)
+                if conn.topic == topics.NODE_PARAMS:
+                    cfg = NodeConfig.of_message(m)
+                    by_name.setdefault(cfg.node, {}).setdefault(cfg.token, cfg)
+                elif conn.topic in links:
+                    links[conn.topic][m.step] = m
+                else:
+                    status = m
+            cols = {t: columns(types[t], raws, fast=fast) for t, raws in big.items() if t in types}
+        except Exception as exc:
+            raise BagError(f"bag is corrupt or truncated while reading ({type(exc).__name__}: {exc})") from None
     finally:
         reader.close()
-    steps = sorted(set(states) & set(wrenches))
-    if not steps:
+    S_all, W_all = cols.get(topics.SYSTEM_STATE), cols.get(topics.WRENCH_COMMAND)
+    steps = np.intersect1d(S_all.steps, W_all.steps) if S_all is not None and W_all is not None else []
+    if not len(steps):
         raise BagError(f"{path}: bag holds no complete control step (state + wrench command)")
     configs = pick(by_name, _tokens(meta))
-    first = wrenches[min(wrenches)]
-    ident = identity(meta, configs, "sanm" if first.sanm_enabled else "baseline")
+    ident = identity(meta, configs, "sanm" if bool(W_all.get("sanm_enabled")[0]) else "baseline")
 
-    def quat(q):
-        return quat_to_rot(np.array([q.x, q.y, q.z, q.w]))
+    def rot(c, path):
+        q = np.stack([c.get(f"{path}.{a}") for a in "xyzw"], axis=1)
+        return np.array([quat_to_rot(v) for v in q])
 
-    S = [states[k] for k in steps]
-    W = [wrenches[k] for k in steps]
+    S, W = S_all.rows(steps), W_all.rows(steps)
     out = {
-        "meta": meta, "params": run_parameters(meta), "counts": counts, "step": np.array(steps),
+        "meta": meta, "params": run_parameters(meta), "counts": counts, "step": np.asarray(steps),
         # what the nodes ran with (identity): the report's group and controller
         "controller": ident["controller"], "scenario": ident["scenario"], "identity": ident, "configs": configs,
-        "t": np.array([s.header.stamp.sec + 1e-9 * s.header.stamp.nanosec for s in S]),
-        "x0": np.array([v3(s.payload_pose.position) for s in S]),
-        "R0": np.array([quat(s.payload_pose.orientation) for s in S]),
-        "x0d": np.array([v3(w.reference.position) for w in W]),
-        "R0d": np.array([quat(w.reference.orientation) for w in W]),
-        "m0_hat": np.array([v3(w.m0_hat) for w in W]),
-        "j0_hat": np.array([v3(w.j0_hat) for w in W]),
-        "phi_x": np.array([v3(w.phi_x) for w in W]),
-        "phi_r": np.array([v3(w.phi_r) for w in W]),
-        "min_tension": np.array([s.min_tension for s in S]),
-        "slack": np.array([s.slack for s in S]),
+        "t": S.get("header.stamp.sec") + 1e-9 * S.get("header.stamp.nanosec"),
+        "x0": S.vec3("payload_pose.position"),
+        "R0": rot(S, "payload_pose.orientation"),
+        "x0d": W.vec3("reference.position"),
+        "R0d": rot(W, "reference.orientation"),
+        "m0_hat": W.vec3("m0_hat"),
+        "j0_hat": W.vec3("j0_hat"),
+        "phi_x": W.vec3("phi_x"),
+        "phi_r": W.vec3("phi_r"),
+        "min_tension": S.get("min_tension").astype(float),
+        "slack": S.get("slack").astype(bool),
         "status": None if status is None else status_fields(status),
         "link": {},
     }
@@ -261,13 +266,28 @@ def load_run(path: str | Path) -> dict:
                                                                                   "stale")}}
     # per cable (bags of the two-sided plant's revisions have no taut, length, impulse:
     # taut, NaN, 0)
+    n = S.length("cables")
     for key, default, kind in (("tension", np.nan, float), ("length", np.nan, float), ("taut", True, bool),
                                ("impulse", 0.0, float)):
-        out[key] = np.array([[getattr(c, key, default) for c in s.cables] for s in S], dtype=kind)
+        cols_i = [S.get(f"cables[{i}].{key}") if S.has(f"cables[{i}].{key}") else np.full(len(steps), default)
+                  for i in range(n)]
+        out[key] = (np.stack(cols_i, axis=1) if n else np.zeros((len(steps), 0))).astype(kind)
+    D = cols.get(topics.DISTURBANCES)
+    have = np.isin(steps, D.steps) if D is not None else np.zeros(len(steps), dtype=bool)
     for key, field in (("dist_force", "payload_force"), ("dist_moment", "payload_moment"),
                        ("dist_phi_x", "phi_x"), ("dist_phi_r", "phi_r")):
-        out[key] = np.array([v3(getattr(dists[k], field)) if k in dists else [np.nan] * 3 for k in steps])
-    csteps = [k for k in steps if k in cables]
-    out["cable_step"] = np.array(csteps)
-    out["e_q"] = np.array([[v3(c.e_q) for c in cables[k].cables] for k in csteps]) if csteps else np.zeros((0, 0, 3))
+        v = np.full((len(steps), 3), np.nan)
+        if have.any():
+            v[have] = D.rows(np.asarray(steps)[have]).vec3(field)
+        out[key] = v
+    C = cols.get(topics.CABLE_SETPOINTS)
+    csteps = np.asarray(steps)[np.isin(steps, C.steps)] if C is not None else np.zeros(0, dtype=np.int64)
+    out["cable_step"] = csteps
+    if len(csteps):
+        Cs = C.rows(csteps)
+        n_c = Cs.length("cables")
+        out["e_q"] = (np.stack([Cs.vec3(f"cables[{i}].e_q") for i in range(n_c)], axis=1) if n_c
+                      else np.zeros((len(csteps), 0, 3)))
+    else:
+        out["e_q"] = np.zeros((0, 0, 3))
     return out
