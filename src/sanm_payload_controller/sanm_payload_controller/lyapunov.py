@@ -22,7 +22,6 @@ combination driving the integral, mass and weight laws):
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg import solve_continuous_lyapunov
 
 from sanm_common.errors import ConfigError
 
@@ -48,6 +47,7 @@ def lyapunov_matrix(kp_j: float, kd_j: float, Q_j) -> np.ndarray:
     if not (kp_j > 0.0 and kd_j > 0.0):
         raise ConfigError(f"kp_j, kd_j must be > 0 for a Hurwitz Lambda_xj, got {kp_j}, {kd_j}")
     L = lambda_x(kp_j, kd_j)
+    from scipy.linalg import solve_continuous_lyapunov     # here: a vehicle's process never needs scipy
     P = solve_continuous_lyapunov(L.T, -Q)
     P = 0.5 * (P + P.T)
     if np.any(np.linalg.eigvalsh(P) <= 0.0):  # pragma: no cover - cannot happen for Hurwitz L
