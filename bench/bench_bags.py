@@ -79,14 +79,15 @@ def graph_run(compress: bool, tmp: Path) -> dict:
         return {"bag": res.bag, "mb": bag_bytes(res.bag) / 1e6, "recorder_us": 1e3 * rec}
 
 
-def messages(bag: Path) -> list[tuple[str, str, bytes]]:
-    """[(topic, type, cdr)] of ``bag`` in file order (the order the recorder wrote them)."""
+def messages(bag: Path, files: list[Path] | None = None) -> list[tuple[str, str, bytes]]:
+    """[(topic, type, cdr)] of ``bag`` (its .mcap files, or ``files``) in file order (the
+    order the recorder wrote them), read with the mcap library."""
     from mcap.reader import make_reader
     out = []
-    with open(next(bag.glob("*.mcap")), "rb") as fh:
-        r = make_reader(fh)
-        for schema, channel, m in r.iter_messages(log_time_order=False):
-            out.append((channel.topic, schema.name, bytes(m.data)))
+    for f in files if files is not None else sorted(bag.glob("*.mcap")):
+        with open(f, "rb") as fh:
+            for schema, channel, m in make_reader(fh).iter_messages(log_time_order=False):
+                out.append((channel.topic, schema.name, bytes(m.data)))
     return out
 
 

@@ -47,23 +47,21 @@ def main(argv=None) -> int:
     except ValueError:
         print(f"bag_topic_sizes: --every takes TOPIC=K with K >= 1, got {a.every}", file=sys.stderr)
         return 2
-    from mcap.reader import make_reader
     import zstandard
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "bench"))
+    from bench_bags import messages, write_path
     files = sorted(a.bag.glob("*.mcap")) if a.bag.is_dir() else [a.bag]
     if not files or not all(f.is_file() for f in files):
         print(f"bag_topic_sizes: no .mcap file at {a.bag}", file=sys.stderr)
         return 2
-    data: dict[str, list[bytes]] = collections.defaultdict(list)
-    order: list[tuple[str, str, bytes]] = []       # (topic, type, cdr) in file order
     try:
-        for f in files:
-            with open(f, "rb") as fh:
-                for sc, ch, m in make_reader(fh).iter_messages(log_time_order=False):
-                    data[ch.topic].append(m.data)
-                    order.append((ch.topic, sc.name, m.data))
+        order = messages(a.bag, files)        # (topic, type, cdr) in file order
     except Exception as e:      # a truncated or foreign file: one line
-        print(f"bag_topic_sizes: cannot read {f}: {e}", file=sys.stderr)
+        print(f"bag_topic_sizes: cannot read {a.bag}: {e}", file=sys.stderr)
         return 2
+    data: dict[str, list[bytes]] = collections.defaultdict(list)
+    for t, _, d in order:
+        data[t].append(d)
     if every or a.drop:
         order = decimated([m for m in order if m[0] not in a.drop], every)
     if a.zero:
@@ -84,8 +82,6 @@ def main(argv=None) -> int:
     print(f"message index: {16 * msgs} bytes; file(s): {sum(f.stat().st_size for f in files)} bytes")
     if a.replay:
         import tempfile
-        sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "bench"))
-        from bench_bags import write_path
         with tempfile.TemporaryDirectory() as tmp:
             _cpu, mb = write_path(order, True, Path(tmp))
         print(f"replayed (zstd, chunks as at RTF ~3.5): {mb * 1e6:.0f} bytes = {mb:.2f} MB")

@@ -72,28 +72,34 @@ def test_controllers_end_when_the_plant_goes_silent(ros_processes):
     assert took < 15.0, f"took {took:.1f} s"
 
 
-def test_teardown_cannot_hang(tmp_path):
-    """A node whose teardown hangs (as Fast DDS participant teardown was seen to) is cut
-    short after ros_spin.TEARDOWN_LIMIT, with one line saying so."""
-    script = tmp_path / "hang.py"
-    script.write_text(textwrap.dedent("""
-        import sys, time
+def _hanging_teardown(tmp_path, name: str, hang: str):
+    """Run a node that ends at once and whose ``destroy_node`` runs ``hang`` (a statement
+    that never returns); the CompletedProcess and the seconds it took."""
+    script = tmp_path / f"{name}.py"
+    script.write_text(textwrap.dedent(f"""
+        import ctypes, sys, time
         from rclpy.node import Node
         from sanm_common import ros_spin
 
         class Hangs(Node):
             def __init__(self):
-                super().__init__("hangs")
+                super().__init__("{name}")
             def finished(self):
                 return True                 # ends at once
             def destroy_node(self):
-                time.sleep(120)             # ... and never finishes tearing down
+                {hang}                      # ... and never finishes tearing down
 
         sys.exit(ros_spin.run_nodes([Hangs], "hangs"))
     """))
     t0 = time.monotonic()
     r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=60)
-    took = time.monotonic() - t0
+    return r, time.monotonic() - t0
+
+
+def test_teardown_cannot_hang(tmp_path):
+    """A node whose teardown hangs (as Fast DDS participant teardown was seen to) is cut
+    short after ros_spin.TEARDOWN_LIMIT, with one line saying so."""
+    r, took = _hanging_teardown(tmp_path, "hangs", "time.sleep(120)")
     from sanm_common.ros_spin import TEARDOWN_LIMIT
     assert took < TEARDOWN_LIMIT + 10, took
     assert r.returncode == 3, (r.returncode, r.stderr)
@@ -104,26 +110,9 @@ def test_teardown_stuck_in_a_c_call_holding_the_gil_cannot_hang(tmp_path):
     """A teardown stuck in a C call that holds the GIL (rcl_node_fini was seen to, in CI, for
     over 10 s), where the Python timer cannot fire: faulthandler's thread ends the process
     ros_spin.GIL_FREE_MARGIN s after TEARDOWN_LIMIT, status 1, with every thread's stack."""
-    script = tmp_path / "hang_gil.py"
-    script.write_text(textwrap.dedent("""
-        import ctypes, sys
-        from rclpy.node import Node
-        from sanm_common import ros_spin
-
-        class Hangs(Node):
-            def __init__(self):
-                super().__init__("hangs_holding_the_gil")
-            def finished(self):
-                return True
-            def destroy_node(self):
-                ctypes.PyDLL(None).sleep(120)   # libc sleep(3) through PyDLL: the GIL stays held
-
-        sys.exit(ros_spin.run_nodes([Hangs], "hangs"))
-    """))
+    # libc sleep(3) through PyDLL: the GIL stays held
+    r, took = _hanging_teardown(tmp_path, "hangs_holding_the_gil", "ctypes.PyDLL(None).sleep(120)")
     from sanm_common.ros_spin import GIL_FREE_MARGIN, TEARDOWN_LIMIT
-    t0 = time.monotonic()
-    r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=60)
-    took = time.monotonic() - t0
     assert r.returncode == 1, (r.returncode, r.stderr)
     assert "Timeout (" in r.stderr and "destroy_node" in r.stderr, r.stderr
     assert "shutdown took longer than" not in r.stderr, r.stderr     # (the Python timer never ran)
