@@ -396,3 +396,15 @@ def test_parameter_labels_carry_units():
     assert F.parameter_label("plant.J0", scale=True) == r"payload inertia $J_0$ [$\times$ base]"
     assert F.parameter_label("team.cable_length") == "cable length $l_i$ [m]"
     assert F.parameter_label("disturbances.payload_moment.scale").endswith(r"[$\times$ printed]")
+
+
+def test_figures_drawn_in_two_processes_are_the_files_one_process_draws(bags, report, tmp_path):
+    """build_report draws its figures in two worker processes (report.draw_figures); one
+    process draws the same bytes."""
+    from sanm_bringup.bags.report import build_report
+    out, _rows = report
+    build_report(bags, tmp_path / "one", workers=1)
+    files = sorted(p.name for p in out.iterdir() if p.suffix in (".png", ".pdf", ".svg"))
+    assert files and files == sorted(p.name for p in (tmp_path / "one").iterdir() if p.suffix in (".png", ".pdf", ".svg"))
+    for name in files:
+        assert (out / name).read_bytes() == (tmp_path / "one" / name).read_bytes(), name

@@ -178,10 +178,38 @@ def sanm_outputs_figure(run: dict, keys: tuple[str, str], title: str):
     return fig
 
 
-def build_report(bags: list[Path], outdir: Path, skipped: list | None = None) -> list[dict]:
+def _draw_one(stem: str, draw, args, outdir: Path) -> str:
+    with F.style():
+        F.save(draw(*args), outdir, stem)
+    return stem
+
+
+def draw_figures(todo: list, outdir: Path, workers: int | None = None) -> None:
+    """Draw and save each (stem, draw, args) of ``todo``: ``draw(*args)`` is a figure,
+    saved as ``outdir/stem.{png,pdf,svg}`` (figures.save). ``workers`` > 1 (default: two,
+    or one on a one-core machine) draws them in that many processes of a fresh forkserver
+    (matplotlib is single-threaded; the files are byte for byte those of one process:
+    tests/sanm_bringup/test_figures.py)."""
+    import os
+    workers = min(2, os.cpu_count() or 1) if workers is None else int(workers)
+    if workers <= 1 or len(todo) <= 1:
+        for stem, draw, args in todo:
+            _draw_one(stem, draw, args, outdir)
+        return
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+    # forkserver: the workers do not inherit this process's threads (DDS's, in `demo`)
+    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("forkserver")) as pool:
+        for f in [pool.submit(_draw_one, stem, draw, args, outdir) for stem, draw, args in todo]:
+            f.result()
+
+
+def build_report(bags: list[Path], outdir: Path, skipped: list | None = None,
+                 workers: int | None = None) -> list[dict]:
     """The report of ``bags`` in ``outdir``. With a ``skipped`` list, a bag that cannot
     be read is left out and (bag, reason) appended to it (the report of the others is
-    written); without one, the first such bag raises BagError."""
+    written); without one, the first such bag raises BagError. ``workers``: processes
+    drawing the figures (:func:`draw_figures`)."""
     from .bagio import BagError
     outdir.mkdir(parents=True, exist_ok=True)
     runs, rows = {}, []
@@ -205,18 +233,16 @@ def build_report(bags: list[Path], outdir: Path, skipped: list | None = None) ->
         w.writerow(COLUMNS)
         for r in rows:
             w.writerow([_fmt(r[c]) for c in COLUMNS])
-    drawn: list[tuple[str, str]] = []       # (stem, question)
-    with F.style():
-        for g in sorted({g for g, _ in runs}):
-            mine = {c: r for (gg, c), r in runs.items() if gg == g}
-            title = scenario_title(next(iter(mine.values())), g)
-            todo = [("tracking", tracking_figure, (mine, title)), ("path", path_figure, (mine, title)),
-                    ("cables", cables_figure, (mine, title))]
-            if g in SANM_OUTPUTS and "sanm" in mine:
-                todo.append(("sanm_outputs", sanm_outputs_figure, (mine["sanm"], SANM_OUTPUTS[g], title)))
-            for suffix, draw, args in todo:
-                F.save(draw(*args), outdir, f"{g}_{suffix}")
-                drawn.append((f"{g}_{suffix}", QUESTIONS[suffix]))
+    todo = []                               # (group, suffix, draw, args)
+    for g in sorted({g for g, _ in runs}):
+        mine = {c: r for (gg, c), r in runs.items() if gg == g}
+        title = scenario_title(next(iter(mine.values())), g)
+        todo += [(g, "tracking", tracking_figure, (mine, title)), (g, "path", path_figure, (mine, title)),
+                 (g, "cables", cables_figure, (mine, title))]
+        if g in SANM_OUTPUTS and "sanm" in mine:
+            todo.append((g, "sanm_outputs", sanm_outputs_figure, (mine["sanm"], SANM_OUTPUTS[g], title)))
+    draw_figures([(f"{g}_{suffix}", draw, args) for g, suffix, draw, args in todo], outdir, workers)
+    drawn = [(f"{g}_{suffix}", QUESTIONS[suffix]) for g, suffix, _d, _a in todo]     # (stem, question)
     md = ["| " + " | ".join(COLUMNS[:-1]) + " |", "|" + "---|" * (len(COLUMNS) - 1)]
     for r in rows:
         md.append("| " + " | ".join(_fmt(r[c]) for c in COLUMNS[:-1]) + " |")
