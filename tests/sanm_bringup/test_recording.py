@@ -112,7 +112,8 @@ def test_settings_wait_only_for_the_topics_they_record(tmp_path):
 
 
 @pytest.mark.parametrize("bad, line", [("(", "recorder.exclude_regex: not a regular expression"),
-                                       (3, "recorder.exclude_regex: a regular expression (a string) expected, got 3")])
+                                       (3, "recorder.exclude_regex: a regular expression (a string) expected, got 3"),
+                                       ("state", "recorder.exclude_regex 'state' leaves out the gate topic /system_state")])
 def test_settings_name_an_exclude_regex_that_is_not_one(tmp_path, bad, line):
     with pytest.raises(ConfigError, match=re.escape(line)):
         RecorderSettings.from_params({"recorder": {"output": str(tmp_path / "bag"), "exclude_regex": bad}})

@@ -207,6 +207,9 @@ class RecorderSettings:
                 discovery_period=float(rec.get("discovery_period", 0.1)),
                 drain_timeout=float(rec.get("drain_timeout", 5.0)), n=n, link=link, compress=compress,
                 exclude=exclude)
+        if exclude is not None and exclude.search(gate):
+            raise ConfigError(f"recorder.exclude_regex {pattern!r} leaves out the gate topic {gate}: the "
+                              "recorder subscribes it last, and a lockstep plant waits for that subscription")
         # the gate waits only for topics it records (one it never subscribes would hold it shut)
         s.expect = [t for t in (expect or []) if t and t != gate and s.wanted(t)]
         return s
