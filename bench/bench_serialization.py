@@ -52,16 +52,19 @@ def main() -> int:
         rd.read(raw)
         sc.read(raw)
     print(f"layout_read_state_us: {median_us(layout_read):.1f} us")
-    allf = lay.floats(x="payload_pose", t="payload_twist", c="cables[*]", qp="quadrotors[*].position",
-                      qv="quadrotors[*].velocity", qo="quadrotors[*].orientation",
+    # every float64 of the state, as the plant writes them (cable_sim/step_messages.py); the
+    # cables' taut flags are bools, written with the scalars
+    allf = lay.floats(x="payload_pose", t="payload_twist", q="cables[*].q", w="cables[*].omega",
+                      T="cables[*].tension", d="cables[*].length", impulse="cables[*].impulse",
+                      qp="quadrotors[*].position", qv="quadrotors[*].velocity", qo="quadrotors[*].orientation",
                       qw="quadrotors[*].angular_velocity", mt="min_tension")
     vals = np.arange(len(allf.index), dtype=float)
     buf = lay.new_buffer()
-    ws = lay.scalars("header.stamp.sec", "header.stamp.nanosec", "step", "slack")
+    ws = lay.scalars("header.stamp.sec", "header.stamp.nanosec", "step", "slack", *[f"cables[{i}].taut" for i in range(3)])
 
     def layout_write():
         allf.write_flat(buf, vals)
-        ws.write(buf, 1, 2, 3, False)
+        ws.write(buf, 1, 2, 3, False, True, True, True)
         bytes(buf)
     print(f"layout_write_state_us: {median_us(layout_write):.1f} us")
     print(f"vector3_construct_us: {median_us(lambda: Vector3(x=1.0, y=2.0, z=3.0), 20000):.2f} us")
