@@ -104,3 +104,27 @@ def run_table(prog: str, make_parser: Callable, table: Callable, argv=None) -> i
             table(a)
         return 0
     return run(prog, make_parser, body, argv)
+
+
+#: the transports a study compares on one host: ``udp`` the project's (config/fastdds/
+#: localhost_udp.xml), ``shm`` rmw_fastrtps's LOCALHOST setup with shared memory
+TRANSPORTS = ("udp", "shm")
+
+
+@contextmanager
+def transport(name: str) -> Iterator[None]:
+    """Inside, the processes this study starts use transport ``name`` (:data:`TRANSPORTS`;
+    ``SANM_FASTDDS_SHM``, sanm_common.localhost_over_udp); the environment is restored after."""
+    import os
+    saved = os.environ.get("SANM_FASTDDS_SHM")
+    if name == "shm":
+        os.environ["SANM_FASTDDS_SHM"] = "1"
+    else:
+        os.environ.pop("SANM_FASTDDS_SHM", None)
+    try:
+        yield
+    finally:
+        if saved is None:
+            os.environ.pop("SANM_FASTDDS_SHM", None)
+        else:
+            os.environ["SANM_FASTDDS_SHM"] = saved

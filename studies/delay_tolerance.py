@@ -48,7 +48,6 @@ def parser():
     return ap
 
 
-
 def _table(a) -> None:
     print(f"{'group':8s} {'controller':10s} {'delay':>5s}  result                     RMS |e_x| [m]")
     for g in a.groups:

@@ -17,25 +17,22 @@ default reports/studies/kill_notice.txt).
 """
 from __future__ import annotations
 
-import os
 import sys
 import tempfile
 from pathlib import Path
 
 NOTICE_S = 2.0       # [s wall] the bound tests/integration/test_faults.py holds a notice to
-TRANSPORTS = {"udp": None, "shm": "1"}      # SANM_FASTDDS_SHM
 
 
 def parser():
-    from _study import add_out, parser as study_parser
+    from _study import TRANSPORTS, add_out, parser as study_parser
     from sanm_bringup.orchestration.departures import KINDS
     ap = study_parser("kill_notice", __doc__)
     ap.add_argument("--runs", type=int, default=35, bounds=(1, 1000), help="runs per transport (default 35)")
-    ap.add_argument("--transport", nargs="+", choices=sorted(TRANSPORTS), default=["udp", "shm"])
+    ap.add_argument("--transport", nargs="+", choices=TRANSPORTS, default=list(TRANSPORTS))
     ap.add_argument("--victim", choices=sorted(KINDS), default="cable_controller")
     add_out(ap, "docs/results/kill_notice.txt")
     return ap
-
 
 
 def _table(a) -> None:
@@ -43,28 +40,18 @@ def _table(a) -> None:
     print(f"# {a.victim} SIGKILLed 0.5 s into group_a (baseline, 60 s, processes); notice and end "
           f"[s wall from the kill], the latest of the other nodes; wrong = named late (> {NOTICE_S:g} s), "
           "never, or the run's end names another", flush=True)
+    from _study import transport
     got: dict[str, list] = {t: [] for t in a.transport}
-    saved = os.environ.get("SANM_FASTDDS_SHM")
-    try:
-        for k in range(a.runs):
-            for t in a.transport:
-                if TRANSPORTS[t] is None:
-                    os.environ.pop("SANM_FASTDDS_SHM", None)
-                else:
-                    os.environ["SANM_FASTDDS_SHM"] = TRANSPORTS[t]
-                with tempfile.TemporaryDirectory() as tmp:
-                    d = leave_once(a.victim, "SIGKILL", Path(tmp) / "bag", Path(tmp) / "logs")
-                why = d.wrong(NOTICE_S)
-                notices = [v for v in d.notice.values() if v is not None]
-                got[t].append((max(notices) if notices else None, max(d.ended.values(), default=None), why))
-                n, e = got[t][-1][:2]
-                print(f"{t} run {k + 1:3d}: notice {'-' if n is None else f'{n:.2f}'} s, ended "
-                      f"{'-' if e is None else f'{e:.2f}'} s" + (f"; WRONG: {why}" if why else ""), flush=True)
-    finally:
-        if saved is None:
-            os.environ.pop("SANM_FASTDDS_SHM", None)
-        else:
-            os.environ["SANM_FASTDDS_SHM"] = saved
+    for k in range(a.runs):
+        for t in a.transport:
+            with transport(t), tempfile.TemporaryDirectory() as tmp:
+                d = leave_once(a.victim, "SIGKILL", Path(tmp) / "bag", Path(tmp) / "logs")
+            why = d.wrong(NOTICE_S)
+            notices = [v for v in d.notice.values() if v is not None]
+            got[t].append((max(notices) if notices else None, max(d.ended.values(), default=None), why))
+            n, e = got[t][-1][:2]
+            print(f"{t} run {k + 1:3d}: notice {'-' if n is None else f'{n:.2f}'} s, ended "
+                  f"{'-' if e is None else f'{e:.2f}'} s" + (f"; WRONG: {why}" if why else ""), flush=True)
     for t, rows in got.items():
         fine = [r for r in rows if r[2] is None]
         notices = [r[0] for r in fine]

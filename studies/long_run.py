@@ -28,7 +28,6 @@ def parser():
     return ap
 
 
-
 def _table(a) -> None:
     from sanm_bringup.analysis.numpy_loop import NumpyLoop
     from sanm_bringup.common.scenarios import scenario_params

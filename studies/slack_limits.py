@@ -73,7 +73,6 @@ def main(argv=None) -> int:
     return run_table("slack_limits", parser, _table, argv)
 
 
-
 def _table(a) -> None:
     print("| run | ending | slack episodes | slack time [s] | max impulse [N s] | max tension [N] | "
           "thrust [N] | longest f < 0 [s] | min vehicle distance [m] |")
