@@ -773,3 +773,56 @@ def test_each_controller_logs_one_ready_line_once_it_joined(ros_graph, params, w
                                      f"scenario {p['scenario']['name']}, controller {ctrl})"]
     if lease > 0:      # admitted: ADMIT_WAIT after its hello
         assert ready[0][0] - t0 >= ADMIT_WAIT
+
+
+# --------------------------------------------------------------------------- compiled == readable
+def _feed_bytes(node_cls, params, feeds, module, wire: bool, monkeypatch) -> list:
+    """Build ``node_cls`` with ``module.WIRE = wire`` on its own graph, call its subscriptions'
+    callbacks with each step's serialized inputs (``feeds``: [[(topic, bytes)] per step]) and
+    return, per step, (rejects, answers, every outgoing buffer's bytes)."""
+    from sanm_bringup.orchestration.graph import InProcessGraph
+    monkeypatch.setattr(module, "WIRE", wire)
+    out = []
+    with InProcessGraph(executor="events") as g:
+        node = g.add(node_cls, parameter_overrides=overrides(params))
+        assert node.wire is wire
+        assert g.spin_here_until(node.run_end.admitted, timeout=WAIT)
+        answers = [0]
+        inner = node.publish_outputs
+        node.publish_outputs = lambda o: (answers.__setitem__(0, answers[0] + 1), inner(o))
+        cbs = {s.topic_name: s.callback for s in node.subscriptions}
+        bufs = [o for o in vars(node).values() if hasattr(o, "buf") and hasattr(o, "layout")]
+        bufs += [o for lst in vars(node).values() if isinstance(lst, list) for o in lst if hasattr(o, "buf")]
+        for step in feeds:
+            for topic, raw in step:
+                cbs[topic](raw)
+            out.append((node.rejects, answers[0], [bytes(o.buf) for o in bufs]))
+    return out
+
+
+def test_cable_controller_compiled_step_equals_the_readable_one(params, trace, monkeypatch):
+    """The cable node's one compiled call on the bytes (CableController.step_wire) writes the
+    same bytes into all n + 1 outgoing messages as the readable path (gather, step, scatter),
+    step by step, and rejects the same inputs (a NaN cable rate, a non-unit payload
+    quaternion, a wrench no team can pull) with the same held outputs."""
+    from rclpy.serialization import serialize_message
+    from sanm_payload_controller import cable_controller_node as mod
+    from sanm_payload_controller.cable_control import _cable_wire
+    feeds = []
+    for p in trace:
+        state, wrench = p.state, wrench_command_msg(p)
+        if p.k == 2:
+            state = nan_state(state, "omega")
+        elif p.k == 3:
+            state = copy.deepcopy(state)
+            state.payload_pose.orientation.w *= 1.01
+        elif p.k == 4:
+            wrench.wrench.force.z = 1e5
+        feeds.append([("/payload/wrench_command", serialize_message(wrench)),
+                      ("/system_state", serialize_message(state))])
+    fast = _feed_bytes(mod.CableControllerNode, params, feeds, mod, True, monkeypatch)
+    # the node called the kernel as warm_up typed it: nothing compiled while stepping
+    assert len(getattr(_cable_wire, "signatures", [None])) == 1
+    readable = _feed_bytes(mod.CableControllerNode, params, feeds, mod, False, monkeypatch)
+    assert [r[:2] for r in fast] == [(0, 1), (0, 2), (1, 3), (2, 4), (3, 5), (3, 6)]
+    assert fast == readable

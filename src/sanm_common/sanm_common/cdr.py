@@ -621,6 +621,13 @@ class Scalars:
         self._order = None if identity else tuple(order)        # sorted pos -> caller pos
         self._runs = tuple(runs)
         self.struct_format = "".join(fmt)
+        #: for compiled writers: (byte offset, size) of each leaf in the order of ``paths``,
+        #: (count, 2) int64, when every leaf is an integer or bool (little-endian two's
+        #: complement, as ``struct`` packs them), else None
+        self.int_plan: np.ndarray | None = None
+        if all(kind not in ("float32", "float64") for _off, kind in items):
+            self.int_plan = np.array([(off, _PRIM[kind][0]) for off, kind in items], dtype=np.int64)
+            self.int_plan.setflags(write=False)
 
     def read(self, raw) -> tuple:
         """The values, in the order of ``paths``."""

@@ -87,3 +87,10 @@ def reject(code: int, names: tuple[str, ...]) -> InputRejected:
     """InputRejected for a kernel status ``code = 10 * (index + 1) + reason``."""
     idx, reason = divmod(int(code), 10)
     return InputRejected(f"{names[idx - 1]} {REASONS.get(reason, 'is invalid')}")
+
+
+def readonly(a: np.ndarray) -> np.ndarray:
+    """``a`` made read-only, as views of received bytes are (numba types the two apart: a
+    warm-up must call a kernel with the flags the node will)."""
+    a.setflags(write=False)
+    return a

@@ -314,7 +314,7 @@ class AttitudeController(KernelController):
         for k in range(2):
             self.update(k * 0.0025, 0.0025, np.eye(3), np.zeros(3), np.array([0.0, 0.0, 10.0]))
             # (read-only inputs and indices, as views of received bytes are: numba types them apart)
-            odom, sp, at7, at3, at_c = (_readonly(np.array(a, dtype=d)) for a, d in (
+            odom, sp, at7, at3, at_c = (_in.readonly(np.array(a, dtype=d)) for a, d in (
                 ([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0], np.float64), ([0.0, 0.0, 10.0], np.float64),
                 (range(7), np.intp), (range(3), np.intp), (range(COMMAND_SIZE), np.intp)))
             self.command_wire(k * 0.0025, 0.0025, odom, at7, sp, at3, np.zeros(COMMAND_SIZE), at_c, 1e-6, 100.0)
@@ -378,11 +378,6 @@ class AttitudeController(KernelController):
                                   max_thrust), INPUT_NAMES,
                   lambda st, names: _command_reject(st, names, odom[odom_at[:4]], setpoint[setpoint_at],
                                                     quat_tol, max_thrust, labels))
-
-
-def _readonly(a: np.ndarray) -> np.ndarray:
-    a.setflags(write=False)
-    return a
 
 
 def _command_reject(st: int, names: tuple, q, u, quat_tol: float, max_thrust: float,

@@ -56,11 +56,13 @@ from typing import Any, Mapping, NamedTuple
 import numpy as np
 
 from sanm_common.errors import InputRejected
+from sanm_common.so3 import quat_to_rot_to
 
 from . import _inputs as _in
 from sanm_common import records as _rec
 from ._jit import njit
 from ._kernel import KernelController
+from ._wire_kernels import plan_fits, put_ints
 from ._vec import OUT_OF_RANGE, check_finite, check_rotation, check_unit_rows
 from .filters import LowPassCoefficients, lowpass_step, s2_rate
 from .params import ControllerParams, as_controller_params
@@ -432,6 +434,120 @@ def check_cable_inputs(i, command: bool) -> int:
     return _check_inputs(i, ACC_COMMAND if command else ACC_MODEL)
 
 
+# ============================================================================ the node's step
+#: status codes of the cable node's input policy, checked before anything else (negative:
+#: they are not an input's ``10 * (index + 1) + reason``)
+Q0_NOT_UNIT, F_BEYOND_MAX = -1, -2
+#: a stamp plan that does not fit its message's bytes (the caller's error: ValueError)
+PLAN_MISFIT = -3
+#: what ``state_at`` of :func:`_cable_wire` holds, in this order: q0 (4) R0 as a quaternion
+#: [x, y, z, w], v0 (3) [m/s, I], Omega0 (3) [rad/s, body], q (n,3) [-, I], w (n,3) [rad/s, I]
+STATE_WIRE = (("quat0", "payload_pose.orientation"), ("v0", "payload_twist.linear"),
+              ("W0", "payload_twist.angular"), ("q", "cables[*].q"), ("w", "cables[*].omega"))
+#: and ``wrench_at``: F_d [N, I], M_d [N m, body], U_x [N], U_R [N m], m0_hat [kg],
+#: J0_hat [kg m^2] (3 each), then Delta_bar_xi (n,3) [N, I] when the command carries it
+WRENCH_WIRE = (("F_d", "wrench.force"), ("M_d", "wrench.torque"), ("U_x", "u_x"), ("U_R", "u_r"),
+               ("m0_hat", "m0_hat"), ("J0_hat", "j0_hat"), ("delta_xi", "delta_xi[*]"))
+
+
+@njit
+def _cable_wire(dt, state, state_at, wrench, wrench_at, quat_tol, max_force, stamp, all_out, all_src, all_at,
+                all_u8, all_plan, one_out, one_src, one_at, one_u8, one_plan, constants, memory, outputs, packed):
+    """The cable node's step from its inputs' bytes to its outputs' floats in one call
+    (:meth:`CableController.step_wire`; the readable twin is the node's gather ->
+    quat_to_rot -> :meth:`CableController.step` -> scatter, tests hold them equal).
+
+    state, wrench: the float64 views of /system_state's and /payload/wrench_command's CDR
+    bytes (element m at byte 4 + 8m, sanm_common.wire.Incoming.view), state_at (10 + 6n,)
+    and wrench_at (18 + 3k,) the elements of STATE_WIRE's and WRENCH_WIRE's fields in them
+    (a command whose Delta_bar_xi has k != n rows: zeros, as in the node's readable path). The payload quaternion must be unit to quat_tol and ||F_d|| <= max_force [N]
+    (n cables cannot pull harder than n vehicles lift). Then :func:`_cable_step` into
+    ``outputs`` (``packed``: its flat float64 view) and the scatter: all_out[all_at[k]] =
+    packed[all_src[k]] (/cable_setpoints' floats) and, for each vehicle i,
+    one_out[i][one_at[i, k]] = packed[one_src[i, k]] (its /quad<i>/cable_setpoint's u_i);
+    ``stamp`` (4,) int64 (sec, nanosec, step, status) into the integer leaves of
+    all_plan (header, step, then each cable's header, step, status: all_u8 the bytes of
+    /cable_setpoints) and of one_plan (header, step, status of each one_u8[i]).
+    Returns 0, PLAN_MISFIT, Q0_NOT_UNIT, F_BEYOND_MAX or _cable_step's status; nothing is
+    written unless 0."""
+    n = (state_at.shape[0] - 10) // 6
+    if not plan_fits(all_u8, all_plan):
+        return PLAN_MISFIT
+    for i in range(len(one_u8)):
+        if not plan_fits(one_u8[i], one_plan):
+            return PLAN_MISFIT
+    q0 = np.empty(4)
+    for k in range(4):
+        q0[k] = state[state_at[k]]
+    nq = math.sqrt(q0[0] * q0[0] + q0[1] * q0[1] + q0[2] * q0[2] + q0[3] * q0[3])
+    if not abs(nq - 1.0) <= quat_tol:              # (NaN fails too)
+        return Q0_NOT_UNIT
+    F_d = np.empty(3)
+    for k in range(3):
+        F_d[k] = wrench[wrench_at[k]]
+    if math.sqrt(F_d[0] * F_d[0] + F_d[1] * F_d[1] + F_d[2] * F_d[2]) > max_force:
+        return F_BEYOND_MAX
+    R0 = np.empty((3, 3))
+    quat_to_rot_to(q0, R0)
+    v0, W0, q, w = np.empty(3), np.empty(3), np.empty((n, 3)), np.empty((n, 3))
+    M_d, U_x, U_R, m_hat, J_hat = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    for k in range(3):
+        v0[k] = state[state_at[4 + k]]
+        W0[k] = state[state_at[7 + k]]
+        M_d[k] = wrench[wrench_at[3 + k]]
+    for j in range(n):
+        for k in range(3):
+            q[j, k] = state[state_at[10 + 3 * j + k]]
+            w[j, k] = state[state_at[10 + 3 * n + 3 * j + k]]
+    d_xi = np.zeros((n, 3))
+    if wrench_at.shape[0] == 18 + 3 * n:
+        for j in range(n):
+            for k in range(3):
+                d_xi[j, k] = wrench[wrench_at[18 + 3 * j + k]]
+    if constants[0].acc_mode == ACC_COMMAND:     # else unread: ones, as cable_inputs
+        for k in range(3):
+            U_x[k] = wrench[wrench_at[6 + k]]
+            U_R[k] = wrench[wrench_at[9 + k]]
+            m_hat[k] = wrench[wrench_at[12 + k]]
+            J_hat[k] = wrench[wrench_at[15 + k]]
+    else:
+        U_x[:], U_R[:], m_hat[:], J_hat[:] = 1.0, 1.0, 1.0, 1.0
+    st = _cable_step(dt, CableInputs(v0, R0, W0, q, w, F_d, M_d, d_xi, U_x, U_R, m_hat, J_hat),
+                     constants, memory, outputs)
+    if st != 0:
+        return st
+    for k in range(all_at.shape[0]):
+        all_out[all_at[k]] = packed[all_src[k]]
+    for i in range(len(one_out)):
+        o = one_out[i]
+        for k in range(one_at.shape[1]):
+            o[one_at[i, k]] = packed[one_src[i, k]]
+    vals = np.empty(3 + 4 * n, np.int64)
+    vals[:3] = stamp[:3]
+    for j in range(n):
+        vals[3 + 4 * j:7 + 4 * j] = stamp
+    put_ints(all_u8, all_plan, vals)
+    for i in range(len(one_u8)):
+        put_ints(one_u8[i], one_plan, stamp)
+    return 0
+
+
+#: who a reject of the node's policy names: the payload quaternion, the wrench bound
+WIRE_LABELS = ("state payload_pose.orientation", "n * sim.max_thrust")
+
+
+def _wire_reject(st: int, names: tuple, q0, F_d, quat_tol: float, max_force: float,
+                 labels: tuple) -> InputRejected:
+    if st == Q0_NOT_UNIT:
+        return _in.not_unit_quaternion(q0, labels[0], quat_tol)
+    if st == F_BEYOND_MAX:
+        return InputRejected(f"wrench command |F_d| = {float(np.sqrt(np.dot(F_d, F_d))):.4g} N beyond "
+                             f"{labels[1]} = {max_force:g} N")
+    if st == PLAN_MISFIT:
+        raise ValueError("step_wire: a stamp plan reaches beyond its message's bytes")
+    return _in.reject(st, names)
+
+
 # ============================================================================ controller class
 class CableController(KernelController):
     """Tension planner + cable controllers of all n cables (paper Secs. 3.5, 3.6).
@@ -501,6 +617,21 @@ class CableController(KernelController):
                    "J0_hat": np.array(self.params.J0_ref)}
         self.update(0.0, 0.0025, hover, F, np.zeros(3), np.zeros((n, 3)), payload=payload)
         self.update(0.0025, 0.0025, hover, F, np.zeros(3), np.zeros((n, 3)), payload=payload)
+        # the node's step_wire, typed as the node calls it: inputs and their indices read-only
+        # (views of received bytes), the outgoing views and the gathers writable
+        state = np.concatenate(([0.0, 0.0, 0.0, 1.0], np.zeros(6), hover["q"].ravel(), np.zeros(3 * n)))
+        wrench = np.concatenate((F, np.zeros(3), F, np.zeros(3), payload["m0_hat"], payload["J0_hat"],
+                                 np.zeros(3 * n)))
+        ro = [_in.readonly(a) for a in (state, wrench, np.arange(state.size), np.arange(wrench.size),
+                                     np.arange(3 * n))]
+        ones = tuple(np.zeros(3) for _ in range(n))
+        at = np.arange(3 * n).reshape(n, 3)
+        plan = [_in.readonly(np.column_stack((8 * np.arange(m), np.full(m, 8)))) for m in (3 + 4 * n, 4)]
+        u8 = tuple(np.zeros(8 * (3 + 4 * n), np.uint8) for _ in range(n + 1))      # (each plan fits)
+        for k, w_at in enumerate((ro[3], _in.readonly(np.arange(18)))):
+            self.step_wire(k * 0.0025, 0.0025, ro[0], ro[2], ro[1], w_at, 1e-6, 1e9, np.zeros(4, np.int64),
+                           np.zeros(3 * n), np.arange(3 * n), ro[4], u8[0], plan[0], ones, at.copy(), at % 3,
+                           u8[1:], plan[1])
         self.reset()
 
     def update(self, t: float, dt: float, state: Any, F_d, M_d, delta_xi=None,
@@ -519,6 +650,30 @@ class CableController(KernelController):
                              self._zeros, self._ones3)
         self._filter_at(dt)
         self._run(_cable_step, (dt, i), INPUT_NAMES)
+
+    def step_wire(self, t: float, dt: float, state, state_at, wrench, wrench_at, quat_tol: float,
+                  max_force: float, stamp, all_out, all_src, all_at, all_u8, all_plan, one_out: tuple, one_src,
+                  one_at, one_u8: tuple, one_plan, labels: tuple = WIRE_LABELS) -> None:
+        """The cable node's step on the messages' bytes, one compiled call
+        (:func:`_cable_wire`, which documents the arguments): the state and the wrench command
+        are read from their float64 views, the outputs are scattered into the outgoing
+        buffers' views (``all_src``, ``one_src``: :meth:`packed_index` of the fields they
+        carry). The checks of :meth:`step`, after the node's two (``labels``: who they
+        name); InputRejected with nothing written or changed."""
+        _in.scalar(t, "t")
+        dt = _in.scalar(dt, "dt", positive=True)
+        n = self.n
+        if state_at.shape != (10 + 6 * n,) or wrench_at.ndim != 1 or wrench_at.shape[0] < 18 \
+                or all_src.shape != all_at.shape or one_src.shape != one_at.shape or len(one_out) != n \
+                or len(one_u8) != n or all_plan.shape != (3 + 4 * n, 2) or one_plan.shape != (4, 2):
+            raise ValueError(f"step_wire: index shapes {state_at.shape}, {wrench_at.shape}, {all_src.shape} "
+                             f"/ {all_at.shape}, {one_src.shape} / {one_at.shape} and {len(one_out)} vehicles "
+                             f"do not fit n = {n}")
+        self._filter_at(dt)
+        self._run(_cable_wire, (dt, state, state_at, wrench, wrench_at, quat_tol, max_force, stamp, all_out, all_src,
+                                all_at, all_u8, all_plan, one_out, one_src, one_at, one_u8, one_plan), INPUT_NAMES,
+                  lambda st, names: _wire_reject(st, names, state[state_at[:4]], wrench[wrench_at[:3]], quat_tol,
+                                                 max_force, labels), packed_too=True)
 
     def _filter_at(self, dt: float) -> None:
         """The low-passes' coefficients at ``dt`` [s] in the constants (once per dt; the

@@ -6,8 +6,14 @@ publishes ``/cable_setpoints`` (every output of every cable; the payload control
 Delta_bar_xi law and the recorder use it) and ``/quad<i>/cable_setpoint``
 (sanm_msgs/VehicleSetpoint: u_i [N, inertial ENU] and the status, what vehicle i's
 attitude controller acts on; the downlink's payload) for each vehicle i = 1..n.
-Fixed-layout message path (:mod:`sanm_common.wire`): inputs arrive as arrays, the
-n + 1 outgoing messages are buffers made once and refilled every step.
+Fixed-layout message path (:mod:`sanm_common.wire`): the n + 1 outgoing messages are
+buffers made once and refilled every step. With the built-in controller and neither a
+radio uplink nor delay prediction configured, the step from the two inputs' bytes to the
+outgoing floats (gathering the fields, the checks, R0 from its quaternion, the tension
+planner and cable control, scattering into the n + 1 buffers) is one compiled call,
+``CableController.step_wire``; otherwise (a plug-in, a link) the inputs arrive as arrays
+and the readable path below runs: the two are held equal byte for byte by
+tests/sanm_payload_controller/test_nodes.py.
 """
 from __future__ import annotations
 
@@ -19,16 +25,22 @@ from sanm_common import prototypes as proto
 from sanm_common import topics
 from sanm_common.errors import InputRejected
 from sanm_common.so3 import quat_to_rot_to
-from sanm_common.wire import STAMP, Outgoing, subscribe
+from sanm_common.wire import STAMP, Outgoing, seconds, subscribe
 from sanm_msgs.msg import CableSetpoint, CableSetpoints, PayloadWrenchCommand, SystemState, VehicleSetpoint
 
 from .node_common import LinkReport, LockstepControllerNode, run_node
+from .cable_control import STATE_WIRE, WIRE_LABELS, WRENCH_WIRE, CableController
+from .node_common import QUAT_TOL
 from .plugins import cable_controller
 
 #: CableSetpoint float fields <- CableController.update outputs (each (n, 3)), in this order
 _FIELDS = (("mu_d", "mu_d"), ("mu", "mu"), ("q_d", "q_d"), ("omega_d", "w_d"),
            ("omega_d_dot", "w_d_dot"), ("u_par", "u_par"), ("u_perp", "u_perp"), ("u", "u"),
            ("e_q", "e_q"), ("e_omega", "e_w"))
+
+
+#: take the compiled step where it applies (False: always the readable path; tests compare them)
+WIRE = True
 
 
 class CableControllerNode(LockstepControllerNode):
@@ -56,6 +68,27 @@ class CableControllerNode(LockstepControllerNode):
         #: the ground station's end of the uplink as a diagnostic topic (with a link)
         if self.uplink is not None:
             self.link_report = LinkReport(self, topics.LINK_UPLINK, 0, self.uplink.end, list(range(n + 1)))
+        #: the compiled step on the bytes (built-in controller, no uplink, no prediction)
+        self.wire = WIRE and isinstance(self.ctrl, CableController) and self.uplink is None \
+            and self.predictor is None
+        if self.wire:
+            self._all_view, self._all_at = self.w_all.view(self.o_all.buf), self.w_all.index
+            self._one_views = tuple(w.view(o.buf) for o, w in zip(self.o_one, self.w_one))
+            self._one_src = np.stack(self._one_ix)
+            self._one_at = np.stack([w.index for w in self.w_one])
+            self._max_force = self.n * self.max_thrust
+            # the stamps (sec, nanosec, step, status) go in by the layouts' integer-leaf plans
+            self._stamp_v = np.zeros(4, np.int64)
+            self._stamp_v[3] = CableSetpoint.STATUS_OK
+            self._all_u8, self._all_plan = np.frombuffer(self.o_all.buf, np.uint8), self.w_all_s.int_plan
+            self._one_u8 = tuple(np.frombuffer(o.buf, np.uint8) for o in self.o_one)
+            self._one_plan = self.w_one_s[0].int_plan
+            assert all(np.array_equal(w.int_plan, self._one_plan) for w in self.w_one_s)
+            subscribe(self, SystemState, topics.SYSTEM_STATE, lambda v: self.offer("state", v[2][2], v),
+                      self.in_qos, floats=dict(STATE_WIRE), scalars={**STAMP, "step": "step"}, view=True)
+            subscribe(self, PayloadWrenchCommand, topics.WRENCH_COMMAND, lambda v: self.offer("wrench", v[2][0], v),
+                      self.in_qos, floats=dict(WRENCH_WIRE), scalars={"step": "step"}, view=True)
+            return
         state = {"quat0": "payload_pose.orientation", "v0": "payload_twist.linear",
                  "W0": "payload_twist.angular", "q": "cables[*].q", "w": "cables[*].omega"}
         if self.predictor is not None:
@@ -68,7 +101,18 @@ class CableControllerNode(LockstepControllerNode):
                                        "U_x": "u_x", "U_R": "u_r", "m0_hat": "m0_hat", "J0_hat": "j0_hat"},
                   scalars={"step": "step"})
 
+    def input_time(self, inputs) -> float:
+        return seconds(*inputs["state"][2][:2]) if self.wire else super().input_time(inputs)
+
     def compute(self, step, t, dt, inputs):
+        if self.wire:
+            (state, state_at, sc), (wrench, wrench_at, _) = inputs["state"], inputs["wrench"]
+            self._stamp_v[:3] = sc
+            self.ctrl.step_wire(t, dt, state, state_at, wrench, wrench_at, QUAT_TOL, self._max_force, self._stamp_v,
+                                self._all_view, self._all_ix, self._all_at, self._all_u8, self._all_plan,
+                                self._one_views, self._one_src, self._one_at, self._one_u8, self._one_plan,
+                                WIRE_LABELS)
+            return True
         m, w = inputs["state"], inputs["wrench"]
         self.unit_quaternion(m["quat0"], "state payload_pose.orientation")
         # n cables cannot pull harder than n vehicles can lift: such a wrench is corrupt
@@ -90,14 +134,15 @@ class CableControllerNode(LockstepControllerNode):
         self.w_all.write_flat(self.o_all.buf, packed[self._all_ix])
         for i in range(self.n):
             self.w_one[i].write_flat(self.o_one[i].buf, packed[self._one_ix[i]])
-        return self._stamp(m, CableSetpoint.STATUS_OK)
+        return self._stamp(m["sec"], m["nsec"], m["step"], CableSetpoint.STATUS_OK)
 
     def hold(self, step, t, inputs):
         # the buffers still hold the last valid setpoints (zeros before any)
-        return self._stamp(inputs["state"], CableSetpoint.STATUS_HOLD)
+        m = inputs["state"]
+        sc = m[2] if self.wire else (m["sec"], m["nsec"], m["step"])
+        return self._stamp(*sc, CableSetpoint.STATUS_HOLD)
 
-    def _stamp(self, m, status) -> bool:
-        sec, nsec, step = m["sec"], m["nsec"], m["step"]
+    def _stamp(self, sec, nsec, step, status) -> bool:
         self.report_link(step, sec, nsec)
         self.w_all_s.write(self.o_all.buf, sec, nsec, step, *((sec, nsec, step, status) * self.n))
         for o, w in zip(self.o_one, self.w_one_s):

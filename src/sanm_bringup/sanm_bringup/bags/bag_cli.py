@@ -17,7 +17,7 @@ import sys
 import time
 from pathlib import Path
 
-from .bagio import BagError, custom_data, last_status, open_reader, run_identity
+from .bagio import BagError, custom_data, last_status, open_reader, run_identity, run_parameters
 
 
 def _agreement(configs: dict) -> str:
@@ -70,12 +70,8 @@ def cmd_info(a) -> int:
 def _excluded(meta: dict) -> str:
     """The recorder's ``exclude_regex`` as its parameters in the bag's metadata say ('' for none,
     or a bag of before it)."""
-    import yaml
-    try:
-        rec = (yaml.safe_load(meta.get("sanm.parameters", "")) or {}).get("recorder", {}) or {}
-    except (yaml.YAMLError, AttributeError):
-        return ""
-    return str(rec.get("exclude_regex") or "")
+    rec = run_parameters(meta).get("recorder") or {}
+    return str(rec.get("exclude_regex") or "") if isinstance(rec, dict) else ""
 
 
 def cmd_play(a) -> int:
