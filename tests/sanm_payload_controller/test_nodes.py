@@ -826,3 +826,34 @@ def test_cable_controller_compiled_step_equals_the_readable_one(params, trace, m
     readable = _feed_bytes(mod.CableControllerNode, params, feeds, mod, False, monkeypatch)
     assert [r[:2] for r in fast] == [(0, 1), (0, 2), (1, 3), (2, 4), (3, 5), (3, 6)]
     assert fast == readable
+
+
+def test_payload_controller_compiled_step_equals_the_readable_one(params, trace, monkeypatch):
+    """The payload node's one compiled call on the bytes (PayloadController.step_wire) writes
+    the same bytes into /payload/wrench_command, /sanm/diagnostics and /payload/wrench as the
+    readable path (gather, Reference.evaluate, step, scatter), step by step, and rejects the
+    same inputs (a NaN payload position, a non-unit payload quaternion, NaN cable errors)
+    with the same held outputs."""
+    from rclpy.serialization import serialize_message
+    from sanm_payload_controller import payload_controller_node as mod
+    from sanm_payload_controller.payload_control import _payload_wire
+    feeds = []
+    for p in trace:
+        state = p.state
+        if p.k == 2:
+            state = nan_state(state, "x0")
+        elif p.k == 3:
+            state = copy.deepcopy(state)
+            state.payload_pose.orientation.w *= 1.01
+        step = [("/system_state", serialize_message(state))]
+        if p.k > 0:
+            cables = cable_setpoints_msg(trace[p.k - 1])
+            if p.k == 4:
+                cables.cables[1].e_q.y = math.nan
+            step.insert(0, ("/cable_setpoints", serialize_message(cables)))
+        feeds.append(step)
+    fast = _feed_bytes(mod.PayloadControllerNode, params, feeds, mod, True, monkeypatch)
+    assert len(getattr(_payload_wire, "signatures", [None])) == 1
+    readable = _feed_bytes(mod.PayloadControllerNode, params, feeds, mod, False, monkeypatch)
+    assert [r[:2] for r in fast] == [(0, 1), (0, 2), (1, 3), (2, 4), (3, 5), (3, 6)]
+    assert fast == readable

@@ -56,13 +56,12 @@ from typing import Any, Mapping, NamedTuple
 import numpy as np
 
 from sanm_common.errors import InputRejected
-from sanm_common.so3 import quat_to_rot_to
 
 from . import _inputs as _in
 from sanm_common import records as _rec
 from ._jit import njit
 from ._kernel import KernelController
-from ._wire_kernels import plan_fits, put_ints
+from ._wire_kernels import plan_fits, put_ints, rotation_at
 from ._vec import OUT_OF_RANGE, check_finite, check_rotation, check_unit_rows
 from .filters import LowPassCoefficients, lowpass_step, s2_rate
 from .params import ControllerParams, as_controller_params
@@ -476,19 +475,14 @@ def _cable_wire(dt, state, state_at, wrench, wrench_at, quat_tol, max_force, sta
     for i in range(len(one_u8)):
         if not plan_fits(one_u8[i], one_plan):
             return PLAN_MISFIT
-    q0 = np.empty(4)
-    for k in range(4):
-        q0[k] = state[state_at[k]]
-    nq = math.sqrt(q0[0] * q0[0] + q0[1] * q0[1] + q0[2] * q0[2] + q0[3] * q0[3])
-    if not abs(nq - 1.0) <= quat_tol:              # (NaN fails too)
+    R0 = np.empty((3, 3))
+    if not rotation_at(state, state_at, quat_tol, R0):
         return Q0_NOT_UNIT
     F_d = np.empty(3)
     for k in range(3):
         F_d[k] = wrench[wrench_at[k]]
     if math.sqrt(F_d[0] * F_d[0] + F_d[1] * F_d[1] + F_d[2] * F_d[2]) > max_force:
         return F_BEYOND_MAX
-    R0 = np.empty((3, 3))
-    quat_to_rot_to(q0, R0)
     v0, W0, q, w = np.empty(3), np.empty(3), np.empty((n, 3)), np.empty((n, 3))
     M_d, U_x, U_R, m_hat, J_hat = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
     for k in range(3):

@@ -32,11 +32,14 @@ from typing import Any, Mapping, NamedTuple
 import numpy as np
 
 from sanm_common.errors import InputRejected
+from sanm_common.reference import reference_to
+from sanm_common.so3 import rot_to_quat_of
 
 from . import _inputs as _in
 from sanm_common import records as _rec
 from ._jit import njit
 from ._kernel import KernelController
+from ._wire_kernels import plan_fits, put_ints, rotation_at
 from ._vec import attitude_error_to, check_finite, check_rotation, check_unit_rows, matTmat
 from . import robust_adaptation as _rb
 from .integral_compensation import delta_R0_rate_to, delta_x0_rate_to, delta_xi_rate_to
@@ -353,6 +356,103 @@ def plugin_prelude(i, m0_ref, J0_ref, outputs):
     return 0
 
 
+# ============================================================================ the node's step
+#: status codes of the payload node's step, checked before anything else (negative: they
+#: are not an input's ``10 * (index + 1) + reason``): the payload quaternion is not unit;
+#: the reference is undefined at t (Reference.evaluate raises ValueError); a stamp plan
+#: does not fit its message's bytes (the caller's error: ValueError)
+Q0_NOT_UNIT, REF_UNDEFINED, PLAN_MISFIT = -1, -2, -3
+#: what ``state_at`` of :func:`_payload_wire` holds, in this order: q0 (4) R0 as a
+#: quaternion [x, y, z, w], x0 (3) [m, I], v0 (3) [m/s, I], Omega0 (3) [rad/s, body],
+#: q (n,3) [-, I]; and ``cables_at``: e_q (n,3) [-], e_omega (n,3) [rad/s] of step k-1
+STATE_WIRE = (("quat0", "payload_pose.orientation"), ("x0", "payload_pose.position"),
+              ("v0", "payload_twist.linear"), ("W0", "payload_twist.angular"), ("q", "cables[*].q"))
+CABLES_WIRE = (("e_q", "cables[*].e_q"), ("e_w", "cables[*].e_omega"))
+
+
+@njit
+def _payload_wire(dt, t, ref_c, state, state_at, cables, cables_at, has_cable, quat_tol, stamp, R0,
+                  cmd_out, cmd_src, cmd_at, cmd_u8, cmd_plan, diag_out, diag_src, diag_at, diag_u8, diag_plan,
+                  constants, memory, outputs, packed):
+    """The payload node's step from its inputs' bytes to its messages' floats in one call
+    (:meth:`PayloadController.step_wire`; the readable twin is the node's gather ->
+    quat_to_rot -> Reference.evaluate -> :meth:`PayloadController.step` -> scatter, tests
+    hold them equal).
+
+    state, cables: the float64 views of /system_state's and (step k-1's) /cable_setpoints'
+    CDR bytes (element m at byte 4 + 8m, sanm_common.wire.Incoming.view), state_at
+    (13 + 3n,) and cables_at (6n,) the elements of STATE_WIRE's and CABLES_WIRE's fields
+    in them (``has_cable`` False: none yet, the cable part of Delta_bar_xi skipped);
+    ref_c the reference's record (Reference.kernel_constants), evaluated at t [s]. The
+    payload quaternion must be unit to quat_tol; R0 (3,3) receives its rotation. Then
+    :func:`_payload_step` into ``outputs`` (``packed``: its flat float64 view) and the
+    scatter: /payload/wrench_command's floats cmd_out[cmd_at[k]] = packed[cmd_src[k]],
+    then the reference x0d (3) and R0d as a quaternion (4) in its last 7 elements of
+    cmd_at; /sanm/diagnostics' diag_out[diag_at[k]] = packed[diag_src[k]]. ``stamp`` (4,)
+    int64 (sec, nanosec, step, status) goes into cmd_plan's leaves (header, step, status of
+    cmd_u8) and (sec, nanosec, step, m_case (3), j_case (3)) into diag_plan's (of diag_u8).
+    Returns 0, Q0_NOT_UNIT, REF_UNDEFINED, PLAN_MISFIT or _payload_step's status; nothing
+    is written unless 0 but R0 (once the quaternion passed)."""
+    n = (state_at.shape[0] - 13) // 3
+    if not (plan_fits(cmd_u8, cmd_plan) and plan_fits(diag_u8, diag_plan)):
+        return PLAN_MISFIT
+    if not rotation_at(state, state_at, quat_tol, R0):
+        return Q0_NOT_UNIT
+    P, Rd, Wd, Wdd = np.empty((5, 3)), np.empty((3, 3)), np.empty(3), np.empty(3)
+    if reference_to(t, ref_c, P, Rd, Wd, Wdd) != 0:
+        return REF_UNDEFINED
+    x0, v0, W0, q = np.empty(3), np.empty(3), np.empty(3), np.empty((n, 3))
+    for k in range(3):
+        x0[k] = state[state_at[4 + k]]
+        v0[k] = state[state_at[7 + k]]
+        W0[k] = state[state_at[10 + k]]
+    for j in range(n):
+        for k in range(3):
+            q[j, k] = state[state_at[13 + 3 * j + k]]
+    e_q, e_w = np.zeros((n, 3)), np.zeros((n, 3))
+    if has_cable:
+        for j in range(n):
+            for k in range(3):
+                e_q[j, k] = cables[cables_at[3 * j + k]]
+                e_w[j, k] = cables[cables_at[3 * n + 3 * j + k]]
+    st = _payload_step(dt, PayloadInputs(x0, v0, R0, W0, q, P[0].copy(), P[1].copy(), P[2].copy(), Rd, Wd, Wdd,
+                                         e_q, e_w, has_cable), constants, memory, outputs)
+    if st != 0:
+        return st
+    m = cmd_src.shape[0]
+    for k in range(m):
+        cmd_out[cmd_at[k]] = packed[cmd_src[k]]
+    for k in range(3):
+        cmd_out[cmd_at[m + k]] = P[0, k]
+    qx, qy, qz, qw = rot_to_quat_of(Rd)
+    cmd_out[cmd_at[m + 3]], cmd_out[cmd_at[m + 4]], cmd_out[cmd_at[m + 5]], cmd_out[cmd_at[m + 6]] = qx, qy, qz, qw
+    for k in range(diag_src.shape[0]):
+        diag_out[diag_at[k]] = packed[diag_src[k]]
+    put_ints(cmd_u8, cmd_plan, stamp)
+    o = outputs[0]
+    d = np.empty(9, np.int64)
+    d[:3] = stamp[:3]
+    for j in range(3):
+        d[3 + j] = np.int64(o.m_case[j])
+        d[6 + j] = np.int64(o.J_case[j])
+    put_ints(diag_u8, diag_plan, d)
+    return 0
+
+
+#: who a reject of the node's policy names: the payload quaternion
+WIRE_LABELS = ("state payload_pose.orientation",)
+
+
+def _wire_reject(st: int, names: tuple, q0, quat_tol: float, t: float, labels: tuple) -> InputRejected:
+    if st == Q0_NOT_UNIT:
+        return _in.not_unit_quaternion(q0, labels[0], quat_tol)
+    if st == REF_UNDEFINED:
+        raise ValueError(f"the reference is undefined at t = {t} (zero velocity)")
+    if st == PLAN_MISFIT:
+        raise ValueError("step_wire: a stamp plan reaches beyond its message's bytes")
+    return _in.reject(st, names)
+
+
 # ============================================================================ controller class
 class PayloadController(KernelController):
     """Ground-station payload controller: {F_d, M_d} with SANM (paper Secs. 3.1-3.4).
@@ -456,6 +556,46 @@ class PayloadController(KernelController):
         (:meth:`packed_index`), the switching cases in ``self.cases``."""
         dt, i = payload_inputs(self.n, t, dt, state, ref, cable_errors, self._zeros_n3)
         self._run(_payload_step, (dt, i), INPUT_NAMES)
+
+    def step_wire(self, t: float, dt: float, ref_c, state, state_at, cables, cables_at, has_cable: bool,
+                  quat_tol: float, stamp, R0, cmd_out, cmd_src, cmd_at, cmd_u8, cmd_plan, diag_out, diag_src,
+                  diag_at, diag_u8, diag_plan, labels: tuple = WIRE_LABELS) -> None:
+        """The payload node's step on the messages' bytes, one compiled call
+        (:func:`_payload_wire`, which documents the arguments; ``ref_c``: the reference's
+        Reference.kernel_constants; ``cmd_src``, ``diag_src``: :meth:`packed_index` of the
+        fields the messages carry). The checks of :meth:`step` after the node's unit
+        quaternion (``labels``: who it names); InputRejected with nothing written or changed."""
+        _in.scalar(t, "t")
+        dt = _in.scalar(dt, "dt", positive=True)
+        n = self.n
+        if has_cable and cables_at.shape != (6 * n,):
+            raise InputRejected(f"cable_errors.e_q must have shape {(n, 3)}, got {(cables_at.shape[0] // 6, 3)}")
+        if state_at.shape != (13 + 3 * n,) or cmd_at.shape != (cmd_src.shape[0] + 7,) \
+                or diag_at.shape != diag_src.shape or cmd_plan.shape != (4, 2) or diag_plan.shape != (9, 2):
+            raise ValueError(f"step_wire: index shapes {state_at.shape}, {cmd_src.shape} / {cmd_at.shape}, "
+                             f"{diag_src.shape} / {diag_at.shape}, plans {cmd_plan.shape}, {diag_plan.shape} "
+                             f"do not fit n = {n}")
+        self._run(_payload_wire, (dt, t, ref_c, state, state_at, cables, cables_at, has_cable, quat_tol, stamp, R0,
+                                  cmd_out, cmd_src, cmd_at, cmd_u8, cmd_plan, diag_out, diag_src, diag_at, diag_u8,
+                                  diag_plan), INPUT_NAMES,
+                  lambda st, names: _wire_reject(st, names, state[state_at[:4]], quat_tol, t, labels),
+                  packed_too=True)
+
+    def warm_up_wire(self, ref_c) -> None:
+        """Compile / load :meth:`step_wire`'s kernel for the reference record ``ref_c``, typed
+        as the node calls it (inputs and their indices read-only: views of received bytes),
+        with two dummy hover steps, then :meth:`reset`."""
+        n, ro = self.n, _in.readonly
+        state = np.concatenate(([0.0, 0.0, 0.0, 1.0], np.zeros(9), np.tile([0.0, 0.0, -1.0], n)))
+        st_at, cab, cab_at = ro(np.arange(state.size)), ro(np.zeros(6 * n)), ro(np.arange(6 * n))
+        k_cmd, k_diag = 8, 8
+        plans = [ro(np.column_stack((8 * np.arange(m), np.full(m, 8)))) for m in (4, 9)]
+        for k in range(2):
+            self.step_wire(k * 0.0025, 0.0025, ref_c, ro(state), st_at, cab, cab_at, k > 0, 1e-6,
+                           np.zeros(4, np.int64), np.empty((3, 3)), np.zeros(k_cmd + 7), np.arange(k_cmd),
+                           ro(np.arange(k_cmd + 7)), np.zeros(72, np.uint8), plans[0], np.zeros(k_diag),
+                           np.arange(k_diag), ro(np.arange(k_diag)), np.zeros(72, np.uint8), plans[1])
+        self.reset()
 
     @property
     def cases(self) -> np.ndarray:

@@ -14,8 +14,15 @@ steps and at the run's end (the last step it computed, so the final values are e
 :meth:`PayloadControllerNode._diagnostics_due`) and, every ``sim.wrench_decimation``
 steps, ``/payload/wrench`` (geometry_msgs/WrenchStamped, force and torque in the
 payload frame: a view for standard tools). Messages go over the
-fixed-layout path of :mod:`sanm_common.wire`: inputs arrive as arrays, the
-three outgoing messages are buffers made once and refilled every step.
+fixed-layout path of :mod:`sanm_common.wire`: the three outgoing messages are buffers
+made once and refilled every step. With the built-in controller, a reference that has a
+compiled twin (sanm_common.reference.reference_to) and neither a radio uplink nor delay
+prediction, the step from the inputs' bytes to the command's and the diagnostics' bytes
+(gathering the fields, the checks, R0 from its quaternion, the reference, the controller,
+R0d to a quaternion, scattering the floats and the stamps) is one compiled call,
+``PayloadController.step_wire``; otherwise (a plug-in, a link) the inputs arrive as
+arrays and the readable path below runs: the two are held equal byte for byte by
+tests/sanm_payload_controller/test_nodes.py.
 """
 from __future__ import annotations
 
@@ -29,10 +36,12 @@ from sanm_common import topics
 from sanm_common.config import section
 from sanm_common.reference import Reference
 from sanm_common.so3 import quat_to_rot_to, rots_to_quats
-from sanm_common.wire import STAMP, Outgoing, subscribe
+from sanm_common.wire import STAMP, Outgoing, seconds, subscribe
 from sanm_msgs.msg import CableSetpoints, PayloadWrenchCommand, SanmDiagnostics, SystemState
 
-from .node_common import LockstepControllerNode, run_node
+from ._inputs import readonly
+from .node_common import QUAT_TOL, LockstepControllerNode, run_node
+from .payload_control import CABLES_WIRE, STATE_WIRE, WIRE_LABELS, PayloadController
 from .plugins import payload_controller
 
 #: /payload/wrench_command float fields <- PayloadController.update outputs (in this order)
@@ -44,6 +53,10 @@ _CMD = (("wrench.force", "F_d"), ("wrench.torque", "M_d"), ("u_x", "U_x"), ("u_r
 _DIAG = (("w_x", "W_x"), ("w_r", "W_R"), ("w_x_norm", "W_x_norm"), ("w_r_norm", "W_R_norm"),
          ("h_x", "h_x"), ("h_r", "h_R"), ("m0_hat", "m0_hat"), ("j0_hat", "J0_hat"),
          ("phi_x", "phi_x"), ("phi_r", "phi_R"))
+
+
+#: take the compiled step where it applies (False: always the readable path; tests compare them)
+WIRE = True
 
 
 class PayloadControllerNode(LockstepControllerNode):
@@ -93,6 +106,14 @@ class PayloadControllerNode(LockstepControllerNode):
         self._Rd = np.empty((1, 3, 3))
         self._qd = np.empty((1, 4))
         # -- inputs
+        #: the compiled step on the bytes (built-in controller, a compiled reference, no uplink,
+        #: no prediction)
+        self.ref_c = self.ref.kernel_constants()
+        self.wire = WIRE and isinstance(self.ctrl, PayloadController) and self.ref_c is not None \
+            and self.uplink is None and self.predictor is None
+        if self.wire:
+            self._wire_setup(n)
+            return
         state = {"x0": "payload_pose.position", "quat0": "payload_pose.orientation",
                  "v0": "payload_twist.linear", "W0": "payload_twist.angular", "q": "cables[*].q"}
         cables = {"floats": {"e_q": "cables[*].e_q", "e_w": "cables[*].e_omega"}, "scalars": {"step": "step"}}
@@ -115,7 +136,56 @@ class PayloadControllerNode(LockstepControllerNode):
                       lambda m: self.offer("cables", m["step"] + 1, m), self.in_qos, **cables)
             self.offer("cables", 0, None)   # step 0 has no previous cable errors
 
+    def _wire_setup(self, n: int) -> None:
+        """The compiled step's views, indices and stamp plans; its subscriptions (view=True)."""
+        self.ctrl.warm_up_wire(self.ref_c)
+        o_cmd, o_diag = self.o_cmd, self.o_diag
+        self._cmd_args = (self.w_cmd.view(o_cmd.buf), self._cmd_ix, self.w_cmd.index,
+                          np.frombuffer(o_cmd.buf, np.uint8), self.w_cmd_s.int_plan,
+                          self.w_diag.view(o_diag.buf), self._diag_ix, self.w_diag.index,
+                          np.frombuffer(o_diag.buf, np.uint8), self.w_diag_s.int_plan)
+        self._stamp_v = np.zeros(4, np.int64)
+        self._stamp_v[3] = PayloadWrenchCommand.STATUS_OK
+        #: step 0 has no cable errors: arrays of the right types, not read
+        self._no_cables = (readonly(np.zeros(6 * n)), readonly(np.arange(6 * n)))
+        self._fd_ix = self._cmd_ix[:6]           # F_d [N, world], M_d [N m, payload]
+        subscribe(self, SystemState, topics.SYSTEM_STATE, lambda v: self.offer("state", v[2][2], v),
+                  self.in_qos, floats=dict(STATE_WIRE), scalars={**STAMP, "step": "step"}, view=True)
+        cables = {"floats": dict(CABLES_WIRE), "scalars": {"step": "step"}, "view": True}
+        if self.realtime:
+            self.join.keys = ["state"]
+            self.latest_cables = None
+            subscribe(self, CableSetpoints, topics.CABLE_SETPOINTS, lambda v: setattr(self, "latest_cables", v),
+                      self.in_qos, **cables)
+        else:
+            subscribe(self, CableSetpoints, topics.CABLE_SETPOINTS,
+                      lambda v: self.offer("cables", v[2][0] + 1, v), self.in_qos, **cables)
+            self.offer("cables", 0, None)   # step 0 has no previous cable errors
+
+    def input_time(self, inputs) -> float:
+        return seconds(*inputs["state"][2][:2]) if self.wire else super().input_time(inputs)
+
+    def _compute_wire(self, step, t, dt, inputs):
+        _state, _at, (sec, nsec, _step) = m = inputs["state"]
+        cab = self.latest_cables if self.realtime else inputs["cables"]
+        cables, cables_at = self._no_cables if cab is None else cab[:2]
+        self._stamp_v[:3] = m[2]
+        self.ctrl.step_wire(t, dt, self.ref_c, m[0], m[1], cables, cables_at, cab is not None, QUAT_TOL,
+                            self._stamp_v, self._R0, *self._cmd_args, WIRE_LABELS)
+        diag = self._diagnostics_due(step, sec * 1_000_000_000 + nsec)
+        wrench = self.wrench_decimation and step % self.wrench_decimation == 0
+        if wrench:
+            self._standard_wrench(self.ctrl.packed.ravel()[self._fd_ix], sec, nsec)
+        return (diag, wrench)
+
+    def _standard_wrench(self, cmd, sec: int, nsec: int) -> None:
+        """/payload/wrench: F_d in the payload frame and M_d (cmd: F_d, M_d, ...)."""
+        self.w_wrench.write_flat(self.o_wrench.buf, np.concatenate((self._R0.T @ cmd[0:3], cmd[3:6])))
+        self.w_wrench_s.write(self.o_wrench.buf, sec, nsec)
+
     def compute(self, step, t, dt, inputs):
+        if self.wire:
+            return self._compute_wire(step, t, dt, inputs)
         m = inputs["state"]
         self.unit_quaternion(m["quat0"], "state payload_pose.orientation")
         quat_to_rot_to(m["quat0"], self._R0)
@@ -144,8 +214,7 @@ class PayloadControllerNode(LockstepControllerNode):
         diag = self._diagnostics_due(step, sec * 1_000_000_000 + nsec)
         wrench = self.wrench_decimation and step % self.wrench_decimation == 0
         if wrench:
-            self.w_wrench.write_flat(self.o_wrench.buf, np.concatenate((self._R0.T @ cmd[0:3], cmd[3:6])))
-            self.w_wrench_s.write(self.o_wrench.buf, sec, nsec)
+            self._standard_wrench(cmd, sec, nsec)
         return (diag, wrench)
 
     def _diagnostics_due(self, step: int, stamp: int) -> bool:
@@ -169,7 +238,8 @@ class PayloadControllerNode(LockstepControllerNode):
         # the command buffer still holds the last valid wrench (the hover wrench before any);
         # no diagnostics and no standard wrench for a held step
         m = inputs["state"]
-        self.w_cmd_s.write(self.o_cmd.buf, m["sec"], m["nsec"], m["step"], PayloadWrenchCommand.STATUS_HOLD)
+        sc = m[2] if self.wire else (m["sec"], m["nsec"], m["step"])
+        self.w_cmd_s.write(self.o_cmd.buf, *sc, PayloadWrenchCommand.STATUS_HOLD)
         return (False, False)
 
     def publish_outputs(self, out) -> None:
