@@ -62,3 +62,33 @@ def test_the_plant_applies_the_thrust_clipped_to_its_range():
     np.testing.assert_array_equal(runs["below"], runs["at_min"])
     np.testing.assert_array_equal(runs["above"], runs["at_max"])
     assert not np.array_equal(runs["inside"], runs["at_min"])
+
+
+def test_the_compiled_check_answers_as_the_readable_one():
+    """check() (the compiled common case, period_kernel.within_limits, then readable_check
+    for the detail) and readable_check alone agree on random periods near every limit:
+    the same hits, and the same saturation clocks after each period."""
+    from sanm_common.reference import Reference
+    ref = Reference.from_dict({"type": "paper_circle", "paper_circle": {"centre": [-4.0, 0.0], "radius": 4.0,
+                                                                        "period": 10.0, "height": 1.0, "phase": 0.0}})
+    L = RunLimits(collision_distance=0.3, max_tension=50.0, saturation_time=0.02, thrust_range=(0.0, 40.0),
+                  max_position_error=3.0)
+    rng = np.random.default_rng(7)
+    for reference in (ref, None):
+        fast, slow = LimitMonitor(L, 3, 0.0025, reference), LimitMonitor(L, 3, 0.0025, reference)
+        assert fast._compiled is not None
+        slow._compiled = None                      # readable_check only
+        kinds = set()
+        for k in range(400):
+            t = k * 0.0025
+            x = 0.45 * np.array(FAR, dtype=float) + rng.normal(0.0, 0.06, (3, 3))
+            T = rng.uniform(0.0, 50.4, 3)
+            f = rng.uniform(-2.0, 42.0, 3)
+            if k % 50 >= 30:
+                f[2] = -1.0                        # out of range long enough to saturate
+            x0 = ref.evaluate(t)["x"] + rng.normal(0.0, 1.6, 3)
+            a, b = fast.check(_out(x, T), f, t, x0), slow.check(_out(x, T), f, t, x0)
+            assert a == b, (k, a, b)
+            np.testing.assert_array_equal(fast._out_of_range, slow._out_of_range)
+            kinds.add(None if a is None else a.kind)
+        assert kinds >= {None, "collision", "max_tension", "saturation"} and ("diverged" in kinds) == (reference is not None)

@@ -87,12 +87,43 @@ class LimitMonitor:
         self.reference = reference
         self._out_of_range = np.zeros(n)      # [s] how long each thrust has been outside its range
         self._pairs = np.triu_indices(n, 1)
+        #: the compiled check (cable_sim.period_kernel.within_limits) and its records, or None: numba off, or a
+        #: reference without a compiled twin (sanm_common.reference.reference_to)
+        self._compiled = None
+        from sanm_common.jit import COMPILED
+        ref_c = None if reference is None else reference.kernel_constants()
+        if COMPILED and (reference is None or ref_c is not None):
+            from .period_kernel import within_limits
+            self._compiled = (within_limits, self.kernel_record(), ref_c if ref_c is not None else _no_reference())
+
+    def kernel_record(self) -> np.ndarray:
+        """The limits as the compiled checks take them (cable_sim.period_kernel.limit_hit)."""
+        from sanm_common.records import record_of
+        L = self.limits
+        return record_of([("collision_distance", L.collision_distance), ("max_tension", L.max_tension),
+                          ("saturation_time", L.saturation_time),
+                          ("thrust_range", np.array(L.thrust_range, dtype=float))])
 
     def check(self, outputs: Mapping, f: np.ndarray, t: float | None = None, x0=None) -> LimitHit | None:
         """After a period: ``outputs`` the plant's (Plant.outputs / outputs_view: quad_positions,
         tensions), ``f`` (n,) the thrusts [N] commanded for it, ``t`` [s] and ``x0`` (3,) [m,
         world] the payload's time and position after it (for the position bound; None: not
-        checked). The first limit passed, or None."""
+        checked). The first limit passed, or None.
+
+        The compiled check (cable_sim.period_kernel.within_limits) answers the common case, no limit passed; when
+        it sees one, :meth:`readable_check` (its readable twin) says which, from the same
+        values (the saturation clocks advance only once)."""
+        if self._compiled is not None:
+            within, rec, ref_c = self._compiled
+            bound = self.reference is not None and x0 is not None
+            if within(outputs["quad_positions"], outputs["tensions"], np.asarray(f, dtype=float), self.dt, rec,
+                       self._out_of_range, bound, float(t) if bound else 0.0,
+                       np.asarray(x0, dtype=float) if bound else _ZERO3, ref_c, self.limits.max_position_error):
+                return None
+        return self.readable_check(outputs, f, t, x0)
+
+    def readable_check(self, outputs: Mapping, f: np.ndarray, t: float | None = None, x0=None) -> LimitHit | None:
+        """:meth:`check` in numpy (the readable twin of the compiled check; it names the limit)."""
         L = self.limits
         if self.reference is not None and x0 is not None:
             e = float(np.linalg.norm(np.asarray(x0, dtype=float) - self.reference.evaluate(float(t))["x"]))
@@ -121,3 +152,12 @@ class LimitMonitor:
                                           f"[{lo:g}, {hi:g}] N for {self._out_of_range[k]:.3g} s "
                                           f"(> plant.saturation_time {L.saturation_time:g} s)")
         return None
+
+
+_ZERO3 = np.zeros(3)
+
+
+def _no_reference() -> np.ndarray:
+    """A reference record for the compiled check when there is no position bound (not read)."""
+    from sanm_common.reference import Reference
+    return Reference.from_dict({"type": "hover", "hover": {"position": [0.0, 0.0, 1.0]}}).kernel_constants()

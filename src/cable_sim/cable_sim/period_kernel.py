@@ -21,6 +21,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from sanm_common.reference import reference_to
+
 from ._jit import njit
 from .dynamics import eval_kernel, quad_kinematics_kernel
 from .integrators import integrate_kernel, invariant_errors
@@ -182,3 +184,20 @@ def limit_hit(xq, T, f, dt, limits, out_of_range):
             return SATURATION
     out_of_range[:] = clocks
     return 0
+
+
+@njit
+def within_limits(xq, T, f, dt, limits, out_of_range, bound, t, x0, ref_c, max_err):
+    """LimitMonitor.check's common case compiled: no limit passed (True; the saturation
+    clocks advanced) or one was (False; nothing changed: the readable check then says
+    which). The position bound ||x0 - x0d(t)|| <= max_err [m] when ``bound`` (x0 (3,)
+    [m, inertial]; x0d from ``ref_c``, Reference.kernel_constants, at t [s]; an undefined
+    reference: False), then :func:`limit_hit`'s collision, tension and saturation."""
+    if bound:
+        P, R, W, Wd = np.empty((5, 3)), np.empty((3, 3)), np.empty(3), np.empty(3)
+        if reference_to(t, ref_c, P, R, W, Wd) != 0:
+            return False
+        e = np.sqrt((x0[0] - P[0, 0]) ** 2 + (x0[1] - P[0, 1]) ** 2 + (x0[2] - P[0, 2]) ** 2)
+        if not e <= max_err:
+            return False
+    return limit_hit(xq, T, f, dt, limits, out_of_range) == 0

@@ -36,6 +36,7 @@ from . import scheduler as sch
 from .limits import LimitMonitor, RunLimits, reference_of
 from .plant import Plant, PlantDiverged
 from .run_config import PlantRunConfig, initial_condition
+from .state import OV0, OX0
 from .step_messages import StepMessages
 
 
@@ -128,7 +129,8 @@ class PlantNode(Node):
             self._finish(True, f"step {s.k}: {exc}" + s.end_clause(False))
             return
         last = s.stepped(time.monotonic(), time.perf_counter())
-        hit = self.limits.check(self._publish_step(), f, pl.t, pl.state.x0)
+        # x0 [m, world] from the flat state itself (Plant.state would build a whole copy)
+        hit = self.limits.check(self._publish_step(), f, pl.t, pl.state_view[OX0:OV0])
         if hit is not None:
             self._finish(True, f"step {s.k}: {hit.kind} at t = {pl.t:.4f} s: {hit.detail}" + s.end_clause(False))
             return

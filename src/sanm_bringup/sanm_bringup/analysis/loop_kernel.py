@@ -330,10 +330,7 @@ def loop_record(loop, stop_err: float) -> np.ndarray:
 
 
 def limits_record(loop) -> np.ndarray:
-    L = loop.limits.limits
-    return records.record_of([("collision_distance", L.collision_distance), ("max_tension", L.max_tension),
-                              ("saturation_time", L.saturation_time),
-                              ("thrust_range", np.array(L.thrust_range, dtype=float))])
+    return loop.limits.kernel_record()
 
 
 class CompiledRun:
