@@ -95,6 +95,10 @@ class LimitMonitor:
         if COMPILED and (reference is None or ref_c is not None):
             from .period_kernel import within_limits
             self._compiled = (within_limits, self.kernel_record(), ref_c if ref_c is not None else _no_reference())
+            # compile / load it now, not at a run's first step (on copies: nothing changes)
+            z = np.zeros((n, 3))
+            within_limits(z, z[:, 0].copy(), z[:, 0].copy(), self.dt, self._compiled[1], z[:, 0].copy(), True, 0.0,
+                          np.zeros(3), self._compiled[2], np.inf)
 
     def kernel_record(self) -> np.ndarray:
         """The limits as the compiled checks take them (cable_sim.period_kernel.limit_hit)."""
