@@ -776,10 +776,12 @@ def test_each_controller_logs_one_ready_line_once_it_joined(ros_graph, params, w
 
 
 # --------------------------------------------------------------------------- compiled == readable
-def _feed_bytes(node_cls, params, feeds, module, wire: bool, monkeypatch) -> list:
+def _feed_bytes(node_cls, params, feeds, module, wire: bool, monkeypatch, kernel=None) -> list:
     """Build ``node_cls`` with ``module.WIRE = wire`` on its own graph, call its subscriptions'
     callbacks with each step's serialized inputs (``feeds``: [[(topic, bytes)] per step]) and
-    return, per step, (rejects, answers, every outgoing buffer's bytes)."""
+    return, per step, (rejects, answers, every outgoing buffer's bytes). With ``kernel`` (a
+    numba dispatcher): the node's steps called it as its warm-up typed it (nothing compiled
+    while stepping)."""
     from sanm_bringup.orchestration.graph import InProcessGraph
     monkeypatch.setattr(module, "WIRE", wire)
     out = []
@@ -793,10 +795,12 @@ def _feed_bytes(node_cls, params, feeds, module, wire: bool, monkeypatch) -> lis
         cbs = {s.topic_name: s.callback for s in node.subscriptions}
         bufs = [o for o in vars(node).values() if hasattr(o, "buf") and hasattr(o, "layout")]
         bufs += [o for lst in vars(node).values() if isinstance(lst, list) for o in lst if hasattr(o, "buf")]
+        compiled = len(getattr(kernel, "signatures", ()))
         for step in feeds:
             for topic, raw in step:
                 cbs[topic](raw)
             out.append((node.rejects, answers[0], [bytes(o.buf) for o in bufs]))
+        assert len(getattr(kernel, "signatures", ())) == compiled
     return out
 
 
@@ -820,9 +824,7 @@ def test_cable_controller_compiled_step_equals_the_readable_one(params, trace, m
             wrench.wrench.force.z = 1e5
         feeds.append([("/payload/wrench_command", serialize_message(wrench)),
                       ("/system_state", serialize_message(state))])
-    fast = _feed_bytes(mod.CableControllerNode, params, feeds, mod, True, monkeypatch)
-    # the node called the kernel as warm_up typed it: nothing compiled while stepping
-    assert len(getattr(_cable_wire, "signatures", [None])) == 1
+    fast = _feed_bytes(mod.CableControllerNode, params, feeds, mod, True, monkeypatch, _cable_wire)
     readable = _feed_bytes(mod.CableControllerNode, params, feeds, mod, False, monkeypatch)
     assert [r[:2] for r in fast] == [(0, 1), (0, 2), (1, 3), (2, 4), (3, 5), (3, 6)]
     assert fast == readable
@@ -852,8 +854,7 @@ def test_payload_controller_compiled_step_equals_the_readable_one(params, trace,
                 cables.cables[1].e_q.y = math.nan
             step.insert(0, ("/cable_setpoints", serialize_message(cables)))
         feeds.append(step)
-    fast = _feed_bytes(mod.PayloadControllerNode, params, feeds, mod, True, monkeypatch)
-    assert len(getattr(_payload_wire, "signatures", [None])) == 1
+    fast = _feed_bytes(mod.PayloadControllerNode, params, feeds, mod, True, monkeypatch, _payload_wire)
     readable = _feed_bytes(mod.PayloadControllerNode, params, feeds, mod, False, monkeypatch)
     assert [r[:2] for r in fast] == [(0, 1), (0, 2), (1, 3), (2, 4), (3, 5), (3, 6)]
     assert fast == readable

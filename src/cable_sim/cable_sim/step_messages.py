@@ -17,10 +17,12 @@ from sanm_common import conversions as cv
 from sanm_common import prototypes as proto
 from sanm_common import topics
 from sanm_common.so3 import rotate_t_to, rots_to_quats
+from sanm_common.jit import COMPILED
 from sanm_common.wire import Outgoing
 from sanm_msgs.msg import Disturbances as DisturbancesMsg
 from sanm_msgs.msg import RunStatus, SystemState
 
+from .message_kernel import fill_step
 from .markers import MarkerWriter
 from .markers import prototype as markers_prototype
 from .markers import reference_path
@@ -29,6 +31,10 @@ from .tf_frames import prototype as tf_prototype
 from .plant import Plant
 from .run_config import PlantRunConfig
 from .state import offsets, state_size
+
+#: fill the per-step messages in one compiled call where numba runs (False: the readable
+#: fill_readable always; tests compare them)
+FILL_COMPILED = True
 
 
 class StepMessages:
@@ -104,6 +110,34 @@ class StepMessages:
         self._vb = np.empty((n + 1, 3))
         self._rots = np.empty((n + 1, 3, 3))
         self._vel = np.empty((n + 1, 3))
+        #: the compiled fill's arguments (cable_sim.message_kernel.fill_step), or None: numba off
+        self._fill_args = self._compiled_fill_args(pos) if COMPILED and FILL_COMPILED else None
+
+    def _compiled_fill_args(self, src_size: int) -> tuple:
+        """The fixed arguments of message_kernel.fill_step (views of the buffers, indices,
+        plans), and a warm-up call on copies of the buffers (compiled / loaded now, not at
+        the run's first step)."""
+        n, st, dm = self.n, self.o_state, self.o_dist
+        self._src = np.empty(src_size)
+        self._ints = np.zeros(4 + n, np.int64)
+        u8 = lambda buf: np.frombuffer(buf, np.uint8)      # noqa: E731
+        bufs = lambda: ([st.buf, dm.buf] + [o.buf for o in self.o_odom])   # noqa: E731
+
+        def args(b):
+            return (self._rots, self._quats, self._vb, self._src,
+                    self._ix_state, self.w_state.view(b[0]), self.w_state.index, u8(b[0]), self.w_state_s.int_plan,
+                    np.stack(self._ix_odom), tuple(w.view(o) for w, o in zip(self.w_odoms, b[2:])),
+                    np.stack([w.index for w in self.w_odoms]), tuple(u8(o) for o in b[2:]),
+                    self.w_odoms_s[0].int_plan,
+                    self.w_dist.view(b[1]), self.w_dist.index, u8(b[1]), self.w_dist_s.int_plan)
+        assert all(np.array_equal(w.int_plan, self.w_odoms_s[0].int_plan) for w in self.w_odoms_s)
+        pl = self.plant
+        self._R_ix = np.arange(state_size(n))[self._oR]
+        z3, z = np.zeros((n, 3)), np.zeros(n)
+        self._d, self._imp = np.zeros(n), np.zeros(n)
+        fill_step(pl.state_vector, self._R_ix, z3, z, z3, 0.0, self._d, self._imp, np.zeros(self.w_dist.index.size),
+                  self._ints, *args([bytearray(b) for b in bufs()]))
+        return args(bufs())
 
     def ready(self) -> bool:
         """Every expected consumer is there: ``sim.min_state_subscribers`` on
@@ -118,31 +152,27 @@ class StepMessages:
         pl, n, cfg = self.plant, self.n, self.cfg
         out = pl.outputs_view()
         y = pl.state_view
-        rots, vel = self._rots, self._vel
-        rots[0] = y[6:15].reshape(3, 3)
-        rots[1:] = y[self._oR].reshape(n, 3, 3)
-        vel[0] = y[3:6]
-        vel[1:] = out["quad_velocities"]
-        rots_to_quats(rots, self._quats)
-        rotate_t_to(rots, vel, self._vb)          # twist of nav_msgs/Odometry: child (body) frame
-        src = np.concatenate((y, out["tensions"], out["quad_positions"].ravel(), vel[1:].ravel(),
-                              self._quats.ravel(), self._vb.ravel(), (out["min_tension_step"],),
-                              out["lengths"], out["impulses"]))
         ns = int(round(pl.t * 1e9))
         sec, nsec = ns // 1_000_000_000, ns % 1_000_000_000
-        st = self.o_state
-        self.w_state.write_flat(st.buf, src[self._ix_state])
-        self.w_state_s.write(st.buf, sec, nsec, k, bool(out["slack"]), *out["taut"].tolist())
-        st.publish()
+        if self._fill_args is not None:
+            ints = self._ints
+            ints[0], ints[1], ints[2], ints[3] = sec, nsec, k, out["slack"]
+            ints[4:] = out["taut"]
+            # (copies into work arrays: the plant hands out read-only parameter arrays or its own
+            # buffers, and numba would compile one kernel for each kind)
+            d, imp = self._d, self._imp
+            d[:], imp[:] = out["lengths"], out["impulses"]
+            fill_step(y, self._R_ix, out["quad_velocities"], out["tensions"], out["quad_positions"],
+                      out["min_tension_step"], d, imp, out["disturbances_flat"], ints, *self._fill_args)
+            src = self._src
+        else:
+            src = self.fill_readable(k, out, y, sec, nsec)
+        rots = self._rots
+        self.o_state.publish()
         # the controllers' inputs first, then what only the recorder takes
-        for o, w, ws, ix in zip(self.o_odom, self.w_odoms, self.w_odoms_s, self._ix_odom):
-            w.write_flat(o.buf, src[ix])
-            ws.write(o.buf, sec, nsec)
+        for o in self.o_odom:
             o.publish()
-        dm = self.o_dist
-        self.w_dist.write_flat(dm.buf, out["disturbances_flat"])    # Dx0, DR0, Dxi, DRi, phi_x, phi_R
-        self.w_dist_s.write(dm.buf, sec, nsec, k)
-        dm.publish()
+        self.o_dist.publish()
         if cfg.decimation.clock and k % cfg.decimation.clock == 0:
             self.w_clock.write(self.o_clock.buf, sec, nsec)
             self.o_clock.publish()
@@ -158,6 +188,32 @@ class StepMessages:
                                 rots[1:], ~out["taut"])
             self.o_markers.publish()
         return out
+
+    def fill_readable(self, k: int, out: dict, y: np.ndarray, sec: int, nsec: int) -> np.ndarray:
+        """The per-step messages' floats and stamps in numpy (the readable twin of
+        message_kernel.fill_step); the source vector, with the rotations and quaternions
+        in their work arrays."""
+        n = self.n
+        rots, vel = self._rots, self._vel
+        rots[0] = y[6:15].reshape(3, 3)
+        rots[1:] = y[self._oR].reshape(n, 3, 3)
+        vel[0] = y[3:6]
+        vel[1:] = out["quad_velocities"]
+        rots_to_quats(rots, self._quats)
+        rotate_t_to(rots, vel, self._vb)          # twist of nav_msgs/Odometry: child (body) frame
+        src = np.concatenate((y, out["tensions"], out["quad_positions"].ravel(), vel[1:].ravel(),
+                              self._quats.ravel(), self._vb.ravel(), (out["min_tension_step"],),
+                              out["lengths"], out["impulses"]))
+        st = self.o_state
+        self.w_state.write_flat(st.buf, src[self._ix_state])
+        self.w_state_s.write(st.buf, sec, nsec, k, bool(out["slack"]), *out["taut"].tolist())
+        for o, w, ws, ix in zip(self.o_odom, self.w_odoms, self.w_odoms_s, self._ix_odom):
+            w.write_flat(o.buf, src[ix])
+            ws.write(o.buf, sec, nsec)
+        dm = self.o_dist
+        self.w_dist.write_flat(dm.buf, out["disturbances_flat"])    # Dx0, DR0, Dxi, DRi, phi_x, phi_R
+        self.w_dist_s.write(dm.buf, sec, nsec, k)
+        return src
 
     def status(self, k: int, state: int, rtf: float, rejected: int, message: str, out: dict | None = None) -> None:
         """/run_status at step ``k``: ``state`` (RunStatus.STATE_*), ``rtf`` the real-time

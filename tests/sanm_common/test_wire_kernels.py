@@ -1,11 +1,11 @@
-"""_wire_kernels.py: the compiled integer-leaf writer is struct's pack_into, byte for byte."""
+"""wire_kernels.py: the compiled integer-leaf writer is struct's pack_into, byte for byte."""
 import numpy as np
 import pytest
 
 from sanm_common import prototypes as proto
 from sanm_common.cdr import Layout
 from sanm_common.wire import type_name
-from sanm_payload_controller._wire_kernels import plan_fits, put_ints
+from sanm_common.wire_kernels import plan_fits, put_ints
 
 N = 3
 STAMPED = ("header.stamp.sec", "header.stamp.nanosec", "step")
