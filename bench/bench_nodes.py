@@ -8,10 +8,17 @@ SANM, n = 3; median over the steps after the first fifth:
     cable_controller_msg_us: <v> us       /system_state + /payload/wrench_command in, n + 1 out
     attitude_controller_msg_us: <v> us    /quad1/odom + /quad1/cable_setpoint in, /quad1/command out
 
+and the same of the plant, payload and cable nodes on their readable paths (the numpy
+twins of their one-call compiled steps: cable_sim.step_messages.FILL_COMPILED and the
+limits' compiled check off, sanm_payload_controller's *_node.WIRE False), in the same run:
+
+    plant_msg_us_readable, payload_controller_msg_us_readable, cable_controller_msg_us_readable
+
 (the math alone: bench/bench_controllers.py, bench/bench_plant.py).
 """
 from __future__ import annotations
 
+import contextlib
 import statistics
 import sys
 import tempfile
@@ -68,6 +75,22 @@ def _count_answers(node):
     return lambda: node.k - k0
 
 
+@contextlib.contextmanager
+def _readable_paths(on: bool):
+    """The nodes built inside take their readable paths (``on``), or their compiled ones."""
+    from cable_sim import step_messages
+    from sanm_payload_controller import cable_controller_node, payload_controller_node
+    flags = [(step_messages, "FILL_COMPILED"), (payload_controller_node, "WIRE"), (cable_controller_node, "WIRE")]
+    old = [getattr(m, a) for m, a in flags]
+    for m, a in flags:
+        setattr(m, a, not on)
+    try:
+        yield
+    finally:
+        for (m, a), v in zip(flags, old):
+            setattr(m, a, v)
+
+
 def main() -> int:
     from cable_sim.plant_node import PlantNode
     from sanm_bringup.orchestration.graph import InProcessGraph
@@ -94,11 +117,16 @@ def main() -> int:
                                  (T.quad_cable_setpoint(1), m[T.quad_cable_setpoint(1)])]),
     }
     out = {}
-    for name, (cls, extra, feeds) in cases.items():
+    runs = [(name, case, False) for name, case in cases.items()]
+    runs += [(name, cases[name], True) for name in ("plant", "payload_controller", "cable_controller")]
+    for name, (cls, extra, feeds), readable in runs:
         # each node alone on its own context: nothing else in the process takes its outputs
-        with InProcessGraph(executor="events") as g:
+        with InProcessGraph(executor="events") as g, _readable_paths(readable):
             kw = {"namespace": T.vehicle_ns(1)} if extra else {}
             node = g.add(cls, parameter_overrides=ov + overrides(extra), **kw)
+            if readable and name == "plant":
+                node.limits._compiled = None        # LimitMonitor.readable_check alone
+            name = f"{name}_readable" if readable else name
             # a controller answers nothing before its admission (sanm_common.liveliness,
             # ADMIT_WAIT after its hello): inputs before it would be dropped unmeasured
             run_end = getattr(node, "run_end", None)
@@ -109,7 +137,8 @@ def main() -> int:
             if answered() < min(len(seq) for _, seq in feeds) // 2:
                 raise RuntimeError(f"{name}: answered {answered()} of the steps fed: not measured")
     for name, us in out.items():
-        print(f"{name}_msg_us: {us:.1f} us")
+        base, _, tail = name.partition("_readable")
+        print(f"{base}_msg_us{'_readable' if _ else ''}: {us:.1f} us")
     return 0
 
 
