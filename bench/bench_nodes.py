@@ -1,7 +1,7 @@
 """Per-step Python cost of each node (no DDS delivery): the node's own
 subscription callbacks fed the raw CDR inputs a recorded run gave it, step by
 step - decode, join, math, encode and publish (to no subscribers). Group B,
-SANM, n = 3; median over the steps after the first fifth:
+SANM, n = 3; median over the steps after the first fifth, median of REPEATS fresh nodes:
 
     plant_msg_us: <v> us                  cable_sim: n commands in, the step, its 4 + n (+ views) messages out
     payload_controller_msg_us: <v> us     /system_state + /cable_setpoints in, 2-3 messages out
@@ -26,6 +26,8 @@ import time
 from pathlib import Path
 
 SIM_S = 2.0
+#: each node is built and fed this many times; its figure is the median of the runs' medians
+REPEATS = 3
 
 
 def recorded_inputs(tmp: Path) -> dict[str, list[bytes]]:
@@ -116,10 +118,10 @@ def main() -> int:
                                 [(T.quad_odom(1), m[T.quad_odom(1)]),
                                  (T.quad_cable_setpoint(1), m[T.quad_cable_setpoint(1)])]),
     }
-    out = {}
+    out: dict[str, list] = {}
     runs = [(name, case, False) for name, case in cases.items()]
     runs += [(name, cases[name], True) for name in ("plant", "payload_controller", "cable_controller")]
-    for name, (cls, extra, feeds), readable in runs:
+    for name, (cls, extra, feeds), readable in runs * REPEATS:       # (the kinds alternate)
         # each node alone on its own context: nothing else in the process takes its outputs
         with InProcessGraph(executor="events") as g, _readable_paths(readable):
             kw = {"namespace": T.vehicle_ns(1)} if extra else {}
@@ -133,12 +135,12 @@ def main() -> int:
             if run_end is not None and not g.spin_here_until(run_end.admitted, timeout=10.0):
                 raise RuntimeError(f"{name}: not admitted within 10 s")
             answered = _count_answers(node)
-            out[name] = per_step_us(node, feeds)
+            out.setdefault(name, []).append(per_step_us(node, feeds))
             if answered() < min(len(seq) for _, seq in feeds) // 2:
                 raise RuntimeError(f"{name}: answered {answered()} of the steps fed: not measured")
     for name, us in out.items():
-        base, _, tail = name.partition("_readable")
-        print(f"{base}_msg_us{'_readable' if _ else ''}: {us:.1f} us")
+        base, readable, _ = name.partition("_readable")
+        print(f"{base}_msg_us{readable}: {statistics.median(us):.1f} us")
     return 0
 
 
