@@ -23,21 +23,24 @@ from ._jit import njit
 
 
 @njit
-def fill_step(y, R_ix, vq, T, xq, tmin, d, imp, dist, ints, rots, quats, vb, src,
-              state_src, state_out, state_at, state_u8, state_plan,
-              odom_src, odom_out, odom_at, odom_u8, odom_plan,
-              dist_out, dist_at, dist_u8, dist_plan) -> bool:
-    """One step's messages. y the flat state (cable_sim.state), R_ix (9n,) the elements of
-    R_1..n in it, vq (n,3) [m/s] the quadrotors' velocities, T (n,) [N] tensions, xq (n,3)
-    [m] positions, tmin [N] the step's least tension, d (n,) [m] cable lengths, imp (n,)
-    [N s] impulses, dist the /disturbances floats in their order; ``ints`` (4 + n,) int64:
-    sec, nanosec, step, slack, taut_1..n. Work arrays written: rots (n+1,3,3) R0, R_i;
-    quats (n+1,4) [x, y, z, w]; vb (n+1,3) body velocities; src (the source vector).
-    /system_state: state_out[state_at[k]] = src[state_src[k]], its leaves (sec, nanosec,
-    step, slack, taut_i) by state_plan; each odometry i: odom_out[i][odom_at[i, k]] =
-    src[odom_src[i, k]], (sec, nanosec) by odom_plan; /disturbances: dist_out[dist_at[k]]
-    = dist[k], (sec, nanosec, step) by dist_plan. False (nothing written) when a plan does
-    not fit its bytes."""
+def fill_step(plant, ints, work, state_msg, odom_msgs, dist_msg) -> bool:
+    """One step's messages. ``plant`` (y, R_ix, vq, T, xq, tmin, d, imp, dist): y the flat
+    state (cable_sim.state), R_ix (9n,) the elements of R_1..n in it, vq (n,3) [m/s] the
+    quadrotors' velocities, T (n,) [N] tensions, xq (n,3) [m] positions, tmin [N] the
+    step's least tension, d (n,) [m] cable lengths, imp (n,) [N s] impulses, dist the
+    /disturbances floats in their order; ``ints`` (4 + n,) int64: sec, nanosec, step,
+    slack, taut_1..n. ``work`` (rots, quats, vb, src), written: rots (n+1,3,3) R0, R_i;
+    quats (n+1,4) [x, y, z, w]; vb (n+1,3) body velocities; src the source vector. The
+    messages (sanm_common.wire_kernels.Scatter tuples): /system_state ``state_msg``
+    (out[at[k]] = src[src_ix[k]]; its plan's leaves sec, nanosec, step, slack, taut_i),
+    the n odometries ``odom_msgs`` (out[i][at[i, k]] = src[src_ix[i, k]]; sec, nanosec)
+    and /disturbances ``dist_msg`` (out[at[k]] = dist[src_ix[k]]; sec, nanosec, step).
+    False (nothing written) when a plan does not fit its bytes."""
+    y, R_ix, vq, T, xq, tmin, d, imp, dist = plant
+    rots, quats, vb, src = work
+    state_out, state_src, state_at, state_u8, state_plan = state_msg
+    odom_out, odom_src, odom_at, odom_u8, odom_plan = odom_msgs
+    dist_out, dist_src, dist_at, dist_u8, dist_plan = dist_msg
     n = T.shape[0]
     if not (plan_fits(state_u8, state_plan) and plan_fits(dist_u8, dist_plan)):
         return False
@@ -89,6 +92,6 @@ def fill_step(y, R_ix, vq, T, xq, tmin, d, imp, dist, ints, rots, quats, vb, src
             o[odom_at[i, k]] = src[odom_src[i, k]]
         put_ints(odom_u8[i], odom_plan, ints)
     for k in range(dist_at.shape[0]):
-        dist_out[dist_at[k]] = dist[k]
+        dist_out[dist_at[k]] = dist[dist_src[k]]
     put_ints(dist_u8, dist_plan, ints)
     return True

@@ -19,6 +19,7 @@ from sanm_common import topics
 from sanm_common.so3 import rotate_t_to, rots_to_quats
 from sanm_common.jit import COMPILED
 from sanm_common.wire import Outgoing
+from sanm_common.wire_kernels import Scatter
 from sanm_msgs.msg import Disturbances as DisturbancesMsg
 from sanm_msgs.msg import RunStatus, SystemState
 
@@ -124,19 +125,21 @@ class StepMessages:
         bufs = lambda: ([st.buf, dm.buf] + [o.buf for o in self.o_odom])   # noqa: E731
 
         def args(b):
-            return (self._rots, self._quats, self._vb, self._src,
-                    self._ix_state, self.w_state.view(b[0]), self.w_state.index, u8(b[0]), self.w_state_s.int_plan,
-                    np.stack(self._ix_odom), tuple(w.view(o) for w, o in zip(self.w_odoms, b[2:])),
-                    np.stack([w.index for w in self.w_odoms]), tuple(u8(o) for o in b[2:]),
-                    self.w_odoms_s[0].int_plan,
-                    self.w_dist.view(b[1]), self.w_dist.index, u8(b[1]), self.w_dist_s.int_plan)
+            return (tuple((self._rots, self._quats, self._vb, self._src)),
+                    tuple(Scatter(self.w_state.view(b[0]), self._ix_state, self.w_state.index, u8(b[0]),
+                                  self.w_state_s.int_plan)),
+                    tuple(Scatter(tuple(w.view(o) for w, o in zip(self.w_odoms, b[2:])), np.stack(self._ix_odom),
+                                  np.stack([w.index for w in self.w_odoms]), tuple(u8(o) for o in b[2:]),
+                                  self.w_odoms_s[0].int_plan)),
+                    tuple(Scatter(self.w_dist.view(b[1]), np.arange(self.w_dist.index.size), self.w_dist.index,
+                                  u8(b[1]), self.w_dist_s.int_plan)))
         assert all(np.array_equal(w.int_plan, self.w_odoms_s[0].int_plan) for w in self.w_odoms_s)
         pl = self.plant
         self._R_ix = np.arange(state_size(n))[self._oR]
         z3, z = np.zeros((n, 3)), np.zeros(n)
         self._d, self._imp = np.zeros(n), np.zeros(n)
-        fill_step(pl.state_vector, self._R_ix, z3, z, z3, 0.0, self._d, self._imp, np.zeros(self.w_dist.index.size),
-                  self._ints, *args([bytearray(b) for b in bufs()]))
+        warm = (pl.state_vector, self._R_ix, z3, z, z3, 0.0, self._d, self._imp, np.zeros(self.w_dist.index.size))
+        fill_step(warm, self._ints, *args([bytearray(b) for b in bufs()]))
         return args(bufs())
 
     def ready(self) -> bool:
@@ -162,8 +165,8 @@ class StepMessages:
             # buffers, and numba would compile one kernel for each kind)
             d, imp = self._d, self._imp
             d[:], imp[:] = out["lengths"], out["impulses"]
-            fill_step(y, self._R_ix, out["quad_velocities"], out["tensions"], out["quad_positions"],
-                      out["min_tension_step"], d, imp, out["disturbances_flat"], ints, *self._fill_args)
+            fill_step((y, self._R_ix, out["quad_velocities"], out["tensions"], out["quad_positions"],
+                       out["min_tension_step"], d, imp, out["disturbances_flat"]), ints, *self._fill_args)
             src = self._src
         else:
             src = self.fill_readable(k, out, y, sec, nsec)

@@ -7,6 +7,10 @@ tests/sanm_common/test_wire_kernels.py holds :func:`put_ints` byte-identical to
 """
 from __future__ import annotations
 
+from typing import Any, NamedTuple
+
+import numpy as np
+
 from .jit import njit
 
 
@@ -29,3 +33,18 @@ def put_ints(u8, plan, values):
         off, size, v = plan[j, 0], plan[j, 1], values[j]
         for b in range(size):
             u8[off + b] = (v >> (8 * b)) & 0xFF
+
+
+class Scatter(NamedTuple):
+    """Where a one-call step writes one outgoing message (or, with tuples of views and
+    (n, k) index arrays, n messages of one layout): ``out`` the buffer's float64 view
+    (sanm_common.cdr.Floats.view), ``src`` the source elements of its floats, ``at``
+    their elements in ``out`` (Floats.index), ``u8`` the buffer's bytes as uint8,
+    ``plan`` its integer leaves (Scalars.int_plan). Kernels take it as a plain tuple in
+    this order (``tuple(Scatter(...))``) and unpack it by position: numba types a
+    NamedTuple on its slow path at every call, a tuple on its fast one."""
+    out: Any
+    src: np.ndarray
+    at: np.ndarray
+    u8: Any
+    plan: np.ndarray

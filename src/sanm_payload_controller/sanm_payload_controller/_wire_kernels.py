@@ -9,7 +9,7 @@ import math
 import numpy as np
 
 from sanm_common.so3 import quat_to_rot_to
-from sanm_common.wire_kernels import plan_fits, put_ints  # noqa: F401  (the controllers' kernels use them)
+from sanm_common.wire_kernels import Scatter, plan_fits, put_ints  # noqa: F401  (the controllers' kernels use them)
 
 from ._jit import njit
 

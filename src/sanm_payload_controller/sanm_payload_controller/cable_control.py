@@ -61,7 +61,7 @@ from . import _inputs as _in
 from sanm_common import records as _rec
 from ._jit import njit
 from ._kernel import KernelController
-from ._wire_kernels import plan_fits, put_ints, rotation_at
+from ._wire_kernels import Scatter, plan_fits, put_ints, rotation_at
 from ._vec import OUT_OF_RANGE, check_finite, check_rotation, check_unit_rows
 from .filters import LowPassCoefficients, lowpass_step, s2_rate
 from .params import ControllerParams, as_controller_params
@@ -450,25 +450,28 @@ WRENCH_WIRE = (("F_d", "wrench.force"), ("M_d", "wrench.torque"), ("U_x", "u_x")
 
 
 @njit
-def _cable_wire(dt, state, state_at, wrench, wrench_at, quat_tol, max_force, stamp, all_out, all_src, all_at,
-                all_u8, all_plan, one_out, one_src, one_at, one_u8, one_plan, constants, memory, outputs, packed):
-    """The cable node's step from its inputs' bytes to its outputs' floats in one call
+def _cable_wire(dt, inputs, max_force, stamp, all_msg, one_msgs, constants, memory, outputs, packed):
+    """The cable node's step from its inputs' bytes to its outputs' bytes in one call
     (:meth:`CableController.step_wire`; the readable twin is the node's gather ->
     quat_to_rot -> :meth:`CableController.step` -> scatter, tests hold them equal).
 
-    state, wrench: the float64 views of /system_state's and /payload/wrench_command's CDR
-    bytes (element m at byte 4 + 8m, sanm_common.wire.Incoming.view), state_at (10 + 6n,)
-    and wrench_at (18 + 3k,) the elements of STATE_WIRE's and WRENCH_WIRE's fields in them
-    (a command whose Delta_bar_xi has k != n rows: zeros, as in the node's readable path). The payload quaternion must be unit to quat_tol and ||F_d|| <= max_force [N]
-    (n cables cannot pull harder than n vehicles lift). Then :func:`_cable_step` into
-    ``outputs`` (``packed``: its flat float64 view) and the scatter: all_out[all_at[k]] =
-    packed[all_src[k]] (/cable_setpoints' floats) and, for each vehicle i,
-    one_out[i][one_at[i, k]] = packed[one_src[i, k]] (its /quad<i>/cable_setpoint's u_i);
-    ``stamp`` (4,) int64 (sec, nanosec, step, status) into the integer leaves of
-    all_plan (header, step, then each cable's header, step, status: all_u8 the bytes of
-    /cable_setpoints) and of one_plan (header, step, status of each one_u8[i]).
-    Returns 0, PLAN_MISFIT, Q0_NOT_UNIT, F_BEYOND_MAX or _cable_step's status; nothing is
-    written unless 0."""
+    ``inputs`` (state, state_at, wrench, wrench_at, quat_tol): the float64 views of
+    /system_state's and /payload/wrench_command's CDR bytes (element m at byte 4 + 8m,
+    sanm_common.wire.Incoming.view), state_at (10 + 6n,) and wrench_at (18 + 3k,) the
+    elements of STATE_WIRE's and WRENCH_WIRE's fields in them (a command whose
+    Delta_bar_xi has k != n rows: zeros, as in the node's readable path); the payload
+    quaternion must be unit to quat_tol and ||F_d|| <= max_force [N] (n cables cannot pull
+    harder than n vehicles lift). Then :func:`_cable_step` into ``outputs`` (``packed``:
+    its flat float64 view) and the scatter (sanm_common.wire_kernels.Scatter tuples):
+    /cable_setpoints' floats ``all_msg`` (out[at[k]] = packed[src[k]]) and, for each
+    vehicle i, its /quad<i>/cable_setpoint's u_i ``one_msgs`` (out[i][at[i, k]] =
+    packed[src[i, k]]); ``stamp`` (4,) int64 (sec, nanosec, step, status) into the integer
+    leaves of all_msg's plan (header, step, then each cable's header, step, status) and of
+    one_msgs' (header, step, status of each). Returns 0, PLAN_MISFIT, Q0_NOT_UNIT,
+    F_BEYOND_MAX or _cable_step's status; nothing is written unless 0."""
+    state, state_at, wrench, wrench_at, quat_tol = inputs
+    all_out, all_src, all_at, all_u8, all_plan = all_msg
+    one_out, one_src, one_at, one_u8, one_plan = one_msgs
     n = (state_at.shape[0] - 10) // 6
     if not plan_fits(all_u8, all_plan):
         return PLAN_MISFIT
@@ -618,14 +621,14 @@ class CableController(KernelController):
                                  np.zeros(3 * n)))
         ro = [_in.readonly(a) for a in (state, wrench, np.arange(state.size), np.arange(wrench.size),
                                      np.arange(3 * n))]
-        ones = tuple(np.zeros(3) for _ in range(n))
         at = np.arange(3 * n).reshape(n, 3)
         plan = [_in.readonly(np.column_stack((8 * np.arange(m), np.full(m, 8)))) for m in (3 + 4 * n, 4)]
         u8 = tuple(np.zeros(8 * (3 + 4 * n), np.uint8) for _ in range(n + 1))      # (each plan fits)
+        all_msg = tuple(Scatter(np.zeros(3 * n), np.arange(3 * n), ro[4], u8[0], plan[0]))
+        one_msgs = tuple(Scatter(tuple(np.zeros(3) for _ in range(n)), at.copy(), at % 3, u8[1:], plan[1]))
         for k, w_at in enumerate((ro[3], _in.readonly(np.arange(18)))):
-            self.step_wire(k * 0.0025, 0.0025, ro[0], ro[2], ro[1], w_at, 1e-6, 1e9, np.zeros(4, np.int64),
-                           np.zeros(3 * n), np.arange(3 * n), ro[4], u8[0], plan[0], ones, at.copy(), at % 3,
-                           u8[1:], plan[1])
+            self.step_wire(k * 0.0025, 0.0025, (ro[0], ro[2], ro[1], w_at, 1e-6), 1e9, np.zeros(4, np.int64),
+                           all_msg, one_msgs)
         self.reset()
 
     def update(self, t: float, dt: float, state: Any, F_d, M_d, delta_xi=None,
@@ -645,18 +648,19 @@ class CableController(KernelController):
         self._filter_at(dt)
         self._run(_cable_step, (dt, i), INPUT_NAMES)
 
-    def step_wire(self, t: float, dt: float, state, state_at, wrench, wrench_at, quat_tol: float,
-                  max_force: float, stamp, all_out, all_src, all_at, all_u8, all_plan, one_out: tuple, one_src,
-                  one_at, one_u8: tuple, one_plan, labels: tuple = WIRE_LABELS) -> None:
+    def step_wire(self, t: float, dt: float, inputs: tuple, max_force: float, stamp, all_msg: tuple,
+                  one_msgs: tuple, labels: tuple = WIRE_LABELS) -> None:
         """The cable node's step on the messages' bytes, one compiled call
-        (:func:`_cable_wire`, which documents the arguments): the state and the wrench command
-        are read from their float64 views, the outputs are scattered into the outgoing
-        buffers' views (``all_src``, ``one_src``: :meth:`packed_index` of the fields they
-        carry). The checks of :meth:`step`, after the node's two (``labels``: who they
-        name); InputRejected with nothing written or changed."""
+        (:func:`_cable_wire`, which documents the arguments; ``all_msg``, ``one_msgs``:
+        sanm_common.wire_kernels.Scatter tuples, their ``src`` :meth:`packed_index` of the
+        fields they carry). The checks of :meth:`step`, after the node's two (``labels``: who
+        they name); InputRejected with nothing written or changed."""
         _in.scalar(t, "t")
         dt = _in.scalar(dt, "dt", positive=True)
         n = self.n
+        state, state_at, wrench, wrench_at, quat_tol = inputs
+        _all_out, all_src, all_at, _all_u8, all_plan = all_msg
+        one_out, one_src, one_at, one_u8, one_plan = one_msgs
         if state_at.shape != (10 + 6 * n,) or wrench_at.ndim != 1 or wrench_at.shape[0] < 18 \
                 or all_src.shape != all_at.shape or one_src.shape != one_at.shape or len(one_out) != n \
                 or len(one_u8) != n or all_plan.shape != (3 + 4 * n, 2) or one_plan.shape != (4, 2):
@@ -664,8 +668,7 @@ class CableController(KernelController):
                              f"/ {all_at.shape}, {one_src.shape} / {one_at.shape} and {len(one_out)} vehicles "
                              f"do not fit n = {n}")
         self._filter_at(dt)
-        self._run(_cable_wire, (dt, state, state_at, wrench, wrench_at, quat_tol, max_force, stamp, all_out, all_src,
-                                all_at, all_u8, all_plan, one_out, one_src, one_at, one_u8, one_plan), INPUT_NAMES,
+        self._run(_cable_wire, (dt, inputs, max_force, stamp, all_msg, one_msgs), INPUT_NAMES,
                   lambda st, names: _wire_reject(st, names, state[state_at[:4]], wrench[wrench_at[:3]], quat_tol,
                                                  max_force, labels), packed_too=True)
 

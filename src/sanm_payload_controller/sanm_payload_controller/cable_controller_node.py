@@ -26,11 +26,11 @@ from sanm_common import topics
 from sanm_common.errors import InputRejected
 from sanm_common.so3 import quat_to_rot_to
 from sanm_common.wire import STAMP, Outgoing, seconds, subscribe
+from sanm_common.wire_kernels import Scatter
 from sanm_msgs.msg import CableSetpoint, CableSetpoints, PayloadWrenchCommand, SystemState, VehicleSetpoint
 
-from .node_common import LinkReport, LockstepControllerNode, run_node
 from .cable_control import STATE_WIRE, WIRE_LABELS, WRENCH_WIRE, CableController
-from .node_common import QUAT_TOL
+from .node_common import QUAT_TOL, LinkReport, LockstepControllerNode, run_node
 from .plugins import cable_controller
 
 #: CableSetpoint float fields <- CableController.update outputs (each (n, 3)), in this order
@@ -72,18 +72,17 @@ class CableControllerNode(LockstepControllerNode):
         self.wire = WIRE and isinstance(self.ctrl, CableController) and self.uplink is None \
             and self.predictor is None
         if self.wire:
-            self._all_view, self._all_at = self.w_all.view(self.o_all.buf), self.w_all.index
-            self._one_views = tuple(w.view(o.buf) for o, w in zip(self.o_one, self.w_one))
-            self._one_src = np.stack(self._one_ix)
-            self._one_at = np.stack([w.index for w in self.w_one])
             self._max_force = self.n * self.max_thrust
             # the stamps (sec, nanosec, step, status) go in by the layouts' integer-leaf plans
             self._stamp_v = np.zeros(4, np.int64)
             self._stamp_v[3] = CableSetpoint.STATUS_OK
-            self._all_u8, self._all_plan = np.frombuffer(self.o_all.buf, np.uint8), self.w_all_s.int_plan
-            self._one_u8 = tuple(np.frombuffer(o.buf, np.uint8) for o in self.o_one)
-            self._one_plan = self.w_one_s[0].int_plan
-            assert all(np.array_equal(w.int_plan, self._one_plan) for w in self.w_one_s)
+            plan = self.w_one_s[0].int_plan
+            assert all(np.array_equal(w.int_plan, plan) for w in self.w_one_s)
+            self._all_msg = tuple(Scatter(self.w_all.view(self.o_all.buf), self._all_ix, self.w_all.index,
+                                          np.frombuffer(self.o_all.buf, np.uint8), self.w_all_s.int_plan))
+            self._one_msgs = tuple(Scatter(tuple(w.view(o.buf) for o, w in zip(self.o_one, self.w_one)),
+                                           np.stack(self._one_ix), np.stack([w.index for w in self.w_one]),
+                                           tuple(np.frombuffer(o.buf, np.uint8) for o in self.o_one), plan))
             subscribe(self, SystemState, topics.SYSTEM_STATE, lambda v: self.offer("state", v[2][2], v),
                       self.in_qos, floats=dict(STATE_WIRE), scalars={**STAMP, "step": "step"}, view=True)
             subscribe(self, PayloadWrenchCommand, topics.WRENCH_COMMAND, lambda v: self.offer("wrench", v[2][0], v),
@@ -108,10 +107,8 @@ class CableControllerNode(LockstepControllerNode):
         if self.wire:
             (state, state_at, sc), (wrench, wrench_at, _) = inputs["state"], inputs["wrench"]
             self._stamp_v[:3] = sc
-            self.ctrl.step_wire(t, dt, state, state_at, wrench, wrench_at, QUAT_TOL, self._max_force, self._stamp_v,
-                                self._all_view, self._all_ix, self._all_at, self._all_u8, self._all_plan,
-                                self._one_views, self._one_src, self._one_at, self._one_u8, self._one_plan,
-                                WIRE_LABELS)
+            self.ctrl.step_wire(t, dt, (state, state_at, wrench, wrench_at, QUAT_TOL), self._max_force, self._stamp_v,
+                                self._all_msg, self._one_msgs, WIRE_LABELS)
             return True
         m, w = inputs["state"], inputs["wrench"]
         self.unit_quaternion(m["quat0"], "state payload_pose.orientation")

@@ -39,7 +39,7 @@ from . import _inputs as _in
 from sanm_common import records as _rec
 from ._jit import njit
 from ._kernel import KernelController
-from ._wire_kernels import plan_fits, put_ints, rotation_at
+from ._wire_kernels import Scatter, plan_fits, put_ints, rotation_at
 from ._vec import attitude_error_to, check_finite, check_rotation, check_unit_rows, matTmat
 from . import robust_adaptation as _rb
 from .integral_compensation import delta_R0_rate_to, delta_x0_rate_to, delta_xi_rate_to
@@ -371,28 +371,30 @@ CABLES_WIRE = (("e_q", "cables[*].e_q"), ("e_w", "cables[*].e_omega"))
 
 
 @njit
-def _payload_wire(dt, t, ref_c, state, state_at, cables, cables_at, has_cable, quat_tol, stamp, R0,
-                  cmd_out, cmd_src, cmd_at, cmd_u8, cmd_plan, diag_out, diag_src, diag_at, diag_u8, diag_plan,
-                  constants, memory, outputs, packed):
+def _payload_wire(dt, t, ref_c, inputs, stamp, R0, cmd_msg, diag_msg, constants, memory, outputs, packed):
     """The payload node's step from its inputs' bytes to its messages' floats in one call
     (:meth:`PayloadController.step_wire`; the readable twin is the node's gather ->
     quat_to_rot -> Reference.evaluate -> :meth:`PayloadController.step` -> scatter, tests
     hold them equal).
 
-    state, cables: the float64 views of /system_state's and (step k-1's) /cable_setpoints'
-    CDR bytes (element m at byte 4 + 8m, sanm_common.wire.Incoming.view), state_at
-    (13 + 3n,) and cables_at (6n,) the elements of STATE_WIRE's and CABLES_WIRE's fields
-    in them (``has_cable`` False: none yet, the cable part of Delta_bar_xi skipped);
-    ref_c the reference's record (Reference.kernel_constants), evaluated at t [s]. The
-    payload quaternion must be unit to quat_tol; R0 (3,3) receives its rotation. Then
-    :func:`_payload_step` into ``outputs`` (``packed``: its flat float64 view) and the
-    scatter: /payload/wrench_command's floats cmd_out[cmd_at[k]] = packed[cmd_src[k]],
-    then the reference x0d (3) and R0d as a quaternion (4) in its last 7 elements of
-    cmd_at; /sanm/diagnostics' diag_out[diag_at[k]] = packed[diag_src[k]]. ``stamp`` (4,)
-    int64 (sec, nanosec, step, status) goes into cmd_plan's leaves (header, step, status of
-    cmd_u8) and (sec, nanosec, step, m_case (3), j_case (3)) into diag_plan's (of diag_u8).
-    Returns 0, Q0_NOT_UNIT, REF_UNDEFINED, PLAN_MISFIT or _payload_step's status; nothing
-    is written unless 0 but R0 (once the quaternion passed)."""
+    ``inputs`` (state, state_at, cables, cables_at, has_cable, quat_tol): the float64 views
+    of /system_state's and (step k-1's) /cable_setpoints' CDR bytes (element m at byte
+    4 + 8m, sanm_common.wire.Incoming.view), state_at (13 + 3n,) and cables_at (6n,) the
+    elements of STATE_WIRE's and CABLES_WIRE's fields in them (``has_cable`` False: none
+    yet, the cable part of Delta_bar_xi skipped); the payload quaternion must be unit to
+    quat_tol. ref_c the reference's record (Reference.kernel_constants), evaluated at t [s];
+    R0 (3,3) receives the payload's rotation. Then :func:`_payload_step` into ``outputs``
+    (``packed``: its flat float64 view) and the scatter (sanm_common.wire_kernels.Scatter
+    tuples): /payload/wrench_command's floats ``cmd_msg`` (out[at[k]] = packed[src[k]],
+    then the reference x0d (3) and R0d as a quaternion (4) in the last 7 elements of at),
+    /sanm/diagnostics' ``diag_msg``. ``stamp`` (4,) int64 (sec, nanosec, step, status) goes
+    into cmd_msg's plan (header, step, status) and (sec, nanosec, step, m_case (3),
+    j_case (3)) into diag_msg's. Returns 0, Q0_NOT_UNIT, REF_UNDEFINED, PLAN_MISFIT or
+    _payload_step's status; nothing is written unless 0 but R0 (once the quaternion
+    passed)."""
+    state, state_at, cables, cables_at, has_cable, quat_tol = inputs
+    cmd_out, cmd_src, cmd_at, cmd_u8, cmd_plan = cmd_msg
+    diag_out, diag_src, diag_at, diag_u8, diag_plan = diag_msg
     n = (state_at.shape[0] - 13) // 3
     if not (plan_fits(cmd_u8, cmd_plan) and plan_fits(diag_u8, diag_plan)):
         return PLAN_MISFIT
@@ -557,17 +559,20 @@ class PayloadController(KernelController):
         dt, i = payload_inputs(self.n, t, dt, state, ref, cable_errors, self._zeros_n3)
         self._run(_payload_step, (dt, i), INPUT_NAMES)
 
-    def step_wire(self, t: float, dt: float, ref_c, state, state_at, cables, cables_at, has_cable: bool,
-                  quat_tol: float, stamp, R0, cmd_out, cmd_src, cmd_at, cmd_u8, cmd_plan, diag_out, diag_src,
-                  diag_at, diag_u8, diag_plan, labels: tuple = WIRE_LABELS) -> None:
+    def step_wire(self, t: float, dt: float, ref_c, inputs: tuple, stamp, R0, cmd_msg: tuple, diag_msg: tuple,
+                  labels: tuple = WIRE_LABELS) -> None:
         """The payload node's step on the messages' bytes, one compiled call
         (:func:`_payload_wire`, which documents the arguments; ``ref_c``: the reference's
-        Reference.kernel_constants; ``cmd_src``, ``diag_src``: :meth:`packed_index` of the
-        fields the messages carry). The checks of :meth:`step` after the node's unit
-        quaternion (``labels``: who it names); InputRejected with nothing written or changed."""
+        Reference.kernel_constants; ``cmd_msg``, ``diag_msg``: sanm_common.wire_kernels.Scatter
+        tuples, their ``src`` :meth:`packed_index` of the fields the messages carry). The
+        checks of :meth:`step` after the node's unit quaternion (``labels``: who it names);
+        InputRejected with nothing written or changed."""
         _in.scalar(t, "t")
         dt = _in.scalar(dt, "dt", positive=True)
         n = self.n
+        state, state_at, _cables, cables_at, has_cable, quat_tol = inputs
+        _cmd_out, cmd_src, cmd_at, _cmd_u8, cmd_plan = cmd_msg
+        _diag_out, diag_src, diag_at, _diag_u8, diag_plan = diag_msg
         if has_cable and cables_at.shape != (6 * n,):
             raise InputRejected(f"cable_errors.e_q must have shape {(n, 3)}, got {(cables_at.shape[0] // 6, 3)}")
         if state_at.shape != (13 + 3 * n,) or cmd_at.shape != (cmd_src.shape[0] + 7,) \
@@ -575,9 +580,7 @@ class PayloadController(KernelController):
             raise ValueError(f"step_wire: index shapes {state_at.shape}, {cmd_src.shape} / {cmd_at.shape}, "
                              f"{diag_src.shape} / {diag_at.shape}, plans {cmd_plan.shape}, {diag_plan.shape} "
                              f"do not fit n = {n}")
-        self._run(_payload_wire, (dt, t, ref_c, state, state_at, cables, cables_at, has_cable, quat_tol, stamp, R0,
-                                  cmd_out, cmd_src, cmd_at, cmd_u8, cmd_plan, diag_out, diag_src, diag_at, diag_u8,
-                                  diag_plan), INPUT_NAMES,
+        self._run(_payload_wire, (dt, t, ref_c, inputs, stamp, R0, cmd_msg, diag_msg), INPUT_NAMES,
                   lambda st, names: _wire_reject(st, names, state[state_at[:4]], quat_tol, t, labels),
                   packed_too=True)
 
@@ -590,11 +593,13 @@ class PayloadController(KernelController):
         st_at, cab, cab_at = ro(np.arange(state.size)), ro(np.zeros(6 * n)), ro(np.arange(6 * n))
         k_cmd, k_diag = 8, 8
         plans = [ro(np.column_stack((8 * np.arange(m), np.full(m, 8)))) for m in (4, 9)]
+        cmd = tuple(Scatter(np.zeros(k_cmd + 7), np.arange(k_cmd), ro(np.arange(k_cmd + 7)), np.zeros(72, np.uint8),
+                            plans[0]))
+        diag = tuple(Scatter(np.zeros(k_diag), np.arange(k_diag), ro(np.arange(k_diag)), np.zeros(72, np.uint8),
+                             plans[1]))
         for k in range(2):
-            self.step_wire(k * 0.0025, 0.0025, ref_c, ro(state), st_at, cab, cab_at, k > 0, 1e-6,
-                           np.zeros(4, np.int64), np.empty((3, 3)), np.zeros(k_cmd + 7), np.arange(k_cmd),
-                           ro(np.arange(k_cmd + 7)), np.zeros(72, np.uint8), plans[0], np.zeros(k_diag),
-                           np.arange(k_diag), ro(np.arange(k_diag)), np.zeros(72, np.uint8), plans[1])
+            self.step_wire(k * 0.0025, 0.0025, ref_c, (ro(state), st_at, cab, cab_at, k > 0, 1e-6),
+                           np.zeros(4, np.int64), np.empty((3, 3)), cmd, diag)
         self.reset()
 
     @property

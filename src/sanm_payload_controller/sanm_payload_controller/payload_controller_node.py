@@ -37,6 +37,7 @@ from sanm_common.config import section
 from sanm_common.reference import Reference
 from sanm_common.so3 import quat_to_rot_to, rots_to_quats
 from sanm_common.wire import STAMP, Outgoing, seconds, subscribe
+from sanm_common.wire_kernels import Scatter
 from sanm_msgs.msg import CableSetpoints, PayloadWrenchCommand, SanmDiagnostics, SystemState
 
 from ._inputs import readonly
@@ -140,10 +141,10 @@ class PayloadControllerNode(LockstepControllerNode):
         """The compiled step's views, indices and stamp plans; its subscriptions (view=True)."""
         self.ctrl.warm_up_wire(self.ref_c)
         o_cmd, o_diag = self.o_cmd, self.o_diag
-        self._cmd_args = (self.w_cmd.view(o_cmd.buf), self._cmd_ix, self.w_cmd.index,
-                          np.frombuffer(o_cmd.buf, np.uint8), self.w_cmd_s.int_plan,
-                          self.w_diag.view(o_diag.buf), self._diag_ix, self.w_diag.index,
-                          np.frombuffer(o_diag.buf, np.uint8), self.w_diag_s.int_plan)
+        self._cmd_msg = tuple(Scatter(self.w_cmd.view(o_cmd.buf), self._cmd_ix, self.w_cmd.index,
+                                      np.frombuffer(o_cmd.buf, np.uint8), self.w_cmd_s.int_plan))
+        self._diag_msg = tuple(Scatter(self.w_diag.view(o_diag.buf), self._diag_ix, self.w_diag.index,
+                                       np.frombuffer(o_diag.buf, np.uint8), self.w_diag_s.int_plan))
         self._stamp_v = np.zeros(4, np.int64)
         self._stamp_v[3] = PayloadWrenchCommand.STATUS_OK
         #: step 0 has no cable errors: arrays of the right types, not read
@@ -170,8 +171,8 @@ class PayloadControllerNode(LockstepControllerNode):
         cab = self.latest_cables if self.realtime else inputs["cables"]
         cables, cables_at = self._no_cables if cab is None else cab[:2]
         self._stamp_v[:3] = m[2]
-        self.ctrl.step_wire(t, dt, self.ref_c, m[0], m[1], cables, cables_at, cab is not None, QUAT_TOL,
-                            self._stamp_v, self._R0, *self._cmd_args, WIRE_LABELS)
+        self.ctrl.step_wire(t, dt, self.ref_c, (m[0], m[1], cables, cables_at, cab is not None, QUAT_TOL),
+                            self._stamp_v, self._R0, self._cmd_msg, self._diag_msg, WIRE_LABELS)
         diag = self._diagnostics_due(step, sec * 1_000_000_000 + nsec)
         wrench = self.wrench_decimation and step % self.wrench_decimation == 0
         if wrench:
