@@ -163,5 +163,6 @@ _ZERO3 = np.zeros(3)
 
 def _no_reference() -> np.ndarray:
     """A reference record for the compiled check when there is no position bound (not read)."""
-    from sanm_common.reference import Reference
-    return Reference.from_dict({"type": "hover", "hover": {"position": [0.0, 0.0, 1.0]}}).kernel_constants()
+    from sanm_common.records import record
+    from sanm_common.reference import KERNEL_DTYPE
+    return record(KERNEL_DTYPE)

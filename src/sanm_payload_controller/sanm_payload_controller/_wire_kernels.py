@@ -1,6 +1,6 @@
-"""Compiled helpers of the controller nodes' one-call steps besides the float64 views of
-their messages: :func:`rotation_at`; the integer leaves' writer is
-:mod:`sanm_common.wire_kernels` (re-exported here).
+"""Compiled helpers of the controller nodes' one-call steps that read their inputs'
+float64 views: :func:`gather`, :func:`rotation_at` (the integer leaves' writer is
+:mod:`sanm_common.wire_kernels`).
 """
 from __future__ import annotations
 
@@ -9,9 +9,18 @@ import math
 import numpy as np
 
 from sanm_common.so3 import quat_to_rot_to
-from sanm_common.wire_kernels import Scatter, plan_fits, put_ints  # noqa: F401  (the controllers' kernels use them)
 
 from ._jit import njit
+
+
+@njit
+def gather(view, at, first, out):
+    """out (C-contiguous, any shape) <- view[at[first + m]] for each of its elements m in C
+    order: a field of a message's float64 view by the layout's element indices. Returns out."""
+    flat = out.reshape(-1)
+    for m in range(flat.shape[0]):
+        flat[m] = view[at[first + m]]
+    return out
 
 
 @njit

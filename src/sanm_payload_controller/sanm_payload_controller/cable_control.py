@@ -56,12 +56,13 @@ from typing import Any, Mapping, NamedTuple
 import numpy as np
 
 from sanm_common.errors import InputRejected
+from sanm_common.wire_kernels import Scatter, plan_fits, put_ints
 
 from . import _inputs as _in
 from sanm_common import records as _rec
 from ._jit import njit
 from ._kernel import KernelController
-from ._wire_kernels import Scatter, plan_fits, put_ints, rotation_at
+from ._wire_kernels import gather, rotation_at
 from ._vec import OUT_OF_RANGE, check_finite, check_rotation, check_unit_rows
 from .filters import LowPassCoefficients, lowpass_step, s2_rate
 from .params import ControllerParams, as_controller_params
@@ -481,34 +482,19 @@ def _cable_wire(dt, inputs, max_force, stamp, all_msg, one_msgs, constants, memo
     R0 = np.empty((3, 3))
     if not rotation_at(state, state_at, quat_tol, R0):
         return Q0_NOT_UNIT
-    F_d = np.empty(3)
-    for k in range(3):
-        F_d[k] = wrench[wrench_at[k]]
+    F_d = gather(wrench, wrench_at, 0, np.empty(3))
     if math.sqrt(F_d[0] * F_d[0] + F_d[1] * F_d[1] + F_d[2] * F_d[2]) > max_force:
         return F_BEYOND_MAX
-    v0, W0, q, w = np.empty(3), np.empty(3), np.empty((n, 3)), np.empty((n, 3))
-    M_d, U_x, U_R, m_hat, J_hat = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
-    for k in range(3):
-        v0[k] = state[state_at[4 + k]]
-        W0[k] = state[state_at[7 + k]]
-        M_d[k] = wrench[wrench_at[3 + k]]
-    for j in range(n):
-        for k in range(3):
-            q[j, k] = state[state_at[10 + 3 * j + k]]
-            w[j, k] = state[state_at[10 + 3 * n + 3 * j + k]]
+    v0, W0 = gather(state, state_at, 4, np.empty(3)), gather(state, state_at, 7, np.empty(3))
+    q, w = gather(state, state_at, 10, np.empty((n, 3))), gather(state, state_at, 10 + 3 * n, np.empty((n, 3)))
+    M_d = gather(wrench, wrench_at, 3, np.empty(3))
     d_xi = np.zeros((n, 3))
     if wrench_at.shape[0] == 18 + 3 * n:
-        for j in range(n):
-            for k in range(3):
-                d_xi[j, k] = wrench[wrench_at[18 + 3 * j + k]]
+        gather(wrench, wrench_at, 18, d_xi)
+    U_x, U_R, m_hat, J_hat = np.ones(3), np.ones(3), np.ones(3), np.ones(3)
     if constants[0].acc_mode == ACC_COMMAND:     # else unread: ones, as cable_inputs
-        for k in range(3):
-            U_x[k] = wrench[wrench_at[6 + k]]
-            U_R[k] = wrench[wrench_at[9 + k]]
-            m_hat[k] = wrench[wrench_at[12 + k]]
-            J_hat[k] = wrench[wrench_at[15 + k]]
-    else:
-        U_x[:], U_R[:], m_hat[:], J_hat[:] = 1.0, 1.0, 1.0, 1.0
+        for a, first in ((U_x, 6), (U_R, 9), (m_hat, 12), (J_hat, 15)):
+            gather(wrench, wrench_at, first, a)
     st = _cable_step(dt, CableInputs(v0, R0, W0, q, w, F_d, M_d, d_xi, U_x, U_R, m_hat, J_hat),
                      constants, memory, outputs)
     if st != 0:

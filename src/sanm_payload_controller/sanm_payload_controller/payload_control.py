@@ -32,6 +32,7 @@ from typing import Any, Mapping, NamedTuple
 import numpy as np
 
 from sanm_common.errors import InputRejected
+from sanm_common.wire_kernels import Scatter, plan_fits, put_ints
 from sanm_common.reference import reference_to
 from sanm_common.so3 import rot_to_quat_of
 
@@ -39,7 +40,7 @@ from . import _inputs as _in
 from sanm_common import records as _rec
 from ._jit import njit
 from ._kernel import KernelController
-from ._wire_kernels import Scatter, plan_fits, put_ints, rotation_at
+from ._wire_kernels import gather, rotation_at
 from ._vec import attitude_error_to, check_finite, check_rotation, check_unit_rows, matTmat
 from . import robust_adaptation as _rb
 from .integral_compensation import delta_R0_rate_to, delta_x0_rate_to, delta_xi_rate_to
@@ -403,20 +404,12 @@ def _payload_wire(dt, t, ref_c, inputs, stamp, R0, cmd_msg, diag_msg, constants,
     P, Rd, Wd, Wdd = np.empty((5, 3)), np.empty((3, 3)), np.empty(3), np.empty(3)
     if reference_to(t, ref_c, P, Rd, Wd, Wdd) != 0:
         return REF_UNDEFINED
-    x0, v0, W0, q = np.empty(3), np.empty(3), np.empty(3), np.empty((n, 3))
-    for k in range(3):
-        x0[k] = state[state_at[4 + k]]
-        v0[k] = state[state_at[7 + k]]
-        W0[k] = state[state_at[10 + k]]
-    for j in range(n):
-        for k in range(3):
-            q[j, k] = state[state_at[13 + 3 * j + k]]
+    x0, v0 = gather(state, state_at, 4, np.empty(3)), gather(state, state_at, 7, np.empty(3))
+    W0, q = gather(state, state_at, 10, np.empty(3)), gather(state, state_at, 13, np.empty((n, 3)))
     e_q, e_w = np.zeros((n, 3)), np.zeros((n, 3))
     if has_cable:
-        for j in range(n):
-            for k in range(3):
-                e_q[j, k] = cables[cables_at[3 * j + k]]
-                e_w[j, k] = cables[cables_at[3 * n + 3 * j + k]]
+        gather(cables, cables_at, 0, e_q)
+        gather(cables, cables_at, 3 * n, e_w)
     st = _payload_step(dt, PayloadInputs(x0, v0, R0, W0, q, P[0].copy(), P[1].copy(), P[2].copy(), Rd, Wd, Wdd,
                                          e_q, e_w, has_cable), constants, memory, outputs)
     if st != 0:
