@@ -6,15 +6,19 @@ live_view_step_overhead     median lockstep step of the graph while a Foxglove c
                             markers, /tf, the position error, tensions, SANM's m0_hat and
                             every vehicle's thrust, plus /clock as server time), divided
                             by the median step while no client is connected - in one
-                            run, the two alternating PHASES times (goal <= 1.1)
+                            run, the two alternating PHASES times (goal <= 1.1); the
+                            shipped settings: the view reads the topics' live taps
+                            (``live.source`` taps, ``sim.live_tap_rate`` a wall second)
 live_view_step_ms_watched   median step with the client [ms]
 live_view_step_ms_alone     median step without it [ms]
-live_view_step_overhead_capped   the same with ``live.max_rate`` CAPPED Hz (each topic's
-                            newest message at most that often: what a screen can show),
-                            in a second run
+live_view_step_overhead_topics   the same with ``live.source`` topics (every message of the
+                            topics themselves: one more DDS delivery each), in a second run
+live_view_step_overhead_capped   ``live.source`` topics with ``live.max_rate`` CAPPED Hz (the
+                            view keeps each topic's newest message: DDS still delivers
+                            every one), in a third run
 live_view_step_overhead_nice0    the first figure again with ``live.nice`` 0 (the live view
                             at the graph's priority; the shipped default is 10), in a
-                            third run: what the lower priority buys
+                            fourth run: what the lower priority buys
 
 The graph: Group A, baseline, n = 3, the default layout (composed: one process),
 no recorder, lockstep; the live view its own process (`run --live` starts it
@@ -97,13 +101,14 @@ def phase_ms_per_step(run) -> float | None:
     return None if s1 <= s0 else (w1 - w0) / (s1 - s0) * 1e3
 
 
-def measure(max_rate: float, nice: int | None = None) -> dict | None:
+def measure(max_rate: float, nice: int | None = None, source: str | None = None) -> dict | None:
     """{"watched": [ms/step per phase], "alone": [...], "got": messages read}; None: failed (said why)."""
     from sanm_bringup.orchestration.live_process import LiveProcess, free_port
     from sanm_bringup.orchestration.run import GraphRun
 
     with tempfile.TemporaryDirectory() as tmp:
-        more = ("-p", f"live.max_rate:={max_rate}") + (("-p", f"live.nice:={nice}") if nice is not None else ())
+        more = (("-p", f"live.max_rate:={max_rate}") + (("-p", f"live.nice:={nice}") if nice is not None else ())
+                + (("-p", f"live.source:={source}") if source is not None else ()))
         live = LiveProcess(Path(tmp) / "logs", "127.0.0.1", free_port(), more)
         run = None
         try:
@@ -141,25 +146,26 @@ def measure(max_rate: float, nice: int | None = None) -> dict | None:
     return {**samples, "got": got}
 
 
+def ratio(r: dict) -> float:
+    return statistics.median(r["watched"]) / statistics.median(r["alone"])
+
+
 def main() -> int:
-    every = measure(0.0)
-    if every is None:
+    runs = {}
+    shipped = runs["shipped (taps)"] = measure(0.0)
+    if shipped is None:
         return 1
-    watched, alone = statistics.median(every["watched"]), statistics.median(every["alone"])
-    print(f"live_view_step_overhead: {watched / alone:.3f} x", flush=True)
-    print(f"live_view_step_ms_watched: {watched:.3f} ms")
-    print(f"live_view_step_ms_alone: {alone:.3f} ms", flush=True)
-    capped = measure(CAPPED)
-    if capped is None:
-        return 1
-    print(f"live_view_step_overhead_capped: "
-          f"{statistics.median(capped['watched']) / statistics.median(capped['alone']):.3f} x")
-    nice0 = measure(0.0, nice=0)
-    if nice0 is None:
-        return 1
-    print(f"live_view_step_overhead_nice0: "
-          f"{statistics.median(nice0['watched']) / statistics.median(nice0['alone']):.3f} x")
-    for name, r in (("every message", every), (f"max_rate {CAPPED:g} Hz", capped), ("live.nice 0", nice0)):
+    print(f"live_view_step_overhead: {ratio(shipped):.3f} x", flush=True)
+    print(f"live_view_step_ms_watched: {statistics.median(shipped['watched']):.3f} ms")
+    print(f"live_view_step_ms_alone: {statistics.median(shipped['alone']):.3f} ms", flush=True)
+    for name, label, kw in (("topics", "live.source topics", {"source": "topics"}),
+                            ("capped", f"topics, max_rate {CAPPED:g} Hz", {"source": "topics", "max_rate": CAPPED}),
+                            ("nice0", "live.nice 0", {"nice": 0})):
+        r = runs[label] = measure(kw.pop("max_rate", 0.0), **kw)
+        if r is None:
+            return 1
+        print(f"live_view_step_overhead_{name}: {ratio(r):.3f} x", flush=True)
+    for name, r in runs.items():
         print(f"# {name}: phases [ms/step] watched {', '.join(f'{v:.3f}' for v in r['watched'])}; "
               f"alone {', '.join(f'{v:.3f}' for v in r['alone'])}; the client read {r['got']} messages",
               file=sys.stderr)

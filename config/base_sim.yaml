@@ -40,6 +40,10 @@
       max_thrust: 200.0
       max_moment: 500.0
       linger: 0.5                # [s wall] keep publishing the final status before exiting
+      # [Hz wall] each node's outgoing per-step topics also go to /_live<topic> (hidden) at most this
+      # often, the newest each time: what the live view reads by default (live.source) - a viewer of
+      # the topics themselves costs the graph one more delivery per message (docs/usage.md §2); 0 = off
+      live_tap_rate: 30.0
       realtime:
         arm_timeout: 2.0         # [s wall] real time starts once every vehicle answered step 0, or after this
     plant:

@@ -10,5 +10,6 @@
       sndbuf: 0                  # [bytes] a client socket's send buffer (0: the kernel's)
       discovery_period: 0.5      # [s wall] how often new graph topics are looked for
       topics: [""]               # serve only these (empty: every topic)
+      source: "taps"             # taps: each topic's /_live copy (sim.live_tap_rate a wall second) | topics: every message
       max_rate: 0.0              # [Hz wall] per topic, the newest each time (0: every message)
       nice: 10                   # the live view process's niceness (0..19): the control loop gets the CPU first

@@ -76,6 +76,10 @@ def test_topic_list(graph):
         if topic in typed:
             assert typed[topic] == ros_type, topic
     assert typed["/system_state"] == "sanm_msgs/msg/SystemState"
+    # hidden topics (the live taps) only when asked, as ros2cli
+    assert not any(t.startswith("/_") for t in listed)
+    r = ros2("topic", "list", "--include-hidden-topics", *SETTLE, domain=_domain(graph))
+    assert "/_live/system_state" in r.stdout.split() and "/system_state" in r.stdout.split()
 
 
 def test_topic_info(graph):

@@ -9,7 +9,10 @@ speaking the Foxglove protocol's own subprotocol (the `websockets` package):
 * a second client, connected while the first is, subscribes and never reads: the
   graph runs to its end, and the live view counts what it dropped for that client;
 * the run's end is announced, and the server stays up: a client connecting after
-  the end is told too.
+  the end is told too;
+* by default (``live.source`` taps) the live view reads each topic's live tap: at
+  most ``sim.live_tap_rate`` messages a wall second, each the bag's message of its
+  step, in order.
 """
 from __future__ import annotations
 
@@ -52,6 +55,25 @@ async def _subscribe(ws, channels: dict, topics_: tuple[str, ...]) -> dict[int, 
     await ws.send(json.dumps({"op": "subscribe",
                               "subscriptions": [{"id": k, "channelId": channels[t]["id"]} for k, t in subs.items()]}))
     return subs
+
+
+async def _read_until_end(ws, subs: dict[int, str], out: dict, at_end=None) -> dict[str, list]:
+    """Every message data of ``subs``' topics as (log time, bytes), until a second after
+    the run's end was announced (``out["end"]`` set then; ``at_end()`` called then)."""
+    got: dict[str, list] = {t: [] for t in subs.values()}
+    while True:
+        try:
+            m = await asyncio.wait_for(ws.recv(), 120 if "end" not in out else 1.0)
+        except asyncio.TimeoutError:
+            break
+        if isinstance(m, bytes) and m[0] == 1:
+            sid, log_time = struct.unpack_from("<IQ", m, 1)
+            got[subs[sid]].append((log_time, m[13:]))
+        elif isinstance(m, str) and json.loads(m).get("id") == "sanm.run_end":
+            out["end"] = True
+            if at_end is not None:
+                at_end()
+    return got
 
 
 def _clients(url: str, out: dict, started: threading.Event) -> None:
@@ -117,8 +139,9 @@ def live_run(tmp_path_factory):
     params["recorder"]["exclude_regex"] = ""     # every topic in the bag: each served one is compared
     out: dict = {}
     with InProcessGraph(executor="events") as g:
+        # every message of the topics themselves (live.source topics): the lossless path
         lv = g.add(LiveViewNode, parameter_overrides=overrides(
-            {"live": {"port": 0, "backlog": 1024, "sndbuf": 8192}}))
+            {"live": {"port": 0, "backlog": 1024, "sndbuf": 8192, "source": "topics"}}))
         # the plant waits for one more /system_state subscriber: the live view's, made
         # once the first client subscribed
         nodes = add_graph(g, params, bag, more_subscribers=1)
@@ -297,24 +320,16 @@ def test_max_rate_forwards_the_newest_messages_only(tmp_path):
             async with websockets.connect(url, subprotocols=[SUBPROTOCOL], compression=None, max_queue=None) as ws:
                 _, channels = await _hello(ws, {"/system_state"})
                 subs = await _subscribe(ws, channels, ("/system_state",))
-                got = []
-                while True:
-                    try:
-                        m = await asyncio.wait_for(ws.recv(), 120 if "end" not in out else 1.0)
-                    except asyncio.TimeoutError:
-                        break
-                    if isinstance(m, bytes) and m[0] == 1:
-                        got.append(m[13:])
-                    elif isinstance(m, str) and json.loads(m).get("id") == "sanm.run_end":
-                        out["end"] = True
-                out["got"] = got, subs
+                got = await _read_until_end(ws, subs, out)
+                out["got"] = [data for _t, data in got["/system_state"]], subs
         try:
             asyncio.run(main())
         except BaseException as exc:
             out["error"] = repr(exc)
 
     with InProcessGraph(executor="events") as g:
-        lv = g.add(LiveViewNode, parameter_overrides=overrides({"live": {"port": 0, "max_rate": 20.0}}))
+        lv = g.add(LiveViewNode, parameter_overrides=overrides({"live": {"port": 0, "max_rate": 20.0,
+                                                                         "source": "topics"}}))
         nodes = add_graph(g, params, tmp_path / "bag", more_subscribers=1)
         th = threading.Thread(target=client, args=(lv.view.url,), daemon=True)
         th.start()
@@ -330,3 +345,66 @@ def test_max_rate_forwards_the_newest_messages_only(tmp_path):
     assert steps == sorted(set(steps))
     for m in got:
         assert bytes(ts.serialize_cdr(m, "sanm_msgs/msg/SystemState")) == by_step[m.step]
+
+
+@pytest.mark.slow
+def test_by_default_the_view_reads_the_taps_at_their_rate(tmp_path):
+    """live.source taps (the shipped default): /system_state and /quad1/command come from
+    their /_live taps - at most sim.live_tap_rate a wall second, in order, each the bag's
+    message of its step with the bag's log time. A real-time run, so that the wall time
+    (and with it the taps' count) does not depend on the machine's speed."""
+    from sanm_bringup.orchestration.graph import InProcessGraph
+    from sanm_bringup.orchestration.inprocess import add_graph
+    from sanm_bringup.live.live_view_node import LiveViewNode
+    from sanm_bringup.common.scenarios import scenario_params
+    from sanm_common import live_tap
+    from sanm_common.typestore import typestore
+    import websockets
+
+    params = scenario_params("group_a")
+    params["sim"]["duration"], params["sim"]["mode"] = 3.0, "realtime"
+    params["recorder"]["exclude_regex"] = ""
+    rate = params["sim"]["live_tap_rate"]
+    out: dict = {}
+
+    def client(url):
+        async def main():
+            async with websockets.connect(url, subprotocols=[SUBPROTOCOL], compression=None, max_queue=None) as ws:
+                _, channels = await _hello(ws, set(READ))
+                subs = await _subscribe(ws, channels, READ)
+
+                def snapshot():       # what the view reads, while this client still subscribes
+                    out["read"] = {t: r for t, (r, _sub, _f) in list(lv.subs.items())}
+                got = await _read_until_end(ws, subs, out, snapshot)
+                out["got"] = got
+        try:
+            asyncio.run(main())
+        except BaseException as exc:
+            out["error"] = repr(exc)
+
+    t0 = time.monotonic()
+    with InProcessGraph(executor="events") as g:
+        lv = g.add(LiveViewNode, parameter_overrides=overrides({"live": {"port": 0}}))
+        nodes = add_graph(g, params, tmp_path / "bag")
+        th = threading.Thread(target=client, args=(lv.view.url,), daemon=True)
+        th.start()
+        g.spin_here_until(lambda: not th.is_alive(), timeout=300)
+        wall = time.monotonic() - t0
+        nodes["recorder"].finish()
+        done = nodes["plant"].done and not nodes["plant"].failed
+    assert "error" not in out, out["error"]
+    assert done and out.get("end")
+    assert all(out["read"].get(t) == live_tap.tap_topic(t) for t in READ), out["read"]
+    ts = typestore()
+    bag, _ = _bag(tmp_path / "bag")
+    assert not any(t.startswith(live_tap.PREFIX) for t in bag)         # hidden: not recorded
+    for topic in READ:
+        ros_type = {"/system_state": "sanm_msgs/msg/SystemState", "/quad1/command": "sanm_msgs/msg/QuadrotorCommand"}[topic]
+        by_step = {m.step: (t, bytes(ts.serialize_cdr(m, ros_type))) for t, m in bag[topic]}
+        got = [(t, ts.deserialize_cdr(d, ros_type)) for t, d in out["got"][topic]]
+        steps = [m.step for _, m in got]
+        assert 5 <= len(steps) <= rate * wall + 1, (topic, len(steps), wall)
+        assert len(steps) < len(by_step) / 5
+        assert steps == sorted(set(steps)), topic
+        for t, m in got:
+            assert (t, bytes(ts.serialize_cdr(m, ros_type))) == by_step[m.step], (topic, m.step)

@@ -66,12 +66,15 @@ def test_outbox_keeps_order_and_control_and_sheds_the_oldest_data():
 
 def test_settings_defaults_and_bad_input():
     s = LiveSettings.from_params({})
-    assert (s.host, s.port, s.backlog, s.sndbuf, s.only, s.max_rate, s.nice) == ("127.0.0.1", 8765, 512, 0, [], 0.0, 10)
+    assert (s.host, s.port, s.backlog, s.sndbuf, s.only, s.max_rate, s.nice, s.source) == (
+        "127.0.0.1", 8765, 512, 0, [], 0.0, 10, "taps")
+    assert LiveSettings.from_params({"live": {"source": "topics"}}).source == "topics"
     assert LiveSettings.from_params({"live": {"topics": "/a,/b"}}).only == ["/a", "/b"]
     for bad, name in (({"port": 70000}, "live.port"), ({"port": "x"}, "live.port"), ({"backlog": 0}, "live.backlog"),
                       ({"host": ""}, "live.host"), ({"discovery_period": 0}, "live.discovery_period"),
                       ({"max_rate": -1}, "live.max_rate"), ({"max_rate": "fast"}, "live.max_rate"),
-                      ({"nice": 20}, "live.nice"), ({"nice": -1}, "live.nice")):
+                      ({"nice": 20}, "live.nice"), ({"nice": -1}, "live.nice"), ({"source": "tap"}, "live.source"),
+                      ({"source": 1}, "live.source")):
         with pytest.raises(ConfigError, match=name):
             LiveSettings.from_params({"live": bad})
 

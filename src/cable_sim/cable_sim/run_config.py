@@ -12,7 +12,8 @@ config/base.yaml; every value lives in config/):
   liveliness_lease [s] (sanm_common.liveliness; 0 = off), exit_on_done (read by the other nodes),
   max_thrust [N], max_moment [N m]: commands beyond these (per vehicle, |f_i|, max |M_i|) are
   rejected like NaN ones (the attitude controllers reject setpoints |u_i| > max_thrust),
-  status_decimation [steps], qos_depth [-], linger [s wall],
+  status_decimation [steps], qos_depth [-], linger [s wall], live_tap_rate [Hz wall] (every
+  node's outgoing topics copied that often for the live view: sanm_common.live_tap; 0 = off),
   realtime.arm_timeout [s wall] (real time starts when every vehicle answered
   step 0, or after this long).
 ``plant.actuator_delay`` [s] (one value or n): ESC/motor latency between a held command
@@ -30,6 +31,7 @@ from typing import Mapping
 import numpy as np
 
 from sanm_common.config import Tracked, check_known, count, number, positive, require, section
+from sanm_common import live_tap
 from sanm_common.errors import ConfigError
 from sanm_common.sim import SimClock
 from sanm_common.topics import Decimations
@@ -95,6 +97,7 @@ class PlantRunConfig:
     max_moment: float
     qos_depth: int
     linger: float
+    live_tap_rate: float
     actuator_delay: np.ndarray
     rt_arm_timeout: float
 
@@ -136,6 +139,7 @@ class PlantRunConfig:
             max_moment=_positive(sim, "max_moment", "sim"),
             qos_depth=max(1, _nonneg_int(sim, "qos_depth", "sim")),
             linger=float(sim.get("linger", 0.5)),
+            live_tap_rate=live_tap.check_rate(sim.get("live_tap_rate", live_tap.DEFAULT_RATE)),
             actuator_delay=act,
             rt_arm_timeout=_positive(rt, "arm_timeout", "sim.realtime") if "arm_timeout" in rt else 2.0,
         )

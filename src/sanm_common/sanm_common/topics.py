@@ -45,6 +45,12 @@ The recorder takes every topic but those ``recorder.exclude_regex`` names (as sh
 /cable_setpoints; docs/usage.md §5). The views for standard tools (/clock,
 /payload/odom, /tf, /payload/wrench, /sanm/markers) duplicate what a custom topic
 carries at full rate, so they run decimated (docs/usage.md §5).
+
+Every topic a node publishes through :class:`sanm_common.wire.Outgoing` (all the
+per-step ones above) also has a hidden live tap, ``/_live<topic>``: the same
+messages at most ``sim.live_tap_rate`` times a wall second, for the live view
+(:mod:`sanm_common.live_tap`). ``ros2 topic list`` and the recorder leave hidden
+topics out unless asked.
 """
 from __future__ import annotations
 
@@ -119,6 +125,13 @@ def per_step_topics(n: int, link: bool = False) -> list[str]:
     last published state (the recorder waits for that at the end)."""
     return ([SYSTEM_STATE, DISTURBANCES, WRENCH_COMMAND, DIAGNOSTICS, CABLE_SETPOINTS] + _vehicle_topics(n)
             + link_topics(n, link))
+
+
+def hidden(topic: str) -> bool:
+    """ROS 2's hidden names (a token starting with ``_``: rclpy's own test, as ros2cli and
+    rosbag2 use it), e.g. the live taps ``/_live/...``."""
+    from rclpy.topic_or_service_is_hidden import topic_or_service_is_hidden
+    return topic_or_service_is_hidden(topic)
 
 
 def graph_topic_types(n: int, link: bool = False) -> dict[str, str]:

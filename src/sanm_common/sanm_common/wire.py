@@ -11,7 +11,9 @@ run, so the nodes read and write their fields at fixed offsets
 * :class:`Outgoing` - one outgoing message: a buffer made once from a
   prototype, into which the node scatters each step's values
   (:meth:`Outgoing.floats` / :meth:`Outgoing.scalars` accessors), published
-  as bytes (rclpy's ``publish(bytes)``, no conversion);
+  as bytes (rclpy's ``publish(bytes)``, no conversion), and at most
+  ``sim.live_tap_rate`` times a wall second on its live tap for the live view
+  (:mod:`sanm_common.live_tap`);
 * :func:`subscribe` - a raw subscription whose callback gets a dict of the
   named fields (numpy arrays for float64 fields, Python numbers for the
   scalar ones) from an :class:`Incoming` reader. Bytes of another shape are
@@ -26,10 +28,12 @@ the round trip through DDS).
 """
 from __future__ import annotations
 
+from time import monotonic
 from typing import Any, Callable, Mapping
 
 import numpy as np
 
+from . import live_tap
 from .cdr import Layout
 from .rclpy_internals import raw_publisher
 
@@ -55,6 +59,14 @@ class Outgoing:
         # rclpy's Publisher.publish(bytes) without ~1 us of wrapper per message
         # (sanm_common.rclpy_internals: the version it was verified on)
         self._raw = raw_publisher(self.pub)
+        # the live view's copy at display rate (sanm_common.live_tap; period 0: none)
+        self.tap_period = live_tap.period_of(node) if hasattr(node, "has_parameter") else 0.0
+        self._tap = None
+        self._tap_next = 0.0
+        if self.tap_period > 0:
+            # (the resolved name: a vehicle's "command" is /quad<i>/command)
+            self.tap_pub = node.create_publisher(cls, live_tap.tap_topic(self.pub.topic_name), live_tap.qos())
+            self._tap = raw_publisher(self.tap_pub)
 
     def floats(self, **named: str):
         """A :class:`sanm_common.cdr.Floats` accessor of this message (``write_flat(self.buf, v)``)."""
@@ -65,8 +77,15 @@ class Outgoing:
         return self.layout.scalars(*paths)
 
     def publish(self) -> None:
-        """Publish the buffer as it is now (publish_raw copies it before it returns)."""
-        self._raw(self.buf if self._raw is not self.pub.publish else bytes(self.buf))
+        """Publish the buffer as it is now (publish_raw copies it before it returns), and
+        on the topic's live tap when a tap period has passed since its last copy."""
+        buf = self.buf if self._raw is not self.pub.publish else bytes(self.buf)
+        self._raw(buf)
+        if self._tap is not None:
+            now = monotonic()
+            if now >= self._tap_next:
+                self._tap_next = now + self.tap_period
+                self._tap(buf)
 
     def get_subscription_count(self) -> int:
         return self.pub.get_subscription_count()

@@ -276,6 +276,8 @@ class TopicChoice:
             return None
         if (topic in ("/rosout", "/parameter_events") or topic.startswith(topics.ALIVE_PREFIX + "/")) and not self.s.only:
             return None
+        if topics.hidden(topic) and topic not in self.s.only:
+            return None        # as rosbag2 without --include-hidden-topics (the live taps: sanm_common.live_tap)
         ros_type = self.graph_types.get(topic, types[0])
         self.check_types(topic, types)
         if ros_type not in types:

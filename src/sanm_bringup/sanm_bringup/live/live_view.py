@@ -30,7 +30,12 @@ empty: every topic), ``live.max_rate`` [Hz wall] (0, the default: every
 message; > 0: at most this many per topic and second, the newest each time:
 a lockstep graph steps faster than a screen shows, and each message costs the
 live view's process and the client CPU, bench/bench_live_view.py),
-``live.nice`` (the live view process's niceness, 0..19, default 10: on a
+``live.source`` (``taps``, the default: a topic is read from its live tap,
+``/_live<topic>``, where the graph has one - every node copies its per-step
+topics there at most ``sim.live_tap_rate`` times a wall second, so watching
+costs the graph a few tens of messages a second, not one per step; ``topics``:
+every message of the topics themselves, each one more DDS delivery for the
+graph: :mod:`sanm_common.live_tap`), ``live.nice`` (the live view process's niceness, 0..19, default 10: on a
 machine the graph shares, the scheduler gives the control loop the CPU first;
 a lockstep step waits for no viewer, and a viewer that falls behind drops its
 oldest messages).
@@ -48,6 +53,9 @@ from sanm_common.errors import ConfigError
 from .live_relay import ClientStats, Relay
 from ..bags.recording import stamp_reader
 
+#: ``live.source``: read each topic's live tap where the graph has one (sanm_common.live_tap), or
+#: every message of the topics themselves
+SOURCES = ("taps", "topics")
 #: the status id of the run's end announcement
 RUN_END_STATUS = "sanm.run_end"
 #: the SDK server's own per-client outbox [messages]: the relay reads it as it fills
@@ -66,6 +74,7 @@ class LiveSettings:
     only: list
     max_rate: float
     nice: int = 0
+    source: str = "taps"
 
     @classmethod
     def from_params(cls, params: dict) -> "LiveSettings":
@@ -86,12 +95,16 @@ class LiveSettings:
         rate = live.get("max_rate", 0.0)
         if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not 0 <= rate <= 10000:
             raise ConfigError(f"live.max_rate must be a number in [0, 10000] Hz (0: every message), got {rate!r}")
+        source = live.get("source", "taps")
+        if source not in SOURCES:
+            raise ConfigError(f"live.source must be one of {', '.join(SOURCES)}, got {source!r}")
         only = live.get("topics", []) or []
         if isinstance(only, str):
             only = [t for t in only.split(",") if t]
         return cls(host=host, port=integer("port", 8765, 0, 65535), backlog=integer("backlog", 512, 1, 1 << 20),
                    sndbuf=integer("sndbuf", 0, 0, 1 << 30), discovery_period=float(period),
-                   only=[str(t) for t in only if t], max_rate=float(rate), nice=integer("nice", 10, 0, 19))
+                   only=[str(t) for t in only if t], max_rate=float(rate), nice=integer("nice", 10, 0, 19),
+                   source=source)
 
 
 def schema_of(ts, ros_type: str) -> bytes:
@@ -103,7 +116,8 @@ def schema_of(ts, ros_type: str) -> bytes:
 def servable(topic: str, types: list[str], known, only: list) -> str | None:
     """The type to serve a discovered ``topic`` (its publishers' ``types``) as, or None:
     ROS' own topics and the liveliness beacons carry nothing to look at, a type the
-    typestore does not know has no schema."""
+    typestore does not know has no schema (hidden topics, the live taps among them, are
+    left out by the node before)."""
     if only and topic not in only:
         return None
     if topic in ("/rosout", "/parameter_events") or topic.startswith(topics.ALIVE_PREFIX + "/"):

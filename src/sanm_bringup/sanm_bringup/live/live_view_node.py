@@ -9,8 +9,10 @@ clients are handled: :mod:`sanm_bringup.live.live_view` (ROS-free).
 The node discovers the graph's topics (every ``live.discovery_period`` s) and
 advertises each one whose type the typestore knows; it subscribes a topic on
 DDS (raw bytes, best effort: a live view never holds up a publisher) only
-while some client subscribes it, and forwards each message's bytes as they
-came. With ``live.max_rate`` > 0 a topic's reader keeps only its newest
+while some client subscribes it - its live tap, ``/_live<topic>``, at most
+``sim.live_tap_rate`` messages a wall second, where the graph has one and
+``live.source`` is ``taps`` (the default; :mod:`sanm_common.live_tap`), the
+topic itself otherwise - and forwards each message's bytes as they came. With ``live.max_rate`` > 0 a topic's reader keeps only its newest
 message (depth 1, on a node no executor spins: no callback per message) and a
 timer forwards it at most that often. Started with no graph it waits; when a run ends it announces the end and
 keeps serving (a new run on the same ROS domain is served in turn) until
@@ -24,7 +26,7 @@ import time
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from sanm_common import topics
+from sanm_common import live_tap, topics
 from sanm_common.rclpy_internals import take
 from sanm_common.ros_params import node_params
 from sanm_common.ros_spin import run
@@ -50,7 +52,8 @@ class LiveViewNode(Node):
         self.qos = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,
                               reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE)
         self._events = SubscriptionEventCallbacks
-        self.subs: dict[str, object] = {}
+        self.subs: dict[str, tuple] = {}     # served topic -> (the DDS topic read, its subscription, forward)
+        self.tapped: dict[str, str] = {}     # topic -> its live tap, as discovered
         self.lost: dict[str, int] = {}       # messages DDS lost for this node's best-effort readers, per topic
         self.unservable: set[str] = set()
         self._done = (RunStatus.STATE_DONE, RunStatus.STATE_FAILED)
@@ -75,6 +78,11 @@ class LiveViewNode(Node):
     def _discover(self) -> None:
         first = not self.view.channels
         for topic, types in self.get_topic_names_and_types():
+            if topics.hidden(topic):
+                of = live_tap.tapped(topic)
+                if of is not None:
+                    self.tapped[of] = topic      # served under its topic's name
+                continue
             if topic in self.view.channels or topic in self.unservable:
                 continue
             ros_type = servable(topic, types, self.ts.types, self.settings.only)
@@ -92,7 +100,8 @@ class LiveViewNode(Node):
 
     def _follow(self) -> None:
         """Subscribe on DDS exactly what the clients subscribe (and /clock, the server
-        time, while anyone is connected)."""
+        time, while anyone is connected): each topic's live tap where the graph has one
+        (``live.source`` taps), the topic itself otherwise."""
         view = self.view
         view.tick(time.monotonic())
         want = view.wanted()
@@ -100,22 +109,25 @@ class LiveViewNode(Node):
             want.add(topics.CLOCK)
         capped = self.settings.max_rate > 0
         node = self.taps if capped else self
+        by_tap = self.settings.source == "taps"
+        for topic in set(self.subs).difference(want) | {
+                t for t, (read, _s, _f) in self.subs.items() if by_tap and read != self.tapped.get(t, t)}:
+            node.destroy_subscription(self.subs.pop(topic)[1])     # gone, or its tap came after it
         for topic in want.difference(self.subs):
             cls = topics.msg_class(view.types[topic])
+            read = self.tapped.get(topic, topic) if by_tap else topic
+            forward = view.forward(topic)
             if capped:
-                self.subs[topic] = (node.create_subscription(cls, topic, lambda _m: None, self.tap_qos, raw=True),
-                                    view.forward(topic))
+                sub = node.create_subscription(cls, read, lambda _m: None, self.tap_qos, raw=True)
             else:
-                self.subs[topic] = node.create_subscription(
-                    cls, topic, view.forward(topic), self.qos, raw=True,
+                sub = node.create_subscription(
+                    cls, read, forward, self.qos, raw=True,
                     event_callbacks=self._events(message_lost=lambda info, t=topic: self._on_lost(t, info)))
-        for topic in set(self.subs).difference(want):
-            sub = self.subs.pop(topic)
-            node.destroy_subscription(sub[0] if capped else sub)
+            self.subs[topic] = (read, sub, forward)
 
     def _poll(self) -> None:
         """(live.max_rate) forward each capped topic's newest message, if a new one came."""
-        for sub, forward in list(self.subs.values()):
+        for _read, sub, forward in list(self.subs.values()):
             got = take(sub)           # (a raw subscription: the bytes)
             if got is not None:
                 forward(got[0])

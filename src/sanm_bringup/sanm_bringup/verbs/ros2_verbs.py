@@ -2,7 +2,7 @@
 ros2cli (the PyPI wheels): the ``ros2`` shim (scripts/ros2_run_shim.py) hands
 ``topic``, ``node`` and ``bag`` to :func:`main`.
 
-    ros2 topic list [-t]
+    ros2 topic list [-t] [--include-hidden-topics]
     ros2 topic echo <topic> [type] [--once] [--csv] [--truncate-length N]
     ros2 topic hz <topic> [--window N]
     ros2 topic info <topic> [-v]
@@ -141,8 +141,10 @@ def _on_graph(quiet_pipe: bool = False):
 @_on_graph()
 def topic_list(g, a) -> None:
     g.spin(a.spin_time)
+    from sanm_common.topics import hidden
     for name, types in sorted(g.topics().items()):
-        print(f"{name} [{', '.join(types)}]" if a.show_types else name)
+        if a.include_hidden_topics or not hidden(name):
+            print(f"{name} [{', '.join(types)}]" if a.show_types else name)
 
 
 @_on_graph()
@@ -235,6 +237,8 @@ def parser() -> argparse.ArgumentParser:
         dest="cmd", required=True, parser_class=_Parser)
     p = topic.add_parser("list", help="every topic")
     p.add_argument("-t", "--show-types", action="store_true", help="also each topic's type")
+    p.add_argument("--include-hidden-topics", action="store_true",
+                   help="also hidden topics (the live taps /_live/...)")
     p.set_defaults(fn=topic_list)
     p = topic.add_parser("echo", help="print a topic's messages (YAML, or CSV)")
     p.add_argument("topic")
