@@ -14,6 +14,15 @@ limits' compiled check off, sanm_payload_controller's *_node.WIRE False), in the
 
     plant_msg_us_readable, payload_controller_msg_us_readable, cable_controller_msg_us_readable
 
+and what no Python around them could go below, in the same run (the plant's goal,
+issue 25, is <= 25 us):
+
+    plant_msg_floor_us      plant_physics_us + plant_publish_us
+    plant_physics_us        the period's physics alone (cable_sim.period_kernel.taut_period on
+                            the node's plant: 5 physics substeps and the outputs' evaluation)
+    plant_publish_us        the step's every-step publishes alone (/system_state, the n
+                            /quad<i>/odom, /disturbances: Outgoing.publish, to no subscriber)
+
 (the math alone: bench/bench_controllers.py, bench/bench_plant.py).
 """
 from __future__ import annotations
@@ -24,6 +33,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+import numpy as np
 
 SIM_S = 2.0
 #: each node is built and fed this many times; its figure is the median of the runs' medians
@@ -59,6 +70,41 @@ def per_step_us(node, feeds) -> float:
                 cb(seq[k])
         ts.append(time.perf_counter_ns() - t0)
     return statistics.median(ts[n // 5:]) / 1e3
+
+
+def plant_floor_us(node, steps: int = 400) -> tuple[float, float]:
+    """(physics, publishes) [us]: medians over ``steps`` periods on ``node``'s plant, each
+    period's physics (taut_period, the held command, the plant's disturbance schedule) and
+    the publishes of its every-step messages, as they are (their buffers unchanged)."""
+    from cable_sim.period_kernel import taut_period
+    pl, msgs = node.plant, node.msgs
+    f, M = (a.copy() for a in pl.outputs()["command"])
+    h, rng = pl.params.physics_dt, np.array(pl.params.thrust_range, dtype=float)
+    nsub = int(round(pl.control_period / h))
+    phys, pubs = [], []
+    every = [msgs.o_state, *msgs.o_odom, msgs.o_dist]
+    for _ in range(steps):
+        p = pl.period_arrays()
+        if p is None:
+            break                         # a cable went slack under the held command: enough
+        table, first, stride, _last = pl.period_tables(pl.k)
+        rows = nsub * p.constants[0]["tab_b"].shape[0]
+        a = (pl.k - first) * stride
+        tab = table[a:a + rows + 1]
+        t0 = time.perf_counter_ns()
+        code = taut_period(f, M, tab, h, nsub, rng, p)
+        t1 = time.perf_counter_ns()
+        pl.end_periods(p)
+        if code != 0:
+            break
+        for o in every:
+            o.publish()
+        t2 = time.perf_counter_ns()
+        phys.append(t1 - t0)
+        pubs.append(t2 - t1)
+    if len(phys) < 50:
+        raise RuntimeError(f"plant floor: only {len(phys)} periods measured")
+    return statistics.median(phys) / 1e3, statistics.median(pubs) / 1e3
 
 
 def _count_answers(node):
@@ -138,9 +184,16 @@ def main() -> int:
             out.setdefault(name, []).append(per_step_us(node, feeds))
             if answered() < min(len(seq) for _, seq in feeds) // 2:
                 raise RuntimeError(f"{name}: answered {answered()} of the steps fed: not measured")
+            if name == "plant":
+                phys, pubs = plant_floor_us(node)
+                out.setdefault("plant_physics", []).append(phys)
+                out.setdefault("plant_publish", []).append(pubs)
+                out.setdefault("plant_msg_floor", []).append(phys + pubs)
     for name, us in out.items():
         base, readable, _ = name.partition("_readable")
-        print(f"{base}_msg_us{readable}: {statistics.median(us):.1f} us")
+        label = f"{name}_us" if name.startswith(("plant_physics", "plant_publish", "plant_msg_floor")) \
+            else f"{base}_msg_us{readable}"
+        print(f"{label}: {statistics.median(us):.1f} us")
     return 0
 
 
