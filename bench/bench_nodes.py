@@ -9,8 +9,8 @@ SANM, n = 3; median over the steps after the first fifth, median of REPEATS fres
     attitude_controller_msg_us: <v> us    /quad1/odom + /quad1/cable_setpoint in, /quad1/command out
 
 and the same of the plant, payload and cable nodes on their readable paths (the numpy
-twins of their one-call compiled steps: cable_sim.step_messages.FILL_COMPILED and the
-limits' compiled check off, sanm_payload_controller's *_node.WIRE False), in the same run:
+twins of their one-call compiled steps: cable_sim.plant_node.WIRE, step_messages.FILL_COMPILED
+and the limits' compiled check off, sanm_payload_controller's *_node.WIRE False), in the same run:
 
     plant_msg_us_readable, payload_controller_msg_us_readable, cable_controller_msg_us_readable
 
@@ -126,9 +126,10 @@ def _count_answers(node):
 @contextlib.contextmanager
 def _readable_paths(on: bool):
     """The nodes built inside take their readable paths (``on``), or their compiled ones."""
-    from cable_sim import step_messages
+    from cable_sim import plant_node, step_messages
     from sanm_payload_controller import cable_controller_node, payload_controller_node
-    flags = [(step_messages, "FILL_COMPILED"), (payload_controller_node, "WIRE"), (cable_controller_node, "WIRE")]
+    flags = [(plant_node, "WIRE"), (step_messages, "FILL_COMPILED"), (payload_controller_node, "WIRE"),
+             (cable_controller_node, "WIRE")]
     old = [getattr(m, a) for m, a in flags]
     for m, a in flags:
         setattr(m, a, not on)

@@ -108,6 +108,16 @@ class LimitMonitor:
                           ("saturation_time", L.saturation_time),
                           ("thrust_range", np.array(L.thrust_range, dtype=float))])
 
+    def kernel_args(self) -> tuple | None:
+        """(dt, record, out_of_range, bound, ref_c, max_err): period_kernel.within_limits'
+        arguments but the period's values (cable_sim.node_kernel.node_step), the position
+        bound checked when there is a reference; None when the compiled check is off. Take
+        them each period (the readable check replaces the saturation clocks' array)."""
+        if self._compiled is None:
+            return None
+        _within, rec, ref_c = self._compiled
+        return (self.dt, rec, self._out_of_range, self.reference is not None, ref_c, self.limits.max_position_error)
+
     def check(self, outputs: Mapping, f: np.ndarray, t: float | None = None, x0=None) -> LimitHit | None:
         """After a period: ``outputs`` the plant's (Plant.outputs / outputs_view: quad_positions,
         tensions), ``f`` (n,) the thrusts [N] commanded for it, ``t`` [s] and ``x0`` (3,) [m,

@@ -112,6 +112,7 @@ class Plant:
         self._S = state_size(n)
         self._zc = np.empty(hybrid_size(n))       # the compiled period's trial state
         self._period = records.record(PERIOD_STATE)
+        self._period_arrays: PlantArrays | None = None     # period_arrays' (while its arrays are the plant's)
         #: a list of the cable events (dicts, see :meth:`_log`) when not None (tests, studies)
         self.event_log: list | None = None
         if state is None:   # payload at rest at the origin, cables as planned
@@ -158,6 +159,11 @@ class Plant:
     def state(self) -> PlantState:
         """A copy of the current state (with the cable modes, lengths and rates)."""
         return PlantState.from_hybrid(self._z, self._taut, self.params)
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per control period."""
+        return self._nsub
 
     @property
     def state_view(self) -> np.ndarray:
@@ -451,9 +457,21 @@ class Plant:
         s = self._period
         s["t"], s["k"], s["tmin_step"], s["tmin_run"] = self.t, self.k, self._tmin_step, self._tmin_run
         s["slack_ever"], s["max_q_error"], s["max_R_error"] = self._slack_ever, self.max_q_error, self.max_R_error
-        return PlantArrays(self._z, self._taut, self._constants, self._work, self._deriv, self._zprev, self._zc,
-                           self.params.rho, self.params.l, self._xq, self._vq, self._f.copy(), self._M.copy(),
-                           self._period)
+        p = self._period_arrays
+        if p is None or p.z is not self._z or p.taut is not self._taut:
+            # (kept while the plant's arrays are the same ones: a node takes them every period)
+            p = self._period_arrays = PlantArrays(
+                self._z, self._taut, self._constants, self._work, self._deriv, self._zprev, self._zc,
+                self.params.rho, self.params.l, self._xq, self._vq, self._f.copy(), self._M.copy(), self._period)
+        return p
+
+    def next_period_table(self) -> tuple[np.ndarray, np.ndarray]:
+        """(table, end): the disturbance table :meth:`step` takes for the next control period
+        on the grid (its stage rows and its end: :meth:`period_tables`' rows of it), and the
+        end row's floats - what :meth:`outputs_view`'s ``disturbances_flat`` is after that
+        period. Views (read only)."""
+        tab = self._tables(self.t, self._nsub, True)
+        return tab, tab[-1:].view(np.float64)
 
     def end_periods(self, p: PlantArrays) -> None:
         """The scalars and the held command after the compiled periods on ``p`` (of

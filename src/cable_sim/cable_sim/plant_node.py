@@ -7,6 +7,13 @@ subscribes ``/quad<i>/command`` (sanm_msgs/QuadrotorCommand), i = 1..n.
 When to step and with which commands (lockstep or realtime, latency and loss,
 validation and hold, statistics) is :mod:`cable_sim.scheduler`, ROS-free.
 
+A lockstep step whose cables are all taut is one compiled call on the commands' bytes
+(:func:`cable_sim.node_kernel.node_step`: the hold, the period, the messages' buffers,
+the limits); the readable path (the scheduler's hold, Plant.step, the fill, the check)
+takes the rest - a cable event or a slack cable, a command on another vehicle's topic,
+real time, an actuator delay, numba off, or :data:`WIRE` False - and every line
+(tests/cable_sim/test_plant_node_wire.py holds the two byte for byte).
+
 One run, one configuration (:mod:`sanm_common.run_params`): before step 0 the plant
 waits for the parameters (/sanm/node_params) of every member it knows of - each whose
 beacon it saw, each /system_state subscriber of the run, each vehicle it waits for -
@@ -20,24 +27,50 @@ from __future__ import annotations
 import sys
 import time
 
+import numpy as np
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from sanm_common import liveliness, members, run_params, topics
 from sanm_common.errors import InputRejected
+from sanm_common.jit import COMPILED
 from sanm_common.ros_params import data_qos, node_params
 from sanm_common.ready import Ready
 from sanm_common.ros_spin import run
 from sanm_common.wire import subscribe
 from sanm_msgs.msg import QuadrotorCommand, RunStatus
 
+from . import node_kernel as nk
 from . import scheduler as sch
 from .limits import LimitMonitor, RunLimits, reference_of
 from .plant import Plant, PlantDiverged
 from .run_config import PlantRunConfig, initial_condition
 from .state import OV0, OX0
+from .node_kernel import node_step
 from .step_messages import StepMessages
+
+#: the plant node steps in one compiled call (cable_sim.node_kernel.node_step) where it can;
+#: False: the readable path always (tests and bench/bench_nodes.py compare the two)
+WIRE = True
+COMMAND_FLOATS = {"thrust": "thrust", "moment": "moment"}
+COMMAND_SCALARS = {"step": "step", "vehicle_id": "vehicle_id"}
+
+
+def _scratch(x):
+    """A copy of what a kernel may write in ``x`` (tuples of arrays, nested), of the same
+    numba types: writable arrays copied, read-only ones (never written) as they are."""
+    if isinstance(x, tuple):
+        return tuple(_scratch(v) for v in x)
+    if isinstance(x, np.ndarray) and x.flags.writeable:
+        return x.copy()
+    return x
+
+
+def _command(view: tuple) -> dict:
+    """A command's (view, index, (step, vehicle_id)) as the readable path's dict."""
+    values, at, (step, vid) = view
+    return {"thrust": float(values[at[0]]), "moment": values[at[1:4]].copy(), "step": step, "vehicle_id": vid}
 
 
 
@@ -62,14 +95,15 @@ class PlantNode(Node):
         # the writers durable (a late recorder gets their history: data_qos), the readers not
         msgs = self.msgs = StepMessages(self, self.plant, cfg, data_qos(cfg.qos_depth), params)
         qos = data_qos(cfg.qos_depth, durable=False)
-        for i in range(n):
-            subscribe(self, QuadrotorCommand, topics.quad_command(i + 1),
-                      lambda m, i=i: self._on_command(i, m), qos,
-                      floats={"thrust": "thrust", "moment": "moment"},
-                      scalars={"step": "step", "vehicle_id": "vehicle_id"})
         # the logger is looked up per line: tests capture it after construction
         self.sched = sch.Scheduler(cfg, *self.plant.outputs()["command"], time.monotonic(),
                                    warn=lambda line: self.get_logger().warning(line))
+        # a lockstep step in one compiled call (cable_sim.node_kernel), or the readable path
+        self.wire = self._wire_arguments()
+        for i in range(n):
+            on = (lambda v, i=i: self._on_command_wire(i, v)) if self.wire else (lambda m, i=i: self._on_command(i, m))
+            subscribe(self, QuadrotorCommand, topics.quad_command(i + 1), on, qos,
+                      floats=COMMAND_FLOATS, scalars=COMMAND_SCALARS, view=self.wire is not None)
         # the run's owner watches every other node: one that goes silent ends the run
         self.beacon = None
         self.seen: set[str] = set()           # the members whose beacon was seen (the start-up wait names the rest)
@@ -101,12 +135,15 @@ class PlantNode(Node):
     message = property(lambda self: self.sched.message)
 
     def _publish_step(self) -> dict:
+        out = self.msgs.publish(self.sched.k)
+        self._status_and_sent(out)
+        return out
+
+    def _status_and_sent(self, out: dict | None = None) -> None:
         s = self.sched
-        out = self.msgs.publish(s.k)
         if s.k % self.cfg.status_decimation == 0:
             self._publish_status(RunStatus.STATE_RUNNING, out)
         s.t_sent = time.monotonic()
-        return out
 
     def _publish_status(self, state: int, out: dict | None = None) -> None:
         s = self.sched
@@ -120,6 +157,94 @@ class PlantNode(Node):
         elif s.offer(i, m):       # the last command of step k: integrate it
             self._advance()
 
+    # -- the compiled step (cable_sim.node_kernel) ------------------------------------
+    def _wire_arguments(self) -> dict | None:
+        """node_step's fixed arguments, or None: the readable path (the module flag
+        :data:`WIRE`, numba off, real time, an actuator delay, or a compiled part off)."""
+        s, msgs = self.sched, self.msgs
+        fill, limits = msgs.wire_arguments(), self.limits.kernel_args()
+        if not (WIRE and COMPILED and s.lockstep and s.actuator is None and fill is not None
+                and limits is not None):
+            return None
+        n, h, pl = self.n, s.hold, self.plant
+        hold = (h.f, h.M, h.step, np.zeros(n), np.zeros((n, 3)), np.zeros(n, np.int64))    # HoldArrays' fields
+        w = {"hold": hold, "at": np.zeros((n, 4), np.int64), "index": [None] * n, "io": np.zeros(1, np.int64),
+             "period": (pl.params.physics_dt, pl.substeps, np.array(pl.params.thrust_range, dtype=float)),
+             "fill": fill, "taut": np.ones(n, bool)}
+        self._warm_up_wire(w)
+        return w
+
+    def _warm_up_wire(self, w: dict) -> None:
+        """node_step compiled (or loaded) now, not at the run's first step: on copies of
+        every array it writes, of the types a step gives it (nothing of the node changes)."""
+        pl = self.plant
+        p = pl.period_arrays()
+        if p is None:
+            return
+        deep = _scratch
+        (ints, R_ix, d, imp), scatter = w["fill"]
+        tab, dist = pl.next_period_table()
+        view = np.frombuffer(bytes(64), np.float64)                 # read only, as a command's bytes' view
+        node_step((tuple(view for _ in range(self.n)), np.zeros((self.n, 4), np.int64), 0, 1.0, 1.0),
+                  deep(w["hold"]), (deep(tuple(p)), tab, *w["period"]), (ints.copy(), R_ix, d, imp, dist, *deep(scatter)),
+                  deep(self.limits.kernel_args()), np.zeros(1, np.int64))
+
+    def _on_command_wire(self, i: int, view: tuple) -> None:
+        """Vehicle ``i``'s command as (float64 view, its fields' elements, (step, vehicle_id))."""
+        if self.sched.take(i, view[2][0], view):
+            self._advance_wire()
+
+    def _advance_wire(self) -> None:
+        s, pl, w = self.sched, self.plant, self.wire
+        got = s.got
+        cmds = [got[i] for i in range(self.n)]
+        got.clear()
+        p = pl.period_arrays()
+        if p is None or any(c[2][1] != i + 1 for i, c in enumerate(cmds)):
+            # a cable slack, or a command on another vehicle's topic: the readable step
+            for i, c in enumerate(cmds):
+                s.hold.accept(i, _command(c))
+            self._advance()
+            return
+        at, index = w["at"], w["index"]
+        for i, c in enumerate(cmds):
+            if c[1] is not index[i]:           # (a layout read before: the same index object)
+                index[i] = c[1]
+                at[i] = c[1]
+        h, nsub, rng = w["period"]
+        tab, dist = pl.next_period_table()
+        ns = int(round((pl.t + nsub * h) * 1e9))     # the period's end, as Plant.step computes it
+        (ints, R_ix, d, imp), scatter = w["fill"]
+        ints[0], ints[1] = ns // 1_000_000_000, ns % 1_000_000_000
+        hold, io = w["hold"], w["io"]
+        code = node_step((tuple(c[0] for c in cmds), at, s.k, s.hold.max_thrust, s.hold.max_moment), hold,
+                         (tuple(p), tab, h, nsub, rng), (ints, R_ix, d, imp, dist, *scatter), self.limits.kernel_args(), io)
+        if io[0]:
+            self._rejected(cmds, hold[5], int(io[0]))
+        if code in (nk.EVENT, nk.NON_FINITE):
+            self._advance()                    # the hold took the commands: Plant.step takes the period
+            return
+        pl.end_periods(p)
+        last = s.stepped(time.monotonic(), time.perf_counter())
+        if code == nk.NO_FIT:
+            out = self._publish_step()
+            hit = self.limits.check(out, s.hold.f, pl.t, pl.state_view[OX0:OV0])
+        else:
+            self.msgs.send(s.k, int(ints[0]), int(ints[1]), pl.state_view, self.msgs.source, p.xq, w["taut"])
+            self._status_and_sent()
+            hit = None if code == nk.DONE else self.limits.readable_check(pl.outputs_view(), s.hold.f, pl.t,
+                                                                          pl.state_view[OX0:OV0])
+        self._after_step(hit, last)
+
+    def _rejected(self, cmds: list, flags, count: int) -> None:
+        """The lines of the commands node_step rejected (the readable hold's, from the same values)."""
+        hold = self.sched.hold
+        hold.rejected += count
+        for i, c in enumerate(cmds):
+            if flags[i]:
+                m = _command(c)
+                hold.warn(hold.rejected_line(i, m, hold.reason(i, m) or "rejected"))
+
     def _advance(self) -> None:
         s, pl = self.sched, self.plant
         try:
@@ -130,7 +255,11 @@ class PlantNode(Node):
             return
         last = s.stepped(time.monotonic(), time.perf_counter())
         # x0 [m, world] from the flat state itself (Plant.state would build a whole copy)
-        hit = self.limits.check(self._publish_step(), f, pl.t, pl.state_view[OX0:OV0])
+        self._after_step(self.limits.check(self._publish_step(), f, pl.t, pl.state_view[OX0:OV0]), last)
+
+    def _after_step(self, hit, last: bool) -> None:
+        """A limit passed, or the run's last step: the run ends."""
+        s, pl = self.sched, self.plant
         if hit is not None:
             self._finish(True, f"step {s.k}: {hit.kind} at t = {pl.t:.4f} s: {hit.detail}" + s.end_clause(False))
             return

@@ -237,17 +237,24 @@ class Scheduler:
     def offer(self, i: int, m: Mapping) -> bool:
         """Lockstep: vehicle ``i``'s command; True when it completed step k (every
         command of the step is then checked and held: integrate it)."""
-        if self.done or m["step"] != self.k or i in self.got:
-            return False        # a repeat of an answered step, or a stale one
-        got = self.got
-        got[i] = m
-        if len(got) < self.n:
+        if not self.take(i, m["step"], m):
             return False
+        got = self.got
         accept = self.hold.accept
         for j, cmd in got.items():
             accept(j, cmd)
         got.clear()
         return True
+
+    def take(self, i: int, step: int, item) -> bool:
+        """Lockstep: vehicle ``i``'s command ``item`` answering ``step``, kept in :attr:`got`
+        (a repeat of an answered step, or a stale one, is not); True when it completed step
+        k - the caller then holds the step's commands (:meth:`offer`'s accept, or the plant
+        node's compiled step) and clears :attr:`got`."""
+        if self.done or step != self.k or i in self.got:
+            return False
+        self.got[i] = item
+        return len(self.got) >= self.n
 
     def send(self, i: int, m: Mapping, now: float) -> None:
         """Realtime: vehicle ``i``'s command received at ``now`` [s wall]: checked and held."""

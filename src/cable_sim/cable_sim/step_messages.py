@@ -152,7 +152,7 @@ class StepMessages:
     def publish(self, k: int) -> dict:
         """Publish the state of step ``k`` (and the decimated views); the plant's
         :meth:`~cable_sim.plant.Plant.outputs_view` it was made of."""
-        pl, n, cfg = self.plant, self.n, self.cfg
+        pl = self.plant
         out = pl.outputs_view()
         y = pl.state_view
         ns = int(round(pl.t * 1e9))
@@ -170,6 +170,15 @@ class StepMessages:
             src = self._src
         else:
             src = self.fill_readable(k, out, y, sec, nsec)
+        self.send(k, sec, nsec, y, src, out["quad_positions"], out["taut"])
+        return out
+
+    def send(self, k: int, sec: int, nsec: int, y: np.ndarray, src: np.ndarray, xq: np.ndarray,
+             taut: np.ndarray) -> None:
+        """Publish step ``k``'s messages once filled (the state ``y``, the source vector
+        ``src`` and the work arrays as the fill left them; ``xq`` (n, 3) [m] the quadrotors'
+        positions, ``taut`` (n,) bool), with the decimated views of this step."""
+        cfg = self.cfg
         rots = self._rots
         self.o_state.publish()
         # the controllers' inputs first, then what only the recorder takes
@@ -187,10 +196,22 @@ class StepMessages:
             self.w_tf.fill(sec, nsec, src[self._ix_tf])
             self.o_tf.publish()
         if cfg.decimation.marker and k % cfg.decimation.marker == 0:
-            self.w_markers.fill(sec, nsec, y[0:3], self._quats[0], rots[0], out["quad_positions"], self._quats[1:],
-                                rots[1:], ~out["taut"])
+            self.w_markers.fill(sec, nsec, y[0:3], self._quats[0], rots[0], xq, self._quats[1:], rots[1:], ~taut)
             self.o_markers.publish()
-        return out
+
+    def wire_arguments(self) -> tuple | None:
+        """message_kernel.fill_step's fixed arguments for cable_sim.node_kernel.node_step
+        (``(ints, R_ix, d, imp)`` of an all-taut plant: d its cable lengths, imp zeros; then
+        the work arrays and Scatter tuples), or None: the compiled fill is off."""
+        if self._fill_args is None:
+            return None
+        n = self.n
+        return (self._ints, self._R_ix, np.array(self.plant.params.l, dtype=float), np.zeros(n)), self._fill_args
+
+    @property
+    def source(self) -> np.ndarray:
+        """The source vector of the compiled fill (message_kernel.fill_step's ``src``)."""
+        return self._src
 
     def fill_readable(self, k: int, out: dict, y: np.ndarray, sec: int, nsec: int) -> np.ndarray:
         """The per-step messages' floats and stamps in numpy (the readable twin of
