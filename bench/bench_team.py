@@ -17,7 +17,7 @@ graph_step_ratio_n12_n3_<L>      graph_step_ms_n12_<L> / graph_step_ms_n3_<L>
 k in 3, 6, 12: group_b (n = 3), team_n6, team_n12 (config/scenarios,
 sanm_bringup.common.team_scenarios), the baseline controller, L in processes, split
 (sanm_bringup.orchestration.layouts). Graph runs as bench_graph.py's (SCHED_FIFO, the same
-measurement), SIM_S simulated seconds each; the graph figures of n = 3 and 12
+measurement), SIM_S simulated seconds each (the floor's FLOOR_SIM_S); the graph figures of n = 3 and 12
 are medians of REPEATS runs taken in rounds over both layouts (n = 6 and the
 floor: one run each). The machine is shared and noisy, so compare the figures
 of one run.
@@ -36,6 +36,11 @@ from bench_graph import floor_run, graph_run  # noqa: E402
 TEAMS = ((3, "group_b"), (6, "team_n6"), (12, "team_n12"))
 LAYOUTS = ("processes", "split")
 SIM_S = 5.0
+#: [s simulated] of each floor run: the floor steps 2-3x faster than the graph, and a 5 s floor run
+#: (1-2 s wall) could end before this process's monitor heard its first /run_status (a floor
+#: run "not seen" three times ended a whole `make bench` in session 19); CPU per step is over
+#: the steps after the first fifth, so the longer run measures the same thing
+FLOOR_SIM_S = 20.0
 CALLS = 2000
 #: rounds of the graph runs at the growth's two ends (n = 3 and 12), interleaved with the other
 #: layout's: this machine's speed drifts by up to 1.5x within minutes, and one n = 12 run in a slow
@@ -76,7 +81,7 @@ def main() -> int:
                     continue
                 runs.setdefault((k, L), []).append(graph_run(L, measure=True, scenario=scen, sim_s=SIM_S))
                 if not rep:
-                    fcpu[k, L] = floor_run(L, measure=True, scenario=scen, sim_s=SIM_S)["cpu_ms_per_step"]
+                    fcpu[k, L] = floor_run(L, measure=True, scenario=scen, sim_s=FLOOR_SIM_S)["cpu_ms_per_step"]
     for L in LAYOUTS:
         cpu = {k: statistics.median(r["cpu_ms_per_step"] for r in runs[k, L]) for k, _ in TEAMS}
         step = {k: statistics.median(r["step_ms"] for r in runs[k, L]) for k, _ in TEAMS}
