@@ -80,17 +80,14 @@ def plant_floor_us(node, steps: int = 400) -> tuple[float, float]:
     pl, msgs = node.plant, node.msgs
     f, M = (a.copy() for a in pl.outputs()["command"])
     h, rng = pl.params.physics_dt, np.array(pl.params.thrust_range, dtype=float)
-    nsub = int(round(pl.control_period / h))
+    nsub = pl.substeps
     phys, pubs = [], []
     every = [msgs.o_state, *msgs.o_odom, msgs.o_dist]
     for _ in range(steps):
         p = pl.period_arrays()
         if p is None:
             break                         # a cable went slack under the held command: enough
-        table, first, stride, _last = pl.period_tables(pl.k)
-        rows = nsub * p.constants[0]["tab_b"].shape[0]
-        a = (pl.k - first) * stride
-        tab = table[a:a + rows + 1]
+        tab, _dist = pl.next_period_table()         # (the table the node's compiled step takes)
         t0 = time.perf_counter_ns()
         code = taut_period(f, M, tab, h, nsub, rng, p)
         t1 = time.perf_counter_ns()
